@@ -1,0 +1,1 @@
+//! calibrate: not written yet (see the issue tracker).

@@ -1,0 +1,205 @@
+//! The capture data model: what one recording of the measurement set holds,
+//! independent of the file format it came in.
+//!
+//! A [`Capture`] keeps the raw voltages exactly as stored (so that conversions
+//! between formats are lossless) next to the per-sensor constants that turn them
+//! into m/s² ([`Sensor::to_mps2`]), the GPS sentences with their logger stamps,
+//! and every [`Defect`] found while reading.
+
+use std::collections::BTreeMap;
+
+/// Standard gravity, m/s², used by the documented volts -> m/s² conversion.
+pub const G_MPS2: f64 = 9.80665;
+
+/// Which accelerometer a series comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ChannelName {
+    /// The seat-pad accelerometer (ISO 2631-1 seat surface).
+    Seat,
+    /// The floor accelerometer at the seat mounting (sprung mass).
+    Floor,
+}
+
+impl ChannelName {
+    /// The name used in the formats (`seat`, `floor`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ChannelName::Seat => "seat",
+            ChannelName::Floor => "floor",
+        }
+    }
+}
+
+/// Calibration constants of one accelerometer, from the capture's metadata.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensor {
+    /// Calibrated sensitivity, mV/g.
+    pub sensitivity_mv_per_g: f64,
+    /// Output at 0 g, volts.
+    pub zero_g_v: f64,
+    /// Measurement span, ±g; a sample with |a_g| >= range_g is clipped.
+    pub range_g: f64,
+    /// Axis (`z`).
+    pub axis: String,
+    /// Mounting location (`seat_surface`, `floor`).
+    pub location: String,
+    /// Text of every number as written in the source, so a writer can
+    /// reproduce the metadata to the character (key -> text).
+    pub raw: BTreeMap<String, String>,
+}
+
+impl Sensor {
+    /// Acceleration in g of a sample in volts.
+    pub fn to_g(&self, v: f64) -> f64 {
+        (v - self.zero_g_v) / (self.sensitivity_mv_per_g / 1000.0)
+    }
+
+    /// Acceleration in m/s² of a sample in volts (gravity included: a sensor
+    /// at rest reads +9.81).
+    pub fn to_mps2(&self, v: f64) -> f64 {
+        self.to_g(v) * G_MPS2
+    }
+
+    /// Whether a sample in volts is clipped (|a_g| >= range_g).
+    pub fn is_clipped(&self, v: f64) -> bool {
+        self.to_g(v).abs() >= self.range_g
+    }
+}
+
+/// Capture-wide metadata (the CSV header / the `crossride.capture` record).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Metadata {
+    /// `logger_start_utc` exactly as written (RFC 3339 text).
+    pub logger_start_utc: String,
+    /// Nominal sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Vehicle description, if given.
+    pub vehicle: Option<String>,
+    /// Driver mass, kg, if given.
+    pub driver_mass_kg: Option<f64>,
+    /// Every other key, kept as written (unknown keys are kept, not refused).
+    pub extra: BTreeMap<String, String>,
+}
+
+/// One NMEA line as the logger recorded it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NmeaLine {
+    /// Logger stamp, seconds since logging started (None for a plain log).
+    pub t_s: Option<f64>,
+    /// The stamp's text as written, for lossless conversion.
+    pub t_text: Option<String>,
+    /// The sentence as received, without line terminator.
+    pub sentence: String,
+    /// 1-based line number in its file, or message index in an MCAP file.
+    pub line: usize,
+}
+
+/// What went wrong at one place of the input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DefectKind {
+    /// Samples lost by the logger between `from_s` and `to_s` (logger time).
+    Dropout {
+        /// Last sample before the gap, s.
+        from_s: f64,
+        /// First sample after the gap, s.
+        to_s: f64,
+        /// Samples missing.
+        missing: u64,
+    },
+    /// Samples at or beyond the sensor span.
+    Clipped {
+        /// Channel.
+        channel: ChannelName,
+        /// Number of clipped samples in this run.
+        count: u64,
+        /// Logger time of the first clipped sample of the run, s.
+        t_s: f64,
+    },
+    /// A damaged or unusable NMEA line.
+    BadSentence {
+        /// Why it was dropped (a short reason key, e.g. `bad_checksum`).
+        reason: String,
+    },
+    /// A gap between valid GPS fixes.
+    GpsGap {
+        /// Time of the last fix before the gap, s (logger or UTC seconds).
+        from_s: f64,
+        /// Time of the first fix after the gap, s.
+        to_s: f64,
+    },
+    /// The file ends early (power cut): everything before `offset` was read.
+    Truncated {
+        /// Byte offset of the cut.
+        offset: u64,
+        /// Logger time of the last sample that survived, s.
+        last_t_s: Option<f64>,
+    },
+    /// A chunk or record that could not be decoded and was skipped.
+    CorruptRecord {
+        /// Byte offset of the record.
+        offset: u64,
+        /// Logger time span lost, s, when known.
+        span_s: Option<(f64, f64)>,
+        /// What the decoder said.
+        detail: String,
+    },
+}
+
+/// A defect and where it is.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Defect {
+    /// File it was found in.
+    pub file: String,
+    /// Position: line number (CSV/NMEA) or byte offset (MCAP) as text,
+    /// e.g. `line 812` or `byte 40213`.
+    pub position: String,
+    /// What it is.
+    pub kind: DefectKind,
+}
+
+/// A contiguous run of samples on the logger clock.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Block {
+    /// Logger time of the first sample, s.
+    pub t0_s: f64,
+    /// The first sample's stamp as written (CSV text or the JSON number), kept
+    /// for lossless conversion.
+    pub t0_text: String,
+    /// Seat voltages.
+    pub seat_v: Vec<f64>,
+    /// Floor voltages.
+    pub floor_v: Vec<f64>,
+}
+
+/// One recording of the measurement set.
+///
+/// Samples are stored as consecutive [`Block`]s in time order; a gap between
+/// blocks is a dropout (also listed in `defects`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Capture {
+    /// Where it was read from (path as given), for messages.
+    pub source: String,
+    /// `mcap` or `csv`.
+    pub format: String,
+    /// Capture-wide metadata.
+    pub meta: Metadata,
+    /// Seat sensor constants.
+    pub seat: Option<Sensor>,
+    /// Floor sensor constants.
+    pub floor: Option<Sensor>,
+    /// Sample blocks, in time order.
+    pub blocks: Vec<Block>,
+    /// GPS lines in file order.
+    pub nmea: Vec<NmeaLine>,
+    /// Everything found wrong while reading.
+    pub defects: Vec<Defect>,
+    /// Whether the file ended early.
+    pub truncated: bool,
+}
+
+impl Capture {
+    /// Total number of samples per channel.
+    pub fn samples(&self) -> usize {
+        self.blocks.iter().map(|b| b.seat_v.len()).sum()
+    }
+}

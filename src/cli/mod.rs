@@ -1,0 +1,93 @@
+//! The command-line front end.
+//!
+//! Two stages, as in ripgrep: clap parses [`Cli`] (each subcommand's `Args`
+//! struct lives in the file of its area), then each area's `run` validates the
+//! arguments into the library's own configuration types and calls the library.
+//! `Args` never reach the library modules. [`run`] maps the outcome to the exit
+//! code: 0 success, 2 unusable input, 3 partial result.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod comfort;
+pub mod ingest;
+pub mod sim;
+
+/// crossride: ride comfort at railroad crossings.
+#[derive(Debug, Parser)]
+#[command(name = "crossride", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Every subcommand.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Summarise a capture: duration, samples, dropouts, clipping, GPS.
+    Info(ingest::InfoArgs),
+    /// List the GPS fixes of a capture or of any NMEA log.
+    Gps(ingest::GpsArgs),
+    /// Convert a capture between MCAP and CSV, losslessly.
+    Convert(ingest::ConvertArgs),
+    /// ISO 2631-1 frequency-weighted acceleration of a capture or a signal.
+    Awz(comfort::AwzArgs),
+    /// Monte Carlo a_wz of a simulated crossing pass.
+    Simulate(sim::SimulateArgs),
+    /// Write an ISO 8608 road profile as CSV.
+    Profile(sim::ProfileArgs),
+    /// International Roughness Index of a profile CSV.
+    Iri(sim::IriArgs),
+    /// The paper's Tables 3 and 4 beside ours.
+    ReplicatePaper(sim::ReplicateArgs),
+}
+
+/// A failure the user must see: the message names the file and the place.
+#[derive(Debug)]
+pub struct CliError {
+    /// Exit code: 2 unusable input, 3 partial result, 1 anything else.
+    pub code: u8,
+    /// What went wrong, where.
+    pub message: String,
+}
+
+impl CliError {
+    /// Unusable input (exit code 2).
+    pub fn input(message: impl Into<String>) -> Self {
+        CliError {
+            code: 2,
+            message: message.into(),
+        }
+    }
+}
+
+impl<E: std::fmt::Display> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError::input(e.to_string())
+    }
+}
+
+/// Result of one command.
+pub type CliResult = Result<(), CliError>;
+
+/// Run a parsed command line and return the process exit code.
+pub fn run(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        Command::Info(a) => ingest::run_info(a),
+        Command::Gps(a) => ingest::run_gps(a),
+        Command::Convert(a) => ingest::run_convert(a),
+        Command::Awz(a) => comfort::run_awz(a),
+        Command::Simulate(a) => sim::run_simulate(a),
+        Command::Profile(a) => sim::run_profile(a),
+        Command::Iri(a) => sim::run_iri(a),
+        Command::ReplicatePaper(a) => sim::run_replicate(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("crossride: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}

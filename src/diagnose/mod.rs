@@ -1,0 +1,1 @@
+//! diagnose: not written yet (see the issue tracker).

@@ -1,0 +1,33 @@
+//! # crossride
+//!
+//! Ride comfort at railroad crossings, from survey captures to severity reports.
+//!
+//! Data flows one way through the modules:
+//!
+//! | module | concern |
+//! | --- | --- |
+//! | [`capture`] | readers and writers of the measurement set's MCAP, CSV and NMEA files; volts to m/s² |
+//! | [`track`] | GPS fixes to distance, speed and position on the sample clock |
+//! | [`places`] | the catalogue of crossings and bumps, their windows, passes and rail-hit alignment |
+//! | [`comfort`] | ISO 2631-1 frequency weightings, a_w, VDV, MTVV, comfort classes |
+//! | [`road`] | ISO 8608 road profiles, crossing and bump geometry, IRI |
+//! | [`vehicle`] | the quarter car with seat and its extensions, state-space simulation |
+//! | [`calibrate`] | vehicle fit, roughness k per severity, Monte Carlo tables |
+//! | [`diagnose`] | residuals, candidate causes, model selection, gain |
+//! | [`report`] | JSON, CSV, GeoJSON, HTML reports |
+//! | [`cli`] | the command-line front end: clap arguments validated into library calls |
+//!
+//! Shared helpers: [`rng`] (seeded, portable random streams).
+#![deny(missing_docs)]
+
+pub mod calibrate;
+pub mod capture;
+pub mod cli;
+pub mod comfort;
+pub mod diagnose;
+pub mod places;
+pub mod report;
+pub mod rng;
+pub mod road;
+pub mod track;
+pub mod vehicle;

@@ -1,0 +1,1 @@
+//! places: not written yet (see the issue tracker).

@@ -1,0 +1,1 @@
+//! report: not written yet (see the issue tracker).

@@ -1,0 +1,1 @@
+//! ISO 8608 road profiles, crossing and bump geometry, IRI.

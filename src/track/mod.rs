@@ -1,0 +1,1 @@
+//! track: not written yet (see the issue tracker).

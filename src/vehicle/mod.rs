@@ -1,0 +1,1 @@
+//! Quarter car with seat and its extensions.
