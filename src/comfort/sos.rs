@@ -1,0 +1,386 @@
+//! Digital second-order sections realising a [`Weighting`] at a sample rate:
+//! [`Sos`] (the design and the `sosfilt`-style filters) and [`SosState`] (the
+//! state of a streaming filter).
+//!
+//! The default design ([`Design::Tuned`]) is the bilinear transform with each
+//! section prewarped at its own corner frequency, except the band-limiting
+//! low-pass, whose prewarp frequency is searched (above f2) to minimise the
+//! largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs). Its
+//! high-pass keeps the exact double zero at z = 1, so a constant offset gives
+//! exactly zero output. At 1000 Hz the realised Wk is within 0.03 dB of the
+//! analog definition from 0.5 to 100 Hz; plain bilinear ([`Design::Bilinear`],
+//! scipy's `bilinear`, the Python peer) loses 0.3 dB at 80 Hz and 0.6 dB at
+//! 100 Hz, per-section prewarping alone ([`Design::Prewarped`]) 0.12 dB at
+//! 80 Hz. The error curves are in `docs/comfort.md`.
+//!
+//! ```
+//! use crossride::comfort::{Sos, Weighting};
+//! let sos = Sos::design(&Weighting::wk(), 1000.0);
+//! let y = sos.sosfilt_settled(&vec![9.81; 2000]);
+//! assert!(y.iter().all(|v| v.abs() < 1e-9)); // gravity alone weighs nothing
+//! ```
+use super::weighting::{AnalogBiquad, Weighting};
+use rustfft::num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// One digital section `[b0, b1, b2, a1, a2]` (a0 = 1), as a row of scipy's `sos`
+/// without its `a0` column.
+pub type Section = [f64; 5];
+
+/// How analog sections become digital ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Design {
+    /// Bilinear transform, no prewarping (scipy `bilinear`; the Python peer).
+    Bilinear,
+    /// Bilinear transform, each section prewarped at its own corner frequency.
+    Prewarped,
+    /// Prewarped at each corner, the low-pass prewarp tuned for the least
+    /// worst-case error of the cascade (the default).
+    Tuned,
+}
+
+/// Second-order sections of a weighting at one sample rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sos {
+    /// The sections, applied in order.
+    pub sections: Vec<Section>,
+    /// The sample rate they were designed for, Hz.
+    pub fs_hz: f64,
+}
+
+/// The state of a running [`Sos`] filter (transposed direct form II, two
+/// values per section), for streaming a record block by block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SosState {
+    /// `[s1, s2]` per section.
+    pub z: Vec<[f64; 2]>,
+}
+
+/// A sample rate no design can use.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("sample rate {fs_hz} Hz is unusable: it must be finite and above 2·f1 = {min_hz} Hz")]
+pub struct BadRate {
+    /// The rate given.
+    pub fs_hz: f64,
+    /// The smallest usable rate for the weighting.
+    pub min_hz: f64,
+}
+
+impl Sos {
+    /// The default design of `w` at `fs_hz` ([`Design::Tuned`]).
+    ///
+    /// # Panics
+    /// If `fs_hz` is not finite or not above 2·f1 (use [`Sos::try_design`] for
+    /// rates that come from input).
+    pub fn design(w: &Weighting, fs_hz: f64) -> Sos {
+        match Self::try_design(w, fs_hz) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// The default design, or an error for an unusable rate.
+    pub fn try_design(w: &Weighting, fs_hz: f64) -> Result<Sos, BadRate> {
+        Self::try_design_with(w, fs_hz, Design::Tuned)
+    }
+
+    /// Design with a chosen method.
+    pub fn try_design_with(w: &Weighting, fs_hz: f64, how: Design) -> Result<Sos, BadRate> {
+        let min_hz = 2.0 * w.f1_hz;
+        if !fs_hz.is_finite() || fs_hz <= min_hz {
+            return Err(BadRate { fs_hz, min_hz });
+        }
+        let mut sections: Vec<Section> = w
+            .analog_sections()
+            .iter()
+            .map(|a| match (how, a.kind) {
+                (Design::Bilinear, _) => bilinear(a, fs_hz, None),
+                (Design::Prewarped, _) | (Design::Tuned, _) => {
+                    bilinear(a, fs_hz, Some(corner_hz(a)))
+                }
+            })
+            .collect();
+        if how == Design::Tuned {
+            tune_low_pass(w, fs_hz, &mut sections);
+        }
+        for c in &mut sections[0][..3] {
+            *c *= w.gain;
+        }
+        Ok(Sos { sections, fs_hz })
+    }
+
+    /// The realised frequency response at `f_hz` (z = e^{j2πf/fs}).
+    pub fn response(&self, f_hz: f64) -> Complex64 {
+        let zi = Complex64::from_polar(1.0, -2.0 * PI * f_hz / self.fs_hz);
+        self.sections.iter().fold(Complex64::new(1.0, 0.0), |h, s| {
+            let num = s[0] + zi * (s[1] + zi * s[2]);
+            let den = 1.0 + zi * (s[3] + zi * s[4]);
+            h * num / den
+        })
+    }
+
+    /// Filter from zero initial state (scipy `sosfilt`).
+    pub fn sosfilt(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = x.to_vec();
+        self.filter_in_place(&mut y);
+        y
+    }
+
+    /// Filter from the steady state of a constant input `x[0]` (scipy
+    /// `sosfilt(sos, x, zi=sosfilt_zi(sos) * x[0])`): a constant offset such as
+    /// gravity produces no start-up transient.
+    pub fn sosfilt_settled(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = x.to_vec();
+        let mut st = SosState::settled(self, x.first().copied().unwrap_or(0.0));
+        self.process(&mut st, &mut y);
+        y
+    }
+
+    /// Filter in place from zero initial state, without allocating (beyond the
+    /// few bytes of state on the stack for up to four sections).
+    pub fn filter_in_place(&self, x: &mut [f64]) {
+        let mut st = SosState::zero(self);
+        self.process(&mut st, x);
+    }
+
+    /// Filter `x` in place, continuing from `state` and leaving the state
+    /// after the last sample in it (block-by-block streaming gives the same
+    /// output as one call over the concatenation).
+    pub fn process(&self, state: &mut SosState, x: &mut [f64]) {
+        let n = self.sections.len();
+        assert_eq!(state.z.len(), n, "SosState belongs to a different Sos");
+        match n {
+            1 => run_fixed::<1>(&self.sections, &mut state.z, x),
+            2 => run_fixed::<2>(&self.sections, &mut state.z, x),
+            3 => run_fixed::<3>(&self.sections, &mut state.z, x),
+            4 => run_fixed::<4>(&self.sections, &mut state.z, x),
+            _ => run_any(&self.sections, &mut state.z, x),
+        }
+    }
+
+    /// Filter two channels at once in place (from the steady state of each
+    /// channel's first sample): the two independent recursions interleave, which
+    /// roughly doubles throughput on one core.
+    pub fn filter_pair_settled(&self, a: &mut [f64], b: &mut [f64]) {
+        let mut sa = SosState::settled(self, a.first().copied().unwrap_or(0.0));
+        let mut sb = SosState::settled(self, b.first().copied().unwrap_or(0.0));
+        let m = a.len().min(b.len());
+        if self.sections.len() == 4 {
+            run_pair4(
+                &self.sections,
+                &mut sa.z,
+                &mut sb.z,
+                &mut a[..m],
+                &mut b[..m],
+            );
+        } else {
+            self.process(&mut sa, &mut a[..m]);
+            self.process(&mut sb, &mut b[..m]);
+        }
+        self.process(&mut sa, &mut a[m..]);
+        self.process(&mut sb, &mut b[m..]);
+    }
+}
+
+impl SosState {
+    /// All-zero state.
+    pub fn zero(sos: &Sos) -> Self {
+        SosState {
+            z: vec![[0.0; 2]; sos.sections.len()],
+        }
+    }
+
+    /// The steady state of the filter after a constant input `x0` forever.
+    pub fn settled(sos: &Sos, x0: f64) -> Self {
+        let mut u = x0;
+        let z = sos
+            .sections
+            .iter()
+            .map(|&[b0, b1, b2, a1, a2]| {
+                let y = u * (b0 + b1 + b2) / (1.0 + a1 + a2);
+                let s2 = b2 * u - a2 * y;
+                let s1 = b1 * u - a1 * y + s2;
+                u = y;
+                [s1, s2]
+            })
+            .collect();
+        SosState { z }
+    }
+}
+
+#[inline(always)]
+fn step(c: &Section, z: &mut [f64; 2], u: f64) -> f64 {
+    let y = c[0] * u + z[0];
+    z[0] = c[1] * u - c[3] * y + z[1];
+    z[1] = c[2] * u - c[4] * y;
+    y
+}
+
+fn run_fixed<const N: usize>(secs: &[Section], state: &mut [[f64; 2]], x: &mut [f64]) {
+    let c: [Section; N] = std::array::from_fn(|k| secs[k]);
+    let mut z: [[f64; 2]; N] = std::array::from_fn(|k| state[k]);
+    for v in x.iter_mut() {
+        let mut u = *v;
+        for k in 0..N {
+            u = step(&c[k], &mut z[k], u);
+        }
+        *v = u;
+    }
+    state.copy_from_slice(&z);
+}
+
+fn run_any(secs: &[Section], state: &mut [[f64; 2]], x: &mut [f64]) {
+    for v in x.iter_mut() {
+        let mut u = *v;
+        for (c, z) in secs.iter().zip(state.iter_mut()) {
+            u = step(c, z, u);
+        }
+        *v = u;
+    }
+}
+
+fn run_pair4(
+    secs: &[Section],
+    sa: &mut [[f64; 2]],
+    sb: &mut [[f64; 2]],
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    let c: [Section; 4] = std::array::from_fn(|k| secs[k]);
+    let mut za: [[f64; 2]; 4] = std::array::from_fn(|k| sa[k]);
+    let mut zb: [[f64; 2]; 4] = std::array::from_fn(|k| sb[k]);
+    for (va, vb) in a.iter_mut().zip(b.iter_mut()) {
+        let (mut ua, mut ub) = (*va, *vb);
+        for k in 0..4 {
+            ua = step(&c[k], &mut za[k], ua);
+            ub = step(&c[k], &mut zb[k], ub);
+        }
+        *va = ua;
+        *vb = ub;
+    }
+    sa.copy_from_slice(&za);
+    sb.copy_from_slice(&zb);
+}
+
+/// The natural frequency of a section's denominator, Hz (its prewarp point).
+fn corner_hz(a: &AnalogBiquad) -> f64 {
+    (a.a[0] / a.a[2]).sqrt() / (2.0 * PI)
+}
+
+/// Bilinear transform of one analog biquad, optionally prewarped at `warp_hz`.
+fn bilinear(a: &AnalogBiquad, fs_hz: f64, warp_hz: Option<f64>) -> Section {
+    let k = match warp_hz {
+        Some(f) => 2.0 * PI * f / (PI * f / fs_hz).tan(),
+        None => 2.0 * fs_hz,
+    };
+    let map = |c: [f64; 3]| {
+        let k2 = k * k;
+        [
+            c[0] + c[1] * k + c[2] * k2,
+            2.0 * c[0] - 2.0 * c[2] * k2,
+            c[0] - c[1] * k + c[2] * k2,
+        ]
+    };
+    let (n, d) = (map(a.b), map(a.a));
+    [
+        n[0] / d[0],
+        n[1] / d[0],
+        n[2] / d[0],
+        d[1] / d[0],
+        d[2] / d[0],
+    ]
+}
+
+/// Choose the low-pass section's prewarp frequency (index 1) that minimises the
+/// largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs).
+/// Prewarping the low-pass above f2 raises its response below the prewarp point,
+/// which offsets the compression of the a-v transition's 1/f slope near 80 Hz.
+fn tune_low_pass(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
+    let lp = w.analog_sections()[1];
+    let grid = log_grid(0.5, (0.4 * fs_hz).min(100.0), 60);
+    let target: Vec<f64> = grid.iter().map(|&f| w.magnitude(f).ln()).collect();
+    let mut trial = Sos {
+        sections: sections.to_vec(),
+        fs_hz,
+    };
+    let mut cost = |f_w: f64| {
+        trial.sections[1] = bilinear(&lp, fs_hz, Some(f_w));
+        let worst = grid
+            .iter()
+            .zip(&target)
+            .map(|(&f, t)| (trial.response(f).norm().ln() - t).abs())
+            .fold(0.0, f64::max);
+        (worst, trial.sections[1])
+    };
+    let (lo, hi) = (w.f2_hz, 0.49 * fs_hz);
+    if hi <= lo {
+        return;
+    }
+    let mut best = cost(lo);
+    for f_w in log_grid(lo, hi, 200) {
+        let c = cost(f_w);
+        if c.0 < best.0 {
+            best = c;
+        }
+    }
+    sections[1] = best.1;
+}
+
+fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let r = (hi / lo).ln();
+    (0..n)
+        .map(|i| lo * (r * i as f64 / (n - 1) as f64).exp())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn db(x: f64) -> f64 {
+        20.0 * x.log10()
+    }
+
+    #[test]
+    fn error_curves() {
+        let w = Weighting::wk();
+        for how in [Design::Bilinear, Design::Prewarped, Design::Tuned] {
+            let s = Sos::try_design_with(&w, 1000.0, how).unwrap();
+            let mut worst: f64 = 0.0;
+            let mut line = String::new();
+            for f in [
+                0.1, 0.5, 1.0, 5.0, 12.5, 31.5, 50.0, 63.0, 80.0, 100.0, 160.0, 250.0, 400.0,
+            ] {
+                let e = db(s.response(f).norm()) - db(w.magnitude(f));
+                line += &format!(" {f}:{e:+.4}");
+                if (0.5..=80.0).contains(&f) {
+                    worst = worst.max(e.abs());
+                }
+            }
+            eprintln!("{how:?} worst(0.5-80)={worst:.4} dB |{line}");
+        }
+    }
+
+    #[test]
+    fn streaming_equals_one_call() {
+        let sos = Sos::design(&Weighting::wk(), 1000.0);
+        let x: Vec<f64> = (0..3000)
+            .map(|i| ((i * 7919) % 113) as f64 - 56.0)
+            .collect();
+        let whole = sos.sosfilt(&x);
+        let mut st = SosState::zero(&sos);
+        let mut y = x.clone();
+        for chunk in y.chunks_mut(337) {
+            sos.process(&mut st, chunk);
+        }
+        assert_eq!(whole, y);
+    }
+
+    #[test]
+    fn bad_rates_are_errors() {
+        let w = Weighting::wk();
+        assert!(Sos::try_design(&w, 0.0).is_err());
+        assert!(Sos::try_design(&w, f64::NAN).is_err());
+        assert!(Sos::try_design(&w, 0.5).is_err());
+    }
+}
