@@ -1,18 +1,259 @@
-//! `awz`.
-use super::CliResult;
-use clap::Args;
+//! `awz`: ISO 2631-1 frequency-weighted acceleration of a capture channel or a
+//! plain signal file. [`AwzArgs`] is validated into an [`AwzConfig`], then
+//! [`crate::comfort::evaluate`] does the work.
+use super::{CliError, CliResult};
+use crate::comfort::{self, signal, Evaluation, Method, Weighting};
+use clap::{Args, ValueEnum};
+
+/// Which accelerometer of a capture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ChannelArg {
+    /// The seat pad (ISO 2631-1 seat surface).
+    Seat,
+    /// The floor at the seat mounting.
+    Floor,
+}
 
 /// Arguments of `crossride awz`.
 #[derive(Debug, Args)]
 pub struct AwzArgs {
-    /// A capture (omit with --signal).
+    /// A capture (.mcap or NAME.accel.csv); omit with --signal.
     pub capture: Option<String>,
+    /// Channel of the capture.
+    #[arg(long, value_enum, default_value = "seat")]
+    pub channel: ChannelArg,
+    /// A plain signal instead of a capture: one column of m/s², or `t_s,a`.
+    #[arg(long, conflicts_with = "capture")]
+    pub signal: Option<String>,
+    /// Sample rate of --signal, Hz (taken from its t_s column if omitted).
+    #[arg(long)]
+    pub rate_hz: Option<f64>,
+    /// Window start, s (record time; default: the record's start).
+    #[arg(long)]
+    pub from_s: Option<f64>,
+    /// Window end (exclusive), s (default: the record's end).
+    #[arg(long)]
+    pub to_s: Option<f64>,
+    /// Frequency weighting: wk, wd, wf, wc, we, wj, wb.
+    #[arg(long, default_value = "wk")]
+    pub weighting: String,
+    /// How a_w is computed: iir, fft or bands.
+    #[arg(long, default_value = "iir")]
+    pub method: String,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Validated configuration of one `awz` run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AwzConfig {
+    /// The weighting.
+    pub weighting: Weighting,
+    /// The method.
+    pub method: Method,
+    /// Window in record time, s (`None`: the whole record).
+    pub from_s: Option<f64>,
+    /// Window end, s.
+    pub to_s: Option<f64>,
+}
+
+impl AwzArgs {
+    /// Validate the options that do not depend on the input file.
+    pub fn config(&self) -> Result<AwzConfig, CliError> {
+        let weighting = Weighting::by_name(&self.weighting).ok_or_else(|| {
+            CliError::input(format!(
+                "unknown weighting {:?}: use wk, wd, wf, wc, we, wj or wb",
+                self.weighting
+            ))
+        })?;
+        let method = Method::by_name(&self.method).ok_or_else(|| {
+            CliError::input(format!(
+                "unknown method {:?}: use iir, fft or bands",
+                self.method
+            ))
+        })?;
+        if let (Some(a), Some(b)) = (self.from_s, self.to_s) {
+            if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+                return Err(CliError::input(format!(
+                    "--to-s {b} must be after --from-s {a}"
+                )));
+            }
+        }
+        if let Some(r) = self.rate_hz {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(CliError::input(format!(
+                    "--rate-hz {r} must be a positive number"
+                )));
+            }
+        }
+        Ok(AwzConfig {
+            weighting,
+            method,
+            from_s: self.from_s,
+            to_s: self.to_s,
+        })
+    }
+}
+
+/// A record ready for evaluation: samples in m/s², rate, time of sample 0.
+struct Record {
+    source: String,
+    channel: Option<&'static str>,
+    a_mps2: Vec<f64>,
+    fs_hz: f64,
+    t0_s: f64,
+}
+
+fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{path}: {e}")))?;
+    let s = signal::parse_signal(&text, path)?;
+    let fs_hz = match (rate_hz, s.rate_hz) {
+        (Some(r), Some(t)) if ((r - t) / r).abs() > 0.01 => {
+            return Err(CliError::input(format!(
+                "{path}: --rate-hz {r} disagrees with the t_s column ({t:.3} Hz)"
+            )))
+        }
+        (Some(r), _) | (None, Some(r)) => r,
+        (None, None) => {
+            return Err(CliError::input(format!(
+                "{path}: one column and no --rate-hz: the sample rate is unknown"
+            )))
+        }
+    };
+    Ok(Record {
+        source: path.to_string(),
+        channel: None,
+        a_mps2: s.a_mps2,
+        fs_hz,
+        t0_s: s.t0_s,
+    })
+}
+
+fn read_capture(path: &str, _channel: ChannelArg) -> Result<Record, CliError> {
+    Err(CliError::input(format!(
+        "{path}: reading captures is not wired yet (the capture reader is on branch capture); use --signal FILE --rate-hz R"
+    )))
+}
+
 /// `crossride awz`.
-pub fn run_awz(_a: AwzArgs) -> CliResult {
-    Err(super::CliError::input("awz: not implemented yet"))
+pub fn run_awz(a: AwzArgs) -> CliResult {
+    let cfg = a.config()?;
+    let rec = match (&a.signal, &a.capture) {
+        (Some(p), _) => read_signal(p, a.rate_hz)?,
+        (None, Some(p)) => read_capture(p, a.channel)?,
+        (None, None) => return Err(CliError::input("awz: give a CAPTURE or --signal FILE")),
+    };
+    let duration_s = rec.a_mps2.len() as f64 / rec.fs_hz;
+    let window = match (cfg.from_s, cfg.to_s) {
+        (None, None) => None,
+        (f, t) => Some((
+            f.map_or(0.0, |v| v - rec.t0_s),
+            t.map_or(duration_s, |v| v - rec.t0_s),
+        )),
+    };
+    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)?;
+    if a.json {
+        print_json(&rec, &ev)?;
+    } else {
+        print_human(&rec, &ev)?;
+    }
+    Ok(())
+}
+
+fn print_json(rec: &Record, ev: &Evaluation) -> CliResult {
+    let mut v = serde_json::to_value(ev)?;
+    if let Some(o) = v.as_object_mut() {
+        o.insert("source".into(), rec.source.clone().into());
+        o.insert("channel".into(), rec.channel.into());
+        o.insert("rate_hz".into(), rec.fs_hz.into());
+        o.insert("from_s".into(), (ev.from_s + rec.t0_s).into());
+        o.insert("to_s".into(), (ev.to_s + rec.t0_s).into());
+    }
+    emit(&(serde_json::to_string_pretty(&v)? + "\n"))
+}
+
+/// Write to stdout; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> CliResult {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::from(e)),
+        _ => Ok(()),
+    }
+}
+
+fn print_human(rec: &Record, ev: &Evaluation) -> CliResult {
+    use std::fmt::Write;
+    let m = &ev.metrics;
+    let mut o = String::new();
+    let ch = rec.channel.map_or(String::new(), |c| format!(" {c}"));
+    let _ = writeln!(
+        o,
+        "{}{ch}: {} a_w by {} over {:.3}–{:.3} s ({:.3} s, lead-in {:.3} s{})",
+        rec.source,
+        ev.weighting,
+        ev.method.as_str(),
+        ev.from_s + rec.t0_s,
+        ev.to_s + rec.t0_s,
+        m.duration_s,
+        ev.lead_in_s,
+        if ev.settled {
+            ""
+        } else {
+            ", SHORT: start-up may still ring"
+        }
+    );
+    let _ = writeln!(o, "  a_w           {:.4} m/s²", m.a_w);
+    let _ = writeln!(o, "  VDV           {:.4} m/s^1.75", m.vdv);
+    let _ = writeln!(
+        o,
+        "  MTVV          {:.4} m/s² (1 s linear; exponential {:.4})",
+        m.mtvv, m.mtvv_exp
+    );
+    let _ = writeln!(o, "  peak          {:.4} m/s²", m.peak);
+    let _ = writeln!(
+        o,
+        "  crest factor  {:.2}{}",
+        m.crest_factor,
+        if m.crest_factor > 9.0 {
+            " (above 9: the r.m.s. understates; see VDV)"
+        } else {
+            ""
+        }
+    );
+    let _ = writeln!(
+        o,
+        "  comfort       {} (ISO 2631-1: {})",
+        ev.comfort,
+        ev.comfort_iso.join(", ")
+    );
+    emit(&o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(args: &[&str]) -> AwzArgs {
+        match Cli::try_parse_from(args).unwrap().command {
+            Command::Awz(a) => a,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn defaults_and_validation() {
+        let a = parse(&["crossride", "awz", "--signal", "x.csv", "--rate-hz", "1000"]);
+        let c = a.config().unwrap();
+        assert_eq!(c.method, Method::Iir);
+        assert_eq!(c.weighting.name, "Wk");
+        let a = parse(&["crossride", "awz", "--signal", "x", "--method", "fast"]);
+        assert_eq!(a.config().unwrap_err().code, 2);
+        let a = parse(&["crossride", "awz", "c.mcap", "--from-s", "5", "--to-s", "4"]);
+        assert!(a.config().is_err());
+        assert!(Cli::try_parse_from(["crossride", "awz", "c.mcap", "--signal", "x"]).is_err());
+    }
 }

@@ -10,6 +10,7 @@
 //! assert!((vdv(&x, 1000.0) - 1.0).abs() < 1e-12); // (1 s · 1⁴)^(1/4)
 //! ```
 use serde::Serialize;
+use std::ops::Range;
 
 /// Root mean square; 0 for an empty slice.
 pub fn rms(x: &[f64]) -> f64 {
@@ -28,24 +29,40 @@ pub fn vdv(x: &[f64], fs_hz: f64) -> f64 {
 /// over any 1 s stretch of consecutive samples (`round(fs)` samples). A record
 /// shorter than 1 s gives its overall r.m.s.
 pub fn mtvv(x: &[f64], fs_hz: f64) -> f64 {
-    running_rms_max(x, (fs_hz.round() as usize).max(1))
+    mtvv_in(x, fs_hz, 0..x.len())
+}
+
+/// [`mtvv`] of a window inside a longer weighted record: the largest running
+/// 1 s r.m.s. whose 1 s stretch *ends* inside `window` (the stretch may reach
+/// back before the window, as an instrument running over the whole record would
+/// show it). With no full 1 s stretch ending in the window, the r.m.s. of the
+/// record up to the window's end.
+pub fn mtvv_in(x: &[f64], fs_hz: f64, window: Range<usize>) -> f64 {
+    running_rms_max_in(x, (fs_hz.round() as usize).max(1), window)
 }
 
 /// The largest r.m.s. over any `n` consecutive samples.
 pub fn running_rms_max(x: &[f64], n: usize) -> f64 {
-    if x.len() <= n {
-        return rms(x);
+    running_rms_max_in(x, n, 0..x.len())
+}
+
+/// The largest r.m.s. over `n` consecutive samples ending at an index in `window`.
+pub fn running_rms_max_in(x: &[f64], n: usize, window: Range<usize>) -> f64 {
+    let hi = window.end.min(x.len());
+    let lo = window.start.max(n - 1);
+    if lo >= hi {
+        return rms(&x[..hi]);
     }
-    let mut sum: f64 = x[..n].iter().map(|v| v * v).sum();
+    let sq = |i: usize| x[i] * x[i];
+    let mut sum: f64 = (lo + 1 - n..=lo).map(sq).sum();
     let mut best = sum;
-    for i in n..x.len() {
-        let start = i + 1 - n;
-        if start % n == 0 {
+    for i in lo + 1..hi {
+        if (i - lo) % n == 0 {
             // Recompute exactly once per window length: the add/subtract
             // recursion drifts after a large shock leaves the window.
-            sum = x[start..=i].iter().map(|v| v * v).sum();
+            sum = (i + 1 - n..=i).map(sq).sum();
         } else {
-            sum += x[i] * x[i] - x[i - n] * x[i - n];
+            sum += sq(i) - sq(i - n);
         }
         best = best.max(sum);
     }
@@ -56,18 +73,21 @@ pub fn running_rms_max(x: &[f64], n: usize) -> f64 {
 /// eq. 2, τ = 1 s): `max_t0 sqrt(1/τ ∫_{0}^{t0} a² e^{(t−t0)/τ} dt)`, the
 /// integral taken by the rectangle rule from the first sample.
 pub fn mtvv_exp(x: &[f64], fs_hz: f64) -> f64 {
-    mtvv_exp_tau(x, fs_hz, 1.0)
+    mtvv_exp_in(x, fs_hz, 1.0, 0..x.len())
 }
 
-/// [`mtvv_exp`] with a chosen time constant `tau_s`.
-pub fn mtvv_exp_tau(x: &[f64], fs_hz: f64, tau_s: f64) -> f64 {
+/// [`mtvv_exp`] with time constant `tau_s`, the integrator running from the
+/// record's first sample and its maximum taken over `window` only.
+pub fn mtvv_exp_in(x: &[f64], fs_hz: f64, tau_s: f64, window: Range<usize>) -> f64 {
     let alpha = (-1.0 / (fs_hz * tau_s)).exp();
     let gain = 1.0 / (fs_hz * tau_s);
     let mut y = 0.0f64;
     let mut best = 0.0f64;
-    for v in x {
+    for (i, v) in x[..window.end.min(x.len())].iter().enumerate() {
         y = alpha * y + gain * v * v;
-        best = best.max(y);
+        if i >= window.start {
+            best = best.max(y);
+        }
     }
     best.sqrt()
 }
@@ -110,11 +130,19 @@ pub struct Metrics {
 impl Metrics {
     /// Every metric of `x` sampled at `fs_hz`.
     pub fn of(x: &[f64], fs_hz: f64) -> Metrics {
+        Self::of_window(x, fs_hz, 0..x.len())
+    }
+
+    /// Every metric of the samples `window` of a longer weighted record `y`:
+    /// a_w, VDV and peak over the window; the MTVVs from running values over the
+    /// whole record, their maximum over the window ([`mtvv_in`], [`mtvv_exp_in`]).
+    pub fn of_window(y: &[f64], fs_hz: f64, window: Range<usize>) -> Metrics {
+        let x = &y[window.clone()];
         Metrics {
             a_w: rms(x),
             vdv: vdv(x, fs_hz),
-            mtvv: mtvv(x, fs_hz),
-            mtvv_exp: mtvv_exp(x, fs_hz),
+            mtvv: mtvv_in(y, fs_hz, window.clone()),
+            mtvv_exp: mtvv_exp_in(y, fs_hz, 1.0, window),
             peak: peak(x),
             crest_factor: crest_factor(x),
             duration_s: x.len() as f64 / fs_hz,
@@ -162,6 +190,22 @@ mod tests {
         let tail = running_rms_max(&x[2000..], 1000);
         assert!((tail - 1e-3).abs() < 1e-12);
         assert!(running_rms_max(&x, 1000) > 3e4);
+    }
+
+    #[test]
+    fn window_mtvv_reaches_back() {
+        // Energy just before a window counts in the running values that end in it.
+        let fs = 1000.0;
+        let mut x = vec![0.0; 10_000];
+        x[4000..4500].iter_mut().for_each(|v| *v = 1.0);
+        // Windows ending at 4999 still see 0.5 s of ones: sqrt(0.5).
+        let m = mtvv_in(&x, fs, 4600..5000);
+        assert!((m - 0.5f64.sqrt()).abs() < 1e-12, "{m}");
+        assert_eq!(mtvv_in(&x, fs, 5600..6000), 0.0);
+        // Exponential: the integrator charged for 0.5 s, decayed 0.1 s at 4600.
+        let want = ((1.0 - (-0.5f64).exp()) * (-0.1f64).exp()).sqrt();
+        let e = mtvv_exp_in(&x, fs, 1.0, 4600..5000);
+        assert!((e - want).abs() < 1e-3, "{e} vs {want}");
     }
 
     #[test]

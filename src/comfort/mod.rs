@@ -1,18 +1,257 @@
-//! ISO 2631-1 comfort metrics: frequency weightings ([`Weighting`], analog
-//! definition as data), their digital realisation as second-order sections
-//! ([`Sos`], [`SosState`]), and metrics on weighted signals ([`metrics`]).
+//! ISO 2631-1 comfort metrics.
+//!
+//! - [`Weighting`]: the frequency weightings (Wk, Wd, Wf, Wc, We, Wj, Wb) as
+//!   analog parameters, with their complex response H(j2πf).
+//! - [`Sos`], [`SosState`]: the causal IIR realisation as second-order sections
+//!   (`sosfilt`, settled start, streaming).
+//! - [`fft`]: the exact frequency-domain weighting (the reference).
+//! - [`bands`]: the paper's one-third-octave band method (its Formula 1).
+//! - [`metrics`]: a_w, VDV, MTVV, peak, crest factor of a weighted signal.
+//! - [`classes`]: ISO 2631-1 reaction ranges, the paper's crisp classes and
+//!   severity rule.
+//! - [`evaluate`], [`a_w`], [`a_w_window`]: all of it on a record, by a chosen
+//!   [`Method`], over the whole record or a window inside it.
+//!
+//! Windows are never filtered on their own: the whole record is weighted (the
+//! IIR from the steady state of its first sample), then the metrics are taken
+//! over the window's samples only (the running r.m.s. behind MTVV runs over the
+//! whole record; its maximum is taken inside the window).
 //!
 //! ```
-//! use crossride::comfort::{metrics, Sos, Weighting};
+//! use crossride::comfort::{a_w, metrics, Method, Sos, Weighting};
 //! let fs = 1000.0;
 //! let x: Vec<f64> = (0..60_000).map(|i| (2.0 * std::f64::consts::PI * 5.0 * i as f64 / fs).sin()).collect();
 //! let y = Sos::design(&Weighting::wk(), fs).sosfilt_settled(&x);
 //! // Wk at 5 Hz is 1.039 (ISO 2631-1 Table 3): a_w = 1.039/√2 after settling.
 //! assert!((metrics::rms(&y[5000..]) - 1.039 / 2f64.sqrt()).abs() < 0.002);
+//! let whole = a_w(&x, fs, &Weighting::wk(), Method::Fft).unwrap();
+//! assert!((whole - 1.039 / 2f64.sqrt()).abs() < 0.01);
 //! ```
+pub mod bands;
+pub mod classes;
+pub mod fft;
 pub mod metrics;
+pub mod signal;
 pub mod sos;
 pub mod weighting;
 
+pub use metrics::Metrics;
 pub use sos::{Design, Sos, SosState};
 pub use weighting::Weighting;
+
+use serde::Serialize;
+use std::ops::Range;
+
+/// How a_w is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Causal IIR second-order sections at the record's rate ([`Sos`]).
+    Iir,
+    /// Exact frequency-domain weighting ([`fft::weight_fft`]), the reference.
+    Fft,
+    /// One-third-octave bands, the paper's Formula 1 ([`bands`]). Only a_w
+    /// comes from the bands; VDV, MTVV and peak come from the FFT weighting.
+    Bands,
+}
+
+impl Method {
+    /// Lower-case name: `iir`, `fft`, `bands`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Iir => "iir",
+            Method::Fft => "fft",
+            Method::Bands => "bands",
+        }
+    }
+
+    /// Parse a lower-case name.
+    pub fn by_name(name: &str) -> Option<Method> {
+        match name.to_ascii_lowercase().as_str() {
+            "iir" => Some(Method::Iir),
+            "fft" => Some(Method::Fft),
+            "bands" | "band" => Some(Method::Bands),
+            _ => None,
+        }
+    }
+}
+
+/// What can go wrong in this module.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ComfortError {
+    /// The sample rate cannot realise the weighting.
+    #[error(transparent)]
+    BadRate(#[from] sos::BadRate),
+    /// The window holds no samples of the record.
+    #[error("window [{from_s} s, {to_s} s) holds no samples of a record of {duration_s} s starting at 0 s")]
+    EmptyWindow {
+        /// Window start, s.
+        from_s: f64,
+        /// Window end, s.
+        to_s: f64,
+        /// Record length, s.
+        duration_s: f64,
+    },
+    /// A sample is NaN or infinite.
+    #[error("sample {index} (t = {t_s} s) is not finite: {value}")]
+    NonFinite {
+        /// Sample index.
+        index: usize,
+        /// Its time from the record start, s.
+        t_s: f64,
+        /// The value.
+        value: f64,
+    },
+    /// The record has no samples.
+    #[error("the record has no samples")]
+    Empty,
+    /// A text signal could not be read.
+    #[error("{file}: line {line}: {msg}")]
+    Parse {
+        /// File name.
+        file: String,
+        /// 1-based line number (0: the file as a whole).
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
+}
+
+/// The result of [`evaluate`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// The metrics over the window.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    /// How a_w was computed.
+    pub method: Method,
+    /// The weighting's name (`Wk` ...).
+    pub weighting: &'static str,
+    /// The paper's crisp comfort class of a_w.
+    pub comfort: &'static str,
+    /// The ISO 2631-1 reaction ranges a_w falls in (one or two).
+    pub comfort_iso: Vec<&'static str>,
+    /// Window start from the record start, s.
+    pub from_s: f64,
+    /// Window end from the record start, s.
+    pub to_s: f64,
+    /// Record before the window, s: the filters' lead-in.
+    pub lead_in_s: f64,
+    /// Whether the lead-in covers 10 slowest time constants of the weighting,
+    /// so that start-up transients have decayed below 0.005 % (e⁻¹⁰).
+    pub settled: bool,
+    /// The band r.m.s. values (method `bands` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bands: Option<Vec<bands::BandLevel>>,
+}
+
+fn check(x: &[f64], fs_hz: f64, w: &Weighting) -> Result<(), ComfortError> {
+    Sos::try_design(w, fs_hz)?;
+    if x.is_empty() {
+        return Err(ComfortError::Empty);
+    }
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(ComfortError::NonFinite {
+            index,
+            t_s: index as f64 / fs_hz,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The sample range `[ceil(from·fs), ceil(to·fs))` of a window, clipped to the record.
+pub fn window_range(
+    n: usize,
+    fs_hz: f64,
+    from_s: f64,
+    to_s: f64,
+) -> Result<Range<usize>, ComfortError> {
+    // Tolerate float noise in `t·fs` (e.g. 0.9 · 1000 = 899.9999...).
+    let idx = |t: f64| ((t * fs_hz - 1e-6).ceil().max(0.0) as usize).min(n);
+    let r = idx(from_s)..idx(to_s);
+    if r.is_empty() || from_s.is_nan() || to_s.is_nan() {
+        return Err(ComfortError::EmptyWindow {
+            from_s,
+            to_s,
+            duration_s: n as f64 / fs_hz,
+        });
+    }
+    Ok(r)
+}
+
+/// The weighted signal of the whole record. For [`Method::Bands`] this is
+/// the FFT weighting (the band method yields only a_w).
+pub fn weigh(
+    x: &[f64],
+    fs_hz: f64,
+    w: &Weighting,
+    method: Method,
+) -> Result<Vec<f64>, ComfortError> {
+    check(x, fs_hz, w)?;
+    Ok(match method {
+        Method::Iir => Sos::try_design(w, fs_hz)?.sosfilt_settled(x),
+        Method::Fft | Method::Bands => fft::weight_fft(w, x, fs_hz),
+    })
+}
+
+/// a_w (weighted r.m.s.) of the whole record.
+pub fn a_w(x: &[f64], fs_hz: f64, w: &Weighting, method: Method) -> Result<f64, ComfortError> {
+    let n = x.len() as f64 / fs_hz;
+    a_w_window(x, fs_hz, w, method, 0.0, n + 1.0)
+}
+
+/// a_w over the window `[t_from_s, t_to_s)` of a continuous record (times from
+/// its first sample): the whole record is weighted, the r.m.s. taken over the
+/// window only.
+pub fn a_w_window(
+    x: &[f64],
+    fs_hz: f64,
+    w: &Weighting,
+    method: Method,
+    t_from_s: f64,
+    t_to_s: f64,
+) -> Result<f64, ComfortError> {
+    let r = window_range(x.len(), fs_hz, t_from_s, t_to_s)?;
+    if method == Method::Bands {
+        check(x, fs_hz, w)?;
+        let b = bands::bands_for(w, fs_hz);
+        return Ok(bands::a_w_from_levels(&bands::band_levels(x, fs_hz, &b, r)));
+    }
+    Ok(metrics::rms(&weigh(x, fs_hz, w, method)?[r]))
+}
+
+/// Every metric of the window `[from_s, to_s)` (the whole record if `None`).
+pub fn evaluate(
+    x: &[f64],
+    fs_hz: f64,
+    w: &Weighting,
+    method: Method,
+    window: Option<(f64, f64)>,
+) -> Result<Evaluation, ComfortError> {
+    let duration_s = x.len() as f64 / fs_hz;
+    let (from_s, to_s) = window.unwrap_or((0.0, duration_s));
+    let r = window_range(x.len(), fs_hz, from_s, to_s)?;
+    let y = weigh(x, fs_hz, w, method)?;
+    let mut m = Metrics::of_window(&y, fs_hz, r.clone());
+    let lead_in_s = r.start as f64 / fs_hz;
+    let mut band_levels = None;
+    if method == Method::Bands {
+        let levels = bands::band_levels(x, fs_hz, &bands::bands_for(w, fs_hz), r.clone());
+        m.a_w = bands::a_w_from_levels(&levels);
+        m.crest_factor = if m.a_w > 0.0 { m.peak / m.a_w } else { 0.0 };
+        band_levels = Some(levels);
+    }
+    Ok(Evaluation {
+        comfort: classes::paper_class(m.a_w),
+        comfort_iso: classes::iso_reactions(m.a_w),
+        metrics: m,
+        method,
+        weighting: w.name,
+        from_s: r.start as f64 / fs_hz,
+        to_s: r.end as f64 / fs_hz,
+        lead_in_s,
+        settled: r.start == 0 || lead_in_s >= 10.0 * w.slowest_time_constant_s(),
+        bands: band_levels,
+    })
+}

@@ -1,0 +1,200 @@
+//! The paper's one-third-octave band method (Kırbaş & Karaşahin 2021, Formula 1):
+//! `a_w = sqrt(Σ (w_i · a_i)²)`, a_i the r.m.s. of band i from a Butterworth
+//! band-pass filter, w_i the weighting factor of band i. [`Band`] is one band
+//! (nominal and exact centre, factor), [`bands_for`] the bands of a weighting at
+//! a sample rate, [`band_levels`] the band r.m.s. values ([`BandLevel`]).
+//!
+//! Bands are the base-10 one-third octaves 0.1–400 Hz (exact centres
+//! `10^(n/10)`, edges `centre · 10^(±1/20)`) whose upper edge lies below the
+//! Nyquist frequency. Each band filter is the analog sixth-order (third-order
+//! prototype) Butterworth band-pass, applied exactly in the frequency domain
+//! (complex response, so causal) to the zero-padded record. Factors: for Wk the
+//! printed ISO 2631-1 Table 3 values; for the other weightings |H| at the nominal
+//! band centre, the convention the table follows.
+//!
+//! Known bias: a tone at a band centre also leaks into both neighbours
+//! (|B|² = 1/(1 + 2.013⁶) = 0.0148 each), so where the weighting is flat the band
+//! method reads a pure tone about 1.5 % high; a tone between two centres is
+//! weighted by the table steps instead of the continuous curve (errors of
+//! several % on the steep slopes, 2–5 Hz and above 12.5 Hz). On broadband
+//! signals both effects average out (within 1–2 %).
+use super::fft::{good_size, response_fn};
+use super::weighting::{band_centre_hz, Weighting, WK_TABLE, WK_TABLE_FIRST_BAND};
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
+use serde::Serialize;
+use std::ops::Range;
+
+/// One one-third-octave band.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Band {
+    /// Nominal centre frequency, Hz (as printed: 0.315, 31.5 ...).
+    pub nominal_hz: f64,
+    /// Exact centre `10^(n/10)`, Hz.
+    pub centre_hz: f64,
+    /// Weighting factor w_i.
+    pub factor: f64,
+}
+
+/// The r.m.s. of one band over the evaluated window.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BandLevel {
+    /// The band.
+    #[serde(flatten)]
+    pub band: Band,
+    /// Unweighted band r.m.s. a_i, m/s².
+    pub rms: f64,
+}
+
+/// The bands of `w` usable at `fs_hz`.
+pub fn bands_for(w: &Weighting, fs_hz: f64) -> Vec<Band> {
+    let is_wk = *w == Weighting::wk();
+    let h = response_fn(w);
+    WK_TABLE
+        .iter()
+        .enumerate()
+        .map(|(i, &(nominal_hz, wk_milli))| {
+            let centre_hz = band_centre_hz(WK_TABLE_FIRST_BAND + i as i32);
+            let factor = if is_wk {
+                wk_milli / 1000.0
+            } else {
+                h(nominal_hz).norm()
+            };
+            Band {
+                nominal_hz,
+                centre_hz,
+                factor,
+            }
+        })
+        .filter(|b| b.centre_hz * 10f64.powf(0.05) < 0.5 * fs_hz)
+        .collect()
+}
+
+/// The complex response at `f_hz` of the Butterworth band-pass of the
+/// one-third octave centred on `centre_hz` (third-order low-pass prototype
+/// through `p = (s² + ω0²)/(s·B)`).
+pub fn band_filter(centre_hz: f64, f_hz: f64) -> Complex64 {
+    if f_hz == 0.0 {
+        return Complex64::new(0.0, 0.0);
+    }
+    let edge = 10f64.powf(0.05);
+    let bw = centre_hz * (edge - 1.0 / edge);
+    // s = jf in Hz units (the 2π cancels in p).
+    let s = Complex64::new(0.0, f_hz);
+    let p = (s * s + centre_hz * centre_hz) / (s * bw);
+    1.0 / ((p + 1.0) * (p * p + p + 1.0))
+}
+
+/// Band r.m.s. values of `x` (sampled at `fs_hz`) over the samples `window`,
+/// each band filtered over the whole record (from the settled start, as in
+/// [`super::fft::weight_fft`]).
+pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) -> Vec<BandLevel> {
+    let len = good_size(x.len() + band_padding(bands, fs_hz).max(fs_hz.ceil() as usize));
+    let x0 = x.first().copied().unwrap_or(0.0);
+    let mut spec: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v - x0, 0.0)).collect();
+    spec.resize(len, Complex64::new(0.0, 0.0));
+    let mut planner = FftPlanner::<f64>::new();
+    planner.plan_fft_forward(len).process(&mut spec);
+    let inverse = planner.plan_fft_inverse(len);
+    let mut levels = Vec::with_capacity(bands.len());
+    // Two bands per inverse transform: band i in the real part, band j in the
+    // imaginary part (both filters are real).
+    for pair in bands.chunks(2) {
+        let mut buf = spec.clone();
+        let (b0, b1) = (pair[0], pair.get(1).copied());
+        apply_pair(&mut buf, fs_hz, b0.centre_hz, b1.map(|b| b.centre_hz));
+        inverse.process(&mut buf);
+        let seg = &buf[window.clone()];
+        let n = seg.len().max(1) as f64;
+        let re = (seg.iter().map(|c| c.re * c.re).sum::<f64>() / n).sqrt();
+        let im = (seg.iter().map(|c| c.im * c.im).sum::<f64>() / n).sqrt();
+        levels.push(BandLevel { band: b0, rms: re });
+        if let Some(b) = b1 {
+            levels.push(BandLevel { band: b, rms: im });
+        }
+    }
+    levels
+}
+
+/// Multiply a spectrum by band filter `c0` for the real part of the output and
+/// `c1` for the imaginary part: `H0 + jH1` at positive bins, `conj H0 + j conj H1`
+/// at the mirrored ones, and by 1/len.
+fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
+    let len = spec.len();
+    let scale = 1.0 / len as f64;
+    let df = fs_hz / len as f64;
+    let zero = Complex64::new(0.0, 0.0);
+    spec[0] = zero;
+    for k in 1..=len / 2 {
+        let f = k as f64 * df;
+        let h = band_filter(c0, f) * scale;
+        let g = c1.map_or(zero, |c| band_filter(c, f)) * scale;
+        if 2 * k == len {
+            spec[k] *= h.re + Complex64::i() * g.re;
+        } else {
+            spec[k] *= h + Complex64::i() * g;
+            spec[len - k] *= h.conj() + Complex64::i() * g.conj();
+        }
+    }
+}
+
+/// Zero padding long enough for the slowest band filter to ring down.
+fn band_padding(bands: &[Band], fs_hz: f64) -> usize {
+    // The narrowest band's envelope decays with time constant ~ 2/(2π·B);
+    // 30 of them leave e⁻³⁰.
+    let bw_min = bands
+        .iter()
+        .map(|b| b.centre_hz * (10f64.powf(0.05) - 10f64.powf(-0.05)))
+        .fold(f64::INFINITY, f64::min);
+    if bw_min.is_finite() {
+        (30.0 * 2.0 / (2.0 * std::f64::consts::PI * bw_min) * fs_hz).ceil() as usize
+    } else {
+        0
+    }
+}
+
+/// Formula 1: `sqrt(Σ (w_i a_i)²)`.
+pub fn a_w_from_levels(levels: &[BandLevel]) -> f64 {
+    levels
+        .iter()
+        .map(|l| (l.band.factor * l.rms).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_filter_edges_are_minus_3_db() {
+        let c = 10.0;
+        let e = 10f64.powf(0.05);
+        assert!((band_filter(c, c).norm() - 1.0).abs() < 1e-12);
+        for f in [c * e, c / e] {
+            assert!((band_filter(c, f).norm_sqr() - 0.5).abs() < 1e-9);
+        }
+        // Neighbour leakage quoted in the module docs.
+        let leak = band_filter(c * 10f64.powf(0.1), c).norm_sqr();
+        assert!(
+            (leak - 1.0 / (1.0 + 2.0133f64.powi(6))).abs() < 2e-4,
+            "{leak}"
+        );
+    }
+
+    #[test]
+    fn wk_uses_the_printed_table() {
+        let b = bands_for(&Weighting::wk(), 1000.0);
+        assert_eq!(b.len(), 37);
+        assert_eq!(b[10].nominal_hz, 1.0);
+        assert_eq!(b[10].factor, 0.482);
+        // At 250 Hz only bands with an upper edge below 125 Hz remain.
+        assert_eq!(
+            bands_for(&Weighting::wk(), 250.0)
+                .last()
+                .unwrap()
+                .nominal_hz,
+            100.0
+        );
+    }
+}

@@ -1,0 +1,127 @@
+//! Plain acceleration signals as text ([`parse_signal`] into a [`Signal`]): one
+//! column of m/s², or two columns `t_s,a`, with or without a header line.
+//! Separators: comma, semicolon, tab or spaces; lines starting with `#` are
+//! comments. The parser does no I/O.
+//!
+//! ```
+//! use crossride::comfort::signal::parse_signal;
+//! let s = parse_signal("t_s,a\n0.000,0.1\n0.001,0.2\n0.002,0.3\n", "x.csv").unwrap();
+//! assert_eq!(s.a_mps2, vec![0.1, 0.2, 0.3]);
+//! assert!((s.rate_hz.unwrap() - 1000.0).abs() < 1e-6);
+//! ```
+use super::ComfortError;
+
+/// A parsed signal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Signal {
+    /// Acceleration samples, m/s².
+    pub a_mps2: Vec<f64>,
+    /// The rate implied by a `t_s` column (median step), if there was one.
+    pub rate_hz: Option<f64>,
+    /// Time of the first sample (0 without a `t_s` column), s.
+    pub t0_s: f64,
+}
+
+fn fields(line: &str) -> Vec<&str> {
+    line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+        .filter(|f| !f.is_empty())
+        .collect()
+}
+
+/// Parse a one- or two-column signal; `source` names the file in errors.
+pub fn parse_signal(text: &str, source: &str) -> Result<Signal, ComfortError> {
+    let bad = |line: usize, msg: String| ComfortError::Parse {
+        file: source.to_string(),
+        line,
+        msg,
+    };
+    let mut t = Vec::new();
+    let mut a = Vec::new();
+    let mut columns = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let f = fields(line);
+        let nums: Result<Vec<f64>, _> = f.iter().map(|s| s.parse::<f64>()).collect();
+        let nums = match nums {
+            Ok(v) => v,
+            Err(_) if columns.is_none() && a.is_empty() => {
+                // A header line: remember how many columns it names.
+                columns = Some(f.len());
+                continue;
+            }
+            Err(_) => return Err(bad(i + 1, format!("not a number in {line:?}"))),
+        };
+        let want = *columns.get_or_insert(nums.len());
+        if nums.len() != want || !(1..=2).contains(&nums.len()) {
+            return Err(bad(
+                i + 1,
+                format!(
+                    "{} fields, expected {} (one column a, or t_s,a)",
+                    nums.len(),
+                    want.clamp(1, 2)
+                ),
+            ));
+        }
+        if let Some(v) = nums.iter().find(|v| !v.is_finite()) {
+            return Err(bad(i + 1, format!("value {v} is not finite")));
+        }
+        if nums.len() == 2 {
+            if let Some(&prev) = t.last() {
+                if nums[0] <= prev {
+                    return Err(bad(
+                        i + 1,
+                        format!("t_s {} does not increase (previous {prev})", nums[0]),
+                    ));
+                }
+            }
+            t.push(nums[0]);
+        }
+        a.push(*nums.last().expect("one or two fields"));
+    }
+    if a.is_empty() {
+        return Err(bad(0, "no samples".into()));
+    }
+    Ok(Signal {
+        rate_hz: median_rate(&t),
+        t0_s: t.first().copied().unwrap_or(0.0),
+        a_mps2: a,
+    })
+}
+
+fn median_rate(t: &[f64]) -> Option<f64> {
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return None;
+    }
+    dt.sort_by(f64::total_cmp);
+    Some(1.0 / dt[dt.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_column_no_header() {
+        let s = parse_signal("# comment\n1.5\n-2\n\n3e-1\n", "s").unwrap();
+        assert_eq!(s.a_mps2, vec![1.5, -2.0, 0.3]);
+        assert_eq!(s.rate_hz, None);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = parse_signal("a\n1\nx\n", "f.csv").unwrap_err().to_string();
+        assert!(e.contains("f.csv") && e.contains("line 3"), "{e}");
+        let e = parse_signal("0,1\n0.001,2,3\n", "g")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2"), "{e}");
+        let e = parse_signal("0,1\n0,2\n", "g").unwrap_err().to_string();
+        assert!(e.contains("does not increase"), "{e}");
+        assert!(parse_signal("", "e").is_err());
+        assert!(parse_signal("1\nNaN\n", "e").is_err());
+    }
+}
