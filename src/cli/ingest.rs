@@ -1,4 +1,4 @@
-//! `info`, `gps`, `convert`.
+//! `info`, `convert`.
 use super::CliResult;
 use clap::Args;
 
@@ -7,16 +7,6 @@ use clap::Args;
 pub struct InfoArgs {
     /// An `.mcap` file, a `NAME.accel.csv` path, or the `NAME` stem.
     pub capture: String,
-    /// Machine-readable output on stdout.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// Arguments of `crossride gps`.
-#[derive(Debug, Args)]
-pub struct GpsArgs {
-    /// A capture or any NMEA log.
-    pub file: String,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
@@ -34,11 +24,6 @@ pub struct ConvertArgs {
 /// `crossride info`.
 pub fn run_info(_a: InfoArgs) -> CliResult {
     Err(super::CliError::input("info: not implemented yet"))
-}
-
-/// `crossride gps`.
-pub fn run_gps(_a: GpsArgs) -> CliResult {
-    Err(super::CliError::input("gps: not implemented yet"))
 }
 
 /// `crossride convert`.

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 pub mod comfort;
+pub mod gps;
 pub mod ingest;
 pub mod sim;
 
@@ -28,7 +29,7 @@ pub enum Command {
     /// Summarise a capture: duration, samples, dropouts, clipping, GPS.
     Info(ingest::InfoArgs),
     /// List the GPS fixes of a capture or of any NMEA log.
-    Gps(ingest::GpsArgs),
+    Gps(gps::GpsArgs),
     /// Convert a capture between MCAP and CSV, losslessly.
     Convert(ingest::ConvertArgs),
     /// ISO 2631-1 frequency-weighted acceleration of a capture or a signal.
@@ -75,7 +76,7 @@ pub type CliResult = Result<(), CliError>;
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => ingest::run_info(a),
-        Command::Gps(a) => ingest::run_gps(a),
+        Command::Gps(a) => gps::run_gps(a),
         Command::Convert(a) => ingest::run_convert(a),
         Command::Awz(a) => comfort::run_awz(a),
         Command::Simulate(a) => sim::run_simulate(a),
