@@ -13,6 +13,9 @@ pub struct GpsArgs {
     /// Machine-readable output on stdout: the array of fixes.
     #[arg(long)]
     pub json: bool,
+    /// List the dropped lines (line, reason, text) instead of the fixes.
+    #[arg(long)]
+    pub dropped: bool,
 }
 
 /// Where the sentences come from, once the path is resolved.
@@ -60,11 +63,13 @@ pub fn run_gps(a: GpsArgs) -> CliResult {
     let src = resolve(&a.file);
     let (lines, opts) = load(&src)?;
     let report = nmea::decode_with(&lines, &opts);
-    if a.json {
-        let text = serde_json::to_string_pretty(&report.fixes)?;
-        println!("{text}");
-    } else {
-        print!("{}", table(&report.fixes));
+    match (a.json, a.dropped) {
+        (true, false) => println!("{}", serde_json::to_string_pretty(&report.fixes)?),
+        (true, true) => println!("{}", serde_json::to_string_pretty(&report.dropped)?),
+        (false, false) => print!("{}", table(&report.fixes)),
+        (false, true) => print!("{}", dropped_table(&report)),
+    }
+    if !a.json {
         eprint!("{}", summary(&a.file, &report));
     }
     Ok(())
@@ -95,6 +100,20 @@ pub fn table(fixes: &[Fix]) -> String {
             opt(f.hdop, 1),
             opt(f.alt_m, 1),
             if f.valid { "yes" } else { "no" },
+        );
+    }
+    out
+}
+
+/// The human list of dropped lines.
+pub fn dropped_table(r: &NmeaReport) -> String {
+    let mut out = format!("{:>6} {:<15} text\n", "line", "reason");
+    for d in &r.dropped {
+        out += &format!(
+            "{:>6} {:<15} {}\n",
+            d.line,
+            d.reason.as_str(),
+            d.text.escape_debug()
         );
     }
     out

@@ -26,6 +26,17 @@ struct Epoch {
     date: Option<NaiveDate>,
 }
 
+impl Epoch {
+    /// Whether the epoch already holds a sentence of this kind.
+    fn has(&self, s: &Sentence) -> bool {
+        match s {
+            Sentence::Rmc(_) => self.rmc.is_some(),
+            Sentence::Gga(_) => self.gga.is_some(),
+            Sentence::Vtg(_) => self.vtg.is_some(),
+        }
+    }
+}
+
 pub(super) fn decode(lines: &[NmeaLine], opts: &DecodeOptions) -> NmeaReport {
     let mut rep = NmeaReport {
         lines: lines.len(),
@@ -95,11 +106,12 @@ fn place(epochs: &mut Vec<Epoch>, idx: usize, s: Sentence) -> Result<(), DropRea
         Sentence::Vtg(_) => None,
     };
     let is_vtg = matches!(s, Sentence::Vtg(_));
-    if !is_vtg && tod.is_none() {
-        // A timeless RMC/GGA is the receiver saying it has nothing yet.
-        return Err(DropReason::NoFix);
-    }
-    let same = epochs.last().is_some_and(|e| is_vtg || e.tod == tod);
+    // A timeless RMC/GGA (the receiver has nothing yet) still opens an
+    // epoch, without time, so that the VTG after it is not put into the
+    // epoch before; all its lines end up dropped as `no_fix`.
+    let same = epochs
+        .last()
+        .is_some_and(|e| is_vtg || (e.tod == tod && (tod.is_some() || !e.has(&s))));
     if !same {
         if is_vtg {
             return Err(DropReason::Orphan);
@@ -226,6 +238,11 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
                 continue;
             }
         };
+        if !fix.valid && fix.lat_deg == 0.0 && fix.lon_deg == 0.0 {
+            // The no-fix placeholder of SiRF-style receivers: exactly 0°, 0°.
+            drop_epoch(rep, e, lines, DropReason::NoFix);
+            continue;
+        }
         if let Some(p) = prev {
             if fix.utc < p {
                 drop_epoch(rep, e, lines, DropReason::TimeBackwards);
@@ -236,7 +253,11 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
                 continue;
             }
         }
-        prev = Some(fix.utc);
+        if fix.valid {
+            // An invalid epoch's clock is often the receiver's guess: it
+            // must not make the next good fix look backwards.
+            prev = Some(fix.utc);
+        }
         rep.fixes.push(fix);
     }
 }

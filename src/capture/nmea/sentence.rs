@@ -193,6 +193,9 @@ pub fn parse(f: &Frame<'_>) -> Result<Option<(Sentence, Decoder)>, DropReason> {
         return Ok(None);
     }
     let fields = normalise(f);
+    if f.kind() == "VTG" && vtg_empty(&fields) {
+        return Err(DropReason::NoFix);
+    }
     if let Some(s) = via_crate(f.address, &fields) {
         return Ok(Some((s, Decoder::Crate)));
     }
@@ -324,6 +327,12 @@ fn vtg_by_hand(f: &[String]) -> Result<Vtg, DropReason> {
         speed_mps,
         mode: get(mode).chars().next(),
     })
+}
+
+/// A VTG with no course and no speed (`,T,,M,,N,,K,N`): no fix yet.
+fn vtg_empty(f: &[String]) -> bool {
+    let units = ["T", "M", "N", "K", ""];
+    f.iter().take(8).all(|v| units.contains(&v.as_str()))
 }
 
 /// An optional decimal field.

@@ -1,0 +1,231 @@
+//! The NMEA layer against gpsd's own regression logs
+//! (`shared/realdata/gpsd/*.log`, BSD, from the gpsd project) and the TPV
+//! reports gpsd produced from them (`*.log.chk`).
+//!
+//! Every log must decode without panicking. Where gpsd reports a fix with a
+//! time (a TPV with `time` and `lat`), our valid fix of that UTC instant must
+//! exist and agree: time exactly, lat/lon within 1e-6°, speed within
+//! 0.01 m/s when the TPV's speed is the receiver's own (the TPV follows an
+//! RMC or carries a `track`); after a GGA-only update gpsd reports a speed
+//! it computed from successive positions, which no sentence holds.
+//! Every disagreement must be in [`EXCEPTIONS`] with its reason, and every
+//! exception must still occur, so the list cannot rot.
+
+use chrono::{DateTime, Duration, Utc};
+use crossride::capture::nmea::{decode, parse_log, Fix, WEEK_ROLLOVER_DAYS};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// `CROSSRIDE_SHARED`, else `<manifest>/../shared`, else `/work/shared`.
+fn shared_dir() -> PathBuf {
+    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
+        return PathBuf::from(p);
+    }
+    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    if beside.is_dir() {
+        return beside;
+    }
+    PathBuf::from("/work/shared")
+}
+
+fn gpsd_dir() -> PathBuf {
+    shared_dir().join("realdata/gpsd")
+}
+
+fn logs() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(gpsd_dir())
+        .expect("gpsd logs folder")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "log"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn read_lossy(p: &PathBuf) -> String {
+    String::from_utf8_lossy(&std::fs::read(p).expect("read log")).into_owned()
+}
+
+/// What kind of disagreement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Diff {
+    /// gpsd has a fix at this time, we have no valid fix there.
+    Missing,
+    /// Position differs by more than 1e-6°.
+    Position,
+    /// RMC speed differs by more than 0.01 m/s.
+    Speed,
+}
+
+/// Known, explained differences: (log, gpsd time or `*` for every time,
+/// kind, why).
+const EXCEPTIONS: &[(&str, &str, Diff, &str)] = &[(
+    "telit-he910",
+    "2019-03-12T10:51:53.408Z",
+    Diff::Missing,
+    "the receiver stepped its clock back 0.302 s (10:51:53.710 then 10:51:53.408); \
+         we drop the epoch that goes back in time, gpsd reports both",
+)];
+
+/// gpsd reports times of the april6_2019 log 1024 weeks in the past (it does
+/// not correct the 2019 week rollover there); we do. Compared after moving
+/// gpsd's time forward by the same 1024 weeks.
+fn gpsd_time_shift(log: &str) -> Duration {
+    match log {
+        "april6_2019" => Duration::days(WEEK_ROLLOVER_DAYS),
+        _ => Duration::zero(),
+    }
+}
+
+#[derive(Debug)]
+struct Tpv {
+    time: DateTime<Utc>,
+    lat: f64,
+    lon: f64,
+    speed: Option<f64>,
+    /// Whether its speed is the receiver's: the TPV has a `track`, or it
+    /// directly follows an RMC in the .chk.
+    receiver_speed: bool,
+}
+
+/// The TPVs of a .chk file that carry a time and a position.
+fn tpvs(chk: &str) -> Vec<Tpv> {
+    let mut out = Vec::new();
+    let mut after_rmc = false;
+    for line in chk.lines() {
+        if let Some(s) = line.strip_prefix('$') {
+            let addr = s.trim_start_matches('$').split(',').next().unwrap_or("");
+            after_rmc = addr.get(2..) == Some("RMC");
+            continue;
+        }
+        if !line.contains("\"class\":\"TPV\"") {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_str(line).expect("TPV json");
+        let (Some(t), Some(lat), Some(lon)) =
+            (v["time"].as_str(), v["lat"].as_f64(), v["lon"].as_f64())
+        else {
+            continue;
+        };
+        out.push(Tpv {
+            time: DateTime::parse_from_rfc3339(t)
+                .expect("TPV time")
+                .with_timezone(&Utc),
+            lat,
+            lon,
+            speed: v["speed"].as_f64(),
+            receiver_speed: after_rmc || v["track"].is_number(),
+        });
+    }
+    out
+}
+
+#[derive(Debug, Default)]
+struct Agreement {
+    compared: usize,
+    epochs: std::collections::BTreeSet<DateTime<Utc>>,
+    speeds: usize,
+    max_dlat: f64,
+    max_dlon: f64,
+    max_dspeed: f64,
+    diffs: Vec<(String, Diff, String)>,
+}
+
+fn compare(log: &str, fixes: &[Fix], tpvs: &[Tpv]) -> Agreement {
+    let by_time: BTreeMap<DateTime<Utc>, &Fix> = fixes
+        .iter()
+        .filter(|f| f.valid)
+        .map(|f| (f.utc, f))
+        .collect();
+    let mut a = Agreement::default();
+    for t in tpvs {
+        let when = t.time + gpsd_time_shift(log);
+        let stamp = t.time.to_rfc3339_opts(chrono::SecondsFormat::Millis, true);
+        let Some(f) = by_time.get(&when) else {
+            a.diffs.push((stamp, Diff::Missing, "no valid fix".into()));
+            continue;
+        };
+        a.compared += 1;
+        a.epochs.insert(when);
+        let (dlat, dlon) = ((f.lat_deg - t.lat).abs(), (f.lon_deg - t.lon).abs());
+        a.max_dlat = a.max_dlat.max(dlat);
+        a.max_dlon = a.max_dlon.max(dlon);
+        if dlat > 1e-6 || dlon > 1e-6 {
+            let what = format!("ours {} {} gpsd {} {}", f.lat_deg, f.lon_deg, t.lat, t.lon);
+            a.diffs.push((stamp.clone(), Diff::Position, what));
+        }
+        if let (true, Some(gs), Some(ours)) = (t.receiver_speed, t.speed, f.speed_mps) {
+            a.speeds += 1;
+            let d = (ours - gs).abs();
+            a.max_dspeed = a.max_dspeed.max(d);
+            if d > 0.01 {
+                a.diffs
+                    .push((stamp, Diff::Speed, format!("ours {ours} gpsd {gs}")));
+            }
+        }
+    }
+    a
+}
+
+#[test]
+fn every_gpsd_log_decodes_without_panicking() {
+    let logs = logs();
+    assert!(
+        logs.len() >= 14,
+        "expected the 14 gpsd logs, found {}",
+        logs.len()
+    );
+    for p in &logs {
+        let text = read_lossy(p);
+        let lines = parse_log(&text, &p.to_string_lossy());
+        let r = decode(&lines);
+        assert!(!lines.is_empty(), "{}: no lines", p.display());
+        assert_eq!(r.lines, lines.len());
+        // Every line is either in a fix or in the dropped list.
+        assert!(r.dropped.len() <= lines.len() + r.sentences());
+    }
+}
+
+#[test]
+fn valid_fixes_agree_with_gpsd_tpv_reports() {
+    let mut unexplained = Vec::new();
+    let mut used = vec![false; EXCEPTIONS.len()];
+    println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for p in logs() {
+        let chk = p.with_extension("log.chk");
+        if !chk.is_file() {
+            continue;
+        }
+        let name = p.file_stem().unwrap().to_string_lossy().to_string();
+        let fixes = decode(&parse_log(&read_lossy(&p), &name)).fixes;
+        let a = compare(&name, &fixes, &tpvs(&read_lossy(&chk)));
+        for (time, kind, what) in &a.diffs {
+            let hit = EXCEPTIONS
+                .iter()
+                .position(|(l, t, k, _)| *l == name && (*t == time || *t == "*") && k == kind);
+            match hit {
+                Some(i) => used[i] = true,
+                None => unexplained.push(format!("{name} {time} {kind:?}: {what}")),
+            }
+        }
+        println!(
+            "| {name} | {} | {} | {} | {:.1e} | {:.1e} | {:.4} | {} |",
+            a.epochs.len(),
+            a.compared,
+            a.speeds,
+            a.max_dlat,
+            a.max_dlon,
+            a.max_dspeed,
+            a.diffs.len()
+        );
+    }
+    assert!(
+        unexplained.is_empty(),
+        "unexplained differences:\n{}",
+        unexplained.join("\n")
+    );
+    for (i, u) in used.iter().enumerate() {
+        assert!(u, "exception no longer occurs: {:?}", EXCEPTIONS[i]);
+    }
+}
