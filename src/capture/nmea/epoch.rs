@@ -27,6 +27,16 @@ struct Epoch {
 }
 
 impl Epoch {
+    /// Whether its sentences report a position fix (RMC status A/D with a
+    /// position, else GGA quality > 0).
+    fn is_fix(&self) -> bool {
+        match (&self.rmc, &self.gga) {
+            (Some(r), _) => r.active && r.pos.is_some(),
+            (None, Some(g)) => g.quality > 0 && g.pos.is_some(),
+            (None, None) => false,
+        }
+    }
+
     /// Whether the epoch already holds a sentence of this kind.
     fn has(&self, s: &Sentence) -> bool {
         match s {
@@ -194,7 +204,10 @@ fn date_epochs(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport)
             }
             (None, None) => None,
         };
-        if let Some(d) = e.date {
+        // Only a real fix moves the anchor: the guessed clocks of a
+        // receiver without fix (gp-320fw's 2006 dates) must not date the
+        // epochs after them.
+        if let Some(d) = e.date.filter(|_| e.is_fix()) {
             last = Some((d, tod));
         }
     }
@@ -208,7 +221,9 @@ fn backfill(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport) {
     for e in epochs.iter_mut().rev() {
         let Some(tod) = e.tod else { continue };
         if let Some(d) = e.date {
-            next = Some((d, tod));
+            if e.is_fix() {
+                next = Some((d, tod));
+            }
             continue;
         }
         let anchor = next.or_else(|| opts.reference_utc.map(|r| (r.date_naive(), r.time())));

@@ -202,6 +202,17 @@ pub fn parse(f: &Frame<'_>) -> Result<Option<(Sentence, Decoder)>, DropReason> {
     by_hand(f.kind(), &fields).map(|s| Some((s, Decoder::Hand)))
 }
 
+/// The `nmea` crate's reading of a framed RMC/GGA/VTG (None when it
+/// refuses it). Public so tests can hold it against [`hand_decode`].
+pub fn crate_decode(f: &Frame<'_>) -> Option<Sentence> {
+    via_crate(f.address, &normalise(f))
+}
+
+/// The hand parser's reading of a framed RMC/GGA/VTG.
+pub fn hand_decode(f: &Frame<'_>) -> Result<Sentence, DropReason> {
+    by_hand(f.kind(), &normalise(f))
+}
+
 /// Upper-case the hemisphere fields (some receivers write `n`/`e`).
 fn normalise(f: &Frame<'_>) -> Vec<String> {
     let hemi: &[usize] = match f.kind() {
@@ -237,8 +248,8 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
             // Positions are checked here (minutes < 60): the crate accepts
             // the mtk-3301 placeholder 8960.000 as 90°.
             pos: d.lat.zip(d.lon).filter(|_| pos(2).is_some()),
-            speed_kn: d.speed_over_ground.map(f32_decimal),
-            course_deg: d.true_course.map(f32_decimal),
+            speed_kn: d.speed_over_ground.and_then(f32_decimal),
+            course_deg: d.true_course.and_then(f32_decimal),
             date_text: fields.get(8).cloned().unwrap_or_default(),
             mode: fields.get(11).and_then(|m| m.chars().next()),
         })),
@@ -247,12 +258,20 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
             pos: d.latitude.zip(d.longitude).filter(|_| pos(1).is_some()),
             quality: fix_quality(d.fix_type?),
             satellites: d.fix_satellites,
-            hdop: d.hdop.map(f32_decimal),
-            alt_m: d.altitude.map(f32_decimal),
+            hdop: d.hdop.and_then(f32_decimal),
+            alt_m: d.altitude.and_then(f32_decimal),
         })),
         nmea::ParseResult::VTG(d) => Some(Sentence::Vtg(Vtg {
-            course_deg: d.true_course.map(f32_decimal),
-            speed_mps: d.speed_over_ground.map(|k| f32_decimal(k) * KNOT_MPS),
+            course_deg: d.true_course.and_then(f32_decimal),
+            // The crate never reads the km/h field (it does not consume the
+            // comma after `N`): take it from the text when knots are empty.
+            speed_mps: match d.speed_over_ground.and_then(f32_decimal) {
+                Some(k) => Some(k * KNOT_MPS),
+                None => number(fields.get(6).map_or("", |v| v.as_str()))
+                    .ok()
+                    .flatten()
+                    .map(|v| v / 3.6),
+            },
             mode: fields.get(8).and_then(|m| m.chars().next()),
         })),
         _ => None,
@@ -262,8 +281,10 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
 /// The crate stores speeds, HDOP and altitude as f32; its shortest decimal
 /// text is the field as written (up to 7 significant digits), so going
 /// through it gives the f64 of the text, not 0.8999999761 for `0.9`.
-fn f32_decimal(v: f32) -> f64 {
-    v.to_string().parse().unwrap_or(f64::from(v))
+/// Non-finite values (`inf`, or a number overflowing f32) are missing.
+fn f32_decimal(v: f32) -> Option<f64> {
+    v.is_finite()
+        .then(|| v.to_string().parse().unwrap_or(f64::from(v)))
 }
 
 fn fix_quality(t: nmea::sentences::FixType) -> u8 {
