@@ -351,3 +351,42 @@ fn gaps(fixes: &[Fix]) -> Vec<GpsGap> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn day(y: i32, m: u32, d: u32) -> NaiveDate {
+        NaiveDate::from_ymd_opt(y, m, d).unwrap()
+    }
+
+    #[test]
+    fn unroll_week_without_reference_uses_not_before() {
+        let o = DecodeOptions::default();
+        // 1999-08-22 + 7168 days = 2019-04-07 (the 2019 rollover).
+        assert_eq!(unroll_week(day(1999, 8, 22), &o), (day(2019, 4, 7), true));
+        assert_eq!(
+            unroll_week(day(2007, 12, 18), &o),
+            (day(2007, 12, 18), false)
+        );
+        // 1980-01-06 (week 0) needs two steps: 1999-08-22, then 2019-04-07.
+        assert_eq!(unroll_week(day(1980, 1, 6), &o), (day(2019, 4, 7), true));
+    }
+
+    #[test]
+    fn unroll_week_with_reference_takes_the_nearest() {
+        // Expected dates from Python: date(2002,3,1) + timedelta(7168).
+        let at = |d: NaiveDate| DecodeOptions {
+            reference_utc: Some(d.and_hms_opt(12, 0, 0).unwrap().and_utc()),
+            ..DecodeOptions::default()
+        };
+        assert_eq!(
+            unroll_week(day(2002, 3, 1), &at(day(2021, 10, 1))).0,
+            day(2021, 10, 15)
+        );
+        assert_eq!(
+            unroll_week(day(2002, 3, 1), &at(day(2002, 3, 1))).0,
+            day(2002, 3, 1)
+        );
+    }
+}

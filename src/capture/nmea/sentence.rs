@@ -447,3 +447,96 @@ pub fn rmc_date(s: &str) -> Option<NaiveDate> {
     };
     NaiveDate::from_ymd_opt(year, month, day)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn time_of_day_reads_the_fraction_exactly() {
+        let t = time_of_day("212615.879").unwrap().unwrap();
+        assert_eq!(t, NaiveTime::from_hms_milli_opt(21, 26, 15, 879).unwrap());
+        assert_eq!(
+            time_of_day("000000").unwrap(),
+            NaiveTime::from_hms_opt(0, 0, 0)
+        );
+        assert_eq!(time_of_day("").unwrap(), None);
+        for bad in [
+            "2126",
+            "246000",
+            "126060.0",
+            "12a000",
+            "120000.x",
+            "120000.1234567890",
+        ] {
+            assert_eq!(time_of_day(bad), Err(DropReason::BadField), "{bad}");
+        }
+    }
+
+    #[test]
+    fn lat_lon_in_degrees_and_minutes() {
+        let f = strings(&["4829.0005", "N", "00022.0016", "w"]);
+        let (lat, lon) = lat_lon(&f, 0).unwrap().unwrap();
+        assert!((lat - (48.0 + 29.0005 / 60.0)).abs() < 1e-12);
+        assert!((lon + 22.0016 / 60.0).abs() < 1e-12);
+        assert_eq!(lat_lon(&strings(&["", "", "", ""]), 0), Ok(None));
+        // Minutes of 60 are the mtk-3301 placeholder, not 90°.
+        assert_eq!(
+            lat_lon(&strings(&["8960.000000", "N", "00000.0", "E"]), 0),
+            Ok(None)
+        );
+        assert_eq!(
+            lat_lon(&strings(&["4829.0", "X", "00022.0", "E"]), 0),
+            Err(DropReason::BadField)
+        );
+        assert_eq!(
+            lat_lon(&strings(&["48x9.0", "N", "00022.0", "E"]), 0),
+            Err(DropReason::BadField)
+        );
+    }
+
+    #[test]
+    fn frame_splits_address_and_fields() {
+        let f = frame("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*30\r\n").unwrap();
+        assert_eq!(f.len(), 1);
+        assert_eq!((f[0].address, f[0].kind()), ("GPVTG", "VTG"));
+        assert_eq!(
+            f[0].fields,
+            ["91.3", "T", "", "M", "16.2", "N", "30.0", "K", "A"]
+        );
+        assert!(!f[0].salvaged);
+        assert_eq!(
+            frame("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"),
+            Err(DropReason::BadChecksum)
+        );
+        assert_eq!(
+            frame("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*3"),
+            Err(DropReason::Truncated)
+        );
+        assert_eq!(
+            frame("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*3G"),
+            Err(DropReason::BadChecksum)
+        );
+        assert_eq!(frame("no sentence here"), Err(DropReason::Junk));
+    }
+
+    #[test]
+    fn rmc_dates() {
+        assert_eq!(rmc_date("181207"), NaiveDate::from_ymd_opt(2007, 12, 18));
+        assert_eq!(rmc_date("2208-1"), NaiveDate::from_ymd_opt(1999, 8, 22));
+        assert_eq!(rmc_date("310221"), None, "31 February");
+        assert_eq!(rmc_date(""), None);
+        assert_eq!(rmc_date("0101"), None);
+    }
+
+    #[test]
+    fn f32_fields_come_back_as_their_decimal_text() {
+        assert_eq!(f32_decimal(0.9f32), Some(0.9));
+        assert_eq!(f32_decimal(912.3f32), Some(912.3));
+        assert_eq!(f32_decimal(f32::INFINITY), None);
+    }
+}
