@@ -63,16 +63,30 @@ pub fn run_gps(a: GpsArgs) -> CliResult {
     let src = resolve(&a.file);
     let (lines, opts) = load(&src)?;
     let report = nmea::decode_with(&lines, &opts);
-    match (a.json, a.dropped) {
-        (true, false) => println!("{}", serde_json::to_string_pretty(&report.fixes)?),
-        (true, true) => println!("{}", serde_json::to_string_pretty(&report.dropped)?),
-        (false, false) => print!("{}", table(&report.fixes)),
-        (false, true) => print!("{}", dropped_table(&report)),
-    }
+    let out = match (a.json, a.dropped) {
+        (true, false) => serde_json::to_string_pretty(&report.fixes)? + "\n",
+        (true, true) => serde_json::to_string_pretty(&report.dropped)? + "\n",
+        (false, false) => table(&report.fixes),
+        (false, true) => dropped_table(&report),
+    };
+    emit(&out)?;
     if !a.json {
         eprint!("{}", summary(&a.file, &report));
     }
     Ok(())
+}
+
+/// Write to stdout; a closed pipe (`crossride gps ... | head`) is not an
+/// error, and must not panic as `print!` would.
+fn emit(text: &str) -> CliResult {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::input(format!("writing output: {e}")))
+        }
+        _ => Ok(()),
+    }
 }
 
 fn opt<T: std::fmt::Display>(v: Option<T>, prec: usize) -> String {

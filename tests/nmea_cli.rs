@@ -1,0 +1,84 @@
+//! `crossride gps` end to end, on the independent sample capture and on a
+//! gpsd log.
+use std::path::PathBuf;
+use std::process::Command;
+
+fn shared_dir() -> PathBuf {
+    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
+        return PathBuf::from(p);
+    }
+    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    if beside.is_dir() {
+        beside
+    } else {
+        PathBuf::from("/work/shared")
+    }
+}
+
+fn gps(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_crossride"))
+        .arg("gps")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn json_of_the_sample_capture_stem() {
+    let stem = shared_dir().join("samples/sample-30kmh");
+    let nmea = std::fs::read_to_string(stem.with_extension("gps.nmea")).unwrap();
+    let rmc_lines = nmea.lines().filter(|l| l.contains("RMC,")).count();
+    let out = gps(&[stem.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let fixes = v.as_array().unwrap();
+    // One fix per RMC epoch of this clean 1 Hz log.
+    assert_eq!(fixes.len(), rmc_lines);
+    let first_line = nmea.lines().next().unwrap();
+    let stamp: f64 = first_line.split('\t').next().unwrap().parse().unwrap();
+    assert_eq!(fixes[0]["t_s"].as_f64(), Some(stamp));
+    for key in [
+        "utc",
+        "lat",
+        "lon",
+        "speed_mps",
+        "course_deg",
+        "quality",
+        "satellites",
+        "hdop",
+        "alt_m",
+    ] {
+        assert!(fixes[0].get(key).is_some(), "missing {key}");
+    }
+}
+
+#[test]
+fn human_output_reports_drops_on_stderr() {
+    let log = shared_dir().join("realdata/gpsd/firefly-II.log");
+    let out = gps(&[log.to_str().unwrap()]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    // firefly-II's 23 GGA sentences all carry a wrong checksum (gpsd's .chk
+    // shows none of them either).
+    assert!(err.contains("bad_checksum 23"), "{err}");
+    let listed = gps(&[log.to_str().unwrap(), "--dropped", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&listed.stdout).unwrap();
+    let bad = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["reason"] == "bad_checksum")
+        .count();
+    assert_eq!(bad, 23);
+}
+
+#[test]
+fn missing_file_is_unusable_input() {
+    let out = gps(&["/nonexistent/drive.mcap"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/drive.mcap"));
+}
