@@ -1,6 +1,9 @@
 //! The hand parser (used where the `nmea` crate refuses a sentence) must
 //! read every sentence the crate accepts exactly as the crate does: checked
-//! on every RMC, GGA and VTG of gpsd's logs.
+//! on every RMC, GGA and VTG of gpsd's logs. (The time of day is read from
+//! the text on both paths, so its equality here only checks that both
+//! accept it; positions, speeds, course, quality, satellites, HDOP and
+//! altitude are the crate's on one side and the hand parser's on the other.)
 
 use crossride::capture::nmea::sentence::{self, crate_decode, hand_decode, Sentence};
 use std::path::PathBuf;

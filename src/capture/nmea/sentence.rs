@@ -238,9 +238,14 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
     let data = format!("{},{}", address, fields.join(","));
     let text = format!("${}*{:02X}", data, checksum(data.as_bytes()));
     let pos = |i: usize| lat_lon(fields, i).ok().flatten();
+    // The crate rounds the seconds through an f64; the text read as decimal
+    // digits is exact (and cannot round 59.9999999995 up to a leap second).
+    let time = time_of_day(fields.first().map_or("", |v| v.as_str()))
+        .ok()
+        .flatten();
     match nmea::parse_str(&text).ok()? {
         nmea::ParseResult::RMC(d) => Some(Sentence::Rmc(Rmc {
-            time: d.fix_time,
+            time: time.filter(|_| d.fix_time.is_some()),
             active: !matches!(
                 d.status_of_fix,
                 nmea::sentences::rmc::RmcStatusOfFix::Invalid
@@ -254,7 +259,7 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
             mode: fields.get(11).and_then(|m| m.chars().next()),
         })),
         nmea::ParseResult::GGA(d) => Some(Sentence::Gga(Gga {
-            time: d.fix_time,
+            time: time.filter(|_| d.fix_time.is_some()),
             pos: d.latitude.zip(d.longitude).filter(|_| pos(1).is_some()),
             quality: fix_quality(d.fix_type?),
             satellites: d.fix_satellites,
