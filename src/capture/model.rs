@@ -43,9 +43,24 @@ pub struct Sensor {
     pub axis: String,
     /// Mounting location (`seat_surface`, `floor`).
     pub location: String,
-    /// Text of every number as written in the source, so a writer can
-    /// reproduce the metadata to the character (key -> text).
+    /// Every key of this sensor as written in the source (key -> text),
+    /// including unknown ones, so a writer can reproduce the metadata to the
+    /// character and keep keys it does not know.
     pub raw: BTreeMap<String, String>,
+}
+
+impl Sensor {
+    /// A sensor with the given constants, `axis = z`, no source texts.
+    pub fn new(sensitivity_mv_per_g: f64, zero_g_v: f64, range_g: f64, location: &str) -> Self {
+        Sensor {
+            sensitivity_mv_per_g,
+            zero_g_v,
+            range_g,
+            axis: "z".to_string(),
+            location: location.to_string(),
+            raw: BTreeMap::new(),
+        }
+    }
 }
 
 impl Sensor {
@@ -79,6 +94,9 @@ pub struct Metadata {
     pub driver_mass_kg: Option<f64>,
     /// Every other key, kept as written (unknown keys are kept, not refused).
     pub extra: BTreeMap<String, String>,
+    /// Text of the known numeric keys as written (`sample_rate_hz`,
+    /// `driver_mass_kg`), so a writer can reproduce them to the character.
+    pub raw: BTreeMap<String, String>,
 }
 
 /// One NMEA line as the logger recorded it.
@@ -157,18 +175,61 @@ pub struct Defect {
     pub kind: DefectKind,
 }
 
+/// How the numbers of one column of a block were written, so that a writer
+/// reproduces the text exactly (the values themselves are kept bit for bit
+/// whatever the hint).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NumFormat {
+    /// Shortest text that reads back to the same f64 (Rust's `{}`).
+    #[default]
+    Shortest,
+    /// Fixed-point with this many decimals (`{:.N}`), as `3.00012`.
+    Fixed(u8),
+}
+
 /// A contiguous run of samples on the logger clock.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Sample `i` is at `t0_s + i / rate` (rate from [`Metadata::sample_rate_hz`]).
+/// Its stamp text is `t0_text` for `i = 0`, else that time written with the
+/// decimals of `t0_text` (Shortest when `t0_text` is not plain fixed-point).
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Block {
     /// Logger time of the first sample, s.
     pub t0_s: f64,
     /// The first sample's stamp as written (CSV text or the JSON number), kept
-    /// for lossless conversion.
+    /// for lossless conversion; empty when unknown (writers then use 3 decimals).
     pub t0_text: String,
     /// Seat voltages.
     pub seat_v: Vec<f64>,
     /// Floor voltages.
     pub floor_v: Vec<f64>,
+    /// How the seat voltages were written.
+    pub seat_fmt: NumFormat,
+    /// How the floor voltages were written.
+    pub floor_fmt: NumFormat,
+}
+
+impl Block {
+    /// A block of samples starting at `t0_s`, with no source texts (writers use
+    /// 3 decimals for stamps and the shortest round-trip text for voltages).
+    pub fn new(t0_s: f64, seat_v: Vec<f64>, floor_v: Vec<f64>) -> Self {
+        Block {
+            t0_s,
+            seat_v,
+            floor_v,
+            ..Default::default()
+        }
+    }
+
+    /// Number of samples (per channel).
+    pub fn len(&self) -> usize {
+        self.seat_v.len()
+    }
+
+    /// Whether the block holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.seat_v.is_empty()
+    }
 }
 
 /// One recording of the measurement set.

@@ -1,5 +1,9 @@
 //! `info`, `gps`, `convert`.
+//!
+//! `info` and `convert` turn their arguments into library calls on
+//! [`crate::capture`]; `gps` belongs to the NMEA layer.
 use super::CliResult;
+use crate::capture::{self, CapturePath, Info, McapCompression, McapWriteOptions};
 use clap::Args;
 
 /// Arguments of `crossride info`.
@@ -29,11 +33,84 @@ pub struct ConvertArgs {
     pub input: String,
     /// Output capture (`.mcap`, or a CSV `NAME` / `NAME.accel.csv`).
     pub output: String,
+    /// MCAP chunk compression: zstd, lz4 or none.
+    #[arg(long, default_value = "zstd")]
+    pub compression: String,
+    /// Machine-readable output on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `crossride info`.
-pub fn run_info(_a: InfoArgs) -> CliResult {
-    Err(super::CliError::input("info: not implemented yet"))
+pub fn run_info(a: InfoArgs) -> CliResult {
+    let cap = capture::read(&a.capture)?;
+    let info = capture::info(&cap);
+    if a.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&info)?));
+    } else {
+        emit(&human_info(&info));
+    }
+    Ok(())
+}
+
+/// Print to stdout; a closed pipe (`| head`) is not an error worth a panic.
+fn emit(s: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(s.as_bytes());
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.digits$}"))
+}
+
+/// The human form of `info`.
+pub fn human_info(i: &Info) -> String {
+    let mut s = String::new();
+    s.push_str(&format!("{} ({})\n", i.source, i.format));
+    s.push_str(&format!(
+        "  {} samples/channel at {} Hz, {:.3} s, logger start {}\n",
+        i.samples, i.sample_rate_hz, i.duration_s, i.logger_start_utc
+    ));
+    s.push_str(&format!(
+        "  dropouts: {} ({} samples lost); clipped: {}; truncated: {}\n",
+        i.dropouts,
+        i.dropped_samples,
+        i.clipped,
+        if i.truncated { "yes" } else { "no" }
+    ));
+    for c in &i.channels {
+        s.push_str(&format!(
+            "  {:<5} static level {} m/s², clipped {}, {} mV/g, zero-g {} V\n",
+            c.name,
+            opt(c.static_level_mps2, 3),
+            c.clipped,
+            opt(c.sensitivity_mv_per_g, 1),
+            opt(c.zero_g_v, 4)
+        ));
+    }
+    let g = &i.gps;
+    let kinds: Vec<String> = g.by_kind.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    s.push_str(&format!(
+        "  gps: {} sentences ({}), {} bad checksum; {} fixes, {} valid, {} .. {}, {:.0} m driven\n",
+        g.sentences,
+        kinds.join(", "),
+        g.bad_checksum,
+        g.fixes,
+        g.valid_fixes,
+        g.first_utc.as_deref().unwrap_or("-"),
+        g.last_utc.as_deref().unwrap_or("-"),
+        g.distance_m
+    ));
+    for (reason, n) in &g.dropped {
+        s.push_str(&format!("    dropped {n}: {reason}\n"));
+    }
+    for [a, b] in &g.gaps {
+        s.push_str(&format!("    gps gap {a} .. {b}\n"));
+    }
+    for w in &i.warnings {
+        s.push_str(&format!("  warning: {w}\n"));
+    }
+    s
 }
 
 /// `crossride gps`.
@@ -41,7 +118,102 @@ pub fn run_gps(_a: GpsArgs) -> CliResult {
     Err(super::CliError::input("gps: not implemented yet"))
 }
 
+/// Validated `convert` configuration.
+#[derive(Debug, PartialEq)]
+pub struct ConvertPlan {
+    /// Input capture argument.
+    pub input: String,
+    /// Output in its resolved form.
+    pub output: CapturePath,
+    /// MCAP options (when writing MCAP).
+    pub mcap: McapWriteOptions,
+}
+
+/// Turn `convert` arguments into a plan.
+pub fn convert_plan(a: &ConvertArgs) -> Result<ConvertPlan, super::CliError> {
+    let compression = match a.compression.as_str() {
+        "zstd" => McapCompression::Zstd,
+        "lz4" => McapCompression::Lz4,
+        "none" => McapCompression::None,
+        other => {
+            return Err(super::CliError::input(format!(
+                "--compression {other:?}: expected zstd, lz4 or none"
+            )))
+        }
+    };
+    let output = if a.output.ends_with(".mcap") {
+        CapturePath::Mcap(a.output.clone())
+    } else {
+        let stem = a.output.strip_suffix(".accel.csv").unwrap_or(&a.output);
+        CapturePath::CsvStem(stem.to_string())
+    };
+    Ok(ConvertPlan {
+        input: a.input.clone(),
+        output,
+        mcap: McapWriteOptions {
+            compression,
+            ..Default::default()
+        },
+    })
+}
+
 /// `crossride convert`.
-pub fn run_convert(_a: ConvertArgs) -> CliResult {
-    Err(super::CliError::input("convert: not implemented yet"))
+pub fn run_convert(a: ConvertArgs) -> CliResult {
+    let plan = convert_plan(&a)?;
+    let cap = capture::read(&plan.input)?;
+    let written = match &plan.output {
+        CapturePath::Mcap(p) => {
+            capture::write_mcap(&cap, p.as_ref(), &plan.mcap)?;
+            vec![p.clone()]
+        }
+        CapturePath::CsvStem(s) => {
+            let (x, y) = capture::write_csv(&cap, s.as_ref())?;
+            vec![x, y]
+        }
+    };
+    if a.json {
+        let v = serde_json::json!({
+            "input": plan.input,
+            "format": cap.format,
+            "written": written,
+            "samples": cap.samples(),
+            "sentences": cap.nmea.len(),
+            "truncated": cap.truncated,
+        });
+        emit(&format!("{v}\n"));
+    } else {
+        emit(&format!(
+            "{} ({}, {} samples, {} sentences) -> {}\n",
+            plan.input,
+            cap.format,
+            cap.samples(),
+            cap.nmea.len(),
+            written.join(" + ")
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct T {
+        #[command(flatten)]
+        c: ConvertArgs,
+    }
+
+    #[test]
+    fn convert_arguments_become_a_plan() {
+        let t = T::try_parse_from(["x", "a.mcap", "out/b.accel.csv"]).unwrap();
+        let p = convert_plan(&t.c).unwrap();
+        assert_eq!(p.output, CapturePath::CsvStem("out/b".into()));
+        let t = T::try_parse_from(["x", "a", "b.mcap", "--compression", "lz4"]).unwrap();
+        let p = convert_plan(&t.c).unwrap();
+        assert_eq!(p.mcap.compression, McapCompression::Lz4);
+        let t = T::try_parse_from(["x", "a", "b.mcap", "--compression", "xz"]).unwrap();
+        assert!(convert_plan(&t.c).is_err());
+    }
 }

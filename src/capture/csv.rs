@@ -1,0 +1,715 @@
+//! The CSV capture pair (`NAME.accel.csv` + `NAME.gps.nmea`) of
+//! `capture-format.md`: an incremental reader that does no I/O of its own
+//! ([`AccelCsvParser`], fed bytes), [`parse_nmea_text`], and [`write_csv`].
+//!
+//! Rows are parsed in parallel slices of whole lines with the fast number
+//! parser of [`super::numfmt`]; runs of rows whose stamps follow each other
+//! exactly go to the [`Assembler`] in one piece.
+use super::assemble::{stamp_text, Assembler, Run};
+use super::error::{CaptureError, CaptureResult};
+use super::meta;
+use super::model::{Block, Capture, NmeaLine, NumFormat};
+use super::numfmt::{parse_number, write_num};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// Longest line accepted (a crafted file cannot make the reader buffer more).
+pub const MAX_LINE: usize = 64 * 1024;
+
+/// Column positions of a data row.
+#[derive(Clone, Copy, Debug)]
+struct Columns {
+    n: usize,
+    t: usize,
+    seat: usize,
+    floor: usize,
+}
+
+/// A slice of rows parsed apart from the others.
+#[derive(Default)]
+struct Batch {
+    runs: Vec<BatchRun>,
+    seat: Vec<f64>,
+    floor: Vec<f64>,
+    lines: usize,
+    error: Option<(usize, String)>,
+}
+
+struct BatchRun {
+    t0_s: f64,
+    t0_text: String,
+    t0_ticks: Option<i64>,
+    decimals: u8,
+    start: usize,
+    len: usize,
+    seat_fmt: Option<NumFormat>,
+    floor_fmt: Option<NumFormat>,
+    line: usize,
+}
+
+enum State {
+    Header(BTreeMap<String, String>),
+    Data(Box<DataState>),
+}
+
+struct DataState {
+    cols: Columns,
+    asm: Assembler,
+    step_ticks: [Option<i64>; 19],
+}
+
+/// Incremental reader of `NAME.accel.csv`: [`feed`](Self::feed) it bytes in
+/// any pieces, then [`finish`](Self::finish).
+pub struct AccelCsvParser {
+    file: String,
+    state: State,
+    carry: Vec<u8>,
+    line: usize,
+    expected_bytes: usize,
+    meta: Option<super::model::Metadata>,
+    seat: Option<super::model::Sensor>,
+    floor: Option<super::model::Sensor>,
+}
+
+/// What the accel CSV held.
+pub struct AccelCsv {
+    /// Metadata.
+    pub meta: super::model::Metadata,
+    /// Seat sensor.
+    pub seat: Option<super::model::Sensor>,
+    /// Floor sensor.
+    pub floor: Option<super::model::Sensor>,
+    /// Blocks.
+    pub blocks: Vec<Block>,
+    /// Dropouts.
+    pub defects: Vec<super::model::Defect>,
+}
+
+impl AccelCsvParser {
+    /// A parser naming `file` in its errors.
+    pub fn new(file: &str) -> Self {
+        AccelCsvParser {
+            file: file.to_string(),
+            state: State::Header(BTreeMap::new()),
+            carry: Vec::new(),
+            line: 0,
+            expected_bytes: 0,
+            meta: None,
+            seat: None,
+            floor: None,
+        }
+    }
+
+    /// Tell the parser how large the whole input is, so it can reserve the
+    /// sample vectors once.
+    pub fn expect_bytes(&mut self, n: usize) {
+        self.expected_bytes = n;
+    }
+
+    /// Feed the next bytes of the file.
+    pub fn feed(&mut self, bytes: &[u8]) -> CaptureResult<()> {
+        let Some(last_nl) = memchr::memrchr(b'\n', bytes) else {
+            self.carry.extend_from_slice(bytes);
+            return self.check_carry();
+        };
+        let (whole, rest) = bytes.split_at(last_nl + 1);
+        if self.carry.is_empty() {
+            self.lines(whole)?;
+        } else {
+            let first_nl = memchr::memchr(b'\n', whole).unwrap_or(whole.len() - 1);
+            let mut head = std::mem::take(&mut self.carry);
+            head.extend_from_slice(&whole[..=first_nl]);
+            self.lines(&head)?;
+            self.lines(&whole[first_nl + 1..])?;
+        }
+        self.carry.extend_from_slice(rest);
+        self.check_carry()
+    }
+
+    fn check_carry(&self) -> CaptureResult<()> {
+        if self.carry.len() > MAX_LINE {
+            return Err(CaptureError::malformed(
+                &self.file,
+                self.line + 1,
+                format!("line longer than {MAX_LINE} bytes"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Handle complete lines (each ending in `\n`).
+    fn lines(&mut self, mut text: &[u8]) -> CaptureResult<()> {
+        while matches!(self.state, State::Header(_)) && !text.is_empty() {
+            let end = memchr::memchr(b'\n', text).map_or(text.len(), |i| i + 1);
+            self.line += 1;
+            self.header_line(&text[..end])?;
+            text = &text[end..];
+        }
+        if !text.is_empty() {
+            self.data(text)?;
+        }
+        Ok(())
+    }
+
+    fn header_line(&mut self, raw: &[u8]) -> CaptureResult<()> {
+        let line = String::from_utf8_lossy(trim_eol(raw)).into_owned();
+        let State::Header(map) = &mut self.state else {
+            return Ok(());
+        };
+        if let Some(body) = line.strip_prefix('#') {
+            let body = body.strip_prefix(' ').unwrap_or(body);
+            parse_header_body(body, map);
+            return Ok(());
+        }
+        if line.trim().is_empty() {
+            return Ok(());
+        }
+        let cols = parse_columns(&line).ok_or_else(|| {
+            CaptureError::malformed(
+                &self.file,
+                self.line,
+                format!("expected the column line t_s,seat_v,floor_v, found {line:?}"),
+            )
+        })?;
+        let (meta, seat, floor) = meta::from_map(&self.file, map)?;
+        let mut asm = Assembler::new(&self.file, meta.sample_rate_hz);
+        // about 24 bytes a row in the documented layout
+        asm.expect_samples(self.expected_bytes / 22 + 16);
+        let mut step_ticks = [None; 19];
+        for (d, s) in step_ticks.iter_mut().enumerate() {
+            *s = super::assemble::step_ticks(d as u8, meta.sample_rate_hz);
+        }
+        self.meta = Some(meta);
+        self.seat = seat;
+        self.floor = floor;
+        self.state = State::Data(Box::new(DataState {
+            cols,
+            asm,
+            step_ticks,
+        }));
+        Ok(())
+    }
+
+    fn data(&mut self, text: &[u8]) -> CaptureResult<()> {
+        let State::Data(ds) = &mut self.state else {
+            return Ok(());
+        };
+        let parts = split_lines(text, rayon::current_num_threads().max(1) * 2);
+        let cols = ds.cols;
+        let steps = ds.step_ticks;
+        let batches: Vec<Batch> = parts
+            .par_iter()
+            .map(|p| parse_rows(p, cols, &steps))
+            .collect();
+        for b in batches {
+            let base = self.line;
+            if let Some((l, detail)) = b.error {
+                return Err(CaptureError::malformed(&self.file, base + l, detail));
+            }
+            for r in &b.runs {
+                let run = Run {
+                    t0_s: r.t0_s,
+                    t0_text: &r.t0_text,
+                    t0_ticks: r.t0_ticks,
+                    seat_v: &b.seat[r.start..r.start + r.len],
+                    floor_v: &b.floor[r.start..r.start + r.len],
+                    seat_fmt: r.seat_fmt.unwrap_or_default(),
+                    floor_fmt: r.floor_fmt.unwrap_or_default(),
+                };
+                let _ = r.decimals;
+                ds.asm.push(&run, &|| format!("line {}", base + r.line))?;
+            }
+            self.line += b.lines;
+        }
+        Ok(())
+    }
+
+    /// End of input: the capture's parts.
+    pub fn finish(mut self) -> CaptureResult<AccelCsv> {
+        if !self.carry.is_empty() {
+            let mut last = std::mem::take(&mut self.carry);
+            last.push(b'\n');
+            self.lines(&last)?;
+        }
+        match self.state {
+            State::Header(_) => Err(CaptureError::malformed(
+                &self.file,
+                self.line.max(1),
+                "no column line t_s,seat_v,floor_v: not a crossride accel CSV",
+            )),
+            State::Data(ds) => {
+                let (blocks, defects) = ds.asm.finish();
+                Ok(AccelCsv {
+                    meta: self.meta.unwrap_or_default(),
+                    seat: self.seat,
+                    floor: self.floor,
+                    blocks,
+                    defects,
+                })
+            }
+        }
+    }
+}
+
+fn trim_eol(l: &[u8]) -> &[u8] {
+    let l = l.strip_suffix(b"\n").unwrap_or(l);
+    l.strip_suffix(b"\r").unwrap_or(l)
+}
+
+/// `key=value` pairs separated by spaces; a token without `=` belongs to the
+/// previous value (`vehicle=C-segment passenger car`). A `channel=NAME` line
+/// puts its keys under `NAME.`; the `crossride capture v1` line gives the
+/// format version.
+fn parse_header_body(body: &str, map: &mut BTreeMap<String, String>) {
+    if let Some(v) = body.trim().strip_prefix("crossride capture v") {
+        map.insert("format_version".into(), v.to_string());
+        return;
+    }
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    for tok in body.split(' ') {
+        match tok.split_once('=') {
+            Some((k, v)) if !k.is_empty() => pairs.push((k.to_string(), v.to_string())),
+            _ => {
+                if let Some(last) = pairs.last_mut() {
+                    last.1.push(' ');
+                    last.1.push_str(tok);
+                }
+            }
+        }
+    }
+    let prefix = match pairs.first() {
+        Some((k, v)) if k == "channel" => format!("{v}."),
+        _ => String::new(),
+    };
+    let skip = usize::from(!prefix.is_empty());
+    for (k, v) in pairs.into_iter().skip(skip) {
+        map.insert(format!("{prefix}{k}"), v);
+    }
+}
+
+fn parse_columns(line: &str) -> Option<Columns> {
+    let names: Vec<&str> = line.split(',').map(str::trim).collect();
+    let find = |n: &str| names.iter().position(|c| *c == n);
+    Some(Columns {
+        n: names.len(),
+        t: find("t_s")?,
+        seat: find("seat_v")?,
+        floor: find("floor_v")?,
+    })
+}
+
+/// Split text of whole lines into about `parts` slices of whole lines.
+fn split_lines(text: &[u8], parts: usize) -> Vec<&[u8]> {
+    const MIN_PART: usize = 256 * 1024;
+    let parts = parts.min(text.len() / MIN_PART).max(1);
+    let mut out = Vec::with_capacity(parts);
+    let mut start = 0;
+    for k in 1..parts {
+        let target = (text.len() * k / parts).max(start);
+        let Some(nl) = memchr::memchr(b'\n', &text[target..]) else {
+            break;
+        };
+        let end = target + nl + 1;
+        out.push(&text[start..end]);
+        start = end;
+    }
+    if start < text.len() {
+        out.push(&text[start..]);
+    }
+    out
+}
+
+fn trim_field(f: &[u8]) -> &[u8] {
+    let mut f = f;
+    while let [b' ' | b'\t', rest @ ..] = f {
+        f = rest;
+    }
+    while let [rest @ .., b' ' | b'\t'] = f {
+        f = rest;
+    }
+    f
+}
+
+/// Parse whole lines of data rows. Line numbers in the result are relative
+/// (1 = the slice's first line).
+fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19]) -> Batch {
+    let mut b = Batch::default();
+    let est = text.len() / 22 + 1;
+    b.seat.reserve(est);
+    b.floor.reserve(est);
+    let mut pos = 0;
+    while pos < text.len() {
+        let end = memchr::memchr(b'\n', &text[pos..]).map_or(text.len(), |i| pos + i);
+        let line = trim_eol(&text[pos..end]);
+        pos = end + 1;
+        b.lines += 1;
+        if line.is_empty() || line[0] == b'#' {
+            continue;
+        }
+        if let Err(detail) = parse_row(&mut b, line, cols, steps) {
+            b.error = Some((b.lines, detail));
+            return b;
+        }
+    }
+    b
+}
+
+fn parse_row(
+    b: &mut Batch,
+    line: &[u8],
+    cols: Columns,
+    steps: &[Option<i64>; 19],
+) -> Result<(), String> {
+    let mut fields: [&[u8]; 3] = [&[]; 3];
+    let mut n = 0;
+    for (i, f) in line.split(|&c| c == b',').enumerate() {
+        if i == cols.t {
+            fields[0] = f;
+        } else if i == cols.seat {
+            fields[1] = f;
+        } else if i == cols.floor {
+            fields[2] = f;
+        }
+        n = i + 1;
+    }
+    if n != cols.n {
+        return Err(format!(
+            "expected {} fields, found {n}: {:?}",
+            cols.n,
+            String::from_utf8_lossy(line)
+        ));
+    }
+    let num = |f: &[u8], what: &str| {
+        parse_number(trim_field(f), false)
+            .ok_or_else(|| format!("{what} {:?} is not a number", String::from_utf8_lossy(f)))
+    };
+    let t = num(fields[0], "t_s")?;
+    let s = num(fields[1], "seat_v")?;
+    let f = num(fields[2], "floor_v")?;
+    let idx = b.seat.len();
+    b.seat.push(s.value);
+    b.floor.push(f.value);
+    let continues = b.runs.last().is_some_and(|r| {
+        let step = steps.get(usize::from(r.decimals)).copied().flatten();
+        match (r.t0_ticks, t.ticks, step) {
+            (Some(t0), Some(tt), Some(st)) if t.fixed && t.decimals == r.decimals => {
+                (r.len as i64)
+                    .checked_mul(st)
+                    .and_then(|x| x.checked_add(t0))
+                    == Some(tt)
+            }
+            _ => false,
+        }
+    });
+    if continues {
+        let r = b.runs.last_mut().expect("checked");
+        r.len += 1;
+        r.seat_fmt = Some(join(r.seat_fmt, s.format()));
+        r.floor_fmt = Some(join(r.floor_fmt, f.format()));
+    } else {
+        b.runs.push(BatchRun {
+            t0_s: t.value,
+            t0_text: String::from_utf8_lossy(trim_field(fields[0])).into_owned(),
+            t0_ticks: if t.fixed { t.ticks } else { None },
+            decimals: t.decimals,
+            start: idx,
+            len: 1,
+            seat_fmt: Some(s.format()),
+            floor_fmt: Some(f.format()),
+            line: b.lines,
+        });
+    }
+    Ok(())
+}
+
+fn join(a: Option<NumFormat>, b: NumFormat) -> NumFormat {
+    match a {
+        Some(a) => super::assemble::join_format(a, b),
+        None => b,
+    }
+}
+
+/// Parse a `NAME.gps.nmea` text: stamped (`t_s<TAB>sentence`) or plain NMEA
+/// lines. Blank lines are skipped; every other line is kept as it is, damaged
+/// or not (the NMEA layer judges sentences), with its line number.
+pub fn parse_nmea_text(text: &[u8]) -> Vec<NmeaLine> {
+    let mut out = Vec::new();
+    for (i, raw) in text.split(|&c| c == b'\n').enumerate() {
+        let line = trim_eol(raw);
+        if line.iter().all(|c| c.is_ascii_whitespace()) {
+            continue;
+        }
+        let (t_s, t_text, sentence) = match memchr::memchr(b'\t', line) {
+            Some(tab) => {
+                let stamp = &line[..tab];
+                match parse_number(trim_field(stamp), false) {
+                    Some(p) => (
+                        Some(p.value),
+                        Some(String::from_utf8_lossy(stamp).into_owned()),
+                        &line[tab + 1..],
+                    ),
+                    None => (None, None, line),
+                }
+            }
+            None => (None, None, line),
+        };
+        out.push(NmeaLine {
+            t_s,
+            t_text,
+            sentence: String::from_utf8_lossy(sentence).into_owned(),
+            line: i + 1,
+        });
+    }
+    out
+}
+
+/// Read a CSV pair from its texts (no I/O). `nmea` is None when there is no
+/// `.gps.nmea` file. `name` is the stem used in messages.
+pub fn read_csv_text(accel: &[u8], nmea: Option<&[u8]>, name: &str) -> CaptureResult<Capture> {
+    let mut p = AccelCsvParser::new(&format!("{name}.accel.csv"));
+    p.expect_bytes(accel.len());
+    p.feed(accel)?;
+    let a = p.finish()?;
+    Ok(assemble_capture(
+        a,
+        nmea.map(parse_nmea_text).unwrap_or_default(),
+        name,
+    ))
+}
+
+pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> Capture {
+    let mut c = Capture {
+        source: name.to_string(),
+        format: "csv".into(),
+        meta: a.meta,
+        seat: a.seat,
+        floor: a.floor,
+        blocks: a.blocks,
+        nmea,
+        defects: a.defects,
+        truncated: false,
+    };
+    c.mark_clipping();
+    c
+}
+
+/// Read the CSV pair `STEM.accel.csv` + `STEM.gps.nmea` from disk (the NMEA
+/// file may be missing). Streams the accel file in pieces so memory stays
+/// near the decoded samples.
+pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
+    use std::io::Read;
+    let accel_path = format!("{stem}.accel.csv");
+    let mut f = std::fs::File::open(&accel_path).map_err(|e| CaptureError::io(&accel_path, e))?;
+    let mut p = AccelCsvParser::new(&accel_path);
+    if let Ok(m) = f.metadata() {
+        p.expect_bytes(m.len() as usize);
+    }
+    let mut buf = vec![0u8; 4 << 20];
+    loop {
+        let n = f
+            .read(&mut buf)
+            .map_err(|e| CaptureError::io(&accel_path, e))?;
+        if n == 0 {
+            break;
+        }
+        p.feed(&buf[..n])?;
+    }
+    let a = p.finish()?;
+    let nmea_path = format!("{stem}.gps.nmea");
+    let nmea = match std::fs::read(&nmea_path) {
+        Ok(bytes) => parse_nmea_text(&bytes),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(CaptureError::io(&nmea_path, e)),
+    };
+    Ok(assemble_capture(a, nmea, stem))
+}
+
+/// The header of the accel CSV.
+fn header_text(cap: &Capture) -> String {
+    let mut h = String::new();
+    let version = cap
+        .meta
+        .raw
+        .get("format_version")
+        .map_or("1", String::as_str);
+    h.push_str(&format!("# crossride capture v{version}\n"));
+    let pairs = meta::meta_pairs(&cap.meta);
+    let (known, extra) = pairs.split_at(2);
+    for (k, v) in known {
+        h.push_str(&format!("# {k}={v}\n"));
+    }
+    for (name, s) in [("seat", &cap.seat), ("floor", &cap.floor)] {
+        if let Some(s) = s {
+            h.push_str(&format!("# channel={name}"));
+            for (k, v) in meta::sensor_pairs(s, true) {
+                h.push_str(&format!(" {k}={v}"));
+            }
+            h.push('\n');
+        }
+    }
+    for (k, v) in extra {
+        h.push_str(&format!("# {k}={v}\n"));
+    }
+    h.push_str("t_s,seat_v,floor_v\n");
+    h
+}
+
+/// The accel CSV text of a capture.
+pub fn accel_csv_bytes(cap: &Capture) -> CaptureResult<Vec<u8>> {
+    let mut out = header_text(cap).into_bytes();
+    out.reserve(cap.samples() * 24);
+    let rate = cap.meta.sample_rate_hz;
+    for b in &cap.blocks {
+        check_block(cap, b)?;
+        for i in 0..b.len() {
+            stamp_text(&mut out, b, i, rate);
+            out.push(b',');
+            write_num(&mut out, b.seat_v[i], b.seat_fmt);
+            out.push(b',');
+            write_num(&mut out, b.floor_v[i], b.floor_fmt);
+            out.push(b'\n');
+        }
+    }
+    Ok(out)
+}
+
+pub(crate) fn check_block(cap: &Capture, b: &Block) -> CaptureResult<()> {
+    let finite = b.seat_v.iter().chain(&b.floor_v).all(|v| v.is_finite());
+    if b.seat_v.len() != b.floor_v.len() || !finite || !b.t0_s.is_finite() {
+        return Err(CaptureError::Unwritable {
+            file: cap.source.clone(),
+            detail: format!(
+                "block at t0_s={} has channels of {} and {} samples or a non-finite value",
+                b.t0_s,
+                b.seat_v.len(),
+                b.floor_v.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The `.gps.nmea` text of a capture.
+pub fn nmea_bytes(cap: &Capture) -> Vec<u8> {
+    let mut out = Vec::new();
+    for l in &cap.nmea {
+        match (&l.t_text, l.t_s) {
+            (Some(t), _) => out.extend_from_slice(t.as_bytes()),
+            (None, Some(t)) => write_num(&mut out, t, NumFormat::Fixed(3)),
+            (None, None) => {}
+        }
+        if l.t_text.is_some() || l.t_s.is_some() {
+            out.push(b'\t');
+        }
+        out.extend_from_slice(l.sentence.as_bytes());
+        out.push(b'\n');
+    }
+    out
+}
+
+/// Write `STEM.accel.csv` and `STEM.gps.nmea` (`stem` may also be given as
+/// the `.accel.csv` path). Returns the two paths.
+pub fn write_csv(cap: &Capture, stem: &Path) -> CaptureResult<(String, String)> {
+    let s = stem.to_string_lossy();
+    let s = s.strip_suffix(".accel.csv").unwrap_or(&s).to_string();
+    let accel = format!("{s}.accel.csv");
+    let nmea = format!("{s}.gps.nmea");
+    let write = |path: &str, bytes: &[u8]| -> CaptureResult<()> {
+        let mut f = std::fs::File::create(path).map_err(|e| CaptureError::io(path, e))?;
+        f.write_all(bytes).map_err(|e| CaptureError::io(path, e))
+    };
+    write(&accel, &accel_csv_bytes(cap)?)?;
+    write(&nmea, &nmea_bytes(cap))?;
+    Ok((accel, nmea))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::model::DefectKind;
+
+    const HEAD: &str = "# crossride capture v1\n# logger_start_utc=2021-06-14T09:30:00.000Z\n# sample_rate_hz=1000\n# channel=seat sensitivity_mv_per_g=497.6 zero_g_v=2.5008 range_g=4 axis=z location=seat_surface\n# channel=floor sensitivity_mv_per_g=503.9 zero_g_v=2.4991 range_g=4 axis=z location=floor\n# vehicle=C-segment passenger car\n# driver_mass_kg=80\nt_s,seat_v,floor_v\n";
+
+    fn read(rows: &str) -> CaptureResult<Capture> {
+        read_csv_text(format!("{HEAD}{rows}").as_bytes(), None, "x")
+    }
+
+    #[test]
+    fn reads_the_documented_example() {
+        let c = read("0.000,3.00012,2.99950\n0.001,3.00020,2.99941\n").unwrap();
+        assert_eq!(c.samples(), 2);
+        assert_eq!(c.blocks[0].seat_v, vec![3.00012, 3.00020]);
+        assert_eq!(c.meta.vehicle.as_deref(), Some("C-segment passenger car"));
+        assert_eq!(c.meta.driver_mass_kg, Some(80.0));
+        assert_eq!(c.floor.as_ref().unwrap().zero_g_v, 2.4991);
+        // the documented example writes back to the character
+        assert_eq!(
+            String::from_utf8(accel_csv_bytes(&c).unwrap()).unwrap(),
+            format!("{HEAD}0.000,3.00012,2.99950\n0.001,3.00020,2.99941\n")
+        );
+    }
+
+    #[test]
+    fn malformed_row_names_its_line() {
+        let e = read("0.000,3.0,2.9\n0.001,3.0\n").unwrap_err().to_string();
+        assert!(e.contains("line 10"), "{e}");
+        let e = read("0.000,3.0,2.9\n0.001,abc,2.9\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 10") && e.contains("seat_v"), "{e}");
+    }
+
+    #[test]
+    fn time_backwards_is_an_error() {
+        let e = read("0.000,3.0,2.9\n0.001,3.0,2.9\n0.001,3.0,2.9\n").unwrap_err();
+        assert!(matches!(e, CaptureError::TimeBackwards { .. }), "{e}");
+        assert!(e.to_string().contains("line 11"), "{e}");
+    }
+
+    #[test]
+    fn gap_is_a_dropout() {
+        let c = read("0.000,3.0,2.9\n0.001,3.0,2.9\n0.005,3.0,2.9\n").unwrap();
+        assert_eq!(c.blocks.len(), 2);
+        assert_eq!(c.defects.len(), 1);
+        assert_eq!(c.defects[0].position, "line 11");
+        assert!(matches!(
+            c.defects[0].kind,
+            DefectKind::Dropout { missing: 3, .. }
+        ));
+    }
+
+    #[test]
+    fn pieces_of_any_size_read_the_same() {
+        let mut rows = String::new();
+        for i in 0..3000 {
+            rows.push_str(&format!(
+                "{}.{:03},3.{:05},2.99950\r\n",
+                i / 1000,
+                i % 1000,
+                i
+            ));
+        }
+        let text = format!("{HEAD}{rows}");
+        let whole = read_csv_text(text.as_bytes(), None, "x").unwrap();
+        let mut p = AccelCsvParser::new("x.accel.csv");
+        for piece in text.as_bytes().chunks(777) {
+            p.feed(piece).unwrap();
+        }
+        let a = p.finish().unwrap();
+        assert_eq!(a.blocks, whole.blocks);
+        assert_eq!(whole.blocks.len(), 1);
+        assert_eq!(whole.blocks[0].seat_v[2999], 3.02999);
+    }
+
+    #[test]
+    fn nmea_lines_stamped_plain_and_damaged() {
+        let l = parse_nmea_text(b"12.874\t$GPRMC,1*00\r\n\n$GPGGA,2*00\ngarbage\n");
+        assert_eq!(l.len(), 3);
+        assert_eq!(l[0].t_s, Some(12.874));
+        assert_eq!(l[0].sentence, "$GPRMC,1*00");
+        assert_eq!((l[1].t_s, l[1].line), (None, 3));
+        assert_eq!(l[2].sentence, "garbage");
+    }
+}

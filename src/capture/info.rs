@@ -1,0 +1,204 @@
+//! [`Info`]: the summary `crossride info` prints (duration, samples, rate,
+//! per-channel static level and clipping, dropouts, GPS sentences and fixes,
+//! truncation, warnings), as a serializable struct built by [`info`].
+use super::model::{Capture, ChannelName, DefectKind};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Summary of one accelerometer channel.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ChannelInfo {
+    /// `seat` or `floor`.
+    pub name: String,
+    /// Median of the series, m/s² (about +9.81 for a sensor pointing up).
+    pub static_level_mps2: Option<f64>,
+    /// Clipped samples.
+    pub clipped: u64,
+    /// Sensitivity used, mV/g.
+    pub sensitivity_mv_per_g: Option<f64>,
+    /// Zero-g output used, V.
+    pub zero_g_v: Option<f64>,
+}
+
+/// GPS part of the summary.
+#[derive(Clone, Debug, Serialize, PartialEq, Default)]
+pub struct GpsInfo {
+    /// Lines (sentences) recorded.
+    pub sentences: usize,
+    /// Sentences by kind (`RMC`, `GGA`, ...; `other` for unreadable ones).
+    pub by_kind: BTreeMap<String, usize>,
+    /// Sentences whose checksum does not match.
+    pub bad_checksum: usize,
+    /// Sentences dropped by the NMEA layer, by reason.
+    pub dropped: BTreeMap<String, usize>,
+    /// Fixes (one per epoch).
+    pub fixes: usize,
+    /// Valid fixes.
+    pub valid_fixes: usize,
+    /// UTC of the first valid fix (RFC 3339).
+    pub first_utc: Option<String>,
+    /// UTC of the last valid fix (RFC 3339).
+    pub last_utc: Option<String>,
+    /// Gaps between valid fixes longer than 2 s: `[from_utc, to_utc]`.
+    pub gaps: Vec<[String; 2]>,
+    /// Distance driven along the valid fixes (haversine), m.
+    pub distance_m: f64,
+}
+
+/// The `info` summary of a capture.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Info {
+    /// Where it was read from.
+    pub source: String,
+    /// `mcap` or `csv`.
+    pub format: String,
+    /// Time the samples span, s.
+    pub duration_s: f64,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Samples per channel.
+    pub samples: usize,
+    /// Number of dropouts.
+    pub dropouts: usize,
+    /// Samples lost in dropouts.
+    pub dropped_samples: u64,
+    /// Clipped samples, both channels.
+    pub clipped: u64,
+    /// Whether the file ended early.
+    pub truncated: bool,
+    /// Logger time of the last sample that survived a truncation, s.
+    pub truncated_after_s: Option<f64>,
+    /// `logger_start_utc` of the metadata.
+    pub logger_start_utc: String,
+    /// Per channel.
+    pub channels: Vec<ChannelInfo>,
+    /// GPS.
+    pub gps: GpsInfo,
+    /// Everything a user should know about (corrupt chunks, missing GPS...).
+    pub warnings: Vec<String>,
+}
+
+/// Whether an NMEA sentence's checksum is present and right.
+pub fn checksum_ok(sentence: &str) -> bool {
+    let s = sentence.trim_end();
+    let Some(body) = s.strip_prefix('$').or_else(|| s.strip_prefix('!')) else {
+        return false;
+    };
+    let Some((data, sum)) = body.rsplit_once('*') else {
+        return false;
+    };
+    let want = data.bytes().fold(0u8, |a, b| a ^ b);
+    u8::from_str_radix(sum, 16).ok() == Some(want) && sum.len() == 2
+}
+
+/// The kind of a sentence (`RMC` of `$GPRMC,...`), `other` if unreadable.
+pub fn sentence_kind(sentence: &str) -> String {
+    let s = sentence.trim_start_matches(['$', '!']);
+    let head = s.split(',').next().unwrap_or("");
+    if head.len() == 5
+        && head
+            .bytes()
+            .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit())
+    {
+        head[2..].to_string()
+    } else if head.starts_with('P') && head.len() > 1 {
+        "proprietary".into()
+    } else {
+        "other".into()
+    }
+}
+
+fn gps_info(cap: &Capture) -> GpsInfo {
+    let mut g = GpsInfo {
+        sentences: cap.nmea.len(),
+        ..Default::default()
+    };
+    for l in &cap.nmea {
+        *g.by_kind.entry(sentence_kind(&l.sentence)).or_default() += 1;
+        if !checksum_ok(&l.sentence) {
+            g.bad_checksum += 1;
+        }
+    }
+    g
+}
+
+/// Summarise a capture.
+pub fn info(cap: &Capture) -> Info {
+    let mut warnings = Vec::new();
+    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
+    for d in &cap.defects {
+        match &d.kind {
+            DefectKind::Dropout { missing, .. } => {
+                dropouts += 1;
+                dropped_samples += missing;
+            }
+            DefectKind::Truncated { offset, last_t_s } => {
+                truncated_after_s = *last_t_s;
+                warnings.push(format!(
+                    "{}: file cut at byte {offset}; samples survive up to t_s={}",
+                    d.file,
+                    last_t_s.map_or("none".into(), |t| format!("{t:.3}"))
+                ));
+            }
+            DefectKind::CorruptRecord { span_s, detail, .. } => warnings.push(format!(
+                "{}: {}: {detail}{}",
+                d.file,
+                d.position,
+                span_s.map_or(String::new(), |(a, b)| format!(
+                    " (t_s {a:.3} to {b:.3} lost)"
+                ))
+            )),
+            _ => {}
+        }
+    }
+    let channels: Vec<ChannelInfo> = [ChannelName::Seat, ChannelName::Floor]
+        .into_iter()
+        .map(|ch| ChannelInfo {
+            name: ch.as_str().into(),
+            static_level_mps2: cap.static_level_mps2(ch),
+            clipped: cap.clipped_count(ch),
+            sensitivity_mv_per_g: cap.sensor(ch).map(|s| s.sensitivity_mv_per_g),
+            zero_g_v: cap.sensor(ch).map(|s| s.zero_g_v),
+        })
+        .collect();
+    for c in &channels {
+        if c.sensitivity_mv_per_g.is_none() {
+            warnings.push(format!("no {} sensor constants in the metadata", c.name));
+        }
+    }
+    if cap.nmea.is_empty() {
+        warnings.push("no GPS sentences".into());
+    }
+    Info {
+        source: cap.source.clone(),
+        format: cap.format.clone(),
+        duration_s: cap.duration_s(),
+        sample_rate_hz: cap.meta.sample_rate_hz,
+        samples: cap.samples(),
+        dropouts,
+        dropped_samples,
+        clipped: channels.iter().map(|c| c.clipped).sum(),
+        truncated: cap.truncated,
+        truncated_after_s,
+        logger_start_utc: cap.meta.logger_start_utc.clone(),
+        channels,
+        gps: gps_info(cap),
+        warnings,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checksums_of_documented_sentences() {
+        // from capture-format.md and the NMEA 0183 XOR rule
+        assert!(checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*30"));
+        assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
+        assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
+        assert_eq!(sentence_kind("$GPRMC,093012.00,A"), "RMC");
+        assert_eq!(sentence_kind("$PUBX,00"), "proprietary");
+        assert_eq!(sentence_kind("garbage"), "other");
+    }
+}

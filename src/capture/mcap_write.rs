@@ -1,0 +1,251 @@
+//! Writing a capture as MCAP ([`write_mcap`], [`write_mcap_bytes`]): chunked,
+//! zstd by default, the JSON Schemas of `schemas/` embedded, the
+//! `crossride.capture` metadata, `/accel` blocks of 100 samples and
+//! `/gps/nmea` sentences in log-time order.
+use super::assemble::{sample_time, stamp_text};
+use super::csv::check_block;
+use super::error::{CaptureError, CaptureResult};
+use super::json::{write_accel, write_nmea};
+use super::mcap_read::{ACCEL_TOPIC, META_NAME, NMEA_TOPIC};
+use super::meta;
+use super::model::{Block, Capture};
+use super::numfmt::parse_number;
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+use std::path::Path;
+
+/// JSON Schema of `/accel` messages.
+pub const ACCEL_SCHEMA: &str = include_str!("../../schemas/crossride.AccelBlock.json");
+/// JSON Schema of `/gps/nmea` messages.
+pub const NMEA_SCHEMA: &str = include_str!("../../schemas/crossride.NmeaSentence.json");
+/// JSON Schema of the `crossride.capture` metadata (as a JSON object).
+pub const META_SCHEMA: &str = include_str!("../../schemas/crossride.capture-metadata.json");
+/// Foxglove's published `foxglove.LocationFix` JSON Schema.
+pub const LOCATION_FIX_SCHEMA: &str = include_str!("../../schemas/foxglove.LocationFix.json");
+
+/// Chunk compression.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum McapCompression {
+    /// zstd (default).
+    #[default]
+    Zstd,
+    /// lz4.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+/// How to write an MCAP capture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct McapWriteOptions {
+    /// Chunk compression.
+    pub compression: McapCompression,
+    /// Target uncompressed chunk size, bytes.
+    pub chunk_size: u64,
+    /// Samples per `/accel` message (1..=10000; the logger writes 100).
+    pub block_samples: usize,
+    /// Also write `/gps/fix` (`foxglove.LocationFix`) from the decoded fixes.
+    pub gps_fix: bool,
+}
+
+impl Default for McapWriteOptions {
+    fn default() -> Self {
+        McapWriteOptions {
+            compression: McapCompression::Zstd,
+            chunk_size: 1 << 20,
+            block_samples: 100,
+            gps_fix: true,
+        }
+    }
+}
+
+fn mcap_err(file: &str, e: mcap::McapError) -> CaptureError {
+    CaptureError::Unwritable {
+        file: file.to_string(),
+        detail: e.to_string(),
+    }
+}
+
+/// Logger start as ns since the epoch (0 when it does not parse).
+pub fn logger_start_ns(cap: &Capture) -> i128 {
+    chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
+        .ok()
+        .and_then(|d| d.timestamp_nanos_opt())
+        .map_or(0, i128::from)
+}
+
+/// `log_time` of a message at logger time `t_s`.
+pub fn log_time_ns(start_ns: i128, t_s: f64) -> u64 {
+    let ns = start_ns + (t_s * 1e9).round() as i128;
+    ns.clamp(0, i128::from(u64::MAX)) as u64
+}
+
+/// One message to write, in time order.
+enum Out<'a> {
+    Accel {
+        block: &'a Block,
+        from: usize,
+        to: usize,
+    },
+    Nmea(usize),
+}
+
+fn plan<'a>(cap: &'a Capture, opts: &McapWriteOptions) -> CaptureResult<Vec<(f64, Out<'a>)>> {
+    let rate = cap.meta.sample_rate_hz;
+    let n = opts.block_samples.clamp(1, super::json::MAX_BLOCK);
+    let mut out = Vec::new();
+    for b in &cap.blocks {
+        check_block(cap, b)?;
+        for from in (0..b.len()).step_by(n) {
+            let to = (from + n).min(b.len());
+            out.push((
+                sample_time(b.t0_s, from, rate),
+                Out::Accel { block: b, from, to },
+            ));
+        }
+    }
+    for (i, l) in cap.nmea.iter().enumerate() {
+        let t = l.t_s.ok_or_else(|| CaptureError::Unwritable {
+            file: cap.source.clone(),
+            detail: format!(
+                "NMEA line {} has no logger stamp; MCAP /gps/nmea needs one",
+                l.line
+            ),
+        })?;
+        out.push((t, Out::Nmea(i)));
+    }
+    // stable: equal times keep accel before NMEA and file order
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
+}
+
+fn metadata_record(cap: &Capture) -> mcap::records::Metadata {
+    let mut m = BTreeMap::new();
+    let version = cap.meta.raw.get("format_version").cloned();
+    m.insert(
+        "format_version".into(),
+        version.unwrap_or_else(|| "1".into()),
+    );
+    for (k, v) in meta::meta_pairs(&cap.meta) {
+        m.insert(k, v);
+    }
+    for (name, s) in [("seat", &cap.seat), ("floor", &cap.floor)] {
+        if let Some(s) = s {
+            for (k, v) in meta::sensor_pairs(s, false) {
+                m.insert(format!("{name}.{k}"), v);
+            }
+        }
+    }
+    mcap::records::Metadata {
+        name: META_NAME.into(),
+        metadata: m,
+    }
+}
+
+/// Write a capture as MCAP into any seekable writer.
+pub fn write_mcap_to<W: Write + Seek>(
+    cap: &Capture,
+    w: W,
+    opts: &McapWriteOptions,
+) -> CaptureResult<W> {
+    let file = cap.source.as_str();
+    let e = |x| mcap_err(file, x);
+    let compression = match opts.compression {
+        McapCompression::Zstd => Some(mcap::Compression::Zstd),
+        McapCompression::Lz4 => Some(mcap::Compression::Lz4),
+        McapCompression::None => None,
+    };
+    let mut wr = mcap::WriteOptions::new()
+        .compression(compression)
+        .chunk_size(Some(opts.chunk_size))
+        .profile("")
+        .library(concat!("crossride/", env!("CARGO_PKG_VERSION")))
+        .create(w)
+        .map_err(e)?;
+    wr.write_metadata(&metadata_record(cap)).map_err(e)?;
+    let none = BTreeMap::new();
+    let accel_schema = wr
+        .add_schema(
+            "crossride.AccelBlock",
+            "jsonschema",
+            ACCEL_SCHEMA.as_bytes(),
+        )
+        .map_err(e)?;
+    let accel = wr
+        .add_channel(accel_schema, ACCEL_TOPIC, "json", &none)
+        .map_err(e)?;
+    let nmea_schema = wr
+        .add_schema(
+            "crossride.NmeaSentence",
+            "jsonschema",
+            NMEA_SCHEMA.as_bytes(),
+        )
+        .map_err(e)?;
+    let nmea = wr
+        .add_channel(nmea_schema, NMEA_TOPIC, "json", &none)
+        .map_err(e)?;
+    let start_ns = logger_start_ns(cap);
+    let rate = cap.meta.sample_rate_hz;
+    let rate_text = meta::rate_text(&cap.meta);
+    let (mut seq_a, mut seq_n) = (0u32, 0u32);
+    let mut buf = Vec::with_capacity(4096);
+    let mut t0 = Vec::with_capacity(32);
+    for (_, item) in plan(cap, opts)? {
+        buf.clear();
+        let (channel_id, seq, t_s) = match item {
+            Out::Accel { block, from, to } => {
+                t0.clear();
+                stamp_text(&mut t0, block, from, rate);
+                let t_s = text_value(&t0).unwrap_or(sample_time(block.t0_s, from, rate));
+                write_accel(
+                    &mut buf,
+                    &t0,
+                    &rate_text,
+                    (&block.seat_v[from..to], block.seat_fmt),
+                    (&block.floor_v[from..to], block.floor_fmt),
+                );
+                seq_a += 1;
+                (accel, seq_a - 1, t_s)
+            }
+            Out::Nmea(i) => {
+                let l = &cap.nmea[i];
+                let t_s = l.t_s.unwrap_or(0.0);
+                let text = l.t_text.clone().unwrap_or_else(|| format!("{t_s}"));
+                write_nmea(&mut buf, &text, &l.sentence);
+                seq_n += 1;
+                (nmea, seq_n - 1, t_s)
+            }
+        };
+        let t = log_time_ns(start_ns, t_s);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: seq,
+            log_time: t,
+            publish_time: t,
+        };
+        wr.write_to_known_channel(&header, &buf).map_err(e)?;
+    }
+    wr.finish().map_err(e)?;
+    Ok(wr.into_inner())
+}
+
+fn text_value(t: &[u8]) -> Option<f64> {
+    parse_number(t, true).map(|p| p.value)
+}
+
+/// The MCAP bytes of a capture.
+pub fn write_mcap_bytes(cap: &Capture, opts: &McapWriteOptions) -> CaptureResult<Vec<u8>> {
+    let c = write_mcap_to(cap, std::io::Cursor::new(Vec::new()), opts)?;
+    Ok(c.into_inner())
+}
+
+/// Write a capture to an `.mcap` file.
+pub fn write_mcap(cap: &Capture, path: &Path, opts: &McapWriteOptions) -> CaptureResult<()> {
+    let name = path.to_string_lossy().into_owned();
+    let f = std::fs::File::create(path).map_err(|e| CaptureError::io(&name, e))?;
+    let w = write_mcap_to(cap, std::io::BufWriter::with_capacity(1 << 20, f), opts)?;
+    w.into_inner()
+        .map_err(|e| CaptureError::io(&name, e.into_error()))?
+        .sync_all()
+        .map_err(|e| CaptureError::io(&name, e))
+}

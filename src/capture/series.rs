@@ -1,0 +1,183 @@
+//! The capture as time series: per-channel accelerations in m/s² on the
+//! logger clock ([`Capture::channel_mps2`], [`Capture::times_s`]), the static
+//! level (gravity stays in the series; later stages remove it) and clipping.
+use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor};
+
+impl Capture {
+    /// The constants of a channel's sensor.
+    pub fn sensor(&self, ch: ChannelName) -> Option<&Sensor> {
+        match ch {
+            ChannelName::Seat => self.seat.as_ref(),
+            ChannelName::Floor => self.floor.as_ref(),
+        }
+    }
+
+    /// A channel's raw voltages, all blocks joined.
+    pub fn channel_v(&self, ch: ChannelName) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.samples());
+        for b in &self.blocks {
+            out.extend_from_slice(match ch {
+                ChannelName::Seat => &b.seat_v,
+                ChannelName::Floor => &b.floor_v,
+            });
+        }
+        out
+    }
+
+    /// A channel in m/s² (gravity included), all blocks joined; empty when
+    /// the capture has no constants for that sensor.
+    pub fn channel_mps2(&self, ch: ChannelName) -> Vec<f64> {
+        let Some(s) = self.sensor(ch) else {
+            return Vec::new();
+        };
+        let mut v = self.channel_v(ch);
+        for x in &mut v {
+            *x = s.to_mps2(*x);
+        }
+        v
+    }
+
+    /// Logger time of every sample, s (same order as [`Self::channel_mps2`]).
+    pub fn times_s(&self) -> Vec<f64> {
+        let rate = self.meta.sample_rate_hz;
+        let mut out = Vec::with_capacity(self.samples());
+        for b in &self.blocks {
+            out.extend((0..b.len()).map(|i| super::assemble::sample_time(b.t0_s, i, rate)));
+        }
+        out
+    }
+
+    /// Time from the first to one period past the last sample, s (the span
+    /// the samples cover, dropouts included).
+    pub fn duration_s(&self) -> f64 {
+        match (self.blocks.first(), self.blocks.last()) {
+            (Some(a), Some(b)) => {
+                let rate = self.meta.sample_rate_hz;
+                super::assemble::sample_time(b.t0_s, b.len(), rate) - a.t0_s
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Static level of a channel, m/s²: the median of the series. At rest it
+    /// is +1 g for a sensor pointing up; while driving the median stays near
+    /// it because road excitation is symmetric about the static level.
+    pub fn static_level_mps2(&self, ch: ChannelName) -> Option<f64> {
+        let mut v = self.channel_mps2(ch);
+        if v.is_empty() {
+            return None;
+        }
+        let mid = v.len() / 2;
+        let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+        let upper = *m;
+        if v.len() % 2 == 1 {
+            return Some(upper);
+        }
+        let lower = v[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(0.5 * (lower + upper))
+    }
+
+    /// Number of clipped samples of a channel (|a_g| >= range_g).
+    pub fn clipped_count(&self, ch: ChannelName) -> u64 {
+        let Some(s) = self.sensor(ch) else {
+            return 0;
+        };
+        self.blocks
+            .iter()
+            .flat_map(|b| match ch {
+                ChannelName::Seat => b.seat_v.iter(),
+                ChannelName::Floor => b.floor_v.iter(),
+            })
+            .filter(|v| s.is_clipped(**v))
+            .count() as u64
+    }
+
+    /// Add a [`DefectKind::Clipped`] defect for every run of clipped samples
+    /// (replacing any found before).
+    pub fn mark_clipping(&mut self) {
+        self.defects
+            .retain(|d| !matches!(d.kind, DefectKind::Clipped { .. }));
+        let rate = self.meta.sample_rate_hz;
+        let mut found = Vec::new();
+        for ch in [ChannelName::Seat, ChannelName::Floor] {
+            let Some(s) = self.sensor(ch) else { continue };
+            for b in &self.blocks {
+                let v = match ch {
+                    ChannelName::Seat => &b.seat_v,
+                    ChannelName::Floor => &b.floor_v,
+                };
+                let mut i = 0;
+                while i < v.len() {
+                    if !s.is_clipped(v[i]) {
+                        i += 1;
+                        continue;
+                    }
+                    let start = i;
+                    while i < v.len() && s.is_clipped(v[i]) {
+                        i += 1;
+                    }
+                    let t_s = super::assemble::sample_time(b.t0_s, start, rate);
+                    found.push(Defect {
+                        file: self.source.clone(),
+                        position: format!("t_s {t_s}"),
+                        kind: DefectKind::Clipped {
+                            channel: ch,
+                            count: (i - start) as u64,
+                            t_s,
+                        },
+                    });
+                }
+            }
+        }
+        self.defects.extend(found);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::model::{Block, Metadata};
+
+    fn cap(seat: Vec<f64>) -> Capture {
+        let n = seat.len();
+        Capture {
+            meta: Metadata {
+                sample_rate_hz: 1000.0,
+                ..Default::default()
+            },
+            seat: Some(Sensor::new(500.0, 2.5, 4.0, "seat_surface")),
+            floor: Some(Sensor::new(500.0, 2.5, 4.0, "floor")),
+            blocks: vec![Block::new(1.0, seat, vec![3.0; n])],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn volts_to_mps2_with_each_sensor() {
+        // 500 mV/g, 2.5 V at 0 g: 3.0 V is +1 g, 2.0 V is -1 g
+        let c = cap(vec![3.0, 2.0, 2.5]);
+        let a = c.channel_mps2(ChannelName::Seat);
+        assert_eq!(a, vec![9.80665, -9.80665, 0.0]);
+        assert_eq!(c.times_s(), vec![1.0, 1.001, 1.002]);
+        assert!((c.duration_s() - 0.003).abs() < 1e-12);
+        assert_eq!(c.static_level_mps2(ChannelName::Seat), Some(0.0));
+        assert_eq!(c.static_level_mps2(ChannelName::Floor), Some(9.80665));
+    }
+
+    #[test]
+    fn clipping_at_the_span() {
+        // span 4 g = 2 V from zero: 4.5 V and 0.5 V are clipped, 4.49 V is not
+        let mut c = cap(vec![4.5, 4.5, 4.49, 0.5]);
+        assert_eq!(c.clipped_count(ChannelName::Seat), 3);
+        c.mark_clipping();
+        let runs: Vec<u64> = c
+            .defects
+            .iter()
+            .filter_map(|d| match d.kind {
+                DefectKind::Clipped { count, .. } => Some(count),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(runs, vec![2, 1]);
+    }
+}
