@@ -82,3 +82,29 @@ fn missing_file_is_unusable_input() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/drive.mcap"));
 }
+
+#[test]
+fn mcap_and_csv_forms_of_the_sample_give_the_same_fixes() {
+    let stem = shared_dir().join("samples/sample-30kmh");
+    let mcap = gps(&[stem.with_extension("mcap").to_str().unwrap(), "--json"]);
+    let csv = gps(&[stem.with_extension("accel.csv").to_str().unwrap(), "--json"]);
+    assert!(
+        mcap.status.success(),
+        "{}",
+        String::from_utf8_lossy(&mcap.stderr)
+    );
+    assert!(
+        csv.status.success(),
+        "{}",
+        String::from_utf8_lossy(&csv.stderr)
+    );
+    assert!(mcap.stdout.len() > 1000);
+    assert_eq!(mcap.stdout, csv.stdout);
+}
+
+#[test]
+fn foreign_mcap_is_unusable_input() {
+    let f = shared_dir().join("realdata/mcap/compressed.mcap");
+    let out = gps(&[f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+}
