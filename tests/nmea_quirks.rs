@@ -444,3 +444,37 @@ fn fix_json_has_the_documented_keys() {
     let stamped = decode(&parse_log(&format!("1.5\t{}", s(RMC)), "x"));
     assert_eq!(serde_json::to_value(&stamped.fixes[0]).unwrap()["t_s"], 1.5);
 }
+
+#[test]
+fn one_damaged_date_does_not_make_the_rest_backwards() {
+    // The third RMC's date was damaged to 2091 and its checksum still
+    // matches (recomputed here): only that epoch is lost.
+    let dates = ["140621", "140621", "140691", "140621", "140621"];
+    let lines: Vec<String> = dates
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            s(&format!(
+                "GPRMC,12000{i}.00,A,3959.1234,N,03245.6789,E,1.0,0.0,{d},,,A"
+            ))
+        })
+        .collect();
+    let r = run(&lines);
+    assert_eq!(r.fixes.len(), 4, "{:?}", r.dropped);
+    assert_eq!(r.dropped_count(DropReason::TimeJump), 1);
+    assert_eq!(r.dropped[0].line, 3);
+    // A real outage (a tunnel) is not a jump: the fix after it agrees.
+    let lines: Vec<String> = [0, 1, 2, 300, 301]
+        .iter()
+        .map(|t: &u32| {
+            let (m, sec) = (t / 60, t % 60);
+            s(&format!(
+                "GPRMC,12{m:02}{sec:02}.00,A,3959.1234,N,03245.6789,E,1.0,0.0,140621,,,A"
+            ))
+        })
+        .collect();
+    let r = run(&lines);
+    assert_eq!(r.fixes.len(), 5);
+    assert_eq!(r.gaps.len(), 1);
+    assert_eq!(r.gaps[0].missing, 297);
+}

@@ -244,8 +244,13 @@ fn backfill(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport) {
 /// One fix per dated epoch with a position, in time order; the lines of the
 /// others are dropped with the reason.
 fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
+    let jumps = time_jumps(epochs);
     let mut prev: Option<DateTime<Utc>> = None;
-    for e in epochs {
+    for (i, e) in epochs.iter().enumerate() {
+        if jumps.contains(&i) {
+            drop_epoch(rep, e, lines, DropReason::TimeJump);
+            continue;
+        }
         let fix = match to_fix(e, lines) {
             Ok(f) => f,
             Err(r) => {
@@ -275,6 +280,29 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
         }
         rep.fixes.push(fix);
     }
+}
+
+/// A jump of more than this from both neighbours, which agree with each
+/// other, marks an epoch's time as damaged.
+const JUMP_S: f64 = 60.0;
+
+/// Fix epochs whose time is far from both neighbouring fixes while those two
+/// are close: a damaged time or date that passed the checksum (1 in 256
+/// damaged sentences does). Without this, one RMC dated 2091 would make
+/// every later epoch look backwards.
+fn time_jumps(epochs: &[Epoch]) -> Vec<usize> {
+    let times: Vec<(usize, DateTime<Utc>)> = epochs
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.is_fix())
+        .filter_map(|(i, e)| Some((i, e.date?.and_time(e.tod?).and_utc())))
+        .collect();
+    let far = |a: DateTime<Utc>, b: DateTime<Utc>| (a - b).as_seconds_f64().abs() > JUMP_S;
+    times
+        .windows(3)
+        .filter(|w| far(w[1].1, w[0].1) && far(w[2].1, w[1].1) && !far(w[2].1, w[0].1))
+        .map(|w| w[1].0)
+        .collect()
 }
 
 fn drop_epoch(rep: &mut NmeaReport, e: &Epoch, lines: &[NmeaLine], r: DropReason) {

@@ -60,6 +60,9 @@ pub enum DropReason {
     NoDate,
     /// An epoch earlier than the one before it.
     TimeBackwards,
+    /// An epoch whose time is far (> 60 s) from both neighbouring fixes,
+    /// which agree with each other: a damaged time or date.
+    TimeJump,
     /// A second sentence of the same kind for the same epoch.
     Duplicate,
     /// A VTG with no timed sentence before it to attach to.
@@ -78,6 +81,7 @@ impl DropReason {
             DropReason::NoFix => "no_fix",
             DropReason::NoDate => "no_date",
             DropReason::TimeBackwards => "time_backwards",
+            DropReason::TimeJump => "time_jump",
             DropReason::Duplicate => "duplicate",
             DropReason::Orphan => "orphan",
         }
