@@ -111,8 +111,9 @@ pub struct RecordRef<'a> {
 }
 
 /// Split `data` (records without magic, starting at input offset `base`)
-/// into records. Stops at the first record that does not fit; that one is
-/// returned with `complete = false`, its body cut at the end of the input.
+/// into records. Stops after the footer (the end magic follows it), or at
+/// the first record that does not fit; that one is returned with
+/// `complete = false`, its body cut at the end of the input.
 pub fn records(data: &[u8], base: u64) -> Vec<RecordRef<'_>> {
     let mut out = Vec::new();
     let mut pos = 0usize;
@@ -153,6 +154,9 @@ pub fn records(data: &[u8], base: u64) -> Vec<RecordRef<'_>> {
             complete: true,
         });
         pos = end;
+        if opcode == op::FOOTER {
+            break;
+        }
     }
     out
 }

@@ -165,9 +165,9 @@ fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
         schemas: known.schemas.clone(),
         channels: known.channels.clone(),
     };
-    let records_len = rec.body.len().saturating_sub(h.header_len + 8);
+    let records_len = rec.body.len().saturating_sub(h.header_len);
     if h.compression.is_empty() {
-        let start = h.header_len + 8;
+        let start = h.header_len;
         let end = start.saturating_add(h.compressed_size.min(records_len as u64) as usize);
         let data = rec.body.get(start..end).unwrap_or(&[]);
         for r in raw::records(data, 0) {
