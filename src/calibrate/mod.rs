@@ -1,1 +1,16 @@
-//! calibrate: not written yet (see the issue tracker).
+//! Vehicle fit, roughness k per severity, Monte Carlo tables.
+//!
+//! | item | what |
+//! | --- | --- |
+//! | [`montecarlo`] | [`PassConfig`], [`PassPlan`]: Monte Carlo a_wz of a pass, fast and reference paths |
+//! | [`stats`] | [`Summary`]: mean, SD, percentiles, KS normality |
+//! | [`paper`] | the paper's Tables 3 and 4, our grid beside them, the best-fitting k |
+
+pub mod montecarlo;
+pub mod paper;
+pub mod stats;
+
+pub use montecarlo::{
+    awz_time_domain, monte_carlo, monte_carlo_values, McError, PassConfig, PassPlan,
+};
+pub use stats::{summarize, Summary};

@@ -1,49 +1,352 @@
 //! `simulate`, `profile`, `iri`, `replicate-paper`.
-use super::CliResult;
-use clap::Args;
+//!
+//! Each `Args` struct is validated here into the library's own configuration
+//! ([`PassConfig`], [`GridOptions`], [`ProfileSpec`]) before anything runs.
+use super::{CliError, CliResult};
+use crate::calibrate::paper::{best_k, grid, Cell, GridOptions, KFit, SEVERITIES};
+use crate::calibrate::{monte_carlo, PassConfig, Summary};
+use crate::rng::Stream;
+use crate::road::{
+    eq6_profile, fft_profile, fit_profile, iri_m_per_km, profile_from_csv, profile_to_csv,
+    random_phases, ProfileSpec,
+};
+use clap::{Args, ValueEnum};
+use serde_json::json;
 
 /// Arguments of `crossride simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
+    /// Number of tracks of the crossing (1 or 2).
+    #[arg(long, default_value_t = 2)]
+    pub tracks: u8,
+    /// Roughness coefficient k of the road around and between the rails (L 5, M 6, H 7).
+    #[arg(long, default_value_t = 5.0)]
+    pub k: f64,
+    /// Speed, km/h.
+    #[arg(long, default_value_t = 30.0)]
+    pub speed_kmh: f64,
+    /// Monte Carlo runs (per cell with --table).
+    #[arg(long, default_value_t = 1000)]
+    pub runs: usize,
+    /// Seed of the random streams.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Flangeway groove depth, m (the paper gives none; 0 leaves them out).
+    #[arg(long, default_value_t = 0.0)]
+    pub groove_depth_m: f64,
+    /// Road of the same class driven before the window, m.
+    #[arg(long, default_value_t = 20.0)]
+    pub lead_m: f64,
+    /// The paper's whole grid (10–50 km/h, double/single, L/M/H at k = 5/6/7).
+    #[arg(long)]
+    pub table: bool,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Profile synthesis method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// The paper's Eq. 6 cosine sum, term by term.
+    Eq6,
+    /// Inverse FFT of the same line spectrum (identical samples, O(N log N)).
+    Fft,
+}
+
 /// Arguments of `crossride profile`.
 #[derive(Debug, Args)]
-pub struct ProfileArgs {}
+pub struct ProfileArgs {
+    /// Roughness coefficient k (Gd(n0) = 2^(2k−1)·10⁻⁶ m³).
+    #[arg(long)]
+    pub k: f64,
+    /// Profile length, m (Δn = 1/L).
+    #[arg(long)]
+    pub length_m: f64,
+    /// Sample spacing, m.
+    #[arg(long)]
+    pub dx_m: f64,
+    /// Synthesis method.
+    #[arg(long, value_enum, default_value_t = Method::Fft)]
+    pub method: Method,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// JSON (spacing, heights and the ISO 8608 fit) instead of CSV.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Arguments of `crossride iri`.
 #[derive(Debug, Args)]
 pub struct IriArgs {
-    /// Profile CSV.
+    /// Profile CSV (`x_m,h_m`, uniform spacing).
     pub profile: String,
+    /// Machine-readable output on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `crossride replicate-paper`.
 #[derive(Debug, Args)]
 pub struct ReplicateArgs {
+    /// Monte Carlo runs per cell.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: usize,
+    /// Seed of the random streams.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Flangeway groove depth, m (the paper gives none; 0 leaves them out).
+    #[arg(long, default_value_t = 0.0)]
+    pub groove_depth_m: f64,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
+fn grid_options(runs: usize, seed: u64, depth: f64, lead_m: f64) -> Result<GridOptions, CliError> {
+    if !(2..=10_000_000).contains(&runs) {
+        return Err(CliError::input(format!(
+            "--runs {runs}: need 2 to 10000000"
+        )));
+    }
+    if !(depth.is_finite() && (0.0..=0.5).contains(&depth)) {
+        return Err(CliError::input(format!(
+            "--groove-depth-m {depth}: need 0 to 0.5 m"
+        )));
+    }
+    if !(lead_m.is_finite() && (0.0..=10_000.0).contains(&lead_m)) {
+        return Err(CliError::input(format!(
+            "--lead-m {lead_m}: need 0 to 10000 m"
+        )));
+    }
+    Ok(GridOptions {
+        runs,
+        seed,
+        groove_depth_m: depth,
+        lead_m,
+        ..GridOptions::default()
+    })
+}
+
+fn summary_json(s: &Summary, window_m: f64) -> serde_json::Value {
+    json!({
+        "awz_mean": s.mean, "awz_sd": s.sd, "awz_p05": s.p05, "awz_p95": s.p95,
+        "runs": s.n, "ks_p_value": s.ks_p_value, "ks_d": s.ks_d,
+        "ks_method": "plain one-sample KS, mean and SD estimated (conservative vs Lilliefors)",
+        "window_m": window_m,
+    })
+}
+
 /// `crossride simulate`.
-pub fn run_simulate(_a: SimulateArgs) -> CliResult {
-    Err(super::CliError::input("simulate: not implemented yet"))
+pub fn run_simulate(a: SimulateArgs) -> CliResult {
+    let opts = grid_options(a.runs, a.seed, a.groove_depth_m, a.lead_m)?;
+    if a.table {
+        let cells = grid(&opts, SEVERITIES.map(|s| s.1))?;
+        if a.json {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&json!({ "cells": cells_json(&cells) }))?
+            );
+        } else {
+            print_cells(&cells, opts.runs);
+        }
+        return Ok(());
+    }
+    if a.tracks != 1 && a.tracks != 2 {
+        return Err(CliError::input(format!(
+            "--tracks {}: need 1 or 2",
+            a.tracks
+        )));
+    }
+    if !(a.k.is_finite() && (0.0..=12.0).contains(&a.k)) {
+        return Err(CliError::input(format!("--k {}: need 0 to 12", a.k)));
+    }
+    if !(a.speed_kmh.is_finite() && (1.0..=200.0).contains(&a.speed_kmh)) {
+        return Err(CliError::input(format!(
+            "--speed-kmh {}: need 1 to 200",
+            a.speed_kmh
+        )));
+    }
+    let cfg: PassConfig = opts.config(a.tracks, a.k, a.speed_kmh);
+    let s = monte_carlo(&cfg, opts.runs, opts.seed)?;
+    let window_m = cfg.section.window_m;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&summary_json(&s, window_m))?
+        );
+    } else {
+        println!(
+            "{}-track crossing, k = {}, {} km/h, window {} m, {} runs (seed {})",
+            a.tracks, a.k, a.speed_kmh, window_m, s.n, a.seed
+        );
+        println!(
+            "a_wz mean {:.4} m/s², SD {:.4}, p05 {:.4}, p95 {:.4}",
+            s.mean, s.sd, s.p05, s.p95
+        );
+        println!(
+            "KS normality (plain, estimated mean/SD): D = {:.4}, p = {:.3}",
+            s.ks_d, s.ks_p_value
+        );
+    }
+    Ok(())
 }
+
+fn cells_json(cells: &[Cell]) -> Vec<serde_json::Value> {
+    cells
+        .iter()
+        .map(|c| {
+            json!({
+                "tracks": c.tracks, "severity": c.severity, "k": c.k, "speed_kmh": c.speed_kmh,
+                "paper": c.paper, "paper_sd": c.paper_sd, "ours": c.ours, "ours_sd": c.ours_sd,
+                "ratio": c.ratio, "ours_p05": c.summary.p05, "ours_p95": c.summary.p95,
+                "ks_p_value": c.summary.ks_p_value,
+            })
+        })
+        .collect()
+}
+
+fn print_cells(cells: &[Cell], runs: usize) {
+    println!("a_wz (m/s²): paper Table 4 (SD Table 3, 10 runs) | ours mean ± SD ({runs} runs) | ours/paper");
+    for tracks in [2u8, 1] {
+        let name = if tracks == 2 { "double" } else { "single" };
+        for (sev, k) in SEVERITIES {
+            println!("{name} track, {sev} (k = {k}):");
+            for c in cells
+                .iter()
+                .filter(|c| c.tracks == tracks && c.severity == sev)
+            {
+                println!(
+                    "  {:>2} km/h  paper {:.4} ± {:.2}  ours {:.4} ± {:.4}  ratio {:.3}",
+                    c.speed_kmh, c.paper, c.paper_sd, c.ours, c.ours_sd, c.ratio
+                );
+            }
+        }
+    }
+}
+
 /// `crossride profile`.
-pub fn run_profile(_a: ProfileArgs) -> CliResult {
-    Err(super::CliError::input("profile: not implemented yet"))
+pub fn run_profile(a: ProfileArgs) -> CliResult {
+    let spec = ProfileSpec::new(a.k, a.length_m, a.dx_m)?;
+    if a.method == Method::Eq6 && spec.samples as f64 * spec.harmonics() as f64 > 5e9 {
+        return Err(CliError::input(format!(
+            "--method eq6 with {} samples would sum {} harmonics each: use --method fft",
+            spec.samples,
+            spec.harmonics()
+        )));
+    }
+    let phases = random_phases(&mut Stream::new(a.seed, 0), spec.harmonics());
+    let p = match a.method {
+        Method::Eq6 => eq6_profile(&spec, &phases),
+        Method::Fft => fft_profile(&spec, &phases),
+    };
+    if a.json {
+        let fit = fit_profile(&p).ok();
+        let out = json!({ "k": a.k, "dx_m": p.dx_m, "length_m": p.length_m(),
+            "harmonics": spec.harmonics(), "n_max_cpm": spec.harmonics() as f64 * spec.dn_cpm(),
+            "fit": fit, "h_m": p.heights_m });
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        print!("{}", profile_to_csv(&p));
+    }
+    Ok(())
 }
+
 /// `crossride iri`.
-pub fn run_iri(_a: IriArgs) -> CliResult {
-    Err(super::CliError::input("iri: not implemented yet"))
+pub fn run_iri(a: IriArgs) -> CliResult {
+    let text = std::fs::read_to_string(&a.profile)
+        .map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
+    let p = profile_from_csv(&text, &a.profile)?;
+    let iri = iri_m_per_km(&p).map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
+    let fit = fit_profile(&p).ok();
+    if a.json {
+        let out = json!({ "file": a.profile, "iri_m_per_km": iri, "length_m": p.length_m(),
+            "dx_m": p.dx_m, "fit": fit });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{}: IRI {:.3} m/km over {:.1} m (spacing {} m)",
+            a.profile,
+            iri,
+            p.length_m(),
+            p.dx_m
+        );
+        if let Some(f) = fit {
+            println!(
+                "ISO 8608 fit: Gd(n0) = {:.3e} m³ (w = 2), k = {:.2}, class {}; free w = {:.2}",
+                f.gd_n0_w2_m3,
+                f.k,
+                f.class.letter(),
+                f.w
+            );
+        }
+    }
+    Ok(())
 }
+
 /// `crossride replicate-paper`.
-pub fn run_replicate(_a: ReplicateArgs) -> CliResult {
-    Err(super::CliError::input(
-        "replicate-paper: not implemented yet",
-    ))
+pub fn run_replicate(a: ReplicateArgs) -> CliResult {
+    let opts = grid_options(a.runs, a.seed, a.groove_depth_m, 20.0)?;
+    let cells = grid(&opts, SEVERITIES.map(|s| s.1))?;
+    let fits = best_k(&opts)?;
+    if a.json {
+        let out = json!({ "runs": opts.runs, "seed": opts.seed, "groove_depth_m": opts.groove_depth_m,
+            "cells": cells_json(&cells), "best_k": fits });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    print_cells(&cells, opts.runs);
+    print_fits(&fits);
+    Ok(())
+}
+
+fn print_fits(fits: &[KFit]) {
+    println!("\nBest continuous k per severity (least squares on ln(ours/paper), 10 cells each):");
+    for f in fits {
+        let r: Vec<String> = f.ratios.iter().map(|r| format!("{r:.2}")).collect();
+        println!(
+            "  {}: paper k = {}, best k = {:.3}, residual RMS {:.1} %; ratios double 10..50 [{}] single [{}]",
+            f.severity,
+            f.k_paper,
+            f.k_best,
+            f.residual_rms_pct,
+            r[..5].join(" "),
+            r[5..].join(" ")
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Cli;
+    use clap::Parser;
+
+    #[test]
+    fn simulate_arguments_parse() {
+        let c = Cli::try_parse_from([
+            "crossride",
+            "simulate",
+            "--tracks",
+            "1",
+            "--k",
+            "6",
+            "--speed-kmh",
+            "40",
+            "--runs",
+            "50",
+            "--groove-depth-m",
+            "0.02",
+            "--json",
+        ])
+        .unwrap();
+        match c.command {
+            super::super::Command::Simulate(a) => {
+                assert_eq!((a.tracks, a.k, a.speed_kmh, a.runs), (1, 6.0, 40.0, 50));
+                assert!(a.json && (a.groove_depth_m - 0.02).abs() < 1e-12);
+            }
+            _ => panic!("wrong command"),
+        }
+        assert!(Cli::try_parse_from(["crossride", "profile", "--k", "5"]).is_err());
+    }
 }

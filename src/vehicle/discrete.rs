@@ -1,0 +1,237 @@
+//! Exact discretisation of the linear quarter car, the road held linear
+//! between samples (first-order hold), and the time-domain simulation.
+//!
+//! With the profile linear over a step T, `x[k+1] = Φ x[k] + Γ0 u[k] + Γ1 u[k+1]`
+//! where `Φ = e^{AT}`, `F1 = ∫₀ᵀ e^{As} ds B`, `F2 = ∫₀ᵀ e^{A(T−τ)} B τ dτ`,
+//! `Γ1 = F2/T`, `Γ0 = F1 − Γ1`; all three come from one matrix exponential of
+//! the block matrix `[[A, B, 0], [0, 0, 1], [0, 0, 0]]·T` (scipy's `cont2discrete`
+//! method `"foh"` realises the same map). [`Discrete::seat_response`] is the
+//! exact transfer function of that recursion, used by the Monte Carlo fast path.
+
+use super::quarter_car::{Mat6, QuarterCarParams, Vec6};
+use super::VehicleError;
+use nalgebra::SMatrix;
+use rustfft::num_complex::Complex64;
+use serde::Serialize;
+
+/// The discretised model at one time step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discrete {
+    /// Time step, s.
+    pub dt_s: f64,
+    /// State transition e^{AT}.
+    pub phi: Mat6,
+    /// Input weight of u[k].
+    pub gamma0: Vec6,
+    /// Input weight of u[k+1].
+    pub gamma1: Vec6,
+    /// Output row of the seat acceleration (z̈_se = c·x).
+    pub c_seat: Vec6,
+    /// Output row of the floor (sprung mass) acceleration.
+    pub c_floor: Vec6,
+    /// The parameters it came from.
+    pub params: QuarterCarParams,
+}
+
+/// Time histories of one simulation, one value per road sample.
+#[derive(Clone, Debug, PartialEq, Default, Serialize)]
+pub struct Outputs {
+    /// Seat vertical acceleration z̈_se, m/s² (gravity excluded).
+    pub seat_acc_mps2: Vec<f64>,
+    /// Floor (sprung mass) vertical acceleration z̈1, m/s².
+    pub floor_acc_mps2: Vec<f64>,
+    /// Tire force, static load included, N (negative means the linear model
+    /// pulls the road: a real wheel would have left it).
+    pub tire_force_n: Vec<f64>,
+    /// Suspension deflection z1 − z2, m.
+    pub suspension_defl_m: Vec<f64>,
+    /// Dynamic tire compression z_r − z2, m (beyond −static deflection the
+    /// wheel lifts off).
+    pub tire_defl_m: Vec<f64>,
+}
+
+impl Outputs {
+    pub(crate) fn with_capacity(n: usize) -> Outputs {
+        Outputs {
+            seat_acc_mps2: Vec::with_capacity(n),
+            floor_acc_mps2: Vec::with_capacity(n),
+            tire_force_n: Vec::with_capacity(n),
+            suspension_defl_m: Vec::with_capacity(n),
+            tire_defl_m: Vec::with_capacity(n),
+        }
+    }
+
+    /// Append one sample from the linear model's state and road height.
+    pub(crate) fn push_linear(
+        &mut self,
+        p: &QuarterCarParams,
+        c: (&Vec6, &Vec6),
+        x: &Vec6,
+        u: f64,
+    ) {
+        self.seat_acc_mps2.push(c.0.dot(x));
+        self.floor_acc_mps2.push(c.1.dot(x));
+        self.tire_force_n
+            .push(p.static_tire_load_n() + p.k2_n_per_m * (u - x[2]));
+        self.suspension_defl_m.push(x[1] - x[2]);
+        self.tire_defl_m.push(u - x[2]);
+    }
+}
+
+impl Discrete {
+    /// Discretise `params` at step `dt_s`.
+    ///
+    /// # Errors
+    /// [`VehicleError`] for non-positive parameters or step.
+    pub fn new(params: &QuarterCarParams, dt_s: f64) -> Result<Discrete, VehicleError> {
+        if !params.is_valid() {
+            return Err(VehicleError::BadParams(Box::new(params.clone())));
+        }
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s < 10.0) {
+            return Err(VehicleError::BadStep { dt_s });
+        }
+        let (a, b) = params.state_space();
+        let mut m = SMatrix::<f64, 8, 8>::zeros();
+        m.fixed_view_mut::<6, 6>(0, 0).copy_from(&(a * dt_s));
+        m.fixed_view_mut::<6, 1>(0, 6).copy_from(&(b * dt_s));
+        m[(6, 7)] = 1.0;
+        let e = m.exp();
+        let phi: Mat6 = e.fixed_view::<6, 6>(0, 0).into();
+        let f1: Vec6 = e.fixed_view::<6, 1>(0, 6).into();
+        // With the scaling above, block (0,7) is F2/T.
+        let gamma1: Vec6 = e.fixed_view::<6, 1>(0, 7).into();
+        let c_seat: Vec6 = a.row(3).transpose();
+        let c_floor: Vec6 = a.row(4).transpose();
+        Ok(Discrete {
+            dt_s,
+            phi,
+            gamma0: f1 - gamma1,
+            gamma1,
+            c_seat,
+            c_floor,
+            params: params.clone(),
+        })
+    }
+
+    /// The state at rest on road height `z_r_m` (static equilibrium).
+    pub fn settled_state(z_r_m: f64) -> Vec6 {
+        Vec6::new(z_r_m, z_r_m, z_r_m, 0.0, 0.0, 0.0)
+    }
+
+    /// Run over `road_m` (one height per step), starting settled on `road_m[0]`.
+    pub fn run(&self, road_m: &[f64]) -> Outputs {
+        let mut out = Outputs::with_capacity(road_m.len());
+        let Some(&u0) = road_m.first() else {
+            return out;
+        };
+        let mut x = Self::settled_state(u0);
+        let c = (&self.c_seat, &self.c_floor);
+        out.push_linear(&self.params, c, &x, u0);
+        for w in road_m.windows(2) {
+            x = self.phi * x + self.gamma0 * w[0] + self.gamma1 * w[1];
+            out.push_linear(&self.params, c, &x, w[1]);
+        }
+        out
+    }
+
+    /// Seat acceleration only, into `out` (no allocation beyond `out`).
+    pub fn run_seat(&self, road_m: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        let Some(&u0) = road_m.first() else {
+            return;
+        };
+        let mut x = Self::settled_state(u0);
+        out.push(self.c_seat.dot(&x));
+        for w in road_m.windows(2) {
+            x = self.phi * x + self.gamma0 * w[0] + self.gamma1 * w[1];
+            out.push(self.c_seat.dot(&x));
+        }
+    }
+
+    /// Transfer function road height → seat acceleration of the recursion at
+    /// z = e^{jθ}: H(z) = c (zI − Φ)⁻¹ (Γ0 + z Γ1), (m/s²)/m.
+    pub fn seat_response(&self, theta_rad: f64) -> Complex64 {
+        let z = Complex64::from_polar(1.0, theta_rad);
+        let mut m =
+            SMatrix::<Complex64, 6, 6>::from_fn(|i, j| Complex64::new(-self.phi[(i, j)], 0.0));
+        for i in 0..6 {
+            m[(i, i)] += z;
+        }
+        let rhs = SMatrix::<Complex64, 6, 1>::from_fn(|i, _| {
+            Complex64::new(self.gamma0[i], 0.0) + z * self.gamma1[i]
+        });
+        match m.lu().solve(&rhs) {
+            Some(x) => (0..6).map(|i| x[i] * self.c_seat[i]).sum(),
+            None => Complex64::new(f64::NAN, f64::NAN),
+        }
+    }
+}
+
+/// Simulate the paper's linear quarter car over `road_heights_m`, one height
+/// every `dt_s`, starting settled (static equilibrium at rest on the first
+/// height, so a constant road gives exactly zero response).
+///
+/// # Errors
+/// [`VehicleError`] for bad parameters, step, or a non-finite height.
+pub fn simulate(
+    params: &QuarterCarParams,
+    road_heights_m: &[f64],
+    dt_s: f64,
+) -> Result<Outputs, VehicleError> {
+    check_road(road_heights_m)?;
+    Ok(Discrete::new(params, dt_s)?.run(road_heights_m))
+}
+
+pub(crate) fn check_road(road_m: &[f64]) -> Result<(), VehicleError> {
+    match road_m.iter().position(|h| !h.is_finite()) {
+        Some(index) => Err(VehicleError::BadRoad {
+            index,
+            value: road_m[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_road_gives_exactly_zero_response() {
+        let out = simulate(&QuarterCarParams::default(), &vec![0.037; 3000], 1e-3).unwrap();
+        for a in out.seat_acc_mps2.iter().chain(&out.floor_acc_mps2) {
+            assert!(a.abs() < 1e-12);
+        }
+        let load = QuarterCarParams::default().static_tire_load_n();
+        assert!(out.tire_force_n.iter().all(|f| (f - load).abs() < 1e-8));
+    }
+
+    #[test]
+    fn dc_gain_is_one_in_displacement() {
+        // A step in road height: the car ends up displaced by the step, at rest.
+        let mut road = vec![0.0; 20_000];
+        road[100..].iter_mut().for_each(|h| *h = 0.01);
+        let d = Discrete::new(&QuarterCarParams::default(), 1e-3).unwrap();
+        let out = d.run(&road);
+        assert!(out.suspension_defl_m.last().unwrap().abs() < 1e-9);
+        assert!(out.seat_acc_mps2.last().unwrap().abs() < 1e-9);
+        // Acceleration transfer at DC is zero.
+        assert!(d.seat_response(0.0).norm() < 1e-9);
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let p = QuarterCarParams::default();
+        assert!(matches!(
+            simulate(&p, &[0.0; 4], 0.0),
+            Err(VehicleError::BadStep { .. })
+        ));
+        assert!(matches!(
+            simulate(&p, &[0.0, f64::NAN], 1e-3),
+            Err(VehicleError::BadRoad { index: 1, .. })
+        ));
+        let mut q = p.clone();
+        q.m2_kg = -1.0;
+        assert!(simulate(&q, &[0.0; 4], 1e-3).is_err());
+    }
+}
