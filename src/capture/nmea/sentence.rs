@@ -25,6 +25,8 @@ pub struct Frame<'a> {
     pub fields: Vec<&'a str>,
     /// Whether something stood before the sentence's `$` in its line.
     pub salvaged: bool,
+    /// The sentence text, `$` to checksum.
+    pub text: &'a str,
 }
 
 impl Frame<'_> {
@@ -73,7 +75,10 @@ pub fn frame(line: &str) -> Result<Vec<Frame<'_>>, DropReason> {
     for (n, &s) in starts.iter().enumerate() {
         let end = starts.get(n + 1).copied().unwrap_or(line.len());
         let salvaged = !line[..s].bytes().all(|b| b == b'$');
-        match frame_one(&line[s + 1..end], salvaged) {
+        match frame_one(&line[s + 1..end], salvaged).map(|f| Frame {
+            text: line[s..end].trim_end(),
+            ..f
+        }) {
             Ok(f) => frames.push(f),
             Err(r) => worst = r,
         }
@@ -117,6 +122,7 @@ fn frame_one(body: &str, salvaged: bool) -> Result<Frame<'_>, DropReason> {
         address,
         fields: parts.collect(),
         salvaged,
+        text: "",
     })
 }
 
@@ -196,7 +202,7 @@ pub fn parse(f: &Frame<'_>) -> Result<Option<(Sentence, Decoder)>, DropReason> {
     if f.kind() == "VTG" && vtg_empty(&fields) {
         return Err(DropReason::NoFix);
     }
-    if let Some(s) = via_crate(f.address, &fields) {
+    if let Some(s) = via_crate(f, &fields) {
         return Ok(Some((s, Decoder::Crate)));
     }
     by_hand(f.kind(), &fields).map(|s| Some((s, Decoder::Hand)))
@@ -205,7 +211,7 @@ pub fn parse(f: &Frame<'_>) -> Result<Option<(Sentence, Decoder)>, DropReason> {
 /// The `nmea` crate's reading of a framed RMC/GGA/VTG (None when it
 /// refuses it). Public so tests can hold it against [`hand_decode`].
 pub fn crate_decode(f: &Frame<'_>) -> Option<Sentence> {
-    via_crate(f.address, &normalise(f))
+    via_crate(f, &normalise(f))
 }
 
 /// The hand parser's reading of a framed RMC/GGA/VTG.
@@ -213,37 +219,47 @@ pub fn hand_decode(f: &Frame<'_>) -> Result<Sentence, DropReason> {
     by_hand(f.kind(), &normalise(f))
 }
 
-/// Upper-case the hemisphere fields (some receivers write `n`/`e`).
-fn normalise(f: &Frame<'_>) -> Vec<String> {
+/// Upper-case the hemisphere fields (some receivers write `n`/`e`),
+/// without allocating: a one-letter field maps to a static upper-case one.
+fn normalise<'a>(f: &Frame<'a>) -> Vec<&'a str> {
     let hemi: &[usize] = match f.kind() {
         "RMC" => &[3, 5, 10],
         "GGA" => &[2, 4],
         _ => &[],
     };
+    let upper = |v: &'a str| -> &'a str {
+        match v {
+            "n" => "N",
+            "s" => "S",
+            "e" => "E",
+            "w" => "W",
+            _ => v,
+        }
+    };
     f.fields
         .iter()
         .enumerate()
-        .map(|(i, v)| {
-            if hemi.contains(&i) {
-                v.to_ascii_uppercase()
-            } else {
-                v.to_string()
-            }
-        })
+        .map(|(i, &v)| if hemi.contains(&i) { upper(v) } else { v })
         .collect()
 }
 
 /// Run the `nmea` crate on a re-checksummed copy of the normalised sentence.
-fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
-    let data = format!("{},{}", address, fields.join(","));
-    let text = format!("${}*{:02X}", data, checksum(data.as_bytes()));
+fn via_crate(f: &Frame<'_>, fields: &[&str]) -> Option<Sentence> {
+    let rebuilt;
+    let text = if fields == f.fields.as_slice() && !f.text.starts_with("$$") {
+        f.text
+    } else {
+        let data = format!("{},{}", f.address, fields.join(","));
+        rebuilt = format!("${}*{:02X}", data, checksum(data.as_bytes()));
+        rebuilt.as_str()
+    };
     let pos = |i: usize| lat_lon(fields, i).ok().flatten();
     // The crate rounds the seconds through an f64; the text read as decimal
     // digits is exact (and cannot round 59.9999999995 up to a leap second).
-    let time = time_of_day(fields.first().map_or("", |v| v.as_str()))
+    let time = time_of_day(fields.first().copied().unwrap_or(""))
         .ok()
         .flatten();
-    match nmea::parse_str(&text).ok()? {
+    match nmea::parse_str(text).ok()? {
         nmea::ParseResult::RMC(d) => Some(Sentence::Rmc(Rmc {
             time: time.filter(|_| d.fix_time.is_some()),
             active: !matches!(
@@ -255,7 +271,7 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
             pos: d.lat.zip(d.lon).filter(|_| pos(2).is_some()),
             speed_kn: d.speed_over_ground.and_then(f32_decimal),
             course_deg: d.true_course.and_then(f32_decimal),
-            date_text: fields.get(8).cloned().unwrap_or_default(),
+            date_text: fields.get(8).map_or_else(String::new, |v| v.to_string()),
             mode: fields.get(11).and_then(|m| m.chars().next()),
         })),
         nmea::ParseResult::GGA(d) => Some(Sentence::Gga(Gga {
@@ -272,7 +288,7 @@ fn via_crate(address: &str, fields: &[String]) -> Option<Sentence> {
             // comma after `N`): take it from the text when knots are empty.
             speed_mps: match d.speed_over_ground.and_then(f32_decimal) {
                 Some(k) => Some(k * KNOT_MPS),
-                None => number(fields.get(6).map_or("", |v| v.as_str()))
+                None => number(fields.get(6).copied().unwrap_or(""))
                     .ok()
                     .flatten()
                     .map(|v| v / 3.6),
@@ -308,8 +324,8 @@ fn fix_quality(t: nmea::sentences::FixType) -> u8 {
 }
 
 /// The reference decoder: positional fields, every one optional.
-pub fn by_hand(kind: &str, f: &[String]) -> Result<Sentence, DropReason> {
-    let get = |i: usize| f.get(i).map(String::as_str).unwrap_or("");
+pub fn by_hand(kind: &str, f: &[&str]) -> Result<Sentence, DropReason> {
+    let get = |i: usize| f.get(i).copied().unwrap_or("");
     let mode = |i: usize| get(i).chars().next();
     match kind {
         "RMC" => Ok(Sentence::Rmc(Rmc {
@@ -339,8 +355,8 @@ pub fn by_hand(kind: &str, f: &[String]) -> Result<Sentence, DropReason> {
 
 /// VTG in its NMEA 2.3 form (`c,T,m,M,kn,N,kmh,K,mode`) or the old form
 /// without unit letters (`c,m,kn,kmh`).
-fn vtg_by_hand(f: &[String]) -> Result<Vtg, DropReason> {
-    let get = |i: usize| f.get(i).map(String::as_str).unwrap_or("");
+fn vtg_by_hand(f: &[&str]) -> Result<Vtg, DropReason> {
+    let get = |i: usize| f.get(i).copied().unwrap_or("");
     let old = get(1) != "T" && f.len() == 4;
     let (course, kn, kmh, mode) = if old { (0, 2, 3, 99) } else { (0, 4, 6, 8) };
     let speed_mps = match (number(get(kn))?, number(get(kmh))?) {
@@ -356,9 +372,9 @@ fn vtg_by_hand(f: &[String]) -> Result<Vtg, DropReason> {
 }
 
 /// A VTG with no course and no speed (`,T,,M,,N,,K,N`): no fix yet.
-fn vtg_empty(f: &[String]) -> bool {
+fn vtg_empty(f: &[&str]) -> bool {
     let units = ["T", "M", "N", "K", ""];
-    f.iter().take(8).all(|v| units.contains(&v.as_str()))
+    f.iter().take(8).all(|v| units.contains(v))
 }
 
 /// An optional decimal field.
@@ -396,8 +412,8 @@ pub fn time_of_day(s: &str) -> Result<Option<NaiveTime>, DropReason> {
 /// `ddmm.mmm,N,dddmm.mmm,E` at fields `i..i+4`, hemispheres in any case.
 /// Empty -> None; out of range (minutes >= 60, |lat| > 90) -> None too: the
 /// no-fix placeholders some receivers emit (mtk-3301: `8960.000000,N`).
-pub fn lat_lon(f: &[String], i: usize) -> Result<Option<(f64, f64)>, DropReason> {
-    let get = |k: usize| f.get(i + k).map(String::as_str).unwrap_or("");
+pub fn lat_lon(f: &[&str], i: usize) -> Result<Option<(f64, f64)>, DropReason> {
+    let get = |k: usize| f.get(i + k).copied().unwrap_or("");
     if get(0).is_empty() || get(2).is_empty() {
         return Ok(None);
     }
@@ -457,8 +473,8 @@ pub fn rmc_date(s: &str) -> Option<NaiveDate> {
 mod tests {
     use super::*;
 
-    fn strings(v: &[&str]) -> Vec<String> {
-        v.iter().map(|s| s.to_string()).collect()
+    fn strings<'a>(v: &[&'a str]) -> Vec<&'a str> {
+        v.to_vec()
     }
 
     #[test]
