@@ -478,3 +478,48 @@ fn one_damaged_date_does_not_make_the_rest_backwards() {
     assert_eq!(r.gaps.len(), 1);
     assert_eq!(r.gaps[0].missing, 297);
 }
+
+#[test]
+fn distance_driven_sums_valid_steps() {
+    use crossride::capture::nmea::{distance_m, haversine_m};
+    // 1° of latitude on the 6 371 008.8 m sphere: R·π/180 = 111 195.080 m.
+    assert!((haversine_m(40.0, 30.0, 41.0, 30.0) - 111_195.080_233_5).abs() < 1e-3);
+    // Three fixes 0.001° of longitude apart at 40° N, the middle one invalid:
+    // the distance is the one direct step of 0.002°: 170.3607 m (haversine
+    // computed in Python).
+    let rmc = |t: &str, st: &str, lon_min: &str| {
+        s(&format!(
+            "GPRMC,{t},{st},4000.0000,N,030{lon_min},E,1.0,90.0,140621,,,A"
+        ))
+    };
+    let r = run(&[
+        rmc("120000", "A", "00.0000"),
+        rmc("120001", "V", "00.0600"),
+        rmc("120002", "A", "00.1200"),
+    ]);
+    assert_eq!(r.fixes.len(), 3);
+    assert!(
+        (distance_m(&r.fixes) - 170.360_746_6).abs() < 1e-6,
+        "{}",
+        distance_m(&r.fixes)
+    );
+}
+
+#[test]
+fn decode_capture_uses_the_logger_clock() {
+    use crossride::capture::{nmea::decode_capture, Capture};
+    let line = "$GPRMC,000231.42,A,4829.0005,N,00022.0016,E,0.16,212.28,220899,,,A*59";
+    let mut cap = Capture {
+        nmea: parse_log(&format!("3.25\t{line}"), "x"),
+        ..Capture::default()
+    };
+    cap.meta.logger_start_utc = "1999-08-22T00:02:28.000Z".into();
+    assert_eq!(
+        decode_capture(&cap).fixes[0].utc,
+        utc("1999-08-22T00:02:31.420Z")
+    );
+    cap.meta.logger_start_utc = "2019-04-07T00:02:28.000Z".into();
+    let r = decode_capture(&cap);
+    assert_eq!(r.fixes[0].utc, utc("2019-04-07T00:02:31.420Z"));
+    assert_eq!(r.fixes[0].t_s, Some(3.25));
+}

@@ -1,8 +1,6 @@
 //! `crossride gps`: the fixes of a capture or of any NMEA log.
 use super::{CliError, CliResult};
-use crate::capture::nmea::{self, DecodeOptions, Fix, NmeaReport};
-use crate::capture::NmeaLine;
-use chrono::{DateTime, Utc};
+use crate::capture::nmea::{self, Fix, NmeaReport};
 use clap::Args;
 use std::path::Path;
 
@@ -58,25 +56,18 @@ fn starts_with_mcap_magic(file: &str) -> bool {
         && &head == crate::capture::mcap_raw::MAGIC
 }
 
-/// The lines of the source, and the reference clock for the week rollover
-/// (a capture's `logger_start_utc`).
-fn load(src: &Source) -> Result<(Vec<NmeaLine>, DecodeOptions), CliError> {
+/// Decode the source; a capture's logger clock is the reference for the
+/// week rollover.
+fn load(src: &Source) -> Result<NmeaReport, CliError> {
     match src {
         Source::Log(path) => {
             let bytes = std::fs::read(path).map_err(|e| CliError::input(format!("{path}: {e}")))?;
             let text = String::from_utf8_lossy(&bytes);
-            Ok((nmea::parse_log(&text, path), DecodeOptions::default()))
+            Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }
         Source::Capture(path) => {
             let cap = crate::capture::read(path)?;
-            let reference_utc = DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
-                .ok()
-                .map(|t| t.with_timezone(&Utc));
-            let opts = DecodeOptions {
-                reference_utc,
-                ..DecodeOptions::default()
-            };
-            Ok((cap.nmea, opts))
+            Ok(nmea::decode_capture(&cap))
         }
     }
 }
@@ -84,8 +75,7 @@ fn load(src: &Source) -> Result<(Vec<NmeaLine>, DecodeOptions), CliError> {
 /// `crossride gps`.
 pub fn run_gps(a: GpsArgs) -> CliResult {
     let src = resolve(&a.file);
-    let (lines, opts) = load(&src)?;
-    let report = nmea::decode_with(&lines, &opts);
+    let report = load(&src)?;
     let out = match (a.json, a.dropped) {
         (true, false) => serde_json::to_string_pretty(&report.fixes)? + "\n",
         (true, true) => serde_json::to_string_pretty(&report.dropped)? + "\n",

@@ -6,7 +6,8 @@
 //! with a [`DropReason`], [`GpsGap`]s, date corrections), and
 //! [`DecodeOptions`]. Entry points: [`parse_log`] reads a `.nmea` file (stamped
 //! or plain) into [`NmeaLine`]s, [`decode`] / [`decode_with`] turn lines into a
-//! report.
+//! report, [`decode_capture`] does so for a [`Capture`] with its logger clock
+//! as reference; [`distance_m`] sums the distance driven.
 //!
 //! What real receivers emit and how it is handled (details in `docs/nmea.md`):
 //! bad checksums, cut and spliced lines, `$$` prefixes and start-up junk are
@@ -31,7 +32,7 @@
 mod epoch;
 pub mod sentence;
 
-use super::{Defect, DefectKind, NmeaLine};
+use super::{Capture, Defect, DefectKind, NmeaLine};
 use chrono::{DateTime, NaiveDate, Utc};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -262,6 +263,43 @@ pub fn decode(lines: &[NmeaLine]) -> NmeaReport {
 /// Never fails: damage is reported in [`NmeaReport::dropped`].
 pub fn decode_with(lines: &[NmeaLine], opts: &DecodeOptions) -> NmeaReport {
     epoch::decode(lines, opts)
+}
+
+/// Decode a capture's GPS lines with its logger clock
+/// (`logger_start_utc`) as the reference for the week rollover and for
+/// dating a log that has no RMC date.
+pub fn decode_capture(cap: &Capture) -> NmeaReport {
+    let reference_utc = DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
+        .ok()
+        .map(|t| t.with_timezone(&Utc));
+    let opts = DecodeOptions {
+        reference_utc,
+        ..DecodeOptions::default()
+    };
+    decode_with(&cap.nmea, &opts)
+}
+
+/// Mean Earth radius, m (IUGG R1), for [`distance_m`].
+pub const EARTH_RADIUS_M: f64 = 6_371_008.8;
+
+/// Distance driven, m: the sum of great-circle (haversine) steps between
+/// consecutive valid fixes. A sphere is enough here: its error against the
+/// WGS84 ellipsoid is below 0.5 %.
+pub fn distance_m(fixes: &[Fix]) -> f64 {
+    let valid: Vec<&Fix> = fixes.iter().filter(|f| f.valid).collect();
+    valid
+        .windows(2)
+        .map(|w| haversine_m(w[0].lat_deg, w[0].lon_deg, w[1].lat_deg, w[1].lon_deg))
+        .sum()
+}
+
+/// Great-circle distance between two points, m.
+pub fn haversine_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
+    let (p1, p2) = (lat1_deg.to_radians(), lat2_deg.to_radians());
+    let dp = p2 - p1;
+    let dl = (lon2_deg - lon1_deg).to_radians();
+    let a = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
+    2.0 * EARTH_RADIUS_M * a.sqrt().min(1.0).asin()
 }
 
 /// Read a `.nmea` file's text: stamped lines (`<t_s>\t<sentence>`) or a plain
