@@ -523,3 +523,22 @@ fn decode_capture_uses_the_logger_clock() {
     assert_eq!(r.fixes[0].utc, utc("2019-04-07T00:02:31.420Z"));
     assert_eq!(r.fixes[0].t_s, Some(3.25));
 }
+
+#[test]
+fn a_repeated_sentence_keeps_the_first() {
+    let second = RMC.replacen("3959.1234", "3959.9999", 1);
+    let r = run(&[s(RMC), s(&second)]);
+    assert_eq!(r.fixes.len(), 1);
+    assert!((r.fixes[0].lat_deg - (39.0 + 59.1234 / 60.0)).abs() < 1e-12);
+    assert_eq!(r.dropped_count(DropReason::Duplicate), 1);
+    assert_eq!(r.dropped[0].line, 2);
+}
+
+#[test]
+fn a_glued_line_that_is_used_is_not_dropped() {
+    // gp-320fw glues a GSA and an RMC into one line.
+    let r = run(&[format!("{}{}", s("GPGSA,A,1,,,,,,,,,,,,,,,"), s(RMC))]);
+    assert_eq!(r.fixes.len(), 1);
+    assert!(r.dropped.is_empty(), "{:?}", r.dropped);
+    assert_eq!(r.sentences_by_kind.get("GSA"), Some(&1));
+}

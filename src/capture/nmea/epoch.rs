@@ -84,28 +84,39 @@ fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
                 continue;
             }
         };
-        for f in frames {
-            *rep.sentences_by_kind
-                .entry(f.kind().to_string())
-                .or_insert(0) += 1;
-            if f.salvaged {
-                note(rep, "salvaged");
-            }
-            match sentence::parse(&f) {
-                Ok(None) => drop_line(rep, l, DropReason::Unsupported),
-                Err(r) => drop_line(rep, l, r),
-                Ok(Some((s, how))) => {
-                    if how == Decoder::Hand {
-                        note(rep, "hand_parsed");
-                    }
-                    if let Err(r) = place(&mut epochs, idx, s) {
-                        drop_line(rep, l, r);
-                    }
-                }
+        // A line with several sentences (glued by the logger) is dropped
+        // only when none of them is used, with the first one's reason.
+        let outcomes: Vec<Result<(), DropReason>> = frames
+            .iter()
+            .map(|f| use_frame(f, idx, &mut epochs, rep))
+            .collect();
+        if !outcomes.iter().any(Result::is_ok) {
+            if let Some(Err(r)) = outcomes.first() {
+                drop_line(rep, l, *r);
             }
         }
     }
     epochs
+}
+
+/// Count one framed sentence and place it into an epoch.
+fn use_frame(
+    f: &sentence::Frame<'_>,
+    idx: usize,
+    epochs: &mut Vec<Epoch>,
+    rep: &mut NmeaReport,
+) -> Result<(), DropReason> {
+    *rep.sentences_by_kind
+        .entry(f.kind().to_string())
+        .or_insert(0) += 1;
+    if f.salvaged {
+        note(rep, "salvaged");
+    }
+    let (s, how) = sentence::parse(f)?.ok_or(DropReason::Unsupported)?;
+    if how == Decoder::Hand {
+        note(rep, "hand_parsed");
+    }
+    place(epochs, idx, s)
 }
 
 /// Put one sentence into the current epoch or open a new one.
@@ -132,13 +143,14 @@ fn place(epochs: &mut Vec<Epoch>, idx: usize, s: Sentence) -> Result<(), DropRea
         });
     }
     let e = epochs.last_mut().ok_or(DropReason::Orphan)?;
-    let taken = match s {
-        Sentence::Rmc(r) => e.rmc.replace(r).is_some(),
-        Sentence::Gga(g) => e.gga.replace(g).is_some(),
-        Sentence::Vtg(v) => e.vtg.replace(v).is_some(),
-    };
-    if taken {
+    if e.has(&s) {
+        // The first of the epoch's sentences of a kind is kept.
         return Err(DropReason::Duplicate);
+    }
+    match s {
+        Sentence::Rmc(r) => e.rmc = Some(r),
+        Sentence::Gga(g) => e.gga = Some(g),
+        Sentence::Vtg(v) => e.vtg = Some(v),
     }
     e.lines.push(idx);
     Ok(())
