@@ -128,11 +128,13 @@ fn junk_and_proprietary_are_counted_not_fatal() {
         "\u{1}\u{2}garbage".into(),
         pmtk,
         "!AIVDM,1,1,,A,13u?etPv2;0n:dDPwUM1U1Cb069D,0*24".into(),
+        // mtk-3301 writes this one without a checksum.
+        "$POLYN,TIME,RESTART_OCCURRED".into(),
         s(RMC),
     ]);
     assert_eq!(r.fixes.len(), 1);
     assert_eq!(r.dropped_count(DropReason::Junk), 1);
-    assert_eq!(r.dropped_count(DropReason::Unsupported), 2);
+    assert_eq!(r.dropped_count(DropReason::Unsupported), 3);
     assert_eq!(r.sentences_by_kind.get("PMTK001"), Some(&1));
     let by = r.dropped_by_reason();
     assert_eq!(by.values().sum::<usize>(), r.dropped.len());

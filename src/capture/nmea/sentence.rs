@@ -71,7 +71,7 @@ pub fn frame(line: &str) -> Result<Vec<Frame<'_>>, DropReason> {
         return Err(DropReason::Junk);
     }
     let mut frames = Vec::new();
-    let mut worst = DropReason::Junk;
+    let mut last_err = DropReason::Junk;
     for (n, &s) in starts.iter().enumerate() {
         let end = starts.get(n + 1).copied().unwrap_or(line.len());
         let salvaged = !line[..s].bytes().all(|b| b == b'$');
@@ -80,11 +80,11 @@ pub fn frame(line: &str) -> Result<Vec<Frame<'_>>, DropReason> {
             ..f
         }) {
             Ok(f) => frames.push(f),
-            Err(r) => worst = r,
+            Err(r) => last_err = r,
         }
     }
     if frames.is_empty() {
-        Err(worst)
+        Err(last_err)
     } else {
         Ok(frames)
     }
@@ -93,7 +93,13 @@ pub fn frame(line: &str) -> Result<Vec<Frame<'_>>, DropReason> {
 /// Frame the text after one `$`.
 fn frame_one(body: &str, salvaged: bool) -> Result<Frame<'_>, DropReason> {
     let Some(star) = body.rfind('*') else {
-        return Err(DropReason::Truncated);
+        // Manufacturers' sentences often carry no checksum (mtk's `$POLYN`):
+        // unused either way, but not damaged.
+        return Err(if body.starts_with('P') {
+            DropReason::Unsupported
+        } else {
+            DropReason::Truncated
+        });
     };
     let (data, sum) = (&body[..star], &body[star + 1..]);
     if !data.is_ascii() || data.bytes().any(|b| b < 0x20 || b == 0x7f) {
