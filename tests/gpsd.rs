@@ -124,6 +124,8 @@ fn tpvs(chk: &str) -> Vec<Tpv> {
 struct Agreement {
     compared: usize,
     epochs: std::collections::BTreeSet<DateTime<Utc>>,
+    /// Our valid fixes at a time gpsd reports no fix for (informational).
+    ours_only: usize,
     speeds: usize,
     max_dlat: f64,
     max_dlon: f64,
@@ -138,6 +140,9 @@ fn compare(log: &str, fixes: &[Fix], tpvs: &[Tpv]) -> Agreement {
         .map(|f| (f.utc, f))
         .collect();
     let mut a = Agreement::default();
+    let gpsd_times: std::collections::BTreeSet<DateTime<Utc>> =
+        tpvs.iter().map(|t| t.time + gpsd_time_shift(log)).collect();
+    a.ours_only = by_time.keys().filter(|t| !gpsd_times.contains(t)).count();
     for t in tpvs {
         let when = t.time + gpsd_time_shift(log);
         let stamp = t.time.to_rfc3339_opts(chrono::SecondsFormat::Millis, true);
@@ -190,8 +195,8 @@ fn every_gpsd_log_decodes_without_panicking() {
 fn valid_fixes_agree_with_gpsd_tpv_reports() {
     let mut unexplained = Vec::new();
     let mut used = vec![false; EXCEPTIONS.len()];
-    println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences | our fixes gpsd lacks |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for p in logs() {
         let chk = p.with_extension("log.chk");
         if !chk.is_file() {
@@ -210,14 +215,15 @@ fn valid_fixes_agree_with_gpsd_tpv_reports() {
             }
         }
         println!(
-            "| {name} | {} | {} | {} | {:.1e} | {:.1e} | {:.4} | {} |",
+            "| {name} | {} | {} | {} | {:.1e} | {:.1e} | {:.4} | {} | {} |",
             a.epochs.len(),
             a.compared,
             a.speeds,
             a.max_dlat,
             a.max_dlon,
             a.max_dspeed,
-            a.diffs.len()
+            a.diffs.len(),
+            a.ours_only
         );
     }
     assert!(
