@@ -5,9 +5,10 @@
 //! Every log must decode without panicking. Where gpsd reports a fix with a
 //! time (a TPV with `time` and `lat`), our valid fix of that UTC instant must
 //! exist and agree: time exactly, lat/lon within 1e-6°, speed within
-//! 0.01 m/s when the TPV's speed is the receiver's own (the TPV follows an
-//! RMC or carries a `track`); after a GGA-only update gpsd reports a speed
-//! it computed from successive positions, which no sentence holds.
+//! 0.01 m/s when the TPV's speed is the receiver's own (an RMC of its time
+//! came before it, or it carries a `track`); a TPV made from a GGA before
+//! the epoch's RMC holds a speed gpsd computed from successive positions,
+//! which no sentence holds.
 //! Every disagreement must be in [`EXCEPTIONS`] with its reason, and every
 //! exception must still occur, so the list cannot rot.
 
@@ -83,19 +84,24 @@ struct Tpv {
     lat: f64,
     lon: f64,
     speed: Option<f64>,
-    /// Whether its speed is the receiver's: the TPV has a `track`, or it
-    /// directly follows an RMC in the .chk.
+    /// Whether its speed is the receiver's: the TPV has a `track`, or an
+    /// RMC of its time of day came before it in the .chk.
     receiver_speed: bool,
 }
 
 /// The TPVs of a .chk file that carry a time and a position.
 fn tpvs(chk: &str) -> Vec<Tpv> {
     let mut out = Vec::new();
-    let mut after_rmc = false;
+    // Times of day (the RMC's first field as written) of the RMCs seen so far.
+    let mut rmc_tods = std::collections::BTreeSet::new();
     for line in chk.lines() {
         if let Some(s) = line.strip_prefix('$') {
-            let addr = s.trim_start_matches('$').split(',').next().unwrap_or("");
-            after_rmc = addr.get(2..) == Some("RMC");
+            let mut f = s.trim_start_matches('$').split(',');
+            if f.next().and_then(|a| a.get(2..)) == Some("RMC") {
+                if let Some(tod) = f.next().and_then(|t| t.parse::<f64>().ok()) {
+                    rmc_tods.insert((tod * 1000.0).round() as i64);
+                }
+            }
             continue;
         }
         if !line.contains("\"class\":\"TPV\"") {
@@ -107,14 +113,22 @@ fn tpvs(chk: &str) -> Vec<Tpv> {
         else {
             continue;
         };
+        let time = DateTime::parse_from_rfc3339(t)
+            .expect("TPV time")
+            .with_timezone(&Utc);
+        // hhmmss.sss as the number the RMC writes, in ms.
+        let hhmmss = time
+            .format("%H%M%S%.3f")
+            .to_string()
+            .parse::<f64>()
+            .unwrap();
+        let rmc_before = rmc_tods.contains(&((hhmmss * 1000.0).round() as i64));
         out.push(Tpv {
-            time: DateTime::parse_from_rfc3339(t)
-                .expect("TPV time")
-                .with_timezone(&Utc),
+            time,
             lat,
             lon,
             speed: v["speed"].as_f64(),
-            receiver_speed: after_rmc || v["track"].is_number(),
+            receiver_speed: rmc_before || v["track"].is_number(),
         });
     }
     out
