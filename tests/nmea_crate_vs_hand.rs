@@ -79,6 +79,8 @@ fn hand_parser_agrees_with_the_crate_wherever_the_crate_accepts() {
             {
                 let Some(c) = crate_decode(f) else {
                     refused += 1;
+                    let name = p.file_name().unwrap_or_default().to_string_lossy();
+                    println!("refused by the crate: {name}: {line}");
                     continue;
                 };
                 let h = hand_decode(f).unwrap_or_else(|r| {
