@@ -242,20 +242,28 @@ fn messages_validate_against_the_schemas() {
     let accel = validator("crossride.AccelBlock.json");
     let nmea = validator("crossride.NmeaSentence.json");
     let meta = validator("crossride.capture-metadata.json");
+    let fix = validator("foxglove.LocationFix.json");
     let ours = write_mcap_bytes(&sample_csv(), &McapWriteOptions::default()).unwrap();
     let theirs = shared_bytes("samples/sample-30kmh.mcap");
     for bytes in [&ours, &theirs] {
-        let mut n = 0;
+        let (mut n, mut fixes) = (0, 0);
         for (topic, _, _, _, data) in messages(bytes) {
             let v: serde_json::Value = serde_json::from_slice(&data).unwrap();
             match topic.as_str() {
                 "/accel" => assert!(accel.is_valid(&v), "{v}"),
                 "/gps/nmea" => assert!(nmea.is_valid(&v), "{v}"),
+                "/gps/fix" => {
+                    assert!(fix.is_valid(&v), "{v}");
+                    fixes += 1;
+                    continue;
+                }
                 _ => continue,
             }
             n += 1;
         }
         assert_eq!(n, 3126);
+        // one LocationFix per RMC of the sample (240, all status A)
+        assert_eq!(fixes, if bytes == &ours { 240 } else { 0 });
         let m = serde_json::to_value(metadata(bytes)).unwrap();
         assert!(meta.is_valid(&m), "{m}");
     }
@@ -267,8 +275,7 @@ fn messages_validate_against_the_schemas() {
     let mut m = metadata(&theirs);
     m.remove("seat.zero_g_v");
     assert!(!meta.is_valid(&serde_json::to_value(&m).unwrap()));
-    // the embedded LocationFix schema is the published one, and a schema
-    let fix = validator("foxglove.LocationFix.json");
+    // the embedded LocationFix schema rejects what Foxglove would
     let ok = serde_json::json!({"timestamp": {"sec": 1, "nsec": 0}, "frame_id": "gps",
         "latitude": 37.7, "longitude": 30.5, "altitude": 1013.8,
         "position_covariance": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],

@@ -491,7 +491,7 @@ pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> 
         defects: a.defects,
         truncated: false,
     };
-    c.mark_clipping();
+    c.finish_read();
     c
 }
 

@@ -536,7 +536,7 @@ impl ReadState {
             defects,
             truncated,
         };
-        cap.mark_clipping();
+        cap.finish_read();
         if truncated {
             let last = cap
                 .blocks

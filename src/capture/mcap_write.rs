@@ -1,7 +1,9 @@
 //! Writing a capture as MCAP ([`write_mcap`], [`write_mcap_bytes`]): chunked,
 //! zstd by default, the JSON Schemas of `schemas/` embedded, the
 //! `crossride.capture` metadata, `/accel` blocks of 100 samples and
-//! `/gps/nmea` sentences in log-time order.
+//! `/gps/nmea` sentences in log-time order, and `/gps/fix`
+//! (`foxglove.LocationFix`, JSON) from the valid fixes of the NMEA layer so
+//! that Foxglove's map shows the drive.
 use super::assemble::{sample_time, stamp_text};
 use super::csv::check_block;
 use super::error::{CaptureError, CaptureResult};
@@ -80,6 +82,13 @@ pub fn log_time_ns(start_ns: i128, t_s: f64) -> u64 {
     ns.clamp(0, i128::from(u64::MAX)) as u64
 }
 
+/// Topic of the decoded fixes.
+pub const FIX_TOPIC: &str = "/gps/fix";
+
+/// Assumed 1-sigma horizontal error at HDOP 1, m (the receiver's < 3 m
+/// accuracy read as a 95 % radius: 3 / 2.45).
+const UERE_M: f64 = 1.22;
+
 /// One message to write, in time order.
 enum Out<'a> {
     Accel {
@@ -88,9 +97,42 @@ enum Out<'a> {
         to: usize,
     },
     Nmea(usize),
+    Fix(&'a super::nmea::Fix),
 }
 
-fn plan<'a>(cap: &'a Capture, opts: &McapWriteOptions) -> CaptureResult<Vec<(f64, Out<'a>)>> {
+/// A `foxglove.LocationFix` message for a fix.
+pub fn location_fix_json(f: &super::nmea::Fix) -> serde_json::Value {
+    let (cov, cov_type) = match f.hdop {
+        Some(h) => {
+            let var_h = (h * UERE_M).powi(2);
+            let var_v = (2.0 * h * UERE_M).powi(2);
+            ([var_h, 0.0, 0.0, 0.0, var_h, 0.0, 0.0, 0.0, var_v], 1)
+        }
+        None => ([0.0; 9], 0),
+    };
+    let mut v = serde_json::json!({
+        "timestamp": {
+            "sec": f.utc.timestamp().max(0),
+            "nsec": f.utc.timestamp_subsec_nanos().min(999_999_999),
+        },
+        "frame_id": "gps",
+        "latitude": f.lat_deg,
+        "longitude": f.lon_deg,
+        "altitude": f.alt_m.unwrap_or(0.0),
+        "position_covariance": cov,
+        "position_covariance_type": cov_type,
+    });
+    if let Some(c) = f.course_deg {
+        v["heading"] = serde_json::json!(c.to_radians());
+    }
+    v
+}
+
+fn plan<'a>(
+    cap: &'a Capture,
+    fixes: &'a [super::nmea::Fix],
+    opts: &McapWriteOptions,
+) -> CaptureResult<Vec<(f64, Out<'a>)>> {
     let rate = cap.meta.sample_rate_hz;
     let n = opts.block_samples.clamp(1, super::json::MAX_BLOCK);
     let mut out = Vec::new();
@@ -113,6 +155,11 @@ fn plan<'a>(cap: &'a Capture, opts: &McapWriteOptions) -> CaptureResult<Vec<(f64
             ),
         })?;
         out.push((t, Out::Nmea(i)));
+    }
+    for f in fixes {
+        if let (true, Some(t)) = (f.valid, f.t_s) {
+            out.push((t, Out::Fix(f)));
+        }
     }
     // stable: equal times keep accel before NMEA and file order
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -184,13 +231,30 @@ pub fn write_mcap_to<W: Write + Seek>(
     let nmea = wr
         .add_channel(nmea_schema, NMEA_TOPIC, "json", &none)
         .map_err(e)?;
+    let fixes = if opts.gps_fix {
+        cap.gps_report().fixes
+    } else {
+        Vec::new()
+    };
+    let fix_channel = if fixes.iter().any(|f| f.valid && f.t_s.is_some()) {
+        let id = wr
+            .add_schema(
+                "foxglove.LocationFix",
+                "jsonschema",
+                LOCATION_FIX_SCHEMA.as_bytes(),
+            )
+            .map_err(e)?;
+        wr.add_channel(id, FIX_TOPIC, "json", &none).map_err(e)?
+    } else {
+        0
+    };
     let start_ns = logger_start_ns(cap);
     let rate = cap.meta.sample_rate_hz;
     let rate_text = meta::rate_text(&cap.meta);
-    let (mut seq_a, mut seq_n) = (0u32, 0u32);
+    let (mut seq_a, mut seq_n, mut seq_f) = (0u32, 0u32, 0u32);
     let mut buf = Vec::with_capacity(4096);
     let mut t0 = Vec::with_capacity(32);
-    for (_, item) in plan(cap, opts)? {
+    for (_, item) in plan(cap, &fixes, opts)? {
         buf.clear();
         let (channel_id, seq, t_s) = match item {
             Out::Accel { block, from, to } => {
@@ -214,6 +278,11 @@ pub fn write_mcap_to<W: Write + Seek>(
                 write_nmea(&mut buf, &text, &l.sentence);
                 seq_n += 1;
                 (nmea, seq_n - 1, t_s)
+            }
+            Out::Fix(f) => {
+                buf.extend_from_slice(location_fix_json(f).to_string().as_bytes());
+                seq_f += 1;
+                (fix_channel, seq_f - 1, f.t_s.unwrap_or(0.0))
             }
         };
         let t = log_time_ns(start_ns, t_s);

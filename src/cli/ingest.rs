@@ -1,7 +1,5 @@
-//! `info`, `gps`, `convert`.
-//!
-//! `info` and `convert` turn their arguments into library calls on
-//! [`crate::capture`]; `gps` belongs to the NMEA layer.
+//! `info` and `convert`: their arguments turned into library calls on
+//! [`crate::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
 use super::CliResult;
 use crate::capture::{self, CapturePath, Info, McapCompression, McapWriteOptions};
 use clap::Args;
@@ -11,16 +9,6 @@ use clap::Args;
 pub struct InfoArgs {
     /// An `.mcap` file, a `NAME.accel.csv` path, or the `NAME` stem.
     pub capture: String,
-    /// Machine-readable output on stdout.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// Arguments of `crossride gps`.
-#[derive(Debug, Args)]
-pub struct GpsArgs {
-    /// A capture or any NMEA log.
-    pub file: String,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
@@ -111,11 +99,6 @@ pub fn human_info(i: &Info) -> String {
         s.push_str(&format!("  warning: {w}\n"));
     }
     s
-}
-
-/// `crossride gps`.
-pub fn run_gps(_a: GpsArgs) -> CliResult {
-    Err(super::CliError::input("gps: not implemented yet"))
 }
 
 /// Validated `convert` configuration.
