@@ -9,7 +9,7 @@ use super::assemble::{stamp_text, Assembler, Run};
 use super::error::{CaptureError, CaptureResult};
 use super::meta;
 use super::model::{Block, Capture, NmeaLine, NumFormat};
-use super::numfmt::{parse_number, write_num};
+use super::numfmt::{parse_number, scan_number, write_num, Parsed};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -47,6 +47,10 @@ struct BatchRun {
     seat_fmt: Option<NumFormat>,
     floor_fmt: Option<NumFormat>,
     line: usize,
+    /// Ticks the next row's stamp must have to continue the run (None: any
+    /// next row starts a new run).
+    next_ticks: Option<i64>,
+    step: i64,
 }
 
 enum State {
@@ -339,8 +343,15 @@ fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19]) -> Batch {
     let est = text.len() / 22 + 1;
     b.seat.reserve(est);
     b.floor.reserve(est);
+    let documented = (cols.n, cols.t, cols.seat, cols.floor) == (3, 0, 1, 2);
     let mut pos = 0;
     while pos < text.len() {
+        if documented {
+            if let Some(used) = fast_line(&text[pos..], &mut b, steps) {
+                pos += used;
+                continue;
+            }
+        }
         let end = memchr::memchr(b'\n', &text[pos..]).map_or(text.len(), |i| pos + i);
         let line = trim_eol(&text[pos..end]);
         pos = end + 1;
@@ -354,6 +365,35 @@ fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19]) -> Batch {
         }
     }
     b
+}
+
+/// A documented row `t_s,seat_v,floor_v` of plain numbers at the start of
+/// `s`, parsed in one pass up to and including its line end; None sends the
+/// line to the general path (which also reports what is wrong with it).
+#[inline(always)]
+fn fast_line(s: &[u8], b: &mut Batch, steps: &[Option<i64>; 19]) -> Option<usize> {
+    let (t, a) = scan_number(s, false)?;
+    if s.get(a) != Some(&b',') {
+        return None;
+    }
+    let (seat, l1) = scan_number(&s[a + 1..], false)?;
+    let c = a + 1 + l1;
+    if s.get(c) != Some(&b',') {
+        return None;
+    }
+    let (floor, l2) = scan_number(&s[c + 1..], false)?;
+    let mut e = c + 1 + l2;
+    if s.get(e) == Some(&b'\r') {
+        e += 1;
+    }
+    match s.get(e) {
+        Some(b'\n') => e += 1,
+        None => {}
+        Some(_) => return None,
+    }
+    b.lines += 1;
+    push_row(b, &s[..a], t, seat, floor, steps);
+    Some(e)
 }
 
 fn parse_row(
@@ -388,40 +428,53 @@ fn parse_row(
     let t = num(fields[0], "t_s")?;
     let s = num(fields[1], "seat_v")?;
     let f = num(fields[2], "floor_v")?;
+    push_row(b, trim_field(fields[0]), t, s, f, steps);
+    Ok(())
+}
+
+fn push_row(
+    b: &mut Batch,
+    t_text: &[u8],
+    t: Parsed,
+    s: Parsed,
+    f: Parsed,
+    steps: &[Option<i64>; 19],
+) {
     let idx = b.seat.len();
     b.seat.push(s.value);
     b.floor.push(f.value);
-    let continues = b.runs.last().is_some_and(|r| {
-        let step = steps.get(usize::from(r.decimals)).copied().flatten();
-        match (r.t0_ticks, t.ticks, step) {
-            (Some(t0), Some(tt), Some(st)) if t.fixed && t.decimals == r.decimals => {
-                (r.len as i64)
-                    .checked_mul(st)
-                    .and_then(|x| x.checked_add(t0))
-                    == Some(tt)
+    if let Some(r) = b.runs.last_mut() {
+        if t.fixed && t.decimals == r.decimals && r.next_ticks.is_some() && t.ticks == r.next_ticks
+        {
+            r.len += 1;
+            r.next_ticks = r.next_ticks.and_then(|x| x.checked_add(r.step));
+            if r.seat_fmt != Some(s.format()) {
+                r.seat_fmt = Some(join(r.seat_fmt, s.format()));
             }
-            _ => false,
+            if r.floor_fmt != Some(f.format()) {
+                r.floor_fmt = Some(join(r.floor_fmt, f.format()));
+            }
+            return;
         }
-    });
-    if continues {
-        let r = b.runs.last_mut().expect("checked");
-        r.len += 1;
-        r.seat_fmt = Some(join(r.seat_fmt, s.format()));
-        r.floor_fmt = Some(join(r.floor_fmt, f.format()));
-    } else {
-        b.runs.push(BatchRun {
-            t0_s: t.value,
-            t0_text: String::from_utf8_lossy(trim_field(fields[0])).into_owned(),
-            t0_ticks: if t.fixed { t.ticks } else { None },
-            decimals: t.decimals,
-            start: idx,
-            len: 1,
-            seat_fmt: Some(s.format()),
-            floor_fmt: Some(f.format()),
-            line: b.lines,
-        });
     }
-    Ok(())
+    let step = steps.get(usize::from(t.decimals)).copied().flatten();
+    let next_ticks = match (t.fixed, t.ticks, step) {
+        (true, Some(tt), Some(st)) => tt.checked_add(st),
+        _ => None,
+    };
+    b.runs.push(BatchRun {
+        t0_s: t.value,
+        t0_text: String::from_utf8_lossy(t_text).into_owned(),
+        t0_ticks: if t.fixed { t.ticks } else { None },
+        decimals: t.decimals,
+        start: idx,
+        len: 1,
+        seat_fmt: Some(s.format()),
+        floor_fmt: Some(f.format()),
+        line: b.lines,
+        next_ticks,
+        step: step.unwrap_or(0),
+    });
 }
 
 fn join(a: Option<NumFormat>, b: NumFormat) -> NumFormat {

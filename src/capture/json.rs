@@ -77,7 +77,9 @@ impl<'a> P<'a> {
             return Some(NumFormat::Shortest);
         }
         loop {
-            let (p, _) = self.number()?;
+            self.ws();
+            let (p, used) = super::numfmt::scan_number(&self.s[self.i..], true)?;
+            self.i += used;
             out.push(p.value);
             fmt = Some(match fmt {
                 None => p.format(),

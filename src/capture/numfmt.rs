@@ -153,6 +153,61 @@ pub fn parse_number(s: &[u8], json: bool) -> Option<Parsed> {
     })
 }
 
+/// Scan a number at the start of `s` and return it with the index just
+/// past it; the caller checks what follows. Plain fixed-point texts of at
+/// most 15 digits (the formats' usual `3.01559`, `3599.999`) take a one-pass
+/// path; anything else is delimited and handed to [`parse_number`].
+#[inline(always)]
+pub fn scan_number(s: &[u8], json: bool) -> Option<(Parsed, usize)> {
+    let n = s.len();
+    let mut i = 0;
+    let neg = n > 0 && s[0] == b'-';
+    i += usize::from(neg);
+    let int_start = i;
+    let mut mant: u64 = 0;
+    while i < n && s[i].is_ascii_digit() {
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(s[i] - b'0'));
+        i += 1;
+    }
+    let int_len = i - int_start;
+    let mut frac_len = 0;
+    if i < n && s[i] == b'.' {
+        i += 1;
+        let fs = i;
+        while i < n && s[i].is_ascii_digit() {
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(s[i] - b'0'));
+            i += 1;
+        }
+        frac_len = i - fs;
+        if frac_len == 0 {
+            return slow_scan(s, json);
+        }
+    }
+    let exotic = i < n && matches!(s[i], b'e' | b'E' | b'+' | b'.');
+    if exotic || int_len == 0 || int_len + frac_len > 15 || (int_len > 1 && s[int_start] == b'0') {
+        return slow_scan(s, json);
+    }
+    let v = mant as f64 / POW10[frac_len];
+    let ticks = mant as i64;
+    Some((
+        Parsed {
+            value: if neg { -v } else { v },
+            decimals: frac_len as u8,
+            fixed: true,
+            ticks: Some(if neg { -ticks } else { ticks }),
+        },
+        i,
+    ))
+}
+
+fn slow_scan(s: &[u8], json: bool) -> Option<(Parsed, usize)> {
+    let end = s
+        .iter()
+        .position(|c| !matches!(c, b'0'..=b'9' | b'-' | b'+' | b'.' | b'e' | b'E'))
+        .unwrap_or(s.len());
+    Some((parse_number(&s[..end], json)?, end))
+}
+
 fn push_digit(mant: &mut u64, sig: &mut u32, overflow: &mut bool, c: u8) {
     let d = u64::from(c - b'0');
     if *sig == 0 && d == 0 {
@@ -301,6 +356,17 @@ mod tests {
             if p.fixed {
                 prop_assert_eq!(fixed_text(p.value, p.format()), s);
             }
+        }
+
+        #[test]
+        fn scan_agrees_with_parse(int in 0u64..100_000, frac in 0u64..10_000_000_000, d in 0usize..11,
+                                  neg in any::<bool>(), tail in "[,\\] \n]?") {
+            let frac_s = format!("{:010}", frac);
+            let mut s = format!("{}{}", if neg { "-" } else { "" }, int);
+            if d > 0 { s.push('.'); s.push_str(&frac_s[..d]); }
+            let (p, end) = scan_number(format!("{s}{tail}").as_bytes(), true).unwrap();
+            prop_assert_eq!(end, s.len());
+            prop_assert_eq!(Some(p), parse_number(s.as_bytes(), true));
         }
 
         #[test]

@@ -139,9 +139,12 @@ impl Capture {
                     ChannelName::Seat => &b.seat_v,
                     ChannelName::Floor => &b.floor_v,
                 };
+                // volts safely inside the span need no division
+                let half_span_v = s.range_g * s.sensitivity_mv_per_g / 1000.0 * (1.0 - 1e-9);
+                let (lo, hi) = (s.zero_g_v - half_span_v, s.zero_g_v + half_span_v);
                 let mut i = 0;
                 while i < v.len() {
-                    if !s.is_clipped(v[i]) {
+                    if (v[i] > lo && v[i] < hi) || !s.is_clipped(v[i]) {
                         i += 1;
                         continue;
                     }
