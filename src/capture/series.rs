@@ -2,8 +2,41 @@
 //! logger clock ([`Capture::channel_mps2`], [`Capture::times_s`]), the static
 //! level (gravity stays in the series; later stages remove it) and clipping.
 use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor};
+use super::nmea::{self, DecodeOptions, NmeaReport};
 
 impl Capture {
+    /// Decode the GPS sentences into fixes (the NMEA layer), with the
+    /// logger's start time as the reference for week rollover.
+    pub fn gps_report(&self) -> NmeaReport {
+        let reference_utc = chrono::DateTime::parse_from_rfc3339(&self.meta.logger_start_utc)
+            .ok()
+            .map(|d| d.with_timezone(&chrono::Utc));
+        let opts = DecodeOptions {
+            reference_utc,
+            ..Default::default()
+        };
+        nmea::decode_with(&self.nmea, &opts)
+    }
+
+    /// What every reader does last: list clipped runs and damaged sentences
+    /// and GPS gaps as defects.
+    pub fn finish_read(&mut self) {
+        self.mark_clipping();
+        self.defects.retain(|d| {
+            !matches!(
+                d.kind,
+                DefectKind::BadSentence { .. } | DefectKind::GpsGap { .. }
+            )
+        });
+        let report = self.gps_report();
+        let file = if self.format == "csv" {
+            format!("{}.gps.nmea", self.source)
+        } else {
+            self.source.clone()
+        };
+        self.defects.extend(report.defects(&file));
+    }
+
     /// The constants of a channel's sensor.
     pub fn sensor(&self, ch: ChannelName) -> Option<&Sensor> {
         match ch {
@@ -106,9 +139,12 @@ impl Capture {
                     ChannelName::Seat => &b.seat_v,
                     ChannelName::Floor => &b.floor_v,
                 };
+                // volts safely inside the span need no division
+                let half_span_v = s.range_g * s.sensitivity_mv_per_g / 1000.0 * (1.0 - 1e-9);
+                let (lo, hi) = (s.zero_g_v - half_span_v, s.zero_g_v + half_span_v);
                 let mut i = 0;
                 while i < v.len() {
-                    if !s.is_clipped(v[i]) {
+                    if (v[i] > lo && v[i] < hi) || !s.is_clipped(v[i]) {
                         i += 1;
                         continue;
                     }
