@@ -17,20 +17,10 @@ use crossride::capture::nmea::{decode, parse_log, Fix, WEEK_ROLLOVER_DAYS};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// `CROSSRIDE_SHARED`, else `<manifest>/../shared`, else `/work/shared`.
-fn shared_dir() -> PathBuf {
-    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
-        return PathBuf::from(p);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
+mod common;
 
 fn gpsd_dir() -> PathBuf {
-    shared_dir().join("realdata/gpsd")
+    common::shared("realdata/gpsd")
 }
 
 fn logs() -> Vec<PathBuf> {

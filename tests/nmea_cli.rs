@@ -1,19 +1,8 @@
 //! `crossride gps` end to end, on the independent sample capture and on a
 //! gpsd log.
-use std::path::PathBuf;
+mod common;
+use common::shared_dir;
 use std::process::Command;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
-        return PathBuf::from(p);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        beside
-    } else {
-        PathBuf::from("/work/shared")
-    }
-}
 
 fn gps(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_crossride"))

@@ -8,18 +8,10 @@
 use crossride::capture::nmea::sentence::{self, crate_decode, hand_decode, Sentence};
 use std::path::PathBuf;
 
+mod common;
+
 fn gpsd_dir() -> PathBuf {
-    let shared = std::env::var("CROSSRIDE_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| {
-            let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-            if beside.is_dir() {
-                beside
-            } else {
-                PathBuf::from("/work/shared")
-            }
-        });
-    shared.join("realdata/gpsd")
+    common::shared("realdata/gpsd")
 }
 
 fn close(a: Option<f64>, b: Option<f64>) -> bool {

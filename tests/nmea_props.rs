@@ -8,20 +8,12 @@ use crossride::capture::nmea::{decode, parse_log, sentence, DropReason};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use std::path::PathBuf;
+
+mod common;
 use std::sync::OnceLock;
 
 fn gpsd_dir() -> PathBuf {
-    let shared = std::env::var("CROSSRIDE_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| {
-            let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-            if beside.is_dir() {
-                beside
-            } else {
-                PathBuf::from("/work/shared")
-            }
-        });
-    shared.join("realdata/gpsd")
+    common::shared("realdata/gpsd")
 }
 
 /// Valid position sentences of real receivers.
