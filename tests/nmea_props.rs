@@ -9,8 +9,9 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use std::path::PathBuf;
 
-mod common;
 use std::sync::OnceLock;
+
+mod common;
 
 fn gpsd_dir() -> PathBuf {
     common::shared("realdata/gpsd")
