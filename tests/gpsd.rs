@@ -5,9 +5,10 @@
 //! Every log must decode without panicking. Where gpsd reports a fix with a
 //! time (a TPV with `time` and `lat`), our valid fix of that UTC instant must
 //! exist and agree: time exactly, lat/lon within 1e-6°, speed within
-//! 0.01 m/s when the TPV's speed is the receiver's own (the TPV follows an
-//! RMC or carries a `track`); after a GGA-only update gpsd reports a speed
-//! it computed from successive positions, which no sentence holds.
+//! 0.01 m/s when the TPV's speed is the receiver's own (an RMC of its time
+//! came before it, or it carries a `track`); a TPV made from a GGA before
+//! the epoch's RMC holds a speed gpsd computed from successive positions,
+//! which no sentence holds.
 //! Every disagreement must be in [`EXCEPTIONS`] with its reason, and every
 //! exception must still occur, so the list cannot rot.
 
@@ -16,20 +17,10 @@ use crossride::capture::nmea::{decode, parse_log, Fix, WEEK_ROLLOVER_DAYS};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// `CROSSRIDE_SHARED`, else `<manifest>/../shared`, else `/work/shared`.
-fn shared_dir() -> PathBuf {
-    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
-        return PathBuf::from(p);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
+mod common;
 
 fn gpsd_dir() -> PathBuf {
-    shared_dir().join("realdata/gpsd")
+    common::shared("realdata/gpsd")
 }
 
 fn logs() -> Vec<PathBuf> {
@@ -83,19 +74,24 @@ struct Tpv {
     lat: f64,
     lon: f64,
     speed: Option<f64>,
-    /// Whether its speed is the receiver's: the TPV has a `track`, or it
-    /// directly follows an RMC in the .chk.
+    /// Whether its speed is the receiver's: the TPV has a `track`, or an
+    /// RMC of its time of day came before it in the .chk.
     receiver_speed: bool,
 }
 
 /// The TPVs of a .chk file that carry a time and a position.
 fn tpvs(chk: &str) -> Vec<Tpv> {
     let mut out = Vec::new();
-    let mut after_rmc = false;
+    // Times of day (the RMC's first field as written) of the RMCs seen so far.
+    let mut rmc_tods = std::collections::BTreeSet::new();
     for line in chk.lines() {
         if let Some(s) = line.strip_prefix('$') {
-            let addr = s.trim_start_matches('$').split(',').next().unwrap_or("");
-            after_rmc = addr.get(2..) == Some("RMC");
+            let mut f = s.trim_start_matches('$').split(',');
+            if f.next().and_then(|a| a.get(2..)) == Some("RMC") {
+                if let Some(tod) = f.next().and_then(|t| t.parse::<f64>().ok()) {
+                    rmc_tods.insert((tod * 1000.0).round() as i64);
+                }
+            }
             continue;
         }
         if !line.contains("\"class\":\"TPV\"") {
@@ -107,14 +103,22 @@ fn tpvs(chk: &str) -> Vec<Tpv> {
         else {
             continue;
         };
+        let time = DateTime::parse_from_rfc3339(t)
+            .expect("TPV time")
+            .with_timezone(&Utc);
+        // hhmmss.sss as the number the RMC writes, in ms.
+        let hhmmss = time
+            .format("%H%M%S%.3f")
+            .to_string()
+            .parse::<f64>()
+            .unwrap();
+        let rmc_before = rmc_tods.contains(&((hhmmss * 1000.0).round() as i64));
         out.push(Tpv {
-            time: DateTime::parse_from_rfc3339(t)
-                .expect("TPV time")
-                .with_timezone(&Utc),
+            time,
             lat,
             lon,
             speed: v["speed"].as_f64(),
-            receiver_speed: after_rmc || v["track"].is_number(),
+            receiver_speed: rmc_before || v["track"].is_number(),
         });
     }
     out
@@ -124,6 +128,8 @@ fn tpvs(chk: &str) -> Vec<Tpv> {
 struct Agreement {
     compared: usize,
     epochs: std::collections::BTreeSet<DateTime<Utc>>,
+    /// Our valid fixes at a time gpsd reports no fix for (informational).
+    ours_only: usize,
     speeds: usize,
     max_dlat: f64,
     max_dlon: f64,
@@ -138,6 +144,9 @@ fn compare(log: &str, fixes: &[Fix], tpvs: &[Tpv]) -> Agreement {
         .map(|f| (f.utc, f))
         .collect();
     let mut a = Agreement::default();
+    let gpsd_times: std::collections::BTreeSet<DateTime<Utc>> =
+        tpvs.iter().map(|t| t.time + gpsd_time_shift(log)).collect();
+    a.ours_only = by_time.keys().filter(|t| !gpsd_times.contains(t)).count();
     for t in tpvs {
         let when = t.time + gpsd_time_shift(log);
         let stamp = t.time.to_rfc3339_opts(chrono::SecondsFormat::Millis, true);
@@ -190,8 +199,8 @@ fn every_gpsd_log_decodes_without_panicking() {
 fn valid_fixes_agree_with_gpsd_tpv_reports() {
     let mut unexplained = Vec::new();
     let mut used = vec![false; EXCEPTIONS.len()];
-    println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences | our fixes gpsd lacks |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for p in logs() {
         let chk = p.with_extension("log.chk");
         if !chk.is_file() {
@@ -210,14 +219,15 @@ fn valid_fixes_agree_with_gpsd_tpv_reports() {
             }
         }
         println!(
-            "| {name} | {} | {} | {} | {:.1e} | {:.1e} | {:.4} | {} |",
+            "| {name} | {} | {} | {} | {:.1e} | {:.1e} | {:.4} | {} | {} |",
             a.epochs.len(),
             a.compared,
             a.speeds,
             a.max_dlat,
             a.max_dlon,
             a.max_dspeed,
-            a.diffs.len()
+            a.diffs.len(),
+            a.ours_only
         );
     }
     assert!(

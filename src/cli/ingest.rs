@@ -1,7 +1,5 @@
-//! `info`, `convert`.
-//!
-//! `info` and `convert` turn their arguments into library calls on
-//! [`crate::capture`]; `gps` belongs to the NMEA layer (`cli::gps`).
+//! `info` and `convert`: their arguments turned into library calls on
+//! [`crate::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
 use super::CliResult;
 use crate::capture::{self, CapturePath, Info, McapCompression, McapWriteOptions};
 use clap::Args;
