@@ -58,7 +58,11 @@ enum State {
     Data(Box<DataState>),
 }
 
+/// Sample buffers of a batch (seat, floor).
+type Buffers = (Vec<f64>, Vec<f64>);
+
 struct DataState {
+    pool: Vec<Buffers>,
     cols: Columns,
     asm: Assembler,
     step_ticks: [Option<i64>; 19],
@@ -189,6 +193,7 @@ impl AccelCsvParser {
         self.seat = seat;
         self.floor = floor;
         self.state = State::Data(Box::new(DataState {
+            pool: Vec::new(),
             cols,
             asm,
             step_ticks,
@@ -203,9 +208,15 @@ impl AccelCsvParser {
         let parts = split_lines(text, rayon::current_num_threads().max(1) * 2);
         let cols = ds.cols;
         let steps = ds.step_ticks;
-        let batches: Vec<Batch> = parts
-            .par_iter()
-            .map(|p| parse_rows(p, cols, &steps))
+        // Reused sample buffers: fresh ones would be page-faulted in again
+        // for every piece of the file.
+        let jobs: Vec<(&[u8], Buffers)> = parts
+            .into_iter()
+            .map(|p| (p, ds.pool.pop().unwrap_or_default()))
+            .collect();
+        let batches: Vec<Batch> = jobs
+            .into_par_iter()
+            .map(|(p, bufs)| parse_rows(p, cols, &steps, bufs))
             .collect();
         for b in batches {
             let base = self.line;
@@ -226,6 +237,7 @@ impl AccelCsvParser {
                 ds.asm.push(&run, &|| format!("line {}", base + r.line))?;
             }
             self.line += b.lines;
+            ds.pool.push((b.seat, b.floor));
         }
         Ok(())
     }
@@ -338,8 +350,14 @@ fn trim_field(f: &[u8]) -> &[u8] {
 
 /// Parse whole lines of data rows. Line numbers in the result are relative
 /// (1 = the slice's first line).
-fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19]) -> Batch {
-    let mut b = Batch::default();
+fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19], bufs: Buffers) -> Batch {
+    let mut b = Batch {
+        seat: bufs.0,
+        floor: bufs.1,
+        ..Default::default()
+    };
+    b.seat.clear();
+    b.floor.clear();
     let est = text.len() / 22 + 1;
     b.seat.reserve(est);
     b.floor.reserve(est);
@@ -559,7 +577,7 @@ pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
     if let Ok(m) = f.metadata() {
         p.expect_bytes(m.len() as usize);
     }
-    let mut buf = vec![0u8; 4 << 20];
+    let mut buf = vec![0u8; 1 << 20];
     loop {
         let n = f
             .read(&mut buf)

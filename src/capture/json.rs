@@ -69,6 +69,7 @@ impl<'a> P<'a> {
         Some((parse_number(t, true)?, t))
     }
     fn array(&mut self, out: &mut Vec<f64>) -> Option<NumFormat> {
+        let start = out.len();
         self.eat(b'[')?;
         let mut fmt: Option<NumFormat> = None;
         self.ws();
@@ -85,7 +86,7 @@ impl<'a> P<'a> {
                 None => p.format(),
                 Some(f) => super::assemble::join_format(f, p.format()),
             });
-            if out.len() > MAX_BLOCK {
+            if out.len() - start > MAX_BLOCK {
                 return None;
             }
             self.ws();
@@ -101,13 +102,33 @@ impl<'a> P<'a> {
     }
 }
 
-fn fast_accel(data: &[u8]) -> Option<AccelMsg> {
+/// An `/accel` message whose samples were appended to caller's buffers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AccelHead {
+    /// Stamp of the first sample, s.
+    pub t0_s: f64,
+    /// Its JSON text.
+    pub t0_text: String,
+    /// Its ticks when fixed-point.
+    pub t0_ticks: Option<i64>,
+    /// Rate, Hz.
+    pub rate_hz: f64,
+    /// Seat text format.
+    pub seat_fmt: NumFormat,
+    /// Floor text format.
+    pub floor_fmt: NumFormat,
+    /// Index of the first sample in the buffers.
+    pub start: usize,
+    /// Samples.
+    pub len: usize,
+}
+
+fn fast_accel(data: &[u8], seat: &mut Vec<f64>, floor: &mut Vec<f64>) -> Option<AccelHead> {
     let mut p = P { s: data, i: 0 };
     p.eat(b'{')?;
+    let start = seat.len();
     let mut t0: Option<(Parsed, String)> = None;
     let mut rate: Option<f64> = None;
-    let mut seat = Vec::with_capacity(100);
-    let mut floor = Vec::with_capacity(100);
     let (mut sf, mut ff) = (None, None);
     loop {
         let k = p.key()?;
@@ -118,8 +139,8 @@ fn fast_accel(data: &[u8]) -> Option<AccelMsg> {
                 t0 = Some((n, String::from_utf8_lossy(t).into_owned()));
             }
             b"rate_hz" => rate = Some(p.number()?.0.value),
-            b"seat_v" => sf = Some(p.array(&mut seat)?),
-            b"floor_v" => ff = Some(p.array(&mut floor)?),
+            b"seat_v" if sf.is_none() => sf = Some(p.array(seat)?),
+            b"floor_v" if ff.is_none() => ff = Some(p.array(floor)?),
             _ => return None,
         }
         p.ws();
@@ -137,15 +158,15 @@ fn fast_accel(data: &[u8]) -> Option<AccelMsg> {
         return None;
     }
     let (t0, t0_text) = t0?;
-    Some(AccelMsg {
+    Some(AccelHead {
         t0_s: t0.value,
         t0_ticks: if t0.fixed { t0.ticks } else { None },
         t0_text,
         rate_hz: rate?,
-        seat_v: seat,
-        floor_v: floor,
         seat_fmt: sf?,
         floor_fmt: ff?,
+        start,
+        len: seat.len() - start,
     })
 }
 
@@ -157,39 +178,69 @@ struct AccelSerde {
     floor_v: Vec<f64>,
 }
 
-/// Parse an `/accel` payload. The fast path handles the documented layout
-/// (any key order and whitespace); anything else (escapes, extra keys) goes
-/// through serde_json, keeping the values but not their texts.
+/// Parse an `/accel` payload.
 pub fn parse_accel(data: &[u8]) -> Result<AccelMsg, String> {
-    let m = match fast_accel(data) {
-        Some(m) => m,
+    let (mut seat, mut floor) = (Vec::new(), Vec::new());
+    let h = parse_accel_into(data, &mut seat, &mut floor)?;
+    Ok(AccelMsg {
+        t0_s: h.t0_s,
+        t0_text: h.t0_text,
+        t0_ticks: h.t0_ticks,
+        rate_hz: h.rate_hz,
+        seat_v: seat,
+        floor_v: floor,
+        seat_fmt: h.seat_fmt,
+        floor_fmt: h.floor_fmt,
+    })
+}
+
+/// Parse an `/accel` payload, appending its samples to `seat` and `floor`
+/// (on error they are left as they were). The fast path handles the
+/// documented layout (any key order and whitespace); anything else (escapes,
+/// extra keys) goes through serde_json, keeping the values but not their texts.
+pub fn parse_accel_into(
+    data: &[u8],
+    seat: &mut Vec<f64>,
+    floor: &mut Vec<f64>,
+) -> Result<AccelHead, String> {
+    let (s0, f0) = (seat.len(), floor.len());
+    let fast = fast_accel(data, seat, floor);
+    let undo = |seat: &mut Vec<f64>, floor: &mut Vec<f64>| {
+        seat.truncate(s0);
+        floor.truncate(f0);
+    };
+    let h = match fast {
+        Some(h) => h,
         None => {
+            undo(seat, floor);
             let s: AccelSerde =
                 serde_json::from_slice(data).map_err(|e| format!("bad /accel JSON: {e}"))?;
-            AccelMsg {
+            seat.extend_from_slice(&s.seat_v);
+            floor.extend_from_slice(&s.floor_v);
+            AccelHead {
                 t0_s: s.t0_s,
                 t0_text: format!("{}", s.t0_s),
                 t0_ticks: None,
                 rate_hz: s.rate_hz,
-                seat_v: s.seat_v,
-                floor_v: s.floor_v,
                 seat_fmt: NumFormat::Shortest,
                 floor_fmt: NumFormat::Shortest,
+                start: s0,
+                len: s.seat_v.len(),
             }
         }
     };
-    let n = m.seat_v.len();
-    if n != m.floor_v.len() || n == 0 || n > MAX_BLOCK {
+    let (n, nf) = (seat.len() - s0, floor.len() - f0);
+    if n != nf || n == 0 || n > MAX_BLOCK || s0 != f0 {
+        undo(seat, floor);
         return Err(format!(
-            "block of {} seat and {} floor samples (the format allows 1 to {MAX_BLOCK}, equal)",
-            n,
-            m.floor_v.len()
+            "block of {n} seat and {nf} floor samples (the format allows 1 to {MAX_BLOCK}, equal)"
         ));
     }
-    if !m.t0_s.is_finite() || m.rate_hz.is_nan() || m.rate_hz <= 0.0 {
-        return Err(format!("block with t0_s={} rate_hz={}", m.t0_s, m.rate_hz));
+    if !h.t0_s.is_finite() || h.rate_hz.is_nan() || h.rate_hz <= 0.0 {
+        undo(seat, floor);
+        return Err(format!("block with t0_s={} rate_hz={}", h.t0_s, h.rate_hz));
     }
-    Ok(m)
+    Ok(h)
 }
 
 #[derive(Deserialize)]
@@ -318,7 +369,8 @@ mod tests {
             let text: Vec<String> = xs.iter().map(|x| format!("{:.*}", d as usize, x)).collect();
             let arr = format!("[{}]", text.join(&format!(",{ws}")));
             let json = format!("{{{ws}\"floor_v\":{arr},\"t0_s\":{ws}0.5,\"rate_hz\":1000,\"seat_v\":{arr}}}");
-            let fast = fast_accel(json.as_bytes()).unwrap();
+            let fast = parse_accel(json.as_bytes()).unwrap();
+            prop_assert_eq!(fast.seat_fmt, NumFormat::Fixed(d));
             let slow: AccelSerde = serde_json::from_str(&json).unwrap();
             prop_assert_eq!(fast.seat_v, slow.seat_v);
             prop_assert_eq!(fast.floor_v, slow.floor_v);

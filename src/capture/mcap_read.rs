@@ -12,7 +12,7 @@
 //! sizes. Chunks are decoded in parallel windows with rayon.
 use super::assemble::{Assembler, Run};
 use super::error::{CaptureError, CaptureResult};
-use super::json::{parse_accel, parse_nmea, AccelMsg};
+use super::json::{parse_accel_into, parse_nmea, AccelHead};
 use super::mcap_raw::{self as raw, op, RecordRef};
 use super::meta;
 use super::model::{Capture, Defect, DefectKind, NmeaLine};
@@ -100,14 +100,18 @@ enum Kind {
 }
 
 enum Item {
-    Accel(AccelMsg, u32, usize),
+    Accel(AccelHead, u32, usize),
     Nmea(f64, String, String),
     Unresolved(u16, Vec<u8>, u32),
     Bad(String, u32),
 }
 
+/// Samples of a chunk's blocks (seat, floor), one allocation per chunk.
+type Buffers = (Vec<f64>, Vec<f64>);
+
 /// What one chunk (or the top-level messages) gave.
 struct ChunkOut {
+    samples: Buffers,
     offset: u64,
     header: Option<raw::ChunkHeader>,
     records: Vec<(u8, Vec<u8>)>,
@@ -118,9 +122,9 @@ struct ChunkOut {
     cut: bool,
 }
 
-fn message_item(reg: &Registry, m: raw::MessageRec) -> Option<Item> {
+fn message_item(reg: &Registry, m: raw::MessageRec, bufs: &mut Buffers) -> Option<Item> {
     Some(match reg.kind(m.channel_id) {
-        Some(Kind::Accel) => match parse_accel(m.data) {
+        Some(Kind::Accel) => match parse_accel_into(m.data, &mut bufs.0, &mut bufs.1) {
             Ok(a) => Item::Accel(a, m.sequence, m.data.len()),
             Err(e) => Item::Bad(e, m.sequence),
         },
@@ -141,7 +145,10 @@ fn inner_record(out: &mut ChunkOut, reg: &mut Registry, opcode: u8, data: &[u8])
             out.records.push((opcode, data.to_vec()));
         }
         op::MESSAGE => match raw::message(data) {
-            Some(m) => out.items.extend(message_item(reg, m)),
+            Some(m) => {
+                let item = message_item(reg, m, &mut out.samples);
+                out.items.extend(item);
+            }
             None => out.items.push(Item::Bad("short message record".into(), 0)),
         },
         _ => {}
@@ -150,6 +157,7 @@ fn inner_record(out: &mut ChunkOut, reg: &mut Registry, opcode: u8, data: &[u8])
 
 fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
     let mut out = ChunkOut {
+        samples: Default::default(),
         offset: rec.offset,
         header: raw::chunk_header(rec.body),
         records: Vec::new(),
@@ -289,6 +297,7 @@ pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
 /// Messages outside chunks (unchunked files), as one pseudo-chunk.
 fn loose_messages(recs: &[RecordRef], reg: &Registry) -> ChunkOut {
     let mut out = ChunkOut {
+        samples: Default::default(),
         offset: 8,
         header: None,
         records: Vec::new(),
@@ -361,8 +370,9 @@ impl ReadState {
             });
             return Ok(());
         }
+        let mut samples = out.samples;
         for item in out.items {
-            self.item(item, reg, meta_map, out.offset)?;
+            self.item(item, reg, meta_map, out.offset, &mut samples)?;
         }
         Ok(())
     }
@@ -382,6 +392,7 @@ impl ReadState {
         reg: &Registry,
         meta_map: Option<&BTreeMap<String, String>>,
         offset: u64,
+        samples: &mut Buffers,
     ) -> CaptureResult<()> {
         match item {
             Item::Unresolved(ch, data, seq) => {
@@ -392,9 +403,9 @@ impl ReadState {
                     publish_time: 0,
                     data: &data,
                 };
-                if let Some(i) = message_item(reg, m) {
+                if let Some(i) = message_item(reg, m, samples) {
                     if !matches!(i, Item::Unresolved(..)) {
-                        return self.item(i, reg, meta_map, offset);
+                        return self.item(i, reg, meta_map, offset, samples);
                     }
                 }
                 Ok(())
@@ -422,13 +433,18 @@ impl ReadState {
                 });
                 Ok(())
             }
-            Item::Accel(a, seq, len) => self.accel(a, (seq, len), meta_map, offset),
+            Item::Accel(a, seq, len) => {
+                let seat = &samples.0[a.start..a.start + a.len];
+                let floor = &samples.1[a.start..a.start + a.len];
+                self.accel(&a, (seat, floor), (seq, len), meta_map, offset)
+            }
         }
     }
 
     fn accel(
         &mut self,
-        a: AccelMsg,
+        a: &AccelHead,
+        (seat_v, floor_v): (&[f64], &[f64]),
         (seq, payload_len): (u32, usize),
         meta_map: Option<&BTreeMap<String, String>>,
         offset: u64,
@@ -445,7 +461,7 @@ impl ReadState {
         if !self.expected {
             // Reserve once: samples per record byte of this block times the
             // records' total size, bounded so a crafted size cannot reserve much.
-            let per_byte = a.seat_v.len() as f64 / (payload_len + 40) as f64;
+            let per_byte = a.len as f64 / (payload_len + 40) as f64;
             let est = per_byte * self.records_bytes as f64 * 1.02;
             asm.expect_samples(est.min(MAX_RESERVE as f64) as usize);
             self.expected = true;
@@ -456,7 +472,7 @@ impl ReadState {
                 position: format!("byte {offset} message {seq}"),
                 kind: DefectKind::CorruptRecord {
                     offset,
-                    span_s: Some((a.t0_s, a.t0_s + a.seat_v.len() as f64 / a.rate_hz)),
+                    span_s: Some((a.t0_s, a.t0_s + a.len as f64 / a.rate_hz)),
                     detail: format!(
                         "block rate_hz={} differs from sample_rate_hz={rate}",
                         a.rate_hz
@@ -469,8 +485,8 @@ impl ReadState {
             t0_s: a.t0_s,
             t0_text: &a.t0_text,
             t0_ticks: a.t0_ticks,
-            seat_v: &a.seat_v,
-            floor_v: &a.floor_v,
+            seat_v,
+            floor_v,
             seat_fmt: a.seat_fmt,
             floor_fmt: a.floor_fmt,
         };
