@@ -89,7 +89,10 @@ pub fn band_filter(centre_hz: f64, f_hz: f64) -> Complex64 {
 /// each band filtered over the whole record (from the settled start, as in
 /// [`super::fft::weight_fft`]).
 pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) -> Vec<BandLevel> {
-    let len = good_size(x.len() + band_padding(bands, fs_hz).max(fs_hz.ceil() as usize));
+    // Ringing that wraps around lands first in the lead-in before the window,
+    // which is discarded: only the rest must come from zero padding.
+    let pad = band_padding(bands, fs_hz).saturating_sub(window.start);
+    let len = good_size(x.len() + pad.max(fs_hz.ceil() as usize));
     let x0 = x.first().copied().unwrap_or(0.0);
     let mut spec: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v - x0, 0.0)).collect();
     spec.resize(len, Complex64::new(0.0, 0.0));
@@ -125,10 +128,14 @@ fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
     let df = fs_hz / len as f64;
     let zero = Complex64::new(0.0, 0.0);
     spec[0] = zero;
+    // Outside [fc/16, 16·fc] a band's |B| < 3·10⁻⁶: those bins are zeroed
+    // rather than evaluated.
+    let near = |c: f64, f: f64| f > c / 16.0 && f < c * 16.0;
+    let filt = |c: f64, f: f64| if near(c, f) { band_filter(c, f) } else { zero };
     for k in 1..=len / 2 {
         let f = k as f64 * df;
-        let h = band_filter(c0, f) * scale;
-        let g = c1.map_or(zero, |c| band_filter(c, f)) * scale;
+        let h = filt(c0, f) * scale;
+        let g = c1.map_or(zero, |c| filt(c, f)) * scale;
         if 2 * k == len {
             spec[k] *= h.re + Complex64::i() * g.re;
         } else {
@@ -140,14 +147,15 @@ fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
 
 /// Zero padding long enough for the slowest band filter to ring down.
 fn band_padding(bands: &[Band], fs_hz: f64) -> usize {
-    // The narrowest band's envelope decays with time constant ~ 2/(2π·B);
-    // 30 of them leave e⁻³⁰.
+    // The band-pass poles sit at ±jω0 + p·πB (p the prototype poles, the
+    // slowest with Re p = −1/2), so the envelope decays with τ = 2/(πB);
+    // 15 of them leave e⁻¹⁵ = 3·10⁻⁷.
     let bw_min = bands
         .iter()
         .map(|b| b.centre_hz * (10f64.powf(0.05) - 10f64.powf(-0.05)))
         .fold(f64::INFINITY, f64::min);
     if bw_min.is_finite() {
-        (30.0 * 2.0 / (2.0 * std::f64::consts::PI * bw_min) * fs_hz).ceil() as usize
+        (15.0 * 2.0 / (std::f64::consts::PI * bw_min) * fs_hz).ceil() as usize
     } else {
         0
     }

@@ -4,8 +4,9 @@
 //!
 //! The default design ([`Design::Tuned`]) is the bilinear transform with each
 //! section prewarped at its own corner frequency, except the band-limiting
-//! low-pass, whose prewarp frequency is searched (above f2) to minimise the
-//! largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs). Its
+//! low-pass and the a-v transition, whose prewarp frequencies are searched
+//! (corner to 5× corner) to minimise the largest dB error of the whole cascade
+//! from 1.25·f1 to min(f2, 0.4·fs) (0.5–100 Hz for Wk). The
 //! high-pass keeps the exact double zero at z = 1, so a constant offset gives
 //! exactly zero output. At 1000 Hz the realised Wk is within 0.03 dB of the
 //! analog definition from 0.5 to 100 Hz; plain bilinear ([`Design::Bilinear`],
@@ -19,7 +20,7 @@
 //! let y = sos.sosfilt_settled(&vec![9.81; 2000]);
 //! assert!(y.iter().all(|v| v.abs() < 1e-9)); // gravity alone weighs nothing
 //! ```
-use super::weighting::{AnalogBiquad, Weighting};
+use super::weighting::{AnalogBiquad, SectionKind, Weighting};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -34,8 +35,8 @@ pub enum Design {
     Bilinear,
     /// Bilinear transform, each section prewarped at its own corner frequency.
     Prewarped,
-    /// Prewarped at each corner, the low-pass prewarp tuned for the least
-    /// worst-case error of the cascade (the default).
+    /// Prewarped at each corner, the low-pass and transition prewarps tuned
+    /// for the least worst-case error of the cascade (the default).
     Tuned,
 }
 
@@ -100,11 +101,11 @@ impl Sos {
                 }
             })
             .collect();
-        if how == Design::Tuned {
-            tune_low_pass(w, fs_hz, &mut sections);
-        }
         for c in &mut sections[0][..3] {
             *c *= w.gain;
+        }
+        if how == Design::Tuned {
+            tune_prewarps(w, fs_hz, &mut sections);
         }
         Ok(Sos { sections, fs_hz })
     }
@@ -291,39 +292,53 @@ fn bilinear(a: &AnalogBiquad, fs_hz: f64, warp_hz: Option<f64>) -> Section {
     ]
 }
 
-/// Choose the low-pass section's prewarp frequency (index 1) that minimises the
-/// largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs).
-/// Prewarping the low-pass above f2 raises its response below the prewarp point,
-/// which offsets the compression of the a-v transition's 1/f slope near 80 Hz.
-fn tune_low_pass(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
-    let lp = w.analog_sections()[1];
-    let grid = log_grid(0.5, (0.4 * fs_hz).min(100.0), 60);
+/// Choose the prewarp frequencies of the low-pass (index 1) and of the a-v
+/// transition (index 2, if present) that minimise the largest dB error of the
+/// whole cascade from 1.25·f1 to min(f2, 0.4·fs) (0.5–100 Hz for Wk), by
+/// coordinate descent over log grids from each corner to 5× it (below 0.49·fs).
+/// Prewarping a section above its corner raises its response below the prewarp
+/// point, which offsets the bilinear compression of the slopes near f2.
+fn tune_prewarps(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
+    let analog = w.analog_sections();
+    let grid = log_grid(1.25 * w.f1_hz, (0.4 * fs_hz).min(w.f2_hz), 60);
     let target: Vec<f64> = grid.iter().map(|&f| w.magnitude(f).ln()).collect();
     let mut trial = Sos {
         sections: sections.to_vec(),
         fs_hz,
     };
-    let mut cost = |f_w: f64| {
-        trial.sections[1] = bilinear(&lp, fs_hz, Some(f_w));
-        let worst = grid
-            .iter()
+    let worst = |s: &Sos| {
+        grid.iter()
             .zip(&target)
-            .map(|(&f, t)| (trial.response(f).norm().ln() - t).abs())
-            .fold(0.0, f64::max);
-        (worst, trial.sections[1])
+            .map(|(&f, t)| (s.response(f).norm().ln() - t).abs())
+            .fold(0.0, f64::max)
     };
-    let (lo, hi) = (w.f2_hz, 0.49 * fs_hz);
-    if hi <= lo {
-        return;
-    }
-    let mut best = cost(lo);
-    for f_w in log_grid(lo, hi, 200) {
-        let c = cost(f_w);
-        if c.0 < best.0 {
-            best = c;
+    let tunable: Vec<usize> = analog
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| matches!(a.kind, SectionKind::LowPass | SectionKind::Transition))
+        .map(|(k, _)| k)
+        .collect();
+    let mut best = worst(&trial);
+    for _round in 0..3 {
+        for &k in &tunable {
+            let c = corner_hz(&analog[k]);
+            let hi = (0.49 * fs_hz).min(5.0 * c);
+            if hi <= c {
+                continue;
+            }
+            let mut keep = trial.sections[k];
+            for f_w in log_grid(c, hi, 120) {
+                trial.sections[k] = bilinear(&analog[k], fs_hz, Some(f_w));
+                let e = worst(&trial);
+                if e < best {
+                    best = e;
+                    keep = trial.sections[k];
+                }
+            }
+            trial.sections[k] = keep;
         }
     }
-    sections[1] = best.1;
+    sections.copy_from_slice(&trial.sections);
 }
 
 fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -343,7 +358,7 @@ mod tests {
 
     #[test]
     fn error_curves() {
-        let w = Weighting::wk();
+        let w = Weighting::by_name(&std::env::var("W").unwrap_or("wk".into())).unwrap();
         for how in [Design::Bilinear, Design::Prewarped, Design::Tuned] {
             let s = Sos::try_design_with(&w, 1000.0, how).unwrap();
             let mut worst: f64 = 0.0;
