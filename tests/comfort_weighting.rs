@@ -171,9 +171,10 @@ fn iir_sines_at_every_band_centre() {
 
 #[test]
 fn band_method_sines_carry_the_documented_tonal_bias() {
-    // A tone at a band centre reads sqrt(w0² + Σ |B_j(f)|² w_j²) with the
-    // neighbours' Butterworth leakage |B|² = 1/(1 + Ω⁶), Ω = (f² − fc²)/(f·bw),
-    // computed here from the closed form.
+    // A tone at a band centre reads sqrt(3/π · Σ_j |B_j(f)|² w_j²): the bands
+    // are scaled to their nominal noise bandwidth (× 3/π in power), and the
+    // neighbours leak |B|² = 1/(1 + Ω⁶), Ω = (f² − fc²)/(f·bw), computed here
+    // from the closed form.
     let edge = 10f64.powf(0.05);
     for n in -3..=19 {
         let i = (n - WK_TABLE_FIRST_BAND) as usize;
@@ -184,15 +185,19 @@ fn band_method_sines_carry_the_documented_tonal_bias() {
             let om = (f * f - fc * fc) / (f * fc * (edge - 1.0 / edge));
             want2 += (milli / 1000.0).powi(2) / (1.0 + om.powi(6));
         }
+        let want = (want2 * 3.0 / PI).sqrt();
         // 250 Hz keeps the bands up to 100 Hz and costs a quarter of 1000 Hz.
         let got = sine_a_w(f, 250.0, Method::Bands) * 2f64.sqrt();
         assert!(
-            (got / want2.sqrt() - 1.0).abs() < 1e-3,
-            "{f:.3} Hz: {got} vs {}",
-            want2.sqrt()
+            (got / want - 1.0).abs() < 1e-3,
+            "{f:.3} Hz: {got} vs {want}"
         );
-        // ... which is 1–3 % above the table factor where the weighting is smooth.
+        // ... which is 0.3–1.2 % below the table factor (docs: about −0.8 %).
         let bias = got / (WK_TABLE[i].1 / 1000.0) - 1.0;
-        assert!((0.0..0.035).contains(&bias), "{f:.3} Hz: bias {bias:+.4}");
+        eprintln!("band tone bias {f:.3} Hz: {:+.2} %", 100.0 * bias);
+        assert!(
+            (-0.012..-0.003).contains(&bias),
+            "{f:.3} Hz: bias {bias:+.4}"
+        );
     }
 }

@@ -7,17 +7,23 @@
 //! Bands are the base-10 one-third octaves 0.1–400 Hz (exact centres
 //! `10^(n/10)`, edges `centre · 10^(±1/20)`) whose upper edge lies below the
 //! Nyquist frequency. Each band filter is the analog sixth-order (third-order
-//! prototype) Butterworth band-pass, applied exactly in the frequency domain
-//! (complex response, so causal) to the zero-padded record. Factors: for Wk the
-//! printed ISO 2631-1 Table 3 values; for the other weightings |H| at the nominal
-//! band centre, the convention the table follows.
+//! prototype, the usual 6-pole one-third-octave filter) Butterworth band-pass,
+//! applied exactly in the frequency domain (complex response, so causal) to the
+//! zero-padded record. A third-order Butterworth band has an effective noise
+//! bandwidth of π/3 = 1.047 times its nominal width, so unscaled bands read
+//! broadband signals 2.3 % high; each band is scaled by √(3/π)
+//! ([`NOISE_BANDWIDTH_SCALE`]) so that its effective bandwidth is the nominal one
+//! (the IEC 61260 criterion) and the set conserves broadband power. Factors: for
+//! Wk the printed ISO 2631-1 Table 3 values; for the other weightings |H| at the
+//! nominal band centre, the convention the table follows.
 //!
-//! Known bias: a tone at a band centre also leaks into both neighbours
-//! (|B|² = 1/(1 + 2.013⁶) = 0.0148 each), so where the weighting is flat the band
-//! method reads a pure tone about 1.5 % high; a tone between two centres is
-//! weighted by the table steps instead of the continuous curve (errors of
-//! several % on the steep slopes, 2–5 Hz and above 12.5 Hz). On broadband
-//! signals both effects average out (within 1–2 %).
+//! Known bias on tonal signals: a tone at a band centre passes its band with
+//! gain √(3/π) (−2.3 %) and leaks into both neighbours (|B|² = 1/(1 + 2.013⁶) =
+//! 0.0148 each, +1.5 % where the weighting is flat), so it reads about 0.8 % low;
+//! a tone between two centres is weighted by the table's steps instead of the
+//! continuous curve and by the band shapes' crossover (up to several % on the
+//! steep slopes, 2–5 Hz and above 12.5 Hz; measured figures in
+//! `docs/comfort.md`). On broadband signals both effects average out.
 use super::fft::{good_size, response_fn};
 use super::weighting::{band_centre_hz, Weighting, WK_TABLE, WK_TABLE_FIRST_BAND};
 use rustfft::num_complex::Complex64;
@@ -70,7 +76,11 @@ pub fn bands_for(w: &Weighting, fs_hz: f64) -> Vec<Band> {
         .collect()
 }
 
-/// The complex response at `f_hz` of the Butterworth band-pass of the
+/// Scale applied to every band filter so that its effective noise bandwidth
+/// equals the nominal one-third-octave width: √(3/π).
+pub const NOISE_BANDWIDTH_SCALE: f64 = 0.977_205_023_805_839_8;
+
+/// The complex response at `f_hz` of the (unscaled) Butterworth band-pass of the
 /// one-third octave centred on `centre_hz` (third-order low-pass prototype
 /// through `p = (s² + ω0²)/(s·B)`).
 pub fn band_filter(centre_hz: f64, f_hz: f64) -> Complex64 {
@@ -124,7 +134,7 @@ pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) 
 /// at the mirrored ones, and by 1/len.
 fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
     let len = spec.len();
-    let scale = 1.0 / len as f64;
+    let scale = NOISE_BANDWIDTH_SCALE / len as f64;
     let df = fs_hz / len as f64;
     let zero = Complex64::new(0.0, 0.0);
     spec[0] = zero;
@@ -188,6 +198,11 @@ mod tests {
             (leak - 1.0 / (1.0 + 2.0133f64.powi(6))).abs() < 2e-4,
             "{leak}"
         );
+    }
+
+    #[test]
+    fn scale_is_root_3_over_pi() {
+        assert!((NOISE_BANDWIDTH_SCALE - (3.0 / std::f64::consts::PI).sqrt()).abs() < 1e-15);
     }
 
     #[test]
