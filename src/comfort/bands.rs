@@ -24,6 +24,12 @@
 //! continuous curve and by the band shapes' crossover (up to several % on the
 //! steep slopes, 2–5 Hz and above 12.5 Hz; measured figures in
 //! `docs/comfort.md`). On broadband signals both effects average out.
+//!
+//! Known limit on short windows: narrow low bands ring for seconds (τ = 2/(πB):
+//! 5.5 s at 0.5 Hz, 27.6 s at 0.1 Hz), so a transient's band energy lands
+//! largely after a 0.9 s window and the band method reads such windows far low,
+//! and it needs a lead-in of 10 τ (276 s) to be free of start-up. It is a method
+//! for long stationary records.
 use super::fft::{good_size, response_fn};
 use super::weighting::{band_centre_hz, Weighting, WK_TABLE, WK_TABLE_FIRST_BAND};
 use rustfft::num_complex::Complex64;
@@ -153,6 +159,16 @@ fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
             spec[len - k] *= h.conj() + Complex64::i() * g.conj();
         }
     }
+}
+
+/// The slowest envelope time constant of the band filters, s:
+/// τ = 2/(π·B) of the narrowest band (27.6 s for the 0.1 Hz band).
+pub fn slowest_time_constant_s(bands: &[Band]) -> f64 {
+    let bw_min = bands
+        .iter()
+        .map(|b| b.centre_hz * (10f64.powf(0.05) - 10f64.powf(-0.05)))
+        .fold(f64::INFINITY, f64::min);
+    2.0 / (std::f64::consts::PI * bw_min)
 }
 
 /// Zero padding long enough for the slowest band filter to ring down.

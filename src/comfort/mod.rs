@@ -137,8 +137,10 @@ pub struct Evaluation {
     pub to_s: f64,
     /// Record before the window, s: the filters' lead-in.
     pub lead_in_s: f64,
-    /// Whether the lead-in covers 10 slowest time constants of the weighting,
-    /// so that start-up transients have decayed below 0.005 % (e⁻¹⁰).
+    /// Whether the lead-in covers 10 slowest time constants of the weighting
+    /// (and, for the band method, of its band filters), so that start-up
+    /// transients have decayed below 0.005 % (e⁻¹⁰). A window from the record's
+    /// start counts as settled: the record is then taken as it is.
     pub settled: bool,
     /// The band r.m.s. values (method `bands` only).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -236,8 +238,11 @@ pub fn evaluate(
     let mut m = Metrics::of_window(&y, fs_hz, r.clone());
     let lead_in_s = r.start as f64 / fs_hz;
     let mut band_levels = None;
+    let mut tau_s = w.slowest_time_constant_s();
     if method == Method::Bands {
-        let levels = bands::band_levels(x, fs_hz, &bands::bands_for(w, fs_hz), r.clone());
+        let b = bands::bands_for(w, fs_hz);
+        tau_s = tau_s.max(bands::slowest_time_constant_s(&b));
+        let levels = bands::band_levels(x, fs_hz, &b, r.clone());
         m.a_w = bands::a_w_from_levels(&levels);
         m.crest_factor = if m.a_w > 0.0 { m.peak / m.a_w } else { 0.0 };
         band_levels = Some(levels);
@@ -251,7 +256,7 @@ pub fn evaluate(
         from_s: r.start as f64 / fs_hz,
         to_s: r.end as f64 / fs_hz,
         lead_in_s,
-        settled: r.start == 0 || lead_in_s >= 10.0 * w.slowest_time_constant_s(),
+        settled: r.start == 0 || lead_in_s >= 10.0 * tau_s,
         bands: band_levels,
     })
 }
