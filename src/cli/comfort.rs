@@ -2,6 +2,7 @@
 //! plain signal file. [`AwzArgs`] is validated into an [`AwzConfig`], then
 //! [`crate::comfort::evaluate`] does the work.
 use super::{CliError, CliResult};
+use crate::capture::{self, ChannelName};
 use crate::comfort::{self, signal, Evaluation, Method, Weighting};
 use clap::{Args, ValueEnum};
 
@@ -101,6 +102,8 @@ struct Record {
     source: String,
     channel: Option<&'static str>,
     a_mps2: Vec<f64>,
+    /// Sample times (captures only; empty for a plain signal).
+    t_s: Vec<f64>,
     fs_hz: f64,
     t0_s: f64,
 }
@@ -126,15 +129,99 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
         source: path.to_string(),
         channel: None,
         a_mps2: s.a_mps2,
+        t_s: Vec::new(),
         fs_hz,
         t0_s: s.t0_s,
     })
 }
 
-fn read_capture(path: &str, _channel: ChannelArg) -> Result<Record, CliError> {
-    Err(CliError::input(format!(
-        "{path}: reading captures is not wired yet (the capture reader is on branch capture); use --signal FILE --rate-hz R"
-    )))
+fn read_capture(path: &str, channel: ChannelArg) -> Result<Record, CliError> {
+    let cap = capture::read(path)?;
+    let ch = match channel {
+        ChannelArg::Seat => ChannelName::Seat,
+        ChannelArg::Floor => ChannelName::Floor,
+    };
+    if cap.sensor(ch).is_none() {
+        return Err(CliError::input(format!(
+            "{path}: no sensor constants for channel {}",
+            ch.as_str()
+        )));
+    }
+    let fs_hz = cap.meta.sample_rate_hz;
+    if !(fs_hz.is_finite() && fs_hz > 0.0) {
+        return Err(CliError::input(format!(
+            "{path}: sample_rate_hz {fs_hz} is unusable"
+        )));
+    }
+    Ok(Record {
+        source: path.to_string(),
+        channel: Some(ch.as_str()),
+        a_mps2: cap.channel_mps2(ch),
+        t_s: cap.times_s(),
+        fs_hz,
+        t0_s: 0.0,
+    })
+}
+
+/// The stretches of consecutive samples (no step above 1.5 periods), as index ranges.
+fn continuous_stretches(t_s: &[f64], fs_hz: f64) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..t_s.len() {
+        if t_s[i] - t_s[i - 1] > 1.5 / fs_hz {
+            out.push(start..i);
+            start = i;
+        }
+    }
+    if !t_s.is_empty() {
+        out.push(start..t_s.len());
+    }
+    out
+}
+
+/// Keep the continuous stretch of a capture that holds the window: a window
+/// is never weighted across a dropout, and a dropout is never filled in.
+fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> CliResult {
+    if rec.t_s.is_empty() {
+        return Ok(());
+    }
+    let stretches = continuous_stretches(&rec.t_s, rec.fs_hz);
+    let span =
+        |r: &std::ops::Range<usize>| (rec.t_s[r.start], rec.t_s[r.end - 1] + 1.0 / rec.fs_hz);
+    let pick = if stretches.len() == 1 {
+        Some(stretches[0].clone())
+    } else {
+        let (a, b) = (
+            from_s.unwrap_or(f64::NEG_INFINITY),
+            to_s.unwrap_or(f64::INFINITY),
+        );
+        stretches
+            .iter()
+            .find(|r| {
+                let (lo, hi) = span(r);
+                a >= lo - 0.5 / rec.fs_hz && b <= hi + 0.5 / rec.fs_hz
+            })
+            .cloned()
+    };
+    let Some(r) = pick else {
+        let list: Vec<String> = stretches
+            .iter()
+            .map(|r| {
+                let (lo, hi) = span(r);
+                format!("{lo:.3}–{hi:.3} s")
+            })
+            .collect();
+        return Err(CliError::input(format!(
+            "{}: the capture has {} dropouts; choose --from-s/--to-s inside one continuous stretch: {}",
+            rec.source,
+            stretches.len() - 1,
+            list.join(", ")
+        )));
+    };
+    rec.t0_s = rec.t_s[r.start];
+    rec.a_mps2 = rec.a_mps2[r.clone()].to_vec();
+    rec.t_s = rec.t_s[r].to_vec();
+    Ok(())
 }
 
 /// `crossride awz`.
@@ -142,7 +229,11 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
     let cfg = a.config()?;
     let rec = match (&a.signal, &a.capture) {
         (Some(p), _) => read_signal(p, a.rate_hz)?,
-        (None, Some(p)) => read_capture(p, a.channel)?,
+        (None, Some(p)) => {
+            let mut r = read_capture(p, a.channel)?;
+            select_stretch(&mut r, cfg.from_s, cfg.to_s)?;
+            r
+        }
         (None, None) => return Err(CliError::input("awz: give a CAPTURE or --signal FILE")),
     };
     let duration_s = rec.a_mps2.len() as f64 / rec.fs_hz;
