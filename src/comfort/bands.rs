@@ -7,17 +7,29 @@
 //! Bands are the base-10 one-third octaves 0.1–400 Hz (exact centres
 //! `10^(n/10)`, edges `centre · 10^(±1/20)`) whose upper edge lies below the
 //! Nyquist frequency. Each band filter is the analog sixth-order (third-order
-//! prototype) Butterworth band-pass, applied exactly in the frequency domain
-//! (complex response, so causal) to the zero-padded record. Factors: for Wk the
-//! printed ISO 2631-1 Table 3 values; for the other weightings |H| at the nominal
-//! band centre, the convention the table follows.
+//! prototype, the usual 6-pole one-third-octave filter) Butterworth band-pass,
+//! applied exactly in the frequency domain (complex response, so causal) to the
+//! zero-padded record. A third-order Butterworth band has an effective noise
+//! bandwidth of π/3 = 1.047 times its nominal width, so unscaled bands read
+//! broadband signals 2.3 % high; each band is scaled by √(3/π)
+//! ([`NOISE_BANDWIDTH_SCALE`]) so that its effective bandwidth is the nominal one
+//! (the IEC 61260 criterion) and the set conserves broadband power. Factors: for
+//! Wk the printed ISO 2631-1 Table 3 values; for the other weightings |H| at the
+//! nominal band centre, the convention the table follows.
 //!
-//! Known bias: a tone at a band centre also leaks into both neighbours
-//! (|B|² = 1/(1 + 2.013⁶) = 0.0148 each), so where the weighting is flat the band
-//! method reads a pure tone about 1.5 % high; a tone between two centres is
-//! weighted by the table steps instead of the continuous curve (errors of
-//! several % on the steep slopes, 2–5 Hz and above 12.5 Hz). On broadband
-//! signals both effects average out (within 1–2 %).
+//! Known bias on tonal signals: a tone at a band centre passes its band with
+//! gain √(3/π) (−2.3 %) and leaks into both neighbours (|B|² = 1/(1 + 2.013⁶) =
+//! 0.0148 each, +1.5 % where the weighting is flat), so it reads about 0.8 % low;
+//! a tone between two centres is weighted by the table's steps instead of the
+//! continuous curve and by the band shapes' crossover (up to several % on the
+//! steep slopes, 2–5 Hz and above 12.5 Hz; measured figures in
+//! `docs/comfort.md`). On broadband signals both effects average out.
+//!
+//! Known limit on short windows: narrow low bands ring for seconds (τ = 2/(πB):
+//! 5.5 s at 0.5 Hz, 27.6 s at 0.1 Hz), so a transient's band energy lands
+//! largely after a 0.9 s window and the band method reads such windows far low,
+//! and it needs a lead-in of 10 τ (276 s) to be free of start-up. It is a method
+//! for long stationary records.
 use super::fft::{good_size, response_fn};
 use super::weighting::{band_centre_hz, Weighting, WK_TABLE, WK_TABLE_FIRST_BAND};
 use rustfft::num_complex::Complex64;
@@ -70,7 +82,11 @@ pub fn bands_for(w: &Weighting, fs_hz: f64) -> Vec<Band> {
         .collect()
 }
 
-/// The complex response at `f_hz` of the Butterworth band-pass of the
+/// Scale applied to every band filter so that its effective noise bandwidth
+/// equals the nominal one-third-octave width: √(3/π).
+pub const NOISE_BANDWIDTH_SCALE: f64 = 0.977_205_023_805_839_8;
+
+/// The complex response at `f_hz` of the (unscaled) Butterworth band-pass of the
 /// one-third octave centred on `centre_hz` (third-order low-pass prototype
 /// through `p = (s² + ω0²)/(s·B)`).
 pub fn band_filter(centre_hz: f64, f_hz: f64) -> Complex64 {
@@ -89,7 +105,10 @@ pub fn band_filter(centre_hz: f64, f_hz: f64) -> Complex64 {
 /// each band filtered over the whole record (from the settled start, as in
 /// [`super::fft::weight_fft`]).
 pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) -> Vec<BandLevel> {
-    let len = good_size(x.len() + band_padding(bands, fs_hz).max(fs_hz.ceil() as usize));
+    // Ringing that wraps around lands first in the lead-in before the window,
+    // which is discarded: only the rest must come from zero padding.
+    let pad = band_padding(bands, fs_hz).saturating_sub(window.start);
+    let len = good_size(x.len() + pad.max(fs_hz.ceil() as usize));
     let x0 = x.first().copied().unwrap_or(0.0);
     let mut spec: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v - x0, 0.0)).collect();
     spec.resize(len, Complex64::new(0.0, 0.0));
@@ -121,14 +140,18 @@ pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) 
 /// at the mirrored ones, and by 1/len.
 fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
     let len = spec.len();
-    let scale = 1.0 / len as f64;
+    let scale = NOISE_BANDWIDTH_SCALE / len as f64;
     let df = fs_hz / len as f64;
     let zero = Complex64::new(0.0, 0.0);
     spec[0] = zero;
+    // Outside [fc/16, 16·fc] a band's |B| < 3·10⁻⁶: those bins are zeroed
+    // rather than evaluated.
+    let near = |c: f64, f: f64| f > c / 16.0 && f < c * 16.0;
+    let filt = |c: f64, f: f64| if near(c, f) { band_filter(c, f) } else { zero };
     for k in 1..=len / 2 {
         let f = k as f64 * df;
-        let h = band_filter(c0, f) * scale;
-        let g = c1.map_or(zero, |c| band_filter(c, f)) * scale;
+        let h = filt(c0, f) * scale;
+        let g = c1.map_or(zero, |c| filt(c, f)) * scale;
         if 2 * k == len {
             spec[k] *= h.re + Complex64::i() * g.re;
         } else {
@@ -138,16 +161,27 @@ fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
     }
 }
 
+/// The slowest envelope time constant of the band filters, s:
+/// τ = 2/(π·B) of the narrowest band (27.6 s for the 0.1 Hz band).
+pub fn slowest_time_constant_s(bands: &[Band]) -> f64 {
+    let bw_min = bands
+        .iter()
+        .map(|b| b.centre_hz * (10f64.powf(0.05) - 10f64.powf(-0.05)))
+        .fold(f64::INFINITY, f64::min);
+    2.0 / (std::f64::consts::PI * bw_min)
+}
+
 /// Zero padding long enough for the slowest band filter to ring down.
 fn band_padding(bands: &[Band], fs_hz: f64) -> usize {
-    // The narrowest band's envelope decays with time constant ~ 2/(2π·B);
-    // 30 of them leave e⁻³⁰.
+    // The band-pass poles sit at ±jω0 + p·πB (p the prototype poles, the
+    // slowest with Re p = −1/2), so the envelope decays with τ = 2/(πB);
+    // 15 of them leave e⁻¹⁵ = 3·10⁻⁷.
     let bw_min = bands
         .iter()
         .map(|b| b.centre_hz * (10f64.powf(0.05) - 10f64.powf(-0.05)))
         .fold(f64::INFINITY, f64::min);
     if bw_min.is_finite() {
-        (30.0 * 2.0 / (2.0 * std::f64::consts::PI * bw_min) * fs_hz).ceil() as usize
+        (15.0 * 2.0 / (std::f64::consts::PI * bw_min) * fs_hz).ceil() as usize
     } else {
         0
     }
@@ -180,6 +214,11 @@ mod tests {
             (leak - 1.0 / (1.0 + 2.0133f64.powi(6))).abs() < 2e-4,
             "{leak}"
         );
+    }
+
+    #[test]
+    fn scale_is_root_3_over_pi() {
+        assert!((NOISE_BANDWIDTH_SCALE - (3.0 / std::f64::consts::PI).sqrt()).abs() < 1e-15);
     }
 
     #[test]
