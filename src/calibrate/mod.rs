@@ -11,6 +11,7 @@ pub mod paper;
 pub mod stats;
 
 pub use montecarlo::{
-    awz_time_domain, monte_carlo, monte_carlo_values, McError, PassConfig, PassPlan,
+    awz_time_domain, monte_carlo, monte_carlo_values, plan_moments, plan_values, McError, Moments,
+    PassConfig, PassPlan,
 };
 pub use stats::{summarize, Summary};

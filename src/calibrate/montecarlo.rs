@@ -101,6 +101,8 @@ pub struct PassPlan {
     nyquist: Option<f64>,
     /// Weighted seat response to the relief alone, over the window.
     relief_aw: Vec<f64>,
+    /// Its mean square over the window.
+    relief_power: f64,
     fft: Arc<dyn Fft<f64>>,
 }
 
@@ -148,14 +150,29 @@ impl PassPlan {
             vec![0.0; window.len()]
         };
         let fft = FftPlanner::<f64>::new().plan_fft_inverse(n);
+        let relief_power =
+            relief_aw.iter().map(|d| d * d).sum::<f64>() / relief_aw.len().max(1) as f64;
         Ok(PassPlan {
             spec,
             window,
             lines,
             nyquist,
             relief_aw,
+            relief_power,
             fft,
         })
+    }
+
+    /// The same pass on a road of roughness `k` instead: the line amplitudes
+    /// scale by 2^(k − k_plan), the relief's response stays (cheap: no new
+    /// transfer functions).
+    pub fn with_k(&self, k: f64) -> PassPlan {
+        let g = 2f64.powf(k - self.spec.k);
+        let mut p = self.clone();
+        p.spec.k = k;
+        p.lines.iter_mut().for_each(|w| *w *= g);
+        p.nyquist = p.nyquist.map(|v| v * g);
+        p
     }
 
     /// Samples per run (lead-in + window).
@@ -190,6 +207,17 @@ impl PassPlan {
         b: &mut Option<&mut Stream>,
         sc: &mut Scratch,
     ) -> (f64, f64) {
+        let (ma, mb) = self.moments_pair(a, b, sc);
+        (ma.awz(1.0), mb.awz(1.0))
+    }
+
+    /// The window moments of two runs at once (one FFT); `b` may be `None`.
+    pub fn moments_pair(
+        &self,
+        a: &mut Stream,
+        b: &mut Option<&mut Stream>,
+        sc: &mut Scratch,
+    ) -> (Moments, Moments) {
         let n = self.spec.samples;
         let buf = &mut sc.buf;
         buf[0] = Complex64::new(0.0, 0.0);
@@ -214,14 +242,78 @@ impl PassPlan {
             buf[n / 2] = Complex64::new(g * ca, g * cb);
         }
         self.fft.process_with_scratch(buf, &mut sc.fft);
-        let (mut sa, mut sb) = (0.0, 0.0);
+        let (mut aa, mut ab, mut ba, mut bb) = (0.0, 0.0, 0.0, 0.0);
         for (z, r) in buf[self.window.clone()].iter().zip(&self.relief_aw) {
-            sa += (z.re + r) * (z.re + r);
-            sb += (z.im + r) * (z.im + r);
+            aa += z.re * z.re;
+            ab += z.re * r;
+            ba += z.im * z.im;
+            bb += z.im * r;
         }
         let len = self.window.len().max(1) as f64;
-        ((sa / len).sqrt(), (sb / len).sqrt())
+        let c = self.relief_power;
+        (
+            Moments {
+                rough: aa / len,
+                cross: ab / len,
+                relief: c,
+            },
+            Moments {
+                rough: ba / len,
+                cross: bb / len,
+                relief: c,
+            },
+        )
     }
+}
+
+/// Window moments of one run: with y the weighted roughness response and d
+/// the weighted relief response, `rough` = ⟨y²⟩, `cross` = ⟨y·d⟩, `relief` =
+/// ⟨d²⟩ over the window. Scaling the roughness by g (k → k + log2 g) gives
+/// a_wz = √(g²·rough + 2g·cross + relief) exactly, so a search over k needs
+/// no new runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moments {
+    /// ⟨y²⟩, (m/s²)².
+    pub rough: f64,
+    /// ⟨y·d⟩, (m/s²)².
+    pub cross: f64,
+    /// ⟨d²⟩, (m/s²)².
+    pub relief: f64,
+}
+
+impl Moments {
+    /// a_wz with the roughness scaled by `g`.
+    pub fn awz(&self, g: f64) -> f64 {
+        (g * g * self.rough + 2.0 * g * self.cross + self.relief)
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// Window moments of `runs` runs of a planned pass, run i from
+/// `Stream::new(seed, i)` (thread-count independent, like [`plan_values`]).
+pub fn plan_moments(plan: &PassPlan, runs: usize, seed: u64) -> Vec<Moments> {
+    let pairs = runs.div_ceil(2);
+    let out: Vec<(Moments, Moments)> = (0..pairs)
+        .into_par_iter()
+        .map_init(
+            || plan.scratch(),
+            |sc, p| {
+                let i = 2 * p as u64;
+                let mut a = Stream::new(seed, i);
+                if 2 * p + 1 < runs {
+                    let mut b = Stream::new(seed, i + 1);
+                    plan.moments_pair(&mut a, &mut Some(&mut b), sc)
+                } else {
+                    plan.moments_pair(&mut a, &mut None, sc)
+                }
+            },
+        )
+        .collect();
+    out.into_iter()
+        .flat_map(|(a, b)| [a, b])
+        .take(runs)
+        .collect()
 }
 
 /// The Wk sections at `fs_hz` (comfort's default design).

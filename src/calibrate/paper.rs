@@ -8,7 +8,7 @@
 //! numbers: every k sees the same phases), and reports the residual
 //! ([`KFit`]).
 
-use super::montecarlo::{plan_values, McError, PassConfig, PassPlan};
+use super::montecarlo::{plan_moments, plan_values, McError, Moments, PassConfig, PassPlan};
 use super::stats::{summarize, Summary};
 use crate::road::geometry::{Crossing, Section};
 use crate::vehicle::QuarterCarParams;
@@ -165,37 +165,43 @@ pub struct KFit {
     pub ratios: Vec<f64>,
 }
 
-fn log_misfit(
-    opts: &GridOptions,
-    sev: usize,
-    k: f64,
-    runs: usize,
-) -> Result<(f64, Vec<f64>), McError> {
+fn log_misfit(moments: &[Vec<Moments>], sev: usize, k: f64) -> (f64, Vec<f64>) {
+    let g = 2f64.powf(k - K_PLAN);
     let mut ratios = Vec::new();
+    let mut it = moments.iter();
     for tracks in [2u8, 1] {
-        for (si, &v) in SPEEDS_KMH.iter().enumerate() {
-            let plan = PassPlan::new(&opts.config(tracks, k, v))?;
-            let vals = plan_values(&plan, runs, opts.cell_seed(tracks, si));
-            let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+        for si in 0..SPEEDS_KMH.len() {
+            let m = it.next().map_or(&[][..], |v| &v[..]);
+            let mean = m.iter().map(|x| x.awz(g)).sum::<f64>() / m.len().max(1) as f64;
             ratios.push(mean / paper_cell(tracks, sev, si).0);
         }
     }
     let ss = ratios.iter().map(|r| r.ln().powi(2)).sum();
-    Ok((ss, ratios))
+    (ss, ratios)
 }
 
-/// Per severity, the k in [0, 12] that best reproduces Table 4 (golden-section
-/// search with common random numbers, `min(runs, 200)` runs per cell).
+/// The k every cell is planned at before rescaling.
+const K_PLAN: f64 = 5.0;
+
+/// Per severity, the k in [0, 12] that best reproduces Table 4: golden-section
+/// search with common random numbers. Each cell's runs are simulated once; a_wz
+/// at any other k follows exactly from the window [`Moments`].
 ///
 /// # Errors
 /// As [`PassPlan::new`].
 pub fn best_k(opts: &GridOptions) -> Result<Vec<KFit>, McError> {
-    let runs = opts.runs.clamp(2, 200);
+    let mut moments = Vec::new();
+    for tracks in [2u8, 1] {
+        for (si, &v) in SPEEDS_KMH.iter().enumerate() {
+            let plan = PassPlan::new(&opts.config(tracks, K_PLAN, v))?;
+            moments.push(plan_moments(&plan, opts.runs, opts.cell_seed(tracks, si)));
+        }
+    }
     let mut fits = Vec::new();
     for (sev, (name, k_paper)) in SEVERITIES.iter().enumerate() {
-        let f = |k: f64| log_misfit(opts, sev, k, runs).map(|r| r.0);
-        let k_best = golden_min(f, 0.0, 12.0, 1e-4)?;
-        let (ss, ratios) = log_misfit(opts, sev, k_best, runs)?;
+        let f = |k: f64| Ok::<f64, McError>(log_misfit(&moments, sev, k).0);
+        let k_best = golden_min(f, 0.0, 12.0, 1e-6)?;
+        let (ss, ratios) = log_misfit(&moments, sev, k_best);
         fits.push(KFit {
             severity: name.to_string(),
             k_paper: *k_paper,

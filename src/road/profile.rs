@@ -123,9 +123,10 @@ impl ProfileSpec {
 
 /// M random phases as unit vectors (cos φ_i, sin φ_i), φ_i uniform on [0, 2π).
 ///
-/// Drawn by rejection from the unit disc (a uniform point in the disc,
-/// normalised, has a uniform angle): exact, no trigonometry, same law as
-/// `φ = 2π·U`.
+/// Drawn without trigonometry: a point (u, v) uniform in the unit disc (by
+/// rejection, both coordinates from one 64-bit draw, 32 bits each) has a
+/// uniform angle α, and so has 2α mod 2π, whose cosine and sine are
+/// (u² − v²)/r² and 2uv/r²: exact, no square root, the same law as `φ = 2π·U`.
 pub fn random_phases(stream: &mut Stream, m: usize) -> Vec<(f64, f64)> {
     (0..m).map(|_| random_phase(stream)).collect()
 }
@@ -133,13 +134,16 @@ pub fn random_phases(stream: &mut Stream, m: usize) -> Vec<(f64, f64)> {
 /// One random phase as (cos φ, sin φ); see [`random_phases`].
 #[inline]
 pub fn random_phase(stream: &mut Stream) -> (f64, f64) {
+    const SCALE: f64 = 1.0 / (1u64 << 31) as f64;
     loop {
-        let u = 2.0 * stream.uniform() - 1.0;
-        let v = 2.0 * stream.uniform() - 1.0;
+        let r = stream.next_u64();
+        // Centred 32-bit integers, half-odd so that 0 never occurs.
+        let u = ((r >> 32) as f64 + 0.5) * SCALE - 1.0;
+        let v = ((r & 0xffff_ffff) as f64 + 0.5) * SCALE - 1.0;
         let r2 = u * u + v * v;
-        if r2 > 1e-12 && r2 <= 1.0 {
-            let inv = 1.0 / r2.sqrt();
-            return (u * inv, v * inv);
+        if r2 <= 1.0 {
+            let inv = 1.0 / r2;
+            return ((u * u - v * v) * inv, 2.0 * u * v * inv);
         }
     }
 }
