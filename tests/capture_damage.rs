@@ -89,7 +89,7 @@ fn check_cut(cut: usize) -> Result<(), TestCaseError> {
                     _ => None,
                 });
                 let (offset, last_t_s) = report.expect("a truncation report");
-                prop_assert!(offset as usize <= cut);
+                prop_assert_eq!(offset as usize, cut);
                 prop_assert_eq!(last_t_s, last);
             } else {
                 prop_assert_eq!(c.samples(), s.cap.samples());

@@ -680,6 +680,16 @@ pub fn nmea_bytes(cap: &Capture) -> Vec<u8> {
     out
 }
 
+/// Create the folder a file goes into, if missing.
+pub(crate) fn create_parent(path: &str) -> CaptureResult<()> {
+    match Path::new(path).parent() {
+        Some(d) if !d.as_os_str().is_empty() => {
+            std::fs::create_dir_all(d).map_err(|e| CaptureError::io(d.to_string_lossy(), e))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Write `STEM.accel.csv` and `STEM.gps.nmea` (`stem` may also be given as
 /// the `.accel.csv` path). Returns the two paths.
 pub fn write_csv(cap: &Capture, stem: &Path) -> CaptureResult<(String, String)> {
@@ -687,6 +697,7 @@ pub fn write_csv(cap: &Capture, stem: &Path) -> CaptureResult<(String, String)> 
     let s = s.strip_suffix(".accel.csv").unwrap_or(&s).to_string();
     let accel = format!("{s}.accel.csv");
     let nmea = format!("{s}.gps.nmea");
+    create_parent(&accel)?;
     let write = |path: &str, bytes: &[u8]| -> CaptureResult<()> {
         let mut f = std::fs::File::create(path).map_err(|e| CaptureError::io(path, e))?;
         f.write_all(bytes).map_err(|e| CaptureError::io(path, e))

@@ -149,13 +149,14 @@ pub fn info(cap: &Capture) -> Info {
                 dropouts += 1;
                 dropped_samples += missing;
             }
-            DefectKind::Truncated { offset, last_t_s } => {
+            DefectKind::Truncated { last_t_s, .. } => {
                 truncated_after_s = *last_t_s;
-                warnings.push(format!(
-                    "{}: file cut at byte {offset}; samples survive up to t_s={}",
-                    d.file,
-                    last_t_s.map_or("none".into(), |t| format!("{t:.3}"))
-                ));
+                let first = cap.blocks.first().map(|b| b.t0_s);
+                let span = match (first, last_t_s) {
+                    (Some(a), Some(b)) => format!("samples from t_s={a:.3} to t_s={b:.3} survive"),
+                    _ => "no sample survives".into(),
+                };
+                warnings.push(format!("{}: file cut at {}; {span}", d.file, d.position));
             }
             DefectKind::CorruptRecord { span_s, detail, .. } => warnings.push(format!(
                 "{}: {}: {detail}{}",

@@ -558,12 +558,15 @@ impl ReadState {
                 .blocks
                 .last()
                 .map(|b| b.t0_s + b.len().saturating_sub(1) as f64 / cap.meta.sample_rate_hz);
-            let offset = cut.unwrap_or(file_len);
+            let position = match cut {
+                Some(o) => format!("byte {file_len}, inside the record at byte {o}"),
+                None => format!("byte {file_len}, no summary"),
+            };
             cap.defects.push(Defect {
                 file: self.file,
-                position: format!("byte {offset}"),
+                position,
                 kind: DefectKind::Truncated {
-                    offset,
+                    offset: file_len,
                     last_t_s: last,
                 },
             });

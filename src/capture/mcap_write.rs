@@ -311,6 +311,7 @@ pub fn write_mcap_bytes(cap: &Capture, opts: &McapWriteOptions) -> CaptureResult
 /// Write a capture to an `.mcap` file.
 pub fn write_mcap(cap: &Capture, path: &Path, opts: &McapWriteOptions) -> CaptureResult<()> {
     let name = path.to_string_lossy().into_owned();
+    super::csv::create_parent(&name)?;
     let f = std::fs::File::create(path).map_err(|e| CaptureError::io(&name, e))?;
     let w = write_mcap_to(cap, std::io::BufWriter::with_capacity(1 << 20, f), opts)?;
     w.into_inner()

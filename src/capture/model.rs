@@ -145,9 +145,10 @@ pub enum DefectKind {
         /// Time of the first fix after the gap, s.
         to_s: f64,
     },
-    /// The file ends early (power cut): everything before `offset` was read.
+    /// The file ends early (power cut): every complete message before
+    /// `offset` was read.
     Truncated {
-        /// Byte offset of the cut.
+        /// Byte offset of the cut (the file's length).
         offset: u64,
         /// Logger time of the last sample that survived, s.
         last_t_s: Option<f64>,
