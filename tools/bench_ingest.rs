@@ -3,7 +3,8 @@
 //! `ingest_peer.py` on the same files.
 //!
 //! ```text
-//! bench-ingest                 generate into a temp dir, time both readers and the peer
+//! bench-ingest                 generate into a temp dir, time both readers (best of 5)
+//!                              and the peer (best of 2) on the same files
 //! bench-ingest gen DIR         only write DIR/hour.mcap and DIR/hour.accel.csv + .gps.nmea
 //! bench-ingest read FILE [N]   read FILE N times (for /usr/bin/time -v peak RSS)
 //! ```
@@ -114,6 +115,11 @@ fn time_read(arg: &str, runs: usize) -> (f64, usize) {
     (best, n)
 }
 
+/// The peer's best of `runs` (it prints `RESULT ... samples_per_s=N`).
+fn peer_best(arg: &str, runs: usize) -> Option<f64> {
+    (0..runs).filter_map(|_| peer(arg)).reduce(f64::max)
+}
+
 fn peer(arg: &str) -> Option<f64> {
     let script = [
         "/work/shared/peers/ingest_peer.py",
@@ -143,9 +149,9 @@ fn bench(dir: &Path) {
         ("csv", format!("{stem}.accel.csv")),
     ] {
         let size = std::fs::metadata(&arg).map(|m| m.len()).unwrap_or(0);
-        let (secs, n) = time_read(&arg, 3);
+        let (secs, n) = time_read(&arg, 5);
         let ours = n as f64 / secs;
-        let peer = peer(&arg);
+        let peer = peer_best(&arg, 2);
         println!(
             "RESULT format={} bytes={} samples={} seconds={:.3} samples_per_s={:.0} peer_samples_per_s={} ratio={}",
             label.split(' ').next().unwrap_or(label),

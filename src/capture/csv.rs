@@ -577,7 +577,9 @@ pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
     if let Ok(m) = f.metadata() {
         p.expect_bytes(m.len() as usize);
     }
-    let mut buf = vec![0u8; 1 << 20];
+    // Pieces of 4 MiB: each is one parallel step (a barrier), so not too
+    // many; the batch buffers are reused from piece to piece.
+    let mut buf = vec![0u8; 4 << 20];
     loop {
         let n = f
             .read(&mut buf)

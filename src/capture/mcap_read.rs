@@ -17,7 +17,6 @@ use super::mcap_raw::{self as raw, op, RecordRef};
 use super::meta;
 use super::model::{Capture, Defect, DefectKind, NmeaLine};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
 /// Largest record accepted inside a chunk (a crafted length cannot make the
@@ -41,7 +40,7 @@ struct Chan {
     encoding: String,
 }
 
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Registry {
     schemas: HashMap<u16, String>,
     channels: HashMap<u16, Chan>,
@@ -275,23 +274,54 @@ pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
             a.saturating_add(h.uncompressed_size)
         });
     let loose = loose_messages(&recs, &reg);
-    let window = rayon::current_num_threads().max(1) * 2;
-    let mut outs_iter = chunks.chunks(window);
-    let mut pending = vec![loose];
-    loop {
-        let outs: Vec<ChunkOut> = match outs_iter.next() {
-            Some(w) => w.par_iter().map(|r| decode_chunk(**r, &reg)).collect(),
-            None => Vec::new(),
-        };
-        pending.extend(outs);
-        if pending.is_empty() {
-            break;
-        }
-        for out in pending.drain(..) {
-            st.take(out, &mut reg, meta_map.as_ref())?;
-        }
-    }
+    st.take(loose, &mut reg, meta_map.as_ref())?;
+    decode_in_order(&chunks, &mut reg, |out, reg| {
+        st.take(out, reg, meta_map.as_ref())
+    })?;
     st.finish(reg, meta_map, footer, cut, bytes.len() as u64)
+}
+
+/// Decode chunks on the rayon pool, a few ahead of the merge, and hand
+/// them to `merge` in file order. No barrier: workers keep decoding while
+/// this thread merges, and this thread sleeps (not spins) while it waits.
+fn decode_in_order(
+    chunks: &[&RecordRef],
+    reg: &mut Registry,
+    mut merge: impl FnMut(ChunkOut, &mut Registry) -> CaptureResult<()>,
+) -> CaptureResult<()> {
+    let ahead = rayon::current_num_threads().max(1) * 2;
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, ChunkOut)>();
+    rayon::in_place_scope(|scope| {
+        let mut known = std::sync::Arc::new(reg.clone());
+        let mut done: BTreeMap<usize, ChunkOut> = BTreeMap::new();
+        let (mut next_spawn, mut next_merge) = (0, 0);
+        while next_merge < chunks.len() {
+            while next_spawn < chunks.len() && next_spawn < next_merge + ahead {
+                let (tx, rec, known) = (tx.clone(), *chunks[next_spawn], known.clone());
+                let i = next_spawn;
+                scope.spawn(move |_| {
+                    let _ = tx.send((i, decode_chunk(rec, &known)));
+                });
+                next_spawn += 1;
+            }
+            while !done.contains_key(&next_merge) {
+                match rx.recv() {
+                    Ok((i, out)) => {
+                        done.insert(i, out);
+                    }
+                    Err(_) => return Ok(()),
+                }
+            }
+            let out = done.remove(&next_merge).expect("checked");
+            let learned = !out.records.is_empty();
+            merge(out, reg)?;
+            if learned {
+                known = std::sync::Arc::new(reg.clone());
+            }
+            next_merge += 1;
+        }
+        Ok(())
+    })
 }
 
 /// Messages outside chunks (unchunked files), as one pseudo-chunk.
