@@ -370,6 +370,26 @@ mod tests {
         }
 
         #[test]
+        fn scan_of_rows_in_a_buffer(a in 0u64..10_000, b in 0u64..100_000, c in 0u64..1_000_000_000_000,
+                                    bytes in proptest::collection::vec(any::<u8>(), 0..12)) {
+            // numbers followed by arbitrary bytes: the scanner must stop at
+            // the first byte that cannot continue a number
+            let text = format!("{a}.{b:05},{c}");
+            let mut buf = text.clone().into_bytes();
+            buf.extend_from_slice(&bytes);
+            let (p, end) = scan_number(&buf, false).unwrap();
+            prop_assert_eq!(end, text.find(',').unwrap());
+            prop_assert_eq!(p.value, format!("{a}.{b:05}").parse::<f64>().unwrap());
+            let (q, end2) = scan_number(&buf[end + 1..], false).unwrap_or((p, usize::MAX));
+            let digits = buf[end + 1..].iter().take_while(|x| x.is_ascii_digit()).count();
+            let tail_ok = !matches!(buf.get(end + 1 + digits), Some(b'.' | b'e' | b'E' | b'+' | b'-'));
+            if tail_ok && digits <= 15 {
+                let want: f64 = std::str::from_utf8(&buf[end + 1..end + 1 + digits]).unwrap().parse().unwrap();
+                prop_assert_eq!((q.value, end2), (want, digits));
+            }
+        }
+
+        #[test]
         fn random_bits_round_trip_shortest(bits in any::<u64>()) {
             let v = f64::from_bits(bits);
             prop_assume!(v.is_finite());
