@@ -30,6 +30,7 @@
 pub mod bands;
 pub mod classes;
 pub mod fft;
+mod lanes;
 pub mod metrics;
 pub mod signal;
 pub mod sos;
@@ -199,6 +200,11 @@ pub fn weigh(
 
 /// a_w (weighted r.m.s.) of the whole record.
 pub fn a_w(x: &[f64], fs_hz: f64, w: &Weighting, method: Method) -> Result<f64, ComfortError> {
+    if method == Method::Iir {
+        check(x, fs_hz, w)?;
+        // Read-only fused filter and sum of squares: no weighted copy stored.
+        return Ok(Sos::try_design(w, fs_hz)?.mean_square_settled(x).sqrt());
+    }
     let n = x.len() as f64 / fs_hz;
     a_w_window(x, fs_hz, w, method, 0.0, n + 1.0)
 }

@@ -147,7 +147,22 @@ impl Sos {
     /// Filter `x` in place, continuing from `state` and leaving the state
     /// after the last sample in it (block-by-block streaming gives the same
     /// output as one call over the concatenation).
+    ///
+    /// Long blocks take the four-lane path ([`super::lanes`]): equal to the
+    /// sequential recursion to rounding (below 10⁻¹⁰ of the signal: f64 rounding
+    /// amplified by the 0.4 Hz high-pass poles near z = 1), not bit for bit.
     pub fn process(&self, state: &mut SosState, x: &mut [f64]) {
+        assert_eq!(
+            state.z.len(),
+            self.sections.len(),
+            "SosState belongs to a different Sos"
+        );
+        super::lanes::filter_lanes(self, &mut [(x, state)]);
+    }
+
+    /// The plain sample-by-sample recursion (what [`Sos::process`] does for
+    /// short blocks), bit-reproducible whatever the block size.
+    pub fn process_sequential(&self, state: &mut SosState, x: &mut [f64]) {
         let n = self.sections.len();
         assert_eq!(state.z.len(), n, "SosState belongs to a different Sos");
         match n {
@@ -165,6 +180,10 @@ impl Sos {
     pub fn filter_pair_settled(&self, a: &mut [f64], b: &mut [f64]) {
         let mut sa = SosState::settled(self, a.first().copied().unwrap_or(0.0));
         let mut sb = SosState::settled(self, b.first().copied().unwrap_or(0.0));
+        if a.len().min(b.len()) >= 8 * self.settle_samples() {
+            super::lanes::filter_lanes(self, &mut [(a, &mut sa), (b, &mut sb)]);
+            return;
+        }
         let m = a.len().min(b.len());
         if self.sections.len() == 4 {
             run_pair4(
@@ -180,6 +199,61 @@ impl Sos {
         }
         self.process(&mut sa, &mut a[m..]);
         self.process(&mut sb, &mut b[m..]);
+    }
+
+    /// Mean square of the settled-start output (a_w² for a weighting), without
+    /// storing the filtered signal.
+    pub fn mean_square_settled(&self, x: &[f64]) -> f64 {
+        self.mean_squares_settled(&[x])[0]
+    }
+
+    /// [`Sos::mean_square_settled`] of several records at once (two channels of
+    /// a capture ride in the vector lanes together).
+    pub fn mean_squares_settled(&self, xs: &[&[f64]]) -> Vec<f64> {
+        let recs: Vec<(&[f64], SosState)> = xs
+            .iter()
+            .map(|x| {
+                (
+                    *x,
+                    SosState::settled(self, x.first().copied().unwrap_or(0.0)),
+                )
+            })
+            .collect();
+        let sums = super::lanes::sum_squares_lanes(self, &recs).unwrap_or_else(|| {
+            xs.iter()
+                .map(|x| self.sosfilt_settled(x).iter().map(|v| v * v).sum())
+                .collect()
+        });
+        sums.iter()
+            .zip(xs)
+            .map(|(s, x)| {
+                if x.is_empty() {
+                    0.0
+                } else {
+                    s / x.len() as f64
+                }
+            })
+            .collect()
+    }
+
+    /// Samples after which the free response of the filter has decayed below
+    /// 10⁻¹⁷ of its initial state: 1.5 · ln(10⁻¹⁷)/ln(r) + 64 for the largest
+    /// pole radius r (33 000 for Wk at 1000 Hz); `usize::MAX` if a pole is on
+    /// or outside the unit circle.
+    pub fn settle_samples(&self) -> usize {
+        let r = self
+            .sections
+            .iter()
+            .flat_map(|s| super::weighting::quadratic_roots([s[4], s[3], 1.0]))
+            .map(|p| p.norm())
+            .fold(0.0, f64::max);
+        if r >= 1.0 || r.is_nan() {
+            return usize::MAX / 16;
+        }
+        if r == 0.0 {
+            return 64;
+        }
+        (1.5 * (1e-17f64).ln() / r.ln()).ceil() as usize + 64
     }
 }
 
@@ -212,7 +286,9 @@ impl SosState {
 #[inline(always)]
 fn step(c: &Section, z: &mut [f64; 2], u: f64) -> f64 {
     let y = c[0] * u + z[0];
-    z[0] = c[1] * u - c[3] * y + z[1];
+    // (b1·u + s2) does not wait for y: only one multiply-subtract is on the
+    // sample-to-sample recursion.
+    z[0] = (c[1] * u + z[1]) - c[3] * y;
     z[1] = c[2] * u - c[4] * y;
     y
 }
@@ -240,6 +316,7 @@ fn run_any(secs: &[Section], state: &mut [[f64; 2]], x: &mut [f64]) {
     }
 }
 
+#[cfg(not(target_arch = "x86_64"))]
 fn run_pair4(
     secs: &[Section],
     sa: &mut [[f64; 2]],
@@ -261,6 +338,61 @@ fn run_pair4(
     }
     sa.copy_from_slice(&za);
     sb.copy_from_slice(&zb);
+}
+
+/// The two channels ride in the two lanes of one SSE2 register (SSE2 is part
+/// of the x86-64 baseline), so both recursions cost the instructions of one.
+#[cfg(target_arch = "x86_64")]
+fn run_pair4(
+    secs: &[Section],
+    sa: &mut [[f64; 2]],
+    sb: &mut [[f64; 2]],
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    // SAFETY: SSE2 is part of the x86-64 baseline: every x86-64 CPU has it.
+    unsafe { run_pair4_sse2(secs, sa, sb, a, b) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn run_pair4_sse2(
+    secs: &[Section],
+    sa: &mut [[f64; 2]],
+    sb: &mut [[f64; 2]],
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let c: [[__m128d; 5]; 4] =
+        std::array::from_fn(|k| std::array::from_fn(|j| _mm_set1_pd(secs[k][j])));
+    let mut z0: [__m128d; 4] = std::array::from_fn(|k| _mm_set_pd(sb[k][0], sa[k][0]));
+    let mut z1: [__m128d; 4] = std::array::from_fn(|k| _mm_set_pd(sb[k][1], sa[k][1]));
+    for (va, vb) in a.iter_mut().zip(b.iter_mut()) {
+        let mut u = _mm_set_pd(*vb, *va);
+        for k in 0..4 {
+            let [b0, b1, b2, a1, a2] = c[k];
+            let y = _mm_add_pd(_mm_mul_pd(b0, u), z0[k]);
+            z0[k] = _mm_sub_pd(_mm_add_pd(_mm_mul_pd(b1, u), z1[k]), _mm_mul_pd(a1, y));
+            z1[k] = _mm_sub_pd(_mm_mul_pd(b2, u), _mm_mul_pd(a2, y));
+            u = y;
+        }
+        let mut out = [0.0f64; 2];
+        // SAFETY: `out` holds two f64, the 16 bytes an unaligned store writes.
+        unsafe { _mm_storeu_pd(out.as_mut_ptr(), u) };
+        *va = out[0];
+        *vb = out[1];
+    }
+    for k in 0..4 {
+        let (mut l0, mut l1) = ([0.0f64; 2], [0.0f64; 2]);
+        // SAFETY: as above.
+        unsafe {
+            _mm_storeu_pd(l0.as_mut_ptr(), z0[k]);
+            _mm_storeu_pd(l1.as_mut_ptr(), z1[k]);
+        }
+        sa[k] = [l0[0], l1[0]];
+        sb[k] = [l0[1], l1[1]];
+    }
 }
 
 /// The natural frequency of a section's denominator, Hz (its prewarp point).
