@@ -4,10 +4,10 @@
 //!
 //! `fast_pair` is the production path (two runs per iteration: one FFT for
 //! both); `time_domain` is the reference path (FFT profile, exact recursion,
-//! `Sos::sosfilt`, window RMS), one run per iteration; `table_cell_1000` is a
+//! `Sos::filter_in_place`, window RMS, planned once), one run per iteration; `table_cell_1000` is a
 //! 1000-run cell on one thread.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use crossride::calibrate::{awz_time_domain, plan_values, PassConfig, PassPlan};
+use crossride::calibrate::{plan_values, PassConfig, PassPlan, ReferencePlan};
 use crossride::rng::Stream;
 use crossride::road::{Crossing, Section};
 use crossride::vehicle::QuarterCarParams;
@@ -40,10 +40,11 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.throughput(Throughput::Elements(1));
+    let reference = ReferencePlan::new(&cfg).unwrap();
     g.bench_function("time_domain", |b| {
         b.iter(|| {
             i += 1;
-            black_box(awz_time_domain(&cfg, &mut Stream::new(1, i), 0.0).unwrap())
+            black_box(reference.awz(&mut Stream::new(1, i), 0))
         })
     });
     g.throughput(Throughput::Elements(1000));

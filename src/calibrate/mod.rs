@@ -12,6 +12,6 @@ pub mod stats;
 
 pub use montecarlo::{
     awz_time_domain, monte_carlo, monte_carlo_values, plan_moments, plan_values, McError, Moments,
-    PassConfig, PassPlan,
+    PassConfig, PassPlan, ReferencePlan,
 };
 pub use stats::{summarize, Summary};

@@ -28,7 +28,7 @@ use super::stats::{summarize, Summary};
 use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
 use crate::road::geometry::Section;
-use crate::road::profile::{fft_profile, random_phase, random_phases, ProfileSpec};
+use crate::road::profile::{hermitian_spectrum, random_phase, random_phases, ProfileSpec};
 use crate::road::RoadError;
 use crate::vehicle::{Discrete, QuarterCarParams, VehicleError};
 use rayon::prelude::*;
@@ -367,6 +367,61 @@ pub fn monte_carlo(cfg: &PassConfig, runs: usize, seed: u64) -> Result<Summary, 
     Ok(summarize(&monte_carlo_values(cfg, runs, seed)?))
 }
 
+/// The reference path, planned: the paper's procedure in the time domain.
+#[derive(Clone)]
+pub struct ReferencePlan {
+    spec: ProfileSpec,
+    window: Range<usize>,
+    relief: Vec<f64>,
+    veh: Discrete,
+    sos: Sos,
+    fft: Arc<dyn Fft<f64>>,
+}
+
+impl ReferencePlan {
+    /// Plan `cfg` for the time-domain path.
+    ///
+    /// # Errors
+    /// As [`PassPlan::new`].
+    pub fn new(cfg: &PassConfig) -> Result<ReferencePlan, McError> {
+        cfg.check()?;
+        let dx = cfg.dx_m();
+        let spec = cfg.section.spec(dx)?;
+        Ok(ReferencePlan {
+            window: cfg.section.window_range(dx, spec.samples),
+            relief: cfg.section.relief_heights(dx)?,
+            veh: Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?,
+            sos: wk_sos(cfg.fs_hz)?,
+            fft: FftPlanner::<f64>::new().plan_fft_inverse(spec.samples),
+            spec,
+        })
+    }
+
+    /// One run: synthesise the profile (inverse FFT of Eq. 6's lines, phases
+    /// from `stream`), add the relief, drive `pre_samples` of the same periodic
+    /// road first, then the section, from static equilibrium; Wk-weight the
+    /// whole record from zero state; RMS over the window.
+    pub fn awz(&self, stream: &mut Stream, pre_samples: usize) -> f64 {
+        let n = self.spec.samples;
+        let phases = random_phases(stream, self.spec.harmonics());
+        let mut buf = hermitian_spectrum(&self.spec, &phases);
+        self.fft.process(&mut buf);
+        let pre = pre_samples;
+        // Eq. 6 is periodic in L: x < 0 continues the same road.
+        let road: Vec<f64> = (0..pre + n)
+            .map(|j| {
+                let i = (j + n * (pre / n + 1) - pre) % n;
+                buf[i].re + if j >= pre { self.relief[j - pre] } else { 0.0 }
+            })
+            .collect();
+        let mut seat = Vec::with_capacity(road.len());
+        self.veh.run_seat(&road, &mut seat);
+        self.sos.filter_in_place(&mut seat);
+        let win = &seat[pre + self.window.start..pre + self.window.end];
+        (win.iter().map(|v| v * v).sum::<f64>() / win.len().max(1) as f64).sqrt()
+    }
+}
+
 /// The reference path: one run in the time domain, as the paper describes it,
 /// with `pre_m` of the same (periodic) road driven before the section starts so
 /// the start-up transient can die out. `pre_m = 0` starts at static
@@ -375,28 +430,9 @@ pub fn monte_carlo(cfg: &PassConfig, runs: usize, seed: u64) -> Result<Summary, 
 /// # Errors
 /// As [`PassPlan::new`].
 pub fn awz_time_domain(cfg: &PassConfig, stream: &mut Stream, pre_m: f64) -> Result<f64, McError> {
-    cfg.check()?;
-    let dx = cfg.dx_m();
-    let spec = cfg.section.spec(dx)?;
-    let n = spec.samples;
-    let phases = random_phases(stream, spec.harmonics());
-    let rough = fft_profile(&spec, &phases).heights_m;
-    let relief = cfg.section.relief_heights(dx)?;
-    let pre = (pre_m.max(0.0) / dx).round() as usize;
-    // Eq. 6 is periodic in L: x < 0 continues the same road.
-    let road: Vec<f64> = (0..pre + n)
-        .map(|j| {
-            let i = (j + n * (pre / n + 1) - pre) % n;
-            rough[i] + if j >= pre { relief[j - pre] } else { 0.0 }
-        })
-        .collect();
-    let veh = Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?;
-    let mut seat = Vec::new();
-    veh.run_seat(&road, &mut seat);
-    let aw = wk_sos(cfg.fs_hz)?.sosfilt(&seat);
-    let w = cfg.section.window_range(dx, n);
-    let win = &aw[pre + w.start..pre + w.end];
-    Ok((win.iter().map(|v| v * v).sum::<f64>() / win.len().max(1) as f64).sqrt())
+    let plan = ReferencePlan::new(cfg)?;
+    let pre = (pre_m.max(0.0) / cfg.dx_m()).round() as usize;
+    Ok(plan.awz(stream, pre))
 }
 
 #[cfg(test)]

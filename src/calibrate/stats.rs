@@ -26,7 +26,7 @@ pub struct Summary {
     pub p95: f64,
     /// KS statistic D against a normal with the sample's mean and SD.
     pub ks_d: f64,
-    /// Plain KS p-value of D (see the module note; NaN for n < 3 or SD 0).
+    /// Plain KS p-value of D (see the module note; NaN for n < 3 or SD ≈ 0).
     pub ks_p_value: f64,
 }
 
@@ -42,7 +42,8 @@ pub fn summarize(x: &[f64]) -> Summary {
     };
     let mut s = x.to_vec();
     s.sort_by(f64::total_cmp);
-    let (ks_d, ks_p_value) = if n >= 3 && sd > 0.0 {
+    // A (numerically) constant sample has no distribution to test.
+    let (ks_d, ks_p_value) = if n >= 3 && sd > 1e-12 * mean.abs() {
         let d = ks_statistic_normal(&s, mean, sd);
         (d, kolmogorov_q((nf.sqrt() + 0.12 + 0.11 / nf.sqrt()) * d))
     } else {

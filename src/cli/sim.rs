@@ -229,7 +229,7 @@ fn print_cells(cells: &[Cell], runs: usize) {
 /// `crossride profile`.
 pub fn run_profile(a: ProfileArgs) -> CliResult {
     let spec = ProfileSpec::new(a.k, a.length_m, a.dx_m)?;
-    if a.method == Method::Eq6 && spec.samples as f64 * spec.harmonics() as f64 > 5e9 {
+    if a.method == Method::Eq6 && spec.samples as f64 * spec.harmonics() as f64 > 1e9 {
         return Err(CliError::input(format!(
             "--method eq6 with {} samples would sum {} harmonics each: use --method fft",
             spec.samples,
