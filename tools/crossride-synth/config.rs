@@ -1,0 +1,196 @@
+//! Generator configuration: hidden effects (`--effect NAME:PARAM`), measurement
+//! set options and defaults. [`Config`] is what every other module reads.
+
+use std::fmt;
+
+/// GPS output latency when the `gps_latency` effect is off, s: the RMC
+/// sentence's last byte reaches the logger this long after the fix instant.
+pub const DEFAULT_GPS_LATENCY_S: f64 = 0.1;
+
+/// The hidden effects, each `None`/`false` when off.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Effects {
+    /// Wheelbase of the pitch-plane half car, m.
+    pub wheelbase_m: Option<f64>,
+    /// Tire contact length of the enveloping (moving-average) tire, m.
+    pub tire_envelope_m: Option<f64>,
+    /// GPS output latency, s.
+    pub gps_latency_s: Option<f64>,
+    /// Rebound / compression damping ratio of the suspension dampers.
+    pub damper_ratio: Option<f64>,
+    /// Unilateral tire contact.
+    pub wheel_liftoff: bool,
+}
+
+/// A bad `--effect` or option value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError(pub String);
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+fn param(name: &str, value: Option<&str>, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+    let text = value
+        .ok_or_else(|| ConfigError(format!("effect {name} needs a parameter: {name}:VALUE")))?;
+    let v: f64 = text
+        .parse()
+        .map_err(|_| ConfigError(format!("effect {name}: parameter {text:?} is not a number")))?;
+    if !(lo..=hi).contains(&v) {
+        return Err(ConfigError(format!(
+            "effect {name}: parameter {v} outside {lo}..={hi}"
+        )));
+    }
+    Ok(v)
+}
+
+impl Effects {
+    /// Switch on one effect from its `NAME:PARAM` text.
+    pub fn add(&mut self, spec: &str) -> Result<(), ConfigError> {
+        let (name, value) = match spec.split_once(':') {
+            Some((n, v)) => (n, Some(v)),
+            None => (spec, None),
+        };
+        match name {
+            "wheelbase" => self.wheelbase_m = Some(param(name, value, 1.0, 5.0)?),
+            "tire_envelope" => self.tire_envelope_m = Some(param(name, value, 0.01, 1.0)?),
+            "gps_latency" => self.gps_latency_s = Some(param(name, value, 0.0, 5.0)?),
+            "damper_asymmetry" => self.damper_ratio = Some(param(name, value, 0.1, 10.0)?),
+            "wheel_liftoff" => {
+                if value.is_some_and(|v| !v.is_empty()) {
+                    return Err(ConfigError("effect wheel_liftoff takes no parameter".into()));
+                }
+                self.wheel_liftoff = true
+            }
+            other => {
+                return Err(ConfigError(format!(
+                    "unknown effect {other:?} (known: wheelbase, tire_envelope, gps_latency, damper_asymmetry, wheel_liftoff)"
+                )))
+            }
+        }
+        Ok(())
+    }
+
+    /// The receiver output latency in force, s.
+    pub fn latency_s(&self) -> f64 {
+        self.gps_latency_s.unwrap_or(DEFAULT_GPS_LATENCY_S)
+    }
+}
+
+/// Which capture files to write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// One `.mcap` file.
+    Mcap,
+    /// `.accel.csv` + `.gps.nmea`.
+    Csv,
+    /// Both.
+    Both,
+}
+
+impl Format {
+    /// Parse `mcap`, `csv` or `both`.
+    pub fn parse(s: &str) -> Result<Format, ConfigError> {
+        match s {
+            "mcap" => Ok(Format::Mcap),
+            "csv" => Ok(Format::Csv),
+            "both" => Ok(Format::Both),
+            _ => Err(ConfigError(format!(
+                "format {s:?}: expected mcap, csv or both"
+            ))),
+        }
+    }
+}
+
+/// A time span on the logger clock, s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Start, s.
+    pub t_s: f64,
+    /// Duration, s.
+    pub dur_s: f64,
+}
+
+impl Span {
+    /// Parse `T:DUR` (seconds).
+    pub fn parse(s: &str) -> Result<Span, ConfigError> {
+        let bad = || ConfigError(format!("span {s:?}: expected T_S:DUR_S, e.g. 120.5:0.2"));
+        let (a, b) = s.split_once(':').ok_or_else(bad)?;
+        let t_s: f64 = a.parse().map_err(|_| bad())?;
+        let dur_s: f64 = b.parse().map_err(|_| bad())?;
+        if !(t_s >= 0.0 && dur_s > 0.0 && t_s.is_finite() && dur_s.is_finite()) {
+            return Err(bad());
+        }
+        Ok(Span { t_s, dur_s })
+    }
+}
+
+/// Everything one field day depends on.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Hidden effects.
+    pub effects: Effects,
+    /// Length of the capture, minutes.
+    pub minutes: f64,
+    /// White noise of each accelerometer, g RMS.
+    pub sensor_noise_g: f64,
+    /// Logger dropouts (samples removed).
+    pub dropouts: Vec<Span>,
+    /// GPS outages (receiver reports no fix).
+    pub gps_outages: Vec<Span>,
+    /// Fraction of NMEA lines damaged (bad checksum or cut off).
+    pub damaged_fraction: f64,
+    /// Power cut: the MCAP file is cut off this long into the capture, s.
+    pub power_cut_s: Option<f64>,
+    /// Standard deviation of the catalogue's position error along the road, m.
+    pub catalog_error_m: f64,
+    /// RK4 substeps per 1 ms sample.
+    pub substeps: usize,
+}
+
+impl Config {
+    /// The defaults for a seed.
+    pub fn new(seed: u64) -> Config {
+        Config {
+            seed,
+            effects: Effects::default(),
+            minutes: 60.0,
+            sensor_noise_g: 0.003,
+            dropouts: Vec::new(),
+            gps_outages: Vec::new(),
+            damaged_fraction: 0.0,
+            power_cut_s: None,
+            catalog_error_m: 0.0,
+            substeps: 4,
+        }
+    }
+
+    /// Number of 1 ms samples in the capture.
+    pub fn samples(&self) -> usize {
+        (self.minutes * 60_000.0).round() as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effects_parse_and_refuse() {
+        let mut e = Effects::default();
+        e.add("wheelbase:2.65").unwrap();
+        e.add("wheel_liftoff").unwrap();
+        assert_eq!(e.wheelbase_m, Some(2.65));
+        assert!(e.wheel_liftoff);
+        assert!(e.add("wheelbase").is_err());
+        assert!(e.add("wheelbase:x").is_err());
+        assert!(e.add("warp:1").is_err());
+        assert!(Span::parse("10:-1").is_err());
+    }
+}

@@ -1,0 +1,366 @@
+//! The drive: a plan like the paper's field procedure, and the driver who
+//! follows it.
+//!
+//! The car drives the street end to end ([`Traverse`]), turns round at each end
+//! (a stop and a U-turn) and drives back. On every traverse each place has a
+//! target speed (crossings 10–50 km/h, bumps 20–50 km/h, cycling so that every
+//! place gets every speed in both directions); the driver reaches the target
+//! 30 m before the window and holds it until 5 m after, accelerating
+//! (1.0 m/s²) and braking (1.3 m/s²) in between, never above 50 km/h. Speed
+//! keeping is imperfect: an Ornstein–Uhlenbeck error (σ 0.15 m/s, τ 3 s, i.e.
+//! within ±1–2 km/h). The result is the front axle's street position on the
+//! 1 kHz sample clock ([`Trajectory`]) and the passes with their true times
+//! ([`Pass`]).
+
+use super::scenario::{PlaceKind, Scenario};
+use crossride::rng::Stream;
+
+/// Stream of the driver's speed error and dwell times.
+const STREAM_DRIVER: u64 = 20;
+/// Crossing target speeds, km/h.
+pub const CROSSING_KMH: [f64; 5] = [10.0, 20.0, 30.0, 40.0, 50.0];
+/// Bump target speeds, km/h.
+pub const BUMP_KMH: [f64; 4] = [20.0, 30.0, 40.0, 50.0];
+/// Highest speed on the street, km/h.
+const FREE_KMH: f64 = 50.0;
+/// Target held from this far before a window, m.
+const HOLD_BEFORE_M: f64 = 30.0;
+/// Target held until this far after a window, m.
+const HOLD_AFTER_M: f64 = 5.0;
+const ACCEL_MPS2: f64 = 1.0;
+const BRAKE_MPS2: f64 = 1.3;
+const CREEP_MPS: f64 = 0.4;
+const ERR_SD_MPS: f64 = 0.15;
+const ERR_TAU_S: f64 = 3.0;
+/// Standing time at the start of logging, s.
+pub const START_DWELL_S: f64 = 8.0;
+/// Planned speed grid step, m.
+const DS_M: f64 = 0.25;
+
+/// One end-to-end drive along the street.
+#[derive(Clone, Debug)]
+pub struct Traverse {
+    /// +1 towards increasing x, -1 back.
+    pub dir: i8,
+    /// Start position, m.
+    pub from_m: f64,
+    /// Length, m.
+    pub length_m: f64,
+    /// Target speed of each place on this traverse, m/s (index = place).
+    pub target_mps: Vec<f64>,
+    /// Planned speed on a DS_M grid of distance travelled.
+    v_plan: Vec<f64>,
+}
+
+impl Traverse {
+    fn new(sc: &Scenario, j: usize) -> Traverse {
+        let (a, b) = sc.turn_points_m();
+        let dir: i8 = if j % 2 == 0 { 1 } else { -1 };
+        let from_m = if dir > 0 { a } else { b };
+        let length_m = b - a;
+        let target_mps: Vec<f64> = sc
+            .places
+            .iter()
+            .enumerate()
+            .map(|(p, place)| {
+                let list: &[f64] = match place.kind {
+                    PlaceKind::Bump { .. } => &BUMP_KMH,
+                    PlaceKind::Crossing(_) => &CROSSING_KMH,
+                };
+                list[(j / 2 + p) % list.len()] / 3.6
+            })
+            .collect();
+        let n = (length_m / DS_M).ceil() as usize + 1;
+        let mut v: Vec<f64> = vec![FREE_KMH / 3.6; n];
+        for (p, place) in sc.places.iter().enumerate() {
+            let (lo, hi) = place.window_m();
+            let (s_in, s_out) = if dir > 0 {
+                (lo - from_m, hi - from_m)
+            } else {
+                (from_m - hi, from_m - lo)
+            };
+            let i0 = ((s_in - HOLD_BEFORE_M) / DS_M).floor().max(0.0) as usize;
+            let i1 = (((s_out + HOLD_AFTER_M) / DS_M).ceil() as usize).min(n - 1);
+            for vi in &mut v[i0..=i1] {
+                *vi = vi.min(target_mps[p]);
+            }
+        }
+        v[0] = 0.0;
+        v[n - 1] = 0.0;
+        for i in 1..n {
+            v[i] = v[i].min((v[i - 1] * v[i - 1] + 2.0 * ACCEL_MPS2 * DS_M).sqrt());
+        }
+        for i in (0..n - 1).rev() {
+            v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * BRAKE_MPS2 * DS_M).sqrt());
+        }
+        Traverse {
+            dir,
+            from_m,
+            length_m,
+            target_mps,
+            v_plan: v,
+        }
+    }
+
+    /// Planned speed after `s` m of the traverse, m/s.
+    pub fn planned_mps(&self, s: f64) -> f64 {
+        let u = (s / DS_M).clamp(0.0, (self.v_plan.len() - 1) as f64);
+        let i = (u as usize).min(self.v_plan.len() - 2);
+        let f = u - i as f64;
+        self.v_plan[i] + f * (self.v_plan[i + 1] - self.v_plan[i])
+    }
+}
+
+/// A stretch of the drive on the sample clock.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Leg {
+    /// Standing (start of logging, or a U-turn from `dir` to `-dir`).
+    Dwell {
+        /// First sample.
+        start: usize,
+        /// One past the last sample.
+        end: usize,
+        /// Direction before the dwell.
+        dir: i8,
+        /// Whether the car turns round during it.
+        u_turn: bool,
+    },
+    /// Driving traverse `traverse`.
+    Drive {
+        /// First sample.
+        start: usize,
+        /// One past the last sample.
+        end: usize,
+        /// Traverse number.
+        traverse: usize,
+    },
+}
+
+/// The front axle's motion on the sample clock.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    /// Street position of the front axle at each sample, m.
+    pub x_m: Vec<f64>,
+    /// Direction of travel (facing) at each sample.
+    pub dir: Vec<i8>,
+    /// The legs, in time order.
+    pub legs: Vec<Leg>,
+    /// The traverses (planned).
+    pub traverses: Vec<Traverse>,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+}
+
+impl Trajectory {
+    /// Drive `n` samples of the plan.
+    pub fn drive(sc: &Scenario, seed: u64, n: usize) -> Trajectory {
+        let rate_hz = 1000.0;
+        let dt = 1.0 / rate_hz;
+        let mut rng = Stream::new(seed, STREAM_DRIVER);
+        let (a, _) = sc.turn_points_m();
+        let mut x_m = Vec::with_capacity(n);
+        let mut dirs = Vec::with_capacity(n);
+        let mut legs = Vec::new();
+        let mut traverses = Vec::new();
+        let mut x = a;
+        let mut dir: i8 = 1;
+        let mut err = 0.0;
+        let (kf, kn) = (
+            (-dt / ERR_TAU_S).exp(),
+            ERR_SD_MPS * (1.0 - (-2.0 * dt / ERR_TAU_S).exp()).sqrt(),
+        );
+        let mut i = 0;
+        let mut dwell = (START_DWELL_S * rate_hz) as usize;
+        let mut u_turn = false;
+        while i < n {
+            let end = (i + dwell).min(n);
+            legs.push(Leg::Dwell {
+                start: i,
+                end,
+                dir,
+                u_turn,
+            });
+            for _ in i..end {
+                x_m.push(x);
+                dirs.push(dir);
+            }
+            i = end;
+            if u_turn {
+                dir = -dir;
+            }
+            if i >= n {
+                break;
+            }
+            let j = traverses.len();
+            let tr = Traverse::new(sc, j);
+            debug_assert_eq!(tr.dir, dir);
+            let start = i;
+            let mut s = 0.0;
+            while i < n && s < tr.length_m {
+                x_m.push(tr.from_m + tr.dir as f64 * s);
+                dirs.push(dir);
+                let vp = tr.planned_mps(s);
+                err = kf * err + kn * rng.normal();
+                let v = (vp + err * (vp / 3.0).min(1.0)).max(CREEP_MPS);
+                s = (s + v * dt).min(tr.length_m);
+                i += 1;
+            }
+            x = tr.from_m + tr.dir as f64 * s;
+            legs.push(Leg::Drive {
+                start,
+                end: i,
+                traverse: j,
+            });
+            traverses.push(tr);
+            dwell = (rng.uniform_in(4.0, 7.0) * rate_hz) as usize;
+            u_turn = true;
+        }
+        Trajectory {
+            x_m,
+            dir: dirs,
+            legs,
+            traverses,
+            rate_hz,
+        }
+    }
+
+    /// Front axle position at time `t_s` (linear between samples), m.
+    pub fn x_at(&self, t_s: f64) -> f64 {
+        let u = (t_s * self.rate_hz).clamp(0.0, (self.x_m.len() - 1) as f64);
+        let i = (u as usize).min(self.x_m.len().saturating_sub(2));
+        let f = u - i as f64;
+        self.x_m[i] + f * (self.x_m[i + 1] - self.x_m[i])
+    }
+
+    /// First time in samples [start, end) at which x reaches `target` going in
+    /// direction `dir`, linearly interpolated, s.
+    fn reach_time(&self, start: usize, end: usize, dir: i8, target: f64) -> Option<f64> {
+        let d = dir as f64;
+        let seg = &self.x_m[start..end];
+        // x is monotonic along a drive leg: binary search on d*(x - target).
+        let k = seg.partition_point(|&x| d * (x - target) < 0.0);
+        if k == 0 || k >= seg.len() {
+            return None;
+        }
+        let (x0, x1) = (seg[k - 1], seg[k]);
+        let f = (target - x0) / (x1 - x0);
+        Some((start + k - 1) as f64 / self.rate_hz + f / self.rate_hz)
+    }
+
+    /// The time at which the front axle reaches `x` on the drive leg under way
+    /// at `t_after_s` (or later on it), s.
+    pub fn time_at_x(&self, t_after_s: f64, x: f64) -> Option<f64> {
+        let i = (t_after_s * self.rate_hz) as usize;
+        self.legs.iter().find_map(|leg| match *leg {
+            Leg::Drive {
+                start,
+                end,
+                traverse,
+            } if i >= start && i < end => {
+                self.reach_time(start, end, self.traverses[traverse].dir, x)
+            }
+            _ => None,
+        })
+    }
+
+    /// Every complete pass of the front wheel through a place window.
+    pub fn passes(&self, sc: &Scenario) -> Vec<Pass> {
+        let mut out = Vec::new();
+        for leg in &self.legs {
+            let Leg::Drive {
+                start,
+                end,
+                traverse,
+            } = *leg
+            else {
+                continue;
+            };
+            let tr = &self.traverses[traverse];
+            let mut order: Vec<usize> = (0..sc.places.len()).collect();
+            if tr.dir < 0 {
+                order.reverse();
+            }
+            for p in order {
+                let (lo, hi) = sc.places[p].window_m();
+                let (x_in, x_out) = if tr.dir > 0 { (lo, hi) } else { (hi, lo) };
+                let (Some(t_in), Some(t_out)) = (
+                    self.reach_time(start, end, tr.dir, x_in),
+                    self.reach_time(start, end, tr.dir, x_out),
+                ) else {
+                    continue;
+                };
+                let (v_min, v_max) = self.speed_range(t_in, t_out);
+                out.push(Pass {
+                    place: p,
+                    traverse,
+                    dir: tr.dir,
+                    t_entry_s: t_in,
+                    t_exit_s: t_out,
+                    speed_mps: (hi - lo) / (t_out - t_in),
+                    speed_min_mps: v_min,
+                    speed_max_mps: v_max,
+                    target_mps: tr.target_mps[p],
+                });
+            }
+        }
+        out
+    }
+
+    fn speed_range(&self, t0: f64, t1: f64) -> (f64, f64) {
+        let i0 = (t0 * self.rate_hz).floor() as usize;
+        let i1 = ((t1 * self.rate_hz).ceil() as usize).min(self.x_m.len() - 1);
+        let mut lo = f64::INFINITY;
+        let mut hi = 0.0f64;
+        for w in self.x_m[i0..=i1].windows(2) {
+            let v = (w[1] - w[0]).abs() * self.rate_hz;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        (lo, hi)
+    }
+}
+
+/// One true pass of the front wheel through a window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pass {
+    /// Place index.
+    pub place: usize,
+    /// Traverse number.
+    pub traverse: usize,
+    /// Direction along the street.
+    pub dir: i8,
+    /// Front wheel enters the window, logger clock, s.
+    pub t_entry_s: f64,
+    /// Front wheel leaves the window, s.
+    pub t_exit_s: f64,
+    /// Mean speed in the window, m/s.
+    pub speed_mps: f64,
+    /// Lowest speed in the window, m/s.
+    pub speed_min_mps: f64,
+    /// Highest speed in the window, m/s.
+    pub speed_max_mps: f64,
+    /// The driver's target, m/s.
+    pub target_mps: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn driver_holds_the_target_in_every_window() {
+        let sc = Scenario::new(11, 0.0);
+        let tr = Trajectory::drive(&sc, 11, 15 * 60_000);
+        let passes = tr.passes(&sc);
+        assert!(passes.len() >= 30, "{}", passes.len());
+        for p in &passes {
+            let d_kmh = (p.speed_mps - p.target_mps) * 3.6;
+            assert!(d_kmh.abs() < 2.0, "pass {p:?}");
+            assert!(
+                (p.speed_max_mps - p.speed_min_mps) * 3.6 < 3.0,
+                "pass {p:?}"
+            );
+        }
+        assert!(passes.iter().any(|p| p.dir < 0));
+    }
+}
