@@ -97,6 +97,9 @@ pub struct Response {
     pub tire_rear_n: Vec<f64>,
     /// Front suspension velocity v1 - v2 (rebound > 0), m/s, when asked for.
     pub susp_vel_mps: Vec<f64>,
+    /// Lowest total front tire force the integrator met during the step that
+    /// ends at each sample (RK4 stages included), N, when asked for.
+    pub tire_front_min_n: Vec<f64>,
 }
 
 impl Car {
@@ -187,6 +190,7 @@ impl Car {
             (lane.height(x), lane.height(x - dir as f64 * lb))
         };
         for i in 0..n {
+            let mut step_min = f64::INFINITY;
             if i > 0 {
                 let (x0, x1, dir) = (traj.x_m[i - 1], traj.x_m[i], traj.dir[i - 1]);
                 let dx = (x1 - x0) / substeps as f64;
@@ -195,7 +199,9 @@ impl Car {
                     let xa = x0 + dx * k as f64;
                     let rm = road(xa + 0.5 * dx, dir);
                     let r1 = road(xa + dx, dir);
-                    s = self.rk4(&s, h, r0, rm, r1);
+                    let (next, f_min) = self.rk4(&s, h, r0, rm, r1);
+                    s = next;
+                    step_min = step_min.min(f_min);
                     r0 = r1;
                 }
             }
@@ -211,13 +217,22 @@ impl Car {
                 out.tire_front_n.push(self.static_front_n + ftf);
                 out.tire_rear_n.push(self.static_rear_n + ftr);
                 out.susp_vel_mps.push(s[3] - s[5]);
+                out.tire_front_min_n
+                    .push(self.static_front_n + step_min.min(ftf));
             }
         }
         out
     }
 
     #[inline]
-    fn rk4(&self, s: &State, h: f64, r0: (f64, f64), rm: (f64, f64), r1: (f64, f64)) -> State {
+    fn rk4(
+        &self,
+        s: &State,
+        h: f64,
+        r0: (f64, f64),
+        rm: (f64, f64),
+        r1: (f64, f64),
+    ) -> (State, f64) {
         let add = |a: &State, k: &State, f: f64| -> State {
             let mut o = *a;
             for j in 0..10 {
@@ -225,15 +240,15 @@ impl Car {
             }
             o
         };
-        let (k1, _, _) = self.deriv(s, r0.0, r0.1);
-        let (k2, _, _) = self.deriv(&add(s, &k1, h / 2.0), rm.0, rm.1);
-        let (k3, _, _) = self.deriv(&add(s, &k2, h / 2.0), rm.0, rm.1);
-        let (k4, _, _) = self.deriv(&add(s, &k3, h), r1.0, r1.1);
+        let (k1, f1, _) = self.deriv(s, r0.0, r0.1);
+        let (k2, f2, _) = self.deriv(&add(s, &k1, h / 2.0), rm.0, rm.1);
+        let (k3, f3, _) = self.deriv(&add(s, &k2, h / 2.0), rm.0, rm.1);
+        let (k4, f4, _) = self.deriv(&add(s, &k3, h), r1.0, r1.1);
         let mut o = *s;
         for j in 0..10 {
             o[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
-        o
+        (o, f1.min(f2).min(f3).min(f4))
     }
 }
 

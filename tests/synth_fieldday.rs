@@ -1,0 +1,439 @@
+//! The field-day synthesizer: its physics, its measurement set, its files.
+//!
+//! The generator's modules are compiled into this test (they live in
+//! `tools/crossride-synth/`, outside the library) so that the truth signals,
+//! tire forces and suspension velocities can be inspected directly.
+
+#[allow(dead_code)]
+#[path = "../tools/crossride-synth"]
+mod synth {
+    pub mod car;
+    pub mod config;
+    pub mod generate;
+    pub mod geo;
+    pub mod gps;
+    pub mod output;
+    pub mod plan;
+    pub mod profile;
+    pub mod scenario;
+    pub mod sensors;
+    pub mod write;
+}
+
+use crossride::capture::{Capture, G_MPS2};
+use crossride::comfort::{metrics, Sos, Weighting};
+use synth::config::Config;
+use synth::generate::{generate, FieldDay};
+use synth::plan::Pass;
+use synth::scenario::PlaceKind;
+
+fn day(seed: u64, effects: &[&str], minutes: f64, noise_g: f64) -> FieldDay {
+    let mut cfg = Config::new(seed);
+    for e in effects {
+        cfg.effects.add(e).unwrap();
+    }
+    cfg.minutes = minutes;
+    cfg.sensor_noise_g = noise_g;
+    generate(&cfg, true)
+}
+
+/// Decoded accelerations (m/s², gravity removed) of a capture without
+/// dropouts, by the library's documented conversion.
+fn decoded(c: &Capture) -> (Vec<f64>, Vec<f64>) {
+    let (s, f) = (c.seat.as_ref().unwrap(), c.floor.as_ref().unwrap());
+    let mut seat = Vec::new();
+    let mut floor = Vec::new();
+    for b in &c.blocks {
+        seat.extend(b.seat_v.iter().map(|&v| s.to_mps2(v) - G_MPS2));
+        floor.extend(b.floor_v.iter().map(|&v| f.to_mps2(v) - G_MPS2));
+    }
+    (seat, floor)
+}
+
+fn window(p: &Pass) -> std::ops::Range<usize> {
+    (p.t_entry_s * 1000.0).round() as usize..(p.t_exit_s * 1000.0).round() as usize
+}
+
+fn wk(x: &[f64]) -> Vec<f64> {
+    Sos::design(&Weighting::wk(), 1000.0).sosfilt_settled(x)
+}
+
+fn energy(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum()
+}
+
+fn kind_of(fd: &FieldDay, p: &Pass) -> &'static str {
+    match fd.scenario.places[p.place].kind {
+        PlaceKind::Bump { .. } => "bump",
+        PlaceKind::Crossing(_) => "crossing",
+    }
+}
+
+mod measurement_set {
+    use super::*;
+
+    #[test]
+    fn awz_of_the_truth_matches_the_decoded_capture_within_quantisation() {
+        let fd = day(21, &[], 4.0, 0.0);
+        let (seat, floor) = decoded(&fd.capture);
+        assert_eq!(seat.len(), fd.response.seat_mps2.len());
+        // One LSB is 8 g / 65535: the decoded sample is within half of it
+        // (plus the 1 µV text rounding), everywhere.
+        let lsb = 8.0 / 65535.0 * G_MPS2;
+        for (a, b) in seat.iter().zip(&fd.response.seat_mps2) {
+            assert!((a - b).abs() <= 0.5 * lsb + 2e-5, "{a} {b}");
+        }
+        let (ws, wt) = (wk(&seat), wk(&fd.response.seat_mps2));
+        let (wfs, wft) = (wk(&floor), wk(&fd.response.floor_mps2));
+        assert!(fd.passes.len() >= 8);
+        for p in &fd.passes {
+            let r = window(p);
+            let (a, b) = (metrics::rms(&ws[r.clone()]), metrics::rms(&wt[r.clone()]));
+            // Quantisation error is uniform, RMS lsb/√12, and Wk has gain <= 1.06.
+            assert!(
+                (a - b).abs() < 1.06 * lsb / 12f64.sqrt() + 1e-4,
+                "seat a_wz {a} vs truth {b}"
+            );
+            assert!(b > 0.1, "a pass with a_wz {b} is implausibly smooth");
+            let (a, b) = (metrics::rms(&wfs[r.clone()]), metrics::rms(&wft[r]));
+            assert!(
+                (a - b).abs() < 1.06 * lsb / 12f64.sqrt() + 1e-4,
+                "floor a_w {a} vs truth {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn sensors_read_one_g_at_rest_with_the_drawn_noise() {
+        let fd = day(22, &[], 0.1, 0.003);
+        let (seat, _) = decoded(&fd.capture);
+        // The car stands for the first 8 s: the seat reads gravity plus noise.
+        let rest = &seat[100..5000];
+        let mean = rest.iter().sum::<f64>() / rest.len() as f64;
+        let sd = (rest.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / rest.len() as f64).sqrt();
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((sd / (0.003 * G_MPS2) - 1.0).abs() < 0.1, "sd {sd}");
+        let s = &fd.sensors.seat;
+        assert!((485.0..=515.0).contains(&s.sensitivity_mv_per_g));
+        assert!((s.zero_g_v - 2.5).abs() <= 0.01);
+    }
+}
+
+mod driving {
+    use super::*;
+
+    #[test]
+    fn passes_cover_both_directions_and_the_speeds_of_the_field_procedure() {
+        let fd = day(23, &[], 40.0, 0.0);
+        let mut seen = std::collections::BTreeSet::new();
+        for p in &fd.passes {
+            let kmh = (p.target_mps * 3.6).round() as i64;
+            seen.insert((fd.scenario.places[p.place].id.clone(), p.dir, kmh));
+            let lo = if kind_of(&fd, p) == "bump" { 20 } else { 10 };
+            assert!((lo..=50).contains(&kmh));
+        }
+        // Every crossing at every speed of 10..50 km/h in both directions.
+        for id in ["C1", "C5", "C8"] {
+            for kmh in [10, 20, 30, 40, 50] {
+                for dir in [1i8, -1] {
+                    assert!(
+                        seen.contains(&(id.to_string(), dir, kmh)),
+                        "{id} {dir} {kmh}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+mod effects {
+    use super::*;
+
+    /// Lag (samples) of the maximum of the cross-correlation of b against a.
+    fn xcorr_lag(a: &[f64], b: &[f64], max_lag: usize) -> usize {
+        let ma = a.iter().sum::<f64>() / a.len() as f64;
+        let mb = b.iter().sum::<f64>() / b.len() as f64;
+        (0..max_lag)
+            .max_by(|&x, &y| {
+                let c = |l: usize| -> f64 {
+                    (0..a.len() - l)
+                        .map(|i| (a[i] - ma) * (b[i + l] - mb))
+                        .sum()
+                };
+                c(x).total_cmp(&c(y))
+            })
+            .unwrap()
+    }
+
+    #[test]
+    fn wheelbase_rear_axle_meets_the_bump_l_over_v_later() {
+        let l = 2.65;
+        let fd = day(24, &["wheelbase:2.65"], 4.0, 0.0);
+        let base = day(24, &[], 4.0, 0.0);
+        let r = &fd.response;
+        let mut checked = 0;
+        for p in fd.passes.iter().filter(|p| kind_of(&fd, p) == "bump") {
+            // The rear wheel reaches the bump centre when the front is L further on.
+            let xc = fd.scenario.places[p.place].x_m;
+            let t_front = fd.traj.time_at_x(p.t_entry_s, xc).unwrap();
+            let lag_s = fd
+                .traj
+                .time_at_x(p.t_entry_s, xc + p.dir as f64 * l)
+                .unwrap()
+                - t_front;
+            assert!(
+                (lag_s * p.speed_mps / l - 1.0).abs() < 0.05,
+                "lag {lag_s} is about L/v"
+            );
+            let w = window(p);
+            let end = w.end + (lag_s * 1000.0) as usize + 200;
+            let front: Vec<f64> = r.tire_front_n[w.start..end].to_vec();
+            let rear: Vec<f64> = r.tire_rear_n[w.start..end].to_vec();
+            let lag = xcorr_lag(&front, &rear, 1500) as f64 / 1000.0;
+            // The two axles carry different shares of the seat: their responses
+            // differ a little in shape, so the correlation peak is within 1.5 %.
+            assert!(
+                (lag / lag_s - 1.0).abs() < 0.015,
+                "lag {lag} vs L/v {lag_s}"
+            );
+            // The floor (seat mounting) shows the second response: the difference
+            // from the quarter car peaks while the rear wheel is on the bump.
+            let t_rear = ((p.t_entry_s + lag_s) * 1000.0) as usize;
+            let diff: Vec<f64> = (w.start - 1000..end)
+                .map(|i| r.floor_mps2[i] - base.response.floor_mps2[i])
+                .collect();
+            let before = energy(&diff[..1000]);
+            let at_rear =
+                energy(&diff[t_rear - (w.start - 1000)..t_rear - (w.start - 1000) + w.len()]);
+            assert!(
+                at_rear > 20.0 * before,
+                "rear response {at_rear} vs before {before}"
+            );
+            checked += 1;
+        }
+        assert!(checked >= 2);
+        // Nothing else: GPS and the passes are the same.
+        assert_eq!(fd.capture.nmea, base.capture.nmea);
+        assert_eq!(fd.passes, base.passes);
+    }
+
+    #[test]
+    fn without_wheelbase_there_is_no_rear_axle() {
+        let fd = day(24, &[], 0.5, 0.0);
+        assert!(fd
+            .response
+            .tire_rear_n
+            .iter()
+            .all(|&f| f == fd.car.static_rear_n));
+    }
+
+    /// Energy of a signal above and below a frequency (FFT of a segment).
+    fn band_energy(x: &[f64], f_split_hz: f64) -> (f64, f64) {
+        use rustfft::{num_complex::Complex64, FftPlanner};
+        // Hann taper: without it the strong body motion leaks into the high band.
+        let m = x.len() as f64;
+        let mut buf: Vec<Complex64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                Complex64::new(v * (std::f64::consts::PI * i as f64 / m).sin().powi(2), 0.0)
+            })
+            .collect();
+        FftPlanner::new()
+            .plan_fft_forward(buf.len())
+            .process(&mut buf);
+        let n = buf.len();
+        let (mut lo, mut hi) = (0.0, 0.0);
+        for (i, c) in buf.iter().enumerate().take(n / 2).skip(1) {
+            let f = i as f64 * 1000.0 / n as f64;
+            if f < f_split_hz {
+                lo += c.norm_sqr();
+            } else {
+                hi += c.norm_sqr();
+            }
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn tire_envelope_removes_high_frequencies_at_the_grooves_only() {
+        let fd = day(25, &["tire_envelope:0.2"], 4.0, 0.0);
+        let base = day(25, &[], 4.0, 0.0);
+        let mut checked = 0;
+        for p in fd
+            .passes
+            .iter()
+            .filter(|p| kind_of(&fd, p) == "crossing" && p.target_mps * 3.6 > 15.0)
+        {
+            let w = window(p);
+            // A moving average over len has its first zero at v/len and passes
+            // wavelengths much longer than len (below 0.2 v/len: >= 0.87 of the energy).
+            let f0 = p.speed_mps / 0.2;
+            let (_, hi_e) = band_energy(&fd.response.floor_mps2[w.clone()], f0);
+            let (_, hi_b) = band_energy(&base.response.floor_mps2[w.clone()], f0);
+            let (lo_e, _) = band_energy(&fd.response.floor_mps2[w.clone()], 0.2 * f0);
+            let (lo_b, _) = band_energy(&base.response.floor_mps2[w], 0.2 * f0);
+            assert!(hi_e < 0.1 * hi_b, "HF {hi_e} vs point contact {hi_b}");
+            assert!((0.75..1.1).contains(&(lo_e / lo_b)), "LF {lo_e} vs {lo_b}");
+            checked += 1;
+        }
+        assert!(checked >= 3);
+        assert_eq!(fd.capture.nmea, base.capture.nmea);
+    }
+
+    #[test]
+    fn wheel_liftoff_caps_tire_force_at_zero_and_changes_nothing_before_it() {
+        let fd = day(26, &["wheel_liftoff"], 4.0, 0.0);
+        let base = day(26, &[], 4.0, 0.0);
+        let f = &fd.response.tire_front_n;
+        assert!(
+            f.iter().all(|&v| v >= -1e-9),
+            "min tire force {}",
+            f.iter().cloned().fold(f64::INFINITY, f64::min)
+        );
+        let fb = &base.response.tire_front_n;
+        // The linear tire first pulls (at any RK4 stage) in the step ending at
+        // sample `first`: until then the two cars are the same car.
+        let fm = &base.response.tire_front_min_n;
+        let first = fm
+            .iter()
+            .position(|&v| v < 0.0)
+            .expect("the linear tire pulls somewhere in 4 minutes");
+        assert_eq!(
+            &fd.response.seat_mps2[..first],
+            &base.response.seat_mps2[..first]
+        );
+        assert_ne!(
+            &fd.response.seat_mps2[first..],
+            &base.response.seat_mps2[first..]
+        );
+        let airborne = f.iter().filter(|&&v| v <= 1e-9).count();
+        let pulling = fb.iter().filter(|&&v| v < 0.0).count();
+        assert!(airborne > 0 && pulling > 0);
+        assert_eq!(fd.capture.nmea, base.capture.nmea);
+    }
+
+    /// Peak rebound (positive) suspension speed over peak compression speed.
+    fn peak_rebound_over_compression(v: &[f64]) -> f64 {
+        let up = v.iter().cloned().fold(0.0f64, f64::max);
+        let down = -v.iter().cloned().fold(0.0f64, f64::min);
+        up / down
+    }
+
+    #[test]
+    fn damper_asymmetry_makes_rebound_slower_than_compression() {
+        let fd = day(27, &["damper_asymmetry:3"], 4.0, 0.0);
+        let base = day(27, &[], 4.0, 0.0);
+        let mut checked = 0;
+        for p in fd.passes.iter().filter(|p| kind_of(&fd, p) == "bump") {
+            // Over a bump the wheel is pushed up (compression) then falls back
+            // (rebound); 1.5 c against 0.5 c slows the rebound.
+            let a = peak_rebound_over_compression(&fd.response.susp_vel_mps[window(p)]);
+            let b = peak_rebound_over_compression(&base.response.susp_vel_mps[window(p)]);
+            assert!(a < 0.85 * b, "pass {p:?}: {a} vs symmetric {b}");
+            checked += 1;
+        }
+        assert!(checked >= 2);
+        // The mean damping is the same: the body's overall motion stays alike.
+        let r = 0..fd.response.floor_mps2.len();
+        let (e, eb) = (
+            energy(&wk(&fd.response.seat_mps2)[r.clone()]),
+            energy(&wk(&base.response.seat_mps2)[r]),
+        );
+        assert!((e / eb - 1.0).abs() < 0.25, "seat energy {e} vs {eb}");
+        assert_eq!(fd.capture.nmea, base.capture.nmea);
+    }
+
+    #[test]
+    fn gps_latency_shifts_the_stamps_and_nothing_else() {
+        let fd = day(28, &["gps_latency:1.2"], 2.0, 0.003);
+        let base = day(28, &[], 2.0, 0.003);
+        assert_eq!(fd.capture.blocks, base.capture.blocks);
+        let shift = 1.2 - synth::config::DEFAULT_GPS_LATENCY_S;
+        let a: Vec<_> = fd
+            .capture
+            .nmea
+            .iter()
+            .filter(|l| l.sentence.starts_with("$GPRMC"))
+            .collect();
+        let b: Vec<_> = base
+            .capture
+            .nmea
+            .iter()
+            .filter(|l| l.sentence.starts_with("$GPRMC"))
+            .collect();
+        for (x, y) in a.iter().zip(&b) {
+            if x.sentence == y.sentence {
+                assert!(
+                    (x.t_s.unwrap() - y.t_s.unwrap() - shift).abs() < 0.0011,
+                    "{x:?} {y:?}"
+                );
+            }
+        }
+        assert!(a.len() >= b.len() - 2 && a.len() > 100);
+    }
+}
+
+mod gps {
+    use super::*;
+
+    fn hms_s(field: &str) -> f64 {
+        let h: f64 = field[0..2].parse().unwrap();
+        let m: f64 = field[2..4].parse().unwrap();
+        let s: f64 = field[4..].parse().unwrap();
+        h * 3600.0 + m * 60.0 + s
+    }
+
+    #[test]
+    fn sentences_parse_with_valid_checksums_and_are_stamped_late() {
+        let fd = day(29, &["gps_latency:0.7"], 3.0, 0.003);
+        let mut rmc = 0;
+        for l in &fd.capture.nmea {
+            if l.sentence.starts_with("$GPTXT") {
+                continue;
+            }
+            nmea::parse_str(&l.sentence).unwrap_or_else(|e| panic!("{}: {e:?}", l.sentence));
+            if let Some(rest) = l.sentence.strip_prefix("$GPRMC,") {
+                let utc = hms_s(rest.split(',').next().unwrap());
+                let latency = l.t_s.unwrap() - (utc - fd.clock.utc0_s);
+                assert!((latency - 0.7).abs() < 0.0026, "latency {latency}");
+                rmc += 1;
+            }
+        }
+        assert!(rmc >= 170, "{rmc}");
+    }
+
+    #[test]
+    fn position_error_is_metres_and_correlated_in_time() {
+        let fd = day(30, &[], 20.0, 0.003);
+        let rx = synth::gps::Receiver {
+            street: &fd.scenario.street,
+            traj: &fd.traj,
+            utc0_s: fd.clock.utc0_s,
+            date_ddmmyy: "140624".into(),
+            latency_s: 0.1,
+            first_fix_s: fd.clock.first_fix_s,
+        };
+        let fixes = rx.fixes(&fd.cfg);
+        let (m, n) = synth::geo::radii(fd.scenario.street.lat0_deg);
+        let errs: Vec<f64> = fixes
+            .iter()
+            .filter(|f| f.valid)
+            .map(|f| {
+                let (x, y) = synth::gps::antenna_pose(&fd.traj, f.t_logger_s);
+                let (e, nn) = fd.scenario.street.en_offset(x, y);
+                let (lat, lon) = fd.scenario.street.latlon(e, nn);
+                (
+                    (f.lat_deg - lat).to_radians() * m,
+                    (f.lon_deg - lon).to_radians() * n * lat.to_radians().cos(),
+                )
+            })
+            .map(|(_, de)| de)
+            .collect();
+        let sd = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+        assert!((0.7..3.0).contains(&sd), "east error sd {sd}");
+        let r1 = errs.windows(2).map(|w| w[0] * w[1]).sum::<f64>()
+            / errs.iter().map(|e| e * e).sum::<f64>();
+        assert!(r1 > 0.9, "lag-1 autocorrelation {r1}");
+    }
+}
