@@ -437,3 +437,234 @@ mod gps {
         assert!(r1 > 0.9, "lag-1 autocorrelation {r1}");
     }
 }
+
+mod files {
+    use super::*;
+    use crossride::capture::{self, ChannelName, DefectKind};
+    use serde_json::Value;
+    use std::path::Path;
+    use std::process::Command;
+
+    fn synth(args: &[&str], out: &Path) {
+        let st = Command::new(env!("CARGO_BIN_EXE_crossride-synth"))
+            .args(args)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .expect("runs");
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+    }
+
+    fn truth(path: &Path) -> Value {
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn capture_reads_back_in_both_formats_with_the_sensor_constants() {
+        let dir = tempfile::tempdir().unwrap();
+        synth(
+            &[
+                "--seed",
+                "31",
+                "--minutes",
+                "3",
+                "--sensor-noise-g",
+                "0",
+                "--name",
+                "d",
+            ],
+            dir.path(),
+        );
+        let t = truth(&dir.path().join("d.truth.json"));
+        let m = capture::read(dir.path().join("d.mcap").to_str().unwrap()).unwrap();
+        let c = capture::read(dir.path().join("d").to_str().unwrap()).unwrap();
+        for cap in [&m, &c] {
+            for (name, s) in [
+                ("seat", cap.seat.as_ref().unwrap()),
+                ("floor", cap.floor.as_ref().unwrap()),
+            ] {
+                let ts = &t["sensors"][name];
+                assert_eq!(
+                    s.sensitivity_mv_per_g,
+                    ts["sensitivity_mv_per_g"].as_f64().unwrap()
+                );
+                assert_eq!(s.zero_g_v, ts["zero_g_v"].as_f64().unwrap());
+                assert_eq!(s.range_g, 4.0);
+            }
+            assert!(cap.defects.is_empty(), "{:?}", cap.defects);
+            assert_eq!(cap.samples(), 180_000);
+            assert_eq!(
+                cap.meta.logger_start_utc,
+                t["clock"]["logger_start_utc_header"].as_str().unwrap()
+            );
+        }
+        let (sm, sc) = (
+            m.channel_mps2(ChannelName::Seat),
+            c.channel_mps2(ChannelName::Seat),
+        );
+        assert_eq!(sm, sc);
+        let sent = |x: &capture::Capture| {
+            x.nmea
+                .iter()
+                .map(|l| (l.t_s, l.sentence.clone()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(sent(&m), sent(&c));
+        // The same field day in memory: its truth signals against the decoded file.
+        let mut cfg = Config::new(31);
+        cfg.minutes = 3.0;
+        cfg.sensor_noise_g = 0.0;
+        let fd = generate(&cfg, false);
+        let w_dec = wk(&sm.iter().map(|a| a - G_MPS2).collect::<Vec<_>>());
+        let w_true = wk(&fd.response.seat_mps2);
+        let lsb = 8.0 / 65535.0 * G_MPS2;
+        let passes = t["passes"].as_array().unwrap();
+        assert_eq!(passes.len(), fd.passes.len());
+        for p in passes {
+            let a = (p["t_entry_s"].as_f64().unwrap() * 1000.0).round() as usize;
+            let b = (p["t_exit_s"].as_f64().unwrap() * 1000.0).round() as usize;
+            let (x, y) = (metrics::rms(&w_dec[a..b]), metrics::rms(&w_true[a..b]));
+            assert!(
+                (x - y).abs() < 1.06 * lsb / 12f64.sqrt() + 1e-4,
+                "a_wz {x} vs truth {y}"
+            );
+        }
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_bytes_and_another_seed_does_not() {
+        let (a, b, c) = (
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+        );
+        let args = [
+            "--seed",
+            "32",
+            "--minutes",
+            "1",
+            "--effect",
+            "wheelbase:2.6",
+            "--damaged",
+            "0.05",
+        ];
+        synth(&args, a.path());
+        synth(&args, b.path());
+        synth(
+            &[
+                "--seed",
+                "33",
+                "--minutes",
+                "1",
+                "--effect",
+                "wheelbase:2.6",
+                "--damaged",
+                "0.05",
+            ],
+            c.path(),
+        );
+        for f in [
+            "fieldday.mcap",
+            "fieldday.accel.csv",
+            "fieldday.gps.nmea",
+            "fieldday.catalog.geojson",
+            "fieldday.truth.json",
+        ] {
+            let x = std::fs::read(a.path().join(f)).unwrap();
+            assert_eq!(x, std::fs::read(b.path().join(f)).unwrap(), "{f}");
+            assert_ne!(x, std::fs::read(c.path().join(f)).unwrap(), "{f}");
+        }
+    }
+
+    #[test]
+    fn dropouts_outages_damage_and_power_cut_show_up_as_defects() {
+        let dir = tempfile::tempdir().unwrap();
+        let args = [
+            "--seed",
+            "34",
+            "--minutes",
+            "2",
+            "--dropout",
+            "30.5:0.25",
+            "--gps-outage",
+            "60:10",
+            "--damaged",
+            "0.1",
+            "--power-cut",
+            "100",
+        ];
+        synth(&args, dir.path());
+        let t = truth(&dir.path().join("fieldday.truth.json"));
+        let c = capture::read(dir.path().join("fieldday").to_str().unwrap()).unwrap();
+        let drop: Vec<_> = c
+            .defects
+            .iter()
+            .filter_map(|d| match d.kind {
+                DefectKind::Dropout {
+                    missing, from_s, ..
+                } => Some((missing, from_s)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(drop, vec![(250, 30.499)]);
+        let bad = c
+            .nmea
+            .iter()
+            .filter(|l| !capture::info::checksum_ok(&l.sentence))
+            .count();
+        let share = bad as f64 / c.nmea.len() as f64;
+        assert!(
+            (0.05..0.2).contains(&share),
+            "{bad} damaged of {}",
+            c.nmea.len()
+        );
+        let void = c
+            .nmea
+            .iter()
+            .filter(|l| l.sentence.starts_with("$GPRMC") && l.sentence.contains(",V,"))
+            .count();
+        assert!(void >= 12, "{void}: the outage and the start-up");
+        let m = capture::read(dir.path().join("fieldday.mcap").to_str().unwrap()).unwrap();
+        assert!(m.truncated);
+        let last = m.blocks.last().map(|b| b.t0_s).unwrap();
+        let readable = t["logger"]["power_cut"]["last_sample_readable_s"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            last <= readable && readable < 120.0 && readable > 30.0,
+            "{last} {readable}"
+        );
+    }
+
+    #[test]
+    fn fixtures_regenerate_byte_for_byte() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+        let recipe = std::fs::read_to_string(root.join("recipe.txt")).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut files = 0;
+        for line in recipe
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        {
+            let args: Vec<&str> = line.split_whitespace().collect();
+            synth(&args, dir.path());
+        }
+        for entry in std::fs::read_dir(dir.path()).unwrap() {
+            let p = entry.unwrap().path();
+            let name = p.file_name().unwrap();
+            let committed = std::fs::read(root.join(name))
+                .unwrap_or_else(|_| panic!("{name:?} is not committed"));
+            assert!(
+                committed == std::fs::read(&p).unwrap(),
+                "{name:?} differs from its recipe"
+            );
+            files += 1;
+        }
+        assert!(files >= 6);
+    }
+}

@@ -125,7 +125,7 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
             sample_rate_hz: 1000.0,
             vehicle: Some("C-segment passenger car".to_string()),
             driver_mass_kg: Some(80.0),
-            extra: Default::default(),
+            ..Metadata::default()
         },
         seat: Some(sensors.seat.to_sensor("seat_surface")),
         floor: Some(sensors.floor.to_sensor("floor")),

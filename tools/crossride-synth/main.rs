@@ -147,10 +147,6 @@ fn main() -> ExitCode {
             for f in files {
                 println!("  {}", args.out.join(f).display());
             }
-            println!(
-                "  {}",
-                args.out.join(format!("{}.truth.json", args.name)).display()
-            );
             ExitCode::SUCCESS
         }
         Err(e) => {

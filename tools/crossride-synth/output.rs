@@ -128,8 +128,21 @@ fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
     v
 }
 
+/// Where a power cut left the MCAP file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PowerCut {
+    /// The cut asked for, logger s.
+    pub requested_s: f64,
+    /// File length after the cut, bytes.
+    pub byte_offset: u64,
+    /// End of the last chunk that survived whole, logger s (None: none did).
+    pub last_complete_chunk_end_s: Option<f64>,
+    /// Last sample the library's lenient reader recovers from the cut file, logger s.
+    pub last_sample_readable_s: Option<f64>,
+}
+
 /// `NAME.truth.json`.
-pub fn truth(fd: &FieldDay, name: &str, files: &[String]) -> Value {
+pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>) -> Value {
     let cfg = &fd.cfg;
     let fx = &cfg.effects;
     let car = &fd.car;
@@ -227,6 +240,12 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String]) -> Value {
         "logger": {
             "dropouts": cfg.dropouts.iter().map(|s| json!({"t_s": s.t_s, "dur_s": s.dur_s})).collect::<Vec<_>>(),
             "power_cut_s": cfg.power_cut_s,
+            "power_cut": cut.map(|c| json!({
+                "requested_s": c.requested_s, "mcap_bytes_kept": c.byte_offset,
+                "last_complete_chunk_end_s": c.last_complete_chunk_end_s.map(|t| rd(t, 6)),
+                "last_sample_readable_s": c.last_sample_readable_s.map(|t| rd(t, 6)),
+                "note": "the MCAP file only; the CSV pair is written whole",
+            })),
         },
     })
 }

@@ -9,7 +9,7 @@
 //! that the documented conversion reads |a_g| >= 4 from the text.
 
 use super::config::Span;
-use crossride::capture::{Block, Sensor, G_MPS2};
+use crossride::capture::{Block, NumFormat, Sensor, G_MPS2};
 use crossride::rng::Stream;
 use std::collections::BTreeMap;
 
@@ -141,6 +141,8 @@ pub fn log_blocks(
                 t0_text: format!("{:.3}", i as f64 / 1000.0),
                 seat_v: Vec::with_capacity(BLOCK_LEN),
                 floor_v: Vec::with_capacity(BLOCK_LEN),
+                seat_fmt: NumFormat::Fixed(6),
+                floor_fmt: NumFormat::Fixed(6),
             });
             open = true;
         }
