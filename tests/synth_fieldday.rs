@@ -69,6 +69,96 @@ fn kind_of(fd: &FieldDay, p: &Pass) -> &'static str {
     }
 }
 
+mod truth_vehicle {
+    use super::*;
+    use synth::car::{Car, TABLE2};
+    use synth::plan::Trajectory;
+    use synth::profile::LaneRoad;
+
+    /// A flat lane with one arc bump, driven at constant speed.
+    fn bump_drive(
+        v_mps: f64,
+        chord_m: f64,
+        height_m: f64,
+        liftoff: bool,
+    ) -> (Vec<f64>, synth::car::Response) {
+        let dx = 0.005;
+        let h_m: Vec<f64> = (0..40_000)
+            .map(|i| synth::scenario::arc_height(i as f64 * dx - 60.0, chord_m, height_m))
+            .collect();
+        let lane = LaneRoad {
+            x0_m: 0.0,
+            dx_m: dx,
+            h_m,
+        };
+        let n = (100.0 / v_mps * 1000.0) as usize;
+        let x_m: Vec<f64> = (0..n).map(|i| 10.0 + v_mps * i as f64 / 1000.0).collect();
+        let heights: Vec<f64> = x_m.iter().map(|&x| lane.height(x)).collect();
+        let traj = Trajectory {
+            x_m,
+            dir: vec![1; n],
+            legs: vec![],
+            traverses: vec![],
+            rate_hz: 1000.0,
+        };
+        let fx = synth::config::Effects {
+            wheel_liftoff: liftoff,
+            ..Default::default()
+        };
+        let car = Car::new(TABLE2, &fx);
+        (heights, car.simulate(&traj, &[lane.clone(), lane], 4, true))
+    }
+
+    #[test]
+    fn quarter_car_agrees_with_the_library_exact_discretisation() {
+        // The library's vehicle (exact first-order-hold discretisation) is an
+        // independent implementation of the same equations.
+        for v in [20.0 / 3.6, 50.0 / 3.6] {
+            let (heights, r) = bump_drive(v, 3.7, 0.08, false);
+            let lib = crossride::vehicle::simulate(
+                &crossride::vehicle::QuarterCarParams::default(),
+                &heights,
+                0.001,
+            )
+            .unwrap();
+            let peak = r.seat_mps2.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let err = r
+                .seat_mps2
+                .iter()
+                .zip(&lib.seat_acc_mps2)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                peak > 1.0 && err < 0.01 * peak,
+                "{v} m/s: seat error {err} of peak {peak}"
+            );
+            let peak = r.floor_mps2.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let err = r
+                .floor_mps2
+                .iter()
+                .zip(&lib.floor_acc_mps2)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                err < 0.01 * peak,
+                "{v} m/s: floor error {err} of peak {peak}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_short_high_bump_at_50_kmh_lifts_the_wheel() {
+        let (_, lin) = bump_drive(50.0 / 3.6, 1.2, 0.08, false);
+        let (_, uni) = bump_drive(50.0 / 3.6, 1.2, 0.08, true);
+        assert!(
+            lin.tire_front_n.iter().any(|&f| f < 0.0),
+            "the linear tire pulls"
+        );
+        assert!(uni.tire_front_n.iter().all(|&f| f >= 0.0));
+        let peak =
+            |r: &synth::car::Response| r.seat_mps2.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        assert!(peak(&uni) != peak(&lin));
+    }
+}
+
 mod measurement_set {
     use super::*;
 
