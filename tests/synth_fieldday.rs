@@ -96,7 +96,7 @@ mod truth_vehicle {
         let heights: Vec<f64> = x_m.iter().map(|&x| lane.height(x)).collect();
         let traj = Trajectory {
             x_m,
-            dir: vec![1; n],
+            facing: vec![1.0; n],
             legs: vec![],
             traverses: vec![],
             rate_hz: 1000.0,
@@ -500,6 +500,7 @@ mod gps {
             street: &fd.scenario.street,
             traj: &fd.traj,
             utc0_s: fd.clock.utc0_s,
+            t_offset_s: 0.0,
             date_ddmmyy: "140624".into(),
             latency_s: 0.1,
             first_fix_s: fd.clock.first_fix_s,
@@ -728,6 +729,69 @@ mod files {
             last <= readable && readable < 120.0 && readable > 30.0,
             "{last} {readable}"
         );
+    }
+
+    #[test]
+    fn late_start_stop_and_u_turn_give_partial_and_stopped_passes() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = |extra: &[&str]| -> Value {
+            let mut args = vec!["--seed", "35", "--minutes", "3", "--format", "csv"];
+            args.extend_from_slice(extra);
+            synth(&args, dir.path());
+            truth(&dir.path().join("fieldday.truth.json"))
+        };
+        let base = run(&[]);
+        let c1 = base["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["place_id"] == "C1")
+            .unwrap()
+            .clone();
+        let (t_in, t_out) = (
+            c1["t_entry_s"].as_f64().unwrap(),
+            c1["t_exit_s"].as_f64().unwrap(),
+        );
+        // Logging starts while the front wheel is inside C1's window.
+        let late = (t_in + t_out) / 2.0;
+        let t = run(&["--late-start", &format!("{late:.3}")]);
+        let part = &t["partial_passes"][0];
+        assert_eq!(part["place_id"], "C1");
+        assert_eq!(part["reason"], "logging_started_inside");
+        assert!(
+            (part["t_exit_s"].as_f64().unwrap() - (t_out - (late * 1000.0).round() / 1000.0)).abs()
+                < 1e-6
+        );
+        assert!(t["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["t_entry_s"].as_f64().unwrap() >= 0.0));
+        // A stop on C2: the pass is there, slow and marked.
+        let t = run(&["--stop-on", "C2"]);
+        let c2 = t["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["place_id"] == "C2")
+            .unwrap();
+        assert_eq!(c2["stopped_inside"], true);
+        let dur = c2["t_exit_s"].as_f64().unwrap() - c2["t_entry_s"].as_f64().unwrap();
+        assert!(
+            dur > 5.0 && c2["speed_min_kmh"].as_f64().unwrap() == 0.0,
+            "{c2}"
+        );
+        // A U-turn in C3: two partial passes, in and back out the same end.
+        let t = run(&["--uturn-in", "C3"]);
+        let parts: Vec<_> = t["partial_passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["place_id"] == "C3")
+            .collect();
+        assert_eq!(parts.len(), 2, "{parts:?}");
+        assert!(parts.iter().all(|p| p["reason"] == "u_turn_inside"));
+        assert!(parts[0]["t_exit_s"].is_null() && parts[1]["t_entry_s"].is_null());
     }
 
     #[test]

@@ -185,14 +185,23 @@ impl Car {
         let lb = self.wheelbase_m.unwrap_or(0.0);
         let mut s: State = [0.0; 10];
         let h = 1.0 / (traj.rate_hz * substeps as f64);
-        let road = |x: f64, dir: i8| -> (f64, f64) {
-            let lane = &lanes[usize::from(dir < 0)];
-            (lane.height(x), lane.height(x - dir as f64 * lb))
+        // Facing +1 drives lane 0, -1 lane 1; turning round, the wheels move
+        // across from one lane to the other and the rear axle swings round.
+        let road = |x: f64, facing: f32| -> (f64, f64) {
+            let f = facing as f64;
+            let xr = x - f * lb;
+            if facing == 1.0 || facing == -1.0 {
+                let lane = &lanes[usize::from(facing < 0.0)];
+                return (lane.height(x), lane.height(xr));
+            }
+            let w1 = (1.0 - f) / 2.0;
+            let h = |x: f64| (1.0 - w1) * lanes[0].height(x) + w1 * lanes[1].height(x);
+            (h(x), h(xr))
         };
         for i in 0..n {
             let mut step_min = f64::INFINITY;
             if i > 0 {
-                let (x0, x1, dir) = (traj.x_m[i - 1], traj.x_m[i], traj.dir[i - 1]);
+                let (x0, x1, dir) = (traj.x_m[i - 1], traj.x_m[i], traj.facing[i - 1]);
                 let dx = (x1 - x0) / substeps as f64;
                 let mut r0 = road(x0, dir);
                 for k in 0..substeps {
@@ -207,8 +216,8 @@ impl Car {
             }
             let (d, ftf, ftr) = self.deriv(
                 &s,
-                road(traj.x_m[i], traj.dir[i]).0,
-                road(traj.x_m[i], traj.dir[i]).1,
+                road(traj.x_m[i], traj.facing[i]).0,
+                road(traj.x_m[i], traj.facing[i]).1,
             );
             out.seat_mps2.push(d[1]);
             out.floor_mps2

@@ -152,6 +152,14 @@ pub struct Config {
     pub catalog_error_m: f64,
     /// RK4 substeps per 1 ms sample.
     pub substeps: usize,
+    /// Logging starts this long after the car's day began, s (the car may be
+    /// inside a window when it does).
+    pub late_start_s: f64,
+    /// Place index where the driver stops (front axle at its centre) on the
+    /// first traverse.
+    pub stop_on: Option<usize>,
+    /// Place index where the first traverse ends with a U-turn.
+    pub uturn_in: Option<usize>,
 }
 
 impl Config {
@@ -168,6 +176,9 @@ impl Config {
             power_cut_s: None,
             catalog_error_m: 0.0,
             substeps: 4,
+            late_start_s: 0.0,
+            stop_on: None,
+            uturn_in: None,
         }
     }
 

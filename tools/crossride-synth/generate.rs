@@ -5,7 +5,7 @@
 use super::car::{Car, Response, TABLE2};
 use super::config::Config;
 use super::gps::Receiver;
-use super::plan::{Pass, Trajectory};
+use super::plan::{Partial, Pass, Trajectory};
 use super::profile::{build_lanes, LaneRoad};
 use super::scenario::Scenario;
 use super::sensors::{log_blocks, SensorSet};
@@ -75,8 +75,12 @@ pub struct FieldDay {
     pub lanes: [LaneRoad; 2],
     /// The drive.
     pub traj: Trajectory,
-    /// True passes.
+    /// True passes, on the car's clock (logger clock + `t_offset_s`).
     pub passes: Vec<Pass>,
+    /// Partial passes, same clock.
+    pub partial: Vec<Partial>,
+    /// The logger clock starts this long after the car's, s.
+    pub t_offset_s: f64,
     /// True accelerations.
     pub response: Response,
     /// Sensor constants.
@@ -95,8 +99,16 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
     if let Some(len) = cfg.effects.tire_envelope_m {
         lanes = [lanes[0].enveloped(len), lanes[1].enveloped(len)];
     }
-    let traj = Trajectory::drive(&scenario, cfg.seed, cfg.samples());
-    let passes = traj.passes(&scenario);
+    let off = (cfg.late_start_s * 1000.0).round() as usize;
+    let t_offset_s = off as f64 / 1000.0;
+    let traj = Trajectory::drive(
+        &scenario,
+        cfg.seed,
+        cfg.samples() + off,
+        cfg.stop_on,
+        cfg.uturn_in,
+    );
+    let (passes, partial) = traj.passes(&scenario);
     let car = Car::new(TABLE2, &cfg.effects);
     let response = car.simulate(&traj, &lanes, cfg.substeps, record_extra);
     let sensors = SensorSet::draw(cfg.seed, cfg.sensor_noise_g);
@@ -104,14 +116,15 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
     let blocks = log_blocks(
         cfg.seed,
         &sensors,
-        &response.seat_mps2,
-        &response.floor_mps2,
+        &response.seat_mps2[off..],
+        &response.floor_mps2[off..],
         &cfg.dropouts,
     );
     let rx = Receiver {
         street: &scenario.street,
         traj: &traj,
-        utc0_s: clock.utc0_s,
+        utc0_s: clock.utc0_s - t_offset_s,
+        t_offset_s,
         date_ddmmyy: DATE_DDMMYY.to_string(),
         latency_s: cfg.effects.latency_s(),
         first_fix_s: clock.first_fix_s,
@@ -141,6 +154,8 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
         lanes,
         traj,
         passes,
+        partial,
+        t_offset_s,
         response,
         sensors,
         clock,

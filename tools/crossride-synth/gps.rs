@@ -12,7 +12,7 @@
 
 use super::config::{Config, Span};
 use super::geo::Street;
-use super::plan::{Leg, Trajectory};
+use super::plan::Trajectory;
 use super::scenario::{ANTENNA_BEHIND_FRONT_M, LANE_OFFSET_M};
 use crossride::capture::NmeaLine;
 use crossride::rng::Stream;
@@ -36,35 +36,16 @@ pub fn sentence(body: &str) -> String {
     format!("${body}*{:02X}", checksum(body))
 }
 
-/// Antenna pose on the street: along-street x, lateral offset right of +x, and
-/// facing (+1 / -1), at time `t_s`.
+/// Antenna pose on the street at time `t_s`: along-street x and lateral
+/// offset right of +x. Turning round, it moves linearly from one pose to the
+/// other (the facing goes from +1 to -1 or back).
 pub fn antenna_pose(traj: &Trajectory, t_s: f64) -> (f64, f64) {
     let i = ((t_s * traj.rate_hz).floor().max(0.0) as usize).min(traj.x_m.len() - 1);
-    let x = traj.x_at(t_s);
-    let pose = |d: i8| {
-        (
-            x - d as f64 * ANTENNA_BEHIND_FRONT_M,
-            d as f64 * LANE_OFFSET_M,
-        )
-    };
-    // During a U-turn the antenna moves smoothly from one pose to the other.
-    for leg in &traj.legs {
-        if let Leg::Dwell {
-            start,
-            end,
-            dir,
-            u_turn: true,
-        } = *leg
-        {
-            if i >= start && i < end {
-                let f =
-                    ((t_s * traj.rate_hz - start as f64) / (end - start) as f64).clamp(0.0, 1.0);
-                let (a, b) = (pose(dir), pose(-dir));
-                return (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
-            }
-        }
-    }
-    pose(traj.dir[i])
+    let f = traj.facing[i] as f64;
+    (
+        traj.x_at(t_s) - f * ANTENNA_BEHIND_FRONT_M,
+        f * LANE_OFFSET_M,
+    )
 }
 
 /// East/north of the antenna at `t_s`.
@@ -78,7 +59,7 @@ fn antenna_en(street: &Street, traj: &Trajectory, t_s: f64) -> (f64, f64) {
 pub struct Fix {
     /// Whole UTC seconds since the day's midnight.
     pub utc_s: i64,
-    /// The fix instant on the logger clock, s.
+    /// The fix instant on the car's clock (logger clock + offset), s.
     pub t_logger_s: f64,
     /// Valid fix?
     pub valid: bool,
@@ -104,8 +85,10 @@ pub struct Receiver<'a> {
     pub street: &'a Street,
     /// The drive.
     pub traj: &'a Trajectory,
-    /// UTC (s since midnight) at logger t = 0.
+    /// UTC (s since midnight) at the car's t = 0.
     pub utc0_s: f64,
+    /// The logger clock starts this long after the car's, s.
+    pub t_offset_s: f64,
     /// Date `ddmmyy` for RMC.
     pub date_ddmmyy: String,
     /// Output latency, s.
@@ -169,7 +152,8 @@ impl Receiver<'_> {
             }
             let (e, n) = antenna_en(self.street, self.traj, t);
             let (lat, lon) = self.street.latlon(e + ee, n + en);
-            let out_of_fix = t < self.first_fix_s || in_spans(&cfg.gps_outages, t);
+            let out_of_fix =
+                t < self.first_fix_s || in_spans(&cfg.gps_outages, t - self.t_offset_s);
             out.push(Fix {
                 utc_s: utc,
                 t_logger_s: t,
@@ -221,9 +205,11 @@ impl Receiver<'_> {
     pub fn lines(&self, cfg: &Config) -> Vec<NmeaLine> {
         let mut jit = Stream::new(cfg.seed, STREAM_GPS + 100);
         let mut raw: Vec<(f64, String)> = vec![(0.412, sentence("GPTXT,01,01,02,ANTSTATUS=OK"))];
-        let dur_s = self.traj.x_m.len() as f64 / self.traj.rate_hz;
+        let dur_s = self.traj.x_m.len() as f64 / self.traj.rate_hz - self.t_offset_s;
         for f in self.fixes(cfg) {
-            let mut stamp = f.t_logger_s + self.latency_s + jit.uniform_in(-JITTER_S, JITTER_S);
+            let mut stamp = f.t_logger_s - self.t_offset_s
+                + self.latency_s
+                + jit.uniform_in(-JITTER_S, JITTER_S);
             for (k, s) in self.sentences(&f).into_iter().enumerate() {
                 if k > 0 {
                     stamp += (s.len() + 2) as f64 * 10.0 / BAUD;

@@ -72,6 +72,16 @@ struct Args {
     /// RK4 substeps per 1 ms sample.
     #[arg(long, default_value_t = 4)]
     substeps: usize,
+    /// Logging starts S seconds into the drive (the car may be inside a window).
+    #[arg(long, default_value_t = 0.0, value_name = "S")]
+    late_start: f64,
+    /// On the first traverse the driver stops for 5 s with the front wheel at
+    /// the centre of place ID.
+    #[arg(long, value_name = "ID")]
+    stop_on: Option<String>,
+    /// The first traverse ends with a U-turn at the centre of place ID.
+    #[arg(long, value_name = "ID")]
+    uturn_in: Option<String>,
 }
 
 fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::ConfigError> {
@@ -120,6 +130,24 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     cfg.power_cut_s = a.power_cut;
     cfg.catalog_error_m = a.catalog_error_m;
     cfg.substeps = a.substeps;
+    if !(a.late_start >= 0.0 && a.late_start <= 3600.0) {
+        return bad(format!(
+            "--late-start {}: expected 0..=3600 s",
+            a.late_start
+        ));
+    }
+    cfg.late_start_s = a.late_start;
+    let place = |id: &Option<String>, opt: &str| -> Result<Option<usize>, config::ConfigError> {
+        id.as_ref()
+            .map(|id| {
+                scenario::place_index(id).ok_or_else(|| {
+                    config::ConfigError(format!("{opt} {id:?}: no such place (B1, B2, C1..C8)"))
+                })
+            })
+            .transpose()
+    };
+    cfg.stop_on = place(&a.stop_on, "--stop-on")?;
+    cfg.uturn_in = place(&a.uturn_in, "--uturn-in")?;
     Ok((cfg, config::Format::parse(&a.format)?))
 }
 
@@ -142,7 +170,7 @@ fn main() -> ExitCode {
                 cfg.minutes,
                 fd.capture.samples(),
                 fd.capture.nmea.len(),
-                fd.passes.len()
+                fd.passes.len() + fd.partial.len()
             );
             for f in files {
                 println!("  {}", args.out.join(f).display());

@@ -7,7 +7,7 @@
 use super::config::Format;
 use super::generate::{Clock, FieldDay};
 use super::gps::antenna_pose;
-use super::plan::Pass;
+use super::plan::{Partial, Pass};
 use super::scenario::{PlaceKind, Scenario, ANTENNA_BEHIND_FRONT_M, BUMP_ROAD_K, LANE_OFFSET_M};
 use super::sensors::SensorTruth;
 use serde_json::{json, Value};
@@ -99,8 +99,73 @@ fn place_json(fd: &FieldDay, i: usize) -> Value {
     v
 }
 
+fn heading_kind(fd: &FieldDay, place: usize, dir: i8) -> (f64, &'static str) {
+    let place = &fd.scenario.places[place];
+    let h = (fd.scenario.street.heading_at(place.x_m) + if dir < 0 { 180.0 } else { 0.0 })
+        .rem_euclid(360.0);
+    let kind = match place.kind {
+        PlaceKind::Bump { .. } => "bump",
+        PlaceKind::Crossing(_) => "crossing",
+    };
+    (rd(h, 3), kind)
+}
+
+fn partial_json(fd: &FieldDay, p: &Partial) -> Value {
+    let (heading, kind) = heading_kind(fd, p.place, p.dir);
+    let off = fd.t_offset_s;
+    json!({
+        "place_id": fd.scenario.places[p.place].id, "kind": kind, "traverse": p.traverse,
+        "direction": if p.dir > 0 { "forward" } else { "reverse" }, "street_dir": p.dir, "heading_deg": heading,
+        "t_entry_s": p.t_entry_s.map(|t| rd(t - off, 6)), "t_exit_s": p.t_exit_s.map(|t| rd(t - off, 6)),
+        "reason": p.reason,
+    })
+}
+
+/// Complete passes and partial ones on the logger clock: a pass whose window
+/// began before logging did becomes partial, one entirely before is dropped.
+fn logged_passes(fd: &FieldDay) -> (Vec<Value>, Vec<Value>) {
+    let off = fd.t_offset_s;
+    let mut partial: Vec<Partial> = fd
+        .partial
+        .iter()
+        .filter(|p| p.t_exit_s.or(p.t_entry_s).is_some_and(|t| t >= off))
+        .map(|p| Partial {
+            t_entry_s: p.t_entry_s.filter(|&t| t >= off),
+            ..p.clone()
+        })
+        .collect();
+    let mut whole = Vec::new();
+    for p in fd.passes.iter().filter(|p| p.t_exit_s >= off) {
+        if p.t_entry_s >= off {
+            whole.push(pass_json(fd, p));
+        } else {
+            partial.push(Partial {
+                place: p.place,
+                traverse: p.traverse,
+                dir: p.dir,
+                t_entry_s: None,
+                t_exit_s: Some(p.t_exit_s),
+                reason: "logging_started_inside",
+            });
+        }
+    }
+    partial.sort_by(|a, b| {
+        a.t_entry_s
+            .or(a.t_exit_s)
+            .unwrap_or(0.0)
+            .total_cmp(&b.t_entry_s.or(b.t_exit_s).unwrap_or(0.0))
+    });
+    (whole, partial.iter().map(|p| partial_json(fd, p)).collect())
+}
+
 fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
     let place = &fd.scenario.places[p.place];
+    let off = fd.t_offset_s;
+    let overlaps = |spans: &[super::config::Span], pad: f64| {
+        spans
+            .iter()
+            .any(|s| s.t_s < p.t_exit_s - off + pad && s.t_s + s.dur_s > p.t_entry_s - off - pad)
+    };
     let heading = (fd.scenario.street.heading_at(place.x_m) + if p.dir < 0 { 180.0 } else { 0.0 })
         .rem_euclid(360.0);
     let kind = match place.kind {
@@ -110,8 +175,11 @@ fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
     let mut v = json!({
         "place_id": place.id, "kind": kind, "traverse": p.traverse,
         "direction": if p.dir > 0 { "forward" } else { "reverse" }, "street_dir": p.dir,
-        "heading_deg": rd(heading, 3),
-        "t_entry_s": rd(p.t_entry_s, 6), "t_exit_s": rd(p.t_exit_s, 6),
+        "heading_deg": heading,
+        "t_entry_s": rd(p.t_entry_s - off, 6), "t_exit_s": rd(p.t_exit_s - off, 6),
+        "overlaps_dropout": overlaps(&fd.cfg.dropouts, 0.0),
+        "overlaps_gps_outage": overlaps(&fd.cfg.gps_outages, 1.0),
+        "stopped_inside": p.speed_min_mps < 0.1,
         "speed_kmh": rd(p.speed_mps * 3.6, 6), "speed_min_kmh": rd(p.speed_min_mps * 3.6, 4),
         "speed_max_kmh": rd(p.speed_max_mps * 3.6, 4), "target_kmh": rd(p.target_mps * 3.6, 6),
     });
@@ -122,8 +190,14 @@ fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
         let o = v.as_object_mut().expect("object");
         let rear_in = fd.traj.time_at_x(p.t_entry_s, x_in + d * l);
         let rear_out = fd.traj.time_at_x(p.t_exit_s, x_out + d * l);
-        o.insert("rear_t_entry_s".into(), json!(rear_in.map(|t| rd(t, 6))));
-        o.insert("rear_t_exit_s".into(), json!(rear_out.map(|t| rd(t, 6))));
+        o.insert(
+            "rear_t_entry_s".into(),
+            json!(rear_in.map(|t| rd(t - off, 6))),
+        );
+        o.insert(
+            "rear_t_exit_s".into(),
+            json!(rear_out.map(|t| rd(t - off, 6))),
+        );
     }
     v
 }
@@ -175,8 +249,9 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
     .into_iter()
     .flatten()
     .collect();
-    let n = fd.traj.x_m.len();
-    let last_pose = antenna_pose(&fd.traj, (n - 1) as f64 / 1000.0);
+    let n = fd.capture.samples();
+    let last_pose = antenna_pose(&fd.traj, (fd.traj.x_m.len() - 1) as f64 / 1000.0);
+    let (passes, partial) = logged_passes(fd);
     json!({
         "format": "crossride-synth truth v1",
         "name": name,
@@ -236,10 +311,14 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
         },
         "severity_k": Value::Object(sev),
         "places": (0..sc.places.len()).map(|i| place_json(fd, i)).collect::<Vec<_>>(),
-        "passes": fd.passes.iter().map(|p| pass_json(fd, p)).collect::<Vec<_>>(),
+        "passes": passes,
+        "partial_passes": partial,
         "logger": {
             "dropouts": cfg.dropouts.iter().map(|s| json!({"t_s": s.t_s, "dur_s": s.dur_s})).collect::<Vec<_>>(),
             "power_cut_s": cfg.power_cut_s,
+            "late_start_s": fd.t_offset_s,
+            "stop_on": cfg.stop_on.map(|p| sc.places[p].id.clone()),
+            "uturn_in": cfg.uturn_in.map(|p| sc.places[p].id.clone()),
             "power_cut": cut.map(|c| json!({
                 "requested_s": c.requested_s, "mcap_bytes_kept": c.byte_offset,
                 "last_complete_chunk_end_s": c.last_complete_chunk_end_s.map(|t| rd(t, 6)),

@@ -36,6 +36,8 @@ const ERR_TAU_S: f64 = 3.0;
 pub const START_DWELL_S: f64 = 8.0;
 /// Planned speed grid step, m.
 const DS_M: f64 = 0.25;
+/// How long the driver stands when told to stop on a place, s.
+pub const STOP_S: f64 = 5.0;
 
 /// One end-to-end drive along the street.
 #[derive(Clone, Debug)]
@@ -50,14 +52,16 @@ pub struct Traverse {
     pub target_mps: Vec<f64>,
     /// Planned speed on a DS_M grid of distance travelled.
     v_plan: Vec<f64>,
+    /// Where on the traverse the driver stops for [`STOP_S`], m.
+    pub stop_s: Option<f64>,
 }
 
 impl Traverse {
-    fn new(sc: &Scenario, j: usize) -> Traverse {
-        let (a, b) = sc.turn_points_m();
-        let dir: i8 = if j % 2 == 0 { 1 } else { -1 };
-        let from_m = if dir > 0 { a } else { b };
-        let length_m = b - a;
+    /// Traverse number `j` from `from_m` to `to_m`, optionally stopping with
+    /// the front axle at `stop_x_m` on the way.
+    fn new(sc: &Scenario, j: usize, from_m: f64, to_m: f64, stop_x_m: Option<f64>) -> Traverse {
+        let dir: i8 = if to_m >= from_m { 1 } else { -1 };
+        let length_m = (to_m - from_m).abs();
         let target_mps: Vec<f64> = sc
             .places
             .iter()
@@ -72,21 +76,27 @@ impl Traverse {
             .collect();
         let n = (length_m / DS_M).ceil() as usize + 1;
         let mut v: Vec<f64> = vec![FREE_KMH / 3.6; n];
+        let s_of = |x: f64| dir as f64 * (x - from_m);
         for (p, place) in sc.places.iter().enumerate() {
             let (lo, hi) = place.window_m();
             let (s_in, s_out) = if dir > 0 {
-                (lo - from_m, hi - from_m)
+                (s_of(lo), s_of(hi))
             } else {
-                (from_m - hi, from_m - lo)
+                (s_of(hi), s_of(lo))
             };
             let i0 = ((s_in - HOLD_BEFORE_M) / DS_M).floor().max(0.0) as usize;
-            let i1 = (((s_out + HOLD_AFTER_M) / DS_M).ceil() as usize).min(n - 1);
-            for vi in &mut v[i0..=i1] {
+            let i1 = (((s_out + HOLD_AFTER_M) / DS_M).ceil().max(0.0) as usize).min(n - 1);
+            for vi in v.iter_mut().take(i1 + 1).skip(i0) {
                 *vi = vi.min(target_mps[p]);
             }
         }
         v[0] = 0.0;
         v[n - 1] = 0.0;
+        let stop_s = stop_x_m.map(s_of);
+        if let Some(st) = stop_s {
+            let k = ((st / DS_M).round() as usize).min(n - 1);
+            v[k] = 0.0;
+        }
         for i in 1..n {
             v[i] = v[i].min((v[i - 1] * v[i - 1] + 2.0 * ACCEL_MPS2 * DS_M).sqrt());
         }
@@ -99,6 +109,7 @@ impl Traverse {
             length_m,
             target_mps,
             v_plan: v,
+            stop_s,
         }
     }
 
@@ -141,8 +152,9 @@ pub enum Leg {
 pub struct Trajectory {
     /// Street position of the front axle at each sample, m.
     pub x_m: Vec<f64>,
-    /// Direction of travel (facing) at each sample.
-    pub dir: Vec<i8>,
+    /// Facing at each sample: +1 towards increasing x, -1 back, in between
+    /// while turning round (linear over the U-turn).
+    pub facing: Vec<f32>,
     /// The legs, in time order.
     pub legs: Vec<Leg>,
     /// The traverses (planned).
@@ -152,16 +164,24 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Drive `n` samples of the plan.
-    pub fn drive(sc: &Scenario, seed: u64, n: usize) -> Trajectory {
+    /// Drive `n` samples of the plan. `stop_on` makes the driver stop with the
+    /// front axle at that place's centre on the first traverse; `uturn_in`
+    /// makes the first traverse end (and the car turn round) there.
+    pub fn drive(
+        sc: &Scenario,
+        seed: u64,
+        n: usize,
+        stop_on: Option<usize>,
+        uturn_in: Option<usize>,
+    ) -> Trajectory {
         let rate_hz = 1000.0;
         let dt = 1.0 / rate_hz;
         let mut rng = Stream::new(seed, STREAM_DRIVER);
-        let (a, _) = sc.turn_points_m();
+        let (a, b) = sc.turn_points_m();
         let mut x_m = Vec::with_capacity(n);
-        let mut dirs = Vec::with_capacity(n);
+        let mut facing = Vec::with_capacity(n);
         let mut legs = Vec::new();
-        let mut traverses = Vec::new();
+        let mut traverses: Vec<Traverse> = Vec::new();
         let mut x = a;
         let mut dir: i8 = 1;
         let mut err = 0.0;
@@ -172,18 +192,36 @@ impl Trajectory {
         let mut i = 0;
         let mut dwell = (START_DWELL_S * rate_hz) as usize;
         let mut u_turn = false;
-        while i < n {
-            let end = (i + dwell).min(n);
-            legs.push(Leg::Dwell {
-                start: i,
-                end,
-                dir,
-                u_turn,
-            });
-            for _ in i..end {
+        let dwell_leg = |x_m: &mut Vec<f64>,
+                         facing: &mut Vec<f32>,
+                         i: usize,
+                         len: usize,
+                         x: f64,
+                         dir: i8,
+                         u_turn: bool| {
+            let end = (i + len).min(n);
+            for k in i..end {
+                let f = if u_turn {
+                    ((k - i) as f64 + 0.5) / len as f64
+                } else {
+                    0.0
+                };
                 x_m.push(x);
-                dirs.push(dir);
+                facing.push((dir as f64 * (1.0 - 2.0 * f)) as f32);
             }
+            (
+                Leg::Dwell {
+                    start: i,
+                    end,
+                    dir,
+                    u_turn,
+                },
+                end,
+            )
+        };
+        while i < n {
+            let (leg, end) = dwell_leg(&mut x_m, &mut facing, i, dwell, x, dir, u_turn);
+            legs.push(leg);
             i = end;
             if u_turn {
                 dir = -dir;
@@ -192,18 +230,52 @@ impl Trajectory {
                 break;
             }
             let j = traverses.len();
-            let tr = Traverse::new(sc, j);
+            let to = if dir > 0 { b } else { a };
+            let to = match (j, uturn_in) {
+                (0, Some(p)) => sc.places[p].x_m,
+                _ => to,
+            };
+            let stop = if j == 0 {
+                stop_on.map(|p| sc.places[p].x_m)
+            } else {
+                None
+            };
+            let tr = Traverse::new(sc, j, x, to, stop);
             debug_assert_eq!(tr.dir, dir);
-            let start = i;
+            let mut start = i;
             let mut s = 0.0;
+            let mut stopped = false;
             while i < n && s < tr.length_m {
                 x_m.push(tr.from_m + tr.dir as f64 * s);
-                dirs.push(dir);
+                facing.push(dir as f32);
                 let vp = tr.planned_mps(s);
                 err = kf * err + kn * rng.normal();
                 let v = (vp + err * (vp / 3.0).min(1.0)).max(CREEP_MPS);
-                s = (s + v * dt).min(tr.length_m);
+                let mut s_next = (s + v * dt).min(tr.length_m);
                 i += 1;
+                if let Some(st) = tr.stop_s.filter(|&st| !stopped && s_next >= st) {
+                    s_next = st;
+                    stopped = true;
+                    legs.push(Leg::Drive {
+                        start,
+                        end: i,
+                        traverse: j,
+                    });
+                    let xs = tr.from_m + tr.dir as f64 * st;
+                    let (leg, end) = dwell_leg(
+                        &mut x_m,
+                        &mut facing,
+                        i,
+                        (STOP_S * rate_hz) as usize,
+                        xs,
+                        dir,
+                        false,
+                    );
+                    legs.push(leg);
+                    i = end;
+                    start = i;
+                }
+                s = s_next;
             }
             x = tr.from_m + tr.dir as f64 * s;
             legs.push(Leg::Drive {
@@ -217,11 +289,29 @@ impl Trajectory {
         }
         Trajectory {
             x_m,
-            dir: dirs,
+            facing,
             legs,
             traverses,
             rate_hz,
         }
+    }
+
+    /// Samples [start, end) of traverse `j` (its drive legs and any stop).
+    pub fn traverse_range(&self, j: usize) -> Option<(usize, usize)> {
+        let mut r: Option<(usize, usize)> = None;
+        for leg in &self.legs {
+            if let Leg::Drive {
+                start,
+                end,
+                traverse,
+            } = *leg
+            {
+                if traverse == j {
+                    r = Some(r.map_or((start, end), |(a, b)| (a.min(start), b.max(end))));
+                }
+            }
+        }
+        r
     }
 
     /// Front axle position at time `t_s` (linear between samples), m.
@@ -247,35 +337,26 @@ impl Trajectory {
         Some((start + k - 1) as f64 / self.rate_hz + f / self.rate_hz)
     }
 
-    /// The time at which the front axle reaches `x` on the drive leg under way
+    /// The time at which the front axle reaches `x` on the traverse under way
     /// at `t_after_s` (or later on it), s.
     pub fn time_at_x(&self, t_after_s: f64, x: f64) -> Option<f64> {
         let i = (t_after_s * self.rate_hz) as usize;
-        self.legs.iter().find_map(|leg| match *leg {
-            Leg::Drive {
-                start,
-                end,
-                traverse,
-            } if i >= start && i < end => {
-                self.reach_time(start, end, self.traverses[traverse].dir, x)
-            }
-            _ => None,
+        (0..self.traverses.len()).find_map(|j| {
+            let (start, end) = self.traverse_range(j)?;
+            (i >= start && i < end)
+                .then(|| self.reach_time(start, end, self.traverses[j].dir, x))?
         })
     }
 
-    /// Every complete pass of the front wheel through a place window.
-    pub fn passes(&self, sc: &Scenario) -> Vec<Pass> {
+    /// Every pass of the front wheel through a place window: complete ones,
+    /// and the partial ones (a capture that ends inside a window, a U-turn in it).
+    pub fn passes(&self, sc: &Scenario) -> (Vec<Pass>, Vec<Partial>) {
         let mut out = Vec::new();
-        for leg in &self.legs {
-            let Leg::Drive {
-                start,
-                end,
-                traverse,
-            } = *leg
-            else {
+        let mut partial = Vec::new();
+        for (j, tr) in self.traverses.iter().enumerate() {
+            let Some((start, end)) = self.traverse_range(j) else {
                 continue;
             };
-            let tr = &self.traverses[traverse];
             let mut order: Vec<usize> = (0..sc.places.len()).collect();
             if tr.dir < 0 {
                 order.reverse();
@@ -283,16 +364,33 @@ impl Trajectory {
             for p in order {
                 let (lo, hi) = sc.places[p].window_m();
                 let (x_in, x_out) = if tr.dir > 0 { (lo, hi) } else { (hi, lo) };
-                let (Some(t_in), Some(t_out)) = (
-                    self.reach_time(start, end, tr.dir, x_in),
-                    self.reach_time(start, end, tr.dir, x_out),
-                ) else {
-                    continue;
+                let inside = |x: f64| x > lo && x < hi;
+                let t_in = self.reach_time(start, end, tr.dir, x_in);
+                let t_out = self.reach_time(start, end, tr.dir, x_out);
+                let (t_in, t_out) = match (t_in, t_out) {
+                    (Some(a), Some(b)) => (a, b),
+                    (None, None) if !inside(self.x_m[start]) => continue,
+                    (a, b) => {
+                        let reason = if b.is_none() && end == self.x_m.len() {
+                            "capture_ended_inside"
+                        } else {
+                            "u_turn_inside"
+                        };
+                        partial.push(Partial {
+                            place: p,
+                            traverse: j,
+                            dir: tr.dir,
+                            t_entry_s: a,
+                            t_exit_s: b,
+                            reason,
+                        });
+                        continue;
+                    }
                 };
                 let (v_min, v_max) = self.speed_range(t_in, t_out);
                 out.push(Pass {
                     place: p,
-                    traverse,
+                    traverse: j,
                     dir: tr.dir,
                     t_entry_s: t_in,
                     t_exit_s: t_out,
@@ -303,7 +401,7 @@ impl Trajectory {
                 });
             }
         }
-        out
+        (out, partial)
     }
 
     fn speed_range(&self, t0: f64, t1: f64) -> (f64, f64) {
@@ -318,6 +416,23 @@ impl Trajectory {
         }
         (lo, hi)
     }
+}
+
+/// A pass the front wheel did not make whole.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Partial {
+    /// Place index.
+    pub place: usize,
+    /// Traverse number.
+    pub traverse: usize,
+    /// Direction along the street.
+    pub dir: i8,
+    /// Entry time, if the wheel entered on this traverse, s.
+    pub t_entry_s: Option<f64>,
+    /// Exit time, if it left on this traverse, s.
+    pub t_exit_s: Option<f64>,
+    /// Why it is partial.
+    pub reason: &'static str,
 }
 
 /// One true pass of the front wheel through a window.
@@ -350,8 +465,8 @@ mod tests {
     #[test]
     fn driver_holds_the_target_in_every_window() {
         let sc = Scenario::new(11, 0.0);
-        let tr = Trajectory::drive(&sc, 11, 15 * 60_000);
-        let passes = tr.passes(&sc);
+        let tr = Trajectory::drive(&sc, 11, 15 * 60_000, None, None);
+        let (passes, _) = tr.passes(&sc);
         assert!(passes.len() >= 30, "{}", passes.len());
         for p in &passes {
             let d_kmh = (p.speed_mps - p.target_mps) * 3.6;

@@ -164,8 +164,11 @@ pub struct Scenario {
     pub plain_k: Vec<f64>,
 }
 
-fn round_to(v: f64, step: f64) -> f64 {
-    (v / step).round() * step
+/// Round to a multiple of `step` (1/step an integer), as the nearest double
+/// of the decimal (dividing, not multiplying, keeps 6.028 from printing as
+/// 6.0280000000000005).
+pub fn round_to(v: f64, step: f64) -> f64 {
+    (v / step).round() / (1.0 / step).round()
 }
 
 /// Layout of the places: (id, kind marker), in street order.
@@ -181,6 +184,11 @@ const LAYOUT: [(&str, char, u32); 10] = [
     ("C7", '?', 2),
     ("C8", '?', 1),
 ];
+
+/// Index of a place id (`B1`, `C1` …) in street order.
+pub fn place_index(id: &str) -> Option<usize> {
+    LAYOUT.iter().position(|l| l.0 == id)
+}
 
 /// The nominal k of a severity (the paper's values).
 pub fn severity_k(s: char) -> f64 {
