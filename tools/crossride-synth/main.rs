@@ -25,6 +25,7 @@ mod sensors;
 mod write;
 
 use clap::Parser;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -163,7 +164,10 @@ fn main() -> ExitCode {
     let fd = generate::generate(&cfg, false);
     match write::write_all(&fd, &args.out, &args.name, format) {
         Ok(files) => {
-            println!(
+            // A closed stdout (`| head`) is not an error of the generator.
+            let mut out = std::io::stdout().lock();
+            let _ = writeln!(
+                out,
                 "crossride-synth: seed {} effects [{}], {} min, {} samples, {} NMEA lines, {} passes",
                 cfg.seed,
                 args.effects.join(", "),
@@ -173,7 +177,7 @@ fn main() -> ExitCode {
                 fd.passes.len() + fd.partial.len()
             );
             for f in files {
-                println!("  {}", args.out.join(f).display());
+                let _ = writeln!(out, "  {}", args.out.join(f).display());
             }
             ExitCode::SUCCESS
         }
