@@ -97,6 +97,9 @@ pub struct Response {
     pub tire_rear_n: Vec<f64>,
     /// Front suspension velocity v1 - v2 (rebound > 0), m/s, when asked for.
     pub susp_vel_mps: Vec<f64>,
+    /// Whether a tire's total force reached zero (lift-off) or below (the
+    /// linear tire pulling) during the step ending at each sample (always).
+    pub contact_lost: Vec<bool>,
     /// Lowest total front tire force the integrator met during the step that
     /// ends at each sample (RK4 stages included), N, when asked for.
     pub tire_front_min_n: Vec<f64>,
@@ -200,6 +203,7 @@ impl Car {
         };
         for i in 0..n {
             let mut step_min = f64::INFINITY;
+            let mut rear_min = f64::INFINITY;
             if i > 0 {
                 let (x0, x1, dir) = (traj.x_m[i - 1], traj.x_m[i], traj.facing[i - 1]);
                 let dx = (x1 - x0) / substeps as f64;
@@ -208,9 +212,10 @@ impl Car {
                     let xa = x0 + dx * k as f64;
                     let rm = road(xa + 0.5 * dx, dir);
                     let r1 = road(xa + dx, dir);
-                    let (next, f_min) = self.rk4(&s, h, r0, rm, r1);
+                    let (next, f_min, g_min) = self.rk4(&s, h, r0, rm, r1);
                     s = next;
                     step_min = step_min.min(f_min);
+                    rear_min = rear_min.min(g_min);
                     r0 = r1;
                 }
             }
@@ -220,6 +225,10 @@ impl Car {
                 road(traj.x_m[i], traj.facing[i]).1,
             );
             out.seat_mps2.push(d[1]);
+            let rear_lost =
+                self.wheelbase_m.is_some() && self.static_rear_n + rear_min.min(ftr) <= 0.0;
+            out.contact_lost
+                .push(self.static_front_n + step_min.min(ftf) <= 0.0 || rear_lost);
             out.floor_mps2
                 .push((1.0 - self.lambda) * d[3] + self.lambda * d[7]);
             if record_extra {
@@ -241,7 +250,7 @@ impl Car {
         r0: (f64, f64),
         rm: (f64, f64),
         r1: (f64, f64),
-    ) -> (State, f64) {
+    ) -> (State, f64, f64) {
         let add = |a: &State, k: &State, f: f64| -> State {
             let mut o = *a;
             for j in 0..10 {
@@ -249,15 +258,15 @@ impl Car {
             }
             o
         };
-        let (k1, f1, _) = self.deriv(s, r0.0, r0.1);
-        let (k2, f2, _) = self.deriv(&add(s, &k1, h / 2.0), rm.0, rm.1);
-        let (k3, f3, _) = self.deriv(&add(s, &k2, h / 2.0), rm.0, rm.1);
-        let (k4, f4, _) = self.deriv(&add(s, &k3, h), r1.0, r1.1);
+        let (k1, f1, g1) = self.deriv(s, r0.0, r0.1);
+        let (k2, f2, g2) = self.deriv(&add(s, &k1, h / 2.0), rm.0, rm.1);
+        let (k3, f3, g3) = self.deriv(&add(s, &k2, h / 2.0), rm.0, rm.1);
+        let (k4, f4, g4) = self.deriv(&add(s, &k3, h), r1.0, r1.1);
         let mut o = *s;
         for j in 0..10 {
             o[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
-        (o, f1.min(f2).min(f3).min(f4))
+        (o, f1.min(f2).min(f3).min(f4), g1.min(g2).min(g3).min(g4))
     }
 }
 

@@ -158,6 +158,17 @@ fn logged_passes(fd: &FieldDay) -> (Vec<Value>, Vec<Value>) {
     (whole, partial.iter().map(|p| partial_json(fd, p)).collect())
 }
 
+/// Milliseconds of the window in which a tire had no load (with
+/// `wheel_liftoff`) or the linear tire pulled (without), front or rear.
+fn contact_lost_ms(fd: &FieldDay, p: &Pass) -> usize {
+    let a = (p.t_entry_s * 1000.0).round() as usize;
+    let b = ((p.t_exit_s * 1000.0).round() as usize).min(fd.response.contact_lost.len());
+    fd.response.contact_lost[a.min(b)..b]
+        .iter()
+        .filter(|&&x| x)
+        .count()
+}
+
 fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
     let place = &fd.scenario.places[p.place];
     let off = fd.t_offset_s;
@@ -180,6 +191,7 @@ fn pass_json(fd: &FieldDay, p: &Pass) -> Value {
         "overlaps_dropout": overlaps(&fd.cfg.dropouts, 0.0),
         "overlaps_gps_outage": overlaps(&fd.cfg.gps_outages, 1.0),
         "stopped_inside": p.speed_min_mps < 0.1,
+        "tire_contact_lost_ms": contact_lost_ms(fd, p),
         "speed_kmh": rd(p.speed_mps * 3.6, 6), "speed_min_kmh": rd(p.speed_min_mps * 3.6, 4),
         "speed_max_kmh": rd(p.speed_max_mps * 3.6, 4), "target_kmh": rd(p.target_mps * 3.6, 6),
     });
