@@ -28,6 +28,7 @@ pub mod mcap_read;
 pub mod mcap_write;
 pub mod meta;
 pub mod model;
+pub mod nmea;
 pub mod numfmt;
 pub mod series;
 
