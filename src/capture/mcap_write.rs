@@ -78,7 +78,8 @@ pub fn logger_start_ns(cap: &Capture) -> i128 {
 
 /// `log_time` of a message at logger time `t_s`.
 pub fn log_time_ns(start_ns: i128, t_s: f64) -> u64 {
-    let ns = start_ns + (t_s * 1e9).round() as i128;
+    // float -> int casts saturate; the sum must not overflow either
+    let ns = start_ns.saturating_add((t_s * 1e9).round() as i128);
     ns.clamp(0, i128::from(u64::MAX)) as u64
 }
 
@@ -296,6 +297,20 @@ pub fn write_mcap_to<W: Write + Seek>(
     }
     wr.finish().map_err(e)?;
     Ok(wr.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_time_is_logger_start_plus_stamp_and_saturates() {
+        // 2021-06-14T09:30:02Z = 1623663002 s since the epoch
+        let start = 1_623_663_002_000_000_000i128;
+        assert_eq!(log_time_ns(start, 0.647), 1_623_663_002_647_000_000);
+        assert_eq!(log_time_ns(start, 1e300), u64::MAX);
+        assert_eq!(log_time_ns(0, -5.0), 0);
+    }
 }
 
 fn text_value(t: &[u8]) -> Option<f64> {
