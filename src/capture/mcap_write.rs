@@ -299,20 +299,6 @@ pub fn write_mcap_to<W: Write + Seek>(
     Ok(wr.into_inner())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn log_time_is_logger_start_plus_stamp_and_saturates() {
-        // 2021-06-14T09:30:02Z = 1623663002 s since the epoch
-        let start = 1_623_663_002_000_000_000i128;
-        assert_eq!(log_time_ns(start, 0.647), 1_623_663_002_647_000_000);
-        assert_eq!(log_time_ns(start, 1e300), u64::MAX);
-        assert_eq!(log_time_ns(0, -5.0), 0);
-    }
-}
-
 fn text_value(t: &[u8]) -> Option<f64> {
     parse_number(t, true).map(|p| p.value)
 }
@@ -333,4 +319,18 @@ pub fn write_mcap(cap: &Capture, path: &Path, opts: &McapWriteOptions) -> Captur
         .map_err(|e| CaptureError::io(&name, e.into_error()))?
         .sync_all()
         .map_err(|e| CaptureError::io(&name, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_time_is_logger_start_plus_stamp_and_saturates() {
+        // 2021-06-14T09:30:02Z = 1623663002 s since the epoch
+        let start = 1_623_663_002_000_000_000i128;
+        assert_eq!(log_time_ns(start, 0.647), 1_623_663_002_647_000_000);
+        assert_eq!(log_time_ns(start, 1e300), u64::MAX);
+        assert_eq!(log_time_ns(0, -5.0), 0);
+    }
 }
