@@ -78,7 +78,8 @@ pub fn logger_start_ns(cap: &Capture) -> i128 {
 
 /// `log_time` of a message at logger time `t_s`.
 pub fn log_time_ns(start_ns: i128, t_s: f64) -> u64 {
-    let ns = start_ns + (t_s * 1e9).round() as i128;
+    // float -> int casts saturate; the sum must not overflow either
+    let ns = start_ns.saturating_add((t_s * 1e9).round() as i128);
     ns.clamp(0, i128::from(u64::MAX)) as u64
 }
 
@@ -318,4 +319,18 @@ pub fn write_mcap(cap: &Capture, path: &Path, opts: &McapWriteOptions) -> Captur
         .map_err(|e| CaptureError::io(&name, e.into_error()))?
         .sync_all()
         .map_err(|e| CaptureError::io(&name, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_time_is_logger_start_plus_stamp_and_saturates() {
+        // 2021-06-14T09:30:02Z = 1623663002 s since the epoch
+        let start = 1_623_663_002_000_000_000i128;
+        assert_eq!(log_time_ns(start, 0.647), 1_623_663_002_647_000_000);
+        assert_eq!(log_time_ns(start, 1e300), u64::MAX);
+        assert_eq!(log_time_ns(0, -5.0), 0);
+    }
 }
