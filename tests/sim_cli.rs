@@ -60,6 +60,9 @@ fn bad_simulate_input_exits_2() {
     assert!(err.contains("--tracks 3"), "{err}");
     let (code, _, _) = crossride(&["simulate", "--speed-kmh", "NaN"]);
     assert_eq!(code, 2);
+    let (code, _, err) = crossride(&["simulate", "--speed-kmh", "1", "--lead-m", "9000"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("exceeds"), "{err}");
 }
 
 #[test]

@@ -46,6 +46,14 @@ pub enum McError {
     /// The vehicle cannot be simulated.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
+    /// A section with more samples than a run may hold.
+    #[error("section of {samples} samples (lead-in + window at v/fs) exceeds {max}: shorten the lead-in or raise the speed")]
+    TooLong {
+        /// Samples the section needs.
+        samples: usize,
+        /// The limit.
+        max: usize,
+    },
     /// Speed or rate out of range.
     #[error(
         "speed {speed_mps} m/s at {fs_hz} Hz is unusable (speed 0.1–100 m/s, rate 10–100000 Hz)"
@@ -57,6 +65,9 @@ pub enum McError {
         fs_hz: f64,
     },
 }
+
+/// Most samples one run may have (memory: a few 16-byte buffers per thread).
+pub const MAX_SAMPLES: usize = 2_000_000;
 
 /// One Monte Carlo cell: a section driven at one speed.
 #[derive(Clone, Debug, PartialEq)]
@@ -123,6 +134,12 @@ impl PassPlan {
         let dx = cfg.dx_m();
         let spec = cfg.section.spec(dx)?;
         let n = spec.samples;
+        if n > MAX_SAMPLES {
+            return Err(McError::TooLong {
+                samples: n,
+                max: MAX_SAMPLES,
+            });
+        }
         let window = cfg.section.window_range(dx, n);
         let veh = Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?;
         let sos = wk_sos(cfg.fs_hz)?;
@@ -387,6 +404,12 @@ impl ReferencePlan {
         cfg.check()?;
         let dx = cfg.dx_m();
         let spec = cfg.section.spec(dx)?;
+        if spec.samples > MAX_SAMPLES {
+            return Err(McError::TooLong {
+                samples: spec.samples,
+                max: MAX_SAMPLES,
+            });
+        }
         Ok(ReferencePlan {
             window: cfg.section.window_range(dx, spec.samples),
             relief: cfg.section.relief_heights(dx)?,
