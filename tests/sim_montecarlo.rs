@@ -87,3 +87,35 @@ fn paper_grid_has_30_cells_and_low_severity_is_near_the_paper() {
     let h_over_l = cells[10].ours / cells[0].ours;
     assert!((h_over_l - 4.0).abs() < 1e-9, "{h_over_l}");
 }
+
+#[test]
+fn wheel_lift_off_is_too_small_to_explain_the_papers_high_severity() {
+    // domain.md §6 names lift-off as a saturating cause. At k = 7, 50 km/h the
+    // linear tire pulls in every run, but letting the wheel leave the road
+    // lowers a_wz by only a few per cent; the paper needs ×0.65 (Table 4).
+    use crossride::comfort::{Sos, Weighting};
+    use crossride::vehicle::{simulate, simulate_rk4, LiftOffQuarterCar};
+    let p = QuarterCarParams::default();
+    let sos = Sos::design(&Weighting::wk(), 1000.0);
+    let sec = Section::crossing(Crossing::paper(2), 7.0, 20.0);
+    let (mut lin, mut off, mut pulled) = (0.0, 0.0, 0);
+    for r in 0..8 {
+        let road = sec
+            .sample(50.0 / 3.6 / 1000.0, &mut Stream::new(1, r))
+            .unwrap();
+        let h = &road.profile.heights_m;
+        let a = simulate(&p, h, 1e-3).unwrap();
+        let b = simulate_rk4(&LiftOffQuarterCar { params: p.clone() }, h, 1e-3, 2).unwrap();
+        let w = road.window.clone();
+        let awz = |x: &[f64]| {
+            let y = sos.sosfilt(x);
+            (y[w.clone()].iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
+        };
+        lin += awz(&a.seat_acc_mps2);
+        off += awz(&b.seat_acc_mps2);
+        pulled += usize::from(a.tire_force_n[w.clone()].iter().any(|f| *f < 0.0));
+    }
+    assert!(pulled >= 6, "{pulled}");
+    let ratio = off / lin;
+    assert!(ratio < 1.0 && ratio > 0.9, "{ratio}");
+}
