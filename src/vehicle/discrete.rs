@@ -21,9 +21,9 @@ pub struct Discrete {
     pub dt_s: f64,
     /// State transition e^{AT}.
     pub phi: Mat6,
-    /// Input weight of u[k].
+    /// Input weight of `u[k]`.
     pub gamma0: Vec6,
-    /// Input weight of u[k+1].
+    /// Input weight of `u[k+1]`.
     pub gamma1: Vec6,
     /// Output row of the seat acceleration (z̈_se = c·x).
     pub c_seat: Vec6,
