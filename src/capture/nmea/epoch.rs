@@ -84,28 +84,39 @@ fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
                 continue;
             }
         };
-        for f in frames {
-            *rep.sentences_by_kind
-                .entry(f.kind().to_string())
-                .or_insert(0) += 1;
-            if f.salvaged {
-                note(rep, "salvaged");
-            }
-            match sentence::parse(&f) {
-                Ok(None) => drop_line(rep, l, DropReason::Unsupported),
-                Err(r) => drop_line(rep, l, r),
-                Ok(Some((s, how))) => {
-                    if how == Decoder::Hand {
-                        note(rep, "hand_parsed");
-                    }
-                    if let Err(r) = place(&mut epochs, idx, s) {
-                        drop_line(rep, l, r);
-                    }
-                }
+        // A line with several sentences (glued by the logger) is dropped
+        // only when none of them is used, with the first one's reason.
+        let outcomes: Vec<Result<(), DropReason>> = frames
+            .iter()
+            .map(|f| use_frame(f, idx, &mut epochs, rep))
+            .collect();
+        if !outcomes.iter().any(Result::is_ok) {
+            if let Some(Err(r)) = outcomes.first() {
+                drop_line(rep, l, *r);
             }
         }
     }
     epochs
+}
+
+/// Count one framed sentence and place it into an epoch.
+fn use_frame(
+    f: &sentence::Frame<'_>,
+    idx: usize,
+    epochs: &mut Vec<Epoch>,
+    rep: &mut NmeaReport,
+) -> Result<(), DropReason> {
+    *rep.sentences_by_kind
+        .entry(f.kind().to_string())
+        .or_insert(0) += 1;
+    if f.salvaged {
+        note(rep, "salvaged");
+    }
+    let (s, how) = sentence::parse(f)?.ok_or(DropReason::Unsupported)?;
+    if how == Decoder::Hand {
+        note(rep, "hand_parsed");
+    }
+    place(epochs, idx, s)
 }
 
 /// Put one sentence into the current epoch or open a new one.
@@ -132,13 +143,14 @@ fn place(epochs: &mut Vec<Epoch>, idx: usize, s: Sentence) -> Result<(), DropRea
         });
     }
     let e = epochs.last_mut().ok_or(DropReason::Orphan)?;
-    let taken = match s {
-        Sentence::Rmc(r) => e.rmc.replace(r).is_some(),
-        Sentence::Gga(g) => e.gga.replace(g).is_some(),
-        Sentence::Vtg(v) => e.vtg.replace(v).is_some(),
-    };
-    if taken {
+    if e.has(&s) {
+        // The first of the epoch's sentences of a kind is kept.
         return Err(DropReason::Duplicate);
+    }
+    match s {
+        Sentence::Rmc(r) => e.rmc = Some(r),
+        Sentence::Gga(g) => e.gga = Some(g),
+        Sentence::Vtg(v) => e.vtg = Some(v),
     }
     e.lines.push(idx);
     Ok(())
@@ -244,8 +256,13 @@ fn backfill(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport) {
 /// One fix per dated epoch with a position, in time order; the lines of the
 /// others are dropped with the reason.
 fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
+    let jumps = time_jumps(epochs);
     let mut prev: Option<DateTime<Utc>> = None;
-    for e in epochs {
+    for (i, e) in epochs.iter().enumerate() {
+        if jumps.contains(&i) {
+            drop_epoch(rep, e, lines, DropReason::TimeJump);
+            continue;
+        }
         let fix = match to_fix(e, lines) {
             Ok(f) => f,
             Err(r) => {
@@ -275,6 +292,29 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
         }
         rep.fixes.push(fix);
     }
+}
+
+/// A jump of more than this from both neighbours, which agree with each
+/// other, marks an epoch's time as damaged.
+const JUMP_S: f64 = 60.0;
+
+/// Fix epochs whose time is far from both neighbouring fixes while those two
+/// are close: a damaged time or date that passed the checksum (1 in 256
+/// damaged sentences does). Without this, one RMC dated 2091 would make
+/// every later epoch look backwards.
+fn time_jumps(epochs: &[Epoch]) -> Vec<usize> {
+    let times: Vec<(usize, DateTime<Utc>)> = epochs
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.is_fix())
+        .filter_map(|(i, e)| Some((i, e.date?.and_time(e.tod?).and_utc())))
+        .collect();
+    let far = |a: DateTime<Utc>, b: DateTime<Utc>| (a - b).as_seconds_f64().abs() > JUMP_S;
+    times
+        .windows(3)
+        .filter(|w| far(w[1].1, w[0].1) && far(w[2].1, w[1].1) && !far(w[2].1, w[0].1))
+        .map(|w| w[1].0)
+        .collect()
 }
 
 fn drop_epoch(rep: &mut NmeaReport, e: &Epoch, lines: &[NmeaLine], r: DropReason) {
