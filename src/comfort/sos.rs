@@ -151,6 +151,9 @@ impl Sos {
     /// Long blocks take the four-lane path ([`super::lanes`]): equal to the
     /// sequential recursion to rounding (below 10⁻¹⁰ of the signal: f64 rounding
     /// amplified by the 0.4 Hz high-pass poles near z = 1), not bit for bit.
+    ///
+    /// # Panics
+    /// If `state` was made for an `Sos` with a different number of sections.
     pub fn process(&self, state: &mut SosState, x: &mut [f64]) {
         assert_eq!(
             state.z.len(),
