@@ -1,19 +1,8 @@
 //! `crossride gps` end to end, on the independent sample capture and on a
 //! gpsd log.
-use std::path::PathBuf;
+mod common;
+use common::shared_dir;
 use std::process::Command;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
-        return PathBuf::from(p);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        beside
-    } else {
-        PathBuf::from("/work/shared")
-    }
-}
 
 fn gps(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_crossride"))
@@ -81,4 +70,30 @@ fn missing_file_is_unusable_input() {
     let out = gps(&["/nonexistent/drive.mcap"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/drive.mcap"));
+}
+
+#[test]
+fn mcap_and_csv_forms_of_the_sample_give_the_same_fixes() {
+    let stem = shared_dir().join("samples/sample-30kmh");
+    let mcap = gps(&[stem.with_extension("mcap").to_str().unwrap(), "--json"]);
+    let csv = gps(&[stem.with_extension("accel.csv").to_str().unwrap(), "--json"]);
+    assert!(
+        mcap.status.success(),
+        "{}",
+        String::from_utf8_lossy(&mcap.stderr)
+    );
+    assert!(
+        csv.status.success(),
+        "{}",
+        String::from_utf8_lossy(&csv.stderr)
+    );
+    assert!(mcap.stdout.len() > 1000);
+    assert_eq!(mcap.stdout, csv.stdout);
+}
+
+#[test]
+fn foreign_mcap_is_unusable_input() {
+    let f = shared_dir().join("realdata/mcap/compressed.mcap");
+    let out = gps(&[f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
 }

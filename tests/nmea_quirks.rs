@@ -128,11 +128,13 @@ fn junk_and_proprietary_are_counted_not_fatal() {
         "\u{1}\u{2}garbage".into(),
         pmtk,
         "!AIVDM,1,1,,A,13u?etPv2;0n:dDPwUM1U1Cb069D,0*24".into(),
+        // mtk-3301 writes this one without a checksum.
+        "$POLYN,TIME,RESTART_OCCURRED".into(),
         s(RMC),
     ]);
     assert_eq!(r.fixes.len(), 1);
     assert_eq!(r.dropped_count(DropReason::Junk), 1);
-    assert_eq!(r.dropped_count(DropReason::Unsupported), 2);
+    assert_eq!(r.dropped_count(DropReason::Unsupported), 3);
     assert_eq!(r.sentences_by_kind.get("PMTK001"), Some(&1));
     let by = r.dropped_by_reason();
     assert_eq!(by.values().sum::<usize>(), r.dropped.len());
@@ -443,4 +445,102 @@ fn fix_json_has_the_documented_keys() {
     assert_eq!(v["utc"], "2021-06-14T09:30:12Z");
     let stamped = decode(&parse_log(&format!("1.5\t{}", s(RMC)), "x"));
     assert_eq!(serde_json::to_value(&stamped.fixes[0]).unwrap()["t_s"], 1.5);
+}
+
+#[test]
+fn one_damaged_date_does_not_make_the_rest_backwards() {
+    // The third RMC's date was damaged to 2091 and its checksum still
+    // matches (recomputed here): only that epoch is lost.
+    let dates = ["140621", "140621", "140691", "140621", "140621"];
+    let lines: Vec<String> = dates
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            s(&format!(
+                "GPRMC,12000{i}.00,A,3959.1234,N,03245.6789,E,1.0,0.0,{d},,,A"
+            ))
+        })
+        .collect();
+    let r = run(&lines);
+    assert_eq!(r.fixes.len(), 4, "{:?}", r.dropped);
+    assert_eq!(r.dropped_count(DropReason::TimeJump), 1);
+    assert_eq!(r.dropped[0].line, 3);
+    // A real outage (a tunnel) is not a jump: the fix after it agrees.
+    let lines: Vec<String> = [0, 1, 2, 300, 301]
+        .iter()
+        .map(|t: &u32| {
+            let (m, sec) = (t / 60, t % 60);
+            s(&format!(
+                "GPRMC,12{m:02}{sec:02}.00,A,3959.1234,N,03245.6789,E,1.0,0.0,140621,,,A"
+            ))
+        })
+        .collect();
+    let r = run(&lines);
+    assert_eq!(r.fixes.len(), 5);
+    assert_eq!(r.gaps.len(), 1);
+    assert_eq!(r.gaps[0].missing, 297);
+}
+
+#[test]
+fn distance_driven_sums_valid_steps() {
+    use crossride::capture::nmea::{distance_m, haversine_m};
+    // 1° of latitude on the 6 371 008.8 m sphere: R·π/180 = 111 195.080 m.
+    assert!((haversine_m(40.0, 30.0, 41.0, 30.0) - 111_195.080_233_5).abs() < 1e-3);
+    // Three fixes 0.001° of longitude apart at 40° N, the middle one invalid:
+    // the distance is the one direct step of 0.002°: 170.3607 m (haversine
+    // computed in Python).
+    let rmc = |t: &str, st: &str, lon_min: &str| {
+        s(&format!(
+            "GPRMC,{t},{st},4000.0000,N,030{lon_min},E,1.0,90.0,140621,,,A"
+        ))
+    };
+    let r = run(&[
+        rmc("120000", "A", "00.0000"),
+        rmc("120001", "V", "00.0600"),
+        rmc("120002", "A", "00.1200"),
+    ]);
+    assert_eq!(r.fixes.len(), 3);
+    assert!(
+        (distance_m(&r.fixes) - 170.360_746_6).abs() < 1e-6,
+        "{}",
+        distance_m(&r.fixes)
+    );
+}
+
+#[test]
+fn decode_capture_uses_the_logger_clock() {
+    use crossride::capture::{nmea::decode_capture, Capture};
+    let line = "$GPRMC,000231.42,A,4829.0005,N,00022.0016,E,0.16,212.28,220899,,,A*59";
+    let mut cap = Capture {
+        nmea: parse_log(&format!("3.25\t{line}"), "x"),
+        ..Capture::default()
+    };
+    cap.meta.logger_start_utc = "1999-08-22T00:02:28.000Z".into();
+    assert_eq!(
+        decode_capture(&cap).fixes[0].utc,
+        utc("1999-08-22T00:02:31.420Z")
+    );
+    cap.meta.logger_start_utc = "2019-04-07T00:02:28.000Z".into();
+    let r = decode_capture(&cap);
+    assert_eq!(r.fixes[0].utc, utc("2019-04-07T00:02:31.420Z"));
+    assert_eq!(r.fixes[0].t_s, Some(3.25));
+}
+
+#[test]
+fn a_repeated_sentence_keeps_the_first() {
+    let second = RMC.replacen("3959.1234", "3959.9999", 1);
+    let r = run(&[s(RMC), s(&second)]);
+    assert_eq!(r.fixes.len(), 1);
+    assert!((r.fixes[0].lat_deg - (39.0 + 59.1234 / 60.0)).abs() < 1e-12);
+    assert_eq!(r.dropped_count(DropReason::Duplicate), 1);
+    assert_eq!(r.dropped[0].line, 2);
+}
+
+#[test]
+fn a_glued_line_that_is_used_is_not_dropped() {
+    // gp-320fw glues a GSA and an RMC into one line.
+    let r = run(&[format!("{}{}", s("GPGSA,A,1,,,,,,,,,,,,,,,"), s(RMC))]);
+    assert_eq!(r.fixes.len(), 1);
+    assert!(r.dropped.is_empty(), "{:?}", r.dropped);
+    assert_eq!(r.sentences_by_kind.get("GSA"), Some(&1));
 }

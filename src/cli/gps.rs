@@ -1,7 +1,6 @@
 //! `crossride gps`: the fixes of a capture or of any NMEA log.
 use super::{CliError, CliResult};
-use crate::capture::nmea::{self, DecodeOptions, Fix, NmeaReport};
-use crate::capture::NmeaLine;
+use crate::capture::nmea::{self, Fix, NmeaReport};
 use clap::Args;
 use std::path::Path;
 
@@ -27,42 +26,56 @@ enum Source {
     Capture(String),
 }
 
-/// Resolve the argument: an existing text file is read as a log, except an
-/// `.mcap` or `.accel.csv`; a stem `NAME` means `NAME.gps.nmea`.
+/// Resolve the argument: `.mcap`, `.accel.csv`, a file starting with the MCAP
+/// magic, or a stem with an `.accel.csv` / `.mcap` beside it is a capture;
+/// any other existing file (a `NAME.gps.nmea` included) is read as a log, as
+/// is `NAME.gps.nmea` for a stem with only that file.
 fn resolve(file: &str) -> Source {
-    let p = Path::new(file);
+    let capture = Source::Capture(file.to_string());
     if file.ends_with(".mcap") || file.ends_with(".accel.csv") {
-        return Source::Capture(file.to_string());
+        return capture;
     }
-    if p.is_file() {
-        return Source::Log(file.to_string());
+    if Path::new(file).is_file() {
+        return if starts_with_mcap_magic(file) {
+            capture
+        } else {
+            Source::Log(file.to_string())
+        };
     }
-    let nmea = format!("{file}.gps.nmea");
-    if Path::new(&nmea).is_file() {
-        return Source::Log(nmea);
+    let beside = |ext: &str| Path::new(&format!("{file}{ext}")).is_file();
+    if !beside(".accel.csv") && !beside(".mcap") && beside(".gps.nmea") {
+        return Source::Log(format!("{file}.gps.nmea"));
     }
-    Source::Capture(file.to_string())
+    capture
 }
 
-/// The lines of the source, and the reference clock for week rollover.
-fn load(src: &Source) -> Result<(Vec<NmeaLine>, DecodeOptions), CliError> {
+fn starts_with_mcap_magic(file: &str) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    std::fs::File::open(file).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
+        && &head == crate::capture::mcap_raw::MAGIC
+}
+
+/// Decode the source; a capture's logger clock is the reference for the
+/// week rollover.
+fn load(src: &Source) -> Result<NmeaReport, CliError> {
     match src {
         Source::Log(path) => {
             let bytes = std::fs::read(path).map_err(|e| CliError::input(format!("{path}: {e}")))?;
             let text = String::from_utf8_lossy(&bytes);
-            Ok((nmea::parse_log(&text, path), DecodeOptions::default()))
+            Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }
-        Source::Capture(path) => Err(CliError::input(format!(
-            "{path}: not an NMEA log and no {path}.gps.nmea beside it (MCAP captures need the capture reader)"
-        ))),
+        Source::Capture(path) => {
+            let cap = crate::capture::read(path)?;
+            Ok(nmea::decode_capture(&cap))
+        }
     }
 }
 
 /// `crossride gps`.
 pub fn run_gps(a: GpsArgs) -> CliResult {
     let src = resolve(&a.file);
-    let (lines, opts) = load(&src)?;
-    let report = nmea::decode_with(&lines, &opts);
+    let report = load(&src)?;
     let out = match (a.json, a.dropped) {
         (true, false) => serde_json::to_string_pretty(&report.fixes)? + "\n",
         (true, true) => serde_json::to_string_pretty(&report.dropped)? + "\n",
@@ -196,5 +209,8 @@ mod tests {
         std::fs::write(dir.path().join("run1.gps.nmea"), "").unwrap();
         let stem = stem.to_string_lossy().to_string();
         assert_eq!(resolve(&stem), Source::Log(format!("{stem}.gps.nmea")));
+        // With the accelerometer file beside it, it is a capture.
+        std::fs::write(dir.path().join("run1.accel.csv"), "").unwrap();
+        assert_eq!(resolve(&stem), Source::Capture(stem.clone()));
     }
 }
