@@ -126,7 +126,9 @@ fn groups(ev: &[Event], uw: &[(f64, f64)], near_m: f64) -> Vec<Vec<Event>> {
             (last + 1..=e.k).all(|j| uw[j].0.abs() <= near_m)
         });
         if join {
-            out.last_mut().map(|g| g.push(*e));
+            if let Some(g) = out.last_mut() {
+                g.push(*e);
+            }
         } else {
             out.push(vec![*e]);
         }
@@ -135,7 +137,12 @@ fn groups(ev: &[Event], uw: &[(f64, f64)], near_m: f64) -> Vec<Vec<Event>> {
 }
 
 /// Every pass of the track through the place.
-pub fn detect(track: &Track, place_index: usize, place: &Place, cfg: &DetectConfig) -> Vec<Candidate> {
+pub fn detect(
+    track: &Track,
+    place_index: usize,
+    place: &Place,
+    cfg: &DetectConfig,
+) -> Vec<Candidate> {
     let uw = axis_coords(track, place);
     let half = 0.5 * place.window_m();
     let ev = events(&uw, cfg.lateral_max_m);

@@ -84,6 +84,23 @@ impl GpsFix {
     }
 }
 
+impl From<&crate::capture::nmea::Fix> for GpsFix {
+    fn from(f: &crate::capture::nmea::Fix) -> Self {
+        GpsFix {
+            utc: f.utc,
+            t_s: f.t_s,
+            lat_deg: f.lat_deg,
+            lon_deg: f.lon_deg,
+            speed_mps: f.speed_mps,
+            course_deg: f.course_deg,
+            quality: f.quality,
+            satellites: f.satellites,
+            hdop: f.hdop,
+            valid: f.valid,
+        }
+    }
+}
+
 /// Thresholds of fix gating.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GateConfig {
@@ -372,7 +389,7 @@ fn basic_reason(f: &GpsFix, cfg: &GateConfig) -> Option<GateReason> {
         return Some(GateReason::NoFix);
     }
     if let Some(h) = f.hdop {
-        if !(h <= cfg.max_hdop) {
+        if h.is_nan() || h > cfg.max_hdop {
             return Some(GateReason::HighHdop { hdop: h });
         }
     }

@@ -110,8 +110,14 @@ fn gating_names_each_bad_fix() {
     assert_eq!(got[5], (9, GateReason::BadPosition));
     // Accepted 1 -> 5 (4 s) and 7 -> 10 (3 s) are gaps, 5 -> 7 (2 s) is not.
     let gaps = vec![
-        Gap { from_s: 2.0, to_s: 6.0 },
-        Gap { from_s: 8.0, to_s: 11.0 },
+        Gap {
+            from_s: 2.0,
+            to_s: 6.0,
+        },
+        Gap {
+            from_s: 8.0,
+            to_s: 11.0,
+        },
     ];
     assert_eq!(tr.gaps, gaps);
 }

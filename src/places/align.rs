@@ -1,0 +1,446 @@
+//! Accelerometer alignment of a pass window ([`align`], [`Alignment`],
+//! [`AlignConfig`], [`Series`]).
+//!
+//! Why it works: above the wheel-hop mode the sprung mass's acceleration is
+//! `a₁ ≈ (c₁K₂/(M₁M₂)) ∫ z_r dt` (the damper carries the wheel's velocity,
+//! the stiff tyre makes the wheel follow the road), so the second
+//! difference of the floor signal is proportional to the road's vertical
+//! velocity `ż_r`: white for a random profile, an impulse at each edge of a
+//! flangeway groove, a step at each end of a bump. Correlating it with
+//! `ż_r` of the catalogued geometry (a matched filter on a whitened
+//! signal) places the window without a model of the car and without the
+//! delay a response envelope would add. Both are high-passed by removing a
+//! 15 ms centred moving average, so only edges count. The speed comes from
+//! the spacing of the edges (a grid, then parabolic refinement).
+//!
+//! A bump's ends are kinks, not steps: their high-frequency content is too
+//! small against the road's roughness, and the bump is found instead in the
+//! 0.5–100 Hz band by a template from the paper's quarter car with seat
+//! (Table 2) driven over the catalogued arc ([`bump_template`]).
+
+use super::catalog::{Place, PlaceKind};
+use serde::Serialize;
+
+/// A contiguous run of samples on the logger clock.
+#[derive(Clone, Copy, Debug)]
+pub struct Series<'a> {
+    /// Logger time of `x[0]`, s.
+    pub t0_s: f64,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Samples.
+    pub x: &'a [f64],
+}
+
+impl Series<'_> {
+    /// Logger time of the last sample, s.
+    pub fn end_s(&self) -> f64 {
+        self.t0_s + (self.x.len().max(1) - 1) as f64 / self.rate_hz
+    }
+}
+
+/// Tunables of the alignment search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlignConfig {
+    /// Half-width of the speed grid, relative to the GPS speed.
+    pub speed_span: f64,
+    /// Step of the coarse speed grid, relative.
+    pub speed_step: f64,
+    /// The earliest peak scoring at least this fraction of the best is taken
+    /// (a rear axle repeats the signature one wheelbase later).
+    pub earliest_ratio: f64,
+    /// Below this normalised correlation the alignment is weak.
+    pub min_rho: f64,
+    /// Below this peak height over the background (robust z) it is weak.
+    pub min_z: f64,
+}
+
+impl Default for AlignConfig {
+    fn default() -> Self {
+        AlignConfig {
+            speed_span: 0.04,
+            speed_step: 0.005,
+            earliest_ratio: 0.75,
+            min_rho: 0.25,
+            min_z: 6.0,
+        }
+    }
+}
+
+/// A refined window.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Alignment {
+    /// Logger time of the front wheel at the window start, s.
+    pub t_start_s: f64,
+    /// Speed from the edge spacing, m/s.
+    pub speed_mps: f64,
+    /// Normalised correlation of signal and template (1 = identical shape).
+    pub rho: f64,
+    /// Peak height over the background of the search, in robust sigmas.
+    pub z: f64,
+    /// Whether `rho` or `z` is below its threshold.
+    pub weak: bool,
+}
+
+/// Half-width of the high-pass moving average, samples.
+const HP_HALF: usize = 7;
+
+/// `x − moving average of 2·HP_HALF+1 samples` (edges clamped).
+fn highpass(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let mut c = vec![0.0; n + 1];
+    for i in 0..n {
+        c[i + 1] = c[i] + x[i];
+    }
+    (0..n)
+        .map(|i| {
+            let a = i.saturating_sub(HP_HALF);
+            let b = (i + HP_HALF + 1).min(n);
+            x[i] - (c[b] - c[a]) / (b - a) as f64
+        })
+        .collect()
+}
+
+/// Whitened signal: second difference, high-passed.
+fn whiten(x: &[f64]) -> Vec<f64> {
+    let mut d = vec![0.0; x.len()];
+    for i in 1..x.len().saturating_sub(1) {
+        d[i] = x[i + 1] - 2.0 * x[i] + x[i - 1];
+    }
+    highpass(&d)
+}
+
+/// Sparse template: `(sample offset from the window start, weight)`, unit
+/// norm, for speed `v` and a window start `frac` samples after sample 0.
+fn template(place: &Place, v: f64, rate_hz: f64, frac: f64) -> Vec<(isize, f64)> {
+    let dx = v / rate_hz;
+    let pad = 2 * HP_HALF as isize + 4;
+    let n = (place.window_m() / dx).ceil() as isize + 2 * pad;
+    // Surface averaged over each sample's travel (box filter), so that a
+    // fractional start shifts the edges smoothly.
+    let sub = 8;
+    let zr: Vec<f64> = (0..n)
+        .map(|j| {
+            let x0 = ((j - pad) as f64 - frac - 0.5) * dx;
+            (0..sub)
+                .map(|k| place.surface_m(x0 + (k as f64 + 0.5) * dx / f64::from(sub)))
+                .sum::<f64>()
+                / f64::from(sub)
+        })
+        .collect();
+    let mut dz = vec![0.0; zr.len()];
+    for j in 1..zr.len() {
+        dz[j] = zr[j] - zr[j - 1];
+    }
+    let h = highpass(&dz);
+    let peak = h.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let mut w: Vec<(isize, f64)> = h
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| x.abs() > 1e-4 * peak)
+        .map(|(j, x)| (j as isize - pad, *x))
+        .collect();
+    let norm = w.iter().map(|(_, x)| x * x).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        w.iter_mut().for_each(|(_, x)| *x /= norm);
+    }
+    w
+}
+
+/// Score and normalised correlation of template `w` at lag `l`.
+fn score(y: &[f64], w: &[(isize, f64)], l: isize) -> (f64, f64) {
+    let (mut s, mut e) = (0.0, 0.0);
+    for &(j, x) in w {
+        let i = l + j;
+        if i >= 0 && (i as usize) < y.len() {
+            let yi = y[i as usize];
+            s += x * yi;
+            e += yi * yi;
+        }
+    }
+    (s, if e > 0.0 { s / e.sqrt() } else { 0.0 })
+}
+
+/// Vertex offset of a parabola through three equally spaced values.
+fn parabolic(a: f64, b: f64, c: f64) -> f64 {
+    let den = a - 2.0 * b + c;
+    if den < 0.0 {
+        (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
+}
+
+fn median(mut x: Vec<f64>) -> f64 {
+    x.sort_by(f64::total_cmp);
+    if x.is_empty() {
+        0.0
+    } else {
+        x[x.len() / 2]
+    }
+}
+
+/// Refine a window: search starts in `[lo_s, hi_s]` (logger time) and
+/// speeds about `v_gps`. None when the floor record does not cover the
+/// search or the place has no edges.
+pub fn align(
+    floor: &Series,
+    place: &Place,
+    v_gps: f64,
+    lo_s: f64,
+    hi_s: f64,
+    cfg: &AlignConfig,
+) -> Option<Alignment> {
+    if v_gps.is_nan() || v_gps <= 0.5 || hi_s.is_nan() || hi_s <= lo_s {
+        return None;
+    }
+    if matches!(place.kind, PlaceKind::Bump(_)) {
+        return align_bump(floor, place, v_gps, lo_s, hi_s, cfg);
+    }
+    let rate = floor.rate_hz;
+    let v_lo = v_gps * (1.0 - cfg.speed_span);
+    let span_s = place.window_m() / v_lo;
+    let pad_s = 0.05;
+    let a_s = (lo_s - pad_s).max(floor.t0_s);
+    let b_s = (hi_s + span_s + pad_s).min(floor.end_s());
+    if b_s - a_s < span_s {
+        return None;
+    }
+    let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
+    let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
+    let y = whiten(&floor.x[i0..i1]);
+    let seg_t0 = floor.t0_s + i0 as f64 / rate;
+    let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as isize;
+    let l_hi = ((hi_s - seg_t0) * rate).ceil() as isize;
+    if l_hi <= l_lo {
+        return None;
+    }
+    let steps = (cfg.speed_span / cfg.speed_step).round() as i32;
+    let mut best: Option<(f64, isize, f64, Vec<f64>)> = None; // (v, lag, s, curve)
+    for k in -steps..=steps {
+        let v = v_gps * (1.0 + f64::from(k) * cfg.speed_step);
+        let w = template(place, v, rate, 0.0);
+        if w.is_empty() {
+            return None;
+        }
+        let curve: Vec<f64> = (l_lo..=l_hi).map(|l| score(&y, &w, l).0).collect();
+        let (li, s) =
+            curve.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |m, (i, &s)| if s > m.1 { (i, s) } else { m },
+            );
+        if best.as_ref().is_none_or(|b| s > b.2) {
+            best = Some((v, l_lo + li as isize, s, curve));
+        }
+    }
+    let (v0, mut lag, smax, curve) = best?;
+    // Earliest strong local maximum: the front axle, not the rear.
+    for (i, &s) in curve.iter().enumerate() {
+        let left = if i > 0 {
+            curve[i - 1]
+        } else {
+            f64::NEG_INFINITY
+        };
+        let right = curve.get(i + 1).copied().unwrap_or(f64::NEG_INFINITY);
+        if s >= cfg.earliest_ratio * smax && s >= left && s >= right {
+            lag = l_lo + i as isize;
+            break;
+        }
+    }
+    let med = median(curve.clone());
+    let mad = median(curve.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
+    let (v, frac) = refine(&y, place, rate, v0, lag, cfg.speed_step);
+    let w = template(place, v, rate, frac);
+    let (s, rho) = score(&y, &w, lag);
+    let z = (s - med) / (1.4826 * mad);
+    Some(Alignment {
+        t_start_s: seg_t0 + (lag as f64 + frac) / rate,
+        speed_mps: v,
+        rho,
+        z,
+        weak: rho < cfg.min_rho || z < cfg.min_z,
+    })
+}
+
+/// Fine speed (parabola over a 0.1 % grid) and sub-sample start (parabola
+/// over lags) about a coarse optimum.
+fn refine(y: &[f64], place: &Place, rate: f64, v0: f64, lag: isize, step: f64) -> (f64, f64) {
+    let fine = step / 5.0;
+    let best_at = |v: f64| -> (f64, isize) {
+        let w = template(place, v, rate, 0.0);
+        (-3..=3).map(|d| (score(y, &w, lag + d).0, lag + d)).fold(
+            (f64::NEG_INFINITY, lag),
+            |m, x| if x.0 > m.0 { x } else { m },
+        )
+    };
+    let grid: Vec<(f64, f64, isize)> = (-7..=7)
+        .map(|k| {
+            let v = v0 * (1.0 + f64::from(k) * fine);
+            let (s, l) = best_at(v);
+            (v, s, l)
+        })
+        .collect();
+    let kb = (0..grid.len())
+        .max_by(|&a, &b| grid[a].1.total_cmp(&grid[b].1))
+        .unwrap_or(7);
+    let mut v = grid[kb].0;
+    if kb > 0 && kb + 1 < grid.len() {
+        v *= 1.0 + fine * parabolic(grid[kb - 1].1, grid[kb].1, grid[kb + 1].1);
+    }
+    let w = template(place, v, rate, 0.0);
+    let l = best_at(v).1;
+    let sc = |d: isize| score(y, &w, l + d).0;
+    let frac = (l - lag) as f64 + parabolic(sc(-1), sc(0), sc(1));
+    (v, frac)
+}
+
+/// Floor acceleration of the paper's quarter car with seat (Table 2) at
+/// speed `v` over the place's surface alone, sampled at `rate_hz`; sample
+/// `pre` is the window start, `n` samples in all. RK4, 4 steps a sample.
+pub fn bump_template(place: &Place, v: f64, rate_hz: f64, pre: usize, n: usize) -> Vec<f64> {
+    let (mse, m1, m2) = (110.0, 274.0, 41.1);
+    let (kse, k1, k2, cse, c1) = (8000.0, 17_344.2, 178_922.0, 3000.0, 1644.0);
+    let f = |s: &[f64; 6], zr: f64| -> [f64; 6] {
+        let fse = kse * (s[0] - s[1]) + cse * (s[3] - s[4]);
+        let f1 = k1 * (s[1] - s[2]) + c1 * (s[4] - s[5]);
+        [
+            s[3],
+            s[4],
+            s[5],
+            -fse / mse,
+            (fse - f1) / m1,
+            (f1 - k2 * (s[2] - zr)) / m2,
+        ]
+    };
+    let sub = 4;
+    let h = 1.0 / (rate_hz * f64::from(sub));
+    let road = |t: f64| place.surface_m(v * t);
+    let step = |s: &[f64; 6], a: &[f64; 6], c: f64| {
+        let mut r = *s;
+        r.iter_mut().zip(a).for_each(|(x, y)| *x += c * y);
+        r
+    };
+    let mut s = [0.0; 6];
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = (i as f64 - pre as f64) / rate_hz;
+        out.push(f(&s, road(t))[4]);
+        for j in 0..sub {
+            let tt = t + f64::from(j) * h;
+            let (z0, zm, z1) = (road(tt), road(tt + h / 2.0), road(tt + h));
+            let a = f(&s, z0);
+            let b = f(&step(&s, &a, h / 2.0), zm);
+            let c = f(&step(&s, &b, h / 2.0), zm);
+            let d = f(&step(&s, &c, h), z1);
+            for q in 0..6 {
+                s[q] += h / 6.0 * (a[q] + 2.0 * b[q] + 2.0 * c[q] + d[q]);
+            }
+        }
+    }
+    out
+}
+
+/// `x − centred moving average over 2·half+1 samples`.
+fn detrend(x: &[f64], half: usize) -> Vec<f64> {
+    let n = x.len();
+    let mut c = vec![0.0; n + 1];
+    for i in 0..n {
+        c[i + 1] = c[i] + x[i];
+    }
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(n));
+            x[i] - (c[b] - c[a]) / (b - a) as f64
+        })
+        .collect()
+}
+
+/// Normalised cross-correlation of dense template `w` (unit norm) at lag `l`.
+fn dense_score(y: &[f64], w: &[f64], l: usize) -> (f64, f64) {
+    let seg = &y[l.min(y.len())..(l + w.len()).min(y.len())];
+    let s: f64 = seg.iter().zip(w).map(|(a, b)| a * b).sum();
+    let e: f64 = seg.iter().map(|a| a * a).sum();
+    (s, if e > 0.0 { s / e.sqrt() } else { 0.0 })
+}
+
+fn unit(mut w: Vec<f64>) -> Vec<f64> {
+    let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if n > 0.0 {
+        w.iter_mut().for_each(|x| *x /= n);
+    }
+    w
+}
+
+/// Bump alignment: coarse search at 200 Hz with the GPS speed, then lag
+/// and speed refined at the full rate.
+fn align_bump(
+    floor: &Series,
+    place: &Place,
+    v_gps: f64,
+    lo_s: f64,
+    hi_s: f64,
+    cfg: &AlignConfig,
+) -> Option<Alignment> {
+    let rate = floor.rate_hz;
+    let pre = (0.2 * rate) as usize;
+    let n_t = pre + ((place.window_m() / (v_gps * 0.9) + 1.0) * rate) as usize;
+    let a_s = (lo_s - pre as f64 / rate - 1.0).max(floor.t0_s);
+    let b_s = (hi_s + n_t as f64 / rate + 1.0).min(floor.end_s());
+    let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
+    let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
+    if i1 <= i0 + n_t {
+        return None;
+    }
+    let half = (0.25 * rate) as usize;
+    let y = detrend(&floor.x[i0..i1], half);
+    let seg_t0 = floor.t0_s + i0 as f64 / rate;
+    let lag_of = |t: f64| ((t - seg_t0) * rate - pre as f64).round();
+    let (l_lo, l_hi) = (
+        lag_of(lo_s).max(0.0) as usize,
+        lag_of(hi_s).max(0.0) as usize,
+    );
+    let l_hi = l_hi.min(y.len().saturating_sub(n_t));
+    if l_hi <= l_lo {
+        return None;
+    }
+    let tmpl = |v: f64| unit(detrend(&bump_template(place, v, rate, pre, n_t), half));
+    let dec = 5;
+    let yd: Vec<f64> = y
+        .chunks(dec)
+        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+        .collect();
+    let w = tmpl(v_gps);
+    let wd = unit(w.chunks(dec).map(|c| c.iter().sum::<f64>()).collect());
+    let curve: Vec<f64> = (l_lo / dec..=l_hi / dec)
+        .map(|l| dense_score(&yd, &wd, l).0)
+        .collect();
+    let smax = curve.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let li = curve.iter().position(|&s| s == smax)?;
+    let med = median(curve.clone());
+    let mad = median(curve.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
+    let z = (smax - med) / (1.4826 * mad);
+    let coarse = (l_lo / dec + li) * dec;
+    // Fine: speeds ±4 % in 1 % steps, lags ±2 coarse steps.
+    let mut best = (f64::NEG_INFINITY, coarse, v_gps, 0.0);
+    for k in -4..=4 {
+        let v = v_gps * (1.0 + 0.01 * f64::from(k));
+        let w = tmpl(v);
+        for l in coarse.saturating_sub(2 * dec)..=(coarse + 2 * dec).min(l_hi) {
+            let (s, rho) = dense_score(&y, &w, l);
+            if s > best.0 {
+                best = (s, l, v, rho);
+            }
+        }
+    }
+    let (_, l, v, rho) = best;
+    let w = tmpl(v);
+    let sc = |d: isize| dense_score(&y, &w, (l as isize + d).max(0) as usize).0;
+    let frac = parabolic(sc(-1), sc(0), sc(1));
+    Some(Alignment {
+        t_start_s: seg_t0 + (l as f64 + frac + pre as f64) / rate,
+        speed_mps: v,
+        rho,
+        z,
+        weak: rho < cfg.min_rho || z < cfg.min_z,
+    })
+}

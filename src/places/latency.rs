@@ -1,0 +1,233 @@
+//! GPS output latency from the alignment shifts of a capture's passes
+//! ([`fit_latency`], [`LatencyFit`], [`ShiftObs`]).
+//!
+//! A receiver that stamps its fixes `τ` late places every window `v·τ`
+//! too late along the drive; the antenna's place on the car and the
+//! catalogue's position error add a shift that does not depend on speed
+//! (the catalogue's error changes sign with the direction of travel). So
+//! `shift = τ·v + c_g`, with one constant per (place, direction) group when
+//! the passes allow it (fixed effects: τ from the speed spread inside each
+//! group), else one constant for the capture.
+
+use serde::Serialize;
+
+/// One aligned pass: its speed and the shift alignment found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShiftObs {
+    /// Pass speed, m/s.
+    pub speed_mps: f64,
+    /// Distance the GPS window lies ahead of the aligned one, m.
+    pub shift_m: f64,
+    /// Group: place index × 2 + direction (0 forward, 1 backward).
+    pub group: usize,
+}
+
+/// The fitted model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LatencyFit {
+    /// Latency τ, s.
+    pub latency_s: f64,
+    /// 95 % confidence interval of τ, s.
+    pub ci95_s: [f64; 2],
+    /// Mean constant shift, m.
+    pub constant_m: f64,
+    /// Constant per group (fixed effects), `(group, c)`; empty for pooled.
+    pub group_constants_m: Vec<(usize, f64)>,
+    /// Residual standard deviation, m.
+    pub residual_sd_m: f64,
+    /// Passes used (after outlier removal).
+    pub used: usize,
+    /// `fixed_effects` or `pooled`.
+    pub model: &'static str,
+}
+
+impl LatencyFit {
+    /// The shift the model predicts for a pass, m.
+    pub fn predict_m(&self, speed_mps: f64, group: usize) -> f64 {
+        let c = self
+            .group_constants_m
+            .iter()
+            .find(|(g, _)| *g == group)
+            .map_or(self.constant_m, |(_, c)| *c);
+        self.latency_s * speed_mps + c
+    }
+}
+
+/// Two-sided 97.5 % point of Student's t with `dof` degrees of freedom.
+pub fn t975(dof: usize) -> f64 {
+    const T: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    if dof == 0 {
+        return f64::INFINITY;
+    }
+    if dof <= 10 {
+        return T[dof - 1];
+    }
+    // Cornish–Fisher expansion about the normal quantile.
+    let (z, n) = (1.959_964_f64, dof as f64);
+    z + (z.powi(3) + z) / (4.0 * n)
+        + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * n * n)
+}
+
+struct Ols {
+    slope: f64,
+    intercepts: Vec<(usize, f64)>,
+    resid: Vec<f64>,
+    sxx: f64,
+    dof: usize,
+}
+
+/// Least squares of shift on speed, with an intercept per group
+/// (`grouped`) or one for all.
+fn ols(obs: &[ShiftObs], grouped: bool) -> Option<Ols> {
+    let key = |o: &ShiftObs| if grouped { o.group } else { 0 };
+    let mut groups: Vec<usize> = obs.iter().map(key).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let mean_of = |g: usize, f: &dyn Fn(&ShiftObs) -> f64| {
+        let m: Vec<f64> = obs.iter().filter(|o| key(o) == g).map(f).collect();
+        m.iter().sum::<f64>() / m.len() as f64
+    };
+    let means: Vec<(usize, f64, f64)> = groups
+        .iter()
+        .map(|&g| (g, mean_of(g, &|o| o.speed_mps), mean_of(g, &|o| o.shift_m)))
+        .collect();
+    let m = |o: &ShiftObs| means.iter().find(|x| x.0 == key(o)).map(|x| (x.1, x.2));
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for o in obs {
+        let (mv, ms) = m(o)?;
+        sxx += (o.speed_mps - mv).powi(2);
+        sxy += (o.speed_mps - mv) * (o.shift_m - ms);
+    }
+    let dof = obs.len().checked_sub(groups.len() + 1)?;
+    if dof == 0 || sxx.is_nan() || sxx <= 1e-9 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let intercepts: Vec<(usize, f64)> = means
+        .iter()
+        .map(|&(g, mv, ms)| (g, ms - slope * mv))
+        .collect();
+    let resid = obs
+        .iter()
+        .map(|o| {
+            let (mv, ms) = m(o).unwrap_or((0.0, 0.0));
+            o.shift_m - ms - slope * (o.speed_mps - mv)
+        })
+        .collect();
+    Some(Ols {
+        slope,
+        intercepts,
+        resid,
+        sxx,
+        dof,
+    })
+}
+
+fn fit_once(obs: &[ShiftObs]) -> Option<(Ols, bool)> {
+    // Fixed effects need speed spread within groups and spare dof.
+    if let Some(f) = ols(obs, true).filter(|f| f.dof >= 3) {
+        return Some((f, true));
+    }
+    ols(obs, false).map(|f| (f, false))
+}
+
+/// Fit latency and constant shift, dropping passes whose residual exceeds
+/// 4 robust sigmas (a wrong alignment peak), twice.
+pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
+    let mut kept: Vec<ShiftObs> = obs.to_vec();
+    for _ in 0..2 {
+        let (f, _) = fit_once(&kept)?;
+        let mut a: Vec<f64> = f.resid.iter().map(|r| r.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        let sigma = (1.4826 * a[a.len() / 2]).max(0.05);
+        let next: Vec<ShiftObs> = kept
+            .iter()
+            .zip(&f.resid)
+            .filter(|(_, r)| r.abs() <= 4.0 * sigma)
+            .map(|(o, _)| *o)
+            .collect();
+        if next.len() == kept.len() {
+            break;
+        }
+        kept = next;
+    }
+    let (f, grouped) = fit_once(&kept)?;
+    let rss: f64 = f.resid.iter().map(|r| r * r).sum();
+    let sd = (rss / f.dof as f64).sqrt();
+    let se = sd / f.sxx.sqrt();
+    let h = t975(f.dof) * se;
+    let constant_m = f.intercepts.iter().map(|x| x.1).sum::<f64>() / f.intercepts.len() as f64;
+    Some(LatencyFit {
+        latency_s: f.slope,
+        ci95_s: [f.slope - h, f.slope + h],
+        constant_m,
+        group_constants_m: if grouped { f.intercepts } else { Vec::new() },
+        residual_sd_m: sd,
+        used: kept.len(),
+        model: if grouped { "fixed_effects" } else { "pooled" },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn t_quantiles_match_the_printed_table() {
+        // Student t 0.975 quantiles (any statistics table): 20 -> 2.086,
+        // 30 -> 2.042, 60 -> 2.000.
+        assert!((t975(20) - 2.086).abs() < 0.002);
+        assert!((t975(30) - 2.042).abs() < 0.002);
+        assert!((t975(60) - 2.000).abs() < 0.002);
+        assert_eq!(t975(3), 3.182);
+    }
+
+    #[test]
+    fn exact_line_gives_exact_latency_with_group_constants() {
+        // τ = 0.7 s; group 0 offset +1.2 m, group 1 −0.4 m.
+        let obs: Vec<ShiftObs> = [(5.0, 0), (8.0, 0), (11.0, 0), (6.0, 1), (9.0, 1), (13.0, 1)]
+            .iter()
+            .map(|&(v, g)| ShiftObs {
+                speed_mps: v,
+                shift_m: 0.7 * v + if g == 0 { 1.2 } else { -0.4 },
+                group: g,
+            })
+            .collect();
+        let f = fit_latency(&obs).unwrap();
+        assert_eq!(f.model, "fixed_effects");
+        assert!((f.latency_s - 0.7).abs() < 1e-9);
+        assert!((f.predict_m(10.0, 1) - 6.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_outlier_is_dropped() {
+        let mut obs: Vec<ShiftObs> = (0..10)
+            .map(|i| {
+                let v = 5.0 + i as f64;
+                ShiftObs {
+                    speed_mps: v,
+                    shift_m: 0.3 * v + 0.5 + 0.01 * ((i * 7 % 5) as f64 - 2.0),
+                    group: 0,
+                }
+            })
+            .collect();
+        obs[4].shift_m += 6.0; // a peak one rail pair off
+        let f = fit_latency(&obs).unwrap();
+        assert_eq!(f.used, 9);
+        assert!((f.latency_s - 0.3).abs() < 0.01);
+        assert!(f.ci95_s[0] < f.latency_s && f.latency_s < f.ci95_s[1]);
+    }
+
+    #[test]
+    fn too_few_passes_give_none() {
+        let o = ShiftObs {
+            speed_mps: 5.0,
+            shift_m: 1.0,
+            group: 0,
+        };
+        assert!(fit_latency(&[o, o]).is_none());
+        assert!(fit_latency(&[]).is_none());
+    }
+}

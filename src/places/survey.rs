@@ -1,0 +1,481 @@
+//! From a capture and a catalogue to the list of passes with their comfort
+//! figures ([`analyze`], [`PassRecord`], [`CaptureSummary`], [`PassConfig`]).
+//!
+//! Steps: decode and gate the fixes ([`crate::track`]); detect passes
+//! ([`super::detect`]); align each window on the floor accelerometer over a
+//! wide search ([`super::align`]); fit latency and constant shift over the
+//! capture ([`super::latency`]); align again in a narrow search about the
+//! prediction; apply the model to passes that did not align; weight the
+//! whole record (ISO 2631-1 Wk, [`crate::comfort`]) and take the metrics
+//! over each window.
+
+use super::align::{align, AlignConfig, Alignment, Series};
+use super::catalog::{Catalog, PlaceKind};
+use super::detect::{detect, Candidate, DetectConfig, Direction};
+use super::latency::{fit_latency, LatencyFit, ShiftObs};
+use crate::capture::{nmea, Capture};
+use crate::comfort::{metrics, Sos, Weighting};
+use crate::track::{GateConfig, GpsFix, Track};
+use serde::Serialize;
+
+/// Configuration of the whole pass analysis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PassConfig {
+    /// Fix gating.
+    pub gate: GateConfig,
+    /// Pass detection.
+    pub detect: DetectConfig,
+    /// Alignment search.
+    pub align: AlignConfig,
+}
+
+/// A value with its 95 % confidence interval (null when not estimable).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Estimate {
+    /// Value.
+    pub value: Option<f64>,
+    /// `[lo, hi]`.
+    pub ci95: Option<[f64; 2]>,
+}
+
+/// One pass through one place.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PassRecord {
+    /// Capture source.
+    pub capture: String,
+    /// Catalogue id of the place.
+    pub place_id: String,
+    /// `crossing` or `bump`.
+    pub kind: &'static str,
+    /// `forward` (along the road bearing) or `backward`.
+    pub direction: Direction,
+    /// Logger time of the front wheel entering the window, s.
+    pub t_start_s: Option<f64>,
+    /// Logger time of the front wheel leaving it, s.
+    pub t_end_s: Option<f64>,
+    /// Pass speed, km/h.
+    pub speed_kmh: Option<f64>,
+    /// `rails`, `bump` (edge spacing) or `gps`.
+    pub speed_source: &'static str,
+    /// Mean GPS speed over the window, km/h.
+    pub speed_gps_kmh: Option<f64>,
+    /// Speed from the alignment (edge spacing), km/h.
+    pub speed_align_kmh: Option<f64>,
+    /// Seat a_wz (Wk r.m.s. over the window), m/s².
+    pub awz_seat: Option<f64>,
+    /// Floor a_w (Wk r.m.s.), m/s².
+    pub aw_floor: Option<f64>,
+    /// Seat VDV over the window, m/s^1.75.
+    pub vdv_seat: Option<f64>,
+    /// Seat MTVV (1 s running r.m.s.; the window's r.m.s. if shorter), m/s².
+    pub mtvv_seat: Option<f64>,
+    /// Seat crest factor.
+    pub crest_seat: Option<f64>,
+    /// ISO 2631-1 reaction class of `awz_seat` (the paper's crisp bounds).
+    pub comfort: Option<&'static str>,
+    /// `ok` or `rejected`.
+    pub status: &'static str,
+    /// Why rejected (null when ok).
+    pub reason: Option<String>,
+    /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`.
+    pub flags: Vec<&'static str>,
+    /// Shift applied to the GPS window, m along the drive (positive: the
+    /// GPS placed the window late).
+    pub alignment_shift_m: Option<f64>,
+    /// Normalised correlation of the alignment (1 = perfect).
+    pub alignment_rho: Option<f64>,
+    /// GPS-only window start (latency not removed), s.
+    pub t_start_gps_s: Option<f64>,
+}
+
+/// Per-capture results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaptureSummary {
+    /// Capture source.
+    pub capture: String,
+    /// GPS output latency.
+    pub gps_latency_s: Estimate,
+    /// Speed-independent shift (antenna position + catalogue), m.
+    pub constant_shift_m: Option<f64>,
+    /// The latency fit (null when too few passes aligned).
+    pub latency_fit: Option<LatencyFit>,
+    /// Accepted / refused fixes.
+    pub fixes_accepted: usize,
+    /// Refused fixes.
+    pub fixes_rejected: usize,
+    /// GPS gaps.
+    pub gps_gaps: usize,
+    /// Passes found (ok + rejected).
+    pub passes: usize,
+    /// Why no pass could be searched at all, if so.
+    pub error: Option<String>,
+}
+
+/// The whole result, as `crossride passes --json` prints it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PassReport {
+    /// Every pass of every capture.
+    pub passes: Vec<PassRecord>,
+    /// Every capture.
+    pub captures: Vec<CaptureSummary>,
+}
+
+/// The paper's crisp ISO 2631-1 reaction classes (midpoints of overlaps).
+pub fn comfort_class(awz: f64) -> &'static str {
+    match awz {
+        a if a < 0.315 => "not_uncomfortable",
+        a if a < 0.565 => "a_little_uncomfortable",
+        a if a < 0.9 => "fairly_uncomfortable",
+        a if a < 1.425 => "uncomfortable",
+        a if a < 2.25 => "very_uncomfortable",
+        _ => "extremely_uncomfortable",
+    }
+}
+
+/// A block converted and weighted.
+struct Signals {
+    t0_s: f64,
+    floor: Vec<f64>,
+    seat_w: Vec<f64>,
+    floor_w: Vec<f64>,
+    clipped: Vec<bool>,
+}
+
+fn signals(cap: &Capture, rate: f64) -> Vec<Signals> {
+    let (Some(seat), Some(floor)) = (&cap.seat, &cap.floor) else {
+        return Vec::new();
+    };
+    let sos = Sos::try_design(&Weighting::wk(), rate).ok();
+    cap.blocks
+        .iter()
+        .map(|b| {
+            let s: Vec<f64> = b.seat_v.iter().map(|&v| seat.to_mps2(v)).collect();
+            let f: Vec<f64> = b.floor_v.iter().map(|&v| floor.to_mps2(v)).collect();
+            let clipped = b
+                .seat_v
+                .iter()
+                .zip(&b.floor_v)
+                .map(|(&a, &c)| seat.is_clipped(a) || floor.is_clipped(c))
+                .collect();
+            let (sw, fw) = match &sos {
+                Some(sos) => (sos.sosfilt_settled(&s), sos.sosfilt_settled(&f)),
+                None => (vec![f64::NAN; s.len()], vec![f64::NAN; f.len()]),
+            };
+            Signals {
+                t0_s: b.t0_s,
+                floor: f,
+                seat_w: sw,
+                floor_w: fw,
+                clipped,
+            }
+        })
+        .collect()
+}
+
+/// The block holding logger time `t_s`.
+fn block_at(sig: &[Signals], t_s: f64, rate: f64) -> Option<usize> {
+    sig.iter()
+        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.floor.len() as f64 - 1.0) / rate)
+}
+
+/// Working state of one pass.
+struct Work {
+    cand: Candidate,
+    v_gps: Option<f64>,
+    first: Option<Alignment>,
+    final_al: Option<Alignment>,
+    shift_m: Option<f64>,
+    t_start: Option<f64>,
+    speed: Option<(f64, &'static str)>,
+    flags: Vec<&'static str>,
+    problem: Option<String>,
+    is_bump: bool,
+}
+
+fn group_of(c: &Candidate) -> usize {
+    c.place * 2 + usize::from(c.direction == Direction::Backward)
+}
+
+/// Analyse one capture against the catalogue.
+pub fn analyze(
+    cap: &Capture,
+    catalog: &Catalog,
+    cfg: &PassConfig,
+) -> (Vec<PassRecord>, CaptureSummary) {
+    let mut summary = CaptureSummary {
+        capture: cap.source.clone(),
+        gps_latency_s: Estimate {
+            value: None,
+            ci95: None,
+        },
+        constant_shift_m: None,
+        latency_fit: None,
+        fixes_accepted: 0,
+        fixes_rejected: 0,
+        gps_gaps: 0,
+        passes: 0,
+        error: None,
+    };
+    let report = nmea::decode(&cap.nmea);
+    let fixes: Vec<GpsFix> = report.fixes.iter().map(GpsFix::from).collect();
+    let start = chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
+        .ok()
+        .map(|d| d.with_timezone(&chrono::Utc));
+    let track = match Track::build(&fixes, &cfg.gate, start) {
+        Ok(t) => t,
+        Err(e) => {
+            summary.error = Some(e.to_string());
+            return (Vec::new(), summary);
+        }
+    };
+    summary.fixes_accepted = track.fixes.len();
+    summary.fixes_rejected = track.rejected.len();
+    summary.gps_gaps = track.gaps.len();
+    let rate = if cap.meta.sample_rate_hz > 0.0 {
+        cap.meta.sample_rate_hz
+    } else {
+        1000.0
+    };
+    let sig = signals(cap, rate);
+    let mut work: Vec<Work> = Vec::new();
+    for (i, place) in catalog.places.iter().enumerate() {
+        for cand in detect(&track, i, place, &cfg.detect) {
+            work.push(Work {
+                is_bump: matches!(place.kind, PlaceKind::Bump(_)),
+                v_gps: cand.speed_mps,
+                problem: cand.problem.clone(),
+                cand,
+                first: None,
+                final_al: None,
+                shift_m: None,
+                t_start: None,
+                speed: None,
+                flags: Vec::new(),
+            });
+        }
+    }
+    work.sort_by(|a, b| {
+        let ta = a.cand.t_start_s.unwrap_or(f64::INFINITY);
+        ta.total_cmp(&b.cand.t_start_s.unwrap_or(f64::INFINITY))
+    });
+    // Wide search: up to 2.5 s of latency, 12 m of constant shift.
+    for w in work.iter_mut().filter(|w| w.problem.is_none()) {
+        let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
+            continue;
+        };
+        let place = &catalog.places[w.cand.place];
+        w.first = align_in(
+            &sig,
+            rate,
+            place,
+            v,
+            tg - 2.5 - 12.0 / v,
+            tg + 12.0 / v,
+            &cfg.align,
+        );
+    }
+    let fit = fit_from(&work, |w| w.first);
+    // Narrow search about the model's prediction.
+    if let Some(f) = &fit {
+        for w in work.iter_mut().filter(|w| w.problem.is_none()) {
+            let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
+                continue;
+            };
+            let place = &catalog.places[w.cand.place];
+            let t_pred = tg - f.predict_m(v, group_of(&w.cand)) / v;
+            let d = 0.15 + 2.0 * f.residual_sd_m.max(0.5) / v;
+            w.final_al = align_in(&sig, rate, place, v, t_pred - d, t_pred + d, &cfg.align)
+                .filter(|a| !a.weak)
+                .or(w
+                    .first
+                    .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
+        }
+    } else {
+        work.iter_mut()
+            .for_each(|w| w.final_al = w.first.filter(|a| !a.weak));
+    }
+    let fit = fit_from(&work, |w| w.final_al).or(fit);
+    if let Some(f) = &fit {
+        summary.gps_latency_s = Estimate {
+            value: Some(f.latency_s),
+            ci95: Some(f.ci95_s),
+        };
+        summary.constant_shift_m = Some(f.constant_m);
+    }
+    let mut out = Vec::with_capacity(work.len());
+    for mut w in work {
+        let kind = &catalog.places[w.cand.place].kind;
+        place_window(&mut w, kind, fit.as_ref());
+        out.push(record(cap, catalog, &track, &sig, rate, &mut w, cfg));
+    }
+    summary.latency_fit = fit;
+    summary.passes = out.len();
+    (out, summary)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn align_in(
+    sig: &[Signals],
+    rate: f64,
+    place: &super::catalog::Place,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    cfg: &AlignConfig,
+) -> Option<Alignment> {
+    let b = block_at(sig, 0.5 * (lo + hi), rate).or_else(|| block_at(sig, hi, rate))?;
+    let s = Series {
+        t0_s: sig[b].t0_s,
+        rate_hz: rate,
+        x: &sig[b].floor,
+    };
+    align(&s, place, v, lo, hi, cfg)
+}
+
+fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<LatencyFit> {
+    let obs: Vec<ShiftObs> = work
+        .iter()
+        .filter_map(|w| {
+            let a = get(w).filter(|a| !a.weak)?;
+            let tg = w.cand.t_start_s?;
+            let v = if w.is_bump { w.v_gps? } else { a.speed_mps };
+            Some(ShiftObs {
+                speed_mps: v,
+                shift_m: v * (tg - a.t_start_s),
+                group: group_of(&w.cand),
+            })
+        })
+        .collect();
+    fit_latency(&obs)
+}
+
+/// Final window start and speed: the alignment when strong, else the
+/// latency model's prediction, else GPS alone.
+fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
+    let (Some(tg), Some(vg)) = (w.cand.t_start_s, w.v_gps) else {
+        return;
+    };
+    if let Some(a) = w.final_al {
+        // A bump's shape fixes its speed only to about 1 %: keep the GPS's.
+        let (v, src) = match kind {
+            PlaceKind::Crossing(_) => (a.speed_mps, "rails"),
+            PlaceKind::Bump(_) => (vg, "gps"),
+        };
+        w.t_start = Some(a.t_start_s);
+        w.speed = Some((v, src));
+        w.shift_m = Some(v * (tg - a.t_start_s));
+        return;
+    }
+    w.flags.push("weak_alignment");
+    let shift = fit.map_or(0.0, |f| f.predict_m(vg, group_of(&w.cand)));
+    w.t_start = Some(tg - shift / vg);
+    w.speed = Some((vg, "gps"));
+    w.shift_m = Some(shift);
+}
+
+fn record(
+    cap: &Capture,
+    catalog: &Catalog,
+    track: &Track,
+    sig: &[Signals],
+    rate: f64,
+    w: &mut Work,
+    cfg: &PassConfig,
+) -> PassRecord {
+    let place = &catalog.places[w.cand.place];
+    let mut r = PassRecord {
+        capture: cap.source.clone(),
+        place_id: place.id.clone(),
+        kind: place.kind_str(),
+        direction: w.cand.direction,
+        t_start_s: None,
+        t_end_s: None,
+        speed_kmh: None,
+        speed_source: "gps",
+        speed_gps_kmh: w.v_gps.map(|v| v * 3.6),
+        speed_align_kmh: w.final_al.map(|a| a.speed_mps * 3.6),
+        awz_seat: None,
+        aw_floor: None,
+        vdv_seat: None,
+        mtvv_seat: None,
+        crest_seat: None,
+        comfort: None,
+        status: "ok",
+        reason: w.problem.clone(),
+        flags: Vec::new(),
+        alignment_shift_m: w.shift_m,
+        alignment_rho: w.final_al.or(w.first).map(|a| a.rho),
+        t_start_gps_s: w.cand.t_start_s,
+    };
+    if w.cand.gps_gap {
+        w.flags.push("gps_gap");
+    }
+    if let Some((lo, hi)) = w.cand.speed_range_mps {
+        if hi - lo > cfg.detect.unsteady_rel * 0.5 * (hi + lo) {
+            w.flags.push("unsteady_speed");
+        }
+    }
+    if let (Some(t0), Some((v, src))) = (w.t_start, w.speed) {
+        let t1 = t0 + place.window_m() / v;
+        r.t_start_s = Some(t0);
+        r.t_end_s = Some(t1);
+        r.speed_kmh = Some(v * 3.6);
+        r.speed_source = src;
+        if r.reason.is_none() {
+            measure(&mut r, w, sig, rate, t0, t1, track);
+        }
+    }
+    if r.reason.is_some() {
+        r.status = "rejected";
+    }
+    r.flags = std::mem::take(&mut w.flags);
+    r
+}
+
+/// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.
+fn measure(
+    r: &mut PassRecord,
+    w: &mut Work,
+    sig: &[Signals],
+    rate: f64,
+    t0: f64,
+    t1: f64,
+    track: &Track,
+) {
+    let (b0, b1) = (block_at(sig, t0, rate), block_at(sig, t1, rate));
+    let b = match (b0, b1) {
+        (Some(a), Some(b)) if a == b => a,
+        (Some(_), Some(_)) => {
+            w.flags.push("dropout");
+            r.reason = Some("dropout_in_window".into());
+            return;
+        }
+        _ => {
+            r.reason = Some("window_outside_record".into());
+            return;
+        }
+    };
+    if w.cand.gps_gap && w.final_al.is_none() {
+        r.reason = Some("gps_gap_and_no_alignment".into());
+        return;
+    }
+    let _ = track;
+    let s = &sig[b];
+    let i0 = ((t0 - s.t0_s) * rate).round() as usize;
+    let i1 = (((t1 - s.t0_s) * rate).round() as usize).min(s.seat_w.len());
+    if i1 <= i0 + 1 {
+        r.reason = Some("window_too_short".into());
+        return;
+    }
+    if s.clipped[i0..i1].iter().any(|&c| c) {
+        w.flags.push("clipped");
+    }
+    let seat = &s.seat_w[i0..i1];
+    let awz = metrics::rms(seat);
+    r.awz_seat = Some(awz);
+    r.aw_floor = Some(metrics::rms(&s.floor_w[i0..i1]));
+    r.vdv_seat = Some(metrics::vdv(seat, rate));
+    r.mtvv_seat = Some(metrics::mtvv(seat, rate));
+    r.crest_seat = Some(metrics::crest_factor(seat));
+    r.comfort = Some(comfort_class(awz));
+}
