@@ -132,16 +132,15 @@ pub fn comfort_class(awz: f64) -> &'static str {
     }
 }
 
-/// A block converted and weighted.
-struct Signals {
+/// A block weighted (the record's own samples stay in the capture).
+struct Signals<'a> {
     t0_s: f64,
-    floor: Vec<f64>,
+    block: &'a crate::capture::Block,
     seat_w: Vec<f64>,
     floor_w: Vec<f64>,
-    clipped: Vec<bool>,
 }
 
-fn signals(cap: &Capture, rate: f64) -> Vec<Signals> {
+fn signals(cap: &Capture, rate: f64) -> Vec<Signals<'_>> {
     let (Some(seat), Some(floor)) = (&cap.seat, &cap.floor) else {
         return Vec::new();
     };
@@ -149,24 +148,20 @@ fn signals(cap: &Capture, rate: f64) -> Vec<Signals> {
     cap.blocks
         .iter()
         .map(|b| {
-            let s: Vec<f64> = b.seat_v.iter().map(|&v| seat.to_mps2(v)).collect();
-            let f: Vec<f64> = b.floor_v.iter().map(|&v| floor.to_mps2(v)).collect();
-            let clipped = b
-                .seat_v
-                .iter()
-                .zip(&b.floor_v)
-                .map(|(&a, &c)| seat.is_clipped(a) || floor.is_clipped(c))
-                .collect();
-            let (sw, fw) = match &sos {
-                Some(sos) => (sos.sosfilt_settled(&s), sos.sosfilt_settled(&f)),
-                None => (vec![f64::NAN; s.len()], vec![f64::NAN; f.len()]),
-            };
+            let mut sw: Vec<f64> = b.seat_v.iter().map(|&v| seat.to_mps2(v)).collect();
+            let mut fw: Vec<f64> = b.floor_v.iter().map(|&v| floor.to_mps2(v)).collect();
+            match &sos {
+                Some(sos) => sos.filter_pair_settled(&mut sw, &mut fw),
+                None => {
+                    sw.fill(f64::NAN);
+                    fw.fill(f64::NAN);
+                }
+            }
             Signals {
                 t0_s: b.t0_s,
-                floor: f,
+                block: b,
                 seat_w: sw,
                 floor_w: fw,
-                clipped,
             }
         })
         .collect()
@@ -175,7 +170,7 @@ fn signals(cap: &Capture, rate: f64) -> Vec<Signals> {
 /// The block holding logger time `t_s`.
 fn block_at(sig: &[Signals], t_s: f64, rate: f64) -> Option<usize> {
     sig.iter()
-        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.floor.len() as f64 - 1.0) / rate)
+        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.seat_w.len() as f64 - 1.0) / rate)
 }
 
 /// Working state of one pass.
@@ -237,6 +232,10 @@ pub fn analyze(
         1000.0
     };
     let sig = signals(cap, rate);
+    let Some(floor) = cap.floor.as_ref() else {
+        summary.error = Some("the capture has no floor channel".into());
+        return (Vec::new(), summary);
+    };
     let mut work: Vec<Work> = Vec::new();
     for (i, place) in catalog.places.iter().enumerate() {
         for cand in detect(&track, i, place, &cfg.detect) {
@@ -265,6 +264,7 @@ pub fn analyze(
         };
         let place = &catalog.places[w.cand.place];
         w.first = align_in(
+            floor,
             &sig,
             rate,
             place,
@@ -284,11 +284,20 @@ pub fn analyze(
             let place = &catalog.places[w.cand.place];
             let t_pred = tg - f.predict_m(v, group_of(&w.cand)) / v;
             let d = 0.15 + 2.0 * f.residual_sd_m.max(0.5) / v;
-            w.final_al = align_in(&sig, rate, place, v, t_pred - d, t_pred + d, &cfg.align)
-                .filter(|a| !a.weak)
-                .or(w
-                    .first
-                    .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
+            w.final_al = align_in(
+                floor,
+                &sig,
+                rate,
+                place,
+                v,
+                t_pred - d,
+                t_pred + d,
+                &cfg.align,
+            )
+            .filter(|a| !a.weak)
+            .or(w
+                .first
+                .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
         }
     } else {
         work.iter_mut()
@@ -306,7 +315,7 @@ pub fn analyze(
     for mut w in work {
         let kind = &catalog.places[w.cand.place].kind;
         place_window(&mut w, kind, fit.as_ref());
-        out.push(record(cap, catalog, &track, &sig, rate, &mut w, cfg));
+        out.push(record(cap, catalog, &sig, rate, &mut w, cfg));
     }
     summary.latency_fit = fit;
     summary.passes = out.len();
@@ -315,6 +324,7 @@ pub fn analyze(
 
 #[allow(clippy::too_many_arguments)]
 fn align_in(
+    floor: &crate::capture::Sensor,
     sig: &[Signals],
     rate: f64,
     place: &super::catalog::Place,
@@ -324,10 +334,22 @@ fn align_in(
     cfg: &AlignConfig,
 ) -> Option<Alignment> {
     let b = block_at(sig, 0.5 * (lo + hi), rate).or_else(|| block_at(sig, hi, rate))?;
+    let blk = sig[b].block;
+    // Convert only the stretch the search needs: search, window, ringing.
+    let span = place.window_m() / (0.9 * v) + 2.0;
+    let i0 = ((lo - 2.0 - blk.t0_s) * rate).floor().max(0.0) as usize;
+    let i1 = (((hi + span - blk.t0_s) * rate).ceil().max(0.0) as usize).min(blk.floor_v.len());
+    if i1 <= i0 {
+        return None;
+    }
+    let x: Vec<f64> = blk.floor_v[i0..i1]
+        .iter()
+        .map(|&u| floor.to_mps2(u))
+        .collect();
     let s = Series {
-        t0_s: sig[b].t0_s,
+        t0_s: blk.t0_s + i0 as f64 / rate,
         rate_hz: rate,
-        x: &sig[b].floor,
+        x: &x,
     };
     align(&s, place, v, lo, hi, cfg)
 }
@@ -376,7 +398,6 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
 fn record(
     cap: &Capture,
     catalog: &Catalog,
-    track: &Track,
     sig: &[Signals],
     rate: f64,
     w: &mut Work,
@@ -422,7 +443,7 @@ fn record(
         r.speed_kmh = Some(v * 3.6);
         r.speed_source = src;
         if r.reason.is_none() {
-            measure(&mut r, w, sig, rate, t0, t1, track);
+            measure(cap, &mut r, w, sig, rate, t0, t1);
         }
     }
     if r.reason.is_some() {
@@ -434,13 +455,13 @@ fn record(
 
 /// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.
 fn measure(
+    cap: &Capture,
     r: &mut PassRecord,
     w: &mut Work,
     sig: &[Signals],
     rate: f64,
     t0: f64,
     t1: f64,
-    track: &Track,
 ) {
     let (b0, b1) = (block_at(sig, t0, rate), block_at(sig, t1, rate));
     let b = match (b0, b1) {
@@ -459,7 +480,6 @@ fn measure(
         r.reason = Some("gps_gap_and_no_alignment".into());
         return;
     }
-    let _ = track;
     let s = &sig[b];
     let i0 = ((t0 - s.t0_s) * rate).round() as usize;
     let i1 = (((t1 - s.t0_s) * rate).round() as usize).min(s.seat_w.len());
@@ -467,7 +487,13 @@ fn measure(
         r.reason = Some("window_too_short".into());
         return;
     }
-    if s.clipped[i0..i1].iter().any(|&c| c) {
+    let (blk, seat, floor) = (s.block, &cap.seat, &cap.floor);
+    let clipped = |sensor: &Option<crate::capture::Sensor>, v: &[f64]| {
+        sensor
+            .as_ref()
+            .is_some_and(|c| v.iter().any(|&x| c.is_clipped(x)))
+    };
+    if clipped(seat, &blk.seat_v[i0..i1]) || clipped(floor, &blk.floor_v[i0..i1]) {
         w.flags.push("clipped");
     }
     let seat = &s.seat_w[i0..i1];

@@ -1,0 +1,237 @@
+//! `passes`: every pass of the captures through the catalogue's places.
+use super::{CliError, CliResult};
+use crate::places::{analyze, CaptureSummary, Catalog, Estimate, PassConfig, PassRecord, PassReport};
+use clap::Args;
+
+/// Arguments of `crossride passes`.
+#[derive(Debug, Args)]
+pub struct PassesArgs {
+    /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
+    #[arg(required = true)]
+    pub captures: Vec<String>,
+    /// The GeoJSON catalogue of crossings and bumps.
+    #[arg(long)]
+    pub catalog: String,
+    /// Machine-readable JSON on stdout.
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// One CSV row per pass on stdout.
+    #[arg(long)]
+    pub csv: bool,
+    /// Largest HDOP of a usable fix.
+    #[arg(long, default_value_t = 5.0)]
+    pub max_hdop: f64,
+}
+
+impl PassesArgs {
+    fn config(&self) -> Result<PassConfig, CliError> {
+        if !(self.max_hdop > 0.0) {
+            return Err(CliError::input(format!("--max-hdop {} must be > 0", self.max_hdop)));
+        }
+        let mut cfg = PassConfig::default();
+        cfg.gate.max_hdop = self.max_hdop;
+        Ok(cfg)
+    }
+}
+
+fn failed(capture: &str, error: String) -> CaptureSummary {
+    CaptureSummary {
+        capture: capture.into(),
+        gps_latency_s: Estimate {
+            value: None,
+            ci95: None,
+        },
+        constant_shift_m: None,
+        latency_fit: None,
+        fixes_accepted: 0,
+        fixes_rejected: 0,
+        gps_gaps: 0,
+        passes: 0,
+        error: Some(error),
+    }
+}
+
+/// Analyse every capture; a capture that cannot be read is reported and
+/// the others go on.
+pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
+    let cfg = args.config()?;
+    let catalog = Catalog::read(&args.catalog)?;
+    let mut rep = PassReport::default();
+    for path in &args.captures {
+        match crate::capture::read(path) {
+            Ok(cap) => {
+                let (passes, summary) = analyze(&cap, &catalog, &cfg);
+                rep.passes.extend(passes);
+                rep.captures.push(summary);
+            }
+            Err(e) => rep.captures.push(failed(path, e.to_string())),
+        }
+    }
+    Ok(rep)
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or(String::new(), |v| format!("{v:.digits$}"))
+}
+
+/// CSV columns, in order.
+pub const CSV_HEADER: &str = "capture,place_id,kind,direction,t_start_s,t_end_s,speed_kmh,speed_source,speed_gps_kmh,awz_seat,aw_floor,vdv_seat,mtvv_seat,crest_seat,comfort,status,reason,flags,alignment_shift_m";
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// One CSV row of a pass.
+pub fn csv_row(p: &PassRecord) -> String {
+    let dir = match p.direction {
+        crate::places::Direction::Forward => "forward",
+        crate::places::Direction::Backward => "backward",
+    };
+    [
+        csv_field(&p.capture),
+        csv_field(&p.place_id),
+        p.kind.into(),
+        dir.into(),
+        opt(p.t_start_s, 4),
+        opt(p.t_end_s, 4),
+        opt(p.speed_kmh, 2),
+        p.speed_source.into(),
+        opt(p.speed_gps_kmh, 2),
+        opt(p.awz_seat, 4),
+        opt(p.aw_floor, 4),
+        opt(p.vdv_seat, 4),
+        opt(p.mtvv_seat, 4),
+        opt(p.crest_seat, 2),
+        p.comfort.unwrap_or("").into(),
+        p.status.into(),
+        csv_field(p.reason.as_deref().unwrap_or("")),
+        p.flags.join(";"),
+        opt(p.alignment_shift_m, 3),
+    ]
+    .join(",")
+}
+
+fn human(rep: &PassReport) -> String {
+    let mut s = String::new();
+    for c in &rep.captures {
+        let lat = match (c.gps_latency_s.value, c.gps_latency_s.ci95) {
+            (Some(v), Some([a, b])) => format!("{v:.3} s (95 % CI {a:.3} .. {b:.3})"),
+            _ => "not estimable".into(),
+        };
+        s += &format!("{}: {} passes, GPS latency {lat}", c.capture, c.passes);
+        if let Some(e) = &c.error {
+            s += &format!(", ERROR: {e}");
+        }
+        s += "\n";
+    }
+    s += &format!(
+        "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {}\n",
+        "place", "kind", "dir", "t_start_s", "km/h", "src", "a_wz", "a_w fl", "VDV", "shift m", "comfort", "status"
+    );
+    for p in &rep.passes {
+        let dir = format!("{:?}", p.direction).to_lowercase();
+        let status = match &p.reason {
+            Some(r) => format!("{} ({r})", p.status),
+            None => p.status.to_string(),
+        };
+        let flags = if p.flags.is_empty() { String::new() } else { format!(" [{}]", p.flags.join(",")) };
+        s += &format!(
+            "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {status}{flags}\n",
+            p.place_id,
+            p.kind,
+            dir,
+            opt(p.t_start_s, 3),
+            opt(p.speed_kmh, 1),
+            p.speed_source,
+            opt(p.awz_seat, 3),
+            opt(p.aw_floor, 3),
+            opt(p.vdv_seat, 3),
+            opt(p.alignment_shift_m, 2),
+            p.comfort.unwrap_or("-"),
+        );
+    }
+    s
+}
+
+/// `crossride passes`.
+pub fn run_passes(a: PassesArgs) -> CliResult {
+    let rep = report(&a)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rep)?);
+    } else if a.csv {
+        println!("{CSV_HEADER}");
+        for p in &rep.passes {
+            println!("{}", csv_row(p));
+        }
+    } else {
+        print!("{}", human(&rep));
+    }
+    let bad: Vec<String> = rep
+        .captures
+        .iter()
+        .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e}", c.capture)))
+        .collect();
+    if bad.is_empty() {
+        Ok(())
+    } else if bad.len() == rep.captures.len() {
+        Err(CliError::input(bad.join("; ")))
+    } else {
+        Err(CliError {
+            code: 3,
+            message: format!("partial result: {}", bad.join("; ")),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[test]
+    fn parses_captures_and_catalog() {
+        let cli = crate::cli::Cli::try_parse_from(["crossride", "passes", "a.mcap", "b", "--catalog", "c.geojson", "--csv"]).unwrap();
+        let crate::cli::Command::Passes(a) = cli.command else { panic!() };
+        assert_eq!(a.captures, vec!["a.mcap", "b"]);
+        assert!(a.csv && !a.json);
+        assert!(crate::cli::Cli::try_parse_from(["crossride", "passes", "--catalog", "c"]).is_err());
+        assert!(crate::cli::Cli::try_parse_from(["crossride", "passes", "a", "--catalog", "c", "--csv", "--json"]).is_err());
+    }
+
+    #[test]
+    fn csv_row_has_a_field_per_header_column() {
+        let p = PassRecord {
+            capture: "x,y".into(),
+            place_id: "C1".into(),
+            kind: "crossing",
+            direction: crate::places::Direction::Forward,
+            t_start_s: Some(1.0),
+            t_end_s: Some(2.0),
+            speed_kmh: Some(30.0),
+            speed_source: "rails",
+            speed_gps_kmh: None,
+            speed_align_kmh: None,
+            awz_seat: None,
+            aw_floor: None,
+            vdv_seat: None,
+            mtvv_seat: None,
+            crest_seat: None,
+            comfort: None,
+            status: "rejected",
+            reason: Some("dropout_in_window".into()),
+            flags: vec!["dropout", "clipped"],
+            alignment_shift_m: None,
+            alignment_rho: None,
+            t_start_gps_s: None,
+        };
+        let row = csv_row(&p);
+        assert!(row.starts_with("\"x,y\",C1,crossing,forward,1.0000,2.0000,30.00,rails"));
+        assert!(row.contains(",rejected,dropout_in_window,dropout;clipped,"));
+        // The quoted capture holds one comma: one more than the header's.
+        assert_eq!(row.matches(',').count(), CSV_HEADER.matches(',').count() + 1);
+    }
+}
