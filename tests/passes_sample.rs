@@ -1,9 +1,9 @@
-//! The independent sample capture (`shared/samples/`) and its catalogue:
-//! every crossing and bump found, in both directions.
+//! The independent sample capture (`shared/samples/`, written by another
+//! tool) and its catalogue: every crossing and bump found once in each
+//! direction, in both file forms, and the two forms agree.
 
-use crossride::capture::{Block, Capture, Metadata, NmeaLine, Sensor};
-use crossride::places::{analyze, Catalog, PassConfig};
-use std::collections::BTreeMap;
+use crossride::capture;
+use crossride::places::{analyze, Catalog, Direction, PassConfig, PassRecord};
 use std::path::PathBuf;
 
 fn shared_dir() -> PathBuf {
@@ -18,132 +18,61 @@ fn shared_dir() -> PathBuf {
     }
 }
 
-fn kv(line: &str) -> BTreeMap<String, String> {
-    line.trim_start_matches("# ")
-        .split(' ')
-        .filter_map(|p| p.split_once('='))
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect()
-}
-
-/// A minimal reader of the documented CSV pair, enough for this test
-/// (the project's reader lives in `capture`).
-fn read_csv_pair(stem: &str) -> Capture {
-    let text = std::fs::read_to_string(format!("{stem}.accel.csv")).unwrap();
-    let mut cap = Capture {
-        source: stem.into(),
-        format: "csv".into(),
-        ..Default::default()
-    };
-    let mut meta = Metadata::default();
-    let mut block = Block {
-        t0_s: f64::NAN,
-        t0_text: String::new(),
-        seat_v: vec![],
-        floor_v: vec![],
-    };
-    let mut last = f64::NAN;
-    for line in text.lines() {
-        if let Some(h) = line.strip_prefix("# ") {
-            let m = kv(h);
-            if let Some(c) = m.get("channel") {
-                let s = Sensor {
-                    sensitivity_mv_per_g: m["sensitivity_mv_per_g"].parse().unwrap(),
-                    zero_g_v: m["zero_g_v"].parse().unwrap(),
-                    range_g: m["range_g"].parse().unwrap(),
-                    axis: "z".into(),
-                    location: m["location"].clone(),
-                    raw: BTreeMap::new(),
-                };
-                if c == "seat" {
-                    cap.seat = Some(s)
-                } else {
-                    cap.floor = Some(s)
-                }
-            }
-            if let Some(v) = m.get("logger_start_utc") {
-                meta.logger_start_utc = v.clone();
-            }
-            if let Some(v) = m.get("sample_rate_hz") {
-                meta.sample_rate_hz = v.parse().unwrap();
-            }
-            continue;
-        }
-        let mut it = line.split(',');
-        let (Some(t), Some(a), Some(b)) = (it.next(), it.next(), it.next()) else {
-            continue;
-        };
-        let Ok(t) = t.parse::<f64>() else { continue };
-        if block.seat_v.is_empty() {
-            block.t0_s = t;
-        } else if t - last > 1.5e-3 {
-            cap.blocks.push(std::mem::replace(
-                &mut block,
-                Block {
-                    t0_s: t,
-                    t0_text: String::new(),
-                    seat_v: vec![],
-                    floor_v: vec![],
-                },
-            ));
-        }
-        last = t;
-        block.seat_v.push(a.parse().unwrap());
-        block.floor_v.push(b.parse().unwrap());
-    }
-    cap.blocks.push(block);
-    cap.meta = meta;
-    let nmea = std::fs::read_to_string(format!("{stem}.gps.nmea")).unwrap();
-    cap.nmea = nmea
-        .lines()
-        .enumerate()
-        .filter_map(|(i, l)| {
-            let (t, s) = l.split_once('\t')?;
-            Some(NmeaLine {
-                t_s: t.parse().ok(),
-                t_text: Some(t.into()),
-                sentence: s.into(),
-                line: i + 1,
-            })
-        })
-        .collect();
-    cap
+fn passes(form: &str) -> Vec<PassRecord> {
+    let dir = shared_dir().join("samples");
+    let cat = Catalog::read(dir.join("crossings.geojson").to_str().unwrap()).unwrap();
+    let cap = capture::read(dir.join(form).to_str().unwrap()).unwrap();
+    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
+    assert!(summary.error.is_none(), "{summary:?}");
+    assert_eq!(summary.passes, passes.len());
+    passes
 }
 
 #[test]
-fn sample_capture_every_place_found_both_directions() {
-    let dir = shared_dir().join("samples");
-    let cat = Catalog::read(dir.join("crossings.geojson").to_str().unwrap()).unwrap();
-    let cap = read_csv_pair(dir.join("sample-30kmh").to_str().unwrap());
-    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
-    for p in &passes {
-        eprintln!(
-            "{} {:?} {} t={:?} v={:?}/{:?} shift={:?} rho={:?} awz={:?} flags={:?} reason={:?}",
-            p.place_id,
-            p.direction,
-            p.status,
-            p.t_start_s,
-            p.speed_kmh,
-            p.speed_gps_kmh,
-            p.alignment_shift_m,
-            p.alignment_rho,
-            p.awz_seat,
-            p.flags,
-            p.reason
-        );
-    }
-    eprintln!("{summary:?}");
-    for place in &cat.places {
-        for dir in ["forward", "backward"] {
-            let n = passes
+fn sample_capture_every_place_found_once_each_way() {
+    let p = passes("sample-30kmh");
+    let ids = ["B1", "B2", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8"];
+    for id in ids {
+        for dir in [Direction::Forward, Direction::Backward] {
+            let n = p
                 .iter()
-                .filter(|p| {
-                    p.place_id == place.id && format!("{:?}", p.direction).to_lowercase() == dir
-                })
+                .filter(|x| x.place_id == id && x.direction == dir)
                 .count();
-            assert_eq!(n, 1, "{} {dir}", place.id);
+            assert_eq!(n, 1, "{id} {dir:?}");
         }
     }
-    assert!(passes.iter().all(|p| p.status == "ok"), "all measurable");
-    assert!(passes.iter().all(|p| !p.flags.contains(&"weak_alignment")));
+    assert_eq!(p.len(), 20);
+    for x in &p {
+        assert_eq!(x.status, "ok", "{x:?}");
+        assert!(!x.flags.contains(&"weak_alignment"), "{x:?}");
+        // "about 30 km/h" (samples/README.md).
+        let v = x.speed_kmh.unwrap();
+        assert!((25.0..35.0).contains(&v), "{x:?}");
+        let (t0, t1) = (x.t_start_s.unwrap(), x.t_end_s.unwrap());
+        assert!(t1 > t0 && t0 > 0.0 && t1 < 241.0);
+        assert!(x.awz_seat.unwrap() > 0.0 && x.comfort.is_some());
+    }
+    // Out first, back later: every forward pass precedes every backward one.
+    let last_fwd = p
+        .iter()
+        .filter(|x| x.direction == Direction::Forward)
+        .map(|x| x.t_start_s.unwrap())
+        .fold(0.0, f64::max);
+    let first_back = p
+        .iter()
+        .filter(|x| x.direction == Direction::Backward)
+        .map(|x| x.t_start_s.unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(last_fwd < first_back);
+}
+
+#[test]
+fn sample_mcap_and_csv_give_the_same_passes() {
+    let (a, b) = (passes("sample-30kmh"), passes("sample-30kmh.mcap"));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((&x.place_id, x.direction), (&y.place_id, y.direction));
+        assert_eq!(x.t_start_s, y.t_start_s);
+        assert_eq!(x.awz_seat, y.awz_seat);
+    }
 }

@@ -12,6 +12,7 @@ use std::process::ExitCode;
 pub mod comfort;
 pub mod gps;
 pub mod ingest;
+pub mod passes;
 pub mod sim;
 
 /// crossride: ride comfort at railroad crossings.
@@ -32,6 +33,8 @@ pub enum Command {
     Gps(gps::GpsArgs),
     /// Convert a capture between MCAP and CSV, losslessly.
     Convert(ingest::ConvertArgs),
+    /// Every pass through the catalogue's crossings and bumps, with comfort figures.
+    Passes(passes::PassesArgs),
     /// ISO 2631-1 frequency-weighted acceleration of a capture or a signal.
     Awz(comfort::AwzArgs),
     /// Monte Carlo a_wz of a simulated crossing pass.
@@ -78,6 +81,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Info(a) => ingest::run_info(a),
         Command::Gps(a) => gps::run_gps(a),
         Command::Convert(a) => ingest::run_convert(a),
+        Command::Passes(a) => passes::run_passes(a),
         Command::Awz(a) => comfort::run_awz(a),
         Command::Simulate(a) => sim::run_simulate(a),
         Command::Profile(a) => sim::run_profile(a),

@@ -1,6 +1,8 @@
 //! `passes`: every pass of the captures through the catalogue's places.
 use super::{CliError, CliResult};
-use crate::places::{analyze, CaptureSummary, Catalog, Estimate, PassConfig, PassRecord, PassReport};
+use crate::places::{
+    analyze, CaptureSummary, Catalog, Estimate, PassConfig, PassRecord, PassReport,
+};
 use clap::Args;
 
 /// Arguments of `crossride passes`.
@@ -25,8 +27,11 @@ pub struct PassesArgs {
 
 impl PassesArgs {
     fn config(&self) -> Result<PassConfig, CliError> {
-        if !(self.max_hdop > 0.0) {
-            return Err(CliError::input(format!("--max-hdop {} must be > 0", self.max_hdop)));
+        if self.max_hdop.is_nan() || self.max_hdop <= 0.0 {
+            return Err(CliError::input(format!(
+                "--max-hdop {} must be > 0",
+                self.max_hdop
+            )));
         }
         let mut cfg = PassConfig::default();
         cfg.gate.max_hdop = self.max_hdop;
@@ -130,7 +135,18 @@ fn human(rep: &PassReport) -> String {
     }
     s += &format!(
         "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {}\n",
-        "place", "kind", "dir", "t_start_s", "km/h", "src", "a_wz", "a_w fl", "VDV", "shift m", "comfort", "status"
+        "place",
+        "kind",
+        "dir",
+        "t_start_s",
+        "km/h",
+        "src",
+        "a_wz",
+        "a_w fl",
+        "VDV",
+        "shift m",
+        "comfort",
+        "status"
     );
     for p in &rep.passes {
         let dir = format!("{:?}", p.direction).to_lowercase();
@@ -138,7 +154,11 @@ fn human(rep: &PassReport) -> String {
             Some(r) => format!("{} ({r})", p.status),
             None => p.status.to_string(),
         };
-        let flags = if p.flags.is_empty() { String::new() } else { format!(" [{}]", p.flags.join(",")) };
+        let flags = if p.flags.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", p.flags.join(","))
+        };
         s += &format!(
             "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {status}{flags}\n",
             p.place_id,
@@ -194,12 +214,34 @@ mod tests {
 
     #[test]
     fn parses_captures_and_catalog() {
-        let cli = crate::cli::Cli::try_parse_from(["crossride", "passes", "a.mcap", "b", "--catalog", "c.geojson", "--csv"]).unwrap();
-        let crate::cli::Command::Passes(a) = cli.command else { panic!() };
+        let cli = crate::cli::Cli::try_parse_from([
+            "crossride",
+            "passes",
+            "a.mcap",
+            "b",
+            "--catalog",
+            "c.geojson",
+            "--csv",
+        ])
+        .unwrap();
+        let crate::cli::Command::Passes(a) = cli.command else {
+            panic!()
+        };
         assert_eq!(a.captures, vec!["a.mcap", "b"]);
         assert!(a.csv && !a.json);
-        assert!(crate::cli::Cli::try_parse_from(["crossride", "passes", "--catalog", "c"]).is_err());
-        assert!(crate::cli::Cli::try_parse_from(["crossride", "passes", "a", "--catalog", "c", "--csv", "--json"]).is_err());
+        assert!(
+            crate::cli::Cli::try_parse_from(["crossride", "passes", "--catalog", "c"]).is_err()
+        );
+        assert!(crate::cli::Cli::try_parse_from([
+            "crossride",
+            "passes",
+            "a",
+            "--catalog",
+            "c",
+            "--csv",
+            "--json"
+        ])
+        .is_err());
     }
 
     #[test]
@@ -232,6 +274,9 @@ mod tests {
         assert!(row.starts_with("\"x,y\",C1,crossing,forward,1.0000,2.0000,30.00,rails"));
         assert!(row.contains(",rejected,dropout_in_window,dropout;clipped,"));
         // The quoted capture holds one comma: one more than the header's.
-        assert_eq!(row.matches(',').count(), CSV_HEADER.matches(',').count() + 1);
+        assert_eq!(
+            row.matches(',').count(),
+            CSV_HEADER.matches(',').count() + 1
+        );
     }
 }

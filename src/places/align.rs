@@ -72,6 +72,8 @@ impl Default for AlignConfig {
 pub struct Alignment {
     /// Logger time of the front wheel at the window start, s.
     pub t_start_s: f64,
+    /// Logger time of the front wheel at the window end, s.
+    pub t_end_s: f64,
     /// Speed from the edge spacing, m/s.
     pub speed_mps: f64,
     /// Normalised correlation of signal and template (1 = identical shape).
@@ -110,55 +112,69 @@ fn whiten(x: &[f64]) -> Vec<f64> {
     highpass(&d)
 }
 
-/// Sparse template: `(sample offset from the window start, weight)`, unit
-/// norm, for speed `v` and a window start `frac` samples after sample 0.
-fn template(place: &Place, v: f64, rate_hz: f64, frac: f64) -> Vec<(isize, f64)> {
-    let dx = v / rate_hz;
-    let pad = 2 * HP_HALF as isize + 4;
-    let n = (place.window_m() / dx).ceil() as isize + 2 * pad;
-    // Surface averaged over each sample's travel (box filter), so that a
-    // fractional start shifts the edges smoothly.
-    let sub = 8;
-    let zr: Vec<f64> = (0..n)
-        .map(|j| {
-            let x0 = ((j - pad) as f64 - frac - 0.5) * dx;
-            (0..sub)
-                .map(|k| place.surface_m(x0 + (k as f64 + 0.5) * dx / f64::from(sub)))
-                .sum::<f64>()
-                / f64::from(sub)
-        })
-        .collect();
-    let mut dz = vec![0.0; zr.len()];
-    for j in 1..zr.len() {
-        dz[j] = zr[j] - zr[j - 1];
+/// Linear interpolation of `x` at fractional index `t` (None outside).
+fn interp(x: &[f64], t: f64) -> Option<f64> {
+    if x.is_empty() || t.is_nan() || t < 0.0 || t > (x.len() - 1) as f64 {
+        return None;
     }
-    let h = highpass(&dz);
-    let peak = h.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let mut w: Vec<(isize, f64)> = h
-        .iter()
-        .enumerate()
-        .filter(|(_, x)| x.abs() > 1e-4 * peak)
-        .map(|(j, x)| (j as isize - pad, *x))
-        .collect();
-    let norm = w.iter().map(|(_, x)| x * x).sum::<f64>().sqrt();
-    if norm > 0.0 {
-        w.iter_mut().for_each(|(_, x)| *x /= norm);
-    }
-    w
+    let i = (t.floor() as usize).min(x.len().saturating_sub(2));
+    let f = t - i as f64;
+    Some(x[i] + f * (x.get(i + 1).copied().unwrap_or(x[i]) - x[i]))
 }
 
-/// Score and normalised correlation of template `w` at lag `l`.
-fn score(y: &[f64], w: &[(isize, f64)], l: isize) -> (f64, f64) {
-    let (mut s, mut e) = (0.0, 0.0);
-    for &(j, x) in w {
-        let i = l + j;
-        if i >= 0 && (i as usize) < y.len() {
-            let yi = y[i as usize];
-            s += x * yi;
-            e += yi * yi;
-        }
+/// Fractional index where the non-decreasing `d` first reaches `target`.
+fn inverse(d: &[f64], target: f64) -> Option<f64> {
+    let k = d.partition_point(|&x| x < target);
+    if k == 0 || k >= d.len() {
+        return None;
     }
-    (s, if e > 0.0 { s / e.sqrt() } else { 0.0 })
+    let (a, b) = (d[k - 1], d[k]);
+    Some(k as f64 - 1.0 + if b > a { (target - a) / (b - a) } else { 0.0 })
+}
+
+/// Road edges of a crossing: `(metres from the window start, height step)`;
+/// entering a groove steps down, leaving it steps up.
+fn edges(place: &Place) -> Vec<(f64, f64)> {
+    let PlaceKind::Crossing(c) = &place.kind else {
+        return Vec::new();
+    };
+    let (w, d) = (c.groove_width_m, c.groove_depth_m);
+    place
+        .rails_m()
+        .chunks(2)
+        .flat_map(|t| [(t[0], -d), (t[0] + w, d), (t[1] - w, -d), (t[1], d)])
+        .collect()
+}
+
+/// The whitened signal and the drive distance on one stretch of samples.
+struct Stretch<'a> {
+    g: Vec<f64>,
+    d: Vec<f64>,
+    edges: &'a [(f64, f64)],
+}
+
+impl Stretch<'_> {
+    /// Score of the window starting at fractional sample `t0` with the
+    /// distance scaled by `1/(1+eps)`: `Σ A_j g(τ_j)` (the second difference
+    /// of a ramp-response is a hat, so the matched filter at an edge is the
+    /// linear interpolation of `g`), and the cosine of amplitudes and signal.
+    fn eval(&self, t0: f64, eps: f64) -> Option<(f64, f64)> {
+        let s0 = interp(&self.d, t0)?;
+        let (mut s, mut gg, mut aa) = (0.0, 0.0, 0.0);
+        for &(x, a) in self.edges {
+            let t = inverse(&self.d, s0 + x / (1.0 + eps))?;
+            let gv = interp(&self.g, t)?;
+            s += a * gv;
+            gg += gv * gv;
+            aa += a * a;
+        }
+        Some((s, if gg > 0.0 { s / (gg * aa).sqrt() } else { 0.0 }))
+    }
+
+    /// Fractional sample where the window of `len_m` ends.
+    fn end(&self, t0: f64, eps: f64, len_m: f64) -> Option<f64> {
+        inverse(&self.d, interp(&self.d, t0)? + len_m / (1.0 + eps))
+    }
 }
 
 /// Vertex offset of a parabola through three equally spaced values.
@@ -180,13 +196,19 @@ fn median(mut x: Vec<f64>) -> f64 {
     }
 }
 
-/// Refine a window: search starts in `[lo_s, hi_s]` (logger time) and
-/// speeds about `v_gps`. None when the floor record does not cover the
-/// search or the place has no edges.
+/// Drive distance at a logger time, m (the GPS track, latency-corrected as
+/// far as known).
+pub type DistanceFn<'a> = &'a dyn Fn(f64) -> Option<f64>;
+
+/// Refine a window: search starts in `[lo_s, hi_s]` (logger time) about
+/// GPS speed `v_gps`, with the shape of the speed inside the window from
+/// `distance` when it covers the search (else constant speed). None when
+/// the floor record does not cover the search.
 pub fn align(
     floor: &Series,
     place: &Place,
     v_gps: f64,
+    distance: Option<DistanceFn>,
     lo_s: f64,
     hi_s: f64,
     cfg: &AlignConfig,
@@ -198,100 +220,109 @@ pub fn align(
         return align_bump(floor, place, v_gps, lo_s, hi_s, cfg);
     }
     let rate = floor.rate_hz;
-    let v_lo = v_gps * (1.0 - cfg.speed_span);
-    let span_s = place.window_m() / v_lo;
-    let pad_s = 0.05;
-    let a_s = (lo_s - pad_s).max(floor.t0_s);
-    let b_s = (hi_s + span_s + pad_s).min(floor.end_s());
-    if b_s - a_s < span_s {
+    let a_s = (lo_s - 0.05).max(floor.t0_s);
+    let b_s = (hi_s + place.window_m() / (0.7 * v_gps) + 0.3).min(floor.end_s());
+    if b_s - a_s < place.window_m() / v_gps {
         return None;
     }
     let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
     let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
-    let y = whiten(&floor.x[i0..i1]);
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
-    let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as isize;
-    let l_hi = ((hi_s - seg_t0) * rate).ceil() as isize;
-    if l_hi <= l_lo {
-        return None;
-    }
-    let steps = (cfg.speed_span / cfg.speed_step).round() as i32;
-    let mut best: Option<(f64, isize, f64, Vec<f64>)> = None; // (v, lag, s, curve)
-    for k in -steps..=steps {
-        let v = v_gps * (1.0 + f64::from(k) * cfg.speed_step);
-        let w = template(place, v, rate, 0.0);
-        if w.is_empty() {
-            return None;
-        }
-        let curve: Vec<f64> = (l_lo..=l_hi).map(|l| score(&y, &w, l).0).collect();
-        let (li, s) =
-            curve.iter().enumerate().fold(
-                (0, f64::NEG_INFINITY),
-                |m, (i, &s)| if s > m.1 { (i, s) } else { m },
-            );
-        if best.as_ref().is_none_or(|b| s > b.2) {
-            best = Some((v, l_lo + li as isize, s, curve));
-        }
-    }
-    let (v0, mut lag, smax, curve) = best?;
-    // Earliest strong local maximum: the front axle, not the rear.
-    for (i, &s) in curve.iter().enumerate() {
-        let left = if i > 0 {
-            curve[i - 1]
-        } else {
-            f64::NEG_INFINITY
-        };
-        let right = curve.get(i + 1).copied().unwrap_or(f64::NEG_INFINITY);
-        if s >= cfg.earliest_ratio * smax && s >= left && s >= right {
-            lag = l_lo + i as isize;
-            break;
+    let e = edges(place);
+    let st = Stretch {
+        g: whiten(&floor.x[i0..i1]),
+        d: distances(distance, seg_t0, rate, i1 - i0, v_gps),
+        edges: &e,
+    };
+    let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as usize;
+    let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
+    let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
+    let smax = curve[lag - l_lo];
+    let lag = front_axle(&curve, l_lo, lag, rate / v_gps, cfg.earliest_ratio * smax);
+    let valid: Vec<f64> = curve.iter().copied().filter(|x| x.is_finite()).collect();
+    let med = median(valid.clone());
+    let mad = median(valid.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
+    let mut fine = (f64::NEG_INFINITY, lag as f64, eps0, 0.0);
+    for k in -30..=30 {
+        let eps = eps0 + f64::from(k) * cfg.speed_step / 10.0;
+        for j in -30..=30 {
+            let t0 = lag as f64 + f64::from(j) * 0.05;
+            if let Some((sc, rho)) = st.eval(t0, eps) {
+                if sc > fine.0 {
+                    fine = (sc, t0, eps, rho);
+                }
+            }
         }
     }
-    let med = median(curve.clone());
-    let mad = median(curve.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
-    let (v, frac) = refine(&y, place, rate, v0, lag, cfg.speed_step);
-    let w = template(place, v, rate, frac);
-    let (s, rho) = score(&y, &w, lag);
-    let z = (s - med) / (1.4826 * mad);
+    let (sc, t0, eps, rho) = fine;
+    let t1 = st.end(t0, eps, place.window_m())?;
+    let z = (sc - med) / (1.4826 * mad);
     Some(Alignment {
-        t_start_s: seg_t0 + (lag as f64 + frac) / rate,
-        speed_mps: v,
+        t_start_s: seg_t0 + t0 / rate,
+        t_end_s: seg_t0 + t1 / rate,
+        speed_mps: place.window_m() / ((t1 - t0) / rate),
         rho,
         z,
         weak: rho < cfg.min_rho || z < cfg.min_z,
     })
 }
 
-/// Fine speed (parabola over a 0.1 % grid) and sub-sample start (parabola
-/// over lags) about a coarse optimum.
-fn refine(y: &[f64], place: &Place, rate: f64, v0: f64, lag: isize, step: f64) -> (f64, f64) {
-    let fine = step / 5.0;
-    let best_at = |v: f64| -> (f64, isize) {
-        let w = template(place, v, rate, 0.0);
-        (-3..=3).map(|d| (score(y, &w, lag + d).0, lag + d)).fold(
-            (f64::NEG_INFINITY, lag),
-            |m, x| if x.0 > m.0 { x } else { m },
-        )
-    };
-    let grid: Vec<(f64, f64, isize)> = (-7..=7)
-        .map(|k| {
-            let v = v0 * (1.0 + f64::from(k) * fine);
-            let (s, l) = best_at(v);
-            (v, s, l)
-        })
-        .collect();
-    let kb = (0..grid.len())
-        .max_by(|&a, &b| grid[a].1.total_cmp(&grid[b].1))
-        .unwrap_or(7);
-    let mut v = grid[kb].0;
-    if kb > 0 && kb + 1 < grid.len() {
-        v *= 1.0 + fine * parabolic(grid[kb - 1].1, grid[kb].1, grid[kb + 1].1);
+/// Distance on the stretch's samples: the track's when it is finite and
+/// moving throughout, else constant speed.
+fn distances(distance: Option<DistanceFn>, t0: f64, rate: f64, n: usize, v: f64) -> Vec<f64> {
+    let times = (0..n).map(|i| t0 + i as f64 / rate);
+    if let Some(f) = distance {
+        let d: Vec<f64> = times.clone().map(|t| f(t).unwrap_or(f64::NAN)).collect();
+        let ok = d.iter().all(|x| x.is_finite())
+            && d.windows(2).all(|w| w[1] >= w[0])
+            && d[n - 1] - d[0] > 0.3 * v * (n as f64 / rate);
+        if ok {
+            return d;
+        }
     }
-    let w = template(place, v, rate, 0.0);
-    let l = best_at(v).1;
-    let sc = |d: isize| score(y, &w, l + d).0;
-    let frac = (l - lag) as f64 + parabolic(sc(-1), sc(0), sc(1));
-    (v, frac)
+    times.map(|t| v * (t - t0)).collect()
+}
+
+/// Best speed scale and lag over the grid, with that scale's score curve.
+fn coarse(
+    st: &Stretch,
+    l_lo: usize,
+    l_hi: usize,
+    cfg: &AlignConfig,
+) -> Option<(f64, usize, Vec<f64>)> {
+    let steps = (cfg.speed_span / cfg.speed_step).round() as i32;
+    let mut best: Option<(f64, usize, f64, Vec<f64>)> = None;
+    for k in -steps..=steps {
+        let eps = f64::from(k) * cfg.speed_step;
+        let curve: Vec<f64> = (l_lo..=l_hi)
+            .map(|l| st.eval(l as f64, eps).map_or(f64::NAN, |x| x.0))
+            .collect();
+        let (li, sc) =
+            curve.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |m, (i, &s)| if s > m.1 { (i, s) } else { m },
+            );
+        if sc.is_finite() && best.as_ref().is_none_or(|b| sc > b.2) {
+            best = Some((eps, l_lo + li, sc, curve));
+        }
+    }
+    best.map(|(e, l, _, c)| (e, l, c))
+}
+
+/// A rear axle repeats the signature one wheelbase (2.0–3.2 m) later: a
+/// peak reaching `floor` that far before the best one is the front axle.
+fn front_axle(curve: &[f64], l_lo: usize, lag: usize, per_m: f64, floor: f64) -> usize {
+    let r0 = (lag as f64 - 3.2 * per_m).max(l_lo as f64) as usize;
+    let r1 = (lag as f64 - 2.0 * per_m).max(0.0) as usize;
+    (r0..=r1.min(lag.saturating_sub(1)))
+        .filter(|&l| l >= l_lo)
+        .map(|l| (l, curve[l - l_lo]))
+        .filter(|x| x.1 >= floor)
+        .fold(None, |m: Option<(usize, f64)>, x| match m {
+            Some(b) if b.1 >= x.1 => Some(b),
+            _ => Some(x),
+        })
+        .map_or(lag, |x| x.0)
 }
 
 /// Floor acceleration of the paper's quarter car with seat (Table 2) at
@@ -436,8 +467,10 @@ fn align_bump(
     let w = tmpl(v);
     let sc = |d: isize| dense_score(&y, &w, (l as isize + d).max(0) as usize).0;
     let frac = parabolic(sc(-1), sc(0), sc(1));
+    let t_start_s = seg_t0 + (l as f64 + frac + pre as f64) / rate;
     Some(Alignment {
-        t_start_s: seg_t0 + (l as f64 + frac + pre as f64) / rate,
+        t_start_s,
+        t_end_s: t_start_s + place.window_m() / v,
         speed_mps: v,
         rho,
         z,

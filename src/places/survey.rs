@@ -9,7 +9,7 @@
 //! whole record (ISO 2631-1 Wk, [`crate::comfort`]) and take the metrics
 //! over each window.
 
-use super::align::{align, AlignConfig, Alignment, Series};
+use super::align::{align, AlignConfig, Alignment, DistanceFn, Series};
 use super::catalog::{Catalog, PlaceKind};
 use super::detect::{detect, Candidate, DetectConfig, Direction};
 use super::latency::{fit_latency, LatencyFit, ShiftObs};
@@ -181,6 +181,7 @@ struct Work {
     final_al: Option<Alignment>,
     shift_m: Option<f64>,
     t_start: Option<f64>,
+    t_end: Option<f64>,
     speed: Option<(f64, &'static str)>,
     flags: Vec<&'static str>,
     problem: Option<String>,
@@ -248,6 +249,7 @@ pub fn analyze(
                 final_al: None,
                 shift_m: None,
                 t_start: None,
+                t_end: None,
                 speed: None,
                 flags: Vec::new(),
             });
@@ -269,6 +271,7 @@ pub fn analyze(
             rate,
             place,
             v,
+            &|t| track.at(t).map(|p| p.s_m),
             tg - 2.5 - 12.0 / v,
             tg + 12.0 / v,
             &cfg.align,
@@ -290,6 +293,7 @@ pub fn analyze(
                 rate,
                 place,
                 v,
+                &|t| track.at(t + f.latency_s).map(|p| p.s_m),
                 t_pred - d,
                 t_pred + d,
                 &cfg.align,
@@ -329,6 +333,7 @@ fn align_in(
     rate: f64,
     place: &super::catalog::Place,
     v: f64,
+    distance: DistanceFn,
     lo: f64,
     hi: f64,
     cfg: &AlignConfig,
@@ -351,7 +356,7 @@ fn align_in(
         rate_hz: rate,
         x: &x,
     };
-    align(&s, place, v, lo, hi, cfg)
+    align(&s, place, v, Some(distance), lo, hi, cfg)
 }
 
 fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<LatencyFit> {
@@ -384,6 +389,7 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
             PlaceKind::Bump(_) => (vg, "gps"),
         };
         w.t_start = Some(a.t_start_s);
+        w.t_end = Some(a.t_end_s);
         w.speed = Some((v, src));
         w.shift_m = Some(v * (tg - a.t_start_s));
         return;
@@ -391,6 +397,7 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
     w.flags.push("weak_alignment");
     let shift = fit.map_or(0.0, |f| f.predict_m(vg, group_of(&w.cand)));
     w.t_start = Some(tg - shift / vg);
+    w.t_end = w.cand.t_end_s.map(|t| t - shift / vg);
     w.speed = Some((vg, "gps"));
     w.shift_m = Some(shift);
 }
@@ -436,8 +443,7 @@ fn record(
             w.flags.push("unsteady_speed");
         }
     }
-    if let (Some(t0), Some((v, src))) = (w.t_start, w.speed) {
-        let t1 = t0 + place.window_m() / v;
+    if let (Some(t0), Some(t1), Some((v, src))) = (w.t_start, w.t_end, w.speed) {
         r.t_start_s = Some(t0);
         r.t_end_s = Some(t1);
         r.speed_kmh = Some(v * 3.6);

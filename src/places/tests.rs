@@ -376,6 +376,7 @@ fn check_alignment(cat: &Catalog, v: f64, sd_per_m: f64, tol_m: f64, speed_tol: 
         &s,
         place,
         v * 0.98,
+        None,
         tg - 2.5,
         tg + 1.0,
         &AlignConfig::default(),
@@ -435,13 +436,23 @@ fn alignment_on_noise_alone_is_weak() {
         rate_hz: 1000.0,
         x: &x,
     };
-    let a = align(&s, &cat.places[0], 10.0, 2.0, 5.0, &AlignConfig::default()).unwrap();
+    let a = align(
+        &s,
+        &cat.places[0],
+        10.0,
+        None,
+        2.0,
+        5.0,
+        &AlignConfig::default(),
+    )
+    .unwrap();
     assert!(a.weak, "{a:?}");
     // A search outside the record is refused, not a panic.
     assert!(align(
         &s,
         &cat.places[0],
         10.0,
+        None,
         20.0,
         25.0,
         &AlignConfig::default()

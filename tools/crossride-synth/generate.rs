@@ -126,6 +126,7 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
             vehicle: Some("C-segment passenger car".to_string()),
             driver_mass_kg: Some(80.0),
             extra: Default::default(),
+            raw: Default::default(),
         },
         seat: Some(sensors.seat.to_sensor("seat_surface")),
         floor: Some(sensors.floor.to_sensor("floor")),

@@ -141,6 +141,8 @@ pub fn log_blocks(
                 t0_text: format!("{:.3}", i as f64 / 1000.0),
                 seat_v: Vec::with_capacity(BLOCK_LEN),
                 floor_v: Vec::with_capacity(BLOCK_LEN),
+                seat_fmt: Default::default(),
+                floor_fmt: Default::default(),
             });
             open = true;
         }
