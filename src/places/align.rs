@@ -61,7 +61,7 @@ impl Default for AlignConfig {
             speed_span: 0.04,
             speed_step: 0.005,
             earliest_ratio: 0.75,
-            min_rho: 0.25,
+            min_rho: 0.5,
             min_z: 6.0,
         }
     }
@@ -132,48 +132,80 @@ fn inverse(d: &[f64], target: f64) -> Option<f64> {
     Some(k as f64 - 1.0 + if b > a { (target - a) / (b - a) } else { 0.0 })
 }
 
-/// Road edges of a crossing: `(metres from the window start, height step)`;
-/// entering a groove steps down, leaving it steps up.
-fn edges(place: &Place) -> Vec<(f64, f64)> {
+/// Flangeway grooves of a crossing: `(entry, exit)` metres from the
+/// window start (entering steps down, leaving steps up).
+fn grooves(place: &Place) -> Vec<(f64, f64)> {
     let PlaceKind::Crossing(c) = &place.kind else {
         return Vec::new();
     };
-    let (w, d) = (c.groove_width_m, c.groove_depth_m);
+    let w = c.groove_width_m;
     place
         .rails_m()
         .chunks(2)
-        .flat_map(|t| [(t[0], -d), (t[0] + w, d), (t[1] - w, -d), (t[1], d)])
+        .flat_map(|t| [(t[0], t[0] + w), (t[1] - w, t[1])])
         .collect()
 }
 
-/// The whitened signal and the drive distance on one stretch of samples.
-struct Stretch<'a> {
-    g: Vec<f64>,
+/// The groove detector and the drive distance on one stretch of samples.
+struct Stretch {
+    /// Doublet score: `g(i + m) − g(i)` for a groove entered at sample `i`
+    /// and left `m` samples later (the whitened signal `g` is a hat at each
+    /// height step, negative down, positive up).
+    dbl: Vec<f64>,
+    /// `dbl` max-pooled over ± `tol` samples: tolerant of the speed
+    /// wandering inside the window.
+    pooled: Vec<f64>,
+    /// Drive distance per sample, m.
     d: Vec<f64>,
-    edges: &'a [(f64, f64)],
+    /// Groove entries, m from the window start.
+    x: Vec<f64>,
 }
 
-impl Stretch<'_> {
-    /// Score of the window starting at fractional sample `t0` with the
-    /// distance scaled by `1/(1+eps)`: `Σ A_j g(τ_j)` (the second difference
-    /// of a ramp-response is a hat, so the matched filter at an edge is the
-    /// linear interpolation of `g`), and the cosine of amplitudes and signal.
-    fn eval(&self, t0: f64, eps: f64) -> Option<(f64, f64)> {
-        let s0 = interp(&self.d, t0)?;
-        let (mut s, mut gg, mut aa) = (0.0, 0.0, 0.0);
-        for &(x, a) in self.edges {
-            let t = inverse(&self.d, s0 + x / (1.0 + eps))?;
-            let gv = interp(&self.g, t)?;
-            s += a * gv;
-            gg += gv * gv;
-            aa += a * a;
+fn sliding_max(x: &[f64], half: usize) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|i| {
+            x[i.saturating_sub(half)..(i + half + 1).min(n)]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect()
+}
+
+impl Stretch {
+    fn new(g: &[f64], d: Vec<f64>, place: &Place, v: f64, rate: f64) -> Stretch {
+        let gr = grooves(place);
+        let w = gr.first().map_or(0.1, |(a, b)| b - a);
+        let m = ((w / v * rate).round() as usize).max(1);
+        let n = g.len();
+        let dbl: Vec<f64> = (0..n)
+            .map(|i| if i + m < n { g[i + m] - g[i] } else { 0.0 })
+            .collect();
+        // ±0.1 m of play, at least 2 samples.
+        let tol = ((0.1 / v * rate).round() as usize).max(2);
+        Stretch {
+            pooled: sliding_max(&dbl, tol),
+            dbl,
+            d,
+            x: gr.iter().map(|g| g.0).collect(),
         }
-        Some((s, if gg > 0.0 { s / (gg * aa).sqrt() } else { 0.0 }))
     }
 
-    /// Fractional sample where the window of `len_m` ends.
-    fn end(&self, t0: f64, eps: f64, len_m: f64) -> Option<f64> {
-        inverse(&self.d, interp(&self.d, t0)? + len_m / (1.0 + eps))
+    /// Fractional sample of each groove entry for a window starting at
+    /// sample `t0`, distance scaled by `1/(1+eps)`.
+    fn taus(&self, t0: f64, eps: f64) -> Option<Vec<f64>> {
+        let s0 = interp(&self.d, t0)?;
+        self.x
+            .iter()
+            .map(|x| inverse(&self.d, s0 + x / (1.0 + eps)))
+            .collect()
+    }
+
+    /// Tolerant comb score: the pooled doublet at every groove.
+    fn comb(&self, t0: f64, eps: f64) -> Option<f64> {
+        let t = self.taus(t0, eps)?;
+        t.iter().map(|&t| interp(&self.pooled, t)).sum()
     }
 }
 
@@ -204,6 +236,11 @@ pub type DistanceFn<'a> = &'a dyn Fn(f64) -> Option<f64>;
 /// GPS speed `v_gps`, with the shape of the speed inside the window from
 /// `distance` when it covers the search (else constant speed). None when
 /// the floor record does not cover the search.
+///
+/// Crossings: a comb over the grooves, tolerant of ±0.1 m, finds the
+/// window; each groove is then located on its own, and the window start,
+/// end and speed come from a least-squares fit of the groove times to the
+/// drive distance (offset and scale).
 pub fn align(
     floor: &Series,
     place: &Place,
@@ -228,12 +265,9 @@ pub fn align(
     let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
     let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
-    let e = edges(place);
-    let st = Stretch {
-        g: whiten(&floor.x[i0..i1]),
-        d: distances(distance, seg_t0, rate, i1 - i0, v_gps),
-        edges: &e,
-    };
+    let g = whiten(&floor.x[i0..i1]);
+    let d = distances(distance, seg_t0, rate, i1 - i0, v_gps);
+    let st = Stretch::new(&g, d, place, v_gps, rate);
     let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as usize;
     let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
     let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
@@ -242,21 +276,9 @@ pub fn align(
     let valid: Vec<f64> = curve.iter().copied().filter(|x| x.is_finite()).collect();
     let med = median(valid.clone());
     let mad = median(valid.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
-    let mut fine = (f64::NEG_INFINITY, lag as f64, eps0, 0.0);
-    for k in -30..=30 {
-        let eps = eps0 + f64::from(k) * cfg.speed_step / 10.0;
-        for j in -30..=30 {
-            let t0 = lag as f64 + f64::from(j) * 0.05;
-            if let Some((sc, rho)) = st.eval(t0, eps) {
-                if sc > fine.0 {
-                    fine = (sc, t0, eps, rho);
-                }
-            }
-        }
-    }
-    let (sc, t0, eps, rho) = fine;
-    let t1 = st.end(t0, eps, place.window_m())?;
-    let z = (sc - med) / (1.4826 * mad);
+    let z = (curve[lag - l_lo] - med) / (1.4826 * mad);
+    let (t0, t1, found) = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps)?;
+    let rho = found as f64 / st.x.len() as f64;
     Some(Alignment {
         t_start_s: seg_t0 + t0 / rate,
         t_end_s: seg_t0 + t1 / rate,
@@ -265,6 +287,63 @@ pub fn align(
         z,
         weak: rho < cfg.min_rho || z < cfg.min_z,
     })
+}
+
+/// Locate each groove near the comb's guess (within ±0.1 m), then fit
+/// `d(τ_j) = d(t0) + x_j/(1+ε)` for `t0` and `ε` by Gauss–Newton on the
+/// distance; returns start, end (fractional samples) and how many grooves
+/// stood out of the background.
+fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<(f64, f64, usize)> {
+    let guess = st.taus(lag, eps0)?;
+    // Twice the comb's play: the comb's best may sit at the edge of it.
+    let tol = (0.2 * per_m).max(3.0) as isize;
+    let abs: Vec<f64> = st.dbl.iter().map(|x| x.abs()).collect();
+    let noise = 1.4826 * median(abs);
+    let mut hits: Vec<(f64, f64)> = Vec::new(); // (x_m, tau)
+    let mut found = 0;
+    for (&x, &t) in st.x.iter().zip(&guess) {
+        let c = t.round() as isize;
+        let best = (c - tol..=c + tol)
+            .filter(|&i| i > 0 && (i as usize) + 1 < st.dbl.len())
+            .max_by(|&a, &b| st.dbl[a as usize].total_cmp(&st.dbl[b as usize]))?;
+        let b = best as usize;
+        if st.dbl[b] > 5.0 * noise {
+            found += 1;
+        }
+        let f = parabolic(st.dbl[b - 1], st.dbl[b], st.dbl[b + 1]);
+        hits.push((x, b as f64 + f));
+    }
+    // d(τ_j) − x_j/(1+ε) = s0 for all j: s0 is the mean, ε from the slope
+    // of d(τ_j) against x_j.
+    let dj: Vec<f64> = hits
+        .iter()
+        .map(|&(_, t)| interp(&st.d, t))
+        .collect::<Option<_>>()?;
+    let n = hits.len() as f64;
+    let (mx, md) = (
+        hits.iter().map(|h| h.0).sum::<f64>() / n,
+        dj.iter().sum::<f64>() / n,
+    );
+    let sxx: f64 = hits.iter().map(|h| (h.0 - mx).powi(2)).sum();
+    let sxd: f64 = hits
+        .iter()
+        .zip(&dj)
+        .map(|(h, d)| (h.0 - mx) * (d - md))
+        .sum();
+    let slope = if sxx > 0.0 {
+        sxd / sxx
+    } else {
+        1.0 / (1.0 + eps0)
+    };
+    let slope = if slope > 0.5 && slope < 2.0 {
+        slope
+    } else {
+        1.0 / (1.0 + eps0)
+    };
+    let s0 = md - slope * mx;
+    let t0 = inverse(&st.d, s0)?;
+    let t1 = inverse(&st.d, s0 + slope * len_m)?;
+    Some((t0, t1, found))
 }
 
 /// Distance on the stretch's samples: the track's when it is finite and
@@ -295,7 +374,9 @@ fn coarse(
     for k in -steps..=steps {
         let eps = f64::from(k) * cfg.speed_step;
         let curve: Vec<f64> = (l_lo..=l_hi)
-            .map(|l| st.eval(l as f64, eps).map_or(f64::NAN, |x| x.0))
+            .map(|l| st.comb(l as f64, eps).unwrap_or(f64::NAN))
+            // The comb's play makes nearby scales tie: prefer the GPS's.
+            .map(|s| s * (1.0 - 0.5 * eps.abs()))
             .collect();
         let (li, sc) =
             curve.iter().enumerate().fold(
