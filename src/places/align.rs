@@ -58,8 +58,8 @@ pub struct AlignConfig {
 impl Default for AlignConfig {
     fn default() -> Self {
         AlignConfig {
-            speed_span: 0.04,
-            speed_step: 0.005,
+            speed_span: 0.045,
+            speed_step: 0.015,
             earliest_ratio: 0.75,
             min_rho: 0.5,
             min_z: 6.0,
@@ -159,6 +159,8 @@ struct Stretch {
     d: Vec<f64>,
     /// Groove entries, m from the window start.
     x: Vec<f64>,
+    /// Half-width of the pooling, samples.
+    tol: usize,
 }
 
 fn sliding_max(x: &[f64], half: usize) -> Vec<f64> {
@@ -189,6 +191,7 @@ impl Stretch {
             dbl,
             d,
             x: gr.iter().map(|g| g.0).collect(),
+            tol,
         }
     }
 
@@ -373,11 +376,15 @@ fn coarse(
     let mut best: Option<(f64, usize, f64, Vec<f64>)> = None;
     for k in -steps..=steps {
         let eps = f64::from(k) * cfg.speed_step;
-        let curve: Vec<f64> = (l_lo..=l_hi)
-            .map(|l| st.comb(l as f64, eps).unwrap_or(f64::NAN))
-            // The comb's play makes nearby scales tie: prefer the GPS's.
-            .map(|s| s * (1.0 - 0.5 * eps.abs()))
-            .collect();
+        // The comb has ±tol of play: evaluate every tol/2 samples and hold.
+        let stride = (st.tol / 2).max(1);
+        let mut curve = vec![f64::NAN; l_hi + 1 - l_lo];
+        for l in (l_lo..=l_hi).step_by(stride) {
+            // Nearby scales tie within the play: prefer the GPS's.
+            let s = st.comb(l as f64, eps).unwrap_or(f64::NAN) * (1.0 - 0.5 * eps.abs());
+            let end = (l + stride).min(l_hi + 1);
+            curve[l - l_lo..end - l_lo].fill(s);
+        }
         let (li, sc) =
             curve.iter().enumerate().fold(
                 (0, f64::NEG_INFINITY),

@@ -20,6 +20,10 @@ pub struct ShiftObs {
     pub shift_m: f64,
     /// Group: place index × 2 + direction (0 forward, 1 backward).
     pub group: usize,
+    /// Logger time of the pass, s.
+    pub t_s: f64,
+    /// Unit vector of travel (east, north).
+    pub dir_en: (f64, f64),
 }
 
 /// The fitted model.
@@ -133,6 +137,67 @@ fn fit_once(obs: &[ShiftObs]) -> Option<(Ols, bool)> {
     ols(obs, false).map(|f| (f, false))
 }
 
+/// One generalised least-squares fit.
+struct Gls {
+    slope: f64,
+    se: f64,
+    ints: Vec<(usize, f64)>,
+    dof: usize,
+    ll: f64,
+    sd: f64,
+}
+
+/// Generalised least squares of shift on `[speed, group constants]` with
+/// the exponential covariance.
+fn gls(obs: &[ShiftObs], groups: &[usize], tau_s: f64, rho: f64) -> Option<Gls> {
+    use nalgebra::{DMatrix, DVector};
+    let n = obs.len();
+    let p = 1 + groups.len();
+    if n <= p {
+        return None;
+    }
+    let v = DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            return 1.0;
+        }
+        let (a, b) = (&obs[i], &obs[j]);
+        let cos = a.dir_en.0 * b.dir_en.0 + a.dir_en.1 * b.dir_en.1;
+        rho * (-(a.t_s - b.t_s).abs() / tau_s).exp() * cos
+    });
+    let chol = v.cholesky()?;
+    let x = DMatrix::from_fn(n, p, |i, k| match k {
+        0 => obs[i].speed_mps,
+        _ => f64::from(u8::from(obs[i].group == groups[k - 1] || groups.len() == 1)),
+    });
+    let y = DVector::from_iterator(n, obs.iter().map(|o| o.shift_m));
+    let l = chol.l();
+    let xw = l.solve_lower_triangular(&x)?;
+    let yw = l.solve_lower_triangular(&y)?;
+    let xtx = xw.transpose() * &xw;
+    let xtx_inv = xtx.try_inverse()?;
+    let beta = &xtx_inv * (xw.transpose() * &yw);
+    let r = &yw - &xw * &beta;
+    let rss = r.dot(&r);
+    let dof = n - p;
+    let logdet: f64 = (0..n).map(|i| l[(i, i)].ln()).sum();
+    let ll = -0.5 * n as f64 * (rss / n as f64).ln() - logdet;
+    let s2 = rss / dof as f64;
+    let se = (s2 * xtx_inv[(0, 0)]).sqrt();
+    let ints = groups
+        .iter()
+        .enumerate()
+        .map(|(k, &g)| (g, beta[k + 1]))
+        .collect();
+    Some(Gls {
+        slope: beta[0],
+        se,
+        ints,
+        dof,
+        ll,
+        sd: s2.sqrt(),
+    })
+}
+
 /// Fit latency and constant shift, dropping passes whose residual exceeds
 /// 4 robust sigmas (a wrong alignment peak), twice.
 pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
@@ -154,16 +219,47 @@ pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
         kept = next;
     }
     let (f, grouped) = fit_once(&kept)?;
-    let rss: f64 = f.resid.iter().map(|r| r * r).sum();
-    let sd = (rss / f.dof as f64).sqrt();
-    let se = sd / f.sxx.sqrt();
-    let h = t975(f.dof) * se;
-    let constant_m = f.intercepts.iter().map(|x| x.1).sum::<f64>() / f.intercepts.len() as f64;
+    let mut groups: Vec<usize> = kept.iter().map(|o| o.group).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    if !grouped {
+        groups.truncate(1);
+    }
+    // Correlated GPS errors: best (T, ρ) by profile likelihood; ρ = 0 is OLS.
+    let mut best: Option<Gls> = None;
+    for (tau, rho) in [
+        (30.0, 0.0),
+        (15.0, 0.5),
+        (30.0, 0.5),
+        (60.0, 0.5),
+        (15.0, 0.8),
+        (30.0, 0.8),
+        (60.0, 0.8),
+        (30.0, 0.95),
+        (60.0, 0.95),
+        (120.0, 0.95),
+    ] {
+        if let Some(g) = gls(&kept, &groups, tau, rho) {
+            if best.as_ref().is_none_or(|b| g.ll > b.ll) {
+                best = Some(g);
+            }
+        }
+    }
+    let (slope, se, ints, dof, sd) = match best {
+        Some(g) => (g.slope, g.se, g.ints, g.dof, g.sd),
+        None => {
+            let rss: f64 = f.resid.iter().map(|r| r * r).sum();
+            let sd = (rss / f.dof as f64).sqrt();
+            (f.slope, sd / f.sxx.sqrt(), f.intercepts, f.dof, sd)
+        }
+    };
+    let h = t975(dof) * se;
+    let constant_m = ints.iter().map(|x| x.1).sum::<f64>() / ints.len().max(1) as f64;
     Some(LatencyFit {
-        latency_s: f.slope,
-        ci95_s: [f.slope - h, f.slope + h],
+        latency_s: slope,
+        ci95_s: [slope - h, slope + h],
         constant_m,
-        group_constants_m: if grouped { f.intercepts } else { Vec::new() },
+        group_constants_m: if grouped { ints } else { Vec::new() },
         residual_sd_m: sd,
         used: kept.len(),
         model: if grouped { "fixed_effects" } else { "pooled" },
@@ -193,6 +289,8 @@ mod tests {
                 speed_mps: v,
                 shift_m: 0.7 * v + if g == 0 { 1.2 } else { -0.4 },
                 group: g,
+                t_s: v * 100.0,
+                dir_en: (1.0, 0.0),
             })
             .collect();
         let f = fit_latency(&obs).unwrap();
@@ -210,6 +308,8 @@ mod tests {
                     speed_mps: v,
                     shift_m: 0.3 * v + 0.5 + 0.01 * ((i * 7 % 5) as f64 - 2.0),
                     group: 0,
+                    t_s: 100.0 * i as f64,
+                    dir_en: (1.0, 0.0),
                 }
             })
             .collect();
@@ -226,6 +326,8 @@ mod tests {
             speed_mps: 5.0,
             shift_m: 1.0,
             group: 0,
+            t_s: 0.0,
+            dir_en: (1.0, 0.0),
         };
         assert!(fit_latency(&[o, o]).is_none());
         assert!(fit_latency(&[]).is_none());

@@ -186,6 +186,7 @@ struct Work {
     flags: Vec<&'static str>,
     problem: Option<String>,
     is_bump: bool,
+    dir_en: (f64, f64),
 }
 
 fn group_of(c: &Candidate) -> usize {
@@ -242,6 +243,17 @@ pub fn analyze(
         for cand in detect(&track, i, place, &cfg.detect) {
             work.push(Work {
                 is_bump: matches!(place.kind, PlaceKind::Bump(_)),
+                dir_en: {
+                    let (b, sg) = (
+                        place.road_bearing_deg.to_radians(),
+                        if cand.direction == Direction::Forward {
+                            1.0
+                        } else {
+                            -1.0
+                        },
+                    );
+                    (sg * b.sin(), sg * b.cos())
+                },
                 v_gps: cand.speed_mps,
                 problem: cand.problem.clone(),
                 cand,
@@ -370,6 +382,8 @@ fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<L
                 speed_mps: v,
                 shift_m: v * (tg - a.t_start_s),
                 group: group_of(&w.cand),
+                t_s: tg,
+                dir_en: w.dir_en,
             })
         })
         .collect();

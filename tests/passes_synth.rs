@@ -1,0 +1,286 @@
+//! Accuracy of `passes` on synthesized field days against their truth
+//! (`crossride-synth`, fixtures in `fixtures/`). Tests read the truth; the
+//! library never does.
+
+use crossride::capture::{self, Capture};
+use crossride::comfort::{metrics, Sos, Weighting};
+use crossride::places::{analyze, CaptureSummary, Catalog, PassConfig, PassRecord};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+struct Day {
+    cap: Capture,
+    truth: Value,
+    passes: Vec<PassRecord>,
+    summary: CaptureSummary,
+}
+
+fn run(capture: &Path, stem: &Path) -> Day {
+    let cat = Catalog::read(&format!("{}.catalog.geojson", stem.display())).unwrap();
+    let cap = capture::read(capture.to_str().unwrap()).unwrap();
+    let truth: Value = serde_json::from_str(
+        &std::fs::read_to_string(format!("{}.truth.json", stem.display())).unwrap(),
+    )
+    .unwrap();
+    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
+    Day {
+        cap,
+        truth,
+        passes,
+        summary,
+    }
+}
+
+fn synth(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_crossride-synth"))
+        .args([
+            "--format",
+            "mcap",
+            "--out",
+            dir.to_str().unwrap(),
+            "--name",
+            name,
+        ])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    dir.join(name)
+}
+
+fn f(v: &Value, k: &str) -> f64 {
+    v[k].as_f64().unwrap_or(f64::NAN)
+}
+
+/// Pair each true pass with the reported pass of the same place whose
+/// window (or GPS window) starts nearest, within 10 s (a pass in a GPS
+/// outage can be seconds off, and is then rejected).
+type Pairs<'a> = (Vec<(&'a Value, &'a PassRecord)>, Vec<&'a Value>, usize);
+
+fn pair(day: &Day) -> Pairs<'_> {
+    let truth = day.truth["passes"].as_array().unwrap();
+    let mut used = vec![false; day.passes.len()];
+    let (mut pairs, mut missed) = (Vec::new(), Vec::new());
+    for t in truth {
+        let te = f(t, "t_entry_s");
+        let best = day
+            .passes
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| !used[*i] && p.place_id == t["place_id"].as_str().unwrap())
+            .map(|(i, p)| {
+                (
+                    i,
+                    (p.t_start_s.or(p.t_start_gps_s).unwrap_or(f64::INFINITY) - te).abs(),
+                )
+            })
+            .filter(|x| x.1 < 10.0)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((i, _)) => {
+                used[i] = true;
+                pairs.push((t, &day.passes[i]));
+            }
+            None => missed.push(t),
+        }
+    }
+    for (i, u) in used.iter().enumerate() {
+        if !u {
+            let p = &day.passes[i];
+            eprintln!(
+                "unpaired: {} {:?} {:?} {:?} {:?} {:?}",
+                p.place_id, p.direction, p.t_start_s, p.t_start_gps_s, p.status, p.reason
+            );
+        }
+    }
+    for t in &missed {
+        eprintln!(
+            "missed: {} {} {}",
+            t["place_id"], t["direction"], t["t_entry_s"]
+        );
+    }
+    let false_passes = used.iter().filter(|u| !**u).count();
+    (pairs, missed, false_passes)
+}
+
+fn quantile(mut x: Vec<f64>, q: f64) -> f64 {
+    x.sort_by(f64::total_cmp);
+    x[((x.len() - 1) as f64 * q).round() as usize]
+}
+
+/// a_wz of the seat over a logger-time window: Wk over the whole block,
+/// r.m.s. over the window (the comfort module's own recipe).
+fn awz_over(cap: &Capture, t0: f64, t1: f64) -> f64 {
+    let rate = cap.meta.sample_rate_hz;
+    let seat = cap.seat.as_ref().unwrap();
+    let b = cap
+        .blocks
+        .iter()
+        .find(|b| b.t0_s <= t0 && b.t0_s + b.seat_v.len() as f64 / rate >= t1)
+        .unwrap();
+    let a: Vec<f64> = b.seat_v.iter().map(|&v| seat.to_mps2(v)).collect();
+    let w = Sos::design(&Weighting::wk(), rate).sosfilt_settled(&a);
+    let (i0, i1) = (
+        ((t0 - b.t0_s) * rate).round() as usize,
+        ((t1 - b.t0_s) * rate).round() as usize,
+    );
+    metrics::rms(&w[i0..i1])
+}
+
+#[test]
+fn fixture_field_day_every_pass_found_and_placed() {
+    let day = run(
+        &fixtures().join("fieldday.mcap"),
+        &fixtures().join("fieldday"),
+    );
+    let (pairs, missed, false_passes) = pair(&day);
+    assert!(missed.is_empty(), "missed {missed:?}");
+    assert_eq!(false_passes, 0, "false passes");
+    let truth_n = day.truth["passes"].as_array().unwrap().len();
+    assert_eq!(pairs.len(), truth_n);
+    let (mut err, mut gps, mut gps_model, mut spd, mut awz) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    let lat = day.summary.gps_latency_s.value.unwrap();
+    for (t, p) in &pairs {
+        assert_eq!(p.status, "ok", "{p:?}");
+        let (te, tx) = (f(t, "t_entry_s"), f(t, "t_exit_s"));
+        let v = f(t, "speed_kmh") / 3.6;
+        let tg = p.t_start_gps_s.unwrap();
+        gps.push(((tg - te) * v).abs());
+        gps_model.push(((tg - lat - te) * v).abs());
+        if p.flags.contains(&"weak_alignment") {
+            continue;
+        }
+        err.push(((p.t_start_s.unwrap() - te) * v).abs());
+        spd.push((p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs());
+        awz.push((p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs());
+    }
+    let within =
+        |x: &[f64], lim: f64| x.iter().filter(|e| **e <= lim).count() as f64 / x.len() as f64;
+    eprintln!(
+        "{} passes, {} aligned. window start error: aligned median {:.3} m, p90 {:.3} m, {:.0} % within 0.2 m; \
+         GPS alone median {:.2} m (latency removed: {:.2} m). speed error median {:.2} %, {:.0} % within 1 %. \
+         a_wz vs true window median {:.2} %, {:.0} % within 1 %. latency {:.3} s {:?}",
+        pairs.len(), err.len(), quantile(err.clone(), 0.5), quantile(err.clone(), 0.9), 100.0 * within(&err, 0.2),
+        quantile(gps.clone(), 0.5), quantile(gps_model.clone(), 0.5),
+        100.0 * quantile(spd.clone(), 0.5), 100.0 * within(&spd, 0.01),
+        100.0 * quantile(awz.clone(), 0.5), 100.0 * within(&awz, 0.01), lat, day.summary.gps_latency_s.ci95
+    );
+    assert!(
+        err.len() as f64 >= 0.9 * pairs.len() as f64,
+        "most passes align"
+    );
+    assert!(quantile(err.clone(), 0.5) < 0.05);
+    assert!(within(&err, 0.2) >= 0.9, "window starts within 0.2 m");
+    assert!(
+        quantile(gps, 0.5) > 0.5,
+        "GPS alone is metres off: the test can tell"
+    );
+    assert!(quantile(spd.clone(), 0.5) < 0.005 && within(&spd, 0.01) >= 0.75);
+    assert!(quantile(awz.clone(), 0.5) < 0.01 && within(&awz, 0.01) >= 0.6);
+}
+
+#[test]
+fn latency_is_recovered_over_0_to_2_s() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, lat) in [0.0, 1.0, 2.0].iter().enumerate() {
+        let eff = format!("gps_latency:{lat}");
+        let stem = synth(
+            dir.path(),
+            &format!("lat{i}"),
+            &["--seed", "7", "--minutes", "40", "--effect", &eff],
+        );
+        let day = run(&stem.with_extension("mcap"), &stem);
+        let truth = day.truth["gps"]["latency_s"].as_f64().unwrap();
+        let est = day.summary.gps_latency_s.value.unwrap();
+        let [lo, hi] = day.summary.gps_latency_s.ci95.unwrap();
+        eprintln!("latency true {truth} s: estimated {est:.4} s, 95 % CI [{lo:.3}, {hi:.3}]");
+        assert!((est - truth).abs() < 0.05, "latency {est} vs {truth}");
+        assert!(lo < est && est < hi && hi - lo < 0.3);
+    }
+}
+
+#[test]
+fn outage_dropout_and_early_window_end_rejected_or_correct() {
+    let dir = tempfile::tempdir().unwrap();
+    // Outage over the second traverse's crossings, dropouts inside windows.
+    let stem = synth(
+        dir.path(),
+        "defects",
+        &[
+            "--seed",
+            "11",
+            "--minutes",
+            "12",
+            "--gps-outage",
+            "250:40",
+            "--dropout",
+            "120:0.5",
+            "--dropout",
+            "300:2",
+        ],
+    );
+    let day = run(&stem.with_extension("mcap"), &stem);
+    let (pairs, _missed, false_passes) = pair(&day);
+    assert_eq!(false_passes, 0);
+    let mut rejected = 0;
+    for (t, p) in &pairs {
+        if p.status == "rejected" {
+            assert!(p.reason.is_some(), "{p:?}");
+            rejected += 1;
+            continue;
+        }
+        let v = f(t, "speed_kmh") / 3.6;
+        let e = (p.t_start_s.unwrap() - f(t, "t_entry_s")) * v;
+        if !p.flags.contains(&"weak_alignment") {
+            assert!(e.abs() < 1.6, "{e} m: {p:?}");
+        }
+    }
+    // Every reported pass has a status; rejected ones a reason.
+    for p in &day.passes {
+        assert!(p.status == "ok" || p.reason.is_some());
+    }
+    eprintln!("{} passes, {} rejected", day.passes.len(), rejected);
+}
+
+#[test]
+fn window_starting_before_logging_is_rejected_with_reason() {
+    let mut day = run(
+        &fixtures().join("fieldday-4min"),
+        &fixtures().join("fieldday-4min"),
+    );
+    let first = day.truth["passes"][0].clone();
+    let te = f(&first, "t_entry_s");
+    // Logging starts 1 s into the first window: drop the samples before.
+    let rate = day.cap.meta.sample_rate_hz;
+    let b = &mut day.cap.blocks[0];
+    let cut = ((te + 1.0 - b.t0_s) * rate) as usize;
+    b.seat_v.drain(..cut);
+    b.floor_v.drain(..cut);
+    b.t0_s += cut as f64 / rate;
+    b.t0_text = format!("{:.3}", b.t0_s);
+    let cat = Catalog::read(
+        fixtures()
+            .join("fieldday-4min.catalog.geojson")
+            .to_str()
+            .unwrap(),
+    )
+    .unwrap();
+    let (passes, _) = analyze(&day.cap, &cat, &PassConfig::default());
+    day.passes = passes;
+    let (pairs, missed, false_passes) = pair(&day);
+    assert!(missed.is_empty() && false_passes == 0);
+    let (_, p) = pairs[0];
+    assert_eq!(p.status, "rejected", "{p:?}");
+    assert_eq!(p.reason.as_deref(), Some("window_outside_record"));
+    // The rest are measured.
+    assert!(pairs[1..].iter().all(|(_, p)| p.status == "ok"));
+}
