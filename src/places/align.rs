@@ -539,10 +539,11 @@ fn align_bump(
     let mad = median(curve.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
     let z = (smax - med) / (1.4826 * mad);
     let coarse = (l_lo / dec + li) * dec;
-    // Fine: speeds ±4 % in 1 % steps, lags ±2 coarse steps.
+    // Fine: speeds ±2 % (the pass keeps the GPS speed; this only keeps a
+    // slightly wrong speed from pulling the start), lags ±2 coarse steps.
     let mut best = (f64::NEG_INFINITY, coarse, v_gps, 0.0);
-    for k in -4..=4 {
-        let v = v_gps * (1.0 + 0.01 * f64::from(k));
+    for k in -1..=1 {
+        let v = v_gps * (1.0 + 0.02 * f64::from(k));
         let w = tmpl(v);
         for l in coarse.saturating_sub(2 * dec)..=(coarse + 2 * dec).min(l_hi) {
             let (s, rho) = dense_score(&y, &w, l);

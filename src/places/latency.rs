@@ -229,15 +229,11 @@ pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
     let mut best: Option<Gls> = None;
     for (tau, rho) in [
         (30.0, 0.0),
-        (15.0, 0.5),
-        (30.0, 0.5),
-        (60.0, 0.5),
-        (15.0, 0.8),
-        (30.0, 0.8),
-        (60.0, 0.8),
-        (30.0, 0.95),
-        (60.0, 0.95),
-        (120.0, 0.95),
+        (15.0, 0.6),
+        (30.0, 0.6),
+        (30.0, 0.9),
+        (60.0, 0.9),
+        (120.0, 0.9),
     ] {
         if let Some(g) = gls(&kept, &groups, tau, rho) {
             if best.as_ref().is_none_or(|b| g.ll > b.ll) {
