@@ -16,6 +16,7 @@ use super::latency::{fit_latency, LatencyFit, ShiftObs};
 use crate::capture::{nmea, Capture};
 use crate::comfort::{metrics, Sos, Weighting};
 use crate::track::{GateConfig, GpsFix, Track};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Configuration of the whole pass analysis.
@@ -271,50 +272,55 @@ pub fn analyze(
         let ta = a.cand.t_start_s.unwrap_or(f64::INFINITY);
         ta.total_cmp(&b.cand.t_start_s.unwrap_or(f64::INFINITY))
     });
-    // Wide search: up to 2.5 s of latency, 12 m of constant shift.
-    for w in work.iter_mut().filter(|w| w.problem.is_none()) {
-        let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
-            continue;
-        };
-        let place = &catalog.places[w.cand.place];
-        w.first = align_in(
-            floor,
-            &sig,
-            rate,
-            place,
-            v,
-            &|t| track.at(t).map(|p| p.s_m),
-            tg - 2.5 - 12.0 / v,
-            tg + 12.0 / v,
-            &cfg.align,
-        );
-    }
-    let fit = fit_from(&work, |w| w.first);
-    // Narrow search about the model's prediction.
-    if let Some(f) = &fit {
-        for w in work.iter_mut().filter(|w| w.problem.is_none()) {
+    // Wide search: up to 2.5 s of latency, 12 m of constant shift. Passes
+    // are independent: align them in parallel.
+    work.par_iter_mut()
+        .filter(|w| w.problem.is_none())
+        .for_each(|w| {
             let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
-                continue;
+                return;
             };
             let place = &catalog.places[w.cand.place];
-            let t_pred = tg - f.predict_m(v, group_of(&w.cand)) / v;
-            let d = 0.15 + 2.0 * f.residual_sd_m.max(0.5) / v;
-            w.final_al = align_in(
+            w.first = align_in(
                 floor,
                 &sig,
                 rate,
                 place,
                 v,
-                &|t| track.at(t + f.latency_s).map(|p| p.s_m),
-                t_pred - d,
-                t_pred + d,
+                &|t| track.at(t).map(|p| p.s_m),
+                tg - 2.5 - 12.0 / v,
+                tg + 12.0 / v,
                 &cfg.align,
-            )
-            .filter(|a| !a.weak)
-            .or(w
-                .first
-                .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
-        }
+            );
+        });
+    let fit = fit_from(&work, |w| w.first);
+    // Narrow search about the model's prediction.
+    if let Some(f) = &fit {
+        work.par_iter_mut()
+            .filter(|w| w.problem.is_none())
+            .for_each(|w| {
+                let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
+                    return;
+                };
+                let place = &catalog.places[w.cand.place];
+                let t_pred = tg - f.predict_m(v, group_of(&w.cand)) / v;
+                let d = 0.15 + 2.0 * f.residual_sd_m.max(0.5) / v;
+                w.final_al = align_in(
+                    floor,
+                    &sig,
+                    rate,
+                    place,
+                    v,
+                    &|t| track.at(t + f.latency_s).map(|p| p.s_m),
+                    t_pred - d,
+                    t_pred + d,
+                    &cfg.align,
+                )
+                .filter(|a| !a.weak)
+                .or(w
+                    .first
+                    .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
+            });
     } else {
         work.iter_mut()
             .for_each(|w| w.final_al = w.first.filter(|a| !a.weak));
