@@ -28,7 +28,7 @@ use super::stats::{summarize, Summary};
 use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
 use crate::road::geometry::Section;
-use crate::road::profile::{fft_profile, random_phase, random_phases, ProfileSpec};
+use crate::road::profile::{hermitian_spectrum, random_phase, random_phases, ProfileSpec};
 use crate::road::RoadError;
 use crate::vehicle::{Discrete, QuarterCarParams, VehicleError};
 use rayon::prelude::*;
@@ -46,6 +46,14 @@ pub enum McError {
     /// The vehicle cannot be simulated.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
+    /// A section with more samples than a run may hold.
+    #[error("section of {samples} samples (lead-in + window at v/fs) exceeds {max}: shorten the lead-in or raise the speed")]
+    TooLong {
+        /// Samples the section needs.
+        samples: usize,
+        /// The limit.
+        max: usize,
+    },
     /// Speed or rate out of range.
     #[error(
         "speed {speed_mps} m/s at {fs_hz} Hz is unusable (speed 0.1–100 m/s, rate 10–100000 Hz)"
@@ -57,6 +65,9 @@ pub enum McError {
         fs_hz: f64,
     },
 }
+
+/// Most samples one run may have (memory: a few 16-byte buffers per thread).
+pub const MAX_SAMPLES: usize = 2_000_000;
 
 /// One Monte Carlo cell: a section driven at one speed.
 #[derive(Clone, Debug, PartialEq)]
@@ -101,6 +112,8 @@ pub struct PassPlan {
     nyquist: Option<f64>,
     /// Weighted seat response to the relief alone, over the window.
     relief_aw: Vec<f64>,
+    /// Its mean square over the window.
+    relief_power: f64,
     fft: Arc<dyn Fft<f64>>,
 }
 
@@ -121,6 +134,12 @@ impl PassPlan {
         let dx = cfg.dx_m();
         let spec = cfg.section.spec(dx)?;
         let n = spec.samples;
+        if n > MAX_SAMPLES {
+            return Err(McError::TooLong {
+                samples: n,
+                max: MAX_SAMPLES,
+            });
+        }
         let window = cfg.section.window_range(dx, n);
         let veh = Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?;
         let sos = wk_sos(cfg.fs_hz)?;
@@ -148,14 +167,29 @@ impl PassPlan {
             vec![0.0; window.len()]
         };
         let fft = FftPlanner::<f64>::new().plan_fft_inverse(n);
+        let relief_power =
+            relief_aw.iter().map(|d| d * d).sum::<f64>() / relief_aw.len().max(1) as f64;
         Ok(PassPlan {
             spec,
             window,
             lines,
             nyquist,
             relief_aw,
+            relief_power,
             fft,
         })
+    }
+
+    /// The same pass on a road of roughness `k` instead: the line amplitudes
+    /// scale by 2^(k − k_plan), the relief's response stays (cheap: no new
+    /// transfer functions).
+    pub fn with_k(&self, k: f64) -> PassPlan {
+        let g = 2f64.powf(k - self.spec.k);
+        let mut p = self.clone();
+        p.spec.k = k;
+        p.lines.iter_mut().for_each(|w| *w *= g);
+        p.nyquist = p.nyquist.map(|v| v * g);
+        p
     }
 
     /// Samples per run (lead-in + window).
@@ -190,6 +224,17 @@ impl PassPlan {
         b: &mut Option<&mut Stream>,
         sc: &mut Scratch,
     ) -> (f64, f64) {
+        let (ma, mb) = self.moments_pair(a, b, sc);
+        (ma.awz(1.0), mb.awz(1.0))
+    }
+
+    /// The window moments of two runs at once (one FFT); `b` may be `None`.
+    pub fn moments_pair(
+        &self,
+        a: &mut Stream,
+        b: &mut Option<&mut Stream>,
+        sc: &mut Scratch,
+    ) -> (Moments, Moments) {
         let n = self.spec.samples;
         let buf = &mut sc.buf;
         buf[0] = Complex64::new(0.0, 0.0);
@@ -214,14 +259,78 @@ impl PassPlan {
             buf[n / 2] = Complex64::new(g * ca, g * cb);
         }
         self.fft.process_with_scratch(buf, &mut sc.fft);
-        let (mut sa, mut sb) = (0.0, 0.0);
+        let (mut aa, mut ab, mut ba, mut bb) = (0.0, 0.0, 0.0, 0.0);
         for (z, r) in buf[self.window.clone()].iter().zip(&self.relief_aw) {
-            sa += (z.re + r) * (z.re + r);
-            sb += (z.im + r) * (z.im + r);
+            aa += z.re * z.re;
+            ab += z.re * r;
+            ba += z.im * z.im;
+            bb += z.im * r;
         }
         let len = self.window.len().max(1) as f64;
-        ((sa / len).sqrt(), (sb / len).sqrt())
+        let c = self.relief_power;
+        (
+            Moments {
+                rough: aa / len,
+                cross: ab / len,
+                relief: c,
+            },
+            Moments {
+                rough: ba / len,
+                cross: bb / len,
+                relief: c,
+            },
+        )
     }
+}
+
+/// Window moments of one run: with y the weighted roughness response and d
+/// the weighted relief response, `rough` = ⟨y²⟩, `cross` = ⟨y·d⟩, `relief` =
+/// ⟨d²⟩ over the window. Scaling the roughness by g (k → k + log2 g) gives
+/// a_wz = √(g²·rough + 2g·cross + relief) exactly, so a search over k needs
+/// no new runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moments {
+    /// ⟨y²⟩, (m/s²)².
+    pub rough: f64,
+    /// ⟨y·d⟩, (m/s²)².
+    pub cross: f64,
+    /// ⟨d²⟩, (m/s²)².
+    pub relief: f64,
+}
+
+impl Moments {
+    /// a_wz with the roughness scaled by `g`.
+    pub fn awz(&self, g: f64) -> f64 {
+        (g * g * self.rough + 2.0 * g * self.cross + self.relief)
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// Window moments of `runs` runs of a planned pass, run i from
+/// `Stream::new(seed, i)` (thread-count independent, like [`plan_values`]).
+pub fn plan_moments(plan: &PassPlan, runs: usize, seed: u64) -> Vec<Moments> {
+    let pairs = runs.div_ceil(2);
+    let out: Vec<(Moments, Moments)> = (0..pairs)
+        .into_par_iter()
+        .map_init(
+            || plan.scratch(),
+            |sc, p| {
+                let i = 2 * p as u64;
+                let mut a = Stream::new(seed, i);
+                if 2 * p + 1 < runs {
+                    let mut b = Stream::new(seed, i + 1);
+                    plan.moments_pair(&mut a, &mut Some(&mut b), sc)
+                } else {
+                    plan.moments_pair(&mut a, &mut None, sc)
+                }
+            },
+        )
+        .collect();
+    out.into_iter()
+        .flat_map(|(a, b)| [a, b])
+        .take(runs)
+        .collect()
 }
 
 /// The Wk sections at `fs_hz` (comfort's default design).
@@ -275,6 +384,67 @@ pub fn monte_carlo(cfg: &PassConfig, runs: usize, seed: u64) -> Result<Summary, 
     Ok(summarize(&monte_carlo_values(cfg, runs, seed)?))
 }
 
+/// The reference path, planned: the paper's procedure in the time domain.
+#[derive(Clone)]
+pub struct ReferencePlan {
+    spec: ProfileSpec,
+    window: Range<usize>,
+    relief: Vec<f64>,
+    veh: Discrete,
+    sos: Sos,
+    fft: Arc<dyn Fft<f64>>,
+}
+
+impl ReferencePlan {
+    /// Plan `cfg` for the time-domain path.
+    ///
+    /// # Errors
+    /// As [`PassPlan::new`].
+    pub fn new(cfg: &PassConfig) -> Result<ReferencePlan, McError> {
+        cfg.check()?;
+        let dx = cfg.dx_m();
+        let spec = cfg.section.spec(dx)?;
+        if spec.samples > MAX_SAMPLES {
+            return Err(McError::TooLong {
+                samples: spec.samples,
+                max: MAX_SAMPLES,
+            });
+        }
+        Ok(ReferencePlan {
+            window: cfg.section.window_range(dx, spec.samples),
+            relief: cfg.section.relief_heights(dx)?,
+            veh: Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?,
+            sos: wk_sos(cfg.fs_hz)?,
+            fft: FftPlanner::<f64>::new().plan_fft_inverse(spec.samples),
+            spec,
+        })
+    }
+
+    /// One run: synthesise the profile (inverse FFT of Eq. 6's lines, phases
+    /// from `stream`), add the relief, drive `pre_samples` of the same periodic
+    /// road first, then the section, from static equilibrium; Wk-weight the
+    /// whole record from zero state; RMS over the window.
+    pub fn awz(&self, stream: &mut Stream, pre_samples: usize) -> f64 {
+        let n = self.spec.samples;
+        let phases = random_phases(stream, self.spec.harmonics());
+        let mut buf = hermitian_spectrum(&self.spec, &phases);
+        self.fft.process(&mut buf);
+        let pre = pre_samples;
+        // Eq. 6 is periodic in L: x < 0 continues the same road.
+        let road: Vec<f64> = (0..pre + n)
+            .map(|j| {
+                let i = (j + n * (pre / n + 1) - pre) % n;
+                buf[i].re + if j >= pre { self.relief[j - pre] } else { 0.0 }
+            })
+            .collect();
+        let mut seat = Vec::with_capacity(road.len());
+        self.veh.run_seat(&road, &mut seat);
+        self.sos.filter_in_place(&mut seat);
+        let win = &seat[pre + self.window.start..pre + self.window.end];
+        (win.iter().map(|v| v * v).sum::<f64>() / win.len().max(1) as f64).sqrt()
+    }
+}
+
 /// The reference path: one run in the time domain, as the paper describes it,
 /// with `pre_m` of the same (periodic) road driven before the section starts so
 /// the start-up transient can die out. `pre_m = 0` starts at static
@@ -283,28 +453,9 @@ pub fn monte_carlo(cfg: &PassConfig, runs: usize, seed: u64) -> Result<Summary, 
 /// # Errors
 /// As [`PassPlan::new`].
 pub fn awz_time_domain(cfg: &PassConfig, stream: &mut Stream, pre_m: f64) -> Result<f64, McError> {
-    cfg.check()?;
-    let dx = cfg.dx_m();
-    let spec = cfg.section.spec(dx)?;
-    let n = spec.samples;
-    let phases = random_phases(stream, spec.harmonics());
-    let rough = fft_profile(&spec, &phases).heights_m;
-    let relief = cfg.section.relief_heights(dx)?;
-    let pre = (pre_m.max(0.0) / dx).round() as usize;
-    // Eq. 6 is periodic in L: x < 0 continues the same road.
-    let road: Vec<f64> = (0..pre + n)
-        .map(|j| {
-            let i = (j + n * (pre / n + 1) - pre) % n;
-            rough[i] + if j >= pre { relief[j - pre] } else { 0.0 }
-        })
-        .collect();
-    let veh = Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?;
-    let mut seat = Vec::new();
-    veh.run_seat(&road, &mut seat);
-    let aw = wk_sos(cfg.fs_hz)?.sosfilt(&seat);
-    let w = cfg.section.window_range(dx, n);
-    let win = &aw[pre + w.start..pre + w.end];
-    Ok((win.iter().map(|v| v * v).sum::<f64>() / win.len().max(1) as f64).sqrt())
+    let plan = ReferencePlan::new(cfg)?;
+    let pre = (pre_m.max(0.0) / cfg.dx_m()).round() as usize;
+    Ok(plan.awz(stream, pre))
 }
 
 #[cfg(test)]

@@ -25,9 +25,9 @@ pub struct ChannelInfo {
 pub struct GpsInfo {
     /// Lines (sentences) recorded.
     pub sentences: usize,
-    /// Sentences by kind (`RMC`, `GGA`, ...; `other` for unreadable ones).
+    /// Sentences whose checksum verified, by kind (`RMC`, `GGA`, ...).
     pub by_kind: BTreeMap<String, usize>,
-    /// Sentences whose checksum does not match.
+    /// Lines whose checksum is missing or does not match.
     pub bad_checksum: usize,
     /// Sentences dropped by the NMEA layer, by reason.
     pub dropped: BTreeMap<String, usize>,
@@ -39,7 +39,7 @@ pub struct GpsInfo {
     pub first_utc: Option<String>,
     /// UTC of the last valid fix (RFC 3339).
     pub last_utc: Option<String>,
-    /// Gaps between valid fixes longer than 2 s: `[from_utc, to_utc]`.
+    /// Gaps between valid fixes (missing epochs): `[last before, first after]`.
     pub gaps: Vec<[String; 2]>,
     /// Distance driven along the valid fixes (haversine), m.
     pub distance_m: f64,
@@ -91,35 +91,52 @@ pub fn checksum_ok(sentence: &str) -> bool {
     u8::from_str_radix(sum, 16).ok() == Some(want) && sum.len() == 2
 }
 
-/// The kind of a sentence (`RMC` of `$GPRMC,...`), `other` if unreadable.
-pub fn sentence_kind(sentence: &str) -> String {
-    let s = sentence.trim_start_matches(['$', '!']);
-    let head = s.split(',').next().unwrap_or("");
-    if head.len() == 5
-        && head
-            .bytes()
-            .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit())
-    {
-        head[2..].to_string()
-    } else if head.starts_with('P') && head.len() > 1 {
-        "proprietary".into()
-    } else {
-        "other".into()
-    }
+/// Great-circle distance between two points, m (haversine, mean Earth
+/// radius 6371008.8 m).
+pub fn haversine_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
+    const R_M: f64 = 6_371_008.8;
+    let (p1, p2) = (lat1_deg.to_radians(), lat2_deg.to_radians());
+    let dp = p2 - p1;
+    let dl = (lon2_deg - lon1_deg).to_radians();
+    let a = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
+    2.0 * R_M * a.sqrt().min(1.0).asin()
+}
+
+fn rfc3339(t: &chrono::DateTime<chrono::Utc>) -> String {
+    t.to_rfc3339_opts(chrono::SecondsFormat::Millis, true)
 }
 
 fn gps_info(cap: &Capture) -> GpsInfo {
-    let mut g = GpsInfo {
+    let report = cap.gps_report();
+    let valid: Vec<_> = report.fixes.iter().filter(|f| f.valid).collect();
+    let distance_m = valid
+        .windows(2)
+        .map(|w| haversine_m(w[0].lat_deg, w[0].lon_deg, w[1].lat_deg, w[1].lon_deg))
+        .sum();
+    GpsInfo {
         sentences: cap.nmea.len(),
-        ..Default::default()
-    };
-    for l in &cap.nmea {
-        *g.by_kind.entry(sentence_kind(&l.sentence)).or_default() += 1;
-        if !checksum_ok(&l.sentence) {
-            g.bad_checksum += 1;
-        }
+        by_kind: report.sentences_by_kind.clone(),
+        bad_checksum: cap
+            .nmea
+            .iter()
+            .filter(|l| !checksum_ok(&l.sentence))
+            .count(),
+        dropped: report
+            .dropped_by_reason()
+            .into_iter()
+            .map(|(r, n)| (r.as_str().to_string(), n))
+            .collect(),
+        fixes: report.fixes.len(),
+        valid_fixes: valid.len(),
+        first_utc: valid.first().map(|f| rfc3339(&f.utc)),
+        last_utc: valid.last().map(|f| rfc3339(&f.utc)),
+        gaps: report
+            .gaps
+            .iter()
+            .map(|g| [rfc3339(&g.after_utc), rfc3339(&g.before_utc)])
+            .collect(),
+        distance_m,
     }
-    g
 }
 
 /// Summarise a capture.
@@ -132,13 +149,14 @@ pub fn info(cap: &Capture) -> Info {
                 dropouts += 1;
                 dropped_samples += missing;
             }
-            DefectKind::Truncated { offset, last_t_s } => {
+            DefectKind::Truncated { last_t_s, .. } => {
                 truncated_after_s = *last_t_s;
-                warnings.push(format!(
-                    "{}: file cut at byte {offset}; samples survive up to t_s={}",
-                    d.file,
-                    last_t_s.map_or("none".into(), |t| format!("{t:.3}"))
-                ));
+                let first = cap.blocks.first().map(|b| b.t0_s);
+                let span = match (first, last_t_s) {
+                    (Some(a), Some(b)) => format!("samples from t_s={a:.3} to t_s={b:.3} survive"),
+                    _ => "no sample survives".into(),
+                };
+                warnings.push(format!("{}: file cut at {}; {span}", d.file, d.position));
             }
             DefectKind::CorruptRecord { span_s, detail, .. } => warnings.push(format!(
                 "{}: {}: {detail}{}",
@@ -192,13 +210,18 @@ mod tests {
     use super::*;
 
     #[test]
+    fn haversine_of_one_degree_of_latitude() {
+        // one degree of a great circle on the mean sphere: 6371008.8 * pi / 180
+        let d = haversine_m(37.0, 30.0, 38.0, 30.0);
+        assert!((d - 111_195.08).abs() < 0.01, "{d}");
+        assert_eq!(haversine_m(1.0, 2.0, 1.0, 2.0), 0.0);
+    }
+
+    #[test]
     fn checksums_of_documented_sentences() {
         // from capture-format.md and the NMEA 0183 XOR rule
         assert!(checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*30"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
-        assert_eq!(sentence_kind("$GPRMC,093012.00,A"), "RMC");
-        assert_eq!(sentence_kind("$PUBX,00"), "proprietary");
-        assert_eq!(sentence_kind("garbage"), "other");
     }
 }

@@ -12,12 +12,11 @@
 //! sizes. Chunks are decoded in parallel windows with rayon.
 use super::assemble::{Assembler, Run};
 use super::error::{CaptureError, CaptureResult};
-use super::json::{parse_accel, parse_nmea, AccelMsg};
+use super::json::{parse_accel_into, parse_nmea, AccelHead};
 use super::mcap_raw::{self as raw, op, RecordRef};
 use super::meta;
 use super::model::{Capture, Defect, DefectKind, NmeaLine};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
 /// Largest record accepted inside a chunk (a crafted length cannot make the
@@ -41,7 +40,7 @@ struct Chan {
     encoding: String,
 }
 
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Registry {
     schemas: HashMap<u16, String>,
     channels: HashMap<u16, Chan>,
@@ -100,14 +99,18 @@ enum Kind {
 }
 
 enum Item {
-    Accel(AccelMsg, u32, usize),
+    Accel(AccelHead, u32, usize),
     Nmea(f64, String, String),
     Unresolved(u16, Vec<u8>, u32),
     Bad(String, u32),
 }
 
+/// Samples of a chunk's blocks (seat, floor), one allocation per chunk.
+type Buffers = (Vec<f64>, Vec<f64>);
+
 /// What one chunk (or the top-level messages) gave.
 struct ChunkOut {
+    samples: Buffers,
     offset: u64,
     header: Option<raw::ChunkHeader>,
     records: Vec<(u8, Vec<u8>)>,
@@ -118,9 +121,9 @@ struct ChunkOut {
     cut: bool,
 }
 
-fn message_item(reg: &Registry, m: raw::MessageRec) -> Option<Item> {
+fn message_item(reg: &Registry, m: raw::MessageRec, bufs: &mut Buffers) -> Option<Item> {
     Some(match reg.kind(m.channel_id) {
-        Some(Kind::Accel) => match parse_accel(m.data) {
+        Some(Kind::Accel) => match parse_accel_into(m.data, &mut bufs.0, &mut bufs.1) {
             Ok(a) => Item::Accel(a, m.sequence, m.data.len()),
             Err(e) => Item::Bad(e, m.sequence),
         },
@@ -141,7 +144,10 @@ fn inner_record(out: &mut ChunkOut, reg: &mut Registry, opcode: u8, data: &[u8])
             out.records.push((opcode, data.to_vec()));
         }
         op::MESSAGE => match raw::message(data) {
-            Some(m) => out.items.extend(message_item(reg, m)),
+            Some(m) => {
+                let item = message_item(reg, m, &mut out.samples);
+                out.items.extend(item);
+            }
             None => out.items.push(Item::Bad("short message record".into(), 0)),
         },
         _ => {}
@@ -150,6 +156,7 @@ fn inner_record(out: &mut ChunkOut, reg: &mut Registry, opcode: u8, data: &[u8])
 
 fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
     let mut out = ChunkOut {
+        samples: Default::default(),
         offset: rec.offset,
         header: raw::chunk_header(rec.body),
         records: Vec::new(),
@@ -267,28 +274,60 @@ pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
             a.saturating_add(h.uncompressed_size)
         });
     let loose = loose_messages(&recs, &reg);
-    let window = rayon::current_num_threads().max(1) * 2;
-    let mut outs_iter = chunks.chunks(window);
-    let mut pending = vec![loose];
-    loop {
-        let outs: Vec<ChunkOut> = match outs_iter.next() {
-            Some(w) => w.par_iter().map(|r| decode_chunk(**r, &reg)).collect(),
-            None => Vec::new(),
-        };
-        pending.extend(outs);
-        if pending.is_empty() {
-            break;
-        }
-        for out in pending.drain(..) {
-            st.take(out, &mut reg, meta_map.as_ref())?;
-        }
-    }
+    st.take(loose, &mut reg, meta_map.as_ref())?;
+    decode_in_order(&chunks, &mut reg, |out, reg| {
+        st.take(out, reg, meta_map.as_ref())
+    })?;
     st.finish(reg, meta_map, footer, cut, bytes.len() as u64)
+}
+
+/// Decode chunks on the rayon pool, a few ahead of the merge, and hand
+/// them to `merge` in file order. No barrier: workers keep decoding while
+/// this thread merges, and this thread sleeps (not spins) while it waits.
+fn decode_in_order(
+    chunks: &[&RecordRef],
+    reg: &mut Registry,
+    mut merge: impl FnMut(ChunkOut, &mut Registry) -> CaptureResult<()>,
+) -> CaptureResult<()> {
+    let ahead = rayon::current_num_threads().max(1) * 2;
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, ChunkOut)>();
+    rayon::in_place_scope(|scope| {
+        let mut known = std::sync::Arc::new(reg.clone());
+        let mut done: BTreeMap<usize, ChunkOut> = BTreeMap::new();
+        let (mut next_spawn, mut next_merge) = (0, 0);
+        while next_merge < chunks.len() {
+            while next_spawn < chunks.len() && next_spawn < next_merge + ahead {
+                let (tx, rec, known) = (tx.clone(), *chunks[next_spawn], known.clone());
+                let i = next_spawn;
+                scope.spawn(move |_| {
+                    let _ = tx.send((i, decode_chunk(rec, &known)));
+                });
+                next_spawn += 1;
+            }
+            while !done.contains_key(&next_merge) {
+                match rx.recv() {
+                    Ok((i, out)) => {
+                        done.insert(i, out);
+                    }
+                    Err(_) => return Ok(()),
+                }
+            }
+            let out = done.remove(&next_merge).expect("checked");
+            let learned = !out.records.is_empty();
+            merge(out, reg)?;
+            if learned {
+                known = std::sync::Arc::new(reg.clone());
+            }
+            next_merge += 1;
+        }
+        Ok(())
+    })
 }
 
 /// Messages outside chunks (unchunked files), as one pseudo-chunk.
 fn loose_messages(recs: &[RecordRef], reg: &Registry) -> ChunkOut {
     let mut out = ChunkOut {
+        samples: Default::default(),
         offset: 8,
         header: None,
         records: Vec::new(),
@@ -361,8 +400,9 @@ impl ReadState {
             });
             return Ok(());
         }
+        let mut samples = out.samples;
         for item in out.items {
-            self.item(item, reg, meta_map, out.offset)?;
+            self.item(item, reg, meta_map, out.offset, &mut samples)?;
         }
         Ok(())
     }
@@ -382,6 +422,7 @@ impl ReadState {
         reg: &Registry,
         meta_map: Option<&BTreeMap<String, String>>,
         offset: u64,
+        samples: &mut Buffers,
     ) -> CaptureResult<()> {
         match item {
             Item::Unresolved(ch, data, seq) => {
@@ -392,9 +433,9 @@ impl ReadState {
                     publish_time: 0,
                     data: &data,
                 };
-                if let Some(i) = message_item(reg, m) {
+                if let Some(i) = message_item(reg, m, samples) {
                     if !matches!(i, Item::Unresolved(..)) {
-                        return self.item(i, reg, meta_map, offset);
+                        return self.item(i, reg, meta_map, offset, samples);
                     }
                 }
                 Ok(())
@@ -422,13 +463,18 @@ impl ReadState {
                 });
                 Ok(())
             }
-            Item::Accel(a, seq, len) => self.accel(a, (seq, len), meta_map, offset),
+            Item::Accel(a, seq, len) => {
+                let seat = &samples.0[a.start..a.start + a.len];
+                let floor = &samples.1[a.start..a.start + a.len];
+                self.accel(&a, (seat, floor), (seq, len), meta_map, offset)
+            }
         }
     }
 
     fn accel(
         &mut self,
-        a: AccelMsg,
+        a: &AccelHead,
+        (seat_v, floor_v): (&[f64], &[f64]),
         (seq, payload_len): (u32, usize),
         meta_map: Option<&BTreeMap<String, String>>,
         offset: u64,
@@ -445,7 +491,7 @@ impl ReadState {
         if !self.expected {
             // Reserve once: samples per record byte of this block times the
             // records' total size, bounded so a crafted size cannot reserve much.
-            let per_byte = a.seat_v.len() as f64 / (payload_len + 40) as f64;
+            let per_byte = a.len as f64 / (payload_len + 40) as f64;
             let est = per_byte * self.records_bytes as f64 * 1.02;
             asm.expect_samples(est.min(MAX_RESERVE as f64) as usize);
             self.expected = true;
@@ -456,7 +502,7 @@ impl ReadState {
                 position: format!("byte {offset} message {seq}"),
                 kind: DefectKind::CorruptRecord {
                     offset,
-                    span_s: Some((a.t0_s, a.t0_s + a.seat_v.len() as f64 / a.rate_hz)),
+                    span_s: Some((a.t0_s, a.t0_s + a.len as f64 / a.rate_hz)),
                     detail: format!(
                         "block rate_hz={} differs from sample_rate_hz={rate}",
                         a.rate_hz
@@ -469,8 +515,8 @@ impl ReadState {
             t0_s: a.t0_s,
             t0_text: &a.t0_text,
             t0_ticks: a.t0_ticks,
-            seat_v: &a.seat_v,
-            floor_v: &a.floor_v,
+            seat_v,
+            floor_v,
             seat_fmt: a.seat_fmt,
             floor_fmt: a.floor_fmt,
         };
@@ -536,18 +582,21 @@ impl ReadState {
             defects,
             truncated,
         };
-        cap.mark_clipping();
+        cap.finish_read();
         if truncated {
             let last = cap
                 .blocks
                 .last()
                 .map(|b| b.t0_s + b.len().saturating_sub(1) as f64 / cap.meta.sample_rate_hz);
-            let offset = cut.unwrap_or(file_len);
+            let position = match cut {
+                Some(o) => format!("byte {file_len}, inside the record at byte {o}"),
+                None => format!("byte {file_len}, no summary"),
+            };
             cap.defects.push(Defect {
                 file: self.file,
-                position: format!("byte {offset}"),
+                position,
                 kind: DefectKind::Truncated {
-                    offset,
+                    offset: file_len,
                     last_t_s: last,
                 },
             });

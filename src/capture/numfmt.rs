@@ -153,6 +153,61 @@ pub fn parse_number(s: &[u8], json: bool) -> Option<Parsed> {
     })
 }
 
+/// Scan a number at the start of `s` and return it with the index just
+/// past it; the caller checks what follows. Plain fixed-point texts of at
+/// most 15 digits (the formats' usual `3.01559`, `3599.999`) take a one-pass
+/// path; anything else is delimited and handed to [`parse_number`].
+#[inline(always)]
+pub fn scan_number(s: &[u8], json: bool) -> Option<(Parsed, usize)> {
+    let n = s.len();
+    let mut i = 0;
+    let neg = n > 0 && s[0] == b'-';
+    i += usize::from(neg);
+    let int_start = i;
+    let mut mant: u64 = 0;
+    while i < n && s[i].is_ascii_digit() {
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(s[i] - b'0'));
+        i += 1;
+    }
+    let int_len = i - int_start;
+    let mut frac_len = 0;
+    if i < n && s[i] == b'.' {
+        i += 1;
+        let fs = i;
+        while i < n && s[i].is_ascii_digit() {
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(s[i] - b'0'));
+            i += 1;
+        }
+        frac_len = i - fs;
+        if frac_len == 0 {
+            return slow_scan(s, json);
+        }
+    }
+    let exotic = i < n && matches!(s[i], b'e' | b'E' | b'+' | b'.');
+    if exotic || int_len == 0 || int_len + frac_len > 15 || (int_len > 1 && s[int_start] == b'0') {
+        return slow_scan(s, json);
+    }
+    let v = mant as f64 / POW10[frac_len];
+    let ticks = mant as i64;
+    Some((
+        Parsed {
+            value: if neg { -v } else { v },
+            decimals: frac_len as u8,
+            fixed: true,
+            ticks: Some(if neg { -ticks } else { ticks }),
+        },
+        i,
+    ))
+}
+
+fn slow_scan(s: &[u8], json: bool) -> Option<(Parsed, usize)> {
+    let end = s
+        .iter()
+        .position(|c| !matches!(c, b'0'..=b'9' | b'-' | b'+' | b'.' | b'e' | b'E'))
+        .unwrap_or(s.len());
+    Some((parse_number(&s[..end], json)?, end))
+}
+
 fn push_digit(mant: &mut u64, sig: &mut u32, overflow: &mut bool, c: u8) {
     let d = u64::from(c - b'0');
     if *sig == 0 && d == 0 {
@@ -300,6 +355,37 @@ mod tests {
             prop_assert_eq!(p.value.to_bits(), std.to_bits(), "{}", s);
             if p.fixed {
                 prop_assert_eq!(fixed_text(p.value, p.format()), s);
+            }
+        }
+
+        #[test]
+        fn scan_agrees_with_parse(int in 0u64..100_000, frac in 0u64..10_000_000_000, d in 0usize..11,
+                                  neg in any::<bool>(), tail in "[,\\] \n]?") {
+            let frac_s = format!("{:010}", frac);
+            let mut s = format!("{}{}", if neg { "-" } else { "" }, int);
+            if d > 0 { s.push('.'); s.push_str(&frac_s[..d]); }
+            let (p, end) = scan_number(format!("{s}{tail}").as_bytes(), true).unwrap();
+            prop_assert_eq!(end, s.len());
+            prop_assert_eq!(Some(p), parse_number(s.as_bytes(), true));
+        }
+
+        #[test]
+        fn scan_of_rows_in_a_buffer(a in 0u64..10_000, b in 0u64..100_000, c in 0u64..1_000_000_000_000,
+                                    bytes in proptest::collection::vec(any::<u8>(), 0..12)) {
+            // numbers followed by arbitrary bytes: the scanner must stop at
+            // the first byte that cannot continue a number
+            let text = format!("{a}.{b:05},{c}");
+            let mut buf = text.clone().into_bytes();
+            buf.extend_from_slice(&bytes);
+            let (p, end) = scan_number(&buf, false).unwrap();
+            prop_assert_eq!(end, text.find(',').unwrap());
+            prop_assert_eq!(p.value, format!("{a}.{b:05}").parse::<f64>().unwrap());
+            let (q, end2) = scan_number(&buf[end + 1..], false).unwrap_or((p, usize::MAX));
+            let digits = buf[end + 1..].iter().take_while(|x| x.is_ascii_digit()).count();
+            let tail_ok = !matches!(buf.get(end + 1 + digits), Some(b'.' | b'e' | b'E' | b'+' | b'-'));
+            if tail_ok && digits <= 15 {
+                let want: f64 = std::str::from_utf8(&buf[end + 1..end + 1 + digits]).unwrap().parse().unwrap();
+                prop_assert_eq!((q.value, end2), (want, digits));
             }
         }
 

@@ -4,8 +4,9 @@
 //!
 //! The default design ([`Design::Tuned`]) is the bilinear transform with each
 //! section prewarped at its own corner frequency, except the band-limiting
-//! low-pass, whose prewarp frequency is searched (above f2) to minimise the
-//! largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs). Its
+//! low-pass and the a-v transition, whose prewarp frequencies are searched
+//! (corner to 5× corner) to minimise the largest dB error of the whole cascade
+//! from 1.25·f1 to min(f2, 0.4·fs) (0.5–100 Hz for Wk). The
 //! high-pass keeps the exact double zero at z = 1, so a constant offset gives
 //! exactly zero output. At 1000 Hz the realised Wk is within 0.03 dB of the
 //! analog definition from 0.5 to 100 Hz; plain bilinear ([`Design::Bilinear`],
@@ -19,7 +20,7 @@
 //! let y = sos.sosfilt_settled(&vec![9.81; 2000]);
 //! assert!(y.iter().all(|v| v.abs() < 1e-9)); // gravity alone weighs nothing
 //! ```
-use super::weighting::{AnalogBiquad, Weighting};
+use super::weighting::{AnalogBiquad, SectionKind, Weighting};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -34,8 +35,8 @@ pub enum Design {
     Bilinear,
     /// Bilinear transform, each section prewarped at its own corner frequency.
     Prewarped,
-    /// Prewarped at each corner, the low-pass prewarp tuned for the least
-    /// worst-case error of the cascade (the default).
+    /// Prewarped at each corner, the low-pass and transition prewarps tuned
+    /// for the least worst-case error of the cascade (the default).
     Tuned,
 }
 
@@ -100,11 +101,11 @@ impl Sos {
                 }
             })
             .collect();
-        if how == Design::Tuned {
-            tune_low_pass(w, fs_hz, &mut sections);
-        }
         for c in &mut sections[0][..3] {
             *c *= w.gain;
+        }
+        if how == Design::Tuned {
+            tune_prewarps(w, fs_hz, &mut sections);
         }
         Ok(Sos { sections, fs_hz })
     }
@@ -146,7 +147,22 @@ impl Sos {
     /// Filter `x` in place, continuing from `state` and leaving the state
     /// after the last sample in it (block-by-block streaming gives the same
     /// output as one call over the concatenation).
+    ///
+    /// Long blocks take the four-lane path ([`super::lanes`]): equal to the
+    /// sequential recursion to rounding (below 10⁻¹⁰ of the signal: f64 rounding
+    /// amplified by the 0.4 Hz high-pass poles near z = 1), not bit for bit.
     pub fn process(&self, state: &mut SosState, x: &mut [f64]) {
+        assert_eq!(
+            state.z.len(),
+            self.sections.len(),
+            "SosState belongs to a different Sos"
+        );
+        super::lanes::filter_lanes(self, &mut [(x, state)]);
+    }
+
+    /// The plain sample-by-sample recursion (what [`Sos::process`] does for
+    /// short blocks), bit-reproducible whatever the block size.
+    pub fn process_sequential(&self, state: &mut SosState, x: &mut [f64]) {
         let n = self.sections.len();
         assert_eq!(state.z.len(), n, "SosState belongs to a different Sos");
         match n {
@@ -164,6 +180,10 @@ impl Sos {
     pub fn filter_pair_settled(&self, a: &mut [f64], b: &mut [f64]) {
         let mut sa = SosState::settled(self, a.first().copied().unwrap_or(0.0));
         let mut sb = SosState::settled(self, b.first().copied().unwrap_or(0.0));
+        if a.len().min(b.len()) >= 8 * self.settle_samples() {
+            super::lanes::filter_lanes(self, &mut [(a, &mut sa), (b, &mut sb)]);
+            return;
+        }
         let m = a.len().min(b.len());
         if self.sections.len() == 4 {
             run_pair4(
@@ -179,6 +199,61 @@ impl Sos {
         }
         self.process(&mut sa, &mut a[m..]);
         self.process(&mut sb, &mut b[m..]);
+    }
+
+    /// Mean square of the settled-start output (a_w² for a weighting), without
+    /// storing the filtered signal.
+    pub fn mean_square_settled(&self, x: &[f64]) -> f64 {
+        self.mean_squares_settled(&[x])[0]
+    }
+
+    /// [`Sos::mean_square_settled`] of several records at once (two channels of
+    /// a capture ride in the vector lanes together).
+    pub fn mean_squares_settled(&self, xs: &[&[f64]]) -> Vec<f64> {
+        let recs: Vec<(&[f64], SosState)> = xs
+            .iter()
+            .map(|x| {
+                (
+                    *x,
+                    SosState::settled(self, x.first().copied().unwrap_or(0.0)),
+                )
+            })
+            .collect();
+        let sums = super::lanes::sum_squares_lanes(self, &recs).unwrap_or_else(|| {
+            xs.iter()
+                .map(|x| self.sosfilt_settled(x).iter().map(|v| v * v).sum())
+                .collect()
+        });
+        sums.iter()
+            .zip(xs)
+            .map(|(s, x)| {
+                if x.is_empty() {
+                    0.0
+                } else {
+                    s / x.len() as f64
+                }
+            })
+            .collect()
+    }
+
+    /// Samples after which the free response of the filter has decayed below
+    /// 10⁻¹⁷ of its initial state: 1.5 · ln(10⁻¹⁷)/ln(r) + 64 for the largest
+    /// pole radius r (33 000 for Wk at 1000 Hz); `usize::MAX` if a pole is on
+    /// or outside the unit circle.
+    pub fn settle_samples(&self) -> usize {
+        let r = self
+            .sections
+            .iter()
+            .flat_map(|s| super::weighting::quadratic_roots([s[4], s[3], 1.0]))
+            .map(|p| p.norm())
+            .fold(0.0, f64::max);
+        if r >= 1.0 || r.is_nan() {
+            return usize::MAX / 16;
+        }
+        if r == 0.0 {
+            return 64;
+        }
+        (1.5 * (1e-17f64).ln() / r.ln()).ceil() as usize + 64
     }
 }
 
@@ -211,7 +286,9 @@ impl SosState {
 #[inline(always)]
 fn step(c: &Section, z: &mut [f64; 2], u: f64) -> f64 {
     let y = c[0] * u + z[0];
-    z[0] = c[1] * u - c[3] * y + z[1];
+    // (b1·u + s2) does not wait for y: only one multiply-subtract is on the
+    // sample-to-sample recursion.
+    z[0] = (c[1] * u + z[1]) - c[3] * y;
     z[1] = c[2] * u - c[4] * y;
     y
 }
@@ -239,6 +316,7 @@ fn run_any(secs: &[Section], state: &mut [[f64; 2]], x: &mut [f64]) {
     }
 }
 
+#[cfg(not(target_arch = "x86_64"))]
 fn run_pair4(
     secs: &[Section],
     sa: &mut [[f64; 2]],
@@ -260,6 +338,61 @@ fn run_pair4(
     }
     sa.copy_from_slice(&za);
     sb.copy_from_slice(&zb);
+}
+
+/// The two channels ride in the two lanes of one SSE2 register (SSE2 is part
+/// of the x86-64 baseline), so both recursions cost the instructions of one.
+#[cfg(target_arch = "x86_64")]
+fn run_pair4(
+    secs: &[Section],
+    sa: &mut [[f64; 2]],
+    sb: &mut [[f64; 2]],
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    // SAFETY: SSE2 is part of the x86-64 baseline: every x86-64 CPU has it.
+    unsafe { run_pair4_sse2(secs, sa, sb, a, b) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn run_pair4_sse2(
+    secs: &[Section],
+    sa: &mut [[f64; 2]],
+    sb: &mut [[f64; 2]],
+    a: &mut [f64],
+    b: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let c: [[__m128d; 5]; 4] =
+        std::array::from_fn(|k| std::array::from_fn(|j| _mm_set1_pd(secs[k][j])));
+    let mut z0: [__m128d; 4] = std::array::from_fn(|k| _mm_set_pd(sb[k][0], sa[k][0]));
+    let mut z1: [__m128d; 4] = std::array::from_fn(|k| _mm_set_pd(sb[k][1], sa[k][1]));
+    for (va, vb) in a.iter_mut().zip(b.iter_mut()) {
+        let mut u = _mm_set_pd(*vb, *va);
+        for k in 0..4 {
+            let [b0, b1, b2, a1, a2] = c[k];
+            let y = _mm_add_pd(_mm_mul_pd(b0, u), z0[k]);
+            z0[k] = _mm_sub_pd(_mm_add_pd(_mm_mul_pd(b1, u), z1[k]), _mm_mul_pd(a1, y));
+            z1[k] = _mm_sub_pd(_mm_mul_pd(b2, u), _mm_mul_pd(a2, y));
+            u = y;
+        }
+        let mut out = [0.0f64; 2];
+        // SAFETY: `out` holds two f64, the 16 bytes an unaligned store writes.
+        unsafe { _mm_storeu_pd(out.as_mut_ptr(), u) };
+        *va = out[0];
+        *vb = out[1];
+    }
+    for k in 0..4 {
+        let (mut l0, mut l1) = ([0.0f64; 2], [0.0f64; 2]);
+        // SAFETY: as above.
+        unsafe {
+            _mm_storeu_pd(l0.as_mut_ptr(), z0[k]);
+            _mm_storeu_pd(l1.as_mut_ptr(), z1[k]);
+        }
+        sa[k] = [l0[0], l1[0]];
+        sb[k] = [l0[1], l1[1]];
+    }
 }
 
 /// The natural frequency of a section's denominator, Hz (its prewarp point).
@@ -291,39 +424,53 @@ fn bilinear(a: &AnalogBiquad, fs_hz: f64, warp_hz: Option<f64>) -> Section {
     ]
 }
 
-/// Choose the low-pass section's prewarp frequency (index 1) that minimises the
-/// largest dB error of the whole cascade from 0.5 Hz to min(100 Hz, 0.4·fs).
-/// Prewarping the low-pass above f2 raises its response below the prewarp point,
-/// which offsets the compression of the a-v transition's 1/f slope near 80 Hz.
-fn tune_low_pass(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
-    let lp = w.analog_sections()[1];
-    let grid = log_grid(0.5, (0.4 * fs_hz).min(100.0), 60);
+/// Choose the prewarp frequencies of the low-pass (index 1) and of the a-v
+/// transition (index 2, if present) that minimise the largest dB error of the
+/// whole cascade from 1.25·f1 to min(f2, 0.4·fs) (0.5–100 Hz for Wk), by
+/// coordinate descent over log grids from each corner to 5× it (below 0.49·fs).
+/// Prewarping a section above its corner raises its response below the prewarp
+/// point, which offsets the bilinear compression of the slopes near f2.
+fn tune_prewarps(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
+    let analog = w.analog_sections();
+    let grid = log_grid(1.25 * w.f1_hz, (0.4 * fs_hz).min(w.f2_hz), 60);
     let target: Vec<f64> = grid.iter().map(|&f| w.magnitude(f).ln()).collect();
     let mut trial = Sos {
         sections: sections.to_vec(),
         fs_hz,
     };
-    let mut cost = |f_w: f64| {
-        trial.sections[1] = bilinear(&lp, fs_hz, Some(f_w));
-        let worst = grid
-            .iter()
+    let worst = |s: &Sos| {
+        grid.iter()
             .zip(&target)
-            .map(|(&f, t)| (trial.response(f).norm().ln() - t).abs())
-            .fold(0.0, f64::max);
-        (worst, trial.sections[1])
+            .map(|(&f, t)| (s.response(f).norm().ln() - t).abs())
+            .fold(0.0, f64::max)
     };
-    let (lo, hi) = (w.f2_hz, 0.49 * fs_hz);
-    if hi <= lo {
-        return;
-    }
-    let mut best = cost(lo);
-    for f_w in log_grid(lo, hi, 200) {
-        let c = cost(f_w);
-        if c.0 < best.0 {
-            best = c;
+    let tunable: Vec<usize> = analog
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| matches!(a.kind, SectionKind::LowPass | SectionKind::Transition))
+        .map(|(k, _)| k)
+        .collect();
+    let mut best = worst(&trial);
+    for _round in 0..3 {
+        for &k in &tunable {
+            let c = corner_hz(&analog[k]);
+            let hi = (0.49 * fs_hz).min(5.0 * c);
+            if hi <= c {
+                continue;
+            }
+            let mut keep = trial.sections[k];
+            for f_w in log_grid(c, hi, 120) {
+                trial.sections[k] = bilinear(&analog[k], fs_hz, Some(f_w));
+                let e = worst(&trial);
+                if e < best {
+                    best = e;
+                    keep = trial.sections[k];
+                }
+            }
+            trial.sections[k] = keep;
         }
     }
-    sections[1] = best.1;
+    sections.copy_from_slice(&trial.sections);
 }
 
 fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -343,7 +490,7 @@ mod tests {
 
     #[test]
     fn error_curves() {
-        let w = Weighting::wk();
+        let w = Weighting::by_name(&std::env::var("W").unwrap_or("wk".into())).unwrap();
         for how in [Design::Bilinear, Design::Prewarped, Design::Tuned] {
             let s = Sos::try_design_with(&w, 1000.0, how).unwrap();
             let mut worst: f64 = 0.0;

@@ -26,6 +26,27 @@ struct Epoch {
     date: Option<NaiveDate>,
 }
 
+impl Epoch {
+    /// Whether its sentences report a position fix (RMC status A/D with a
+    /// position, else GGA quality > 0).
+    fn is_fix(&self) -> bool {
+        match (&self.rmc, &self.gga) {
+            (Some(r), _) => r.active && r.pos.is_some(),
+            (None, Some(g)) => g.quality > 0 && g.pos.is_some(),
+            (None, None) => false,
+        }
+    }
+
+    /// Whether the epoch already holds a sentence of this kind.
+    fn has(&self, s: &Sentence) -> bool {
+        match s {
+            Sentence::Rmc(_) => self.rmc.is_some(),
+            Sentence::Gga(_) => self.gga.is_some(),
+            Sentence::Vtg(_) => self.vtg.is_some(),
+        }
+    }
+}
+
 pub(super) fn decode(lines: &[NmeaLine], opts: &DecodeOptions) -> NmeaReport {
     let mut rep = NmeaReport {
         lines: lines.len(),
@@ -63,28 +84,39 @@ fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
                 continue;
             }
         };
-        for f in frames {
-            *rep.sentences_by_kind
-                .entry(f.kind().to_string())
-                .or_insert(0) += 1;
-            if f.salvaged {
-                note(rep, "salvaged");
-            }
-            match sentence::parse(&f) {
-                Ok(None) => drop_line(rep, l, DropReason::Unsupported),
-                Err(r) => drop_line(rep, l, r),
-                Ok(Some((s, how))) => {
-                    if how == Decoder::Hand {
-                        note(rep, "hand_parsed");
-                    }
-                    if let Err(r) = place(&mut epochs, idx, s) {
-                        drop_line(rep, l, r);
-                    }
-                }
+        // A line with several sentences (glued by the logger) is dropped
+        // only when none of them is used, with the first one's reason.
+        let outcomes: Vec<Result<(), DropReason>> = frames
+            .iter()
+            .map(|f| use_frame(f, idx, &mut epochs, rep))
+            .collect();
+        if !outcomes.iter().any(Result::is_ok) {
+            if let Some(Err(r)) = outcomes.first() {
+                drop_line(rep, l, *r);
             }
         }
     }
     epochs
+}
+
+/// Count one framed sentence and place it into an epoch.
+fn use_frame(
+    f: &sentence::Frame<'_>,
+    idx: usize,
+    epochs: &mut Vec<Epoch>,
+    rep: &mut NmeaReport,
+) -> Result<(), DropReason> {
+    *rep.sentences_by_kind
+        .entry(f.kind().to_string())
+        .or_insert(0) += 1;
+    if f.salvaged {
+        note(rep, "salvaged");
+    }
+    let (s, how) = sentence::parse(f)?.ok_or(DropReason::Unsupported)?;
+    if how == Decoder::Hand {
+        note(rep, "hand_parsed");
+    }
+    place(epochs, idx, s)
 }
 
 /// Put one sentence into the current epoch or open a new one.
@@ -95,11 +127,12 @@ fn place(epochs: &mut Vec<Epoch>, idx: usize, s: Sentence) -> Result<(), DropRea
         Sentence::Vtg(_) => None,
     };
     let is_vtg = matches!(s, Sentence::Vtg(_));
-    if !is_vtg && tod.is_none() {
-        // A timeless RMC/GGA is the receiver saying it has nothing yet.
-        return Err(DropReason::NoFix);
-    }
-    let same = epochs.last().is_some_and(|e| is_vtg || e.tod == tod);
+    // A timeless RMC/GGA (the receiver has nothing yet) still opens an
+    // epoch, without time, so that the VTG after it is not put into the
+    // epoch before; all its lines end up dropped as `no_fix`.
+    let same = epochs
+        .last()
+        .is_some_and(|e| is_vtg || (e.tod == tod && (tod.is_some() || !e.has(&s))));
     if !same {
         if is_vtg {
             return Err(DropReason::Orphan);
@@ -110,13 +143,14 @@ fn place(epochs: &mut Vec<Epoch>, idx: usize, s: Sentence) -> Result<(), DropRea
         });
     }
     let e = epochs.last_mut().ok_or(DropReason::Orphan)?;
-    let taken = match s {
-        Sentence::Rmc(r) => e.rmc.replace(r).is_some(),
-        Sentence::Gga(g) => e.gga.replace(g).is_some(),
-        Sentence::Vtg(v) => e.vtg.replace(v).is_some(),
-    };
-    if taken {
+    if e.has(&s) {
+        // The first of the epoch's sentences of a kind is kept.
         return Err(DropReason::Duplicate);
+    }
+    match s {
+        Sentence::Rmc(r) => e.rmc = Some(r),
+        Sentence::Gga(g) => e.gga = Some(g),
+        Sentence::Vtg(v) => e.vtg = Some(v),
     }
     e.lines.push(idx);
     Ok(())
@@ -182,7 +216,10 @@ fn date_epochs(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport)
             }
             (None, None) => None,
         };
-        if let Some(d) = e.date {
+        // Only a real fix moves the anchor: the guessed clocks of a
+        // receiver without fix (gp-320fw's 2006 dates) must not date the
+        // epochs after them.
+        if let Some(d) = e.date.filter(|_| e.is_fix()) {
             last = Some((d, tod));
         }
     }
@@ -196,7 +233,9 @@ fn backfill(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport) {
     for e in epochs.iter_mut().rev() {
         let Some(tod) = e.tod else { continue };
         if let Some(d) = e.date {
-            next = Some((d, tod));
+            if e.is_fix() {
+                next = Some((d, tod));
+            }
             continue;
         }
         let anchor = next.or_else(|| opts.reference_utc.map(|r| (r.date_naive(), r.time())));
@@ -217,8 +256,13 @@ fn backfill(epochs: &mut [Epoch], opts: &DecodeOptions, rep: &mut NmeaReport) {
 /// One fix per dated epoch with a position, in time order; the lines of the
 /// others are dropped with the reason.
 fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
+    let jumps = time_jumps(epochs);
     let mut prev: Option<DateTime<Utc>> = None;
-    for e in epochs {
+    for (i, e) in epochs.iter().enumerate() {
+        if jumps.contains(&i) {
+            drop_epoch(rep, e, lines, DropReason::TimeJump);
+            continue;
+        }
         let fix = match to_fix(e, lines) {
             Ok(f) => f,
             Err(r) => {
@@ -226,6 +270,11 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
                 continue;
             }
         };
+        if !fix.valid && fix.lat_deg == 0.0 && fix.lon_deg == 0.0 {
+            // The no-fix placeholder of SiRF-style receivers: exactly 0°, 0°.
+            drop_epoch(rep, e, lines, DropReason::NoFix);
+            continue;
+        }
         if let Some(p) = prev {
             if fix.utc < p {
                 drop_epoch(rep, e, lines, DropReason::TimeBackwards);
@@ -236,9 +285,36 @@ fn build_fixes(epochs: &[Epoch], lines: &[NmeaLine], rep: &mut NmeaReport) {
                 continue;
             }
         }
-        prev = Some(fix.utc);
+        if fix.valid {
+            // An invalid epoch's clock is often the receiver's guess: it
+            // must not make the next good fix look backwards.
+            prev = Some(fix.utc);
+        }
         rep.fixes.push(fix);
     }
+}
+
+/// A jump of more than this from both neighbours, which agree with each
+/// other, marks an epoch's time as damaged.
+const JUMP_S: f64 = 60.0;
+
+/// Fix epochs whose time is far from both neighbouring fixes while those two
+/// are close: a damaged time or date that passed the checksum (1 in 256
+/// damaged sentences does). Without this, one RMC dated 2091 would make
+/// every later epoch look backwards.
+fn time_jumps(epochs: &[Epoch]) -> Vec<usize> {
+    let times: Vec<(usize, DateTime<Utc>)> = epochs
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.is_fix())
+        .filter_map(|(i, e)| Some((i, e.date?.and_time(e.tod?).and_utc())))
+        .collect();
+    let far = |a: DateTime<Utc>, b: DateTime<Utc>| (a - b).as_seconds_f64().abs() > JUMP_S;
+    times
+        .windows(3)
+        .filter(|w| far(w[1].1, w[0].1) && far(w[2].1, w[1].1) && !far(w[2].1, w[0].1))
+        .map(|w| w[1].0)
+        .collect()
 }
 
 fn drop_epoch(rep: &mut NmeaReport, e: &Epoch, lines: &[NmeaLine], r: DropReason) {
@@ -314,4 +390,43 @@ fn gaps(fixes: &[Fix]) -> Vec<GpsGap> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn day(y: i32, m: u32, d: u32) -> NaiveDate {
+        NaiveDate::from_ymd_opt(y, m, d).unwrap()
+    }
+
+    #[test]
+    fn unroll_week_without_reference_uses_not_before() {
+        let o = DecodeOptions::default();
+        // 1999-08-22 + 7168 days = 2019-04-07 (the 2019 rollover).
+        assert_eq!(unroll_week(day(1999, 8, 22), &o), (day(2019, 4, 7), true));
+        assert_eq!(
+            unroll_week(day(2007, 12, 18), &o),
+            (day(2007, 12, 18), false)
+        );
+        // 1980-01-06 (week 0) needs two steps: 1999-08-22, then 2019-04-07.
+        assert_eq!(unroll_week(day(1980, 1, 6), &o), (day(2019, 4, 7), true));
+    }
+
+    #[test]
+    fn unroll_week_with_reference_takes_the_nearest() {
+        // Expected dates from Python: date(2002,3,1) + timedelta(7168).
+        let at = |d: NaiveDate| DecodeOptions {
+            reference_utc: Some(d.and_hms_opt(12, 0, 0).unwrap().and_utc()),
+            ..DecodeOptions::default()
+        };
+        assert_eq!(
+            unroll_week(day(2002, 3, 1), &at(day(2021, 10, 1))).0,
+            day(2021, 10, 15)
+        );
+        assert_eq!(
+            unroll_week(day(2002, 3, 1), &at(day(2002, 3, 1))).0,
+            day(2002, 3, 1)
+        );
+    }
 }
