@@ -542,8 +542,8 @@ fn align_bump(
     // Fine: speeds ±2 % (the pass keeps the GPS speed; this only keeps a
     // slightly wrong speed from pulling the start), lags ±2 coarse steps.
     let mut best = (f64::NEG_INFINITY, coarse, v_gps, 0.0);
-    for k in -1..=1 {
-        let v = v_gps * (1.0 + 0.02 * f64::from(k));
+    for k in -2..=2 {
+        let v = v_gps * (1.0 + 0.01 * f64::from(k));
         let w = tmpl(v);
         for l in coarse.saturating_sub(2 * dec)..=(coarse + 2 * dec).min(l_hi) {
             let (s, rho) = dense_score(&y, &w, l);
