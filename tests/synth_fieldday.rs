@@ -686,7 +686,7 @@ mod files {
             "--damaged",
             "0.1",
             "--power-cut",
-            "100",
+            "70",
         ];
         synth(&args, dir.path());
         let t = truth(&dir.path().join("fieldday.truth.json"));
@@ -721,13 +721,27 @@ mod files {
         assert!(void >= 12, "{void}: the outage and the start-up");
         let m = capture::read(dir.path().join("fieldday.mcap").to_str().unwrap()).unwrap();
         assert!(m.truncated);
-        let last = m.blocks.last().map(|b| b.t0_s).unwrap();
-        let readable = t["logger"]["power_cut"]["last_sample_readable_s"]
-            .as_f64()
-            .unwrap();
+        let pc = &t["logger"]["power_cut"];
+        let f = |k: &str| pc[k].as_f64().unwrap();
+        let cut_s = f("requested_s");
+        // The writer's truth is a real power cut: nothing logged at or after T
+        // survives, and at most one 1 MiB chunk (a few seconds) before it is lost.
+        assert!(f("last_complete_chunk_end_s") < cut_s);
+        assert!(f("last_sample_readable_s") < cut_s, "{pc}");
+        assert!(f("first_lost_accel_s") <= cut_s + 0.1, "{pc}");
+        assert!(cut_s - f("last_sample_readable_s") < 30.0, "{pc}");
+        let len = std::fs::metadata(dir.path().join("fieldday.mcap"))
+            .unwrap()
+            .len();
+        assert_eq!(len, pc["mcap_bytes_kept"].as_u64().unwrap());
+        // The reader recovers exactly the samples of the chunks kept whole.
+        let samples: usize = m.blocks.iter().map(|b| b.seat_v.len()).sum();
+        assert_eq!(samples as u64, pc["samples_kept"].as_u64().unwrap());
+        let b = m.blocks.last().unwrap();
+        let last = b.t0_s + (b.seat_v.len() - 1) as f64 / m.meta.sample_rate_hz;
         assert!(
-            last <= readable && readable < 120.0 && readable > 30.0,
-            "{last} {readable}"
+            (last - f("last_sample_readable_s")).abs() < 1e-6,
+            "{last} {pc}"
         );
     }
 

@@ -64,7 +64,8 @@ struct Args {
     /// Fraction of NMEA lines damaged (bad checksum or cut off).
     #[arg(long, default_value_t = 0.0)]
     damaged: f64,
-    /// Power cut at T_S: the MCAP file ends with a cut-off chunk and no summary.
+    /// Power cut at T_S: the MCAP file keeps the chunks written before T_S and
+    /// the header of the chunk being filled; no summary.
     #[arg(long, value_name = "T_S")]
     power_cut: Option<f64>,
     /// Standard deviation of the catalogue's position error along the road, m.

@@ -221,9 +221,16 @@ pub struct PowerCut {
     pub requested_s: f64,
     /// File length after the cut, bytes.
     pub byte_offset: u64,
+    /// Chunks kept whole.
+    pub complete_chunks: usize,
     /// End of the last chunk that survived whole, logger s (None: none did).
     pub last_complete_chunk_end_s: Option<f64>,
-    /// Last sample the library's lenient reader recovers from the cut file, logger s.
+    /// Stamp of the first `/accel` message lost with the chunk in memory, logger s
+    /// (None: none was lost).
+    pub first_lost_accel_s: Option<f64>,
+    /// Samples in the kept chunks (writer's truth, not a reader's).
+    pub samples_kept: usize,
+    /// Last sample in the kept chunks, logger s (writer's truth).
     pub last_sample_readable_s: Option<f64>,
 }
 
@@ -333,7 +340,10 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "uturn_in": cfg.uturn_in.map(|p| sc.places[p].id.clone()),
             "power_cut": cut.map(|c| json!({
                 "requested_s": c.requested_s, "mcap_bytes_kept": c.byte_offset,
+                "complete_chunks": c.complete_chunks,
                 "last_complete_chunk_end_s": c.last_complete_chunk_end_s.map(|t| rd(t, 6)),
+                "first_lost_accel_s": c.first_lost_accel_s.map(|t| rd(t, 6)),
+                "samples_kept": c.samples_kept,
                 "last_sample_readable_s": c.last_sample_readable_s.map(|t| rd(t, 6)),
                 "note": "the MCAP file only; the CSV pair is written whole",
             })),

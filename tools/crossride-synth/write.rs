@@ -4,8 +4,8 @@
 //!
 //! The MCAP file is what the logger writes: zstd chunks of 1 MiB, 100-sample
 //! `/accel` blocks, `/gps/nmea`, no extra channels. A power cut
-//! (`--power-cut T`) keeps the file up to the middle of the chunk that holds
-//! logger time T and drops everything after it, summary included.
+//! (`--power-cut T`) keeps the chunks written whole before logger time T and
+//! the opening header of the chunk being filled at T; see [`mcap_bytes`].
 
 use super::config::Format;
 use super::generate::FieldDay;
@@ -30,6 +30,19 @@ pub fn logger_options() -> McapWriteOptions {
 }
 
 /// The MCAP bytes of a field day, cut off when a power cut is configured.
+///
+/// The power-cut model: the logger fills a chunk in memory and compresses and
+/// writes it (with its message index records) when it is full, i.e. at the time
+/// of its last message; when it opens a chunk it has already put down the chunk
+/// record's opcode, length and header. A cut at logger time T therefore leaves
+/// every chunk whose last message is before T, whole, followed by the opening
+/// header of the chunk being filled at T and none of that chunk's records (they
+/// were still in memory). When T is after the last chunk, only the summary and
+/// footer are lost.
+///
+/// The truth comes from the writer's own chunk and message indexes (the first
+/// `/accel` message that was still in memory at T) and from the capture's own
+/// sample times, never from a reader of the cut file.
 pub fn mcap_bytes(fd: &FieldDay) -> io::Result<(Vec<u8>, Option<PowerCut>)> {
     let mut bytes = write_mcap_bytes(&fd.capture, &logger_options()).map_err(io_err)?;
     let Some(t_cut) = fd.cfg.power_cut_s else {
@@ -44,33 +57,75 @@ pub fn mcap_bytes(fd: &FieldDay) -> io::Result<(Vec<u8>, Option<PowerCut>)> {
     chunks.sort_by_key(|c| c.chunk_start_offset);
     let k = chunks
         .iter()
-        .position(|c| t_of(c.message_end_time) >= t_cut)
-        .unwrap_or(chunks.len() - 1);
-    let c = &chunks[k];
-    let offset = c.chunk_start_offset + c.chunk_length / 2;
-    bytes.truncate(offset as usize);
-    let survived_s = if k == 0 {
-        None
-    } else {
-        Some(t_of(chunks[k - 1].message_end_time))
+        .position(|c| t_of(c.message_end_time) >= t_cut);
+    let offset = match k.map(|k| &chunks[k]) {
+        Some(c) => c.chunk_start_offset + c.chunk_length - c.compressed_size,
+        None => mcap::read::footer(&bytes).map_err(io_err)?.summary_start,
     };
-    // What a lenient reader still gets out of the cut chunk.
-    let readable = crossride::capture::read_mcap_bytes(&bytes, "power-cut")
-        .ok()
-        .and_then(|c| {
-            c.blocks
-                .last()
-                .map(|b| b.t0_s + (b.seat_v.len() as f64 - 1.0) / 1000.0)
-        });
+    let first_lost_s = match k {
+        Some(k) => first_accel_time(&summary, &bytes, &chunks[k..])?.map(t_of),
+        None => None,
+    };
+    bytes.truncate(offset as usize);
+    let complete = k.unwrap_or(chunks.len());
+    let (samples_kept, last_sample) = samples_before(&fd.capture, first_lost_s);
     Ok((
         bytes,
         Some(PowerCut {
             requested_s: t_cut,
             byte_offset: offset,
-            last_complete_chunk_end_s: survived_s,
-            last_sample_readable_s: readable,
+            complete_chunks: complete,
+            last_complete_chunk_end_s: complete
+                .checked_sub(1)
+                .map(|j| t_of(chunks[j].message_end_time)),
+            first_lost_accel_s: first_lost_s,
+            samples_kept,
+            last_sample_readable_s: last_sample,
         }),
     ))
+}
+
+/// Log time of the first `/accel` message in `chunks` (in file order), from
+/// the message index records the writer put after each chunk.
+fn first_accel_time(
+    summary: &mcap::read::Summary,
+    bytes: &[u8],
+    chunks: &[mcap::records::ChunkIndex],
+) -> io::Result<Option<u64>> {
+    for c in chunks {
+        let idx = summary.read_message_indexes(bytes, c).map_err(io_err)?;
+        let first = idx
+            .iter()
+            .filter(|(ch, _)| ch.topic == "/accel")
+            .flat_map(|(_, e)| e.iter().map(|m| m.log_time))
+            .min();
+        if first.is_some() {
+            return Ok(first);
+        }
+    }
+    Ok(None)
+}
+
+/// Samples of the capture logged before `first_lost_s` (all when None) and
+/// the last one's time, from the capture's own block start times and rate.
+fn samples_before(
+    cap: &crossride::capture::Capture,
+    first_lost_s: Option<f64>,
+) -> (usize, Option<f64>) {
+    let rate = cap.meta.sample_rate_hz;
+    // Half a sample below the lost message's stamp: its own first sample is lost.
+    let limit = first_lost_s.map_or(f64::INFINITY, |t| t - 0.5 / rate);
+    let (mut n, mut last) = (0usize, None);
+    for b in &cap.blocks {
+        let kept = (0..b.seat_v.len())
+            .take_while(|&i| b.t0_s + i as f64 / rate < limit)
+            .count();
+        if kept > 0 {
+            last = Some(b.t0_s + (kept - 1) as f64 / rate);
+        }
+        n += kept;
+    }
+    (n, last)
 }
 
 /// Write the capture, the catalogue and the truth as `dir/NAME.*`; returns the
