@@ -822,6 +822,18 @@ mod files {
             let args: Vec<&str> = line.split_whitespace().collect();
             synth(&args, dir.path());
         }
+        let names = |d: &Path| -> std::collections::BTreeSet<String> {
+            std::fs::read_dir(d)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|n| !["README.md", "recipe.txt", "regenerate.sh"].contains(&n.as_str()))
+                .collect()
+        };
+        assert_eq!(
+            names(&root),
+            names(dir.path()),
+            "committed fixtures and the recipe's output differ as sets"
+        );
         for entry in std::fs::read_dir(dir.path()).unwrap() {
             let p = entry.unwrap().path();
             let name = p.file_name().unwrap();
