@@ -75,15 +75,35 @@ fn class_fit_recovers_k_within_a_tenth_on_long_profiles() {
 
 #[test]
 fn sampled_at_the_papers_spacing_the_profile_keeps_its_variance() {
-    // v/1000 at 30 km/h: the same road sampled finer has nearly the same
-    // variance (its extra harmonics above the coarse Nyquist carry little power).
-    let coarse = ProfileSpec::new(5.0, 33.0, 0.05).unwrap();
-    let fine = ProfileSpec::new(5.0, 33.0, 30.0 / 3.6 / 1000.0).unwrap();
-    let var = |s: &ProfileSpec| -> f64 {
-        (1..=s.harmonics())
-            .map(|i| s.amplitude_m(i).powi(2) / 2.0)
+    // v/1000 at 30 km/h against 5 cm: real FFT profiles at both spacings, their
+    // measured variances against Σ Gd(n_i)·Δn over the lines n_i = i/L up to
+    // Nyquist, with Gd(n) = 2^(2k−1)·10⁻⁶·(n/n0)⁻² (ISO 8608, n0 = 0.1 c/m)
+    // written out here rather than taken from the library.
+    let k = 5.0;
+    let theory = |dx: f64| -> f64 {
+        let n = (33.0_f64 / dx).round();
+        let dn = 1.0 / (n * dx);
+        let lines = (n / 2.0).floor() as usize;
+        (1..=lines)
+            .map(|i| 2f64.powf(2.0 * k - 1.0) * 1e-6 * (i as f64 * dn / 0.1).powi(-2) * dn)
             .sum()
     };
-    let (vc, vf) = (var(&coarse), var(&fine));
-    assert!(vf > vc && vf / vc < 1.01, "{vc} {vf}");
+    let measured = |dx: f64, seed: u64| -> f64 {
+        let spec = ProfileSpec::new(k, 33.0, dx).unwrap();
+        let ph = random_phases(&mut Stream::new(seed, 0), spec.harmonics());
+        let h = fft_profile(&spec, &ph).heights_m;
+        let mean = h.iter().sum::<f64>() / h.len() as f64;
+        h.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / h.len() as f64
+    };
+    let (coarse, fine) = (0.05, 30.0 / 3.6 / 1000.0);
+    let (tc, tf) = (theory(coarse), theory(fine));
+    for seed in 0..6 {
+        let (vc, vf) = (measured(coarse, 40 + seed), measured(fine, 40 + seed));
+        // Whole periods over L: the lines are orthogonal, so only the Nyquist
+        // line's cos²φ (a 1e-5 share) varies between seeds.
+        assert!((vc / tc - 1.0).abs() < 1e-3, "seed {seed}: {vc} vs {tc}");
+        assert!((vf / tf - 1.0).abs() < 1e-3, "seed {seed}: {vf} vs {tf}");
+        // The finer road adds little power above the coarse Nyquist.
+        assert!(vf > vc && vf / vc < 1.01, "seed {seed}: {vc} {vf}");
+    }
 }
