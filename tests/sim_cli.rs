@@ -54,6 +54,52 @@ fn simulate_json_has_the_documented_keys() {
 }
 
 #[test]
+fn table_with_single_cell_flags_is_refused() {
+    let (code, out, err) = crossride(&[
+        "simulate",
+        "--table",
+        "--tracks",
+        "1",
+        "--k",
+        "5",
+        "--speed-kmh",
+        "30",
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(err.contains("cannot be used with"), "{err}");
+    assert!(out.is_empty(), "{out}");
+}
+
+#[test]
+fn too_few_runs_for_ks_omit_it_and_say_so() {
+    let (code, out, err) = crossride(&["simulate", "--runs", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains("NaN"), "{out}");
+    assert!(
+        out.contains("KS normality: not run (2 runs; needs at least 8)"),
+        "{out}"
+    );
+    let (code, out, err) = crossride(&["simulate", "--runs", "7", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["ks_p_value"].is_null() && v["ks_d"].is_null(), "{out}");
+    assert!(
+        v["ks_method"].as_str().unwrap().starts_with("not run"),
+        "{out}"
+    );
+    // At the threshold the test is run and its numbers are real.
+    let (code, out, err) = crossride(&["simulate", "--runs", "8", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let p = v["ks_p_value"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p), "{out}");
+    // Fewer than 2 runs stay refused.
+    let (code, _, err) = crossride(&["simulate", "--runs", "1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--runs 1"), "{err}");
+}
+
+#[test]
 fn bad_simulate_input_exits_2() {
     let (code, _, err) = crossride(&["simulate", "--tracks", "3"]);
     assert_eq!(code, 2);

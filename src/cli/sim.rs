@@ -37,8 +37,9 @@ pub struct SimulateArgs {
     /// Road of the same class driven before the window, m.
     #[arg(long, default_value_t = 20.0)]
     pub lead_m: f64,
-    /// The paper's whole grid (10–50 km/h, double/single, L/M/H at k = 5/6/7).
-    #[arg(long)]
+    /// The paper's whole grid (10–50 km/h, double/single, L/M/H at k = 5/6/7);
+    /// the single-cell flags --tracks, --k and --speed-kmh are rejected with it.
+    #[arg(long, conflicts_with_all = ["tracks", "k", "speed_kmh"])]
     pub table: bool,
     /// Machine-readable output on stdout.
     #[arg(long)]
@@ -129,11 +130,26 @@ fn grid_options(runs: usize, seed: u64, depth: f64, lead_m: f64) -> Result<GridO
     })
 }
 
+/// Fewest runs for which the KS normality test is reported: below this the
+/// statistic of a sample with estimated mean and SD says nothing (and at 2
+/// runs it is not even defined).
+pub const KS_MIN_RUNS: usize = 8;
+
+/// The KS (D, p) of a summary, or None when there are too few runs.
+fn ks_of(s: &Summary) -> Option<(f64, f64)> {
+    (s.n >= KS_MIN_RUNS && s.ks_d.is_finite() && s.ks_p_value.is_finite())
+        .then_some((s.ks_d, s.ks_p_value))
+}
+
 fn summary_json(s: &Summary, window_m: f64) -> serde_json::Value {
+    let ks = ks_of(s);
     json!({
         "awz_mean": s.mean, "awz_sd": s.sd, "awz_p05": s.p05, "awz_p95": s.p95,
-        "runs": s.n, "ks_p_value": s.ks_p_value, "ks_d": s.ks_d,
-        "ks_method": "plain one-sample KS, mean and SD estimated (conservative vs Lilliefors)",
+        "runs": s.n, "ks_p_value": ks.map(|k| k.1), "ks_d": ks.map(|k| k.0),
+        "ks_method": match ks {
+            Some(_) => "plain one-sample KS, mean and SD estimated (conservative vs Lilliefors)".to_string(),
+            None => format!("not run: needs at least {KS_MIN_RUNS} runs"),
+        },
         "window_m": window_m,
     })
 }
@@ -185,10 +201,15 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
             "a_wz mean {:.4} m/s², SD {:.4}, p05 {:.4}, p95 {:.4}",
             s.mean, s.sd, s.p05, s.p95
         );
-        println!(
-            "KS normality (plain, estimated mean/SD): D = {:.4}, p = {:.3}",
-            s.ks_d, s.ks_p_value
-        );
+        match ks_of(&s) {
+            Some((d, p)) => {
+                println!("KS normality (plain, estimated mean/SD): D = {d:.4}, p = {p:.3}")
+            }
+            None => println!(
+                "KS normality: not run ({} runs; needs at least {KS_MIN_RUNS})",
+                s.n
+            ),
+        }
     }
     Ok(())
 }
@@ -201,7 +222,7 @@ fn cells_json(cells: &[Cell]) -> Vec<serde_json::Value> {
                 "tracks": c.tracks, "severity": c.severity, "k": c.k, "speed_kmh": c.speed_kmh,
                 "paper": c.paper, "paper_sd": c.paper_sd, "ours": c.ours, "ours_sd": c.ours_sd,
                 "ratio": c.ratio, "ours_p05": c.summary.p05, "ours_p95": c.summary.p95,
-                "ks_p_value": c.summary.ks_p_value,
+                "ks_p_value": ks_of(&c.summary).map(|k| k.1),
             })
         })
         .collect()
@@ -348,5 +369,23 @@ mod tests {
             _ => panic!("wrong command"),
         }
         assert!(Cli::try_parse_from(["crossride", "profile", "--k", "5"]).is_err());
+    }
+
+    #[test]
+    fn table_rejects_each_single_cell_flag() {
+        let parse = |extra: &[&str]| {
+            let mut v = vec!["crossride", "simulate", "--table"];
+            v.extend_from_slice(extra);
+            Cli::try_parse_from(v)
+        };
+        assert!(parse(&["--runs", "10"]).is_ok());
+        for flag in [["--tracks", "1"], ["--k", "5"], ["--speed-kmh", "30"]] {
+            let e = parse(&flag).unwrap_err();
+            assert_eq!(
+                e.kind(),
+                clap::error::ErrorKind::ArgumentConflict,
+                "{flag:?}"
+            );
+        }
     }
 }
