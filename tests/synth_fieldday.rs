@@ -725,11 +725,14 @@ mod files {
         let f = |k: &str| pc[k].as_f64().unwrap();
         let cut_s = f("requested_s");
         // The writer's truth is a real power cut: nothing logged at or after T
-        // survives, and at most one 1 MiB chunk (a few seconds) before it is lost.
+        // survives, and only the chunk in memory at T is lost: the first lost
+        // /accel block follows the last complete chunk's end within one block.
         assert!(f("last_complete_chunk_end_s") < cut_s);
         assert!(f("last_sample_readable_s") < cut_s, "{pc}");
-        assert!(f("first_lost_accel_s") <= cut_s + 0.1, "{pc}");
-        assert!(cut_s - f("last_sample_readable_s") < 30.0, "{pc}");
+        assert!(f("first_lost_accel_s") <= cut_s, "{pc}");
+        let gap_s = f("first_lost_accel_s") - f("last_complete_chunk_end_s");
+        assert!((0.0..0.1 + 1e-6).contains(&gap_s), "{pc}");
+        assert!(pc["complete_chunks"].as_u64().unwrap() >= 1, "{pc}");
         let len = std::fs::metadata(dir.path().join("fieldday.mcap"))
             .unwrap()
             .len();
