@@ -9,7 +9,7 @@ use super::assemble::{stamp_text, Assembler, Run};
 use super::error::{CaptureError, CaptureResult};
 use super::meta;
 use super::model::{Block, Capture, NmeaLine, NumFormat};
-use super::numfmt::{parse_number, scan_number, write_num, Parsed};
+use super::numfmt::{parse_number, scan_number, write_num, Parsed, POW10};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -365,6 +365,10 @@ fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19], bufs: Buffe
     let mut pos = 0;
     while pos < text.len() {
         if documented {
+            pos = fast_run(text, pos, &mut b);
+            if pos >= text.len() {
+                break;
+            }
             if let Some(used) = fast_line(&text[pos..], &mut b, steps) {
                 pos += used;
                 continue;
@@ -412,6 +416,134 @@ fn fast_line(s: &[u8], b: &mut Batch, steps: &[Option<i64>; 19]) -> Option<usize
     b.lines += 1;
     push_row(b, &s[..a], t, seat, floor, steps);
     Some(e)
+}
+
+/// A plain fixed-point field of exactly `d` decimals at the start of `s`
+/// (the shape [`scan_number`] calls fixed: at most 15 digits, no superfluous
+/// leading zero), as its signed digits and its length. None for any other
+/// shape, which the general path then judges.
+#[inline(always)]
+fn fixed_field(s: &[u8], d: usize) -> Option<(Fixed, usize)> {
+    let neg = s.first() == Some(&b'-');
+    let mut i = usize::from(neg);
+    let int_start = i;
+    let mut mant: i64 = 0;
+    while let Some(c) = s.get(i).filter(|c| c.is_ascii_digit()) {
+        mant = mant * 10 + i64::from(c - b'0');
+        i += 1;
+        if i - int_start > 15 {
+            return None;
+        }
+    }
+    let int_len = i - int_start;
+    if int_len == 0 || int_len + d > 15 || (int_len > 1 && s[int_start] == b'0') {
+        return None;
+    }
+    if d > 0 {
+        if s.get(i) != Some(&b'.') {
+            return None;
+        }
+        let frac = s.get(i + 1..i + 1 + d)?;
+        for &c in frac {
+            if !c.is_ascii_digit() {
+                return None;
+            }
+            mant = mant * 10 + i64::from(c - b'0');
+        }
+        i += 1 + d;
+    }
+    Some((Fixed { mag: mant, neg }, i))
+}
+
+/// Digits of a fixed-point field and its sign (kept apart so `-0.000` stays
+/// negative zero).
+#[derive(Clone, Copy)]
+struct Fixed {
+    mag: i64,
+    neg: bool,
+}
+
+impl Fixed {
+    fn ticks(self) -> i64 {
+        if self.neg {
+            -self.mag
+        } else {
+            self.mag
+        }
+    }
+
+    /// `mag / div` with the sign, as [`scan_number`] forms it.
+    #[inline(always)]
+    fn value(self, div: f64) -> f64 {
+        let v = self.mag as f64 / div;
+        if self.neg {
+            -v
+        } else {
+            v
+        }
+    }
+}
+
+/// Rows that continue the batch's last run in exactly its shape (stamp of
+/// the run's decimals equal to the next expected tick, both voltages plain
+/// fixed-point with the run's decimals), parsed in a tight loop from `pos`
+/// on: stamps compare as integer ticks and each voltage is its digits
+/// divided by an exact power of ten, the same correctly rounded value
+/// [`scan_number`] gives. Returns where the first other row starts.
+fn fast_run(text: &[u8], mut pos: usize, b: &mut Batch) -> usize {
+    let Some(r) = b.runs.last_mut() else {
+        return pos;
+    };
+    let (Some(mut next), Some(NumFormat::Fixed(sd)), Some(NumFormat::Fixed(fd))) =
+        (r.next_ticks, r.seat_fmt, r.floor_fmt)
+    else {
+        return pos;
+    };
+    let (td, sd, fd) = (usize::from(r.decimals), usize::from(sd), usize::from(fd));
+    if td > 15 || sd > 15 || fd > 15 {
+        return pos;
+    }
+    let (s_div, f_div) = (POW10[sd], POW10[fd]);
+    let mut rows = 0;
+    while let Some(s) = text.get(pos..).filter(|s| !s.is_empty()) {
+        let Some((t, a)) = fixed_field(s, td) else {
+            break;
+        };
+        if t.ticks() != next || s.get(a) != Some(&b',') {
+            break;
+        }
+        let Some((sv, l1)) = fixed_field(&s[a + 1..], sd) else {
+            break;
+        };
+        let c = a + 1 + l1;
+        if s.get(c) != Some(&b',') {
+            break;
+        }
+        let Some((fv, l2)) = fixed_field(&s[c + 1..], fd) else {
+            break;
+        };
+        let mut e = c + 1 + l2;
+        if s.get(e) == Some(&b'\r') {
+            e += 1;
+        }
+        match s.get(e) {
+            Some(b'\n') => e += 1,
+            None => {}
+            Some(_) => break,
+        }
+        let Some(after) = next.checked_add(r.step) else {
+            break;
+        };
+        b.seat.push(sv.value(s_div));
+        b.floor.push(fv.value(f_div));
+        next = after;
+        rows += 1;
+        pos += e;
+    }
+    r.len += rows;
+    r.next_ticks = Some(next);
+    b.lines += rows;
+    pos
 }
 
 fn parse_row(
@@ -785,6 +917,51 @@ mod tests {
         assert_eq!(a.blocks, whole.blocks);
         assert_eq!(whole.blocks.len(), 1);
         assert_eq!(whole.blocks[0].seat_v[2999], 3.02999);
+    }
+
+    /// A voltage text of a random shape: mostly the logger's `d.ddddd`,
+    /// sometimes negative, other decimals, a superfluous leading zero,
+    /// negative zero or an exponent.
+    fn volt_text(kind: u8, mag: u64) -> String {
+        match kind % 8 {
+            0 => format!("-{}.{:05}", mag / 100_000, mag % 100_000),
+            1 => format!("{}.{:03}", mag / 1000, mag % 1000),
+            2 => format!("0{}.{:05}", mag / 100_000, mag % 100_000),
+            3 => "-0.00000".to_string(),
+            4 => format!("{mag}e-5"),
+            _ => format!("{}.{:05}", mag / 100_000, mag % 100_000),
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        #[test]
+        fn fast_rows_match_std_and_the_general_path(
+            rows in proptest::collection::vec((0u8..40, 0u64..1_000_000, 0u8..40, 0u64..1_000_000, 0u8..20), 1..300)
+        ) {
+            let mut documented = String::new();
+            let mut reordered = HEAD.replace("t_s,seat_v,floor_v\n", "seat_v,t_s,floor_v\n");
+            let mut texts = Vec::new();
+            let mut ms = 0u64;
+            for (sk, sm, fk, fm, gap) in rows {
+                // now and then a dropout, so runs end and start again
+                ms += if gap == 0 { 7 } else { 1 };
+                let t = format!("{}.{:03}", ms / 1000, ms % 1000);
+                let (sv, fv) = (volt_text(sk, sm), volt_text(fk, fm));
+                documented.push_str(&format!("{t},{sv},{fv}\n"));
+                reordered.push_str(&format!("{sv},{t},{fv}\n"));
+                texts.push((sv, fv));
+            }
+            let fast = read(&documented).unwrap();
+            let general = read_csv_text(reordered.as_bytes(), None, "x").unwrap();
+            proptest::prop_assert_eq!(&fast.blocks, &general.blocks);
+            let seat: Vec<u64> = fast.blocks.iter().flat_map(|b| b.seat_v.iter().map(|v| v.to_bits())).collect();
+            let floor: Vec<u64> = fast.blocks.iter().flat_map(|b| b.floor_v.iter().map(|v| v.to_bits())).collect();
+            let want_s: Vec<u64> = texts.iter().map(|(s, _)| s.parse::<f64>().unwrap().to_bits()).collect();
+            let want_f: Vec<u64> = texts.iter().map(|(_, f)| f.parse::<f64>().unwrap().to_bits()).collect();
+            proptest::prop_assert_eq!(seat, want_s);
+            proptest::prop_assert_eq!(floor, want_f);
+        }
     }
 
     #[test]
