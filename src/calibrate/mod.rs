@@ -6,9 +6,13 @@
 //! | [`stats`] | [`Summary`]: mean, SD, percentiles, KS normality |
 //! | [`paper`] | the paper's Tables 3 and 4, our grid beside them, the best-fitting k |
 
+pub mod calibration;
 pub mod montecarlo;
 pub mod paper;
+pub mod roughness;
 pub mod stats;
+pub mod table;
+pub mod vehicle_fit;
 
 pub use montecarlo::{
     awz_time_domain, monte_carlo, monte_carlo_values, McError, PassConfig, PassPlan,

@@ -9,6 +9,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod calibrate;
 pub mod comfort;
 pub mod gps;
 pub mod ingest;
@@ -45,6 +46,8 @@ pub enum Command {
     Iri(sim::IriArgs),
     /// The paper's Tables 3 and 4 beside ours.
     ReplicatePaper(sim::ReplicateArgs),
+    /// Fit the vehicle and the roughness k to measured passes; write calibration.json.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// A failure the user must see: the message names the file and the place.
@@ -87,6 +90,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Profile(a) => sim::run_profile(a),
         Command::Iri(a) => sim::run_iri(a),
         Command::ReplicatePaper(a) => sim::run_replicate(a),
+        Command::Calibrate(a) => calibrate::run_calibrate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

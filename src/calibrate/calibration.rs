@@ -1,0 +1,770 @@
+//! The whole calibration and its file, `calibration.json`.
+//!
+//! Main types: [`CalibrateConfig`] (what to fit and how many runs),
+//! [`CaptureData`] (a capture with the passes the passes stage found in it),
+//! [`Calibration`] (the result, serialised as `calibration.json`, read back
+//! with [`Calibration::load`]) and [`CalibrateError`].
+//!
+//! [`calibrate`] plans and runs, in order: bump passes → vehicle fit (fit
+//! speeds) and validation (held-out speeds); crossing passes → window
+//! moments with the fitted vehicle → k per severity and per crossing →
+//! severities; the discomfort table. What it cannot fit (no bump pass, one
+//! speed only, a severity without passes) it says in `not_fitted`, and
+//! carries on with what it can.
+
+use super::montecarlo::{monte_carlo_values, McError, PassConfig};
+use super::roughness::{fit_k, pass_moments, severity_of_k, CrossingPass, KFit, PassMoments};
+use super::table::{discomfort_table, TableCell, TablePlan};
+use super::vehicle_fit::{
+    align_pass, fit_vehicle, validate, BumpPass, FitConfig, FitError, ParamEstimate, Validation,
+    ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
+};
+use crate::capture::Capture;
+use crate::places::{Catalog, PassRecord, PlaceKind, Severity};
+use crate::road::geometry::{Bump, Crossing, Section};
+use crate::vehicle::QuarterCarParams;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Format tag of `calibration.json`.
+pub const FORMAT: &str = "crossride calibration v1";
+
+/// What can go wrong calibrating.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrateError {
+    /// Neither a usable bump pass nor a usable crossing pass.
+    #[error(
+        "nothing to calibrate: {bumps} usable bump passes, {crossings} usable crossing passes"
+    )]
+    NothingUsable {
+        /// Usable bump passes.
+        bumps: usize,
+        /// Usable crossing passes.
+        crossings: usize,
+    },
+    /// The vehicle fit failed.
+    #[error("vehicle fit: {0}")]
+    Fit(#[from] FitError),
+    /// A simulation could not be planned.
+    #[error("simulation: {0}")]
+    Mc(#[from] McError),
+    /// Reading or writing a calibration file.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: String,
+        /// What happened.
+        message: String,
+    },
+}
+
+/// How to calibrate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrateConfig {
+    /// The vehicle fit (free set and start; the start's M_se is replaced by
+    /// seat + the capture's driver mass).
+    pub fit: FitConfig,
+    /// Seat mass without the driver, kg (Table 2: 110 − 80).
+    pub seat_mass_kg: f64,
+    /// Monte Carlo runs per crossing pass for the roughness fit.
+    pub mc_runs: usize,
+    /// Bootstrap resamples for the k intervals.
+    pub bootstrap: usize,
+    /// Monte Carlo runs per table cell.
+    pub table_runs: usize,
+    /// Table speeds, km/h.
+    pub table_speeds_kmh: Vec<f64>,
+    /// Seed of every random choice.
+    pub seed: u64,
+}
+
+impl Default for CalibrateConfig {
+    fn default() -> Self {
+        CalibrateConfig {
+            fit: FitConfig::default(),
+            seat_mass_kg: 30.0,
+            mc_runs: 40,
+            bootstrap: 200,
+            table_runs: 50,
+            table_speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
+            seed: 2021,
+        }
+    }
+}
+
+/// A capture and the passes found in it.
+#[derive(Clone, Copy, Debug)]
+pub struct CaptureData<'a> {
+    /// The capture.
+    pub capture: &'a Capture,
+    /// Its passes (from [`crate::places::analyze`]).
+    pub passes: &'a [PassRecord],
+}
+
+/// Figures of the vehicle fit.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct FitFigures {
+    /// R² of a_wz, measured vs predicted, over all bump passes.
+    pub r2_awz: Option<f64>,
+    /// R² of a_wz over the held-out passes.
+    pub r2_awz_heldout: Option<f64>,
+    /// NRMSE of the seat signal (held-out passes; fit passes if none).
+    pub nrmse_seat: Option<f64>,
+    /// NRMSE of the floor signal (held-out passes; fit passes if none).
+    pub nrmse_floor: Option<f64>,
+    /// NRMSE of the seat signal on the fit passes.
+    pub nrmse_seat_fit: Option<f64>,
+    /// NRMSE of the floor signal on the fit passes.
+    pub nrmse_floor_fit: Option<f64>,
+    /// Passes fitted.
+    pub passes_fit: usize,
+    /// Passes held out.
+    pub passes_heldout: usize,
+    /// Speed groups fitted, km/h.
+    pub speeds_fit_kmh: Vec<f64>,
+    /// Speed groups held out, km/h.
+    pub speeds_heldout_kmh: Vec<f64>,
+    /// Free parameters, in the order of `correlation`.
+    pub free: Vec<String>,
+    /// Correlation matrix of the free (log) parameters.
+    pub correlation: Vec<Vec<f64>>,
+    /// Pairs the data cannot separate (|corr| > 0.95).
+    pub unseparable: Vec<[String; 2]>,
+    /// LM iterations.
+    pub iterations: usize,
+    /// Did LM converge?
+    pub converged: bool,
+    /// Per bump pass: label, measured and predicted a_wz, held out?
+    pub bump_passes: Vec<BumpPassFigure>,
+}
+
+/// One bump pass's a_wz, measured and predicted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BumpPassFigure {
+    /// Place id and window start.
+    pub label: String,
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// Measured a_wz, m/s².
+    pub awz_measured: f64,
+    /// Predicted a_wz, m/s².
+    pub awz_predicted: f64,
+    /// Time shift refined on this pass, s.
+    pub shift_s: f64,
+    /// Held out of the fit?
+    pub heldout: bool,
+}
+
+/// k of one crossing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CrossingFit {
+    /// Maximum-likelihood k.
+    pub k: f64,
+    /// 95 % bootstrap interval.
+    pub ci95: [f64; 2],
+    /// ISO 8608 class.
+    pub iso_class: String,
+    /// Estimated severity (nearest fitted class k).
+    pub severity: String,
+    /// The catalogue's rating, if rated.
+    pub severity_catalog: Option<String>,
+    /// Does the estimate agree with the rating?
+    pub agrees: Option<bool>,
+    /// Passes used.
+    pub passes: usize,
+}
+
+/// What the catalogue leaves out, and what was done about it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GeometryNotes {
+    /// Flangeway width of the table (median of the catalogue), m.
+    pub groove_width_m: f64,
+    /// Flangeway depth of the table (median of the catalogue), m.
+    pub groove_depth_m: f64,
+    /// The roughness of the road around a bump (class A: k = 3 as the paper).
+    pub bump_road_k: f64,
+    /// Its share of the predicted bump a_wz², mean over passes.
+    pub bump_road_share: Option<f64>,
+    /// How the crossing's approach road is modelled.
+    pub approach: String,
+}
+
+/// `calibration.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Per parameter name (`Kse`, `cse`, `K1`, `c1`, `K2`, `Mse`, `M1`, `M2`).
+    pub vehicle: BTreeMap<String, ParamEstimate>,
+    /// The calibrated vehicle as the simulator takes it.
+    pub vehicle_params: QuarterCarParams,
+    /// Vehicle fit figures.
+    pub fit: FitFigures,
+    /// k per severity class (`L`, `M`, `H`) that had passes.
+    pub roughness: BTreeMap<String, KFit>,
+    /// k per crossing id.
+    pub crossings: BTreeMap<String, CrossingFit>,
+    /// Tables 3 and 4 with the calibrated model.
+    pub table: Vec<TableCell>,
+    /// Geometry taken from the catalogue and what it leaves out.
+    pub geometry: GeometryNotes,
+    /// What could not be fitted, and why.
+    pub not_fitted: Vec<String>,
+}
+
+impl Calibration {
+    /// Read a `calibration.json`.
+    ///
+    /// # Errors
+    /// [`CalibrateError::File`] naming the file.
+    pub fn load(path: &str) -> Result<Calibration, CalibrateError> {
+        let file_err = |message: String| CalibrateError::File {
+            path: path.to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| file_err(e.to_string()))?;
+        let cal: Calibration = serde_json::from_str(&text)
+            .map_err(|e| file_err(format!("line {} column {}: {e}", e.line(), e.column())))?;
+        if cal.format != FORMAT {
+            return Err(file_err(format!(
+                "format {:?}, expected {FORMAT:?}",
+                cal.format
+            )));
+        }
+        if !cal.vehicle_params.is_valid() {
+            return Err(file_err("vehicle_params not finite and positive".into()));
+        }
+        Ok(cal)
+    }
+
+    /// Write as pretty JSON.
+    ///
+    /// # Errors
+    /// [`CalibrateError::File`] naming the file.
+    pub fn save(&self, path: &str) -> Result<(), CalibrateError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| CalibrateError::File {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text + "\n").map_err(|e| CalibrateError::File {
+            path: path.into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The fitted k of a severity, if fitted.
+    pub fn k_of(&self, severity: &str) -> Option<f64> {
+        self.roughness.get(severity).map(|k| k.k)
+    }
+}
+
+fn usable(p: &PassRecord) -> Option<(f64, f64)> {
+    if p.status != "ok" {
+        return None;
+    }
+    Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
+}
+
+/// Seat and floor (m/s², gravity removed) of `cap` from `t_a` to `t_b`, and the
+/// first sample's time; `None` when no block covers the span.
+fn extract(cap: &Capture, t_a: f64, t_b: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    let (seat, floor) = (cap.seat.as_ref()?, cap.floor.as_ref()?);
+    let fs = if cap.meta.sample_rate_hz > 0.0 {
+        cap.meta.sample_rate_hz
+    } else {
+        1000.0
+    };
+    let g = crate::vehicle::quarter_car::G_MPS2;
+    cap.blocks.iter().find_map(|b| {
+        let i0 = ((t_a - b.t0_s) * fs).floor();
+        let i1 = ((t_b - b.t0_s) * fs).ceil();
+        if i0 < 0.0 || i1 as usize >= b.len() {
+            return None;
+        }
+        let r = i0 as usize..i1 as usize;
+        let s = b.seat_v[r.clone()].iter().map(|&v| seat.to_mps2(v) - g);
+        let f = b.floor_v[r.clone()].iter().map(|&v| floor.to_mps2(v) - g);
+        Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
+    })
+}
+
+fn bump_geometry(b: &crate::places::Bump) -> Bump {
+    Bump {
+        chord_m: b.chord_m,
+        height_m: b.height_m,
+        lead_m: b.lead_m,
+    }
+}
+
+fn crossing_geometry(c: &crate::places::Crossing) -> Crossing {
+    Crossing {
+        tracks: c.tracks,
+        approach_m: c.approach_m,
+        gauge_m: c.gauge_m,
+        between_tracks_m: c.between_tracks_m,
+        groove_width_m: c.groove_width_m,
+        groove_depth_m: c.groove_depth_m,
+    }
+}
+
+/// The measured passes, turned into the fitters' inputs.
+#[derive(Clone, Debug, Default)]
+pub struct Inputs {
+    /// Bump passes with their record segments.
+    pub bumps: Vec<BumpPass>,
+    /// Crossing passes with their severity rating.
+    pub crossings: Vec<(CrossingPass, Option<Severity>)>,
+    /// Driver mass of the captures, kg (the first that gives one).
+    pub driver_mass_kg: Option<f64>,
+    /// Passes not used, with the reason.
+    pub skipped: Vec<String>,
+}
+
+/// Collect the usable passes of `data` against `catalog`.
+pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
+    let mut inp = Inputs::default();
+    for d in data {
+        let fs = if d.capture.meta.sample_rate_hz > 0.0 {
+            d.capture.meta.sample_rate_hz
+        } else {
+            1000.0
+        };
+        inp.driver_mass_kg = inp.driver_mass_kg.or(d.capture.meta.driver_mass_kg);
+        for p in d.passes {
+            let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
+            let Some((t0, v)) = usable(p) else {
+                inp.skipped
+                    .push(format!("{label}: status {} ({:?})", p.status, p.reason));
+                continue;
+            };
+            let Some(place) = catalog.places.iter().find(|x| x.id == p.place_id) else {
+                inp.skipped.push(format!("{label}: not in the catalogue"));
+                continue;
+            };
+            match &place.kind {
+                PlaceKind::Bump(b) => {
+                    let bump = bump_geometry(b);
+                    let t_b = t0 + bump.window_m() / v + SEGMENT_POST_S;
+                    match extract(d.capture, t0 - SEGMENT_PRE_S, t_b) {
+                        Some((ts, seat, floor)) => inp.bumps.push(BumpPass {
+                            label: format!("{} t={t0:.3}", p.place_id),
+                            bump,
+                            speed_mps: v,
+                            t_start_s: t0,
+                            t0_s: ts,
+                            fs_hz: fs,
+                            seat_mps2: seat,
+                            floor_mps2: floor,
+                        }),
+                        None => inp
+                            .skipped
+                            .push(format!("{label}: record does not cover it")),
+                    }
+                }
+                PlaceKind::Crossing(c) => match p.awz_seat {
+                    Some(a) if a.is_finite() => inp.crossings.push((
+                        CrossingPass {
+                            place_id: p.place_id.clone(),
+                            crossing: crossing_geometry(c),
+                            speed_mps: v,
+                            awz_mps2: a,
+                        },
+                        c.severity,
+                    )),
+                    _ => inp.skipped.push(format!("{label}: no a_wz")),
+                },
+            }
+        }
+    }
+    inp
+}
+
+/// Speed groups (km/h): speeds sorted, a new group where the gap exceeds 4 km/h.
+fn speed_groups(speeds_kmh: &[f64]) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..speeds_kmh.len()).collect();
+    idx.sort_by(|a, b| speeds_kmh[*a].total_cmp(&speeds_kmh[*b]));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in idx {
+        match groups.last_mut() {
+            Some(g) if speeds_kmh[i] - speeds_kmh[*g.last().unwrap_or(&i)] <= 4.0 => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// Split passes into (fit, held-out) by speed group: every other group from
+/// the second is held out, so the fit spans the range and validation sits
+/// at other speeds. One group: everything is fitted, nothing held out.
+pub fn split_by_speed(speeds_kmh: &[f64]) -> (Vec<usize>, Vec<usize>) {
+    let groups = speed_groups(speeds_kmh);
+    let (mut fit, mut held) = (Vec::new(), Vec::new());
+    for (gi, g) in groups.iter().enumerate() {
+        if groups.len() >= 2 && gi % 2 == 1 {
+            held.extend(g);
+        } else {
+            fit.extend(g);
+        }
+    }
+    (fit, held)
+}
+
+fn mean_kmh(passes: &[&BumpPass], idx: &[usize]) -> Vec<f64> {
+    let speeds: Vec<f64> = idx.iter().map(|&i| passes[i].speed_mps * 3.6).collect();
+    speed_groups(&speeds)
+        .iter()
+        .map(|g| (g.iter().map(|&i| speeds[i]).sum::<f64>() / g.len() as f64 * 10.0).round() / 10.0)
+        .collect()
+}
+
+/// Mean square a_wz of the class-A road around a bump at its speed.
+fn bump_road_ms(p: &BumpPass, params: &QuarterCarParams, k: f64, seed: u64) -> f64 {
+    let cfg = PassConfig {
+        section: Section::plain(p.window_m(), k, 0.0),
+        speed_mps: p.speed_mps,
+        fs_hz: p.fs_hz,
+        params: params.clone(),
+    };
+    monte_carlo_values(&cfg, 16, seed)
+        .map(|v| v.iter().map(|a| a * a).sum::<f64>() / v.len().max(1) as f64)
+        .unwrap_or(0.0)
+}
+
+struct VehicleStage {
+    params: QuarterCarParams,
+    estimates: BTreeMap<String, ParamEstimate>,
+    figures: FitFigures,
+    road_share: Option<f64>,
+}
+
+fn fixed_estimates(p: &QuarterCarParams) -> BTreeMap<String, ParamEstimate> {
+    ALL_PARAMS
+        .iter()
+        .map(|k| {
+            let v = k.get(p);
+            let e = ParamEstimate {
+                value: v,
+                ci95: [v, v],
+                free: false,
+            };
+            (k.name().to_string(), e)
+        })
+        .collect()
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn vehicle_stage(
+    bumps: &[BumpPass],
+    start: &QuarterCarParams,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<VehicleStage, CalibrateError> {
+    if bumps.is_empty() {
+        notes.push(
+            "vehicle: no usable bump pass; Table 2 values (with the driver mass) kept, no R²/NRMSE"
+                .into(),
+        );
+        return Ok(VehicleStage {
+            params: start.clone(),
+            estimates: fixed_estimates(start),
+            figures: FitFigures::default(),
+            road_share: None,
+        });
+    }
+    let speeds: Vec<f64> = bumps.iter().map(|b| b.speed_mps * 3.6).collect();
+    let (fit_i, held_i) = split_by_speed(&speeds);
+    if held_i.is_empty() {
+        notes.push(
+            "vehicle: bump passes at one speed only; fitted on all, no held-out validation".into(),
+        );
+    }
+    let fit_passes: Vec<BumpPass> = fit_i.iter().map(|&i| bumps[i].clone()).collect();
+    let held: Vec<BumpPass> = held_i.iter().map(|&i| bumps[i].clone()).collect();
+    let mut fc = cfg.fit.clone();
+    fc.start = start.clone();
+    let vf = fit_vehicle(&fit_passes, &fc)?;
+    let held_shifts: Vec<f64> = held
+        .iter()
+        .map(|p| align_pass(&vf.params, p, fc.max_shift_s))
+        .collect();
+    let rough = |ps: &[BumpPass]| -> Vec<f64> {
+        ps.iter()
+            .enumerate()
+            .map(|(i, p)| bump_road_ms(p, &vf.params, 3.0, cfg.seed + i as u64))
+            .collect()
+    };
+    let (rf, rh) = (rough(&fit_passes), rough(&held));
+    let vfit = validate(&vf.params, &fit_passes, &vf.shifts_s, &rf);
+    let vheld = validate(&vf.params, &held, &held_shifts, &rh);
+    let figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    let share = {
+        let pred: Vec<f64> = vfit
+            .awz_predicted
+            .iter()
+            .chain(&vheld.awz_predicted)
+            .copied()
+            .collect();
+        let r: Vec<f64> = rf.iter().chain(&rh).copied().collect();
+        let s: f64 = r.iter().zip(&pred).map(|(a, p)| a / (p * p)).sum::<f64>() / r.len() as f64;
+        finite(s)
+    };
+    let estimates = vf.estimates.iter().cloned().collect();
+    Ok(VehicleStage {
+        params: vf.params.clone(),
+        estimates,
+        figures,
+        road_share: share,
+    })
+}
+
+fn figures_of(
+    vf: &super::vehicle_fit::VehicleFit,
+    fit: &[BumpPass],
+    held: &[BumpPass],
+    vfit: &Validation,
+    vheld: &Validation,
+    held_shifts: &[f64],
+) -> FitFigures {
+    let meas: Vec<f64> = vfit
+        .awz_measured
+        .iter()
+        .chain(&vheld.awz_measured)
+        .copied()
+        .collect();
+    let pred: Vec<f64> = vfit
+        .awz_predicted
+        .iter()
+        .chain(&vheld.awz_predicted)
+        .copied()
+        .collect();
+    let has_held = !held.is_empty();
+    let mut bump_passes = Vec::new();
+    for (set, v, shifts, ho) in [
+        (fit, vfit, &vf.shifts_s[..], false),
+        (held, vheld, held_shifts, true),
+    ] {
+        for (i, p) in set.iter().enumerate() {
+            bump_passes.push(BumpPassFigure {
+                label: p.label.clone(),
+                speed_kmh: p.speed_mps * 3.6,
+                awz_measured: v.awz_measured[i],
+                awz_predicted: v.awz_predicted[i],
+                shift_s: shifts[i],
+                heldout: ho,
+            });
+        }
+    }
+    let all_fit: Vec<&BumpPass> = fit.iter().collect();
+    let all_held: Vec<&BumpPass> = held.iter().collect();
+    FitFigures {
+        r2_awz: finite(super::vehicle_fit::r_squared(&meas, &pred)),
+        r2_awz_heldout: if has_held { finite(vheld.r2_awz) } else { None },
+        nrmse_seat: finite(if has_held {
+            vheld.nrmse_seat
+        } else {
+            vfit.nrmse_seat
+        }),
+        nrmse_floor: finite(if has_held {
+            vheld.nrmse_floor
+        } else {
+            vfit.nrmse_floor
+        }),
+        nrmse_seat_fit: finite(vfit.nrmse_seat),
+        nrmse_floor_fit: finite(vfit.nrmse_floor),
+        passes_fit: fit.len(),
+        passes_heldout: held.len(),
+        speeds_fit_kmh: mean_kmh(&all_fit, &(0..fit.len()).collect::<Vec<_>>()),
+        speeds_heldout_kmh: mean_kmh(&all_held, &(0..held.len()).collect::<Vec<_>>()),
+        free: vf.free_names.clone(),
+        correlation: vf.correlation.clone(),
+        unseparable: vf.unseparable.clone(),
+        iterations: vf.iterations,
+        converged: vf.converged,
+        bump_passes,
+    }
+}
+
+fn sev_name(s: Severity) -> &'static str {
+    match s {
+        Severity::L => "L",
+        Severity::M => "M",
+        Severity::H => "H",
+    }
+}
+
+struct RoughStage {
+    classes: BTreeMap<String, KFit>,
+    crossings: BTreeMap<String, CrossingFit>,
+}
+
+fn roughness_stage(
+    crossings: &[(CrossingPass, Option<Severity>)],
+    params: &QuarterCarParams,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<RoughStage, CalibrateError> {
+    use rayon::prelude::*;
+    let moments: Vec<PassMoments> = crossings
+        .par_iter()
+        .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
+        .collect::<Result<_, _>>()?;
+    let obs =
+        |keep: &dyn Fn(&(CrossingPass, Option<Severity>)) -> bool| -> Vec<(f64, &PassMoments)> {
+            crossings
+                .iter()
+                .zip(&moments)
+                .filter(|(c, _)| keep(c))
+                .map(|(c, m)| (c.0.awz_mps2, m))
+                .collect()
+        };
+    let mut classes = BTreeMap::new();
+    for (i, s) in [Severity::L, Severity::M, Severity::H]
+        .into_iter()
+        .enumerate()
+    {
+        let o = obs(&|c| c.1 == Some(s));
+        match fit_k(&o, cfg.bootstrap, cfg.seed + 100 + i as u64) {
+            Some(f) => {
+                classes.insert(sev_name(s).to_string(), f);
+            }
+            None => notes.push(format!(
+                "roughness: no usable pass over a crossing rated {}; its k is not fitted (the table uses the paper's k)",
+                sev_name(s)
+            )),
+        }
+    }
+    let fitted: Vec<(String, f64)> = classes.iter().map(|(s, f)| (s.clone(), f.k)).collect();
+    let mut ids: Vec<&str> = crossings.iter().map(|c| c.0.place_id.as_str()).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut per = BTreeMap::new();
+    for (i, id) in ids.iter().enumerate() {
+        let o = obs(&|c| c.0.place_id == *id);
+        let rated = crossings
+            .iter()
+            .find(|c| c.0.place_id == *id)
+            .and_then(|c| c.1);
+        if let Some(f) = fit_k(&o, cfg.bootstrap, cfg.seed + 1000 + i as u64) {
+            let sev = severity_of_k(f.k, &fitted);
+            let cat = rated.map(|s| sev_name(s).to_string());
+            per.insert(
+                id.to_string(),
+                CrossingFit {
+                    k: f.k,
+                    ci95: f.ci95,
+                    iso_class: f.iso_class,
+                    agrees: cat.as_ref().map(|c| *c == sev),
+                    severity: sev,
+                    severity_catalog: cat,
+                    passes: f.passes,
+                },
+            );
+        }
+    }
+    Ok(RoughStage {
+        classes,
+        crossings: per,
+    })
+}
+
+fn median(mut v: Vec<f64>, default: f64) -> f64 {
+    if v.is_empty() {
+        return default;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    0.5 * (v[(n - 1) / 2] + v[n / 2])
+}
+
+fn table_geometry(catalog: &Catalog) -> Crossing {
+    let cs: Vec<&crate::places::Crossing> = catalog
+        .places
+        .iter()
+        .filter_map(|p| match &p.kind {
+            PlaceKind::Crossing(c) => Some(c),
+            PlaceKind::Bump(_) => None,
+        })
+        .collect();
+    let m = |f: &dyn Fn(&crate::places::Crossing) -> f64, d: f64| {
+        median(cs.iter().map(|c| f(c)).collect(), d)
+    };
+    Crossing {
+        tracks: 2,
+        approach_m: m(&|c| c.approach_m, 3.5),
+        gauge_m: m(&|c| c.gauge_m, 1.5),
+        between_tracks_m: m(&|c| c.between_tracks_m, 3.0),
+        groove_width_m: m(&|c| c.groove_width_m, 0.10),
+        groove_depth_m: m(&|c| c.groove_depth_m, 0.03),
+    }
+}
+
+/// Calibrate from the captures' passes against the catalogue.
+///
+/// # Errors
+/// [`CalibrateError::NothingUsable`] when there is neither a bump nor a
+/// crossing pass; fit or simulation errors otherwise.
+pub fn calibrate(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cfg: &CalibrateConfig,
+) -> Result<Calibration, CalibrateError> {
+    let inp = collect_inputs(data, catalog);
+    if inp.bumps.is_empty() && inp.crossings.is_empty() {
+        return Err(CalibrateError::NothingUsable {
+            bumps: 0,
+            crossings: 0,
+        });
+    }
+    let mut notes = Vec::new();
+    let mut start = cfg.fit.start.clone();
+    match inp.driver_mass_kg {
+        Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
+        _ => notes.push(format!(
+            "vehicle: no driver mass in the captures; Mse = {} kg kept",
+            start.m_se_kg
+        )),
+    }
+    let veh = vehicle_stage(&inp.bumps, &start, cfg, &mut notes)?;
+    let rough = if inp.crossings.is_empty() {
+        notes.push("roughness: no usable crossing pass; no k fitted".into());
+        RoughStage {
+            classes: BTreeMap::new(),
+            crossings: BTreeMap::new(),
+        }
+    } else {
+        roughness_stage(&inp.crossings, &veh.params, cfg, &mut notes)?
+    };
+    let geom = table_geometry(catalog);
+    let paper = [("L", 5.0), ("M", 6.0), ("H", 7.0)];
+    let plan = TablePlan {
+        speeds_kmh: cfg.table_speeds_kmh.clone(),
+        severities: paper
+            .iter()
+            .map(|(s, k)| (s.to_string(), rough.classes.get(*s).map_or(*k, |f| f.k)))
+            .collect(),
+        crossing: geom.clone(),
+        runs: cfg.table_runs,
+        seed: cfg.seed,
+    };
+    let table = discomfort_table(&plan, &veh.params)?;
+    Ok(Calibration {
+        format: FORMAT.into(),
+        vehicle: veh.estimates,
+        vehicle_params: veh.params,
+        fit: veh.figures,
+        roughness: rough.classes,
+        crossings: rough.crossings,
+        table,
+        geometry: GeometryNotes {
+            groove_width_m: geom.groove_width_m,
+            groove_depth_m: geom.groove_depth_m,
+            bump_road_k: 3.0,
+            bump_road_share: veh.road_share,
+            approach: "the crossing's window is simulated as one periodic Eq. 6 profile of the window's length (Δn = 1/window), grooves from the catalogue; the approach road's own roughness is not in the catalogue and not modelled".into(),
+        },
+        not_fitted: notes,
+    })
+}

@@ -1,0 +1,722 @@
+//! Vehicle fit: the quarter car's free parameters from bump passes, by
+//! least squares on the measured seat and floor accelerations in the time
+//! domain.
+//!
+//! Main types: [`BumpPass`] (one measured pass over an arc bump, its record
+//! segment and window start on the logger clock), [`Param`] (a parameter of
+//! [`QuarterCarParams`] that may be set free), [`FitConfig`] and
+//! [`VehicleFit`] (estimates, 95 % intervals, correlations, residual figures).
+//!
+//! The model sees the bump as the road under a point-contact tire, driven at
+//! the pass speed from the window start shifted by a per-pass nuisance time
+//! `δ` (the passes stage's alignment refined here). Measured and simulated
+//! signals are both reduced by their mean over the segment (the identical
+//! high-pass on both sides). The optimiser is a Levenberg–Marquardt written
+//! with nalgebra (Marquardt's diagonal scaling, forward-difference Jacobian),
+//! working in `ln(parameter)` for the vehicle and seconds for the shifts.
+//! Covariance = s²(JᵀJ)⁻¹, inflated by the residuals' integrated
+//! autocorrelation time (1000 Hz samples of a smooth signal are not
+//! independent), read in log space, so intervals are `exp(θ ± 1.96σ)`.
+
+use crate::comfort::{Sos, Weighting};
+use crate::road::geometry::Bump;
+use crate::vehicle::{Discrete, QuarterCarParams};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// A parameter of the quarter car that the fit may set free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Param {
+    /// Seat stiffness K_se.
+    Kse,
+    /// Seat damping c_se.
+    Cse,
+    /// Suspension stiffness K1.
+    K1,
+    /// Suspension damping c1.
+    C1,
+    /// Tire stiffness K2.
+    K2,
+    /// Seat + driver mass M_se.
+    Mse,
+    /// Sprung mass M1.
+    M1,
+    /// Unsprung mass M2.
+    M2,
+}
+
+/// All parameters, in the order of the report.
+pub const ALL_PARAMS: [Param; 8] = [
+    Param::Kse,
+    Param::Cse,
+    Param::K1,
+    Param::C1,
+    Param::K2,
+    Param::Mse,
+    Param::M1,
+    Param::M2,
+];
+
+/// The default free set (issue #7): Kse, cse, K1, c1, K2.
+pub const DEFAULT_FREE: [Param; 5] = [Param::Kse, Param::Cse, Param::K1, Param::C1, Param::K2];
+
+impl Param {
+    /// The paper's name (`Kse`, `cse`, `K1`, `c1`, `K2`, `Mse`, `M1`, `M2`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Kse => "Kse",
+            Param::Cse => "cse",
+            Param::K1 => "K1",
+            Param::C1 => "c1",
+            Param::K2 => "K2",
+            Param::Mse => "Mse",
+            Param::M1 => "M1",
+            Param::M2 => "M2",
+        }
+    }
+
+    /// Parse a paper name (case-insensitive).
+    pub fn by_name(s: &str) -> Option<Param> {
+        ALL_PARAMS
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s.trim()))
+    }
+
+    /// Its value in `p`.
+    pub fn get(self, p: &QuarterCarParams) -> f64 {
+        match self {
+            Param::Kse => p.k_se_n_per_m,
+            Param::Cse => p.c_se_ns_per_m,
+            Param::K1 => p.k1_n_per_m,
+            Param::C1 => p.c1_ns_per_m,
+            Param::K2 => p.k2_n_per_m,
+            Param::Mse => p.m_se_kg,
+            Param::M1 => p.m1_kg,
+            Param::M2 => p.m2_kg,
+        }
+    }
+
+    /// Set its value in `p`.
+    pub fn set(self, p: &mut QuarterCarParams, v: f64) {
+        let slot = match self {
+            Param::Kse => &mut p.k_se_n_per_m,
+            Param::Cse => &mut p.c_se_ns_per_m,
+            Param::K1 => &mut p.k1_n_per_m,
+            Param::C1 => &mut p.c1_ns_per_m,
+            Param::K2 => &mut p.k2_n_per_m,
+            Param::Mse => &mut p.m_se_kg,
+            Param::M1 => &mut p.m1_kg,
+            Param::M2 => &mut p.m2_kg,
+        };
+        *slot = v;
+    }
+}
+
+/// One measured pass over an arc bump.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BumpPass {
+    /// A label (place id and window start).
+    pub label: String,
+    /// The bump's geometry (from the catalogue).
+    pub bump: Bump,
+    /// Pass speed, m/s.
+    pub speed_mps: f64,
+    /// Window start (front wheel entering the window), logger clock, s.
+    pub t_start_s: f64,
+    /// Logger time of the first sample of the segment, s.
+    pub t0_s: f64,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+    /// Seat acceleration, m/s², gravity removed.
+    pub seat_mps2: Vec<f64>,
+    /// Floor acceleration, m/s², gravity removed.
+    pub floor_mps2: Vec<f64>,
+}
+
+/// Seconds of record kept before the window start (Wk settling lead).
+pub const SEGMENT_PRE_S: f64 = 3.0;
+/// Seconds of record kept after the window end (the response dies out).
+pub const SEGMENT_POST_S: f64 = 0.8;
+/// Seconds before the window start where the least-squares residuals begin.
+const FIT_PRE_S: f64 = 0.3;
+
+impl BumpPass {
+    /// Window length along the road, m.
+    pub fn window_m(&self) -> f64 {
+        self.bump.window_m()
+    }
+
+    /// Window duration, s.
+    pub fn window_s(&self) -> f64 {
+        self.window_m() / self.speed_mps
+    }
+
+    /// Road height under the tire at every sample, the window starting at
+    /// `t_start_s + shift_s`.
+    fn road(&self, shift_s: f64) -> Vec<f64> {
+        let t_w = self.t_start_s + shift_s;
+        (0..self.seat_mps2.len())
+            .map(|i| {
+                let t = self.t0_s + i as f64 / self.fs_hz;
+                self.bump.height_at_m(self.speed_mps * (t - t_w))
+            })
+            .collect()
+    }
+
+    /// Sample range of the least-squares residuals.
+    fn fit_range(&self) -> std::ops::Range<usize> {
+        let n = self.seat_mps2.len();
+        let a = ((self.t_start_s - FIT_PRE_S - self.t0_s) * self.fs_hz).max(0.0) as usize;
+        let b = ((self.t_start_s + self.window_s() + SEGMENT_POST_S - self.t0_s) * self.fs_hz)
+            .max(0.0) as usize;
+        a.min(n)..b.min(n)
+    }
+
+    /// Sample range of the a_wz window with `shift_s`.
+    fn window_range(&self, shift_s: f64) -> std::ops::Range<usize> {
+        let n = self.seat_mps2.len();
+        let t_w = self.t_start_s + shift_s - self.t0_s;
+        let a = (t_w * self.fs_hz).round().max(0.0) as usize;
+        let b = ((t_w + self.window_s()) * self.fs_hz).round().max(0.0) as usize;
+        a.min(n)..b.min(n)
+    }
+}
+
+/// How to fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitConfig {
+    /// The parameters set free; the others stay at `start`.
+    pub free: Vec<Param>,
+    /// The starting point (fixed parameters keep these values).
+    pub start: QuarterCarParams,
+    /// Largest |shift| searched per pass, s.
+    pub max_shift_s: f64,
+    /// Largest number of LM iterations.
+    pub max_iter: usize,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        FitConfig {
+            free: DEFAULT_FREE.to_vec(),
+            start: QuarterCarParams::default(),
+            max_shift_s: 0.15,
+            max_iter: 60,
+        }
+    }
+}
+
+/// One fitted parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamEstimate {
+    /// Estimate (SI units).
+    pub value: f64,
+    /// 95 % interval (fixed parameters: `[value, value]`).
+    pub ci95: [f64; 2],
+    /// Was it free in the fit?
+    pub free: bool,
+}
+
+/// What the vehicle fit found.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VehicleFit {
+    /// The fitted vehicle.
+    pub params: QuarterCarParams,
+    /// Per parameter name: estimate and interval.
+    pub estimates: Vec<(String, ParamEstimate)>,
+    /// Names of the free parameters, in the order of `correlation`.
+    pub free_names: Vec<String>,
+    /// Correlation matrix of the free log-parameters (shifts marginalised).
+    pub correlation: Vec<Vec<f64>>,
+    /// Pairs the data cannot separate (|corr| > 0.95).
+    pub unseparable: Vec<[String; 2]>,
+    /// Per fitted pass: its refined shift, s.
+    pub shifts_s: Vec<f64>,
+    /// LM iterations used.
+    pub iterations: usize,
+    /// Did LM meet its tolerance?
+    pub converged: bool,
+    /// Residual SD, m/s².
+    pub residual_sd_mps2: f64,
+    /// Integrated autocorrelation time of the residuals (samples), the
+    /// covariance's inflation factor.
+    pub autocorr_samples: f64,
+}
+
+/// a_wz measured and predicted and residual energies of a set of passes.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Validation {
+    /// Per pass: measured a_wz, m/s².
+    pub awz_measured: Vec<f64>,
+    /// Per pass: predicted a_wz, m/s².
+    pub awz_predicted: Vec<f64>,
+    /// R² of a_wz, predicted vs measured.
+    pub r2_awz: f64,
+    /// NRMSE of the seat signal: √(Σr²/Σy²) over the fit segments.
+    pub nrmse_seat: f64,
+    /// NRMSE of the floor signal.
+    pub nrmse_floor: f64,
+}
+
+/// What can go wrong fitting the vehicle.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum FitError {
+    /// No usable pass.
+    #[error("no usable bump pass to fit the vehicle on")]
+    NoPasses,
+    /// Not enough data for the parameters.
+    #[error("{residuals} residuals cannot fit {params} parameters")]
+    TooFew {
+        /// Residuals available.
+        residuals: usize,
+        /// Parameters to fit.
+        params: usize,
+    },
+    /// Bad starting parameters.
+    #[error("starting vehicle parameters are not finite and positive")]
+    BadStart,
+}
+
+fn demean(x: &mut [f64]) {
+    let m = x.iter().sum::<f64>() / x.len().max(1) as f64;
+    x.iter_mut().for_each(|v| *v -= m);
+}
+
+/// Seat and floor simulated over a pass's segment.
+fn simulate_pass(d: &Discrete, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let out = d.run(&pass.road(shift_s));
+    (out.seat_acc_mps2, out.floor_acc_mps2)
+}
+
+/// Residuals (measured − simulated, both demeaned over the fit range), seat
+/// then floor, appended to `out`.
+fn pass_residuals(d: &Discrete, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>) {
+    let r = pass.fit_range();
+    let (s, f) = simulate_pass(d, pass, shift_s);
+    for (meas, sim) in [(&pass.seat_mps2, &s), (&pass.floor_mps2, &f)] {
+        let mut x: Vec<f64> = r.clone().map(|i| meas[i] - sim[i]).collect();
+        demean(&mut x);
+        out.extend(x);
+    }
+}
+
+struct Problem<'a> {
+    passes: &'a [BumpPass],
+    free: &'a [Param],
+    base: QuarterCarParams,
+    fs_hz: f64,
+}
+
+impl Problem<'_> {
+    fn params_of(&self, theta: &[f64]) -> QuarterCarParams {
+        let mut p = self.base.clone();
+        for (k, v) in self.free.iter().zip(theta) {
+            k.set(&mut p, v.exp());
+        }
+        p
+    }
+
+    fn discrete(&self, theta: &[f64]) -> Option<Discrete> {
+        Discrete::new(&self.params_of(theta), 1.0 / self.fs_hz).ok()
+    }
+
+    /// Residuals of every pass, and where each pass's block starts.
+    fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
+        let nf = self.free.len();
+        let d = self.discrete(&x[..nf])?;
+        let mut out = Vec::new();
+        let mut starts = Vec::with_capacity(self.passes.len());
+        for (i, p) in self.passes.iter().enumerate() {
+            starts.push(out.len());
+            pass_residuals(&d, p, x[nf + i], &mut out);
+        }
+        Some((out, starts))
+    }
+
+    /// Forward-difference Jacobian; a shift only moves its own pass.
+    fn jacobian(&self, x: &[f64], r0: &[f64], starts: &[usize]) -> Option<DMatrix<f64>> {
+        let nf = self.free.len();
+        let mut j = DMatrix::zeros(r0.len(), x.len());
+        for c in 0..nf {
+            let mut xp = x.to_vec();
+            let h = 1e-5;
+            xp[c] += h;
+            let (rp, _) = self.residuals(&xp)?;
+            for (row, (a, b)) in rp.iter().zip(r0).enumerate() {
+                j[(row, c)] = (a - b) / h;
+            }
+        }
+        let d = self.discrete(&x[..nf])?;
+        for (i, p) in self.passes.iter().enumerate() {
+            let h = 1e-5;
+            let mut rp = Vec::new();
+            pass_residuals(&d, p, x[nf + i] + h, &mut rp);
+            for (k, v) in rp.iter().enumerate() {
+                j[(starts[i] + k, nf + i)] = (v - r0[starts[i] + k]) / h;
+            }
+        }
+        Some(j)
+    }
+}
+
+fn ssr(r: &[f64]) -> f64 {
+    r.iter().map(|v| v * v).sum()
+}
+
+/// Best shift of one pass on a 2 ms grid within ±`max_s` with vehicle `d`.
+fn grid_shift(d: &Discrete, pass: &BumpPass, max_s: f64) -> f64 {
+    let steps = (max_s / 0.002).ceil() as i64;
+    let mut best = (f64::INFINITY, 0.0);
+    for k in -steps..=steps {
+        let s = k as f64 * 0.002;
+        let mut r = Vec::new();
+        pass_residuals(d, pass, s, &mut r);
+        let e = ssr(&r);
+        if e < best.0 {
+            best = (e, s);
+        }
+    }
+    best.1
+}
+
+/// Levenberg–Marquardt on `prob` from `x0`; returns (x, J, r, iterations, converged).
+fn levenberg_marquardt(
+    prob: &Problem,
+    x0: Vec<f64>,
+    max_iter: usize,
+) -> Option<(Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool)> {
+    let mut x = x0;
+    let (mut r, mut starts) = prob.residuals(&x)?;
+    let mut cost = ssr(&r);
+    let mut lambda = 1e-3;
+    let mut j = prob.jacobian(&x, &r, &starts)?;
+    for it in 0..max_iter {
+        let jt = j.transpose();
+        let a = &jt * &j;
+        let g = &jt * DVector::from_column_slice(&r);
+        let mut stepped = false;
+        while lambda < 1e12 {
+            let mut m = a.clone();
+            for i in 0..m.nrows() {
+                m[(i, i)] += lambda * a[(i, i)].max(1e-12);
+            }
+            let Some(dx) = m.cholesky().map(|c| c.solve(&(-&g))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let xn: Vec<f64> = x.iter().zip(dx.iter()).map(|(a, b)| a + b).collect();
+            match prob.residuals(&xn) {
+                Some((rn, sn)) if ssr(&rn) < cost => {
+                    let small = dx.amax() < 1e-7;
+                    let rel = (cost - ssr(&rn)) / cost.max(1e-300);
+                    x = xn;
+                    cost = ssr(&rn);
+                    r = rn;
+                    starts = sn;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    stepped = true;
+                    if small || rel < 1e-10 {
+                        let j = prob.jacobian(&x, &r, &starts)?;
+                        return Some((x, j, r, it + 1, true));
+                    }
+                    break;
+                }
+                _ => lambda *= 4.0,
+            }
+        }
+        if !stepped {
+            // No downhill step at any damping: a minimum to working precision.
+            return Some((x, j, r, it + 1, true));
+        }
+        j = prob.jacobian(&x, &r, &starts)?;
+    }
+    Some((x, j, r, max_iter, false))
+}
+
+/// Integrated autocorrelation time 1 + 2Σρ_k of `r` (summed while ρ_k > 0.05).
+fn autocorr_time(r: &[f64]) -> f64 {
+    let n = r.len();
+    let c0 = ssr(r) / n.max(1) as f64;
+    if c0 <= 0.0 {
+        return 1.0;
+    }
+    let mut tau = 1.0;
+    for lag in 1..n.min(2000) {
+        let c: f64 = r[..n - lag]
+            .iter()
+            .zip(&r[lag..])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / n as f64;
+        let rho = c / c0;
+        if rho < 0.05 {
+            break;
+        }
+        tau += 2.0 * rho;
+    }
+    tau
+}
+
+/// Fit the free parameters of `cfg` to `passes`.
+///
+/// # Errors
+/// [`FitError`] when there is no pass, too little data or a bad start.
+pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, FitError> {
+    if passes.is_empty() {
+        return Err(FitError::NoPasses);
+    }
+    if !cfg.start.is_valid() {
+        return Err(FitError::BadStart);
+    }
+    let fs = passes[0].fs_hz;
+    let prob = Problem {
+        passes,
+        free: &cfg.free,
+        base: cfg.start.clone(),
+        fs_hz: fs,
+    };
+    let nf = cfg.free.len();
+    let theta0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
+    let d0 = prob.discrete(&theta0).ok_or(FitError::BadStart)?;
+    let mut x0 = theta0.clone();
+    x0.extend(passes.iter().map(|p| grid_shift(&d0, p, cfg.max_shift_s)));
+    let (x, j, r, iterations, converged) =
+        levenberg_marquardt(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
+    let n = r.len();
+    let np = x.len();
+    if n <= np + 1 {
+        return Err(FitError::TooFew {
+            residuals: n,
+            params: np,
+        });
+    }
+    let s2 = ssr(&r) / (n - np) as f64;
+    let tau = autocorr_time(&r);
+    let jtj = j.transpose() * &j;
+    let cov = jtj
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(np, np, f64::NAN))
+        * (s2 * tau);
+    Ok(summarise(
+        &prob,
+        &x,
+        &cov,
+        nf,
+        iterations,
+        converged,
+        s2.sqrt(),
+        tau,
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    prob: &Problem,
+    x: &[f64],
+    cov: &DMatrix<f64>,
+    nf: usize,
+    iterations: usize,
+    converged: bool,
+    sd: f64,
+    tau: f64,
+) -> VehicleFit {
+    let params = prob.params_of(&x[..nf]);
+    let estimates = ALL_PARAMS
+        .iter()
+        .map(|p| {
+            let v = p.get(&params);
+            let est = match prob.free.iter().position(|f| f == p) {
+                Some(i) => {
+                    let s = cov[(i, i)].max(0.0).sqrt();
+                    ParamEstimate {
+                        value: v,
+                        ci95: [(x[i] - 1.96 * s).exp(), (x[i] + 1.96 * s).exp()],
+                        free: true,
+                    }
+                }
+                None => ParamEstimate {
+                    value: v,
+                    ci95: [v, v],
+                    free: false,
+                },
+            };
+            (p.name().to_string(), est)
+        })
+        .collect();
+    let corr: Vec<Vec<f64>> = (0..nf)
+        .map(|a| {
+            (0..nf)
+                .map(|b| cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt())
+                .collect()
+        })
+        .collect();
+    let names: Vec<String> = prob.free.iter().map(|p| p.name().to_string()).collect();
+    let mut unseparable = Vec::new();
+    for a in 0..nf {
+        for b in a + 1..nf {
+            if corr[a][b].abs() > 0.95 {
+                unseparable.push([names[a].clone(), names[b].clone()]);
+            }
+        }
+    }
+    VehicleFit {
+        params,
+        estimates,
+        free_names: names,
+        correlation: corr,
+        unseparable,
+        shifts_s: x[nf..].to_vec(),
+        iterations,
+        converged,
+        residual_sd_mps2: sd,
+        autocorr_samples: tau,
+    }
+}
+
+/// Best shift of a held-out pass with a fixed vehicle: grid, then a
+/// parabola through the three best grid points.
+pub fn align_pass(params: &QuarterCarParams, pass: &BumpPass, max_shift_s: f64) -> f64 {
+    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+        return 0.0;
+    };
+    let s0 = grid_shift(&d, pass, max_shift_s);
+    let e = |s: f64| {
+        let mut r = Vec::new();
+        pass_residuals(&d, pass, s, &mut r);
+        ssr(&r)
+    };
+    let h = 0.002;
+    let (a, b, c) = (e(s0 - h), e(s0), e(s0 + h));
+    let den = a - 2.0 * b + c;
+    if den > 0.0 {
+        s0 + 0.5 * h * (a - c) / den
+    } else {
+        s0
+    }
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (ssr(x) / x.len().max(1) as f64).sqrt()
+}
+
+/// Measured and predicted a_wz of a pass (Wk over the whole segment, RMS
+/// over the window), plus the mean square `rough_ms` of the road's random
+/// part added to the prediction.
+pub fn pass_awz(
+    params: &QuarterCarParams,
+    pass: &BumpPass,
+    shift_s: f64,
+    rough_ms: f64,
+) -> (f64, f64) {
+    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let Ok(sos) = Sos::try_design(&Weighting::wk(), pass.fs_hz) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let (sim, _) = simulate_pass(&d, pass, shift_s);
+    let w = pass.window_range(shift_s);
+    let meas = sos.sosfilt_settled(&pass.seat_mps2);
+    let pred = sos.sosfilt(&sim);
+    let pm = rms(&pred[w.clone()]);
+    (rms(&meas[w.clone()]), (pm * pm + rough_ms).sqrt())
+}
+
+/// R² of `pred` against `meas` (1 − SSE/SST).
+pub fn r_squared(meas: &[f64], pred: &[f64]) -> f64 {
+    let m = meas.iter().sum::<f64>() / meas.len().max(1) as f64;
+    let sst: f64 = meas.iter().map(|v| (v - m).powi(2)).sum();
+    let sse: f64 = meas.iter().zip(pred).map(|(a, b)| (a - b).powi(2)).sum();
+    1.0 - sse / sst
+}
+
+/// Validate `params` on `passes` with their `shifts_s`; `rough_ms` per pass
+/// is the mean square a_wz of the road's random part at that pass.
+pub fn validate(
+    params: &QuarterCarParams,
+    passes: &[BumpPass],
+    shifts_s: &[f64],
+    rough_ms: &[f64],
+) -> Validation {
+    let mut v = Validation::default();
+    let (mut es, mut ys, mut ef, mut yf) = (0.0, 0.0, 0.0, 0.0);
+    let Ok(d) = Discrete::new(params, 1.0 / passes.first().map_or(1000.0, |p| p.fs_hz)) else {
+        return v;
+    };
+    for (i, p) in passes.iter().enumerate() {
+        let (m, pr) = pass_awz(params, p, shifts_s[i], rough_ms[i]);
+        v.awz_measured.push(m);
+        v.awz_predicted.push(pr);
+        let r = p.fit_range();
+        let (s, f) = simulate_pass(&d, p, shifts_s[i]);
+        for (meas, sim, e, y) in [
+            (&p.seat_mps2, &s, &mut es, &mut ys),
+            (&p.floor_mps2, &f, &mut ef, &mut yf),
+        ] {
+            let mut yy: Vec<f64> = r.clone().map(|i| meas[i]).collect();
+            let mut ss: Vec<f64> = r.clone().map(|i| sim[i]).collect();
+            demean(&mut yy);
+            demean(&mut ss);
+            *e += yy
+                .iter()
+                .zip(&ss)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>();
+            *y += ssr(&yy);
+        }
+    }
+    v.r2_awz = r_squared(&v.awz_measured, &v.awz_predicted);
+    v.nrmse_seat = (es / ys).sqrt();
+    v.nrmse_floor = (ef / yf).sqrt();
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn synthetic(params: &QuarterCarParams, kmh: f64, shift: f64) -> BumpPass {
+        let bump = Bump {
+            chord_m: 3.6,
+            height_m: 0.075,
+            lead_m: 5.0,
+        };
+        let v = kmh / 3.6;
+        let mut p = BumpPass {
+            label: format!("{kmh}"),
+            bump,
+            speed_mps: v,
+            t_start_s: 10.0,
+            t0_s: 10.0 - SEGMENT_PRE_S,
+            fs_hz: 1000.0,
+            seat_mps2: Vec::new(),
+            floor_mps2: Vec::new(),
+        };
+        let n = ((SEGMENT_PRE_S + p.window_s() + SEGMENT_POST_S) * 1000.0) as usize;
+        p.seat_mps2 = vec![0.0; n];
+        let d = Discrete::new(params, 1e-3).unwrap();
+        let (s, f) = simulate_pass(&d, &p, shift);
+        p.seat_mps2 = s;
+        p.floor_mps2 = f;
+        p
+    }
+
+    #[test]
+    fn noise_free_passes_give_back_the_truth_from_a_perturbed_start() {
+        let mut truth = QuarterCarParams::default();
+        truth.k1_n_per_m *= 1.2;
+        truth.c_se_ns_per_m *= 0.8;
+        let passes: Vec<BumpPass> = [20.0, 35.0, 50.0]
+            .iter()
+            .zip([0.01, -0.02, 0.0])
+            .map(|(v, s)| synthetic(&truth, *v, s))
+            .collect();
+        let fit = fit_vehicle(&passes, &FitConfig::default()).unwrap();
+        for p in DEFAULT_FREE {
+            let (a, b) = (p.get(&fit.params), p.get(&truth));
+            assert!((a / b - 1.0).abs() < 1e-3, "{}: {a} vs {b}", p.name());
+        }
+        assert!((fit.shifts_s[1] + 0.02).abs() < 1e-4, "{:?}", fit.shifts_s);
+    }
+}

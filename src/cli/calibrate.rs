@@ -1,0 +1,169 @@
+//! `calibrate`: vehicle parameters from the bump passes, k per severity and
+//! per crossing from the crossing passes, the discomfort tables; writes
+//! `calibration.json`.
+use super::{CliError, CliResult};
+use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crate::calibrate::vehicle_fit::Param;
+use crate::places::{analyze, Catalog, PassConfig};
+use clap::Args;
+
+/// Arguments of `crossride calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
+    #[arg(required = true)]
+    pub captures: Vec<String>,
+    /// The GeoJSON catalogue of crossings and bumps.
+    #[arg(long)]
+    pub catalog: String,
+    /// Where to write the calibration.
+    #[arg(long, default_value = "calibration.json")]
+    pub out: String,
+    /// Free vehicle parameters, comma separated (Kse,cse,K1,c1,K2,Mse,M1,M2).
+    #[arg(long, default_value = "Kse,cse,K1,c1,K2")]
+    pub free: String,
+    /// Monte Carlo runs per crossing pass.
+    #[arg(long, default_value_t = 40)]
+    pub runs: usize,
+    /// Bootstrap resamples for the k intervals.
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 2021)]
+    pub seed: u64,
+    /// Machine-readable JSON (the calibration) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CalibrateArgs {
+    /// The library configuration these arguments ask for.
+    ///
+    /// # Errors
+    /// [`CliError`] (exit 2) for an unknown parameter name or zero runs.
+    pub fn config(&self) -> Result<CalibrateConfig, CliError> {
+        let mut cfg = CalibrateConfig::default();
+        let mut free = Vec::new();
+        for name in self.free.split(',').filter(|s| !s.trim().is_empty()) {
+            let p = Param::by_name(name).ok_or_else(|| {
+                CliError::input(format!(
+                    "--free: unknown parameter {name:?} (Kse,cse,K1,c1,K2,Mse,M1,M2)"
+                ))
+            })?;
+            if !free.contains(&p) {
+                free.push(p);
+            }
+        }
+        if free.is_empty() {
+            return Err(CliError::input("--free: at least one parameter"));
+        }
+        if self.runs < 4 {
+            return Err(CliError::input(format!(
+                "--runs {} must be at least 4",
+                self.runs
+            )));
+        }
+        cfg.fit.free = free;
+        cfg.mc_runs = self.runs;
+        cfg.bootstrap = self.bootstrap;
+        cfg.seed = self.seed;
+        Ok(cfg)
+    }
+}
+
+/// Read, find passes, calibrate.
+///
+/// # Errors
+/// [`CliError`] for unreadable input or nothing to calibrate.
+pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
+    let cfg = a.config()?;
+    let catalog = Catalog::read(&a.catalog)?;
+    let mut caps = Vec::new();
+    for path in &a.captures {
+        let cap = crate::capture::read(path)?;
+        let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
+        if let Some(e) = summary.error {
+            eprintln!("crossride: {path}: {e}");
+        }
+        caps.push((cap, passes));
+    }
+    let data: Vec<CaptureData> = caps
+        .iter()
+        .map(|(c, p)| CaptureData {
+            capture: c,
+            passes: p,
+        })
+        .collect();
+    Ok(calibrate(&data, &catalog, &cfg)?)
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.4}"))
+}
+
+fn print_human(c: &Calibration, out: &str) {
+    println!("vehicle (95 % interval):");
+    for (name, e) in &c.vehicle {
+        let tag = if e.free { "" } else { " (fixed)" };
+        println!(
+            "  {name:<4} {:>12.1}  [{:.1}, {:.1}]{tag}",
+            e.value, e.ci95[0], e.ci95[1]
+        );
+    }
+    let f = &c.fit;
+    println!(
+        "fit: {} passes at {:?} km/h, held out {} at {:?} km/h",
+        f.passes_fit, f.speeds_fit_kmh, f.passes_heldout, f.speeds_heldout_kmh
+    );
+    println!(
+        "  R² a_wz {} (held out {}), NRMSE seat {} floor {}",
+        opt(f.r2_awz),
+        opt(f.r2_awz_heldout),
+        opt(f.nrmse_seat),
+        opt(f.nrmse_floor)
+    );
+    for p in &f.unseparable {
+        println!("  not separable: {} and {}", p[0], p[1]);
+    }
+    println!("roughness:");
+    for (s, k) in &c.roughness {
+        println!(
+            "  {s}: k {:.3} [{:.3}, {:.3}] (nearest {}, ISO class {}), {} passes",
+            k.k, k.ci95[0], k.ci95[1], k.k_int, k.iso_class, k.passes
+        );
+    }
+    println!("crossings:");
+    for (id, k) in &c.crossings {
+        println!(
+            "  {id}: k {:.3} [{:.3}, {:.3}] -> {} (catalogue {})",
+            k.k,
+            k.ci95[0],
+            k.ci95[1],
+            k.severity,
+            k.severity_catalog.as_deref().unwrap_or("unrated")
+        );
+    }
+    println!("table (mean a_wz ± SD, m/s²):");
+    for t in &c.table {
+        println!(
+            "  {:>2} km/h {} track {}: {:.4} ± {:.4}",
+            t.speed_kmh, t.tracks, t.severity, t.mean_awz, t.sd_awz
+        );
+    }
+    for n in &c.not_fitted {
+        println!("note: {n}");
+    }
+    println!("wrote {out}");
+}
+
+/// `crossride calibrate`.
+pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
+    let c = calibration(&a)?;
+    c.save(&a.out)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        print_human(&c, &a.out);
+    }
+    Ok(())
+}
