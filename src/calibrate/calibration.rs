@@ -13,7 +13,9 @@
 //! carries on with what it can.
 
 use super::montecarlo::{monte_carlo_values, McError, PassConfig};
-use super::roughness::{fit_k, pass_moments, severity_of_k, CrossingPass, KFit, PassMoments};
+use super::roughness::{
+    corrected_stat, fit_k, pass_moments, severity_of_k, CrossingPass, KFit, PassMoments, Segment,
+};
 use super::table::{discomfort_table, TableCell, TablePlan};
 use super::vehicle_fit::{
     align_pass, fit_vehicle, validate, BumpPass, FitConfig, FitError, ParamEstimate, Validation,
@@ -25,6 +27,9 @@ use crate::road::geometry::{Bump, Crossing, Section};
 use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+
+/// Seconds of record filtered before a crossing window (Wk settling).
+const STAT_PRE_S: f64 = 5.0;
 
 /// Format tag of `calibration.json`.
 pub const FORMAT: &str = "crossride calibration v1";
@@ -185,6 +190,8 @@ pub struct GeometryNotes {
     pub bump_road_k: f64,
     /// Its share of the predicted bump a_wz², mean over passes.
     pub bump_road_share: Option<f64>,
+    /// Median |approach level step| fitted over the crossing passes, m.
+    pub approach_step_median_m: Option<f64>,
     /// How the crossing's approach road is modelled.
     pub approach: String,
 }
@@ -314,6 +321,8 @@ pub struct Inputs {
     pub bumps: Vec<BumpPass>,
     /// Crossing passes with their severity rating.
     pub crossings: Vec<(CrossingPass, Option<Severity>)>,
+    /// The record of each crossing pass, in the order of `crossings`.
+    pub segments: Vec<Segment>,
     /// Driver mass of the captures, kg (the first that gives one).
     pub driver_mass_kg: Option<f64>,
     /// Passes not used, with the reason.
@@ -361,17 +370,31 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                             .push(format!("{label}: record does not cover it")),
                     }
                 }
-                PlaceKind::Crossing(c) => match p.awz_seat {
-                    Some(a) if a.is_finite() => inp.crossings.push((
-                        CrossingPass {
-                            place_id: p.place_id.clone(),
-                            crossing: crossing_geometry(c),
-                            speed_mps: v,
-                            awz_mps2: a,
-                        },
-                        c.severity,
-                    )),
-                    _ => inp.skipped.push(format!("{label}: no a_wz")),
+                PlaceKind::Crossing(c) => {
+                    let t1 = p.t_end_s.unwrap_or(f64::NAN);
+                    let seg = extract(d.capture, t0 - STAT_PRE_S, t1 + 0.01);
+                    match (seg, t1.is_finite()) {
+                        (Some((ts, seat, floor)), true) => {
+                            inp.crossings.push((
+                                CrossingPass {
+                                    place_id: p.place_id.clone(),
+                                    crossing: crossing_geometry(c),
+                                    speed_mps: v,
+                                    awz_mps2: p.awz_seat.unwrap_or(f64::NAN),
+                                    stat_mps2: f64::NAN,
+                                },
+                                c.severity,
+                            ));
+                            inp.segments.push(Segment {
+                                ts_s: ts,
+                                window_s: (t0, t1),
+                                seat_mps2: seat,
+                                floor_mps2: floor,
+                                fs_hz: fs,
+                            });
+                        }
+                        _ => inp.skipped.push(format!("{label}: record does not cover it")),
+                    }
                 },
             }
         }
@@ -617,7 +640,7 @@ fn roughness_stage(
                 .iter()
                 .zip(&moments)
                 .filter(|(c, _)| keep(c))
-                .map(|(c, m)| (c.0.awz_mps2, m))
+                .map(|(c, m)| (c.0.stat_mps2, m))
                 .collect()
         };
     let mut classes = BTreeMap::new();
@@ -728,6 +751,17 @@ pub fn calibrate(
         )),
     }
     let veh = vehicle_stage(&inp.bumps, &start, cfg, &mut notes)?;
+    let mut crossings = Vec::new();
+    let mut steps = Vec::new();
+    for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {
+        if let Some((stat, step)) = corrected_stat(&veh.params, &c.crossing, c.speed_mps, seg) {
+            let mut c = c.clone();
+            c.stat_mps2 = stat;
+            crossings.push((c, *sev));
+            steps.push(step.abs());
+        }
+    }
+    let inp = Inputs { crossings, ..inp };
     let rough = if inp.crossings.is_empty() {
         notes.push("roughness: no usable crossing pass; no k fitted".into());
         RoughStage {
@@ -763,8 +797,66 @@ pub fn calibrate(
             groove_depth_m: geom.groove_depth_m,
             bump_road_k: 3.0,
             bump_road_share: veh.road_share,
-            approach: "the crossing's window is simulated as one periodic Eq. 6 profile of the window's length (Δn = 1/window), grooves from the catalogue; the approach road's own roughness is not in the catalogue and not modelled".into(),
+            approach_step_median_m: finite(median(steps, f64::NAN)),
+            approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves; the level step between approach road and crossing surface (not in the catalogue) is fitted per pass and removed; k is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
         },
         not_fitted: notes,
     })
+}
+
+/// Passes read back from a passes JSON (`crossride passes --json`: an object
+/// with a `passes` array, or the array itself). Only the fields the
+/// calibration uses are read: `capture`, `place_id`, `t_start_s`, `t_end_s`,
+/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else).
+///
+/// # Errors
+/// [`CalibrateError::File`] naming the file and the pass index.
+pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, CalibrateError> {
+    let err = |message: String| CalibrateError::File {
+        path: file.into(),
+        message,
+    };
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| err(format!("line {} column {}: {e}", e.line(), e.column())))?;
+    let arr = v
+        .get("passes")
+        .unwrap_or(&v)
+        .as_array()
+        .ok_or_else(|| err("no `passes` array".into()))?;
+    arr.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let num = |k: &str| p.get(k).and_then(serde_json::Value::as_f64);
+            let text = |k: &str| p.get(k).and_then(serde_json::Value::as_str);
+            let place_id = text("place_id").ok_or_else(|| err(format!("pass {i}: no place_id")))?;
+            Ok(PassRecord {
+                capture: text("capture").unwrap_or("").to_string(),
+                place_id: place_id.to_string(),
+                kind: if text("kind") == Some("bump") { "bump" } else { "crossing" },
+                direction: if text("direction") == Some("backward") {
+                    crate::places::Direction::Backward
+                } else {
+                    crate::places::Direction::Forward
+                },
+                t_start_s: num("t_start_s"),
+                t_end_s: num("t_end_s"),
+                speed_kmh: num("speed_kmh"),
+                speed_source: "file",
+                speed_gps_kmh: None,
+                speed_align_kmh: None,
+                awz_seat: num("awz_seat"),
+                aw_floor: None,
+                vdv_seat: None,
+                mtvv_seat: None,
+                crest_seat: None,
+                comfort: None,
+                status: if text("status") == Some("ok") { "ok" } else { "rejected" },
+                reason: text("reason").map(str::to_string),
+                flags: Vec::new(),
+                alignment_shift_m: None,
+                alignment_rho: None,
+                t_start_gps_s: None,
+            })
+        })
+        .collect()
 }

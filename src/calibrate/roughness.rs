@@ -22,8 +22,12 @@
 //! bootstrap over passes understates the between-crossings spread when a class
 //! has few crossings; the per-crossing fit shows that spread.
 
-use super::montecarlo::{plan_values, McError, PassConfig, PassPlan};
+use super::montecarlo::{McError, PassConfig};
+use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
+use crate::vehicle::Discrete;
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
 use crate::vehicle::QuarterCarParams;
@@ -41,8 +45,10 @@ pub struct CrossingPass {
     pub crossing: Crossing,
     /// Pass speed, m/s.
     pub speed_mps: f64,
-    /// Measured a_wz over the window, m/s².
+    /// Measured a_wz over the window, m/s² (the passes stage's).
     pub awz_mps2: f64,
+    /// Measured matching statistic ([`measured_stat`]), m/s².
+    pub stat_mps2: f64,
 }
 
 /// Per run: ⟨R²⟩ at k0, ⟨RD⟩ at k0, ⟨D²⟩ (window means, (m/s²)²).
@@ -77,10 +83,126 @@ pub fn section(c: &Crossing, k: f64) -> Section {
     Section::crossing(c.clone(), k, 0.0)
 }
 
-/// Window moments of `runs` runs of `pass` with vehicle `params`.
+/// Corner of the matching statistic's extra high-pass, Hz (applied twice).
+pub const HP_HZ: f64 = 2.0;
+
+/// The filters of the matching statistic: Wk, and the extra high-pass
+/// (a second-order Butterworth at [`HP_HZ`], applied twice).
+pub fn stat_filters(fs_hz: f64) -> Result<(Sos, Sos), McError> {
+    let bad = |_| McError::BadSpeed {
+        speed_mps: f64::NAN,
+        fs_hz,
+    };
+    let hp = Weighting {
+        name: "HP",
+        purpose: "removes the body and seat free response the car brings into the window",
+        f1_hz: HP_HZ,
+        f2_hz: 0.45 * fs_hz,
+        transition: None,
+        step: None,
+        gain: 1.0,
+    };
+    Ok((
+        Sos::try_design(&Weighting::wk(), fs_hz).map_err(bad)?,
+        Sos::try_design(&hp, fs_hz).map_err(bad)?,
+    ))
+}
+
+/// The matching statistic of a measured seat record (m/s², gravity
+/// removed): Wk from the settled state of the first sample, the extra
+/// high-pass twice, RMS over `window`.
+pub fn measured_stat(seat_mps2: &[f64], fs_hz: f64, window: std::ops::Range<usize>) -> Option<f64> {
+    let (wk, hp) = stat_filters(fs_hz).ok()?;
+    let mut y = wk.sosfilt_settled(seat_mps2);
+    hp.filter_in_place(&mut y);
+    hp.filter_in_place(&mut y);
+    let w = y.get(window)?;
+    (!w.is_empty()).then(|| (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt())
+}
+
+/// A measured record around a crossing window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// Logger time of the first sample, s.
+    pub ts_s: f64,
+    /// Window start and end (front wheel), logger clock, s.
+    pub window_s: (f64, f64),
+    /// Seat acceleration, m/s², gravity removed.
+    pub seat_mps2: Vec<f64>,
+    /// Floor acceleration, m/s², gravity removed.
+    pub floor_mps2: Vec<f64>,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+}
+
+/// Length of the approach over which a level step is fitted, m.
+pub const STEP_RAMP_M: f64 = 0.5;
+
+/// The measured statistic of a crossing pass after removing a fitted
+/// approach level step: the crossing's surface may sit higher or lower than
+/// the road before it (settlement, a raised panel), which the catalogue
+/// does not record. With vehicle `params`, the response to a unit step
+/// ramped over the last [`STEP_RAMP_M`] before the window and the response
+/// to the grooves are simulated; the step height Δ is the least-squares
+/// coefficient of the step response in (measured − grooves) over seat and
+/// floor, and Δ·(step response) is taken off the seat before the
+/// statistic. Returns (statistic, Δ in m).
+pub fn corrected_stat(
+    params: &QuarterCarParams,
+    crossing: &Crossing,
+    speed_mps: f64,
+    seg: &Segment,
+) -> Option<(f64, f64)> {
+    let d = Discrete::new(params, 1.0 / seg.fs_hz).ok()?;
+    let n = seg.seat_mps2.len();
+    let (t0, t1) = seg.window_s;
+    let x_of = |i: usize| speed_mps * (seg.ts_s + i as f64 / seg.fs_hz - t0);
+    let step: Vec<f64> = (0..n)
+        .map(|i| ((x_of(i) + STEP_RAMP_M) / STEP_RAMP_M).clamp(0.0, 1.0))
+        .collect();
+    let grooves: Vec<f64> = (0..n)
+        .map(|i| {
+            let x = x_of(i);
+            if (0.0..crossing.window_m()).contains(&x) {
+                crossing.height_m(x)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let us = d.run(&step);
+    let ds = d.run(&grooves);
+    let idx = |t: f64| (((t - seg.ts_s) * seg.fs_hz).round().max(0.0) as usize).min(n);
+    let fit = idx(t0 - STEP_RAMP_M / speed_mps - 0.05)..idx(t1);
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in fit {
+        for (y, dd, u) in [
+            (seg.seat_mps2[i], ds.seat_acc_mps2[i], us.seat_acc_mps2[i]),
+            (seg.floor_mps2[i], ds.floor_acc_mps2[i], us.floor_acc_mps2[i]),
+        ] {
+            num += (y - dd) * u;
+            den += u * u;
+        }
+    }
+    let delta = if den > 0.0 { num / den } else { 0.0 };
+    let seat: Vec<f64> = seg
+        .seat_mps2
+        .iter()
+        .zip(&us.seat_acc_mps2)
+        .map(|(y, u)| y - delta * u)
+        .collect();
+    let stat = measured_stat(&seat, seg.fs_hz, idx(t0)..idx(t1))?;
+    Some((stat, delta))
+}
+
+/// Window moments of `runs` runs of `pass` with vehicle `params`, for the
+/// matching statistic, exactly: the settled (periodic) response of the
+/// discrete recursion line by line, Parseval for ⟨R²⟩ and ⟨D²⟩, and per run
+/// ⟨RD⟩ = (1/N) Σ_m A_m |G_m|² |F_m| cos(arg F_m − φ_m) with F the DFT of the
+/// relief and φ_m the run's phases (`Stream::new(seed, run)`).
 ///
 /// # Errors
-/// [`McError`] for unusable geometry or speed.
+/// [`McError`] for unusable geometry, speed or vehicle.
 pub fn pass_moments(
     pass: &CrossingPass,
     params: &QuarterCarParams,
@@ -88,31 +210,48 @@ pub fn pass_moments(
     seed: u64,
     fs_hz: f64,
 ) -> Result<PassMoments, McError> {
-    let cfg = |c: Crossing, k: f64| PassConfig {
-        section: section(&c, k),
+    let cfg = PassConfig {
+        section: section(&pass.crossing, K0),
         speed_mps: pass.speed_mps,
         fs_hz,
         params: params.clone(),
     };
-    let mut flat = pass.crossing.clone();
-    flat.groove_depth_m = 0.0;
-    let sq = |c: &PassConfig| -> Result<Vec<f64>, McError> {
-        let plan = PassPlan::new(c)?;
-        Ok(plan_values(&plan, runs, seed)
-            .into_iter()
-            .map(|a| a * a)
-            .collect())
-    };
-    let rr = sq(&cfg(flat, K0))?;
-    let a0 = sq(&cfg(pass.crossing.clone(), K0))?;
-    let a1 = sq(&cfg(pass.crossing.clone(), K0 + 1.0))?;
-    let runs = rr
-        .iter()
-        .zip(&a0)
-        .zip(&a1)
-        .map(|((r, a), b)| {
-            let rd = (b - a - 3.0 * r) / 2.0;
-            [*r, rd, a - r - 2.0 * rd]
+    let dx = cfg.dx_m();
+    if !(0.1..=100.0).contains(&pass.speed_mps) {
+        return Err(McError::BadSpeed {
+            speed_mps: pass.speed_mps,
+            fs_hz,
+        });
+    }
+    let spec = cfg.section.spec(dx)?;
+    let n = spec.samples;
+    let veh = Discrete::new(params, 1.0 / fs_hz)?;
+    let (wk, hp) = stat_filters(fs_hz)?;
+    let mut relief: Vec<Complex64> = (0..n)
+        .map(|j| Complex64::new(pass.crossing.height_m(j as f64 * dx), 0.0))
+        .collect();
+    FftPlanner::<f64>::new().plan_fft_forward(n).process(&mut relief);
+    let lines = spec.harmonics().min(n.saturating_sub(1) / 2);
+    let (mut p_r, mut p_d) = (0.0, 0.0);
+    let mut cross = Vec::with_capacity(lines);
+    for m in 1..=lines {
+        let f = m as f64 * fs_hz / n as f64;
+        let h = hp.response(f);
+        let g = veh.seat_response(std::f64::consts::TAU * m as f64 / n as f64) * wk.response(f) * h * h;
+        let a = spec.amplitude_m(m);
+        let g2 = g.norm_sqr();
+        p_r += 0.5 * g2 * a * a;
+        p_d += 2.0 * g2 * relief[m].norm_sqr() / (n * n) as f64;
+        cross.push((a * g2 * relief[m].norm() / n as f64, relief[m].arg()));
+    }
+    let runs = (0..runs as u64)
+        .map(|r| {
+            let mut s = Stream::new(seed, r);
+            let x: f64 = cross
+                .iter()
+                .map(|(c, psi)| c * (psi - std::f64::consts::TAU * s.uniform()).cos())
+                .sum();
+            [p_r, x, p_d]
         })
         .collect();
     Ok(PassMoments { runs })
@@ -226,34 +365,46 @@ pub fn severity_of_k(k: f64, classes: &[(String, f64)]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::road::profile::ProfileSpec;
 
     #[test]
-    fn moments_reproduce_direct_runs_at_other_k() {
+    fn moments_match_a_time_domain_run_on_the_periodic_road() {
         let mut c = Crossing::paper(2);
         c.groove_depth_m = 0.03;
+        let v = 30.0 / 3.6;
         let pass = CrossingPass {
             place_id: "X".into(),
             crossing: c.clone(),
-            speed_mps: 30.0 / 3.6,
+            speed_mps: v,
             awz_mps2: 1.0,
+            stat_mps2: 1.0,
         };
         let p = QuarterCarParams::default();
-        let m = pass_moments(&pass, &p, 6, 9, 1000.0).unwrap();
-        for k in [3.3, 6.7] {
-            let direct = crate::calibrate::monte_carlo_values(
-                &PassConfig {
-                    section: section(&c, k),
-                    speed_mps: pass.speed_mps,
-                    fs_hz: 1000.0,
-                    params: p.clone(),
-                },
-                6,
-                9,
-            )
-            .unwrap();
-            for (a, b) in m.awz_at(k).zip(direct) {
-                assert!((a / b - 1.0).abs() < 1e-9, "k {k}: {a} vs {b}");
-            }
+        let m = pass_moments(&pass, &p, 3, 9, 1000.0).unwrap();
+        // Independent: the cosine sum of the same phases plus the grooves,
+        // driven for eight periods in the time domain; the last period's
+        // statistic at k = 6.4.
+        let k = 6.4;
+        let dx = v / 1000.0;
+        let spec = ProfileSpec::new(k, c.window_m(), dx).unwrap();
+        let n = spec.samples;
+        let lines = spec.harmonics().min((n - 1) / 2);
+        for (run, a_fast) in m.awz_at(k).enumerate() {
+            let mut s = Stream::new(9, run as u64);
+            let ph: Vec<f64> = (0..lines).map(|_| std::f64::consts::TAU * s.uniform()).collect();
+            let period: Vec<f64> = (0..n)
+                .map(|j| {
+                    let x = j as f64 * dx;
+                    let r: f64 = (1..=lines)
+                        .map(|i| spec.amplitude_m(i) * (std::f64::consts::TAU * (i * j) as f64 / n as f64 + ph[i - 1]).cos())
+                        .sum();
+                    r + c.height_m(x)
+                })
+                .collect();
+            let road: Vec<f64> = (0..8 * n).map(|j| period[j % n]).collect();
+            let seat = crate::vehicle::simulate(&p, &road, 1e-3).unwrap().seat_acc_mps2;
+            let slow = measured_stat(&seat, 1000.0, 7 * n..8 * n).unwrap();
+            assert!((a_fast / slow - 1.0).abs() < 2e-3, "run {run}: {a_fast} vs {slow}");
         }
     }
 

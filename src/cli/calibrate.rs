@@ -2,7 +2,9 @@
 //! per crossing from the crossing passes, the discomfort tables; writes
 //! `calibration.json`.
 use super::{CliError, CliResult};
-use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crate::calibrate::calibration::{
+    calibrate, passes_from_json, CalibrateConfig, Calibration, CaptureData,
+};
 use crate::calibrate::vehicle_fit::Param;
 use crate::places::{analyze, Catalog, PassConfig};
 use clap::Args;
@@ -31,6 +33,11 @@ pub struct CalibrateArgs {
     /// Seed of every random choice.
     #[arg(long, default_value_t = 2021)]
     pub seed: u64,
+    /// Use these passes (a `crossride passes --json` file) instead of
+    /// finding them; a pass belongs to the capture whose path it names
+    /// (with one capture, all passes do).
+    #[arg(long)]
+    pub passes: Option<String>,
     /// Machine-readable JSON (the calibration) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -79,12 +86,29 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     let cfg = a.config()?;
     let catalog = Catalog::read(&a.catalog)?;
     let mut caps = Vec::new();
+    let given = match &a.passes {
+        Some(f) => {
+            let text = std::fs::read_to_string(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
+            Some(passes_from_json(&text, f)?)
+        }
+        None => None,
+    };
     for path in &a.captures {
         let cap = crate::capture::read(path)?;
-        let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
-        if let Some(e) = summary.error {
-            eprintln!("crossride: {path}: {e}");
-        }
+        let passes = match &given {
+            Some(all) => all
+                .iter()
+                .filter(|p| a.captures.len() == 1 || p.capture == *path)
+                .cloned()
+                .collect(),
+            None => {
+                let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
+                if let Some(e) = summary.error {
+                    eprintln!("crossride: {path}: {e}");
+                }
+                passes
+            }
+        };
         caps.push((cap, passes));
     }
     let data: Vec<CaptureData> = caps
