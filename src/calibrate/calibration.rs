@@ -28,6 +28,9 @@ use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// A crossing pass with its crossing's rating.
+type Rated = (CrossingPass, Option<Severity>);
+
 /// Seconds of record filtered before a crossing window (Wk settling).
 const STAT_PRE_S: f64 = 5.0;
 
@@ -393,9 +396,11 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                                 fs_hz: fs,
                             });
                         }
-                        _ => inp.skipped.push(format!("{label}: record does not cover it")),
+                        _ => inp
+                            .skipped
+                            .push(format!("{label}: record does not cover it")),
                     }
-                },
+                }
             }
         }
     }
@@ -634,15 +639,14 @@ fn roughness_stage(
         .par_iter()
         .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
         .collect::<Result<_, _>>()?;
-    let obs =
-        |keep: &dyn Fn(&(CrossingPass, Option<Severity>)) -> bool| -> Vec<(f64, &PassMoments)> {
-            crossings
-                .iter()
-                .zip(&moments)
-                .filter(|(c, _)| keep(c))
-                .map(|(c, m)| (c.0.stat_mps2, m))
-                .collect()
-        };
+    let obs = |keep: &dyn Fn(&Rated) -> bool| -> Vec<(f64, &PassMoments)> {
+        crossings
+            .iter()
+            .zip(&moments)
+            .filter(|(c, _)| keep(c))
+            .map(|(c, m)| (c.0.stat_mps2, m))
+            .collect()
+    };
     let mut classes = BTreeMap::new();
     for (i, s) in [Severity::L, Severity::M, Severity::H]
         .into_iter()
@@ -832,7 +836,11 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
             Ok(PassRecord {
                 capture: text("capture").unwrap_or("").to_string(),
                 place_id: place_id.to_string(),
-                kind: if text("kind") == Some("bump") { "bump" } else { "crossing" },
+                kind: if text("kind") == Some("bump") {
+                    "bump"
+                } else {
+                    "crossing"
+                },
                 direction: if text("direction") == Some("backward") {
                     crate::places::Direction::Backward
                 } else {
@@ -850,7 +858,11 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
                 mtvv_seat: None,
                 crest_seat: None,
                 comfort: None,
-                status: if text("status") == Some("ok") { "ok" } else { "rejected" },
+                status: if text("status") == Some("ok") {
+                    "ok"
+                } else {
+                    "rejected"
+                },
                 reason: text("reason").map(str::to_string),
                 flags: Vec::new(),
                 alignment_shift_m: None,

@@ -25,12 +25,12 @@
 use super::montecarlo::{McError, PassConfig};
 use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
-use crate::vehicle::Discrete;
-use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
+use crate::vehicle::Discrete;
 use crate::vehicle::QuarterCarParams;
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 
 /// The reference k of the moment runs.
@@ -178,7 +178,11 @@ pub fn corrected_stat(
     for i in fit {
         for (y, dd, u) in [
             (seg.seat_mps2[i], ds.seat_acc_mps2[i], us.seat_acc_mps2[i]),
-            (seg.floor_mps2[i], ds.floor_acc_mps2[i], us.floor_acc_mps2[i]),
+            (
+                seg.floor_mps2[i],
+                ds.floor_acc_mps2[i],
+                us.floor_acc_mps2[i],
+            ),
         ] {
             num += (y - dd) * u;
             den += u * u;
@@ -230,19 +234,22 @@ pub fn pass_moments(
     let mut relief: Vec<Complex64> = (0..n)
         .map(|j| Complex64::new(pass.crossing.height_m(j as f64 * dx), 0.0))
         .collect();
-    FftPlanner::<f64>::new().plan_fft_forward(n).process(&mut relief);
+    FftPlanner::<f64>::new()
+        .plan_fft_forward(n)
+        .process(&mut relief);
     let lines = spec.harmonics().min(n.saturating_sub(1) / 2);
     let (mut p_r, mut p_d) = (0.0, 0.0);
     let mut cross = Vec::with_capacity(lines);
-    for m in 1..=lines {
+    for (m, fm) in relief.iter().enumerate().take(lines + 1).skip(1) {
         let f = m as f64 * fs_hz / n as f64;
         let h = hp.response(f);
-        let g = veh.seat_response(std::f64::consts::TAU * m as f64 / n as f64) * wk.response(f) * h * h;
+        let g =
+            veh.seat_response(std::f64::consts::TAU * m as f64 / n as f64) * wk.response(f) * h * h;
         let a = spec.amplitude_m(m);
         let g2 = g.norm_sqr();
         p_r += 0.5 * g2 * a * a;
-        p_d += 2.0 * g2 * relief[m].norm_sqr() / (n * n) as f64;
-        cross.push((a * g2 * relief[m].norm() / n as f64, relief[m].arg()));
+        p_d += 2.0 * g2 * fm.norm_sqr() / (n * n) as f64;
+        cross.push((a * g2 * fm.norm() / n as f64, fm.arg()));
     }
     let runs = (0..runs as u64)
         .map(|r| {
@@ -391,20 +398,31 @@ mod tests {
         let lines = spec.harmonics().min((n - 1) / 2);
         for (run, a_fast) in m.awz_at(k).enumerate() {
             let mut s = Stream::new(9, run as u64);
-            let ph: Vec<f64> = (0..lines).map(|_| std::f64::consts::TAU * s.uniform()).collect();
+            let ph: Vec<f64> = (0..lines)
+                .map(|_| std::f64::consts::TAU * s.uniform())
+                .collect();
             let period: Vec<f64> = (0..n)
                 .map(|j| {
                     let x = j as f64 * dx;
                     let r: f64 = (1..=lines)
-                        .map(|i| spec.amplitude_m(i) * (std::f64::consts::TAU * (i * j) as f64 / n as f64 + ph[i - 1]).cos())
+                        .map(|i| {
+                            spec.amplitude_m(i)
+                                * (std::f64::consts::TAU * (i * j) as f64 / n as f64 + ph[i - 1])
+                                    .cos()
+                        })
                         .sum();
                     r + c.height_m(x)
                 })
                 .collect();
             let road: Vec<f64> = (0..8 * n).map(|j| period[j % n]).collect();
-            let seat = crate::vehicle::simulate(&p, &road, 1e-3).unwrap().seat_acc_mps2;
+            let seat = crate::vehicle::simulate(&p, &road, 1e-3)
+                .unwrap()
+                .seat_acc_mps2;
             let slow = measured_stat(&seat, 1000.0, 7 * n..8 * n).unwrap();
-            assert!((a_fast / slow - 1.0).abs() < 2e-3, "run {run}: {a_fast} vs {slow}");
+            assert!(
+                (a_fast / slow - 1.0).abs() < 2e-3,
+                "run {run}: {a_fast} vs {slow}"
+            );
         }
     }
 

@@ -379,12 +379,11 @@ fn grid_shift(d: &Discrete, pass: &BumpPass, max_s: f64) -> f64 {
     best.1
 }
 
+/// (x, J, r, iterations, converged) of an LM run.
+type LmResult = (Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool);
+
 /// Levenberg–Marquardt on `prob` from `x0`; returns (x, J, r, iterations, converged).
-fn levenberg_marquardt(
-    prob: &Problem,
-    x0: Vec<f64>,
-    max_iter: usize,
-) -> Option<(Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool)> {
+fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
     let mut x = x0;
     let (mut r, mut starts) = prob.residuals(&x)?;
     let mut cost = ssr(&r);

@@ -88,7 +88,8 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     let mut caps = Vec::new();
     let given = match &a.passes {
         Some(f) => {
-            let text = std::fs::read_to_string(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
+            let text =
+                std::fs::read_to_string(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
             Some(passes_from_json(&text, f)?)
         }
         None => None,
