@@ -2,6 +2,7 @@
 //! distribution best explains the measured a_wz of crossing passes.
 //!
 //! Main types: [`CrossingPass`] (a measured pass: geometry, speed, a_wz),
+//! [`Segment`] (its record),
 //! [`PassMoments`] (per Monte Carlo run, the three window moments that give
 //! a_wz at *any* k), [`KFit`] (k, interval, nearest integer, ISO class).
 //!
@@ -10,10 +11,20 @@
 //! response to the random part at a reference k0, `s = 2^(k−k0)` and `D` the
 //! (deterministic) response to the rails and flangeways. Hence
 //! `a_wz² = s²·⟨R²⟩ + 2s·⟨RD⟩ + ⟨D²⟩` per run: not a pure `4^k` law (the
-//! grooves and the cross term see to that). The three moments come from
-//! three Monte Carlo evaluations with the same streams: the crossing without
-//! relief at k0 (⟨R²⟩), and with relief at k0 and k0 + 1; the tests check the
-//! identity against direct runs at other k.
+//! grooves and the cross term see to that). The window is one period of the
+//! Eq. 6 profile (Δn = 1/window), so in the settled response ⟨R²⟩ and ⟨D²⟩
+//! follow from Parseval exactly and only ⟨RD⟩ varies from run to run
+//! ([`pass_moments`]; the test checks it against a time-domain run).
+//!
+//! **The matching statistic.** The car enters the window with whatever the
+//! approach road gave it, and the crossing surface may sit higher or lower
+//! than the approach (not in the catalogue). [`corrected_stat`] fits that
+//! level step per pass (least squares on seat and floor with the calibrated
+//! vehicle) and removes its response; then both the measurement and the
+//! model are Wk-weighted and high-passed at [`HP_HZ`] (twice), which takes
+//! out the slow body and seat free response brought into the window. On the
+//! fixture field day this moves k of the Low class from 6.2 to 4.9 (truth
+//! 4.85).
 //!
 //! **Likelihood.** Each pass's a_wz is taken as normal with the Monte Carlo
 //! mean and SD at its own measured speed; k maximises the summed log

@@ -11,9 +11,9 @@
 //! the pass speed from the window start shifted by a per-pass nuisance time
 //! `δ` (the passes stage's alignment refined here). Measured and simulated
 //! signals are both reduced by their mean over the segment (the identical
-//! high-pass on both sides). The optimiser is a Levenberg–Marquardt written
-//! with nalgebra (Marquardt's diagonal scaling, forward-difference Jacobian),
-//! working in `ln(parameter)` for the vehicle and seconds for the shifts.
+//! high-pass on both sides). The optimiser is the `levenberg-marquardt`
+//! crate (MINPACK's LM on nalgebra 0.34, diagonal scaling) with a
+//! forward-difference Jacobian, working in `ln(parameter)` for the vehicle and seconds for the shifts.
 //! Covariance = s²(JᵀJ)⁻¹, inflated by the residuals' integrated
 //! autocorrelation time (1000 Hz samples of a smooth signal are not
 //! independent), read in log space, so intervals are `exp(θ ± 1.96σ)`.
@@ -21,7 +21,8 @@
 use crate::comfort::{Sos, Weighting};
 use crate::road::geometry::Bump;
 use crate::vehicle::{Discrete, QuarterCarParams};
-use nalgebra::{DMatrix, DVector};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, DVector, Dyn, VecStorage, U1};
 use serde::{Deserialize, Serialize};
 
 /// A parameter of the quarter car that the fit may set free.
@@ -232,7 +233,7 @@ pub struct VehicleFit {
     pub unseparable: Vec<[String; 2]>,
     /// Per fitted pass: its refined shift, s.
     pub shifts_s: Vec<f64>,
-    /// LM iterations used.
+    /// Residual evaluations LM used.
     pub iterations: usize,
     /// Did LM meet its tolerance?
     pub converged: bool,
@@ -379,57 +380,56 @@ fn grid_shift(d: &Discrete, pass: &BumpPass, max_s: f64) -> f64 {
     best.1
 }
 
-/// (x, J, r, iterations, converged) of an LM run.
+/// (x, J, r, evaluations, converged) of an LM run.
 type LmResult = (Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool);
 
-/// Levenberg–Marquardt on `prob` from `x0`; returns (x, J, r, iterations, converged).
-fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
-    let mut x = x0;
-    let (mut r, mut starts) = prob.residuals(&x)?;
-    let mut cost = ssr(&r);
-    let mut lambda = 1e-3;
-    let mut j = prob.jacobian(&x, &r, &starts)?;
-    for it in 0..max_iter {
-        let jt = j.transpose();
-        let a = &jt * &j;
-        let g = &jt * DVector::from_column_slice(&r);
-        let mut stepped = false;
-        while lambda < 1e12 {
-            let mut m = a.clone();
-            for i in 0..m.nrows() {
-                m[(i, i)] += lambda * a[(i, i)].max(1e-12);
-            }
-            let Some(dx) = m.cholesky().map(|c| c.solve(&(-&g))) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let xn: Vec<f64> = x.iter().zip(dx.iter()).map(|(a, b)| a + b).collect();
-            match prob.residuals(&xn) {
-                Some((rn, sn)) if ssr(&rn) < cost => {
-                    let small = dx.amax() < 1e-7;
-                    let rel = (cost - ssr(&rn)) / cost.max(1e-300);
-                    x = xn;
-                    cost = ssr(&rn);
-                    r = rn;
-                    starts = sn;
-                    lambda = (lambda / 3.0).max(1e-12);
-                    stepped = true;
-                    if small || rel < 1e-10 {
-                        let j = prob.jacobian(&x, &r, &starts)?;
-                        return Some((x, j, r, it + 1, true));
-                    }
-                    break;
-                }
-                _ => lambda *= 4.0,
-            }
-        }
-        if !stepped {
-            // No downhill step at any damping: a minimum to working precision.
-            return Some((x, j, r, it + 1, true));
-        }
-        j = prob.jacobian(&x, &r, &starts)?;
+/// The problem as the `levenberg-marquardt` crate sees it.
+struct Target<'a> {
+    prob: &'a Problem<'a>,
+    x: DVector<f64>,
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Target<'_> {
+    type ResidualStorage = VecStorage<f64, Dyn, U1>;
+    type JacobianStorage = VecStorage<f64, Dyn, Dyn>;
+    type ParameterStorage = VecStorage<f64, Dyn, U1>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.x.copy_from(x);
     }
-    Some((x, j, r, max_iter, false))
+
+    fn params(&self) -> DVector<f64> {
+        self.x.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let (r, _) = self.prob.residuals(self.x.as_slice())?;
+        Some(DVector::from_vec(r))
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let (r, starts) = self.prob.residuals(self.x.as_slice())?;
+        self.prob.jacobian(self.x.as_slice(), &r, &starts)
+    }
+}
+
+/// Levenberg–Marquardt (the `levenberg-marquardt` crate, MINPACK's
+/// algorithm with diagonal scaling) on `prob` from `x0`.
+fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
+    let target = Target {
+        prob,
+        x: DVector::from_vec(x0),
+    };
+    let lm = LevenbergMarquardt::new()
+        .with_patience(max_iter.max(1))
+        .with_ftol(1e-12)
+        .with_xtol(1e-10);
+    let (done, report) = lm.minimize(target);
+    let x: Vec<f64> = done.x.iter().copied().collect();
+    let (r, starts) = prob.residuals(&x)?;
+    let j = prob.jacobian(&x, &r, &starts)?;
+    let ok = report.termination.was_successful();
+    Some((x, j, r, report.number_of_evaluations, ok))
 }
 
 /// Integrated autocorrelation time 1 + 2Σρ_k of `r` (summed while ρ_k > 0.05).
