@@ -192,3 +192,49 @@ pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        args: CalibrateArgs,
+    }
+
+    fn parse(argv: &[&str]) -> CalibrateArgs {
+        Wrap::try_parse_from(std::iter::once("calibrate").chain(argv.iter().copied()))
+            .unwrap()
+            .args
+    }
+
+    #[test]
+    fn free_set_and_runs_become_the_library_config() {
+        let a = parse(&[
+            "day.mcap",
+            "--catalog",
+            "c.geojson",
+            "--free",
+            "K1,c1, k2",
+            "--runs",
+            "8",
+        ]);
+        let cfg = a.config().unwrap();
+        assert_eq!(cfg.fit.free, vec![Param::K1, Param::C1, Param::K2]);
+        assert_eq!(cfg.mc_runs, 8);
+        assert_eq!(a.out, "calibration.json");
+    }
+
+    #[test]
+    fn unknown_parameter_and_too_few_runs_are_input_errors() {
+        let a = parse(&["d.mcap", "--catalog", "c", "--free", "K1,spring"]);
+        let e = a.config().unwrap_err();
+        assert_eq!(e.code, 2);
+        assert!(e.message.contains("spring"), "{}", e.message);
+        let a = parse(&["d.mcap", "--catalog", "c", "--runs", "2"]);
+        assert_eq!(a.config().unwrap_err().code, 2);
+        assert!(Wrap::try_parse_from(["calibrate", "--catalog", "c"]).is_err());
+    }
+}
