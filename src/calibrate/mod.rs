@@ -15,6 +15,7 @@ pub mod table;
 pub mod vehicle_fit;
 
 pub use montecarlo::{
-    awz_time_domain, monte_carlo, monte_carlo_values, McError, PassConfig, PassPlan,
+    awz_time_domain, monte_carlo, monte_carlo_values, plan_moments, plan_values, McError, Moments,
+    PassConfig, PassPlan, ReferencePlan,
 };
 pub use stats::{summarize, Summary};
