@@ -1,0 +1,240 @@
+//! `calibrate`: vehicle parameters from the bump passes, k per severity and
+//! per crossing from the crossing passes, the discomfort tables; writes
+//! `calibration.json`.
+use super::{CliError, CliResult};
+use crate::calibrate::calibration::{
+    calibrate, passes_from_json, CalibrateConfig, Calibration, CaptureData,
+};
+use crate::calibrate::vehicle_fit::Param;
+use crate::places::{analyze, Catalog, PassConfig};
+use clap::Args;
+
+/// Arguments of `crossride calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
+    #[arg(required = true)]
+    pub captures: Vec<String>,
+    /// The GeoJSON catalogue of crossings and bumps.
+    #[arg(long)]
+    pub catalog: String,
+    /// Where to write the calibration.
+    #[arg(long, default_value = "calibration.json")]
+    pub out: String,
+    /// Free vehicle parameters, comma separated (Kse,cse,K1,c1,K2,Mse,M1,M2).
+    #[arg(long, default_value = "Kse,cse,K1,c1,K2")]
+    pub free: String,
+    /// Monte Carlo runs per crossing pass.
+    #[arg(long, default_value_t = 40)]
+    pub runs: usize,
+    /// Bootstrap resamples for the k intervals.
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 2021)]
+    pub seed: u64,
+    /// Use these passes (a `crossride passes --json` file) instead of
+    /// finding them; a pass belongs to the capture whose path it names
+    /// (with one capture, all passes do).
+    #[arg(long)]
+    pub passes: Option<String>,
+    /// Machine-readable JSON (the calibration) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CalibrateArgs {
+    /// The library configuration these arguments ask for.
+    ///
+    /// # Errors
+    /// [`CliError`] (exit 2) for an unknown parameter name or zero runs.
+    pub fn config(&self) -> Result<CalibrateConfig, CliError> {
+        let mut cfg = CalibrateConfig::default();
+        let mut free = Vec::new();
+        for name in self.free.split(',').filter(|s| !s.trim().is_empty()) {
+            let p = Param::by_name(name).ok_or_else(|| {
+                CliError::input(format!(
+                    "--free: unknown parameter {name:?} (Kse,cse,K1,c1,K2,Mse,M1,M2)"
+                ))
+            })?;
+            if !free.contains(&p) {
+                free.push(p);
+            }
+        }
+        if free.is_empty() {
+            return Err(CliError::input("--free: at least one parameter"));
+        }
+        if self.runs < 4 {
+            return Err(CliError::input(format!(
+                "--runs {} must be at least 4",
+                self.runs
+            )));
+        }
+        cfg.fit.free = free;
+        cfg.mc_runs = self.runs;
+        cfg.bootstrap = self.bootstrap;
+        cfg.seed = self.seed;
+        Ok(cfg)
+    }
+}
+
+/// Read, find passes, calibrate.
+///
+/// # Errors
+/// [`CliError`] for unreadable input or nothing to calibrate.
+pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
+    let cfg = a.config()?;
+    let catalog = Catalog::read(&a.catalog)?;
+    let mut caps = Vec::new();
+    let given = match &a.passes {
+        Some(f) => {
+            let text =
+                std::fs::read_to_string(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
+            Some(passes_from_json(&text, f)?)
+        }
+        None => None,
+    };
+    for path in &a.captures {
+        let cap = crate::capture::read(path)?;
+        let passes = match &given {
+            Some(all) => all
+                .iter()
+                .filter(|p| a.captures.len() == 1 || p.capture == *path)
+                .cloned()
+                .collect(),
+            None => {
+                let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
+                if let Some(e) = summary.error {
+                    eprintln!("crossride: {path}: {e}");
+                }
+                passes
+            }
+        };
+        caps.push((cap, passes));
+    }
+    let data: Vec<CaptureData> = caps
+        .iter()
+        .map(|(c, p)| CaptureData {
+            capture: c,
+            passes: p,
+        })
+        .collect();
+    Ok(calibrate(&data, &catalog, &cfg)?)
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.4}"))
+}
+
+fn print_human(c: &Calibration, out: &str) {
+    println!("vehicle (95 % interval):");
+    for (name, e) in &c.vehicle {
+        let tag = if e.free { "" } else { " (fixed)" };
+        println!(
+            "  {name:<4} {:>12.1}  [{:.1}, {:.1}]{tag}",
+            e.value, e.ci95[0], e.ci95[1]
+        );
+    }
+    let f = &c.fit;
+    println!(
+        "fit: {} passes at {:?} km/h, held out {} at {:?} km/h",
+        f.passes_fit, f.speeds_fit_kmh, f.passes_heldout, f.speeds_heldout_kmh
+    );
+    println!(
+        "  R² a_wz {} (held out {}), NRMSE seat {} floor {}",
+        opt(f.r2_awz),
+        opt(f.r2_awz_heldout),
+        opt(f.nrmse_seat),
+        opt(f.nrmse_floor)
+    );
+    for p in &f.unseparable {
+        println!("  not separable: {} and {}", p[0], p[1]);
+    }
+    println!("roughness:");
+    for (s, k) in &c.roughness {
+        println!(
+            "  {s}: k {:.3} [{:.3}, {:.3}] (nearest {}, ISO class {}), {} passes",
+            k.k, k.ci95[0], k.ci95[1], k.k_int, k.iso_class, k.passes
+        );
+    }
+    println!("crossings:");
+    for (id, k) in &c.crossings {
+        println!(
+            "  {id}: k {:.3} [{:.3}, {:.3}] -> {} (catalogue {})",
+            k.k,
+            k.ci95[0],
+            k.ci95[1],
+            k.severity,
+            k.severity_catalog.as_deref().unwrap_or("unrated")
+        );
+    }
+    println!("table (mean a_wz ± SD, m/s²):");
+    for t in &c.table {
+        println!(
+            "  {:>2} km/h {} track {}: {:.4} ± {:.4}",
+            t.speed_kmh, t.tracks, t.severity, t.mean_awz, t.sd_awz
+        );
+    }
+    for n in &c.not_fitted {
+        println!("note: {n}");
+    }
+    println!("wrote {out}");
+}
+
+/// `crossride calibrate`.
+pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
+    let c = calibration(&a)?;
+    c.save(&a.out)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        print_human(&c, &a.out);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        args: CalibrateArgs,
+    }
+
+    fn parse(argv: &[&str]) -> CalibrateArgs {
+        Wrap::try_parse_from(std::iter::once("calibrate").chain(argv.iter().copied()))
+            .unwrap()
+            .args
+    }
+
+    #[test]
+    fn free_set_and_runs_become_the_library_config() {
+        let a = parse(&[
+            "day.mcap",
+            "--catalog",
+            "c.geojson",
+            "--free",
+            "K1,c1, k2",
+            "--runs",
+            "8",
+        ]);
+        let cfg = a.config().unwrap();
+        assert_eq!(cfg.fit.free, vec![Param::K1, Param::C1, Param::K2]);
+        assert_eq!(cfg.mc_runs, 8);
+        assert_eq!(a.out, "calibration.json");
+    }
+
+    #[test]
+    fn unknown_parameter_and_too_few_runs_are_input_errors() {
+        let a = parse(&["d.mcap", "--catalog", "c", "--free", "K1,spring"]);
+        let e = a.config().unwrap_err();
+        assert_eq!(e.code, 2);
+        assert!(e.message.contains("spring"), "{}", e.message);
+        let a = parse(&["d.mcap", "--catalog", "c", "--runs", "2"]);
+        assert_eq!(a.config().unwrap_err().code, 2);
+        assert!(Wrap::try_parse_from(["calibrate", "--catalog", "c"]).is_err());
+    }
+}
