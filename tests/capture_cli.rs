@@ -113,3 +113,128 @@ fn missing_capture_exits_2() {
     assert_eq!(code, 2);
     assert!(err.contains("/nonexistent/run"), "{err}");
 }
+
+/// A copy of the sample MCAP in a fresh directory.
+fn sample_copy(dir: &std::path::Path, name: &str) -> String {
+    let p = dir.join(name);
+    std::fs::copy(format!("{}.mcap", sample_stem()), &p).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn convert_refuses_to_overwrite_its_own_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = sample_copy(dir.path(), "s.mcap");
+    let before = std::fs::read(&input).unwrap();
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    let same = dir.path().join("sub/../s.mcap");
+    let same = same.to_str().unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        let mut args = vec!["convert", &input, same, "--compression", "none"];
+        args.extend_from_slice(extra);
+        let (code, _, err) = crossride(&args);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(&input) && err.contains(same), "{err}");
+    }
+    assert!(std::fs::read(&input).unwrap() == before, "input changed");
+    // a CSV pair named by its stem, written to its own `.accel.csv`
+    let stem = dir.path().join("pair");
+    let stem = stem.to_str().unwrap();
+    let (code, _, err) = crossride(&["convert", &input, stem]);
+    assert_eq!(code, 0, "{err}");
+    let accel = format!("{stem}.accel.csv");
+    let before = std::fs::read(&accel).unwrap();
+    let other = dir.path().join("sub/../pair.accel.csv");
+    let (code, _, err) = crossride(&["convert", stem, other.to_str().unwrap(), "--force"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("pair.accel.csv"), "{err}");
+    assert!(std::fs::read(&accel).unwrap() == before, "input changed");
+}
+
+#[test]
+fn convert_refuses_a_missing_output_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = sample_copy(dir.path(), "s.mcap");
+    let missing = dir.path().join("no/such/dir");
+    let out = missing.join("x.mcap");
+    let (code, _, err) = crossride(&["convert", &input, out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(missing.to_str().unwrap()), "{err}");
+    assert!(!dir.path().join("no").exists(), "the directory was created");
+}
+
+#[test]
+fn convert_refuses_an_existing_output_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = sample_copy(dir.path(), "s.mcap");
+    let out = dir.path().join("o.mcap");
+    std::fs::write(&out, b"keep me").unwrap();
+    let out = out.to_str().unwrap();
+    let (code, _, err) = crossride(&["convert", &input, out]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(out) && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(out).unwrap(), b"keep me");
+    let (code, _, err) = crossride(&["convert", &input, out, "--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::read(out).unwrap().starts_with(b"\x89MCAP0\r\n"));
+}
+
+#[test]
+fn convert_of_a_damaged_capture_reports_the_damage_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = std::fs::read(format!("{}.mcap", sample_stem())).unwrap();
+    // cut inside a chunk, as a power loss would
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &full[..800_000]).unwrap();
+    let out = dir.path().join("o.mcap");
+    let (code, _, err) = crossride(&["convert", cut.to_str().unwrap(), out.to_str().unwrap()]);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("warning:") && err.contains("byte 800000"),
+        "{err}"
+    );
+    let (code, stdout, err) = crossride(&[
+        "convert",
+        cut.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--json",
+        "--force",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["damaged"], true);
+    let w = v["warnings"].as_array().unwrap();
+    assert!(
+        w.iter()
+            .any(|w| w.as_str().unwrap().contains("byte 800000")),
+        "{v}"
+    );
+    // a corrupt chunk in the middle: skipped, named by its offset
+    let mut bytes = full.clone();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let ci = summary.chunk_indexes[1].clone();
+    let mid = (ci.chunk_start_offset + ci.chunk_length / 2) as usize;
+    for b in &mut bytes[mid..mid + 64] {
+        *b ^= 0x5a;
+    }
+    let bad = dir.path().join("corrupt.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let (code, _, err) = crossride(&[
+        "convert",
+        bad.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    let at = format!("byte {}", ci.chunk_start_offset);
+    assert!(err.contains("chunk skipped") && err.contains(&at), "{err}");
+    // the undamaged sample still converts with exit 0 and no warning
+    let (code, _, err) = crossride(&[
+        "convert",
+        &sample_copy(dir.path(), "s.mcap"),
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+}

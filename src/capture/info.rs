@@ -139,18 +139,15 @@ fn gps_info(cap: &Capture) -> GpsInfo {
     }
 }
 
-/// Summarise a capture.
-pub fn info(cap: &Capture) -> Info {
+/// The damage a reader found that lost data: each truncation (where the
+/// file was cut, what survives) and each skipped corrupt chunk or message
+/// (where, and the logger-time span lost when known). Dropouts are not
+/// damage of the file (the logger lost those samples) and are not listed.
+pub fn damage_warnings(cap: &Capture) -> Vec<String> {
     let mut warnings = Vec::new();
-    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
     for d in &cap.defects {
         match &d.kind {
-            DefectKind::Dropout { missing, .. } => {
-                dropouts += 1;
-                dropped_samples += missing;
-            }
             DefectKind::Truncated { last_t_s, .. } => {
-                truncated_after_s = *last_t_s;
                 let first = cap.blocks.first().map(|b| b.t0_s);
                 let span = match (first, last_t_s) {
                     (Some(a), Some(b)) => format!("samples from t_s={a:.3} to t_s={b:.3} survive"),
@@ -166,6 +163,23 @@ pub fn info(cap: &Capture) -> Info {
                     " (t_s {a:.3} to {b:.3} lost)"
                 ))
             )),
+            _ => {}
+        }
+    }
+    warnings
+}
+
+/// Summarise a capture.
+pub fn info(cap: &Capture) -> Info {
+    let mut warnings = damage_warnings(cap);
+    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
+    for d in &cap.defects {
+        match &d.kind {
+            DefectKind::Dropout { missing, .. } => {
+                dropouts += 1;
+                dropped_samples += missing;
+            }
+            DefectKind::Truncated { last_t_s, .. } => truncated_after_s = *last_t_s,
             _ => {}
         }
     }

@@ -34,7 +34,7 @@ pub mod series;
 
 pub use csv::{read_csv_files, read_csv_text, write_csv};
 pub use error::{CaptureError, CaptureResult};
-pub use info::{info, Info};
+pub use info::{damage_warnings, info, Info};
 pub use mcap_read::read_mcap_bytes;
 pub use mcap_write::{write_mcap, write_mcap_bytes, McapCompression, McapWriteOptions};
 pub use model::*;

@@ -1,11 +1,17 @@
 //! `info` and `convert`: their arguments turned into library calls on
 //! [`crate::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
-use super::CliResult;
-use crate::capture::{self, CapturePath, Info, McapCompression, McapWriteOptions};
+use super::{CliError, CliResult};
+use crate::capture::{self, CapturePath, DefectKind, Info, McapCompression, McapWriteOptions};
 use clap::Args;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `crossride info`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Exit codes: 0 the summary was printed (also for a truncated or \
+corrupt capture: reporting its damage, under warnings, is the job of info); \
+2 unusable input (no such file, not a capture)."
+)]
 pub struct InfoArgs {
     /// An `.mcap` file, a `NAME.accel.csv` path, or the `NAME` stem.
     pub capture: String,
@@ -16,6 +22,12 @@ pub struct InfoArgs {
 
 /// Arguments of `crossride convert`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Exit codes: 0 converted; 2 unusable input or output (no such \
+input, output directory missing, output is the input, output exists without --force); \
+3 partial: the input was damaged (truncated, corrupt chunks skipped), the output holds \
+only what was readable and the damage is listed on stderr (and under \"warnings\" with --json)."
+)]
 pub struct ConvertArgs {
     /// Input capture.
     pub input: String,
@@ -24,6 +36,9 @@ pub struct ConvertArgs {
     /// MCAP chunk compression: zstd, lz4 or none.
     #[arg(long, default_value = "zstd")]
     pub compression: String,
+    /// Overwrite an existing output (never the input itself).
+    #[arg(long)]
+    pub force: bool,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
@@ -113,13 +128,13 @@ pub struct ConvertPlan {
 }
 
 /// Turn `convert` arguments into a plan.
-pub fn convert_plan(a: &ConvertArgs) -> Result<ConvertPlan, super::CliError> {
+pub fn convert_plan(a: &ConvertArgs) -> Result<ConvertPlan, CliError> {
     let compression = match a.compression.as_str() {
         "zstd" => McapCompression::Zstd,
         "lz4" => McapCompression::Lz4,
         "none" => McapCompression::None,
         other => {
-            return Err(super::CliError::input(format!(
+            return Err(CliError::input(format!(
                 "--compression {other:?}: expected zstd, lz4 or none"
             )))
         }
@@ -140,9 +155,93 @@ pub fn convert_plan(a: &ConvertArgs) -> Result<ConvertPlan, super::CliError> {
     })
 }
 
+/// The files a capture path names: the `.mcap`, or the CSV pair.
+fn files_of(p: &CapturePath) -> Vec<PathBuf> {
+    match p {
+        CapturePath::Mcap(f) => vec![PathBuf::from(f)],
+        CapturePath::CsvStem(s) => vec![
+            PathBuf::from(format!("{s}.accel.csv")),
+            PathBuf::from(format!("{s}.gps.nmea")),
+        ],
+    }
+}
+
+/// Where a file is, with `..` and links resolved, whether or not it exists
+/// (its parent must).
+fn resolved(f: &Path) -> Option<PathBuf> {
+    if let Ok(c) = f.canonicalize() {
+        return Some(c);
+    }
+    let parent = match f.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Some(parent.canonicalize().ok()?.join(f.file_name()?))
+}
+
+/// Refuse an output whose directory is missing, that is (a file of) the
+/// input, or that exists when `--force` was not given.
+pub fn check_output(input: &CapturePath, output: &CapturePath, force: bool) -> CliResult {
+    let inputs: Vec<(PathBuf, PathBuf)> = files_of(input)
+        .into_iter()
+        .filter_map(|f| Some((f.canonicalize().ok()?, f)))
+        .collect();
+    for out in files_of(output) {
+        let Some(out_at) = resolved(&out) else {
+            let dir = out.parent().map_or(".".into(), |p| p.display().to_string());
+            return Err(CliError::input(format!(
+                "{}: output directory {dir} does not exist",
+                out.display()
+            )));
+        };
+        if let Some((_, inp)) = inputs.iter().find(|(c, _)| *c == out_at) {
+            return Err(CliError::input(format!(
+                "output {} is the input {} (both are {}): refusing to overwrite the input",
+                out.display(),
+                inp.display(),
+                out_at.display()
+            )));
+        }
+        if out.exists() && !force {
+            return Err(CliError::input(format!(
+                "{}: output exists (use --force to overwrite it)",
+                out.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Every report of data lost in the input (truncation, skipped chunks and
+/// messages), then the logger's dropouts (converted as recorded).
+fn damage_and_dropouts(cap: &capture::Capture) -> (Vec<String>, Vec<String>) {
+    let dropouts = cap
+        .defects
+        .iter()
+        .filter_map(|d| match &d.kind {
+            DefectKind::Dropout {
+                from_s,
+                to_s,
+                missing,
+            } => Some(format!(
+                "{}: {}: dropout, {missing} samples missing between t_s={from_s:.3} and t_s={to_s:.3}",
+                d.file, d.position
+            )),
+            _ => None,
+        })
+        .collect();
+    (capture::damage_warnings(cap), dropouts)
+}
+
 /// `crossride convert`.
+///
+/// # Errors
+/// Exit 2 for unusable input or output, exit 3 (after writing) when the
+/// input was damaged and data was lost.
 pub fn run_convert(a: ConvertArgs) -> CliResult {
     let plan = convert_plan(&a)?;
+    let input = capture::resolve(&plan.input)?;
+    check_output(&input, &plan.output, a.force)?;
     let cap = capture::read(&plan.input)?;
     let written = match &plan.output {
         CapturePath::Mcap(p) => {
@@ -154,6 +253,8 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
             vec![x, y]
         }
     };
+    let (damage, dropouts) = damage_and_dropouts(&cap);
+    let warnings: Vec<&String> = damage.iter().chain(&dropouts).collect();
     if a.json {
         let v = serde_json::json!({
             "input": plan.input,
@@ -162,6 +263,8 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
             "samples": cap.samples(),
             "sentences": cap.nmea.len(),
             "truncated": cap.truncated,
+            "damaged": !damage.is_empty(),
+            "warnings": warnings,
         });
         emit(&format!("{v}\n"));
     } else {
@@ -174,7 +277,19 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
             written.join(" + ")
         ));
     }
-    Ok(())
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if damage.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::partial(format!(
+            "{}: input damaged ({} report(s) above): {} hold(s) only what was readable",
+            plan.input,
+            damage.len(),
+            written.join(" + ")
+        )))
+    }
 }
 
 #[cfg(test)]

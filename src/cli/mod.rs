@@ -61,6 +61,15 @@ impl CliError {
             message: message.into(),
         }
     }
+
+    /// Partial result (exit code 3): the command did its work, but the input
+    /// was damaged and some of its data was lost on the way.
+    pub fn partial(message: impl Into<String>) -> Self {
+        CliError {
+            code: 3,
+            message: message.into(),
+        }
+    }
 }
 
 impl<E: std::fmt::Display> From<E> for CliError {
