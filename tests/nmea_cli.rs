@@ -97,3 +97,24 @@ fn foreign_mcap_is_unusable_input() {
     let out = gps(&[f.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn gps_of_a_truncated_capture_warns_of_the_cut() {
+    let full = std::fs::read(shared_dir().join("samples/sample-30kmh.mcap")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &full[..800_000]).unwrap();
+    let out = gps(&[cut.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning:") && err.contains("byte 800000"),
+        "{err}"
+    );
+    // the whole sample: no warning
+    let out = gps(&[shared_dir()
+        .join("samples/sample-30kmh.mcap")
+        .to_str()
+        .unwrap()]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+}

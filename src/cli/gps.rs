@@ -67,6 +67,10 @@ fn load(src: &Source) -> Result<NmeaReport, CliError> {
         }
         Source::Capture(path) => {
             let cap = crate::capture::read(path)?;
+            // the GPS of a damaged capture is incomplete: say so
+            for w in crate::capture::damage_warnings(&cap) {
+                eprintln!("warning: {w}");
+            }
             Ok(nmea::decode_capture(&cap))
         }
     }
