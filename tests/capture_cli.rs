@@ -238,3 +238,30 @@ fn convert_of_a_damaged_capture_reports_the_damage_and_exits_3() {
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("warning"), "{err}");
 }
+
+#[test]
+fn info_names_a_missing_gps_nmea_beside_the_accel_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let stem = dir.path().join("nogps");
+    std::fs::copy(
+        format!("{}.accel.csv", sample_stem()),
+        format!("{}.accel.csv", stem.display()),
+    )
+    .unwrap();
+    let v = info_json(stem.to_str().unwrap());
+    let want = format!("{}.gps.nmea", stem.display());
+    let w = v["warnings"].as_array().unwrap();
+    assert!(w.iter().any(|w| w.as_str().unwrap().contains(&want)), "{v}");
+    // an empty NAME.gps.nmea is there: no GPS, but nothing missing
+    std::fs::write(&want, "").unwrap();
+    let v = info_json(stem.to_str().unwrap());
+    let w = v["warnings"].as_array().unwrap();
+    assert!(
+        w.iter().all(|w| !w.as_str().unwrap().contains("not found")),
+        "{v}"
+    );
+    assert!(
+        w.iter().any(|w| w.as_str().unwrap().contains("no GPS")),
+        "{v}"
+    );
+}

@@ -169,6 +169,18 @@ pub fn damage_warnings(cap: &Capture) -> Vec<String> {
     warnings
 }
 
+/// Why a capture has no GPS sentences: for a CSV pair whose
+/// `NAME.gps.nmea` is not on disk (the reader takes that as no GPS), name
+/// the missing file.
+fn no_gps_warning(cap: &Capture) -> String {
+    let nmea = format!("{}.gps.nmea", cap.source);
+    if cap.format == "csv" && !std::path::Path::new(&nmea).exists() {
+        format!("no GPS sentences: {nmea} not found")
+    } else {
+        "no GPS sentences".into()
+    }
+}
+
 /// Summarise a capture.
 pub fn info(cap: &Capture) -> Info {
     let mut warnings = damage_warnings(cap);
@@ -199,7 +211,7 @@ pub fn info(cap: &Capture) -> Info {
         }
     }
     if cap.nmea.is_empty() {
-        warnings.push("no GPS sentences".into());
+        warnings.push(no_gps_warning(cap));
     }
     Info {
         source: cap.source.clone(),
