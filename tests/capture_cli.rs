@@ -265,3 +265,108 @@ fn info_names_a_missing_gps_nmea_beside_the_accel_csv() {
         "{v}"
     );
 }
+
+#[test]
+fn a_file_of_another_kind_is_named_as_not_a_capture() {
+    let geojson = shared("samples/crossings.geojson");
+    let (code, _, err) = crossride(&["info", geojson.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("file exists but is not a capture") && !err.contains("no such"),
+        "{err}"
+    );
+    for missing in [
+        "/nonexistent/run.mcap",
+        "/nonexistent.nmea",
+        "/nonexistent/x.accel.csv",
+    ] {
+        let (code, _, err) = crossride(&["info", missing]);
+        assert_eq!(code, 2);
+        assert!(err.contains(&format!("no such file: {missing}")), "{err}");
+    }
+    let (code, _, err) = crossride(&["gps", "/nonexistent.nmea"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no such file: /nonexistent.nmea"), "{err}");
+}
+
+#[test]
+fn info_counts_truncated_nmea_lines_apart_from_bad_checksums() {
+    let dir = tempfile::tempdir().unwrap();
+    let stem = dir.path().join("cut");
+    std::fs::copy(
+        format!("{}.accel.csv", sample_stem()),
+        format!("{}.accel.csv", stem.display()),
+    )
+    .unwrap();
+    let nmea = std::fs::read_to_string(format!("{}.gps.nmea", sample_stem())).unwrap();
+    let mut lines: Vec<String> = nmea.lines().take(40).map(String::from).collect();
+    // 3 lines cut before their '*', 2 with one checksum digit left, 4 with a wrong checksum
+    for (k, l) in lines.iter_mut().enumerate().take(9) {
+        let star = l.rfind('*').unwrap();
+        *l = match k {
+            0..=2 => l[..star - 3].to_string(),
+            3 | 4 => l[..star + 2].to_string(),
+            _ => {
+                let sum = u8::from_str_radix(&l[star + 1..star + 3], 16).unwrap();
+                format!("{}{:02X}", &l[..star + 1], sum ^ 0x11)
+            }
+        };
+    }
+    std::fs::write(
+        format!("{}.gps.nmea", stem.display()),
+        lines.join("\n") + "\n",
+    )
+    .unwrap();
+    let v = info_json(stem.to_str().unwrap());
+    assert_eq!(v["gps"]["sentences"], 40);
+    assert_eq!(v["gps"]["truncated"], 5, "{}", v["gps"]);
+    assert_eq!(v["gps"]["bad_checksum"], 4, "{}", v["gps"]);
+}
+
+#[test]
+fn a_bad_accel_message_is_placed_by_chunk_message_and_log_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.mcap");
+    let (code, _, err) = crossride(&[
+        "convert",
+        &sample_stem(),
+        plain.to_str().unwrap(),
+        "--compression",
+        "none",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut bytes = std::fs::read(&plain).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let ci = summary.chunk_indexes[1].clone();
+    let accel_id = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/accel")
+        .unwrap()
+        .id;
+    let m = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .find(|m| m.channel.id == accel_id && m.log_time >= ci.message_start_time)
+        .unwrap();
+    let (seq, log_time, data) = (m.sequence, m.log_time, m.data.to_vec());
+    let start = ci.chunk_start_offset as usize;
+    let at = start
+        + bytes[start..]
+            .windows(data.len())
+            .position(|w| w == &data[..])
+            .unwrap();
+    bytes[at] = b'#'; // no JSON value starts with '#'
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let v = info_json(bad.to_str().unwrap());
+    let want = format!(
+        "chunk at byte {}, message {seq} (log time {log_time} ns",
+        ci.chunk_start_offset
+    );
+    let w = v["warnings"].as_array().unwrap();
+    assert!(
+        w.iter().any(|w| w.as_str().unwrap().contains(&want)),
+        "{want}: {v}"
+    );
+}

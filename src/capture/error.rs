@@ -16,6 +16,12 @@ pub enum CaptureError {
     /// No capture under that name.
     #[error("{0}: no such capture (tried .mcap, .accel.csv)")]
     NotFound(String),
+    /// A named file (with an extension) that does not exist.
+    #[error("no such file: {0}")]
+    NoSuchFile(String),
+    /// A file that exists but is neither an MCAP file nor a CSV pair.
+    #[error("{0}: file exists but is not a capture (expected .mcap, NAME.accel.csv or a stem)")]
+    NotACaptureFile(String),
     /// A CSV row or header line that does not follow the format.
     #[error("{file}: line {line}: {detail}")]
     Malformed {

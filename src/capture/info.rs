@@ -27,8 +27,12 @@ pub struct GpsInfo {
     pub sentences: usize,
     /// Sentences whose checksum verified, by kind (`RMC`, `GGA`, ...).
     pub by_kind: BTreeMap<String, usize>,
-    /// Lines whose checksum is missing or does not match.
+    /// Lines whose checksum is missing or does not match (truncated lines
+    /// not included).
     pub bad_checksum: usize,
+    /// Lines cut short: no `*` before the end, or fewer than two checksum
+    /// digits after it.
+    pub truncated: usize,
     /// Sentences dropped by the NMEA layer, by reason.
     pub dropped: BTreeMap<String, usize>,
     /// Fixes (one per epoch).
@@ -91,6 +95,20 @@ pub fn checksum_ok(sentence: &str) -> bool {
     u8::from_str_radix(sum, 16).ok() == Some(want) && sum.len() == 2
 }
 
+/// Whether an NMEA line was cut short (the NMEA layer's `truncated`): a
+/// standard sentence with no `*`, or fewer than two characters after it.
+/// A proprietary (`$P...`) sentence without a checksum is not cut.
+pub fn is_truncated(sentence: &str) -> bool {
+    let s = sentence.trim_end();
+    let Some(body) = s.strip_prefix('$').or_else(|| s.strip_prefix('!')) else {
+        return false;
+    };
+    match body.rsplit_once('*') {
+        None => !body.starts_with('P'),
+        Some((_, sum)) => sum.len() < 2,
+    }
+}
+
 /// Great-circle distance between two points, m (haversine, mean Earth
 /// radius 6371008.8 m).
 pub fn haversine_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
@@ -119,7 +137,12 @@ fn gps_info(cap: &Capture) -> GpsInfo {
         bad_checksum: cap
             .nmea
             .iter()
-            .filter(|l| !checksum_ok(&l.sentence))
+            .filter(|l| !checksum_ok(&l.sentence) && !is_truncated(&l.sentence))
+            .count(),
+        truncated: cap
+            .nmea
+            .iter()
+            .filter(|l| is_truncated(&l.sentence))
             .count(),
         dropped: report
             .dropped_by_reason()
@@ -249,5 +272,14 @@ mod tests {
         assert!(checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*30"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
+    }
+
+    #[test]
+    fn truncated_lines_are_told_from_bad_checksums() {
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*3"));
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16"));
+        assert!(!is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
+        assert!(!is_truncated("$POLYN,1,2"));
     }
 }

@@ -101,8 +101,9 @@ enum Kind {
 enum Item {
     Accel(AccelHead, u32, usize),
     Nmea(f64, String, String),
-    Unresolved(u16, Vec<u8>, u32),
-    Bad(String, u32),
+    Unresolved(u16, Vec<u8>, u32, u64),
+    /// Why, sequence number, log time (ns).
+    Bad(String, u32, u64),
 }
 
 /// Samples of a chunk's blocks (seat, floor), one allocation per chunk.
@@ -125,14 +126,14 @@ fn message_item(reg: &Registry, m: raw::MessageRec, bufs: &mut Buffers) -> Optio
     Some(match reg.kind(m.channel_id) {
         Some(Kind::Accel) => match parse_accel_into(m.data, &mut bufs.0, &mut bufs.1) {
             Ok(a) => Item::Accel(a, m.sequence, m.data.len()),
-            Err(e) => Item::Bad(e, m.sequence),
+            Err(e) => Item::Bad(e, m.sequence, m.log_time),
         },
         Some(Kind::Nmea) => match parse_nmea(m.data) {
             Ok((t, text, s)) => Item::Nmea(t, text, s),
-            Err(e) => Item::Bad(e, m.sequence),
+            Err(e) => Item::Bad(e, m.sequence, m.log_time),
         },
         Some(Kind::Other) => return None,
-        None => Item::Unresolved(m.channel_id, m.data.to_vec(), m.sequence),
+        None => Item::Unresolved(m.channel_id, m.data.to_vec(), m.sequence, m.log_time),
     })
 }
 
@@ -148,7 +149,9 @@ fn inner_record(out: &mut ChunkOut, reg: &mut Registry, opcode: u8, data: &[u8])
                 let item = message_item(reg, m, &mut out.samples);
                 out.items.extend(item);
             }
-            None => out.items.push(Item::Bad("short message record".into(), 0)),
+            None => out
+                .items
+                .push(Item::Bad("short message record".into(), 0, 0)),
         },
         _ => {}
     }
@@ -425,11 +428,11 @@ impl ReadState {
         samples: &mut Buffers,
     ) -> CaptureResult<()> {
         match item {
-            Item::Unresolved(ch, data, seq) => {
+            Item::Unresolved(ch, data, seq, log_time) => {
                 let m = raw::MessageRec {
                     channel_id: ch,
                     sequence: seq,
-                    log_time: 0,
+                    log_time,
                     publish_time: 0,
                     data: &data,
                 };
@@ -440,11 +443,15 @@ impl ReadState {
                 }
                 Ok(())
             }
-            Item::Bad(detail, seq) => {
+            Item::Bad(detail, seq, log_time) => {
                 self.bad_messages += 1;
+                let t = match self.logger_s(log_time, meta_map) {
+                    Some(t_s) => format!("{log_time} ns, t_s={t_s:.3}"),
+                    None => format!("{log_time} ns"),
+                };
                 self.defects.push(Defect {
                     file: self.file.clone(),
-                    position: format!("byte {offset} message {seq}"),
+                    position: format!("chunk at byte {offset}, message {seq} (log time {t})"),
                     kind: DefectKind::CorruptRecord {
                         offset,
                         span_s: None,
@@ -499,7 +506,7 @@ impl ReadState {
         if (a.rate_hz - rate).abs() > 1e-9 * rate {
             self.defects.push(Defect {
                 file: self.file.clone(),
-                position: format!("byte {offset} message {seq}"),
+                position: format!("chunk at byte {offset}, message {seq}"),
                 kind: DefectKind::CorruptRecord {
                     offset,
                     span_s: Some((a.t0_s, a.t0_s + a.len as f64 / a.rate_hz)),
@@ -520,7 +527,7 @@ impl ReadState {
             seat_fmt: a.seat_fmt,
             floor_fmt: a.floor_fmt,
         };
-        asm.push(&run, &|| format!("byte {offset} message {seq}"))
+        asm.push(&run, &|| format!("chunk at byte {offset}, message {seq}"))
     }
 
     fn rate(&self, map: &BTreeMap<String, String>) -> f64 {

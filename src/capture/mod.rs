@@ -54,11 +54,19 @@ pub enum CapturePath {
 /// `NAME.gps.nmea`) path, or the `NAME` stem of either form.
 pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
     let p = path_or_stem;
+    let exists = |f: &str| Path::new(f).exists();
     if p.ends_with(".mcap") {
+        if !exists(p) {
+            return Err(CaptureError::NoSuchFile(p.to_string()));
+        }
         return Ok(CapturePath::Mcap(p.to_string()));
     }
     for suffix in [".accel.csv", ".gps.nmea"] {
         if let Some(stem) = p.strip_suffix(suffix) {
+            // the accelerometer file is the one a pair cannot do without
+            if !exists(p) && !exists(&format!("{stem}.accel.csv")) {
+                return Err(CaptureError::NoSuchFile(p.to_string()));
+            }
             return Ok(CapturePath::CsvStem(stem.to_string()));
         }
     }
@@ -75,6 +83,13 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
     }
     if Path::new(&format!("{p}.mcap")).is_file() {
         return Ok(CapturePath::Mcap(format!("{p}.mcap")));
+    }
+    if Path::new(p).is_file() {
+        return Err(CaptureError::NotACaptureFile(p.to_string()));
+    }
+    if Path::new(p).extension().is_some() {
+        // a file name, not a stem: say plainly that it is not there
+        return Err(CaptureError::NoSuchFile(p.to_string()));
     }
     Err(CaptureError::NotFound(p.to_string()))
 }

@@ -94,10 +94,11 @@ pub fn human_info(i: &Info) -> String {
     let g = &i.gps;
     let kinds: Vec<String> = g.by_kind.iter().map(|(k, n)| format!("{k} {n}")).collect();
     s.push_str(&format!(
-        "  gps: {} sentences ({}), {} bad checksum; {} fixes, {} valid, {} .. {}, {:.0} m driven\n",
+        "  gps: {} sentences ({}), {} bad checksum, {} truncated; {} fixes, {} valid, {} .. {}, {:.0} m driven\n",
         g.sentences,
         kinds.join(", "),
         g.bad_checksum,
+        g.truncated,
         g.fixes,
         g.valid_fixes,
         g.first_utc.as_deref().unwrap_or("-"),
