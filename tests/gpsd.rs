@@ -199,6 +199,7 @@ fn every_gpsd_log_decodes_without_panicking() {
 fn valid_fixes_agree_with_gpsd_tpv_reports() {
     let mut unexplained = Vec::new();
     let mut used = vec![false; EXCEPTIONS.len()];
+    let (mut checked, mut uncompared) = (0, Vec::new());
     println!("| log | fixes compared | TPVs compared | speeds compared | max Δlat ° | max Δlon ° | max Δspeed m/s | differences | our fixes gpsd lacks |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for p in logs() {
@@ -208,7 +209,24 @@ fn valid_fixes_agree_with_gpsd_tpv_reports() {
         }
         let name = p.file_stem().unwrap().to_string_lossy().to_string();
         let fixes = decode(&parse_log(&read_lossy(&p), &name)).fixes;
-        let a = compare(&name, &fixes, &tpvs(&read_lossy(&chk)));
+        let chk_text = read_lossy(&chk);
+        let reports = tpvs(&chk_text);
+        let a = compare(&name, &fixes, &reports);
+        // a .chk with TPV reports of a fix must give TPVs, and some of them
+        // must meet one of our fixes: an empty parse on either side fails
+        if chk_text
+            .lines()
+            .any(|l| l.contains("\"class\":\"TPV\"") && l.contains("\"lat\""))
+        {
+            checked += 1;
+            if a.compared == 0 {
+                uncompared.push(format!(
+                    "{name}: {} TPVs with a fix, {} fixes of ours, none compared",
+                    reports.len(),
+                    fixes.len()
+                ));
+            }
+        }
         for (time, kind, what) in &a.diffs {
             let hit = EXCEPTIONS
                 .iter()
@@ -230,6 +248,8 @@ fn valid_fixes_agree_with_gpsd_tpv_reports() {
             a.ours_only
         );
     }
+    assert!(checked > 0, "no .chk file with TPV fixes was found");
+    assert!(uncompared.is_empty(), "{}", uncompared.join("\n"));
     assert!(
         unexplained.is_empty(),
         "unexplained differences:\n{}",
