@@ -370,3 +370,15 @@ fn a_bad_accel_message_is_placed_by_chunk_message_and_log_time() {
         "{want}: {v}"
     );
 }
+
+#[test]
+fn a_missing_shared_folder_is_named_with_what_to_do() {
+    let e = common::find_shared(Some("/nonexistent/shared")).unwrap_err();
+    assert!(
+        e.starts_with(
+            "shared data folder not found: set CROSSRIDE_SHARED or put shared/ beside the checkout"
+        ) && e.contains("/nonexistent/shared"),
+        "{e}"
+    );
+    assert!(common::find_shared(None).is_ok());
+}

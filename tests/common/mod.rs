@@ -5,15 +5,36 @@ use std::path::PathBuf;
 /// The shared folder (`samples/`, `realdata/`, ...): `$CROSSRIDE_SHARED` if
 /// set, else `<manifest>/../shared` (the repository beside it), else
 /// `/work/shared`.
+///
+/// # Panics
+/// With a message that says what to do when none of them exists, rather
+/// than a file-not-found deep inside a test.
 pub fn shared_dir() -> PathBuf {
-    if let Ok(p) = std::env::var("CROSSRIDE_SHARED") {
-        return PathBuf::from(p);
+    let env = std::env::var("CROSSRIDE_SHARED").ok();
+    find_shared(env.as_deref()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The shared folder given the value of `$CROSSRIDE_SHARED`, or the message
+/// saying what to do when it is not there.
+pub fn find_shared(env: Option<&str>) -> Result<PathBuf, String> {
+    let candidates = match env {
+        Some(p) => vec![PathBuf::from(p)],
+        None => vec![
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"),
+            PathBuf::from("/work/shared"),
+        ],
+    };
+    match candidates.iter().find(|p| p.join("samples").is_dir()) {
+        Some(p) => Ok(p.clone()),
+        None => Err(format!(
+            "shared data folder not found: set CROSSRIDE_SHARED or put shared/ beside the checkout (looked in {})",
+            candidates
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.join("samples").is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
 }
 
 /// A file under the shared folder.
