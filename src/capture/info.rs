@@ -27,8 +27,12 @@ pub struct GpsInfo {
     pub sentences: usize,
     /// Sentences whose checksum verified, by kind (`RMC`, `GGA`, ...).
     pub by_kind: BTreeMap<String, usize>,
-    /// Lines whose checksum is missing or does not match.
+    /// Lines whose checksum is missing or does not match (truncated lines
+    /// not included).
     pub bad_checksum: usize,
+    /// Lines cut short: no `*` before the end, or fewer than two checksum
+    /// digits after it.
+    pub truncated: usize,
     /// Sentences dropped by the NMEA layer, by reason.
     pub dropped: BTreeMap<String, usize>,
     /// Fixes (one per epoch).
@@ -91,6 +95,20 @@ pub fn checksum_ok(sentence: &str) -> bool {
     u8::from_str_radix(sum, 16).ok() == Some(want) && sum.len() == 2
 }
 
+/// Whether an NMEA line was cut short (the NMEA layer's `truncated`): a
+/// standard sentence with no `*`, or fewer than two characters after it.
+/// A proprietary (`$P...`) sentence without a checksum is not cut.
+pub fn is_truncated(sentence: &str) -> bool {
+    let s = sentence.trim_end();
+    let Some(body) = s.strip_prefix('$').or_else(|| s.strip_prefix('!')) else {
+        return false;
+    };
+    match body.rsplit_once('*') {
+        None => !body.starts_with('P'),
+        Some((_, sum)) => sum.len() < 2,
+    }
+}
+
 /// Great-circle distance between two points, m (haversine, mean Earth
 /// radius 6371008.8 m).
 pub fn haversine_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
@@ -119,7 +137,12 @@ fn gps_info(cap: &Capture) -> GpsInfo {
         bad_checksum: cap
             .nmea
             .iter()
-            .filter(|l| !checksum_ok(&l.sentence))
+            .filter(|l| !checksum_ok(&l.sentence) && !is_truncated(&l.sentence))
+            .count(),
+        truncated: cap
+            .nmea
+            .iter()
+            .filter(|l| is_truncated(&l.sentence))
             .count(),
         dropped: report
             .dropped_by_reason()
@@ -139,18 +162,15 @@ fn gps_info(cap: &Capture) -> GpsInfo {
     }
 }
 
-/// Summarise a capture.
-pub fn info(cap: &Capture) -> Info {
+/// The damage a reader found that lost data: each truncation (where the
+/// file was cut, what survives) and each skipped corrupt chunk or message
+/// (where, and the logger-time span lost when known). Dropouts are not
+/// damage of the file (the logger lost those samples) and are not listed.
+pub fn damage_warnings(cap: &Capture) -> Vec<String> {
     let mut warnings = Vec::new();
-    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
     for d in &cap.defects {
         match &d.kind {
-            DefectKind::Dropout { missing, .. } => {
-                dropouts += 1;
-                dropped_samples += missing;
-            }
             DefectKind::Truncated { last_t_s, .. } => {
-                truncated_after_s = *last_t_s;
                 let first = cap.blocks.first().map(|b| b.t0_s);
                 let span = match (first, last_t_s) {
                     (Some(a), Some(b)) => format!("samples from t_s={a:.3} to t_s={b:.3} survive"),
@@ -166,6 +186,35 @@ pub fn info(cap: &Capture) -> Info {
                     " (t_s {a:.3} to {b:.3} lost)"
                 ))
             )),
+            _ => {}
+        }
+    }
+    warnings
+}
+
+/// Why a capture has no GPS sentences: for a CSV pair whose
+/// `NAME.gps.nmea` is not on disk (the reader takes that as no GPS), name
+/// the missing file.
+fn no_gps_warning(cap: &Capture) -> String {
+    let nmea = format!("{}.gps.nmea", cap.source);
+    if cap.format == "csv" && !std::path::Path::new(&nmea).exists() {
+        format!("no GPS sentences: {nmea} not found")
+    } else {
+        "no GPS sentences".into()
+    }
+}
+
+/// Summarise a capture.
+pub fn info(cap: &Capture) -> Info {
+    let mut warnings = damage_warnings(cap);
+    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
+    for d in &cap.defects {
+        match &d.kind {
+            DefectKind::Dropout { missing, .. } => {
+                dropouts += 1;
+                dropped_samples += missing;
+            }
+            DefectKind::Truncated { last_t_s, .. } => truncated_after_s = *last_t_s,
             _ => {}
         }
     }
@@ -185,7 +234,7 @@ pub fn info(cap: &Capture) -> Info {
         }
     }
     if cap.nmea.is_empty() {
-        warnings.push("no GPS sentences".into());
+        warnings.push(no_gps_warning(cap));
     }
     Info {
         source: cap.source.clone(),
@@ -223,5 +272,14 @@ mod tests {
         assert!(checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*30"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
         assert!(!checksum_ok("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
+    }
+
+    #[test]
+    fn truncated_lines_are_told_from_bad_checksums() {
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A"));
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*3"));
+        assert!(is_truncated("$GPVTG,91.3,T,,M,16"));
+        assert!(!is_truncated("$GPVTG,91.3,T,,M,16.2,N,30.0,K,A*31"));
+        assert!(!is_truncated("$POLYN,1,2"));
     }
 }
