@@ -3,6 +3,7 @@
 //! Each `Args` struct is validated here into the library's own configuration
 //! ([`PassConfig`], [`GridOptions`], [`ProfileSpec`]) before anything runs.
 use super::{CliError, CliResult};
+use crate::calibrate::calibration::Calibration;
 use crate::calibrate::paper::{best_k, grid, Cell, GridOptions, KFit, SEVERITIES};
 use crate::calibrate::{monte_carlo, PassConfig, Summary};
 use crate::rng::Stream;
@@ -37,13 +38,52 @@ pub struct SimulateArgs {
     /// Road of the same class driven before the window, m.
     #[arg(long, default_value_t = 20.0)]
     pub lead_m: f64,
-    /// The paper's whole grid (10–50 km/h, double/single, L/M/H at k = 5/6/7);
-    /// the single-cell flags --tracks, --k and --speed-kmh are rejected with it.
-    #[arg(long, conflicts_with_all = ["tracks", "k", "speed_kmh"])]
+    /// The paper's whole grid (10–50 km/h, double/single, L/M/H at k = 5/6/7,
+    /// or the calibration's fitted k with --calibration); the single-cell flags
+    /// --tracks, --k, --speed-kmh and --severity are rejected with it.
+    #[arg(long, conflicts_with_all = ["tracks", "k", "speed_kmh", "severity"])]
     pub table: bool,
+    /// A `calibration.json` (from `crossride calibrate`): simulate its fitted
+    /// vehicle instead of Table 2.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<String>,
+    /// Take k from the calibration's fitted roughness of this severity class.
+    #[arg(
+        long,
+        value_enum,
+        ignore_case = true,
+        requires = "calibration",
+        conflicts_with = "k"
+    )]
+    pub severity: Option<SeverityArg>,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A severity class of `--severity`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SeverityArg {
+    /// Low (the paper's k = 5).
+    #[value(name = "L")]
+    L,
+    /// Medium (k = 6).
+    #[value(name = "M")]
+    M,
+    /// High (k = 7).
+    #[value(name = "H")]
+    H,
+}
+
+impl SeverityArg {
+    /// "L", "M" or "H", the keys of [`Calibration::roughness`].
+    pub fn name(self) -> &'static str {
+        match self {
+            SeverityArg::L => "L",
+            SeverityArg::M => "M",
+            SeverityArg::H => "H",
+        }
+    }
 }
 
 /// Profile synthesis method.
@@ -154,20 +194,54 @@ fn summary_json(s: &Summary, window_m: f64) -> serde_json::Value {
     })
 }
 
+/// The k of each severity for `--table`: the calibration's fitted k where it
+/// has one, else the paper's (with `false` for "not fitted").
+fn table_ks(cal: Option<&Calibration>) -> [(f64, bool); 3] {
+    SEVERITIES.map(|(sev, k_paper)| match cal.and_then(|c| c.k_of(sev)) {
+        Some(k) => (k, true),
+        None => (k_paper, false),
+    })
+}
+
+/// The `calibration` key of the JSON output.
+fn calibration_json(path: &str, ks: serde_json::Value) -> serde_json::Value {
+    json!({ "path": path, "vehicle": "vehicle_params of the file", "k": ks })
+}
+
+fn load_calibration(path: Option<&str>) -> Result<Option<Calibration>, CliError> {
+    path.map(|p| Calibration::load(p).map_err(|e| CliError::input(e.to_string())))
+        .transpose()
+}
+
+/// The k of a single cell: `--k`, or the calibration's fit of `--severity`.
+fn cell_k(a: &SimulateArgs, cal: Option<&Calibration>) -> Result<f64, CliError> {
+    let (Some(sev), Some(cal)) = (a.severity, cal) else {
+        return Ok(a.k);
+    };
+    cal.k_of(sev.name()).ok_or_else(|| {
+        let have: Vec<&str> = cal.roughness.keys().map(|s| s.as_str()).collect();
+        CliError::input(format!(
+            "{}: severity {} was not fitted (roughness has: {})",
+            a.calibration.as_deref().unwrap_or(""),
+            sev.name(),
+            if have.is_empty() {
+                "none".to_string()
+            } else {
+                have.join(", ")
+            }
+        ))
+    })
+}
+
 /// `crossride simulate`.
 pub fn run_simulate(a: SimulateArgs) -> CliResult {
-    let opts = grid_options(a.runs, a.seed, a.groove_depth_m, a.lead_m)?;
+    let mut opts = grid_options(a.runs, a.seed, a.groove_depth_m, a.lead_m)?;
+    let cal = load_calibration(a.calibration.as_deref())?;
+    if let Some(c) = &cal {
+        opts.params = c.vehicle_params.clone();
+    }
     if a.table {
-        let cells = grid(&opts, SEVERITIES.map(|s| s.1))?;
-        if a.json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&json!({ "cells": cells_json(&cells) }))?
-            );
-        } else {
-            print_cells(&cells, opts.runs);
-        }
-        return Ok(());
+        return run_table(&a, &opts, cal.as_ref());
     }
     if a.tracks != 1 && a.tracks != 2 {
         return Err(CliError::input(format!(
@@ -175,8 +249,9 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
             a.tracks
         )));
     }
-    if !(a.k.is_finite() && (0.0..=12.0).contains(&a.k)) {
-        return Err(CliError::input(format!("--k {}: need 0 to 12", a.k)));
+    let k = cell_k(&a, cal.as_ref())?;
+    if !(k.is_finite() && (0.0..=12.0).contains(&k)) {
+        return Err(CliError::input(format!("--k {k}: need 0 to 12")));
     }
     if !(a.speed_kmh.is_finite() && (1.0..=200.0).contains(&a.speed_kmh)) {
         return Err(CliError::input(format!(
@@ -184,18 +259,26 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
             a.speed_kmh
         )));
     }
-    let cfg: PassConfig = opts.config(a.tracks, a.k, a.speed_kmh);
+    let cfg: PassConfig = opts.config(a.tracks, k, a.speed_kmh);
     let s = monte_carlo(&cfg, opts.runs, opts.seed)?;
     let window_m = cfg.section.window_m;
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&summary_json(&s, window_m))?
-        );
+        let mut v = summary_json(&s, window_m);
+        if let Some(path) = &a.calibration {
+            let ks = json!({ "severity": a.severity.map(|s| s.name()), "k": k });
+            v["calibration"] = calibration_json(path, ks);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
+        if let Some(path) = &a.calibration {
+            let from = a
+                .severity
+                .map_or("--k".to_string(), |s| format!("fitted k of {}", s.name()));
+            println!("calibrated vehicle from {path}; k = {k} ({from})");
+        }
         println!(
             "{}-track crossing, k = {}, {} km/h, window {} m, {} runs (seed {})",
-            a.tracks, a.k, a.speed_kmh, window_m, s.n, a.seed
+            a.tracks, k, a.speed_kmh, window_m, s.n, a.seed
         );
         println!(
             "a_wz mean {:.4} m/s², SD {:.4}, p05 {:.4}, p95 {:.4}",
@@ -211,6 +294,40 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
             ),
         }
     }
+    Ok(())
+}
+
+/// `simulate --table`, with the calibration's vehicle and k if given.
+fn run_table(a: &SimulateArgs, opts: &GridOptions, cal: Option<&Calibration>) -> CliResult {
+    let ks = table_ks(cal);
+    let cells = grid(opts, ks.map(|k| k.0))?;
+    if a.json {
+        let mut v = json!({ "cells": cells_json(&cells) });
+        if let Some(path) = &a.calibration {
+            let per: serde_json::Map<String, serde_json::Value> = SEVERITIES
+                .iter()
+                .zip(ks)
+                .map(|((sev, _), (k, fitted))| {
+                    (sev.to_string(), json!({ "k": k, "fitted": fitted }))
+                })
+                .collect();
+            v["calibration"] = calibration_json(path, per.into());
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    if let Some(path) = &a.calibration {
+        let per: Vec<String> = SEVERITIES
+            .iter()
+            .zip(ks)
+            .map(|((sev, kp), (k, fitted))| match fitted {
+                true => format!("{sev} k = {k:.3}"),
+                false => format!("{sev} not fitted, paper k = {kp}"),
+            })
+            .collect();
+        println!("calibrated vehicle and k from {path}: {}", per.join(", "));
+    }
+    print_cells(&cells, opts.runs);
     Ok(())
 }
 
@@ -232,7 +349,11 @@ fn print_cells(cells: &[Cell], runs: usize) {
     println!("a_wz (m/s²): paper Table 4 (SD Table 3, 10 runs) | ours mean ± SD ({runs} runs) | ours/paper");
     for tracks in [2u8, 1] {
         let name = if tracks == 2 { "double" } else { "single" };
-        for (sev, k) in SEVERITIES {
+        for (sev, _) in SEVERITIES {
+            let k = cells
+                .iter()
+                .find(|c| c.severity == sev)
+                .map_or(f64::NAN, |c| c.k);
             println!("{name} track, {sev} (k = {k}):");
             for c in cells
                 .iter()
