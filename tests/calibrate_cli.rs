@@ -240,5 +240,5 @@ fn table_uses_the_fitted_k_and_says_so() {
     let head = out.lines().next().unwrap();
     assert!(head.contains(&f) && head.contains("M k = 6.250"), "{head}");
     assert!(head.contains("H not fitted, paper k = 7"), "{head}");
-    assert!(out.contains("single track, L (k = 4.5):"), "{out}");
+    assert!(out.contains("single track, L (k = 4.500):"), "{out}");
 }

@@ -354,6 +354,11 @@ fn print_cells(cells: &[Cell], runs: usize) {
                 .iter()
                 .find(|c| c.severity == sev)
                 .map_or(f64::NAN, |c| c.k);
+            // The paper's whole k as it prints them; a fitted k to 3 decimals.
+            let k = match k.fract() == 0.0 {
+                true => format!("{k}"),
+                false => format!("{k:.3}"),
+            };
             println!("{name} track, {sev} (k = {k}):");
             for c in cells
                 .iter()
