@@ -212,3 +212,65 @@ fn sawtooth_bursts_match_the_analytic_series() {
         }
     }
 }
+
+/// Every metric of `[from, to)` of `x`, Wk by `method`.
+fn window_metrics(x: &[f64], method: Method, from: f64, to: f64) -> crossride::comfort::Metrics {
+    evaluate(x, FS, &Weighting::wk(), method, Some((from, to)))
+        .unwrap()
+        .metrics
+}
+
+#[test]
+fn window_mtvv_never_exceeds_the_window_peak() {
+    // An r.m.s. over samples inside the window is at most their largest |a|;
+    // the exponential value at most peak²·g/(1−α) = peak²·(1 + 1/(2·fs·τ) + …),
+    // 0.05 % above the peak at 1000 Hz.
+    let x = car_like(7, 60_000);
+    for method in [Method::Iir, Method::Fft] {
+        for (from, len) in [(20.0, 0.5), (30.0, 1.0), (31.3, 2.7), (45.0, 10.0)] {
+            let m = window_metrics(&x, method, from, from + len);
+            assert!(m.mtvv <= m.peak * (1.0 + 1e-12), "{method:?} {from}: {m:?}");
+            assert!(m.mtvv_exp <= m.peak * 1.0006, "{method:?} {from}: {m:?}");
+        }
+    }
+}
+
+#[test]
+fn big_event_just_before_a_quiet_window_does_not_raise_its_mtvv() {
+    // Quiet noise (σ = 0.05 m/s²), then a Hann-windowed 40 Hz burst of 50 m/s²
+    // over 29.2–29.7 s, 0.3 s before the window 30–32 s. A Hann envelope has
+    // almost nothing below 30 Hz, so the weighting rings little after it; the
+    // window's MTVVs may grow a few per cent at most, not to the burst's level.
+    let n = 60_000;
+    let quiet: Vec<f64> = white(3, n).iter().map(|v| 9.81 + 0.05 * v).collect();
+    let mut loud = quiet.clone();
+    let (i0, len) = (29_200, 500);
+    for k in 0..len {
+        let hann = 0.5 - 0.5 * (2.0 * PI * k as f64 / len as f64).cos();
+        loud[i0 + k] += 50.0 * hann * (2.0 * PI * 40.0 * k as f64 / FS).sin();
+    }
+    for method in [Method::Iir, Method::Fft] {
+        let q = window_metrics(&quiet, method, 30.0, 32.0);
+        let l = window_metrics(&loud, method, 30.0, 32.0);
+        assert!(
+            l.mtvv <= q.mtvv * 1.05,
+            "{method:?}: {} vs {}",
+            l.mtvv,
+            q.mtvv
+        );
+        assert!(
+            l.mtvv_exp <= q.mtvv_exp * 1.05,
+            "{method:?}: {} vs {}",
+            l.mtvv_exp,
+            q.mtvv_exp
+        );
+        // The burst itself is far louder: the window before it sees it.
+        let b = window_metrics(&loud, method, 29.0, 30.0);
+        assert!(
+            b.mtvv > 50.0 * q.mtvv,
+            "{method:?}: {} vs {}",
+            b.mtvv,
+            q.mtvv
+        );
+    }
+}

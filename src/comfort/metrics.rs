@@ -32,32 +32,26 @@ pub fn mtvv(x: &[f64], fs_hz: f64) -> f64 {
     mtvv_in(x, fs_hz, 0..x.len())
 }
 
-/// [`mtvv`] of a window inside a longer weighted record: the largest running
-/// 1 s r.m.s. whose 1 s stretch *ends* inside `window` (the stretch may reach
-/// back before the window, as an instrument running over the whole record would
-/// show it). With no full 1 s stretch ending in the window, the r.m.s. of the
-/// record up to the window's end.
+/// [`mtvv`] of a window inside a longer weighted record: the largest r.m.s.
+/// over any 1 s stretch lying entirely inside `window` (the record is weighted
+/// as a whole, so the filter has its history, but no vibration from before the
+/// window enters a stretch). A window shorter than 1 s gives its own r.m.s.
 pub fn mtvv_in(x: &[f64], fs_hz: f64, window: Range<usize>) -> f64 {
     running_rms_max_in(x, (fs_hz.round() as usize).max(1), window)
 }
 
-/// The largest r.m.s. over any `n` consecutive samples.
+/// The largest r.m.s. over any `n` consecutive samples; a record shorter than
+/// `n` gives its overall r.m.s.
 pub fn running_rms_max(x: &[f64], n: usize) -> f64 {
-    running_rms_max_in(x, n, 0..x.len())
-}
-
-/// The largest r.m.s. over `n` consecutive samples ending at an index in `window`.
-pub fn running_rms_max_in(x: &[f64], n: usize, window: Range<usize>) -> f64 {
-    let hi = window.end.min(x.len());
-    let lo = window.start.max(n - 1);
-    if lo >= hi {
-        return rms(&x[..hi]);
+    let n = n.max(1);
+    if x.len() < n {
+        return rms(x);
     }
     let sq = |i: usize| x[i] * x[i];
-    let mut sum: f64 = (lo + 1 - n..=lo).map(sq).sum();
+    let mut sum: f64 = (0..n).map(sq).sum();
     let mut best = sum;
-    for i in lo + 1..hi {
-        if (i - lo) % n == 0 {
+    for i in n..x.len() {
+        if i % n == 0 {
             // Recompute exactly once per window length: the add/subtract
             // recursion drifts after a large shock leaves the window.
             sum = (i + 1 - n..=i).map(sq).sum();
@@ -69,6 +63,14 @@ pub fn running_rms_max_in(x: &[f64], n: usize, window: Range<usize>) -> f64 {
     (best.max(0.0) / n as f64).sqrt()
 }
 
+/// The largest r.m.s. over `n` consecutive samples lying entirely inside
+/// `window` (clipped to the record); a window shorter than `n` gives its r.m.s.
+pub fn running_rms_max_in(x: &[f64], n: usize, window: Range<usize>) -> f64 {
+    let hi = window.end.min(x.len());
+    let lo = window.start.min(hi);
+    running_rms_max(&x[lo..hi], n)
+}
+
 /// Maximum transient vibration value, exponential integration (ISO 2631-1
 /// eq. 2, τ = 1 s): `max_t0 sqrt(1/τ ∫_{0}^{t0} a² e^{(t−t0)/τ} dt)`, the
 /// integral taken by the rectangle rule from the first sample.
@@ -76,18 +78,22 @@ pub fn mtvv_exp(x: &[f64], fs_hz: f64) -> f64 {
     mtvv_exp_in(x, fs_hz, 1.0, 0..x.len())
 }
 
-/// [`mtvv_exp`] with time constant `tau_s`, the integrator running from the
-/// record's first sample and its maximum taken over `window` only.
+/// [`mtvv_exp`] with time constant `tau_s` of the window `window` of a longer
+/// weighted record: the exponential integrator starts from zero at the
+/// window's first sample (ISO 2631-1 §6.3.1 integrates over the measurement
+/// period, and the window is the measurement period here), so vibration
+/// before the window does not carry into its maximum. The weighting itself
+/// ran over the whole record.
 pub fn mtvv_exp_in(x: &[f64], fs_hz: f64, tau_s: f64, window: Range<usize>) -> f64 {
+    let hi = window.end.min(x.len());
+    let lo = window.start.min(hi);
     let alpha = (-1.0 / (fs_hz * tau_s)).exp();
     let gain = 1.0 / (fs_hz * tau_s);
     let mut y = 0.0f64;
     let mut best = 0.0f64;
-    for (i, v) in x[..window.end.min(x.len())].iter().enumerate() {
+    for v in &x[lo..hi] {
         y = alpha * y + gain * v * v;
-        if i >= window.start {
-            best = best.max(y);
-        }
+        best = best.max(y);
     }
     best.sqrt()
 }
@@ -134,8 +140,9 @@ impl Metrics {
     }
 
     /// Every metric of the samples `window` of a longer weighted record `y`:
-    /// a_w, VDV and peak over the window; the MTVVs from running values over the
-    /// whole record, their maximum over the window ([`mtvv_in`], [`mtvv_exp_in`]).
+    /// every metric over the window's samples of the weighted record; no
+    /// vibration from before the window enters the MTVVs ([`mtvv_in`],
+    /// [`mtvv_exp_in`]), so neither exceeds the window's peak.
     pub fn of_window(y: &[f64], fs_hz: f64, window: Range<usize>) -> Metrics {
         let x = &y[window.clone()];
         Metrics {
@@ -193,18 +200,23 @@ mod tests {
     }
 
     #[test]
-    fn window_mtvv_reaches_back() {
-        // Energy just before a window counts in the running values that end in it.
+    fn window_mtvv_ignores_vibration_before_the_window() {
+        // 0.5 s of ones ending 0.1 s before a silent window: the stretches
+        // inside the window hold only zeros, so both MTVVs are 0.
         let fs = 1000.0;
         let mut x = vec![0.0; 10_000];
         x[4000..4500].iter_mut().for_each(|v| *v = 1.0);
-        // Windows ending at 4999 still see 0.5 s of ones: sqrt(0.5).
-        let m = mtvv_in(&x, fs, 4600..5000);
-        assert!((m - 0.5f64.sqrt()).abs() < 1e-12, "{m}");
-        assert_eq!(mtvv_in(&x, fs, 5600..6000), 0.0);
-        // Exponential: the integrator charged for 0.5 s, decayed 0.1 s at 4600.
-        let want = ((1.0 - (-0.5f64).exp()) * (-0.1f64).exp()).sqrt();
-        let e = mtvv_exp_in(&x, fs, 1.0, 4600..5000);
+        assert_eq!(mtvv_in(&x, fs, 4600..6000), 0.0);
+        assert_eq!(mtvv_exp_in(&x, fs, 1.0, 4600..6000), 0.0);
+        // A window covering half the burst: the best 1 s stretch inside
+        // 4250..6000 holds 250 ones, sqrt(0.25); shorter than 1 s, its r.m.s.
+        let m = mtvv_in(&x, fs, 4250..6000);
+        assert!((m - 0.5).abs() < 1e-12, "{m}");
+        let short = mtvv_in(&x, fs, 4250..4750);
+        assert!((short - 0.5f64.sqrt()).abs() < 1e-12, "{short}");
+        // Exponential: started at 4250, charged for 0.25 s.
+        let want = (1.0 - (-0.25f64).exp()).sqrt();
+        let e = mtvv_exp_in(&x, fs, 1.0, 4250..6000);
         assert!((e - want).abs() < 1e-3, "{e} vs {want}");
     }
 

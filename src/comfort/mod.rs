@@ -14,8 +14,9 @@
 //!
 //! Windows are never filtered on their own: the whole record is weighted (the
 //! IIR from the steady state of its first sample), then the metrics are taken
-//! over the window's samples only (the running r.m.s. behind MTVV runs over the
-//! whole record; its maximum is taken inside the window).
+//! over the window's samples only (MTVV from the 1 s stretches lying entirely
+//! inside the window, the exponential MTVV from an integrator started at the
+//! window's start, so no vibration before the window enters them).
 //!
 //! ```
 //! use crossride::comfort::{a_w, metrics, Method, Sos, Weighting};
