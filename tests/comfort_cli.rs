@@ -193,3 +193,28 @@ fn capture_channels_and_dropouts() {
     );
     assert!((v["a_w"].as_f64().unwrap() / 0.7347 - 1.0).abs() < 0.005);
 }
+
+#[test]
+fn a_gap_in_the_t_s_column_exits_2_naming_the_line() {
+    // 2 s of 1 kHz samples with a 0.5 s jump before sample 1000 (file line
+    // 1002, after the header): not continuous, rate given or inferred.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("gap.csv");
+    let mut text = String::from("t_s,a\n");
+    for i in 0..2000 {
+        let t = i as f64 / 1000.0 + if i >= 1000 { 0.5 } else { 0.0 };
+        text += &format!("{t:.3},{}\n", sine(i));
+    }
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    for extra in [&[][..], &["--rate-hz", "1000"][..]] {
+        let mut args = vec!["--signal", p];
+        args.extend_from_slice(extra);
+        let (code, _, err) = awz(&args);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("gap.csv") && err.contains("line 1002"),
+            "{err}"
+        );
+    }
+}

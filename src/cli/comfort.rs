@@ -125,6 +125,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
             )))
         }
     };
+    s.check_continuous(fs_hz, path)?;
     Ok(Record {
         source: path.to_string(),
         channel: None,

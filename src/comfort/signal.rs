@@ -20,6 +20,35 @@ pub struct Signal {
     pub rate_hz: Option<f64>,
     /// Time of the first sample (0 without a `t_s` column), s.
     pub t0_s: f64,
+    /// The `t_s` column (empty without one), s.
+    pub t_s: Vec<f64>,
+    /// The 1-based line of each sample in the file.
+    pub lines: Vec<usize>,
+}
+
+impl Signal {
+    /// Check that the `t_s` column steps by one period of `fs_hz`: a step
+    /// above 1.5 periods is a gap, an error naming its line (a step back
+    /// is already refused by [`parse_signal`]). Without a `t_s` column, Ok.
+    pub fn check_continuous(&self, fs_hz: f64, source: &str) -> Result<(), ComfortError> {
+        let limit_s = 1.5 / fs_hz;
+        for (i, w) in self.t_s.windows(2).enumerate() {
+            let dt = w[1] - w[0];
+            if !(dt > 0.0 && dt <= limit_s) {
+                return Err(ComfortError::Parse {
+                    file: source.to_string(),
+                    line: self.lines[i + 1],
+                    msg: format!(
+                        "t_s {} follows {} by {dt:.6} s: a gap (more than 1.5 sample periods of {:.6} s at {fs_hz} Hz)",
+                        w[1],
+                        w[0],
+                        1.0 / fs_hz
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 fn fields(line: &str) -> Vec<&str> {
@@ -37,6 +66,7 @@ pub fn parse_signal(text: &str, source: &str) -> Result<Signal, ComfortError> {
     };
     let mut t = Vec::new();
     let mut a = Vec::new();
+    let mut lines = Vec::new();
     let mut columns = None;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
@@ -80,6 +110,7 @@ pub fn parse_signal(text: &str, source: &str) -> Result<Signal, ComfortError> {
             t.push(nums[0]);
         }
         a.push(*nums.last().expect("one or two fields"));
+        lines.push(i + 1);
     }
     if a.is_empty() {
         return Err(bad(0, "no samples".into()));
@@ -88,6 +119,8 @@ pub fn parse_signal(text: &str, source: &str) -> Result<Signal, ComfortError> {
         rate_hz: median_rate(&t),
         t0_s: t.first().copied().unwrap_or(0.0),
         a_mps2: a,
+        t_s: t,
+        lines,
     })
 }
 
@@ -123,5 +156,16 @@ mod tests {
         assert!(e.contains("does not increase"), "{e}");
         assert!(parse_signal("", "e").is_err());
         assert!(parse_signal("1\nNaN\n", "e").is_err());
+    }
+
+    #[test]
+    fn a_gap_in_t_s_is_an_error_naming_the_line() {
+        // 1 ms steps, then 0.5 s on line 5 (the header is line 1).
+        let s = parse_signal("t_s,a\n0,1\n0.001,2\n0.002,3\n0.502,4\n0.503,5\n", "g.csv").unwrap();
+        let e = s.check_continuous(1000.0, "g.csv").unwrap_err().to_string();
+        assert!(e.contains("g.csv") && e.contains("line 5"), "{e}");
+        assert!(s.check_continuous(1.0, "g.csv").is_ok());
+        let steady = parse_signal("0,1\n0.001,2\n0.0021,3\n", "h").unwrap();
+        assert!(steady.check_continuous(1000.0, "h").is_ok());
     }
 }
