@@ -218,3 +218,25 @@ fn a_gap_in_the_t_s_column_exits_2_naming_the_line() {
         );
     }
 }
+
+#[test]
+fn a_rate_below_the_band_or_a_record_too_short_exits_2() {
+    // 100 samples: at 1 Hz Nyquist is far below Wk's f2 = 100 Hz; at 1e12 Hz
+    // the record lasts 1e-10 s, far less than one period of f2 (0.01 s).
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.txt");
+    let text: String = (0..100).map(|i| format!("{}\n", sine(i))).collect();
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("200"), "{err}");
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "199"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1e12"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("shorter"), "{err}");
+    // Wf's band ends at 0.63 Hz: 100 samples at 2 Hz (50 s) are enough.
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "2", "--weighting", "wf"]);
+    assert_eq!(code, 0, "{err}");
+}

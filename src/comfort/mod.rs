@@ -107,6 +107,33 @@ pub enum ComfortError {
     /// The record has no samples.
     #[error("the record has no samples")]
     Empty,
+    /// The sample rate does not cover the weighting's band (Nyquist below f2).
+    #[error(
+        "sample rate {fs_hz} Hz does not cover {weighting}: it must be at least 2·f2 = {min_hz} Hz"
+    )]
+    RateBelowBand {
+        /// The rate given.
+        fs_hz: f64,
+        /// 2·f2 of the weighting, Hz.
+        min_hz: f64,
+        /// The weighting's name.
+        weighting: &'static str,
+    },
+    /// The record is shorter than one period of the weighting's upper band
+    /// limit f2: it says nothing about the band.
+    #[error("the record lasts {duration_s} s ({samples} samples at {fs_hz} Hz), shorter than one period of {weighting}'s f2 ({min_s} s)")]
+    TooShort {
+        /// Record length, s.
+        duration_s: f64,
+        /// Its samples.
+        samples: usize,
+        /// The rate, Hz.
+        fs_hz: f64,
+        /// 1/f2, s.
+        min_s: f64,
+        /// The weighting's name.
+        weighting: &'static str,
+    },
     /// A text signal could not be read.
     #[error("{file}: line {line}: {msg}")]
     Parse {
@@ -149,10 +176,31 @@ pub struct Evaluation {
     pub bands: Option<Vec<bands::BandLevel>>,
 }
 
+/// Refuse what cannot be weighted meaningfully: a rate whose Nyquist
+/// frequency is below the band limit f2 (the weighted signal would miss the
+/// band), an empty record, or one shorter than 1/f2.
 fn check(x: &[f64], fs_hz: f64, w: &Weighting) -> Result<(), ComfortError> {
     Sos::try_design(w, fs_hz)?;
+    let min_hz = 2.0 * w.f2_hz;
+    if fs_hz < min_hz {
+        return Err(ComfortError::RateBelowBand {
+            fs_hz,
+            min_hz,
+            weighting: w.name,
+        });
+    }
     if x.is_empty() {
         return Err(ComfortError::Empty);
+    }
+    let (duration_s, min_s) = (x.len() as f64 / fs_hz, 1.0 / w.f2_hz);
+    if duration_s < min_s {
+        return Err(ComfortError::TooShort {
+            duration_s,
+            samples: x.len(),
+            fs_hz,
+            min_s,
+            weighting: w.name,
+        });
     }
     match x.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(ComfortError::NonFinite {
@@ -238,6 +286,7 @@ pub fn evaluate(
     method: Method,
     window: Option<(f64, f64)>,
 ) -> Result<Evaluation, ComfortError> {
+    check(x, fs_hz, w)?;
     let duration_s = x.len() as f64 / fs_hz;
     let (from_s, to_s) = window.unwrap_or((0.0, duration_s));
     let r = window_range(x.len(), fs_hz, from_s, to_s)?;
