@@ -240,3 +240,33 @@ fn a_rate_below_the_band_or_a_record_too_short_exits_2() {
     let (code, _, err) = awz(&["--signal", p, "--rate-hz", "2", "--weighting", "wf"]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn a_window_past_the_data_exits_2_naming_both_spans() {
+    // 10 s at 1000 Hz: 0–10 s. A window 5–12 s or −1–3 s runs past the data.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.txt");
+    let text: String = (0..10_000).map(|i| format!("{}\n", sine(i))).collect();
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    for (from, to) in [("5", "12"), ("-1", "3"), ("11", "12")] {
+        let (from, to) = (format!("--from-s={from}"), format!("--to-s={to}"));
+        let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1000", &from, &to]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("0.000–10.000 s") && err.contains("not covered"),
+            "{err}"
+        );
+    }
+    let (code, _, err) = awz(&[
+        "--signal",
+        p,
+        "--rate-hz",
+        "1000",
+        "--from-s",
+        "5",
+        "--to-s",
+        "10",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

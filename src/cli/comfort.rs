@@ -225,6 +225,26 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
     Ok(())
 }
 
+/// A window must lie inside the data (half a sample period of slack for
+/// rounding): one that runs past either end is refused, not shrunk.
+fn check_covered(
+    rec: &Record,
+    duration_s: f64,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+) -> CliResult {
+    let (lo, hi) = (rec.t0_s, rec.t0_s + duration_s);
+    let slack = 0.5 / rec.fs_hz;
+    let (a, b) = (from_s.unwrap_or(lo), to_s.unwrap_or(hi));
+    if a < lo - slack || b > hi + slack {
+        return Err(CliError::input(format!(
+            "{}: the window {a:.3}–{b:.3} s is not covered by the data, which span {lo:.3}–{hi:.3} s",
+            rec.source
+        )));
+    }
+    Ok(())
+}
+
 /// `crossride awz`.
 pub fn run_awz(a: AwzArgs) -> CliResult {
     let cfg = a.config()?;
@@ -238,6 +258,7 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
         (None, None) => return Err(CliError::input("awz: give a CAPTURE or --signal FILE")),
     };
     let duration_s = rec.a_mps2.len() as f64 / rec.fs_hz;
+    check_covered(&rec, duration_s, cfg.from_s, cfg.to_s)?;
     let window = match (cfg.from_s, cfg.to_s) {
         (None, None) => None,
         (f, t) => Some((
