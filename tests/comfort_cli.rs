@@ -270,3 +270,16 @@ fn a_window_past_the_data_exits_2_naming_both_spans() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn channel_with_signal_or_rate_with_a_capture_exits_2() {
+    let (code, _, err) = awz(&["--signal", "x.csv", "--channel", "floor"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--channel"), "{err}");
+    let (code, _, err) = awz(&["c.mcap", "--rate-hz", "1000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--rate-hz") || err.contains("--signal"),
+        "{err}"
+    );
+}

@@ -20,14 +20,15 @@ pub enum ChannelArg {
 pub struct AwzArgs {
     /// A capture (.mcap or NAME.accel.csv); omit with --signal.
     pub capture: Option<String>,
-    /// Channel of the capture.
-    #[arg(long, value_enum, default_value = "seat")]
+    /// Channel of the capture (not with --signal).
+    #[arg(long, value_enum, default_value = "seat", conflicts_with = "signal")]
     pub channel: ChannelArg,
     /// A plain signal instead of a capture: one column of m/s², or `t_s,a`.
     #[arg(long, conflicts_with = "capture")]
     pub signal: Option<String>,
-    /// Sample rate of --signal, Hz (taken from its t_s column if omitted).
-    #[arg(long)]
+    /// Sample rate of --signal, Hz (taken from its t_s column if omitted;
+    /// only with --signal: a capture carries its rate).
+    #[arg(long, conflicts_with = "capture")]
     pub rate_hz: Option<f64>,
     /// Window start, s (record time; default: the record's start).
     #[arg(long)]
@@ -368,5 +369,28 @@ mod tests {
         let a = parse(&["crossride", "awz", "c.mcap", "--from-s", "5", "--to-s", "4"]);
         assert!(a.config().is_err());
         assert!(Cli::try_parse_from(["crossride", "awz", "c.mcap", "--signal", "x"]).is_err());
+    }
+
+    #[test]
+    fn channel_with_signal_and_rate_without_signal_are_refused() {
+        let p = |v: &[&str]| Cli::try_parse_from(v).is_err();
+        assert!(p(&[
+            "crossride",
+            "awz",
+            "--signal",
+            "x",
+            "--channel",
+            "floor"
+        ]));
+        assert!(p(&["crossride", "awz", "c.mcap", "--rate-hz", "1000"]));
+        assert!(!p(&["crossride", "awz", "c.mcap", "--channel", "floor"]));
+        assert!(!p(&[
+            "crossride",
+            "awz",
+            "--signal",
+            "x",
+            "--rate-hz",
+            "1000"
+        ]));
     }
 }
