@@ -267,7 +267,8 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
             t.map_or(duration_s, |v| v - rec.t0_s),
         )),
     };
-    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)?;
+    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)
+        .map_err(|e| CliError::input(format!("{}: {e}", rec.source)))?;
     if a.json {
         print_json(&rec, &ev)?;
     } else {

@@ -39,7 +39,7 @@ impl Signal {
                     file: source.to_string(),
                     line: self.lines[i + 1],
                     msg: format!(
-                        "t_s {} follows {} by {dt:.6} s: a gap (more than 1.5 sample periods of {:.6} s at {fs_hz} Hz)",
+                        "t_s {} follows {} by {dt:.6} s: a gap (more than 1.5 sample periods of {:.6} s at {fs_hz:.3} Hz)",
                         w[1],
                         w[0],
                         1.0 / fs_hz
