@@ -193,3 +193,93 @@ fn capture_channels_and_dropouts() {
     );
     assert!((v["a_w"].as_f64().unwrap() / 0.7347 - 1.0).abs() < 0.005);
 }
+
+#[test]
+fn a_gap_in_the_t_s_column_exits_2_naming_the_line() {
+    // 2 s of 1 kHz samples with a 0.5 s jump before sample 1000 (file line
+    // 1002, after the header): not continuous, rate given or inferred.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("gap.csv");
+    let mut text = String::from("t_s,a\n");
+    for i in 0..2000 {
+        let t = i as f64 / 1000.0 + if i >= 1000 { 0.5 } else { 0.0 };
+        text += &format!("{t:.3},{}\n", sine(i));
+    }
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    for extra in [&[][..], &["--rate-hz", "1000"][..]] {
+        let mut args = vec!["--signal", p];
+        args.extend_from_slice(extra);
+        let (code, _, err) = awz(&args);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("gap.csv") && err.contains("line 1002"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_rate_below_the_band_or_a_record_too_short_exits_2() {
+    // 100 samples: at 1 Hz Nyquist is far below Wk's f2 = 100 Hz; at 1e12 Hz
+    // the record lasts 1e-10 s, far less than one period of f2 (0.01 s).
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.txt");
+    let text: String = (0..100).map(|i| format!("{}\n", sine(i))).collect();
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("200"), "{err}");
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "199"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1e12"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("shorter"), "{err}");
+    // Wf's band ends at 0.63 Hz: 100 samples at 2 Hz (50 s) are enough.
+    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "2", "--weighting", "wf"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_window_past_the_data_exits_2_naming_both_spans() {
+    // 10 s at 1000 Hz: 0–10 s. A window 5–12 s or −1–3 s runs past the data.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.txt");
+    let text: String = (0..10_000).map(|i| format!("{}\n", sine(i))).collect();
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    for (from, to) in [("5", "12"), ("-1", "3"), ("11", "12")] {
+        let (from, to) = (format!("--from-s={from}"), format!("--to-s={to}"));
+        let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1000", &from, &to]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("0.000–10.000 s") && err.contains("not covered"),
+            "{err}"
+        );
+    }
+    let (code, _, err) = awz(&[
+        "--signal",
+        p,
+        "--rate-hz",
+        "1000",
+        "--from-s",
+        "5",
+        "--to-s",
+        "10",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn channel_with_signal_or_rate_with_a_capture_exits_2() {
+    let (code, _, err) = awz(&["--signal", "x.csv", "--channel", "floor"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--channel"), "{err}");
+    let (code, _, err) = awz(&["c.mcap", "--rate-hz", "1000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--rate-hz") || err.contains("--signal"),
+        "{err}"
+    );
+}
