@@ -20,14 +20,15 @@ pub enum ChannelArg {
 pub struct AwzArgs {
     /// A capture (.mcap or NAME.accel.csv); omit with --signal.
     pub capture: Option<String>,
-    /// Channel of the capture.
-    #[arg(long, value_enum, default_value = "seat")]
+    /// Channel of the capture (not with --signal).
+    #[arg(long, value_enum, default_value = "seat", conflicts_with = "signal")]
     pub channel: ChannelArg,
     /// A plain signal instead of a capture: one column of m/s², or `t_s,a`.
     #[arg(long, conflicts_with = "capture")]
     pub signal: Option<String>,
-    /// Sample rate of --signal, Hz (taken from its t_s column if omitted).
-    #[arg(long)]
+    /// Sample rate of --signal, Hz (taken from its t_s column if omitted;
+    /// only with --signal: a capture carries its rate).
+    #[arg(long, conflicts_with = "capture")]
     pub rate_hz: Option<f64>,
     /// Window start, s (record time; default: the record's start).
     #[arg(long)]
@@ -125,6 +126,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
             )))
         }
     };
+    s.check_continuous(fs_hz, path)?;
     Ok(Record {
         source: path.to_string(),
         channel: None,
@@ -224,6 +226,26 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
     Ok(())
 }
 
+/// A window must lie inside the data (half a sample period of slack for
+/// rounding): one that runs past either end is refused, not shrunk.
+fn check_covered(
+    rec: &Record,
+    duration_s: f64,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+) -> CliResult {
+    let (lo, hi) = (rec.t0_s, rec.t0_s + duration_s);
+    let slack = 0.5 / rec.fs_hz;
+    let (a, b) = (from_s.unwrap_or(lo), to_s.unwrap_or(hi));
+    if a < lo - slack || b > hi + slack {
+        return Err(CliError::input(format!(
+            "{}: the window {a:.3}–{b:.3} s is not covered by the data, which span {lo:.3}–{hi:.3} s",
+            rec.source
+        )));
+    }
+    Ok(())
+}
+
 /// `crossride awz`.
 pub fn run_awz(a: AwzArgs) -> CliResult {
     let cfg = a.config()?;
@@ -237,6 +259,7 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
         (None, None) => return Err(CliError::input("awz: give a CAPTURE or --signal FILE")),
     };
     let duration_s = rec.a_mps2.len() as f64 / rec.fs_hz;
+    check_covered(&rec, duration_s, cfg.from_s, cfg.to_s)?;
     let window = match (cfg.from_s, cfg.to_s) {
         (None, None) => None,
         (f, t) => Some((
@@ -244,7 +267,8 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
             t.map_or(duration_s, |v| v - rec.t0_s),
         )),
     };
-    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)?;
+    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)
+        .map_err(|e| CliError::input(format!("{}: {e}", rec.source)))?;
     if a.json {
         print_json(&rec, &ev)?;
     } else {
@@ -346,5 +370,28 @@ mod tests {
         let a = parse(&["crossride", "awz", "c.mcap", "--from-s", "5", "--to-s", "4"]);
         assert!(a.config().is_err());
         assert!(Cli::try_parse_from(["crossride", "awz", "c.mcap", "--signal", "x"]).is_err());
+    }
+
+    #[test]
+    fn channel_with_signal_and_rate_without_signal_are_refused() {
+        let p = |v: &[&str]| Cli::try_parse_from(v).is_err();
+        assert!(p(&[
+            "crossride",
+            "awz",
+            "--signal",
+            "x",
+            "--channel",
+            "floor"
+        ]));
+        assert!(p(&["crossride", "awz", "c.mcap", "--rate-hz", "1000"]));
+        assert!(!p(&["crossride", "awz", "c.mcap", "--channel", "floor"]));
+        assert!(!p(&[
+            "crossride",
+            "awz",
+            "--signal",
+            "x",
+            "--rate-hz",
+            "1000"
+        ]));
     }
 }
