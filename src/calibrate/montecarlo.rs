@@ -351,28 +351,12 @@ pub fn monte_carlo_values(cfg: &PassConfig, runs: usize, seed: u64) -> Result<Ve
     Ok(plan_values(&plan, runs, seed))
 }
 
-/// The values of a planned pass; see [`monte_carlo_values`].
+/// The values of a planned pass; see [`monte_carlo_values`]. The a_wz of
+/// each run is its window moments' a_wz, so this is [`plan_moments`] reduced.
 pub fn plan_values(plan: &PassPlan, runs: usize, seed: u64) -> Vec<f64> {
-    let pairs = runs.div_ceil(2);
-    let out: Vec<(f64, f64)> = (0..pairs)
-        .into_par_iter()
-        .map_init(
-            || plan.scratch(),
-            |sc, p| {
-                let i = 2 * p as u64;
-                let mut a = Stream::new(seed, i);
-                if 2 * p + 1 < runs {
-                    let mut b = Stream::new(seed, i + 1);
-                    plan.awz_pair(&mut a, &mut Some(&mut b), sc)
-                } else {
-                    plan.awz_pair(&mut a, &mut None, sc)
-                }
-            },
-        )
-        .collect();
-    out.into_iter()
-        .flat_map(|(a, b)| [a, b])
-        .take(runs)
+    plan_moments(plan, runs, seed)
+        .iter()
+        .map(|m| m.awz(1.0))
         .collect()
 }
 

@@ -1,8 +1,6 @@
 //! `passes`: every pass of the captures through the catalogue's places.
 use super::{CliError, CliResult};
-use crate::places::{
-    analyze, CaptureSummary, Catalog, Estimate, PassConfig, PassRecord, PassReport,
-};
+use crate::places::{analyze, CaptureSummary, Catalog, PassConfig, PassRecord, PassReport};
 use clap::Args;
 
 /// Arguments of `crossride passes`.
@@ -41,18 +39,8 @@ impl PassesArgs {
 
 fn failed(capture: &str, error: String) -> CaptureSummary {
     CaptureSummary {
-        capture: capture.into(),
-        gps_latency_s: Estimate {
-            value: None,
-            ci95: None,
-        },
-        constant_shift_m: None,
-        latency_fit: None,
-        fixes_accepted: 0,
-        fixes_rejected: 0,
-        gps_gaps: 0,
-        passes: 0,
         error: Some(error),
+        ..CaptureSummary::empty(capture)
     }
 }
 

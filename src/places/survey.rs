@@ -112,6 +112,27 @@ pub struct CaptureSummary {
     pub error: Option<String>,
 }
 
+impl CaptureSummary {
+    /// A summary of `capture` before anything was found: no latency, no
+    /// passes, no error.
+    pub fn empty(capture: &str) -> Self {
+        CaptureSummary {
+            capture: capture.into(),
+            gps_latency_s: Estimate {
+                value: None,
+                ci95: None,
+            },
+            constant_shift_m: None,
+            latency_fit: None,
+            fixes_accepted: 0,
+            fixes_rejected: 0,
+            gps_gaps: 0,
+            passes: 0,
+            error: None,
+        }
+    }
+}
+
 /// The whole result, as `crossride passes --json` prints it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct PassReport {
@@ -200,20 +221,7 @@ pub fn analyze(
     catalog: &Catalog,
     cfg: &PassConfig,
 ) -> (Vec<PassRecord>, CaptureSummary) {
-    let mut summary = CaptureSummary {
-        capture: cap.source.clone(),
-        gps_latency_s: Estimate {
-            value: None,
-            ci95: None,
-        },
-        constant_shift_m: None,
-        latency_fit: None,
-        fixes_accepted: 0,
-        fixes_rejected: 0,
-        gps_gaps: 0,
-        passes: 0,
-        error: None,
-    };
+    let mut summary = CaptureSummary::empty(&cap.source);
     let report = nmea::decode(&cap.nmea);
     let fixes: Vec<GpsFix> = report.fixes.iter().map(GpsFix::from).collect();
     let start = chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
