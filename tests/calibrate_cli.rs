@@ -1,5 +1,8 @@
 //! `simulate --calibration`: the calibrated vehicle and fitted k are used,
 //! and bad calibration files are refused with the file named.
+mod common;
+
+use common::crossride;
 use crossride::calibrate::calibration::{Calibration, FitFigures, GeometryNotes, FORMAT};
 use crossride::calibrate::monte_carlo;
 use crossride::calibrate::paper::GridOptions;
@@ -7,19 +10,6 @@ use crossride::calibrate::roughness::KFit;
 use crossride::vehicle::QuarterCarParams;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn crossride(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_crossride"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn tmp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("crossride-calcli-{}-{name}", std::process::id()));

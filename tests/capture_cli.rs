@@ -2,20 +2,7 @@
 //! capture and the foreign MCAP files.
 mod common;
 
-use common::{sample_stem, shared};
-use std::process::Command;
-
-fn crossride(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_crossride"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{crossride, sample_stem, shared};
 
 fn info_json(capture: &str) -> serde_json::Value {
     let (code, out, err) = crossride(&["info", capture, "--json"]);

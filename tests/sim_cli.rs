@@ -1,17 +1,7 @@
 //! The `simulate`, `profile`, `iri` and `replicate-paper` commands end to end.
-use std::process::Command;
+mod common;
 
-fn crossride(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_crossride"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::crossride;
 
 #[test]
 fn simulate_json_has_the_documented_keys() {
