@@ -149,6 +149,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
     let (mut err, mut gps, mut gps_model, mut spd, mut awz) =
         (vec![], vec![], vec![], vec![], vec![]);
     let lat = day.summary.gps_latency_s.value.unwrap();
+    let (mut speed_sure, mut awz_sure) = (0, 0);
     for (t, p) in &pairs {
         assert_eq!(p.status, "ok", "{p:?}");
         let (te, tx) = (f(t, "t_entry_s"), f(t, "t_exit_s"));
@@ -160,9 +161,38 @@ fn fixture_field_day_every_pass_found_and_placed() {
             continue;
         }
         err.push(((p.t_start_s.unwrap() - te) * v).abs());
-        spd.push((p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs());
-        awz.push((p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs());
+        let se = (p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs();
+        let ae = (p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs();
+        spd.push(se);
+        awz.push(ae);
+        // The reported uncertainties describe the errors (|error| within
+        // 4.5σ), and a pass not flagged meets the 1 %.
+        let (ss, sa) = (
+            p.speed_sd_pct.unwrap() / 100.0,
+            p.awz_sd_pct.unwrap() / 100.0,
+        );
+        let line = format!(
+            "{} {} {:.1} km/h: speed {:+.2} % (sd {:.2} %), a_wz {:+.2} % (sd {:.2} %), start {:+.3} m {:?}",
+            p.place_id, t["direction"], f(t, "speed_kmh"), 100.0 * se, 100.0 * ss, 100.0 * ae,
+            100.0 * sa, (p.t_start_s.unwrap() - te) * v, p.flags
+        );
+        if se > 0.01 || ae > 0.01 {
+            eprintln!("beyond 1 %: {line}");
+        }
+        assert!(se <= 4.5 * ss && ae <= 4.5 * sa, "{line}");
+        if !p.flags.contains(&"speed_uncertain") {
+            assert!(se <= 0.01, "{line}");
+            speed_sure += 1;
+        }
+        if !p.flags.contains(&"awz_uncertain") {
+            assert!(ae <= 0.01, "{line}");
+            awz_sure += 1;
+        }
     }
+    eprintln!(
+        "speed within 1 % asserted on {speed_sure} passes not flagged speed_uncertain, a_wz on {awz_sure} not flagged awz_uncertain; noise {:?}",
+        day.summary.speed_noise
+    );
     let within =
         |x: &[f64], lim: f64| x.iter().filter(|e| **e <= lim).count() as f64 / x.len() as f64;
     eprintln!(

@@ -868,6 +868,8 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
                 alignment_shift_m: None,
                 alignment_rho: None,
                 t_start_gps_s: None,
+                speed_sd_pct: num("speed_sd_pct"),
+                awz_sd_pct: num("awz_sd_pct"),
             })
         })
         .collect()

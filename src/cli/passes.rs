@@ -257,6 +257,8 @@ mod tests {
             alignment_shift_m: None,
             alignment_rho: None,
             t_start_gps_s: None,
+            speed_sd_pct: None,
+            awz_sd_pct: None,
         };
         let row = csv_row(&p);
         assert!(row.starts_with("\"x,y\",C1,crossing,forward,1.0000,2.0000,30.00,rails"));

@@ -53,6 +53,10 @@ pub struct AlignConfig {
     pub min_rho: f64,
     /// Below this peak height over the background (robust z) it is weak.
     pub min_z: f64,
+    /// Above this ratio of the best one-groove-spacing-shifted score to the
+    /// chosen score the alignment is weak: the rails cannot tell which
+    /// groove is which.
+    pub max_ambiguity: f64,
 }
 
 impl Default for AlignConfig {
@@ -63,6 +67,7 @@ impl Default for AlignConfig {
             earliest_ratio: 0.75,
             min_rho: 0.5,
             min_z: 6.0,
+            max_ambiguity: 0.95,
         }
     }
 }
@@ -275,21 +280,73 @@ pub fn align(
     let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
     let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
     let smax = curve[lag - l_lo];
-    let lag = front_axle(&curve, l_lo, lag, rate / v_gps, cfg.earliest_ratio * smax);
+    let best = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps)?;
+    let early = front_axle(&curve, l_lo, lag, rate / v_gps, cfg.earliest_ratio * smax);
+    // An earlier peak is the front axle only if its grooves stand out as
+    // well as the best peak's: a rear axle repeats every groove, a chance
+    // peak of the roughness does not.
+    let (lag, (t0, t1, found)) =
+        match refine(&st, early as f64, eps0, place.window_m(), rate / v_gps) {
+            Some(e) if early != lag && e.2 >= best.2 => (early, e),
+            _ => (lag, best),
+        };
     let valid: Vec<f64> = curve.iter().copied().filter(|x| x.is_finite()).collect();
     let med = median(valid.clone());
     let mad = median(valid.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
     let z = (curve[lag - l_lo] - med) / (1.4826 * mad);
-    let (t0, t1, found) = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps)?;
     let rho = found as f64 / st.x.len() as f64;
+    let amb = ambiguity(&st, t0, eps0, rate / v_gps);
     Some(Alignment {
         t_start_s: seg_t0 + t0 / rate,
         t_end_s: seg_t0 + t1 / rate,
         speed_mps: place.window_m() / ((t1 - t0) / rate),
         rho,
         z,
-        weak: rho < cfg.min_rho || z < cfg.min_z,
+        weak: rho < cfg.min_rho || z < cfg.min_z || amb > cfg.max_ambiguity,
     })
+}
+
+/// Sum of the doublet's best value within ±0.2 m of each groove for a
+/// window starting at fractional sample `t0`.
+fn groove_score(st: &Stretch, t0: f64, eps: f64, per_m: f64) -> Option<f64> {
+    let tol = (0.2 * per_m).max(3.0) as isize;
+    let taus = st.taus(t0, eps)?;
+    let n = st.dbl.len() as isize;
+    taus.iter()
+        .map(|&t| {
+            let c = t.round() as isize;
+            (c - tol..=c + tol)
+                .filter(|&i| i >= 0 && i < n)
+                .map(|i| st.dbl[i as usize])
+                .reduce(f64::max)
+        })
+        .sum()
+}
+
+/// How well the best window shifted by one groove spacing (either way)
+/// scores against the chosen one: near 1, the rails cannot tell which
+/// groove is which (a groove lost in the roughness).
+fn ambiguity(st: &Stretch, t0: f64, eps: f64, per_m: f64) -> f64 {
+    let Some(best) = groove_score(st, t0, eps, per_m).filter(|s| *s > 0.0) else {
+        return 1.0;
+    };
+    let Some(s0) = interp(&st.d, t0) else {
+        return 1.0;
+    };
+    let mut worst: f64 = 0.0;
+    for a in &st.x {
+        for b in &st.x {
+            let dx = a - b;
+            if dx.abs() < 0.3 {
+                continue;
+            }
+            let alt = inverse(&st.d, s0 + dx / (1.0 + eps))
+                .and_then(|t| groove_score(st, t, eps, per_m))
+                .unwrap_or(0.0);
+            worst = worst.max(alt / best);
+        }
+    }
+    worst
 }
 
 /// Locate each groove near the comb's guess (within ±0.1 m), then fit

@@ -28,6 +28,7 @@ pub use detect::{detect, Candidate, DetectConfig, Direction};
 pub use latency::{fit_latency, LatencyFit, ShiftObs};
 pub use survey::{
     analyze, comfort_class, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
+    SpeedNoise,
 };
 
 #[cfg(test)]

@@ -87,6 +87,12 @@ pub struct PassRecord {
     pub alignment_rho: Option<f64>,
     /// GPS-only window start (latency not removed), s.
     pub t_start_gps_s: Option<f64>,
+    /// Predicted standard uncertainty of `speed_kmh`, % (see
+    /// [`SpeedNoise`]: the speed wanders where nothing marks the window).
+    pub speed_sd_pct: Option<f64>,
+    /// Predicted standard uncertainty of `awz_seat` from the window ends'
+    /// uncertainty, %.
+    pub awz_sd_pct: Option<f64>,
 }
 
 /// Per-capture results.
@@ -108,8 +114,92 @@ pub struct CaptureSummary {
     pub gps_gaps: usize,
     /// Passes found (ok + rejected).
     pub passes: usize,
+    /// The driver's speed wander and the GPS speed noise, as estimated.
+    pub speed_noise: Option<SpeedNoise>,
     /// Why no pass could be searched at all, if so.
     pub error: Option<String>,
+}
+
+/// How well a pass's speed and window ends are known where nothing in the
+/// floor signal marks them: the car's speed wanders like a random walk of
+/// diffusion `wander_m2ps3` (m²/s³) about the driver's target, and each GPS
+/// speed has variance `gps_var_m2ps2`. Both are estimated per capture from
+/// the GPS speeds around the crossing passes (the driver holds a target
+/// there): for a random walk sampled each second with white noise,
+/// `E[Δv²] = 2r + D` and `E[(Δ²v)²] = 6r + 2D`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpeedNoise {
+    /// Speed diffusion D, m²/s³.
+    pub wander_m2ps3: f64,
+    /// GPS speed variance r, m²/s².
+    pub gps_var_m2ps2: f64,
+    /// Fix triples used (0: the defaults).
+    pub triples: usize,
+}
+
+impl Default for SpeedNoise {
+    /// A driver holding a target within about ±0.15 m/s over 3 s
+    /// (D = 2σ²/τ), GPS speed σ 0.05 m/s.
+    fn default() -> Self {
+        SpeedNoise {
+            wander_m2ps3: 0.015,
+            gps_var_m2ps2: 0.0025,
+            triples: 0,
+        }
+    }
+}
+
+/// Window-edge placement error of the groove fit itself, m.
+const EDGE_FLOOR_M: f64 = 0.01;
+
+impl SpeedNoise {
+    /// Standard error of a window end extrapolated `h_s` beyond the last
+    /// marked point (the integral of a random walk: `D h³/3`), m.
+    pub fn extrapolation_sd_m(&self, h_s: f64) -> f64 {
+        (self.wander_m2ps3 * h_s.max(0.0).powi(3) / 3.0 + EDGE_FLOOR_M * EDGE_FLOOR_M).sqrt()
+    }
+
+    /// Standard error of a mean GPS speed over `t_s`, m/s: noise averaged
+    /// over the fixes that shape it, plus the wander between fixes.
+    pub fn gps_mean_sd_mps(&self, t_s: f64) -> f64 {
+        let t = t_s.max(0.1);
+        (self.gps_var_m2ps2 / (t + 1.0) + self.wander_m2ps3 / (12.0 * t)).sqrt()
+    }
+}
+
+/// Estimate [`SpeedNoise`] from the fixes within the hold zone of each
+/// pass (25 m before to 4 m after the GPS window). Defaults when fewer than
+/// 20 fix triples qualify or the estimate is not positive.
+fn speed_noise(track: &Track, zones: &[(f64, f64)]) -> SpeedNoise {
+    let fx = &track.fixes;
+    let (mut s1, mut s2, mut n) = (0.0, 0.0, 0usize);
+    for k in 1..fx.len().saturating_sub(1) {
+        let (a, b, c) = (&fx[k - 1], &fx[k], &fx[k + 1]);
+        let steady = |x: f64, y: f64| (x - y - 1.0).abs() < 0.1;
+        if !(steady(b.t_s, a.t_s) && steady(c.t_s, b.t_s)) {
+            continue;
+        }
+        if !zones.iter().any(|&(lo, hi)| a.t_s >= lo && c.t_s <= hi) {
+            continue;
+        }
+        s1 += 0.5 * ((c.speed_mps - b.speed_mps).powi(2) + (b.speed_mps - a.speed_mps).powi(2));
+        s2 += (c.speed_mps - 2.0 * b.speed_mps + a.speed_mps).powi(2);
+        n += 1;
+    }
+    if n < 20 {
+        return SpeedNoise::default();
+    }
+    let (v1, v2) = (s1 / n as f64, s2 / n as f64);
+    let d = 3.0 * v1 - v2;
+    let r = 0.5 * (v1 - d);
+    if !(d > 0.0 && r > 0.0) {
+        return SpeedNoise::default();
+    }
+    SpeedNoise {
+        wander_m2ps3: d,
+        gps_var_m2ps2: r,
+        triples: n,
+    }
 }
 
 impl CaptureSummary {
@@ -128,6 +218,7 @@ impl CaptureSummary {
             fixes_rejected: 0,
             gps_gaps: 0,
             passes: 0,
+            speed_noise: None,
             error: None,
         }
     }
@@ -209,6 +300,9 @@ struct Work {
     problem: Option<String>,
     is_bump: bool,
     dir_en: (f64, f64),
+    /// Relative standard uncertainty of the speed, and of the window start
+    /// and end along the road (m).
+    uncertainty: Option<(f64, f64, f64)>,
 }
 
 fn group_of(c: &Candidate) -> usize {
@@ -273,6 +367,7 @@ pub fn analyze(
                 t_end: None,
                 speed: None,
                 flags: Vec::new(),
+                uncertainty: None,
             });
         }
     }
@@ -341,10 +436,20 @@ pub fn analyze(
         };
         summary.constant_shift_m = Some(f.constant_m);
     }
+    let zones: Vec<(f64, f64)> = work
+        .iter()
+        .filter_map(|w| {
+            let (a, b, v) = (w.cand.t_start_s?, w.cand.t_end_s?, w.v_gps?);
+            Some((a - 25.0 / v, b + 4.0 / v))
+        })
+        .collect();
+    let noise = speed_noise(&track, &zones);
+    summary.speed_noise = Some(noise);
     let mut out = Vec::with_capacity(work.len());
     for mut w in work {
-        let kind = &catalog.places[w.cand.place].kind;
-        place_window(&mut w, kind, fit.as_ref());
+        let place = &catalog.places[w.cand.place];
+        place_window(&mut w, &place.kind, fit.as_ref());
+        w.uncertainty = uncertainty(&w, place, &noise, fit.as_ref());
         out.push(record(cap, catalog, &sig, rate, &mut w, cfg));
     }
     summary.latency_fit = fit;
@@ -430,6 +535,35 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
     w.shift_m = Some(shift);
 }
 
+/// Where the window's ends and speed rest on extrapolation: relative
+/// speed uncertainty and the start's and end's uncertainty along the road.
+/// Aligned crossings: the rails mark the middle, the ends lie the approach
+/// length beyond them. Bumps: the template places the start (about 5 cm),
+/// the speed is the GPS's. Otherwise the latency model's residual.
+fn uncertainty(
+    w: &Work,
+    place: &super::catalog::Place,
+    noise: &SpeedNoise,
+    fit: Option<&LatencyFit>,
+) -> Option<(f64, f64, f64)> {
+    let (v, src) = w.speed?;
+    let len = place.window_m();
+    let gps_rel = noise.gps_mean_sd_mps(len / v) / v;
+    if w.final_al.is_none() {
+        let sd = fit.map_or(3.0, |f| f.residual_sd_m.max(EDGE_FLOOR_M));
+        return Some((gps_rel, sd, (sd * sd + (len * gps_rel).powi(2)).sqrt()));
+    }
+    if src == "rails" {
+        let rails = place.rails_m();
+        let (first, last) = (rails.first()?, rails.last()?);
+        let s0 = noise.extrapolation_sd_m(first / v);
+        let s1 = noise.extrapolation_sd_m((len - last) / v);
+        return Some((s0.hypot(s1) / len, s0, s1));
+    }
+    let s0 = 0.05;
+    Some((gps_rel, s0, s0.hypot(len * gps_rel)))
+}
+
 fn record(
     cap: &Capture,
     catalog: &Catalog,
@@ -462,6 +596,8 @@ fn record(
         alignment_shift_m: w.shift_m,
         alignment_rho: w.final_al.or(w.first).map(|a| a.rho),
         t_start_gps_s: w.cand.t_start_s,
+        speed_sd_pct: None,
+        awz_sd_pct: None,
     };
     if w.cand.gps_gap {
         w.flags.push("gps_gap");
@@ -476,6 +612,12 @@ fn record(
         r.t_end_s = Some(t1);
         r.speed_kmh = Some(v * 3.6);
         r.speed_source = src;
+        if let Some((rel, _, _)) = w.uncertainty {
+            r.speed_sd_pct = Some(100.0 * rel);
+            if 3.0 * rel > SPEED_TARGET {
+                w.flags.push("speed_uncertain");
+            }
+        }
         if r.reason.is_none() {
             measure(cap, &mut r, w, sig, rate, t0, t1);
         }
@@ -538,4 +680,39 @@ fn measure(
     r.mtvv_seat = Some(metrics::mtvv(seat, rate));
     r.crest_seat = Some(metrics::crest_factor(seat));
     r.comfort = Some(comfort_class(awz));
+    if let (Some((_, s0, s1)), Some((v, _))) = (w.uncertainty, w.speed) {
+        let rel = awz_edge_sd(&s.seat_w, rate, i0, i1, s0 / v, s1 / v);
+        r.awz_sd_pct = Some(100.0 * rel);
+        if 3.0 * rel > AWZ_TARGET {
+            w.flags.push("awz_uncertain");
+        }
+    }
+}
+
+/// Relative speed error the issue allows (1 %): a pass whose 3σ exceeds it
+/// is flagged `speed_uncertain`.
+const SPEED_TARGET: f64 = 0.01;
+/// Relative a_wz error the issue allows (1 %): `awz_uncertain` beyond 3σ.
+const AWZ_TARGET: f64 = 0.01;
+
+/// Relative standard uncertainty of the window r.m.s. of `x[i0..i1]` when
+/// its start and end are uncertain by `sd0_s`, `sd1_s`: moving an end by δ
+/// changes R² by δ·(a_end² − R²)/T, with a_end² the mean square within ±σ
+/// of that end.
+fn awz_edge_sd(x: &[f64], rate: f64, i0: usize, i1: usize, sd0_s: f64, sd1_s: f64) -> f64 {
+    let ms = |a: usize, b: usize| {
+        let s = &x[a.min(x.len())..b.min(x.len())];
+        s.iter().map(|v| v * v).sum::<f64>() / s.len().max(1) as f64
+    };
+    let r2 = ms(i0, i1);
+    let t = (i1 - i0) as f64 / rate;
+    if r2 <= 0.0 {
+        return 0.0;
+    }
+    let end = |i: usize, sd: f64| {
+        let h = ((sd.max(0.005)) * rate).ceil() as usize;
+        let a2 = ms(i.saturating_sub(h), i + h + 1);
+        sd * (a2 - r2).abs() / (2.0 * t * r2)
+    };
+    end(i0, sd0_s).hypot(end(i1, sd1_s))
 }
