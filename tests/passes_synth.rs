@@ -220,22 +220,35 @@ fn fixture_field_day_every_pass_found_and_placed() {
 
 #[test]
 fn latency_is_recovered_over_0_to_2_s() {
+    // Six 20-minute days, each its own seed (its own GPS error, driver and
+    // roads): the two ends of the range and four latencies drawn uniformly
+    // in 0–2 s.
+    let mut draw = crossride::rng::Stream::new(2026, 1);
+    let mut lats = vec![0.0, 2.0];
+    lats.extend((0..4).map(|_| (draw.uniform_in(0.0, 2.0) * 1000.0).round() / 1000.0));
     let dir = tempfile::tempdir().unwrap();
-    for (i, lat) in [0.0, 1.0, 2.0].iter().enumerate() {
+    let mut worst: f64 = 0.0;
+    for (i, lat) in lats.iter().enumerate() {
         let eff = format!("gps_latency:{lat}");
+        let seed = (7 + i).to_string();
         let stem = synth(
             dir.path(),
             &format!("lat{i}"),
-            &["--seed", "7", "--minutes", "40", "--effect", &eff],
+            &["--seed", &seed, "--minutes", "20", "--effect", &eff],
         );
         let day = run(&stem.with_extension("mcap"), &stem);
         let truth = day.truth["gps"]["latency_s"].as_f64().unwrap();
         let est = day.summary.gps_latency_s.value.unwrap();
         let [lo, hi] = day.summary.gps_latency_s.ci95.unwrap();
-        eprintln!("latency true {truth} s: estimated {est:.4} s, 95 % CI [{lo:.3}, {hi:.3}]");
+        eprintln!(
+            "seed {seed}: latency true {truth} s: estimated {est:.4} s, 95 % CI [{lo:.3}, {hi:.3}]"
+        );
+        worst = worst.max((est - truth).abs());
         assert!((est - truth).abs() < 0.05, "latency {est} vs {truth}");
-        assert!(lo < est && est < hi && hi - lo < 0.3);
+        assert!(lo < est && est < hi && hi - lo < 0.1);
+        std::fs::remove_file(stem.with_extension("mcap")).ok();
     }
+    eprintln!("largest latency error {worst:.4} s");
 }
 
 #[test]

@@ -262,6 +262,106 @@ pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
     })
 }
 
+/// Two aligned passes in a row: how far the GPS distance (the integral of
+/// its Doppler speeds) says the car went between their true window starts,
+/// and the pass speeds. A receiver `τ` late integrates the speed of `τ`
+/// earlier, so the GPS distance between the two instants is the true one
+/// less `τ·(v_j − v_i)`: the true distance (catalogue, antenna and its
+/// errors all cancel or are constant) is one constant per pair of places
+/// and directions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairObs {
+    /// GPS distance from the first window start to the second, m.
+    pub gps_distance_m: f64,
+    /// Speed at the first, m/s.
+    pub v_first_mps: f64,
+    /// Speed at the second, m/s.
+    pub v_second_mps: f64,
+    /// Group: the two places and directions.
+    pub group: usize,
+}
+
+/// Latency from consecutive pass pairs ([`PairObs`]): least squares of the
+/// GPS distance on `−(v_j − v_i)` with a constant per group, pairs more
+/// than 4 robust σ off dropped (twice). `(τ, 95 % CI, residual sd m, used)`.
+pub fn latency_from_pairs(obs: &[PairObs]) -> Option<(f64, [f64; 2], f64, usize)> {
+    let as_shift: Vec<ShiftObs> = obs
+        .iter()
+        .map(|o| ShiftObs {
+            speed_mps: o.v_first_mps - o.v_second_mps,
+            shift_m: o.gps_distance_m,
+            group: o.group,
+            t_s: 0.0,
+            dir_en: (1.0, 0.0),
+        })
+        .collect();
+    let mut kept = as_shift;
+    let mut f = ols(&kept, true)?;
+    for _ in 0..2 {
+        let mut a: Vec<f64> = f.resid.iter().map(|r| r.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        let sigma = (1.4826 * a[a.len() / 2]).max(0.02);
+        let next: Vec<ShiftObs> = kept
+            .iter()
+            .zip(&f.resid)
+            .filter(|(_, r)| r.abs() <= 4.0 * sigma)
+            .map(|(o, _)| *o)
+            .collect();
+        if next.len() == kept.len() {
+            break;
+        }
+        kept = next;
+        f = ols(&kept, true)?;
+    }
+    if f.dof < 3 {
+        return None;
+    }
+    let rss: f64 = f.resid.iter().map(|r| r * r).sum();
+    let sd = (rss / f.dof as f64).sqrt();
+    let h = t975(f.dof) * sd / f.sxx.sqrt();
+    Some((f.slope, [f.slope - h, f.slope + h], sd, kept.len()))
+}
+
+/// Refit the per-group constants of `fit` with the latency fixed at `tau`
+/// (from [`latency_from_pairs`]), keeping the pairs' interval.
+pub fn with_latency(fit: &LatencyFit, obs: &[ShiftObs], tau: f64, ci95: [f64; 2]) -> LatencyFit {
+    let mut groups: Vec<usize> = obs.iter().map(|o| o.group).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let resid_of = |o: &ShiftObs| o.shift_m - tau * o.speed_mps;
+    let mean = |g: Option<usize>| {
+        let v: Vec<f64> = obs
+            .iter()
+            .filter(|o| g.is_none_or(|g| o.group == g))
+            .map(resid_of)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let grouped = !fit.group_constants_m.is_empty();
+    let ints: Vec<(usize, f64)> = if grouped {
+        groups.iter().map(|&g| (g, mean(Some(g)))).collect()
+    } else {
+        Vec::new()
+    };
+    let c_all = mean(None);
+    let pred = |o: &ShiftObs| ints.iter().find(|x| x.0 == o.group).map_or(c_all, |x| x.1);
+    let rss: f64 = obs.iter().map(|o| (resid_of(o) - pred(o)).powi(2)).sum();
+    let dof = obs.len().saturating_sub(ints.len().max(1)).max(1);
+    LatencyFit {
+        latency_s: tau,
+        ci95_s: ci95,
+        constant_m: if grouped {
+            ints.iter().map(|x| x.1).sum::<f64>() / ints.len().max(1) as f64
+        } else {
+            c_all
+        },
+        group_constants_m: ints,
+        residual_sd_m: (rss / dof as f64).sqrt(),
+        used: obs.len(),
+        model: "distance_pairs",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

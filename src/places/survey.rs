@@ -12,7 +12,9 @@
 use super::align::{align, AlignConfig, Alignment, DistanceFn, Series};
 use super::catalog::{Catalog, PlaceKind};
 use super::detect::{detect, Candidate, DetectConfig, Direction};
-use super::latency::{fit_latency, LatencyFit, ShiftObs};
+use super::latency::{
+    fit_latency, latency_from_pairs, with_latency, LatencyFit, PairObs, ShiftObs,
+};
 use crate::capture::{nmea, Capture};
 use crate::comfort::{metrics, Sos, Weighting};
 use crate::track::{GateConfig, GpsFix, Track};
@@ -429,6 +431,16 @@ pub fn analyze(
             .for_each(|w| w.final_al = w.first.filter(|a| !a.weak));
     }
     let fit = fit_from(&work, |w| w.final_al).or(fit);
+    // The GPS distance between consecutive passes measures the latency far
+    // better than the window shifts, which carry the metres of GPS position
+    // error.
+    let pairs = latency_from_pairs(&pair_obs(&work, &track));
+    let fit = match (fit, pairs) {
+        (Some(f), Some((tau, ci, _, _))) => {
+            Some(with_latency(&f, &shift_obs(&work, |w| w.final_al), tau, ci))
+        }
+        (f, _) => f,
+    };
     if let Some(f) = &fit {
         summary.gps_latency_s = Estimate {
             value: Some(f.latency_s),
@@ -491,8 +503,11 @@ fn align_in(
 }
 
 fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<LatencyFit> {
-    let obs: Vec<ShiftObs> = work
-        .iter()
+    fit_latency(&shift_obs(work, get))
+}
+
+fn shift_obs(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Vec<ShiftObs> {
+    work.iter()
         .filter_map(|w| {
             let a = get(w).filter(|a| !a.weak)?;
             let tg = w.cand.t_start_s?;
@@ -505,8 +520,34 @@ fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<L
                 dir_en: w.dir_en,
             })
         })
+        .collect()
+}
+
+/// Consecutive strongly aligned passes with no GPS gap between them, as
+/// [`PairObs`] (the GPS distance between their true window starts).
+fn pair_obs(work: &[Work], track: &Track) -> Vec<PairObs> {
+    let pts: Vec<(f64, f64, usize)> = work
+        .iter()
+        .filter_map(|w| {
+            let a = w.final_al.filter(|a| !a.weak)?;
+            let v = if w.is_bump { w.v_gps? } else { a.speed_mps };
+            Some((a.t_start_s, v, group_of(&w.cand)))
+        })
         .collect();
-    fit_latency(&obs)
+    pts.windows(2)
+        .filter_map(|p| {
+            let ((t0, v0, g0), (t1, v1, g1)) = (p[0], p[1]);
+            if t1 <= t0 || track.gap_over(t0, t1) {
+                return None;
+            }
+            Some(PairObs {
+                gps_distance_m: track.at(t1)?.s_m - track.at(t0)?.s_m,
+                v_first_mps: v0,
+                v_second_mps: v1,
+                group: g0 * 4096 + g1,
+            })
+        })
+        .collect()
 }
 
 /// Final window start and speed: the alignment when strong, else the
