@@ -82,38 +82,52 @@ fn truth_param(t: &Value, p: Param) -> f64 {
 fn identifiable_vehicle_parameters_within_5_percent_of_the_truth() {
     let cal = full();
     let t = &day().truth;
-    let unsep: Vec<&String> = cal.fit.unseparable.iter().flatten().collect();
-    let mut identified = 0;
+    let f = &cal.fit;
+    // Every free parameter is either identifiable or listed with its numbers.
+    assert_eq!(
+        f.identifiable.len() + f.not_identifiable.len(),
+        DEFAULT_FREE.len(),
+        "{f:?}"
+    );
     for p in DEFAULT_FREE {
         let e = &cal.vehicle[p.name()];
         assert!(e.free);
-        if unsep.contains(&&p.name().to_string()) {
-            continue;
-        }
         let truth = truth_param(t, p);
-        // A parameter the data pin down (95 % half-width within 5 %) is
-        // within 5 % of the truth. Kse on these bumps has a ±25 % interval:
-        // weakly identified, reported as such, not held to 5 %.
-        let half = 0.5 * (e.ci95[1] - e.ci95[0]) / e.value;
-        if half <= 0.05 {
+        let err = e.value / truth - 1.0;
+        eprintln!(
+            "{}: {:.1} [{:.1}, {:.1}], truth {truth}, error {:+.2} %",
+            p.name(),
+            e.value,
+            e.ci95[0],
+            e.ci95[1],
+            100.0 * err
+        );
+        // The interval is honest for all, identifiable or not.
+        assert!(
+            e.ci95[0] < truth && truth < e.ci95[1],
+            "{}: {e:?} vs {truth}",
+            p.name()
+        );
+        if f.identifiable.iter().any(|n| n == p.name()) {
             assert!(
-                (e.value / truth - 1.0).abs() < 0.05,
+                err.abs() < 0.05,
                 "{}: {} vs truth {truth}",
                 p.name(),
                 e.value
             );
-            identified += 1;
+        } else {
+            let n = f
+                .not_identifiable
+                .iter()
+                .find(|n| n.name == p.name())
+                .unwrap();
+            assert!(n.ci_half_width > 0.05 || n.reason == "unseparable", "{n:?}");
+            assert!(cal.not_fitted.iter().any(|s| s.contains(p.name())));
         }
-        assert!(
-            e.ci95[0] < e.value && e.value < e.ci95[1],
-            "{}: {e:?}",
-            p.name()
-        );
     }
-    // K1, c1, K2 and cse at least are pinned down by bump passes at four speeds.
-    assert!(identified >= 4, "{:?}", cal.vehicle);
-    // Kse, K1, c1 and K2 at least must be separable on bump passes at four speeds.
-    assert!(unsep.len() <= 2, "{:?}", cal.fit.unseparable);
+    // On bumps at four speeds K1, c1, K2 and cse are pinned down; Kse (the
+    // overdamped seat: cse·ω dominates Kse at 1–3 Hz) is the weak one.
+    assert!(f.identifiable.len() >= 4, "{f:?}");
 }
 
 #[test]

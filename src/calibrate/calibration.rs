@@ -138,12 +138,72 @@ pub struct FitFigures {
     pub correlation: Vec<Vec<f64>>,
     /// Pairs the data cannot separate (|corr| > 0.95).
     pub unseparable: Vec<[String; 2]>,
+    /// Free parameters the passes pin down: 95 % half-width within
+    /// [`IDENTIFIABLE_HALF_WIDTH`] and in no unseparable pair.
+    #[serde(default)]
+    pub identifiable: Vec<String>,
+    /// Free parameters they do not pin down, with the numbers.
+    #[serde(default)]
+    pub not_identifiable: Vec<NotIdentifiable>,
     /// LM iterations.
     pub iterations: usize,
     /// Did LM converge?
     pub converged: bool,
     /// Per bump pass: label, measured and predicted a_wz, held out?
     pub bump_passes: Vec<BumpPassFigure>,
+}
+
+/// Largest relative 95 % half-width of an identifiable parameter: the
+/// issue's 5 % (a parameter known only to ±22 % cannot be promised within
+/// 5 %).
+pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
+
+/// A free parameter the passes do not pin down.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NotIdentifiable {
+    /// Parameter name.
+    pub name: String,
+    /// Relative 95 % half-width, `(ln hi − ln lo)/2`.
+    pub ci_half_width: f64,
+    /// Largest |correlation| with another free parameter.
+    pub max_abs_correlation: f64,
+    /// Why: `wide_interval` (little sensitivity) or `unseparable`.
+    pub reason: String,
+}
+
+/// Split the free parameters into identifiable ones and the others.
+fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<NotIdentifiable>) {
+    let (mut yes, mut no) = (Vec::new(), Vec::new());
+    for (i, name) in vf.free_names.iter().enumerate() {
+        let Some((_, e)) = vf.estimates.iter().find(|(n, _)| n == name) else {
+            continue;
+        };
+        let half = 0.5 * (e.ci95[1].ln() - e.ci95[0].ln());
+        let corr = vf.correlation[i]
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, c)| c.abs())
+            .fold(0.0, f64::max);
+        let unsep = vf.unseparable.iter().flatten().any(|n| n == name);
+        let reason = if unsep {
+            Some("unseparable")
+        } else if half.is_nan() || half > IDENTIFIABLE_HALF_WIDTH {
+            Some("wide_interval")
+        } else {
+            None
+        };
+        match reason {
+            None => yes.push(name.clone()),
+            Some(r) => no.push(NotIdentifiable {
+                name: name.clone(),
+                ci_half_width: half,
+                max_abs_correlation: corr,
+                reason: r.into(),
+            }),
+        }
+    }
+    (yes, no)
 }
 
 /// One bump pass's a_wz, measured and predicted.
@@ -528,6 +588,15 @@ fn vehicle_stage(
     let vfit = validate(&vf.params, &fit_passes, &vf.shifts_s, &rf);
     let vheld = validate(&vf.params, &held, &held_shifts, &rh);
     let figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    for n in &figures.not_identifiable {
+        notes.push(format!(
+            "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}); reported, not held to the 5 % target",
+            n.name,
+            n.reason,
+            100.0 * n.ci_half_width,
+            n.max_abs_correlation
+        ));
+    }
     let share = {
         let pred: Vec<f64> = vfit
             .awz_predicted
@@ -585,6 +654,7 @@ fn figures_of(
             });
         }
     }
+    let (identifiable, not_identifiable) = identifiability(vf);
     let all_fit: Vec<&BumpPass> = fit.iter().collect();
     let all_held: Vec<&BumpPass> = held.iter().collect();
     FitFigures {
@@ -609,6 +679,8 @@ fn figures_of(
         free: vf.free_names.clone(),
         correlation: vf.correlation.clone(),
         unseparable: vf.unseparable.clone(),
+        identifiable,
+        not_identifiable,
         iterations: vf.iterations,
         converged: vf.converged,
         bump_passes,
