@@ -55,6 +55,7 @@ fn calibration() -> Calibration {
             bump_road_share: None,
             approach_step_median_m: None,
             approach: "test".into(),
+            table_grooves_m: BTreeMap::new(),
         },
         not_fitted: vec!["H: no passes".into()],
     }
@@ -231,4 +232,37 @@ fn table_uses_the_fitted_k_and_says_so() {
     assert!(head.contains(&f) && head.contains("M k = 6.250"), "{head}");
     assert!(head.contains("H not fitted, paper k = 7"), "{head}");
     assert!(out.contains("single track, L (k = 4.500):"), "{out}");
+}
+
+#[test]
+fn calibrate_with_no_usable_pass_or_an_unknown_parameter_is_exit_2() {
+    let dir = tmp_dir("bad-input");
+    let passes = dir.join("passes.json");
+    std::fs::write(
+        &passes,
+        r#"{"passes": [{"place_id": "C1", "status": "rejected", "reason": "dropout_in_window"}]}"#,
+    )
+    .unwrap();
+    let fx = |f: &str| format!("{}/fixtures/{f}", env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join("cal.json");
+    let base = [
+        "calibrate".to_string(),
+        fx("fieldday-4min"),
+        "--catalog".into(),
+        fx("fieldday-4min.catalog.geojson"),
+        "--out".into(),
+        out.to_str().unwrap().into(),
+    ];
+    let mut a: Vec<String> = base.to_vec();
+    a.extend(["--passes".into(), passes.to_str().unwrap().into()]);
+    let args: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, err) = crossride(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nothing to calibrate"), "{err}");
+    let mut a: Vec<String> = base.to_vec();
+    a.extend(["--free".into(), "Kse,Kfoo".into()]);
+    let args: Vec<&str> = a.iter().map(String::as_str).collect();
+    let (code, _, err) = crossride(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("Kfoo"), "{err}");
 }

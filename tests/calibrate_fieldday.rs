@@ -320,3 +320,50 @@ fn nothing_usable_is_an_error() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn table_uses_each_severitys_own_grooves_and_rises_with_speed() {
+    let cal = full();
+    let d = day();
+    for (sev, s) in [
+        ("L", crossride::places::Severity::L),
+        ("M", crossride::places::Severity::M),
+        ("H", crossride::places::Severity::H),
+    ] {
+        // Median depth of the catalogue's crossings rated so (computed here
+        // from the catalogue, independently of the calibrator).
+        let mut depths: Vec<f64> = d
+            .catalog
+            .places
+            .iter()
+            .filter_map(|p| match &p.kind {
+                crossride::places::PlaceKind::Crossing(c) if c.severity == Some(s) => {
+                    Some(c.groove_depth_m)
+                }
+                _ => None,
+            })
+            .collect();
+        depths.sort_by(f64::total_cmp);
+        let n = depths.len();
+        let med = 0.5 * (depths[(n - 1) / 2] + depths[n / 2]);
+        assert!(
+            (cal.geometry.table_grooves_m[sev][1] - med).abs() < 1e-12,
+            "{sev}"
+        );
+        for tracks in [1u8, 2] {
+            let row: Vec<f64> = cal
+                .table
+                .iter()
+                .filter(|c| c.tracks == tracks && c.severity == sev)
+                .map(|c| c.mean_awz)
+                .collect();
+            assert_eq!(row.len(), 5);
+            // 10 km/h below 20 km/h below 50 km/h (the L row at 10 km/h
+            // used to exceed 20 km/h with one 32.5 mm median groove for all).
+            assert!(
+                row[0] < row[1] && row[1] < row[4],
+                "{sev} {tracks}: {row:?}"
+            );
+        }
+    }
+}

@@ -257,6 +257,10 @@ pub struct GeometryNotes {
     pub approach_step_median_m: Option<f64>,
     /// How the crossing's approach road is modelled.
     pub approach: String,
+    /// Flangeway `[width, depth]` (m) the table uses per severity: the
+    /// median over the catalogue's crossings of that rating.
+    #[serde(default)]
+    pub table_grooves_m: BTreeMap<String, [f64; 2]>,
 }
 
 /// `calibration.json`.
@@ -778,8 +782,10 @@ fn median(mut v: Vec<f64>, default: f64) -> f64 {
     0.5 * (v[(n - 1) / 2] + v[n / 2])
 }
 
-fn table_geometry(catalog: &Catalog) -> Crossing {
-    let cs: Vec<&crate::places::Crossing> = catalog
+/// Median geometry of the catalogue's crossings rated `severity` (all
+/// crossings when none is rated so, or for `None`).
+fn table_geometry(catalog: &Catalog, severity: Option<Severity>) -> Crossing {
+    let all: Vec<&crate::places::Crossing> = catalog
         .places
         .iter()
         .filter_map(|p| match &p.kind {
@@ -787,6 +793,12 @@ fn table_geometry(catalog: &Catalog) -> Crossing {
             PlaceKind::Bump(_) => None,
         })
         .collect();
+    let rated: Vec<&crate::places::Crossing> = all
+        .iter()
+        .copied()
+        .filter(|c| severity.is_some() && c.severity == severity)
+        .collect();
+    let cs = if rated.is_empty() { all } else { rated };
     let m = |f: &dyn Fn(&crate::places::Crossing) -> f64, d: f64| {
         median(cs.iter().map(|c| f(c)).collect(), d)
     };
@@ -847,19 +859,35 @@ pub fn calibrate(
     } else {
         roughness_stage(&inp.crossings, &veh.params, cfg, &mut notes)?
     };
-    let geom = table_geometry(catalog);
-    let paper = [("L", 5.0), ("M", 6.0), ("H", 7.0)];
-    let plan = TablePlan {
-        speeds_kmh: cfg.table_speeds_kmh.clone(),
-        severities: paper
-            .iter()
-            .map(|(s, k)| (s.to_string(), rough.classes.get(*s).map_or(*k, |f| f.k)))
-            .collect(),
-        crossing: geom.clone(),
-        runs: cfg.table_runs,
-        seed: cfg.seed,
-    };
-    let table = discomfort_table(&plan, &veh.params)?;
+    let geom = table_geometry(catalog, None);
+    let paper = [
+        ("L", 5.0, Severity::L),
+        ("M", 6.0, Severity::M),
+        ("H", 7.0, Severity::H),
+    ];
+    // Each severity with its own crossings' flangeways: with point contact a
+    // groove deeper than the tyre's static deflection dominates a_wz at low
+    // speed, so one median groove for all classes would misstate L.
+    let mut table = Vec::new();
+    let mut grooves = BTreeMap::new();
+    for (name, k_paper, sev) in paper {
+        let g = table_geometry(catalog, Some(sev));
+        grooves.insert(name.to_string(), [g.groove_width_m, g.groove_depth_m]);
+        let plan = TablePlan {
+            speeds_kmh: cfg.table_speeds_kmh.clone(),
+            severities: vec![(
+                name.to_string(),
+                rough.classes.get(name).map_or(k_paper, |f| f.k),
+            )],
+            crossing: g,
+            runs: cfg.table_runs,
+            seed: cfg.seed,
+        };
+        table.extend(discomfort_table(&plan, &veh.params)?);
+    }
+    // Rows as before: double track first, then L, M, H, then speed.
+    let rank = |s: &str| ["L", "M", "H"].iter().position(|x| *x == s);
+    table.sort_by_key(|c| (std::cmp::Reverse(c.tracks), rank(&c.severity)));
     Ok(Calibration {
         format: FORMAT.into(),
         vehicle: veh.estimates,
@@ -874,6 +902,7 @@ pub fn calibrate(
             bump_road_k: 3.0,
             bump_road_share: veh.road_share,
             approach_step_median_m: finite(median(steps, f64::NAN)),
+            table_grooves_m: grooves,
             approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves; the level step between approach road and crossing surface (not in the catalogue) is fitted per pass and removed; k is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
         },
         not_fitted: notes,
