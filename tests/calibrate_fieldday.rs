@@ -122,6 +122,11 @@ fn identifiable_vehicle_parameters_within_5_percent_of_the_truth() {
                 .find(|n| n.name == p.name())
                 .unwrap();
             assert!(n.ci_half_width > 0.05 || n.reason == "unseparable", "{n:?}");
+            // The profile likelihood agrees: ±10 % of the estimate is still
+            // inside its 95 % profile interval (Δχ² < 3.84), so no 5 % claim
+            // can be made.
+            assert_eq!(n.profile.len(), 2, "{n:?}");
+            assert!(n.profile.iter().all(|[_, c]| *c < 3.84), "{n:?}");
             assert!(cal.not_fitted.iter().any(|s| s.contains(p.name())));
         }
     }

@@ -158,6 +158,10 @@ pub struct FitFigures {
 /// 5 %).
 pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
 
+/// Factors of the estimate at which a non-identifiable parameter's profile
+/// likelihood is evaluated.
+pub const PROFILE_FACTORS: [f64; 2] = [0.9, 1.1];
+
 /// A free parameter the passes do not pin down.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NotIdentifiable {
@@ -169,6 +173,11 @@ pub struct NotIdentifiable {
     pub max_abs_correlation: f64,
     /// Why: `wide_interval` (little sensitivity) or `unseparable`.
     pub reason: String,
+    /// Profile likelihood: `[factor, Δχ²]` with the parameter fixed at
+    /// factor × its estimate and the others refitted (Δχ² < 3.84: inside
+    /// the 95 % profile interval).
+    #[serde(default)]
+    pub profile: Vec<[f64; 2]>,
 }
 
 /// Split the free parameters into identifiable ones and the others.
@@ -200,6 +209,7 @@ fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<Not
                 ci_half_width: half,
                 max_abs_correlation: corr,
                 reason: r.into(),
+                profile: Vec::new(),
             }),
         }
     }
@@ -591,14 +601,26 @@ fn vehicle_stage(
     let (rf, rh) = (rough(&fit_passes), rough(&held));
     let vfit = validate(&vf.params, &fit_passes, &vf.shifts_s, &rf);
     let vheld = validate(&vf.params, &held, &held_shifts, &rh);
-    let figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
-    for n in &figures.not_identifiable {
+    let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    for n in &mut figures.not_identifiable {
+        if let Some(p) = super::vehicle_fit::Param::by_name(&n.name) {
+            n.profile = super::vehicle_fit::profile(&fit_passes, &fc, &vf, p, &PROFILE_FACTORS)
+                .into_iter()
+                .map(|(f, c)| [f, c])
+                .collect();
+        }
+        let prof: Vec<String> = n
+            .profile
+            .iter()
+            .map(|[f, c]| format!("×{f}: Δχ² {c:.2}"))
+            .collect();
         notes.push(format!(
-            "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}); reported, not held to the 5 % target",
+            "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}; profile {}); reported, not held to the 5 % target",
             n.name,
             n.reason,
             100.0 * n.ci_half_width,
-            n.max_abs_correlation
+            n.max_abs_correlation,
+            prof.join(", ")
         ));
     }
     let share = {

@@ -242,6 +242,9 @@ pub struct VehicleFit {
     /// Integrated autocorrelation time of the residuals (samples), the
     /// covariance's inflation factor.
     pub autocorr_samples: f64,
+    /// Sum of squared residuals at the optimum, (m/s²)².
+    #[serde(default)]
+    pub ssr: f64,
 }
 
 /// a_wz measured and predicted and residual energies of a set of passes.
@@ -497,16 +500,39 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(np, np, f64::NAN))
         * (s2 * tau);
-    Ok(summarise(
-        &prob,
-        &x,
-        &cov,
-        nf,
-        iterations,
-        converged,
-        s2.sqrt(),
-        tau,
-    ))
+    let mut fit = summarise(&prob, &x, &cov, nf, iterations, converged, s2.sqrt(), tau);
+    fit.ssr = ssr(&r);
+    Ok(fit)
+}
+
+/// Profile likelihood of `param` about `fit`: for each factor, `param`
+/// fixed at factor × its estimate and the other free parameters (and the
+/// shifts) refitted; returns `(factor, Δχ²)` with `Δχ² = ΔSSR / (s²·τ)`
+/// (s² and τ of `fit`, as its covariance uses them). Δχ² < 3.84 lies
+/// inside a 95 % profile interval. Factors whose refit fails are left out.
+pub fn profile(
+    passes: &[BumpPass],
+    cfg: &FitConfig,
+    fit: &VehicleFit,
+    param: Param,
+    factors: &[f64],
+) -> Vec<(f64, f64)> {
+    let n: usize = passes.iter().map(|p| 2 * p.fit_range().len()).sum();
+    let np = cfg.free.len() + passes.len();
+    let s2 = fit.ssr / n.saturating_sub(np).max(1) as f64;
+    let scale = s2 * fit.autocorr_samples;
+    use rayon::prelude::*;
+    factors
+        .par_iter()
+        .filter_map(|&f| {
+            let mut c = cfg.clone();
+            c.free.retain(|p| *p != param);
+            c.start = fit.params.clone();
+            param.set(&mut c.start, f * param.get(&fit.params));
+            let r = fit_vehicle(passes, &c).ok()?;
+            (scale > 0.0).then(|| (f, (r.ssr - fit.ssr) / scale))
+        })
+        .collect()
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -570,6 +596,7 @@ fn summarise(
         converged,
         residual_sd_mps2: sd,
         autocorr_samples: tau,
+        ssr: 0.0,
     }
 }
 
@@ -717,5 +744,10 @@ mod tests {
             assert!((a / b - 1.0).abs() < 1e-3, "{}: {a} vs {b}", p.name());
         }
         assert!((fit.shifts_s[1] + 0.02).abs() < 1e-4, "{:?}", fit.shifts_s);
+        // Noise-free data pin K1 down: 10 % off is far outside the profile.
+        let cfg = FitConfig::default();
+        let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
+        assert_eq!(prof.len(), 1);
+        assert!(prof[0].1 > 100.0, "{prof:?}");
     }
 }
