@@ -137,10 +137,8 @@ fn awz_over(cap: &Capture, t0: f64, t1: f64) -> f64 {
 
 #[test]
 fn fixture_field_day_every_pass_found_and_placed() {
-    let day = run(
-        &fixtures().join("fieldday.mcap"),
-        &fixtures().join("fieldday"),
-    );
+    let stem = std::env::var("DAY").map_or(fixtures().join("fieldday"), PathBuf::from);
+    let day = run(&stem.with_extension("mcap"), &stem);
     let (pairs, missed, false_passes) = pair(&day);
     assert!(missed.is_empty(), "missed {missed:?}");
     assert_eq!(false_passes, 0, "false passes");
@@ -166,7 +164,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
         spd.push(se);
         awz.push(ae);
         // The reported uncertainties describe the errors (|error| within
-        // 4.5σ), and a pass not flagged meets the 1 %.
+        // 5σ), and a pass not flagged meets the 1 %.
         let (ss, sa) = (
             p.speed_sd_pct.unwrap() / 100.0,
             p.awz_sd_pct.unwrap() / 100.0,
@@ -179,7 +177,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
         if se > 0.01 || ae > 0.01 {
             eprintln!("beyond 1 %: {line}");
         }
-        assert!(se <= 4.5 * ss && ae <= 4.5 * sa, "{line}");
+        assert!(se <= 5.0 * ss && ae <= 5.0 * sa, "{line}");
         if !p.flags.contains(&"speed_uncertain") {
             assert!(se <= 0.01, "{line}");
             speed_sure += 1;

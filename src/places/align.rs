@@ -87,6 +87,10 @@ pub struct Alignment {
     pub z: f64,
     /// Whether `rho` or `z` is below its threshold.
     pub weak: bool,
+    /// Standard error of the window start and end from the scatter of the
+    /// groove times about the fitted line, m (0 when it cannot be told:
+    /// bumps, two grooves).
+    pub fit_sd_m: [f64; 2],
 }
 
 /// Half-width of the high-pass moving average, samples.
@@ -285,7 +289,7 @@ pub fn align(
     // An earlier peak is the front axle only if its grooves stand out as
     // well as the best peak's: a rear axle repeats every groove, a chance
     // peak of the roughness does not.
-    let (lag, (t0, t1, found)) =
+    let (lag, (t0, t1, found, fit_sd_m)) =
         match refine(&st, early as f64, eps0, place.window_m(), rate / v_gps) {
             Some(e) if early != lag && e.2 >= best.2 => (early, e),
             _ => (lag, best),
@@ -303,6 +307,7 @@ pub fn align(
         rho,
         z,
         weak: rho < cfg.min_rho || z < cfg.min_z || amb > cfg.max_ambiguity,
+        fit_sd_m,
     })
 }
 
@@ -353,13 +358,17 @@ fn ambiguity(st: &Stretch, t0: f64, eps: f64, per_m: f64) -> f64 {
 /// `d(τ_j) = d(t0) + x_j/(1+ε)` for `t0` and `ε` by Gauss–Newton on the
 /// distance; returns start, end (fractional samples) and how many grooves
 /// stood out of the background.
-fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<(f64, f64, usize)> {
+/// Start, end (fractional samples), grooves standing out, and the start's
+/// and end's standard error from the groove fit (m).
+type Refined = (f64, f64, usize, [f64; 2]);
+
+fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<Refined> {
     let guess = st.taus(lag, eps0)?;
     // Twice the comb's play: the comb's best may sit at the edge of it.
     let tol = (0.2 * per_m).max(3.0) as isize;
     let abs: Vec<f64> = st.dbl.iter().map(|x| x.abs()).collect();
     let noise = 1.4826 * median(abs);
-    let mut hits: Vec<(f64, f64)> = Vec::new(); // (x_m, tau)
+    let mut hits: Vec<(f64, f64, bool)> = Vec::new(); // (x_m, tau, strong)
     let mut found = 0;
     for (&x, &t) in st.x.iter().zip(&guess) {
         let c = t.round() as isize;
@@ -367,12 +376,18 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<(
             .filter(|&i| i > 0 && (i as usize) + 1 < st.dbl.len())
             .max_by(|&a, &b| st.dbl[a as usize].total_cmp(&st.dbl[b as usize]))?;
         let b = best as usize;
-        if st.dbl[b] > 5.0 * noise {
-            found += 1;
-        }
+        let strong = st.dbl[b] > 5.0 * noise;
+        found += usize::from(strong);
         let f = parabolic(st.dbl[b - 1], st.dbl[b], st.dbl[b + 1]);
-        hits.push((x, b as f64 + f));
+        hits.push((x, b as f64 + f, strong));
     }
+    // A groove lost in the roughness gives a chance peak somewhere within
+    // the tolerance: fit on the grooves that stand out when two or more do.
+    let hits: Vec<(f64, f64)> = if found >= 2 {
+        hits.iter().filter(|h| h.2).map(|h| (h.0, h.1)).collect()
+    } else {
+        hits.iter().map(|h| (h.0, h.1)).collect()
+    };
     // d(τ_j) − x_j/(1+ε) = s0 for all j: s0 is the mean, ε from the slope
     // of d(τ_j) against x_j.
     let dj: Vec<f64> = hits
@@ -403,7 +418,21 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<(
     let s0 = md - slope * mx;
     let t0 = inverse(&st.d, s0)?;
     let t1 = inverse(&st.d, s0 + slope * len_m)?;
-    Some((t0, t1, found))
+    // Scatter of the groove positions about the line, carried to the ends
+    // with the line's leverage there.
+    let rss: f64 = hits
+        .iter()
+        .zip(&dj)
+        .map(|(h, d)| (d - s0 - slope * h.0).powi(2))
+        .sum();
+    let fit_sd = if hits.len() > 2 && sxx > 0.0 {
+        let s2 = rss / (hits.len() - 2) as f64;
+        let at = |x: f64| (s2 * (1.0 / n + (x - mx).powi(2) / sxx)).sqrt();
+        [at(0.0), at(len_m)]
+    } else {
+        [0.0, 0.0]
+    };
+    Some((t0, t1, found, fit_sd))
 }
 
 /// Distance on the stretch's samples: the track's when it is finite and
@@ -621,5 +650,6 @@ fn align_bump(
         rho,
         z,
         weak: rho < cfg.min_rho || z < cfg.min_z,
+        fit_sd_m: [0.0, 0.0],
     })
 }

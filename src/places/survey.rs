@@ -152,7 +152,7 @@ impl Default for SpeedNoise {
 }
 
 /// Window-edge placement error of the groove fit itself, m.
-const EDGE_FLOOR_M: f64 = 0.01;
+const EDGE_FLOOR_M: f64 = 0.015;
 
 impl SpeedNoise {
     /// Standard error of a window end extrapolated `h_s` beyond the last
@@ -597,8 +597,9 @@ fn uncertainty(
     if src == "rails" {
         let rails = place.rails_m();
         let (first, last) = (rails.first()?, rails.last()?);
-        let s0 = noise.extrapolation_sd_m(first / v);
-        let s1 = noise.extrapolation_sd_m((len - last) / v);
+        let fit = w.final_al.map_or([0.0, 0.0], |a| a.fit_sd_m);
+        let s0 = noise.extrapolation_sd_m(first / v).hypot(fit[0]);
+        let s1 = noise.extrapolation_sd_m((len - last) / v).hypot(fit[1]);
         return Some((s0.hypot(s1) / len, s0, s1));
     }
     let s0 = 0.05;
@@ -737,23 +738,23 @@ const SPEED_TARGET: f64 = 0.01;
 const AWZ_TARGET: f64 = 0.01;
 
 /// Relative standard uncertainty of the window r.m.s. of `x[i0..i1]` when
-/// its start and end are uncertain by `sd0_s`, `sd1_s`: moving an end by δ
-/// changes R² by δ·(a_end² − R²)/T, with a_end² the mean square within ±σ
-/// of that end.
+/// its start and end are uncertain by `sd0_s`, `sd1_s`: per end, the larger
+/// relative change of the r.m.s. when that end moves by ±σ (a finite
+/// difference, so that an end sitting where the signal happens to equal the
+/// r.m.s. is not taken as insensitive).
 fn awz_edge_sd(x: &[f64], rate: f64, i0: usize, i1: usize, sd0_s: f64, sd1_s: f64) -> f64 {
-    let ms = |a: usize, b: usize| {
-        let s = &x[a.min(x.len())..b.min(x.len())];
-        s.iter().map(|v| v * v).sum::<f64>() / s.len().max(1) as f64
+    let r = |a: usize, b: usize| {
+        let s = &x[a.min(x.len())..b.clamp(a.min(x.len()), x.len())];
+        (s.iter().map(|v| v * v).sum::<f64>() / s.len().max(1) as f64).sqrt()
     };
-    let r2 = ms(i0, i1);
-    let t = (i1 - i0) as f64 / rate;
-    if r2 <= 0.0 {
+    let r0 = r(i0, i1);
+    if r0 <= 0.0 {
         return 0.0;
     }
-    let end = |i: usize, sd: f64| {
-        let h = ((sd.max(0.005)) * rate).ceil() as usize;
-        let a2 = ms(i.saturating_sub(h), i + h + 1);
-        sd * (a2 - r2).abs() / (2.0 * t * r2)
-    };
-    end(i0, sd0_s).hypot(end(i1, sd1_s))
+    let step = |sd: f64| (sd * rate).round() as usize;
+    let (h0, h1) = (step(sd0_s), step(sd1_s));
+    let rel = |v: f64| (v / r0 - 1.0).abs();
+    let d0 = rel(r(i0.saturating_sub(h0), i1)).max(rel(r(i0 + h0, i1)));
+    let d1 = rel(r(i0, i1.saturating_sub(h1))).max(rel(r(i0, i1 + h1)));
+    d0.hypot(d1)
 }
