@@ -137,6 +137,8 @@ fn awz_over(cap: &Capture, t0: f64, t1: f64) -> f64 {
 
 #[test]
 fn fixture_field_day_every_pass_found_and_placed() {
+    // DAY=STEM runs the same checks on another synthesized day (an MCAP and
+    // its truth and catalogue beside it).
     let stem = std::env::var("DAY").map_or(fixtures().join("fieldday"), PathBuf::from);
     let day = run(&stem.with_extension("mcap"), &stem);
     let (pairs, missed, false_passes) = pair(&day);
