@@ -343,7 +343,9 @@ impl Calibration {
 }
 
 fn usable(p: &PassRecord) -> Option<(f64, f64)> {
-    if p.status != "ok" {
+    // A weak alignment's window is the latency model's, metres off at
+    // times: not a measurement of the place.
+    if p.status != "ok" || p.flags.contains(&"weak_alignment") {
         return None;
     }
     Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
@@ -419,8 +421,10 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
         for p in d.passes {
             let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
             let Some((t0, v)) = usable(p) else {
-                inp.skipped
-                    .push(format!("{label}: status {} ({:?})", p.status, p.reason));
+                inp.skipped.push(format!(
+                    "{label}: status {} ({:?}), flags {:?}",
+                    p.status, p.reason, p.flags
+                ));
                 continue;
             };
             let Some(place) = catalog.places.iter().find(|x| x.id == p.place_id) else {
@@ -931,10 +935,26 @@ pub fn calibrate(
     })
 }
 
+/// The pass flags the passes stage writes, as static names.
+fn known_flag(s: &str) -> Option<&'static str> {
+    [
+        "clipped",
+        "gps_gap",
+        "dropout",
+        "unsteady_speed",
+        "weak_alignment",
+        "speed_uncertain",
+        "awz_uncertain",
+    ]
+    .into_iter()
+    .find(|f| *f == s)
+}
+
 /// Passes read back from a passes JSON (`crossride passes --json`: an object
 /// with a `passes` array, or the array itself). Only the fields the
 /// calibration uses are read: `capture`, `place_id`, `t_start_s`, `t_end_s`,
-/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else).
+/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else), `flags` (passes
+/// flagged `weak_alignment` are not used).
 ///
 /// # Errors
 /// [`CalibrateError::File`] naming the file and the pass index.
@@ -987,7 +1007,16 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
                     "rejected"
                 },
                 reason: text("reason").map(str::to_string),
-                flags: Vec::new(),
+                flags: p
+                    .get("flags")
+                    .and_then(serde_json::Value::as_array)
+                    .map(|a| {
+                        a.iter()
+                            .filter_map(serde_json::Value::as_str)
+                            .filter_map(known_flag)
+                            .collect()
+                    })
+                    .unwrap_or_default(),
                 alignment_shift_m: None,
                 alignment_rho: None,
                 t_start_gps_s: None,
