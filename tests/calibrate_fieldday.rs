@@ -356,17 +356,21 @@ fn table_uses_each_severitys_own_grooves_and_rises_with_speed() {
             "{sev}"
         );
         for tracks in [1u8, 2] {
-            let row: Vec<f64> = cal
+            let cells: Vec<&crossride::calibrate::table::TableCell> = cal
                 .table
                 .iter()
                 .filter(|c| c.tracks == tracks && c.severity == sev)
-                .map(|c| c.mean_awz)
                 .collect();
-            assert_eq!(row.len(), 5);
-            // 10 km/h below 20 km/h below 50 km/h (the L row at 10 km/h
-            // used to exceed 20 km/h with one 32.5 mm median groove for all).
+            assert_eq!(cells.len(), 5);
+            let row: Vec<f64> = cells.iter().map(|c| c.mean_awz).collect();
+            // Standard error of the 10 km/h cell's mean (50 runs).
+            let se = cells[0].sd_awz / 50f64.sqrt();
+            // 10 km/h no higher than 20 km/h beyond Monte Carlo noise, and
+            // rising from 20 to 50 km/h (the L row at 10 km/h used to exceed
+            // 20 km/h by 19 standard errors with one 32.5 mm groove for all).
+            assert!(row[0] < row[1] + 3.0 * se, "{sev} {tracks}: {row:?}");
             assert!(
-                row[0] < row[1] && row[1] < row[4],
+                row[1] < row[2] && row[2] < row[3] && row[3] < row[4],
                 "{sev} {tracks}: {row:?}"
             );
         }
