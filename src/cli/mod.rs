@@ -15,6 +15,7 @@ pub mod gps;
 pub mod ingest;
 pub mod passes;
 pub mod sim;
+pub mod survey;
 
 /// crossride: ride comfort at railroad crossings.
 #[derive(Debug, Parser)]
@@ -48,6 +49,8 @@ pub enum Command {
     ReplicatePaper(sim::ReplicateArgs),
     /// Fit the vehicle and the roughness k to measured passes; write calibration.json.
     Calibrate(calibrate::CalibrateArgs),
+    /// A field day's survey: passes, calibration, per-crossing severity and advisory, reports.
+    Survey(survey::SurveyArgs),
 }
 
 /// A failure the user must see: the message names the file and the place.
@@ -100,6 +103,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Iri(a) => sim::run_iri(a),
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
+        Command::Survey(a) => survey::run_survey(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

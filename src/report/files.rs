@@ -1,0 +1,212 @@
+//! The survey's files: `report.json` ([`SurveyReport`] as JSON, schema
+//! `schemas/report.schema.json`), `passes.csv` (the `passes --csv` columns),
+//! `crossings.csv` (one row per crossing), `crossings.geojson` (RFC 7946
+//! FeatureCollection of points, WGS84, lon/lat order, severity, k and
+//! advisory as properties) and `report.html` ([`super::html`]).
+//!
+//! [`write_all`] writes them into a folder; each writer also exists as a
+//! function returning the text, so tests need no files. Errors are
+//! [`ReportError`], naming the file.
+
+use super::survey::{CrossingReport, SurveyReport, MODEL_SPEEDS_KMH};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// A report file that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// Writing a file or making the folder.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// What happened.
+        message: String,
+    },
+}
+
+/// The file names [`write_all`] writes, in order.
+pub const FILES: [&str; 5] = [
+    "report.json",
+    "passes.csv",
+    "crossings.csv",
+    "crossings.geojson",
+    "report.html",
+];
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.filter(|v| v.is_finite())
+        .map_or(String::new(), |v| format!("{v:.digits$}"))
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// `report.json`.
+pub fn report_json(r: &SurveyReport) -> String {
+    // NaN is not JSON: serde_json writes null for non-finite floats.
+    serde_json::to_string_pretty(r).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")) + "\n"
+}
+
+/// `passes.csv`: the columns of `crossride passes --csv`.
+pub fn passes_csv(r: &SurveyReport) -> String {
+    let mut s = String::from(crate::cli::passes::CSV_HEADER);
+    s.push('\n');
+    for p in &r.passes {
+        s += &crate::cli::passes::csv_row(p);
+        s.push('\n');
+    }
+    s
+}
+
+/// Header of `crossings.csv`.
+pub fn crossings_csv_header() -> String {
+    let mut h: Vec<String> = [
+        "id",
+        "name",
+        "tracks",
+        "lon_deg",
+        "lat_deg",
+        "rated_severity",
+        "estimated_severity",
+        "k",
+        "k_ci95_lo",
+        "k_ci95_hi",
+        "k_source",
+        "passes_used",
+        "passes_rejected",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for v in MODEL_SPEEDS_KMH {
+        h.push(format!("awz_{v:.0}_kmh"));
+        h.push(format!("awz_sd_{v:.0}_kmh"));
+        h.push(format!("comfort_{v:.0}_kmh"));
+    }
+    h.extend(
+        [
+            "advisory_a_little_kmh",
+            "advisory_fairly_kmh",
+            "priority_rank",
+        ]
+        .map(String::from),
+    );
+    h.join(",")
+}
+
+fn crossing_row(c: &CrossingReport) -> String {
+    let mut f = vec![
+        csv_field(&c.id),
+        csv_field(&c.name),
+        c.tracks.to_string(),
+        format!("{}", c.lon_deg),
+        format!("{}", c.lat_deg),
+        c.rated_severity.clone().unwrap_or_default(),
+        c.estimated_severity.clone().unwrap_or_default(),
+        opt(c.k, 4),
+        opt(c.k_ci95.map(|x| x[0]), 4),
+        opt(c.k_ci95.map(|x| x[1]), 4),
+        c.k_source.clone(),
+        c.passes_used.to_string(),
+        c.passes_rejected.to_string(),
+    ];
+    for v in MODEL_SPEEDS_KMH {
+        let m = c.model.iter().find(|m| m.speed_kmh == v);
+        f.push(opt(m.map(|m| m.awz_mean), 4));
+        f.push(opt(m.map(|m| m.awz_sd), 4));
+        f.push(m.map(|m| m.comfort_class.clone()).unwrap_or_default());
+    }
+    f.push(opt(c.advisory_kmh.a_little_uncomfortable, 1));
+    f.push(opt(c.advisory_kmh.fairly_uncomfortable, 1));
+    f.push(c.priority_rank.to_string());
+    f.join(",")
+}
+
+/// `crossings.csv`.
+pub fn crossings_csv(r: &SurveyReport) -> String {
+    let mut s = crossings_csv_header();
+    s.push('\n');
+    for c in &r.crossings {
+        s += &crossing_row(c);
+        s.push('\n');
+    }
+    s
+}
+
+fn num(x: Option<f64>) -> Value {
+    x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
+}
+
+/// `crossings.geojson`: RFC 7946 FeatureCollection, one Point per crossing
+/// at the catalogue's coordinates (`[lon, lat]`, WGS84; no `crs` member).
+pub fn crossings_geojson(r: &SurveyReport) -> Value {
+    let features: Vec<Value> = r
+        .crossings
+        .iter()
+        .map(|c| {
+            let at = |v: f64| {
+                num(c
+                    .model
+                    .iter()
+                    .find(|m| m.speed_kmh == v)
+                    .map(|m| m.awz_mean))
+            };
+            json!({
+                "type": "Feature",
+                "id": c.id,
+                "geometry": {"type": "Point", "coordinates": [c.lon_deg, c.lat_deg]},
+                "properties": {
+                    "id": c.id,
+                    "name": c.name,
+                    "tracks": c.tracks,
+                    "rated_severity": c.rated_severity,
+                    "estimated_severity": c.estimated_severity,
+                    "severity": c.estimated_severity.clone().or(c.rated_severity.clone()),
+                    "k": num(c.k),
+                    "k_ci95_lo": num(c.k_ci95.map(|x| x[0])),
+                    "k_ci95_hi": num(c.k_ci95.map(|x| x[1])),
+                    "advisory_a_little_kmh": num(c.advisory_kmh.a_little_uncomfortable),
+                    "advisory_fairly_kmh": num(c.advisory_kmh.fairly_uncomfortable),
+                    "awz_30_kmh": at(30.0),
+                    "passes_used": c.passes_used,
+                    "priority_rank": c.priority_rank,
+                }
+            })
+        })
+        .collect();
+    json!({"type": "FeatureCollection", "features": features})
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ReportError> {
+    let p = dir.join(name);
+    std::fs::write(&p, text).map_err(|e| ReportError::Io {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(p)
+}
+
+/// Write every file of [`FILES`] into `dir` (created if missing).
+///
+/// # Errors
+/// [`ReportError::Io`] naming the file or folder.
+pub fn write_all(dir: &Path, r: &SurveyReport) -> Result<Vec<PathBuf>, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|e| ReportError::Io {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let geo = serde_json::to_string_pretty(&crossings_geojson(r)).unwrap_or_default() + "\n";
+    Ok(vec![
+        write(dir, FILES[0], &report_json(r))?,
+        write(dir, FILES[1], &passes_csv(r))?,
+        write(dir, FILES[2], &crossings_csv(r))?,
+        write(dir, FILES[3], &geo)?,
+        write(dir, FILES[4], &super::html::render(r))?,
+    ])
+}
