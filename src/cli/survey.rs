@@ -394,8 +394,19 @@ fn human(r: &SurveyReport, out: &str) -> String {
         (None, e) => s += &format!("calibration: none ({})\n", e.as_deref().unwrap_or("?")),
     }
     s += &format!(
-        "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>4}\n",
-        "id", "rated", "est", "k", "k 95 %", "used", "rej", "awz@30", "fairly<", "little<", "rank"
+        "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>11} {:>4}\n",
+        "id",
+        "rated",
+        "est",
+        "k",
+        "k 95 %",
+        "used",
+        "rej",
+        "awz@30",
+        "fairly<",
+        "little<",
+        "model f/l",
+        "rank"
     );
     for c in &r.crossings {
         let ci = c
@@ -405,9 +416,14 @@ fn human(r: &SurveyReport, out: &str) -> String {
             .model
             .iter()
             .find(|m| m.speed_kmh == 30.0)
-            .map(|m| m.awz_mean);
+            .map(|m| m.awz_advisory);
+        let model_adv = format!(
+            "{}/{}",
+            opt(c.advisory_model_kmh.fairly_uncomfortable, 0),
+            opt(c.advisory_model_kmh.a_little_uncomfortable, 0)
+        );
         s += &format!(
-            "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>4}\n",
+            "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>11} {:>4}\n",
             c.id,
             c.rated_severity.as_deref().unwrap_or("-"),
             c.estimated_severity.as_deref().unwrap_or("-"),
@@ -418,10 +434,11 @@ fn human(r: &SurveyReport, out: &str) -> String {
             opt(a30, 3),
             opt(c.advisory_kmh.fairly_uncomfortable, 1),
             opt(c.advisory_kmh.a_little_uncomfortable, 1),
+            model_adv,
             c.priority_rank
         );
     }
-    s += "(advisory: highest km/h at which the model's mean a_wz stays below 0.9 (fairly) / 0.565 (a little) m/s²; 50 = at least 50, - = not even at 10)\n";
+    s += "(awz@30 and advisory: the higher of the model's mean and the measured mean at each speed; advisory = highest km/h at which it stays below 0.9 (fairly) / 0.565 (a little) m/s², 50 = at least 50, - = not even at 10; model f/l: the model's mean alone)\n";
     match &r.diagnosis.result {
         Some(d) => s += &format!("diagnosis: cause {}\n", d.cause),
         None => s += &format!("{}\n", r.diagnosis.reason.as_deref().unwrap_or("")),

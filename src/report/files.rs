@@ -93,6 +93,8 @@ pub fn crossings_csv_header() -> String {
         [
             "advisory_a_little_kmh",
             "advisory_fairly_kmh",
+            "advisory_model_a_little_kmh",
+            "advisory_model_fairly_kmh",
             "priority_rank",
         ]
         .map(String::from),
@@ -124,6 +126,8 @@ fn crossing_row(c: &CrossingReport) -> String {
     }
     f.push(opt(c.advisory_kmh.a_little_uncomfortable, 1));
     f.push(opt(c.advisory_kmh.fairly_uncomfortable, 1));
+    f.push(opt(c.advisory_model_kmh.a_little_uncomfortable, 1));
+    f.push(opt(c.advisory_model_kmh.fairly_uncomfortable, 1));
     f.push(c.priority_rank.to_string());
     f.join(",")
 }
@@ -173,6 +177,8 @@ pub fn crossings_geojson(r: &SurveyReport) -> Value {
                     "k_ci95_hi": num(c.k_ci95.map(|x| x[1])),
                     "advisory_a_little_kmh": num(c.advisory_kmh.a_little_uncomfortable),
                     "advisory_fairly_kmh": num(c.advisory_kmh.fairly_uncomfortable),
+                    "advisory_model_a_little_kmh": num(c.advisory_model_kmh.a_little_uncomfortable),
+                    "advisory_model_fairly_kmh": num(c.advisory_model_kmh.fairly_uncomfortable),
                     "awz_30_kmh": at(30.0),
                     "passes_used": c.passes_used,
                     "priority_rank": c.priority_rank,

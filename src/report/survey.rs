@@ -34,10 +34,10 @@ pub const A_LITTLE_MAX: f64 = 0.565;
 pub const FAIRLY_MAX: f64 = 0.9;
 
 /// How the speed advisory is computed.
-pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that the model's mean a_wz stays below the class bound at every speed from 10 km/h up to v (mean a_wz interpolated linearly between the simulated 10, 20, 30, 40, 50 km/h); bounds: 'a little uncomfortable or better' a_wz < 0.565 m/s², 'fairly uncomfortable or better' a_wz < 0.9 m/s² (the paper's crisp ISO 2631-1 classes). 50 means at least 50 (the top of the simulated range); null means above the bound already at 10 km/h";
+pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that a_wz stays below the class bound at every speed from 10 km/h up to v, a_wz interpolated linearly between 10, 20, 30, 40 and 50 km/h; at each of these speeds a_wz is the higher of the model's mean and the mean of the measured passes at that nominal speed (the model alone leaves out what the roughness k does not describe, such as a level step at the approach, which the passes feel); bounds: 'a little uncomfortable or better' a_wz < 0.565 m/s², 'fairly uncomfortable or better' a_wz < 0.9 m/s² (the paper's crisp ISO 2631-1 classes). 50 means at least 50 (the top of the simulated range); null means above the bound already at 10 km/h. advisory_model_kmh applies the same rule to the model's mean alone (the paper's method)";
 
 /// How the maintenance priority is ranked.
-pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed, lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by the model's mean a_wz at 30 km/h, highest first; crossings without a model come last, by their highest measured a_wz";
+pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed (advisory_kmh), lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by a_wz at 30 km/h (the higher of the model's mean and the measured mean), highest first; crossings without a model come last, by their highest measured a_wz";
 
 /// One capture as the survey saw it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -123,6 +123,11 @@ pub struct ModelPoint {
     pub awz_sd: f64,
     /// Mean a_wz at the lower and upper end of k's 95 % interval, m/s².
     pub awz_mean_k_ci95: Option<[f64; 2]>,
+    /// Mean a_wz of the measured passes at this nominal speed, m/s².
+    pub awz_measured_mean: Option<f64>,
+    /// The a_wz the advisory uses: the higher of the model mean and the
+    /// measured mean, m/s².
+    pub awz_advisory: f64,
     /// The paper's crisp comfort class of the mean.
     pub comfort_class: String,
     /// Every ISO 2631-1 (overlapping) reaction range holding the mean.
@@ -174,8 +179,10 @@ pub struct CrossingReport {
     pub awz_by_speed: Vec<SpeedGroup>,
     /// The model at [`MODEL_SPEEDS_KMH`] (empty without k).
     pub model: Vec<ModelPoint>,
-    /// Speed advisory.
+    /// Speed advisory (model and measured passes, see [`ADVISORY_RULE`]).
     pub advisory_kmh: Advisory,
+    /// Speed advisory from the model's mean alone (the paper's method).
+    pub advisory_model_kmh: Advisory,
     /// Maintenance priority rank (1 = most urgent).
     pub priority_rank: usize,
     /// What is missing or to know about this crossing.
@@ -193,7 +200,8 @@ pub struct PriorityEntry {
     pub advisory_fairly_kmh: Option<f64>,
     /// Its "a little uncomfortable" advisory, km/h.
     pub advisory_a_little_kmh: Option<f64>,
-    /// Model mean a_wz at 30 km/h, m/s².
+    /// a_wz at 30 km/h as the advisory sees it (the higher of model mean
+    /// and measured mean), m/s².
     pub awz_30_kmh: Option<f64>,
 }
 
@@ -409,6 +417,8 @@ pub fn model_curve(
             awz_mean: s.mean,
             awz_sd: s.sd,
             awz_mean_k_ci95: ci.map(|[lo, hi]| [mean_at(lo), mean_at(hi)]),
+            awz_measured_mean: None,
+            awz_advisory: s.mean,
             comfort_class: paper_class(s.mean).into(),
             iso_reactions: iso_reactions(s.mean)
                 .iter()
@@ -459,7 +469,7 @@ pub fn crossing_report(
             rated.as_deref().unwrap_or("?")
         ));
     }
-    let model = match (k, cal) {
+    let mut model = match (k, cal) {
         (Some(k), Some(cal)) => match model_curve(&road_crossing(c), k, k_ci, cal, cfg) {
             Ok(m) => m,
             Err(e) => {
@@ -472,8 +482,20 @@ pub fn crossing_report(
             Vec::new()
         }
     };
+    for m in &mut model {
+        m.awz_measured_mean = groups
+            .iter()
+            .find(|g| g.nominal_kmh == m.speed_kmh)
+            .map(|g| g.awz_mean);
+        m.awz_advisory = m.awz_mean.max(m.awz_measured_mean.unwrap_or(0.0));
+    }
     let speeds: Vec<f64> = model.iter().map(|m| m.speed_kmh).collect();
     let means: Vec<f64> = model.iter().map(|m| m.awz_mean).collect();
+    let design: Vec<f64> = model.iter().map(|m| m.awz_advisory).collect();
+    let advisory = |curve: &[f64]| Advisory {
+        a_little_uncomfortable: advisory_speed(&speeds, curve, A_LITTLE_MAX),
+        fairly_uncomfortable: advisory_speed(&speeds, curve, FAIRLY_MAX),
+    };
     Some(CrossingReport {
         id: place.id.clone(),
         name: place.name.clone(),
@@ -497,10 +519,8 @@ pub fn crossing_report(
         passes_used: groups.iter().map(|g| g.passes).sum(),
         passes_rejected: mine().filter(|p| p.status != "ok").count(),
         awz_by_speed: groups,
-        advisory_kmh: Advisory {
-            a_little_uncomfortable: advisory_speed(&speeds, &means, A_LITTLE_MAX),
-            fairly_uncomfortable: advisory_speed(&speeds, &means, FAIRLY_MAX),
-        },
+        advisory_kmh: advisory(&design),
+        advisory_model_kmh: advisory(&means),
         model,
         priority_rank: 0,
         notes,
@@ -531,7 +551,7 @@ fn awz_at(c: &CrossingReport, v: f64) -> Option<f64> {
     c.model
         .iter()
         .find(|m| m.speed_kmh == v)
-        .map(|m| m.awz_mean)
+        .map(|m| m.awz_advisory)
 }
 
 fn max_measured(c: &CrossingReport) -> f64 {
@@ -729,6 +749,8 @@ mod tests {
                     awz_mean: a,
                     awz_sd: 0.0,
                     awz_mean_k_ci95: None,
+                    awz_measured_mean: None,
+                    awz_advisory: a,
                     comfort_class: String::new(),
                     iso_reactions: Vec::new(),
                 })
@@ -737,6 +759,10 @@ mod tests {
             advisory_kmh: Advisory {
                 a_little_uncomfortable: little,
                 fairly_uncomfortable: fairly,
+            },
+            advisory_model_kmh: Advisory {
+                a_little_uncomfortable: None,
+                fairly_uncomfortable: None,
             },
             priority_rank: 0,
             notes: Vec::new(),
