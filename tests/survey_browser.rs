@@ -67,7 +67,15 @@ fn survey(captures: &[&str]) -> PathBuf {
     let mut args = vec!["survey"];
     args.extend_from_slice(captures);
     let (cat_s, out_s) = (cat.display().to_string(), out.display().to_string());
-    args.extend(["--catalog", &cat_s, "--out", &out_s, "--quiet", "--runs", "20"]);
+    args.extend([
+        "--catalog",
+        &cat_s,
+        "--out",
+        &out_s,
+        "--quiet",
+        "--runs",
+        "20",
+    ]);
     let (code, _, stderr) = crossride(&args);
     assert!(code == 0 || code == 3, "{stderr}");
     out.join("report.html")
