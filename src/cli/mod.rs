@@ -11,6 +11,7 @@ use std::process::ExitCode;
 
 pub mod calibrate;
 pub mod comfort;
+pub mod diagnose;
 pub mod gps;
 pub mod ingest;
 pub mod passes;
@@ -48,6 +49,8 @@ pub enum Command {
     ReplicatePaper(sim::ReplicateArgs),
     /// Fit the vehicle and the roughness k to measured passes; write calibration.json.
     Calibrate(calibrate::CalibrateArgs),
+    /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 /// A failure the user must see: the message names the file and the place.
@@ -100,6 +103,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Iri(a) => sim::run_iri(a),
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
+        Command::Diagnose(a) => diagnose::run_diagnose(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

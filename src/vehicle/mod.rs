@@ -4,6 +4,7 @@
 //! | --- | --- |
 //! | [`quarter_car`] | [`QuarterCarParams`] (paper Table 2), state space, modes |
 //! | [`discrete`] | exact FOH discretisation ([`Discrete`]) and [`simulate`] |
+//! | [`extended`] | [`extended::ModelSpec`]: the base model plus one extension (wheelbase, tire envelope, ...), serde-able, simulated |
 //! | [`model`] | the [`VehicleModel`] trait, RK4 integration for nonlinear models, wheel lift-off |
 //!
 //! ```
@@ -13,6 +14,7 @@
 //! ```
 
 pub mod discrete;
+pub mod extended;
 pub mod model;
 pub mod quarter_car;
 

@@ -1,0 +1,131 @@
+//! `diagnose`: what the calibrated simulation gets wrong, the cause, the
+//! extended model and its held-out gain.
+use super::{CliError, CliResult};
+use crate::calibrate::calibration::{Calibration, CaptureData};
+use crate::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
+use crate::places::{analyze, Catalog, PassConfig};
+use clap::Args;
+
+/// Arguments of `crossride diagnose`.
+#[derive(Debug, Args)]
+pub struct DiagnoseArgs {
+    /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
+    #[arg(required = true)]
+    pub captures: Vec<String>,
+    /// The GeoJSON catalogue of crossings and bumps.
+    #[arg(long)]
+    pub catalog: String,
+    /// A `calibration.json` (default: calibrate on the same captures).
+    #[arg(long)]
+    pub calibration: Option<String>,
+    /// Write the residual plots as SVG files into this folder.
+    #[arg(long)]
+    pub svg: Option<String>,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 2021)]
+    pub seed: u64,
+    /// Machine-readable JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Read, find passes, diagnose.
+///
+/// # Errors
+/// [`CliError`] (exit 2) for unreadable input or too few usable passes.
+pub fn diagnosis(a: &DiagnoseArgs) -> Result<Diagnosis, CliError> {
+    let catalog = Catalog::read(&a.catalog)?;
+    let cal = match &a.calibration {
+        Some(f) => Some(Calibration::load(f)?),
+        None => None,
+    };
+    let mut caps = Vec::new();
+    for path in &a.captures {
+        let cap = crate::capture::read(path)?;
+        let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
+        if let Some(e) = summary.error {
+            eprintln!("crossride: {path}: {e}");
+        }
+        caps.push((cap, passes));
+    }
+    let data: Vec<CaptureData> = caps
+        .iter()
+        .map(|(c, p)| CaptureData {
+            capture: c,
+            passes: p,
+        })
+        .collect();
+    let cfg = DiagnoseConfig {
+        seed: a.seed,
+        ..DiagnoseConfig::default()
+    };
+    diagnose(&data, &catalog, cal.as_ref(), &cfg)
+        .map_err(|e| CliError::input(format!("{}: {e}", a.captures.join(", "))))
+}
+
+fn print_human(d: &Diagnosis) {
+    match &d.parameter {
+        Some(p) => println!(
+            "cause: {}  {} = {:.4} [{:.4}, {:.4}] (95 %)",
+            d.cause, p.name, p.value, p.ci95[0], p.ci95[1]
+        ),
+        None => println!("cause: {}", d.cause),
+    }
+    if d.ranking.len() > 1 {
+        println!("present, strongest first: {}", d.ranking.join(", "));
+    }
+    for g in &d.gain {
+        println!(
+            "held-out {}: base {:.4}, extended {:.4} ({:.1} % lower)",
+            g.metric,
+            g.base,
+            g.extended,
+            100.0 * g.relative
+        );
+    }
+    println!("held-out passes: {}", d.heldout_passes);
+    println!("candidates:");
+    for c in &d.candidates {
+        let par = c.parameter.as_ref().map_or("-".to_string(), |p| {
+            format!(
+                "{} {:.4} [{:.4}, {:.4}]",
+                p.name, p.value, p.ci95[0], p.ci95[1]
+            )
+        });
+        println!(
+            "  {:<17} gain {:>7} p {:>9} {}{}",
+            c.cause,
+            c.heldout_gain
+                .map_or("-".into(), |g| format!("{:+.1}%", 100.0 * g)),
+            c.significance.map_or("-".into(), |p| format!("{p:.2e}")),
+            par,
+            if c.selected { "  <- selected" } else { "" }
+        );
+    }
+    println!("evidence:");
+    for e in &d.evidence {
+        println!("  - {e}");
+    }
+    for n in &d.notes {
+        println!("note: {n}");
+    }
+}
+
+/// `crossride diagnose`.
+pub fn run_diagnose(a: DiagnoseArgs) -> CliResult {
+    let d = diagnosis(&a)?;
+    if let Some(dir) = &a.svg {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("{dir}: {e}")))?;
+        for f in &d.figures {
+            let path = std::path::Path::new(dir).join(format!("{}.svg", f.id));
+            std::fs::write(&path, f.to_svg(720.0, 420.0))
+                .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&d)?);
+    } else {
+        print_human(&d);
+    }
+    Ok(())
+}

@@ -1,0 +1,450 @@
+//! The candidate causes: one trait, [`Cause`], one type per cause.
+//!
+//! A cause offers a grid of model extensions ([`Column`]: a parameter value
+//! and the [`Extension`] it means, one column equal to the base model) and
+//! scores each column on each event ([`CauseTable`]). Everything else (fit
+//! on some passes, judge on others, intervals, the test) is done by
+//! [`super::selection`] on that table, the same way for every cause. Adding
+//! a cause is one new type implementing [`Cause`] and one line in
+//! [`all_causes`].
+//!
+//! | type | parameter | events it can change |
+//! | --- | --- | --- |
+//! | [`WheelbaseCause`] | `wheelbase_m` (and the rear share, profiled out) | all |
+//! | [`TireEnvelopeCause`] | `contact_length_m` | all (short features most) |
+//! | [`GpsLatencyCause`] | `latency_s` | all with a GPS-only window |
+//! | [`DamperAsymmetryCause`] | `rebound_to_compression` | all |
+//! | [`WheelLiftoffCause`] | `static_deflection_m` | where the linear tire pulls |
+
+use super::events::{Event, Score, Sim, SHIFT_LOCAL};
+use super::residuals::Base;
+use super::selection::{bootstrap_ci, profile_value};
+use super::Parameter;
+use crate::places::{fit_latency, Direction, ShiftObs};
+use crate::vehicle::extended::{shifted, Extension, ModelSpec};
+use rayon::prelude::*;
+
+/// A receiver's nominal output latency, s: NMEA receivers emit the fix's
+/// sentences within about 0.1 s of its epoch. The base model assumes it;
+/// `gps_latency` is a cause only beyond it.
+pub const NOMINAL_LATENCY_S: f64 = 0.1;
+
+/// What a cause is fitted and judged on.
+pub struct Context<'a> {
+    /// The events.
+    pub events: &'a [Event],
+    /// The base model on them.
+    pub base: &'a Base,
+}
+
+/// One extension on a cause's grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    /// The reported parameter's value.
+    pub value: f64,
+    /// The model it means.
+    pub extension: Extension,
+}
+
+/// A cause's columns scored on every event.
+#[derive(Clone, Debug)]
+pub struct CauseTable {
+    /// Cause name.
+    pub cause: &'static str,
+    /// Name of the reported parameter, with unit.
+    pub param_name: &'static str,
+    /// The grid.
+    pub columns: Vec<Column>,
+    /// The column equal to the base model.
+    pub neutral: usize,
+    /// Per event: the score of every column (None: not applicable).
+    pub scores: Vec<Option<Vec<Score>>>,
+}
+
+/// A candidate cause.
+pub trait Cause: Sync {
+    /// Its name (one of [`super::CAUSES`]).
+    fn name(&self) -> &'static str;
+    /// Name of its parameter, with unit.
+    fn param_name(&self) -> &'static str;
+    /// The grid, and the index of the neutral column.
+    fn columns(&self, ctx: &Context) -> (Vec<Column>, usize);
+    /// Score every column on event `i` (None: the cause cannot change this
+    /// event's prediction). The default simulates each column's model.
+    fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
+        simulate_columns(ctx, i, cols)
+    }
+    /// The parameter fitted on all events with its 95 % interval. Default:
+    /// the profile's minimum, and a bootstrap over events.
+    fn parameter(
+        &self,
+        _ctx: &Context,
+        t: &CauseTable,
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
+        let all: Vec<usize> = (0..t.scores.len()).collect();
+        Some(Parameter {
+            name: self.param_name().into(),
+            value: profile_value(t, &all, None)?,
+            ci95: bootstrap_ci(t, &all, reps, seed)?,
+        })
+    }
+    /// Is the fitted parameter far enough from the base model to matter?
+    /// Default: yes (the held-out gain decides).
+    fn material(&self, _p: &Parameter) -> Result<(), String> {
+        Ok(())
+    }
+    /// The table (events scored in parallel).
+    fn table(&self, ctx: &Context) -> CauseTable {
+        let (columns, neutral) = self.columns(ctx);
+        let scores = (0..ctx.events.len())
+            .into_par_iter()
+            .map(|i| {
+                ctx.base.scores[i]?;
+                self.score_event(ctx, i, &columns)
+            })
+            .collect();
+        CauseTable {
+            cause: self.name(),
+            param_name: self.param_name(),
+            columns,
+            neutral,
+            scores,
+        }
+    }
+}
+
+/// Every cause the library knows, in the order of [`super::CAUSES`].
+pub fn all_causes() -> Vec<Box<dyn Cause>> {
+    vec![
+        Box::new(WheelbaseCause),
+        Box::new(TireEnvelopeCause),
+        Box::new(GpsLatencyCause),
+        Box::new(DamperAsymmetryCause),
+        Box::new(WheelLiftoffCause),
+    ]
+}
+
+fn spec_with(ctx: &Context, ext: &Extension) -> ModelSpec {
+    ModelSpec {
+        vehicle: ctx.base.spec.vehicle.clone(),
+        extension: ext.clone(),
+    }
+}
+
+/// Simulate each column's model on event `i`, shift refined about the base
+/// model's, and score it.
+pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
+    let e = &ctx.events[i];
+    let sh = ctx.base.shifts[i];
+    cols.iter()
+        .map(|c| {
+            let s = e.simulate(&spec_with(ctx, &c.extension))?;
+            let b = e.best_shift(&s, sh, SHIFT_LOCAL);
+            Some(e.score(&s, b, false))
+        })
+        .collect()
+}
+
+/// A grid from `lo` to `hi` in steps of `step`.
+fn grid(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    let n = ((hi - lo) / step).round() as usize;
+    (0..=n).map(|k| lo + k as f64 * step).collect()
+}
+
+/// `wheelbase`: a rear axle meets everything `L/v` later. The response of
+/// the linear car is `(1 − w)·front + w·front(t − L/v)`: one base run per
+/// event, every (L, w) by delay and sum.
+pub struct WheelbaseCause;
+
+/// Rear shares tried (profiled out of the reported wheelbase).
+const REAR_SHARES: [f64; 6] = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+
+impl Cause for WheelbaseCause {
+    fn name(&self) -> &'static str {
+        "wheelbase"
+    }
+    fn param_name(&self) -> &'static str {
+        "wheelbase_m"
+    }
+    fn columns(&self, _: &Context) -> (Vec<Column>, usize) {
+        let mut c = vec![Column {
+            value: 0.0,
+            extension: Extension::None,
+        }];
+        for l in grid(1.5, 4.0, 0.05) {
+            for w in REAR_SHARES {
+                c.push(Column {
+                    value: l,
+                    extension: Extension::Wheelbase {
+                        wheelbase_m: l,
+                        rear_share: w,
+                    },
+                });
+            }
+        }
+        (c, 0)
+    }
+    fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
+        let e = &ctx.events[i];
+        let base = ctx.base.sims[i].as_ref()?;
+        let sh = ctx.base.shifts[i];
+        let mut out = Vec::with_capacity(cols.len());
+        let mut cache: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+        for c in cols {
+            let Extension::Wheelbase {
+                wheelbase_m,
+                rear_share,
+            } = c.extension
+            else {
+                out.push(e.score(base, sh, false));
+                continue;
+            };
+            if cache.as_ref().is_none_or(|k| k.0 != wheelbase_m) {
+                let lag = wheelbase_m / e.speed_mps * e.fs_hz;
+                cache = Some((
+                    wheelbase_m,
+                    shifted(&base.seat, lag),
+                    shifted(&base.floor, lag),
+                ));
+            }
+            let (_, rs, rf) = cache.as_ref()?;
+            let mut s = Sim {
+                seat: base.seat.clone(),
+                floor: base.floor.clone(),
+                tire_force_n: Vec::new(),
+                susp_defl_m: Vec::new(),
+            };
+            for (a, b) in s.seat.iter_mut().zip(rs) {
+                *a = (1.0 - rear_share) * *a + rear_share * b;
+            }
+            for (a, b) in s.floor.iter_mut().zip(rf) {
+                *a = (1.0 - rear_share) * *a + rear_share * b;
+            }
+            if e.is_bump {
+                // Demeaning does not commute with the delay: redo it.
+                e.preprocess(&mut s.seat);
+                e.preprocess(&mut s.floor);
+            }
+            let b = e.best_shift(&s, sh, 2);
+            out.push(e.score(&s, b, false));
+        }
+        Some(out)
+    }
+}
+
+/// `tire_envelope`: the tire's input is the road averaged over a fixed
+/// contact length.
+pub struct TireEnvelopeCause;
+
+impl Cause for TireEnvelopeCause {
+    fn name(&self) -> &'static str {
+        "tire_envelope"
+    }
+    fn param_name(&self) -> &'static str {
+        "contact_length_m"
+    }
+    fn columns(&self, _: &Context) -> (Vec<Column>, usize) {
+        let c = grid(0.0, 0.5, 0.02)
+            .into_iter()
+            .map(|l| Column {
+                value: l,
+                extension: Extension::TireEnvelope {
+                    contact_length_m: l,
+                },
+            })
+            .collect();
+        (c, 0)
+    }
+}
+
+/// `damper_asymmetry`: rebound damping `r` times compression, mean c1.
+pub struct DamperAsymmetryCause;
+
+impl Cause for DamperAsymmetryCause {
+    fn name(&self) -> &'static str {
+        "damper_asymmetry"
+    }
+    fn param_name(&self) -> &'static str {
+        "rebound_to_compression"
+    }
+    fn columns(&self, _: &Context) -> (Vec<Column>, usize) {
+        let mut v = vec![0.5, 0.75];
+        v.extend(grid(1.0, 6.0, 0.5));
+        let neutral = v.iter().position(|r| *r == 1.0).unwrap_or(0);
+        let c = v
+            .into_iter()
+            .map(|r| Column {
+                value: r,
+                extension: Extension::DamperAsymmetry {
+                    rebound_to_compression: r,
+                },
+            })
+            .collect();
+        (c, neutral)
+    }
+}
+
+/// `wheel_liftoff`: the tire cannot pull. Only events where the linear
+/// tire's dynamic deflection goes beyond the smallest static deflection
+/// tried are changed.
+pub struct WheelLiftoffCause;
+
+const LIFTOFF_MIN_M: f64 = 0.008;
+
+impl Cause for WheelLiftoffCause {
+    fn name(&self) -> &'static str {
+        "wheel_liftoff"
+    }
+    fn param_name(&self) -> &'static str {
+        "static_deflection_m"
+    }
+    fn columns(&self, ctx: &Context) -> (Vec<Column>, usize) {
+        let stat = ctx.base.spec.vehicle.static_tire_deflection_m();
+        let mut c = vec![Column {
+            value: f64::INFINITY,
+            extension: Extension::None,
+        }];
+        for s in grid(LIFTOFF_MIN_M, 0.048, 0.004) {
+            c.push(Column {
+                value: s,
+                extension: Extension::WheelLiftoff {
+                    static_deflection_m: s,
+                },
+            });
+        }
+        let _ = stat;
+        (c, 0)
+    }
+    fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
+        let base = ctx.base.sims[i].as_ref()?;
+        let p = &ctx.base.spec.vehicle;
+        let min_dyn_m = base
+            .tire_force_n
+            .iter()
+            .map(|f| (f - p.static_tire_load_n()) / p.k2_n_per_m)
+            .fold(f64::INFINITY, f64::min);
+        if min_dyn_m > -LIFTOFF_MIN_M {
+            return None;
+        }
+        simulate_columns(ctx, i, cols)
+    }
+}
+
+/// `gps_latency`: a window placed from GPS alone lies `v·τ + c` ahead of
+/// where the accelerometer puts it. Scored per event as the squared error
+/// of that prediction (m²), `c` the mean over all events at each τ.
+pub struct GpsLatencyCause;
+
+/// Materiality of a latency: at least this much beyond the nominal, s
+/// (1.4 m more window shift at 50 km/h).
+pub const LATENCY_MARGIN_S: f64 = 0.1;
+
+fn gps_obs(e: &Event) -> Option<f64> {
+    Some(e.speed_mps * (e.t_gps_s? - e.t_window_s))
+}
+
+impl Cause for GpsLatencyCause {
+    fn name(&self) -> &'static str {
+        "gps_latency"
+    }
+    fn param_name(&self) -> &'static str {
+        "latency_s"
+    }
+    fn columns(&self, _: &Context) -> (Vec<Column>, usize) {
+        let mut v = vec![NOMINAL_LATENCY_S];
+        v.extend(grid(-1.0, 3.0, 0.02));
+        let c = v
+            .into_iter()
+            .map(|t| Column {
+                value: t,
+                extension: Extension::GpsLatency { latency_s: t },
+            })
+            .collect();
+        (c, 0)
+    }
+    /// The passes stage's GLS fit (GPS position error correlated over
+    /// tens of seconds), one constant per place and direction.
+    fn parameter(&self, ctx: &Context, _: &CauseTable, _: usize, _: u64) -> Option<Parameter> {
+        let mut ids: Vec<&str> = ctx.events.iter().map(|e| e.place_id.as_str()).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let obs: Vec<ShiftObs> = ctx
+            .events
+            .iter()
+            .filter_map(|e| {
+                let shift_m = gps_obs(e)?;
+                let back = e.direction == Direction::Backward;
+                let sg = if back { -1.0 } else { 1.0 };
+                let b = e.place.road_bearing_deg.to_radians();
+                Some(ShiftObs {
+                    speed_mps: e.speed_mps,
+                    shift_m,
+                    group: 2 * ids.iter().position(|i| *i == e.place_id)? + usize::from(back),
+                    t_s: e.t_gps_s?,
+                    dir_en: (sg * b.sin(), sg * b.cos()),
+                })
+            })
+            .collect();
+        let f = fit_latency(&obs)?;
+        Some(Parameter {
+            name: self.param_name().into(),
+            value: f.latency_s,
+            ci95: f.ci95_s,
+        })
+    }
+    fn material(&self, p: &Parameter) -> Result<(), String> {
+        if p.ci95[0] > NOMINAL_LATENCY_S && p.value >= NOMINAL_LATENCY_S + LATENCY_MARGIN_S {
+            Ok(())
+        } else {
+            Err(format!(
+                "latency {:.3} s [{:.3}, {:.3}] is not beyond the nominal {NOMINAL_LATENCY_S} s by {LATENCY_MARGIN_S} s with its interval above the nominal",
+                p.value, p.ci95[0], p.ci95[1]
+            ))
+        }
+    }
+    fn table(&self, ctx: &Context) -> CauseTable {
+        let (columns, neutral) = self.columns(ctx);
+        let obs: Vec<Option<(f64, f64)>> = ctx
+            .events
+            .iter()
+            .map(|e| gps_obs(e).map(|s| (e.speed_mps, s)))
+            .collect();
+        let valid: Vec<(f64, f64)> = obs.iter().flatten().copied().collect();
+        let consts: Vec<f64> = columns
+            .iter()
+            .map(|c| {
+                valid.iter().map(|(v, s)| s - c.value * v).sum::<f64>() / valid.len().max(1) as f64
+            })
+            .collect();
+        let scores = obs
+            .iter()
+            .map(|o| {
+                let (v, s) = (*o)?;
+                Some(
+                    columns
+                        .iter()
+                        .zip(&consts)
+                        .map(|(c, k)| {
+                            let r = s - c.value * v - k;
+                            Score {
+                                primary: r * r,
+                                seat_ssr: f64::NAN,
+                                seat_ssy: f64::NAN,
+                                awz_sim: None,
+                            }
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        CauseTable {
+            cause: self.name(),
+            param_name: self.param_name(),
+            columns,
+            neutral,
+            scores,
+        }
+    }
+}

@@ -1,0 +1,352 @@
+//! The measured passes as [`Event`]s the models can be run against, and a
+//! model's [`Score`] on one event.
+//!
+//! An event is one usable pass (bump or crossing) with its record segment,
+//! the catalogue's deterministic relief under the front wheel (the arc, or
+//! the flangeways: the random crossing surface is unknown and stays in the
+//! residual), and its analysis range. Bump segments are compared after
+//! removing their mean over the range (as the vehicle fit does); crossing
+//! segments after the calibration's extra high-pass (2 Hz, twice) on both
+//! sides, which removes the body response to the unknown level step at the
+//! approach and keeps the rail hits.
+
+use crate::calibrate::calibration::CaptureData;
+use crate::calibrate::roughness::stat_filters;
+use crate::comfort::{Sos, Weighting};
+use crate::places::{Catalog, Direction, Place, PlaceKind, Severity};
+use crate::vehicle::extended::ModelSpec;
+use crate::vehicle::Outputs;
+
+/// Seconds of record before the window start.
+const PRE_S: f64 = 4.0;
+/// Seconds of record after the window end.
+const POST_S: f64 = 1.2;
+/// Longest rear-axle distance whose echo the analysis range must hold, m.
+pub const ECHO_MAX_M: f64 = 4.0;
+/// Largest per-event time refinement of the base model, samples.
+pub const SHIFT_SEARCH: i64 = 40;
+/// Time refinement around the base model's shift for an extension, samples.
+pub const SHIFT_LOCAL: i64 = 8;
+
+/// One pass.
+#[derive(Clone, Debug)]
+pub struct Event {
+    /// Place id and window start.
+    pub label: String,
+    /// Catalogue id.
+    pub place_id: String,
+    /// The place.
+    pub place: Place,
+    /// A bump (else a crossing).
+    pub is_bump: bool,
+    /// Crossing rating, if rated.
+    pub severity: Option<Severity>,
+    /// Direction of travel.
+    pub direction: Direction,
+    /// Pass speed, m/s.
+    pub speed_mps: f64,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+    /// Logger time of the first sample, s.
+    pub t0_s: f64,
+    /// Window start (front wheel), aligned, s.
+    pub t_window_s: f64,
+    /// Window start from GPS alone, s.
+    pub t_gps_s: Option<f64>,
+    /// Measured seat, preprocessed, m/s².
+    pub seat: Vec<f64>,
+    /// Measured floor, preprocessed, m/s².
+    pub floor: Vec<f64>,
+    /// Analysis range, samples.
+    pub range: std::ops::Range<usize>,
+    /// Measured seat a_wz over the range (Wk of the preprocessed signal), m/s².
+    pub awz_measured: f64,
+    /// The catalogue relief under the front wheel at every sample, m.
+    pub relief: Vec<f64>,
+    /// First sample where the relief departs from zero (the model is at
+    /// rest before it).
+    pub lead: usize,
+    /// 1 / measured energy over the range: seat, floor.
+    pub weights: (f64, f64),
+    hp: Option<Sos>,
+}
+
+fn extract(cap: &crate::capture::Capture, t_a: f64, t_b: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    let (seat, floor) = (cap.seat.as_ref()?, cap.floor.as_ref()?);
+    let fs = rate(cap);
+    let g = crate::vehicle::quarter_car::G_MPS2;
+    cap.blocks.iter().find_map(|b| {
+        let i0 = ((t_a - b.t0_s) * fs).floor();
+        let i1 = ((t_b - b.t0_s) * fs).ceil();
+        if i0 < 0.0 || i1 as usize >= b.len() {
+            return None;
+        }
+        let r = i0 as usize..i1 as usize;
+        let s = b.seat_v[r.clone()].iter().map(|&v| seat.to_mps2(v) - g);
+        let f = b.floor_v[r].iter().map(|&v| floor.to_mps2(v) - g);
+        Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
+    })
+}
+
+fn rate(cap: &crate::capture::Capture) -> f64 {
+    if cap.meta.sample_rate_hz > 0.0 {
+        cap.meta.sample_rate_hz
+    } else {
+        1000.0
+    }
+}
+
+/// Signal preprocessing of an event kind (applied alike to measured and
+/// simulated signals; `range` for the bump's demeaning).
+pub fn preprocess(x: &mut [f64], is_bump: bool, hp: Option<&Sos>, range: &std::ops::Range<usize>) {
+    if is_bump {
+        let r = range.start.min(x.len())..range.end.min(x.len());
+        let m = x[r.clone()].iter().sum::<f64>() / r.len().max(1) as f64;
+        x.iter_mut().for_each(|v| *v -= m);
+    } else if let Some(hp) = hp {
+        // The record starts on the road before the crossing: from rest
+        // for the model, from the settled state of the first sample for
+        // the measurement (both are far before the range).
+        for _ in 0..2 {
+            let x0 = x.first().copied().unwrap_or(0.0);
+            let mut st = crate::comfort::sos::SosState::settled(hp, x0);
+            hp.process(&mut st, x);
+        }
+    }
+}
+
+fn wk_awz(x: &[f64], fs_hz: f64, range: std::ops::Range<usize>) -> f64 {
+    let Ok(sos) = Sos::try_design(&Weighting::wk(), fs_hz) else {
+        return f64::NAN;
+    };
+    let y = sos.sosfilt_settled(x);
+    let w = &y[range.start.min(y.len())..range.end.min(y.len())];
+    (w.iter().map(|v| v * v).sum::<f64>() / w.len().max(1) as f64).sqrt()
+}
+
+/// Collect the usable passes of `data` as events. Returns the events and
+/// the passes skipped, with the reason.
+pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<String>) {
+    let mut out = Vec::new();
+    let mut skipped = Vec::new();
+    for d in data {
+        let fs = rate(d.capture);
+        for p in d.passes {
+            let label = format!("{} t={:?}", p.place_id, p.t_start_s);
+            let (Some(t0), Some(v)) = (p.t_start_s, p.speed_kmh.map(|k| k / 3.6)) else {
+                skipped.push(format!("{label}: no window"));
+                continue;
+            };
+            if p.status != "ok" || v < 0.5 || p.flags.contains(&"clipped") {
+                skipped.push(format!("{label}: status {} {:?}", p.status, p.flags));
+                continue;
+            }
+            let Some(place) = catalog.places.iter().find(|x| x.id == p.place_id) else {
+                skipped.push(format!("{label}: not in the catalogue"));
+                continue;
+            };
+            let window_m = place.window_m();
+            let t_end = t0 + window_m / v;
+            let Some((ts, mut seat, mut floor)) = extract(d.capture, t0 - PRE_S, t_end + POST_S)
+            else {
+                skipped.push(format!("{label}: record does not cover it"));
+                continue;
+            };
+            let (is_bump, severity) = match &place.kind {
+                PlaceKind::Bump(_) => (true, None),
+                PlaceKind::Crossing(c) => (false, c.severity),
+            };
+            let idx = |t: f64| (((t - ts) * fs).round().max(0.0) as usize).min(seat.len());
+            let range = match &place.kind {
+                PlaceKind::Bump(b) => {
+                    idx(t0 + b.lead_m / v - 0.3)..idx(t0 + (b.lead_m + b.chord_m) / v + 1.0)
+                }
+                PlaceKind::Crossing(_) => {
+                    let rails = place.rails_m();
+                    let first = rails.first().copied().unwrap_or(0.0);
+                    let last = rails.last().copied().unwrap_or(window_m);
+                    idx(t0 + first / v - 0.2)
+                        ..idx(t0 + last / v + (ECHO_MAX_M / v).min(POST_S) + 0.3)
+                }
+            };
+            if range.len() < 50 {
+                skipped.push(format!("{label}: range too short"));
+                continue;
+            }
+            let hp = stat_filters(fs).ok().map(|f| f.1);
+            preprocess(&mut seat, is_bump, hp.as_ref(), &range);
+            preprocess(&mut floor, is_bump, hp.as_ref(), &range);
+            let awz = wk_awz(&seat, fs, range.clone());
+            let energy =
+                |x: &[f64]| 1.0 / range.clone().map(|i| x[i] * x[i]).sum::<f64>().max(1e-12);
+            let weights = (energy(&seat), energy(&floor));
+            let relief: Vec<f64> = (0..seat.len())
+                .map(|i| {
+                    let x = v * (ts + i as f64 / fs - t0);
+                    if (0.0..=window_m).contains(&x) {
+                        place.surface_m(x)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let lead = relief
+                .iter()
+                .position(|h| *h != 0.0)
+                .unwrap_or(0)
+                .saturating_sub(1);
+            out.push(Event {
+                relief,
+                lead,
+                weights,
+                hp,
+                label: format!("{} t={t0:.3}", p.place_id),
+                place_id: p.place_id.clone(),
+                place: place.clone(),
+                is_bump,
+                severity,
+                direction: p.direction,
+                speed_mps: v,
+                fs_hz: fs,
+                t0_s: ts,
+                t_window_s: t0,
+                t_gps_s: p.t_start_gps_s,
+                seat,
+                floor,
+                range,
+                awz_measured: awz,
+            });
+        }
+    }
+    (out, skipped)
+}
+
+impl Event {
+    /// Simulate `spec` over the event and preprocess like the measurement.
+    /// The model is at rest on level road until the relief begins, so only
+    /// the samples from there on are simulated.
+    pub fn simulate(&self, spec: &ModelSpec) -> Option<Sim> {
+        let out = spec
+            .simulate(&self.relief[self.lead..], 1.0 / self.fs_hz, self.speed_mps)
+            .ok()?;
+        Some(self.sim_of(self.pad(out, spec.vehicle.static_tire_load_n())))
+    }
+
+    /// Outputs from `lead` on, padded with the state at rest before it.
+    fn pad(&self, out: Outputs, static_n: f64) -> Outputs {
+        let n = self.lead;
+        let pre = |v: Vec<f64>, x: f64| {
+            let mut p = vec![x; n];
+            p.extend(v);
+            p
+        };
+        Outputs {
+            seat_acc_mps2: pre(out.seat_acc_mps2, 0.0),
+            floor_acc_mps2: pre(out.floor_acc_mps2, 0.0),
+            tire_force_n: pre(out.tire_force_n, static_n),
+            suspension_defl_m: pre(out.suspension_defl_m, 0.0),
+            tire_defl_m: pre(out.tire_defl_m, 0.0),
+        }
+    }
+
+    /// Preprocess a simulation's outputs.
+    pub fn sim_of(&self, out: Outputs) -> Sim {
+        let mut seat = out.seat_acc_mps2;
+        let mut floor = out.floor_acc_mps2;
+        self.preprocess(&mut seat);
+        self.preprocess(&mut floor);
+        Sim {
+            seat,
+            floor,
+            tire_force_n: out.tire_force_n,
+            susp_defl_m: out.suspension_defl_m,
+        }
+    }
+
+    /// Preprocess a signal of this event like its measurement.
+    pub fn preprocess(&self, x: &mut [f64]) {
+        preprocess(x, self.is_bump, self.hp.as_ref(), &self.range);
+    }
+
+    /// Residual sums of `sim` delayed by `shift` samples over the range:
+    /// (seat SSR, floor SSR).
+    fn ssr_at(&self, sim: &Sim, shift: i64) -> (f64, f64) {
+        let mut a = 0.0;
+        let mut b = 0.0;
+        let n = sim.seat.len() as i64;
+        for i in self.range.clone() {
+            let j = (i as i64 - shift).clamp(0, n - 1) as usize;
+            a += (self.seat[i] - sim.seat[j]).powi(2);
+            b += (self.floor[i] - sim.floor[j]).powi(2);
+        }
+        (a, b)
+    }
+
+    /// The shift (samples) within `centre ± half` that minimises seat +
+    /// floor SSR.
+    pub fn best_shift(&self, sim: &Sim, centre: i64, half: i64) -> i64 {
+        let mut best = (f64::INFINITY, centre);
+        let w = self.weights;
+        for s in centre - half..=centre + half {
+            let (a, b) = self.ssr_at(sim, s);
+            let e = a * w.0 + b * w.1;
+            if e < best.0 {
+                best = (e, s);
+            }
+        }
+        best.1
+    }
+
+    /// 1 / (measured energy) of seat and floor over the range.
+    pub fn weights(&self) -> (f64, f64) {
+        self.weights
+    }
+
+    /// The score of `sim` at `shift` samples.
+    pub fn score(&self, sim: &Sim, shift: i64, with_awz: bool) -> Score {
+        let (a, b) = self.ssr_at(sim, shift);
+        let w = self.weights();
+        let awz = with_awz.then(|| {
+            let s = crate::vehicle::extended::shifted(&sim.seat, shift as f64);
+            wk_awz(&s, self.fs_hz, self.range.clone())
+        });
+        Score {
+            primary: a * w.0 + b * w.1,
+            seat_ssr: a,
+            seat_ssy: 1.0 / w.0,
+            awz_sim: awz,
+        }
+    }
+
+    /// Speed, km/h.
+    pub fn kmh(&self) -> f64 {
+        self.speed_mps * 3.6
+    }
+}
+
+/// A simulation over an event, preprocessed.
+#[derive(Clone, Debug)]
+pub struct Sim {
+    /// Seat, m/s².
+    pub seat: Vec<f64>,
+    /// Floor, m/s².
+    pub floor: Vec<f64>,
+    /// Tire force, static load included, N.
+    pub tire_force_n: Vec<f64>,
+    /// Suspension deflection, m.
+    pub susp_defl_m: Vec<f64>,
+}
+
+/// How well a model did on one event.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Score {
+    /// The selection metric (lower is better): seat and floor residual
+    /// energy, each relative to the measured energy, summed.
+    pub primary: f64,
+    /// Seat residual energy.
+    pub seat_ssr: f64,
+    /// Seat measured energy.
+    pub seat_ssy: f64,
+    /// Simulated seat a_wz over the range, if computed.
+    pub awz_sim: Option<f64>,
+}
