@@ -87,7 +87,10 @@ impl SurveyArgs {
                 seed: self.seed,
             },
             calibrate,
-            diagnose: DiagnoseConfig { seed: self.seed },
+            diagnose: DiagnoseConfig {
+                seed: self.seed,
+                ..DiagnoseConfig::default()
+            },
             progress: !self.quiet && std::io::stderr().is_terminal(),
         })
     }
