@@ -57,6 +57,7 @@ fn calibration() -> Calibration {
             approach: "test".into(),
         },
         not_fitted: vec!["H: no passes".into()],
+        model: None,
     }
 }
 

@@ -12,11 +12,13 @@
 //! speed only, a severity without passes) it says in `not_fitted`, and
 //! carries on with what it can.
 
+use super::extended::is_linear;
 use super::montecarlo::{monte_carlo_values, McError, PassConfig};
 use super::roughness::{
-    corrected_stat, fit_k, pass_moments, severity_of_k, CrossingPass, KFit, PassMoments, Segment,
+    corrected_stat, fit_k, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
+    Segment,
 };
-use super::table::{discomfort_table, TableCell, TablePlan};
+use super::table::{discomfort_table_ext, TableCell, TablePlan};
 use super::vehicle_fit::{
     align_pass, fit_vehicle, validate, BumpPass, FitConfig, FitError, ParamEstimate, Validation,
     ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
@@ -24,6 +26,7 @@ use super::vehicle_fit::{
 use crate::capture::Capture;
 use crate::places::{Catalog, PassRecord, PlaceKind, Severity};
 use crate::road::geometry::{Bump, Crossing, Section};
+use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -84,6 +87,10 @@ pub struct CalibrateConfig {
     pub table_speeds_kmh: Vec<f64>,
     /// Seed of every random choice.
     pub seed: u64,
+    /// The extension of the base model (from `diagnose` or `--model`): the
+    /// roughness fit (linear extensions) and the tables use it; the vehicle
+    /// fit stays the base model's.
+    pub model: Extension,
 }
 
 impl Default for CalibrateConfig {
@@ -96,6 +103,7 @@ impl Default for CalibrateConfig {
             table_runs: 50,
             table_speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
             seed: 2021,
+            model: Extension::None,
         }
     }
 }
@@ -220,6 +228,10 @@ pub struct Calibration {
     pub geometry: GeometryNotes,
     /// What could not be fitted, and why.
     pub not_fitted: Vec<String>,
+    /// The model extension the roughness fit and the tables used (absent:
+    /// the paper's model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<Extension>,
 }
 
 impl Calibration {
@@ -635,9 +647,20 @@ fn roughness_stage(
     notes: &mut Vec<String>,
 ) -> Result<RoughStage, CalibrateError> {
     use rayon::prelude::*;
+    // A nonlinear extension has no exact k scaling: k is matched with the
+    // base model then, and the note says so.
+    let k_model = if is_linear(&cfg.model) {
+        &cfg.model
+    } else {
+        notes.push(format!(
+            "roughness: k matched with the base model (the {} extension is nonlinear); the table uses the extension",
+            cfg.model.name()
+        ));
+        &Extension::None
+    };
     let moments: Vec<PassMoments> = crossings
         .par_iter()
-        .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
+        .map(|(p, _)| pass_moments_ext(p, params, k_model, cfg.mc_runs, cfg.seed, 1000.0))
         .collect::<Result<_, _>>()?;
     let obs = |keep: &dyn Fn(&Rated) -> bool| -> Vec<(f64, &PassMoments)> {
         crossings
@@ -787,7 +810,7 @@ pub fn calibrate(
         runs: cfg.table_runs,
         seed: cfg.seed,
     };
-    let table = discomfort_table(&plan, &veh.params)?;
+    let table = discomfort_table_ext(&plan, &veh.params, &cfg.model)?;
     Ok(Calibration {
         format: FORMAT.into(),
         vehicle: veh.estimates,
@@ -805,6 +828,7 @@ pub fn calibrate(
             approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves; the level step between approach road and crossing surface (not in the catalogue) is fitted per pass and removed; k is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
         },
         not_fitted: notes,
+        model: (cfg.model != Extension::None).then(|| cfg.model.clone()),
     })
 }
 

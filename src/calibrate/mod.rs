@@ -7,6 +7,7 @@
 //! | [`paper`] | the paper's Tables 3 and 4, our grid beside them, the best-fitting k |
 
 pub mod calibration;
+pub mod extended;
 pub mod montecarlo;
 pub mod paper;
 pub mod roughness;

@@ -30,6 +30,8 @@ use crate::rng::Stream;
 use crate::road::geometry::Section;
 use crate::road::profile::{hermitian_spectrum, random_phase, random_phases, ProfileSpec};
 use crate::road::RoadError;
+use crate::vehicle::ext_response::input_response;
+use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams, VehicleError};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -53,6 +55,12 @@ pub enum McError {
         samples: usize,
         /// The limit.
         max: usize,
+    },
+    /// A nonlinear extension asked of the frequency-domain path.
+    #[error("the {extension} extension is nonlinear: it has no frequency-domain Monte Carlo")]
+    Nonlinear {
+        /// The extension's name.
+        extension: &'static str,
     },
     /// Speed or rate out of range.
     #[error(
@@ -130,6 +138,18 @@ impl PassPlan {
     /// # Errors
     /// [`McError`] for unusable geometry, speed or vehicle parameters.
     pub fn new(cfg: &PassConfig) -> Result<PassPlan, McError> {
+        Self::with_extension(cfg, &Extension::None)
+    }
+
+    /// Plan `cfg` with the base vehicle extended by the linear extension
+    /// `ext` (its input transfer function multiplies the chain's, and the
+    /// relief is run through the extended model).
+    ///
+    /// # Errors
+    /// As [`PassPlan::new`]; [`McError::Nonlinear`] for an extension with no
+    /// transfer function (use [`crate::calibrate::extended`]'s time-domain
+    /// path).
+    pub fn with_extension(cfg: &PassConfig, ext: &Extension) -> Result<PassPlan, McError> {
         cfg.check()?;
         let dx = cfg.dx_m();
         let spec = cfg.section.spec(dx)?;
@@ -144,9 +164,15 @@ impl PassPlan {
         let veh = Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?;
         let sos = wk_sos(cfg.fs_hz)?;
         let m_max = spec.harmonics();
+        if input_response(ext, 0.0, dx).is_none() {
+            return Err(McError::Nonlinear {
+                extension: ext.name(),
+            });
+        }
         let chain = |m: usize| {
             let theta = std::f64::consts::TAU * m as f64 / n as f64;
-            veh.seat_response(theta) * sos.response(m as f64 * cfg.fs_hz / n as f64)
+            let g = input_response(ext, theta, dx).unwrap_or_default();
+            g * veh.seat_response(theta) * sos.response(m as f64 * cfg.fs_hz / n as f64)
         };
         let mut lines = Vec::with_capacity(m_max);
         let mut nyquist = None;
@@ -160,7 +186,17 @@ impl PassPlan {
         let relief = cfg.section.relief_heights(dx)?;
         let relief_aw = if relief.iter().any(|h| *h != 0.0) {
             let mut seat = Vec::new();
-            veh.run_seat(&relief, &mut seat);
+            if *ext == Extension::None {
+                veh.run_seat(&relief, &mut seat);
+            } else {
+                let model = ModelSpec {
+                    vehicle: cfg.params.clone(),
+                    extension: ext.clone(),
+                };
+                seat = model
+                    .simulate(&relief, 1.0 / cfg.fs_hz, cfg.speed_mps)?
+                    .seat_acc_mps2;
+            }
             sos.filter_in_place(&mut seat);
             seat[window.clone()].to_vec()
         } else {
@@ -404,23 +440,41 @@ impl ReferencePlan {
         })
     }
 
-    /// One run: synthesise the profile (inverse FFT of Eq. 6's lines, phases
-    /// from `stream`), add the relief, drive `pre_samples` of the same periodic
-    /// road first, then the section, from static equilibrium; Wk-weight the
-    /// whole record from zero state; RMS over the window.
-    pub fn awz(&self, stream: &mut Stream, pre_samples: usize) -> f64 {
+    /// The road of one run (phases from `stream`): `pre_samples` of the same
+    /// periodic road, then the section with its relief, one height per
+    /// sample.
+    pub fn road(&self, stream: &mut Stream, pre_samples: usize) -> Vec<f64> {
         let n = self.spec.samples;
         let phases = random_phases(stream, self.spec.harmonics());
         let mut buf = hermitian_spectrum(&self.spec, &phases);
         self.fft.process(&mut buf);
         let pre = pre_samples;
         // Eq. 6 is periodic in L: x < 0 continues the same road.
-        let road: Vec<f64> = (0..pre + n)
+        (0..pre + n)
             .map(|j| {
                 let i = (j + n * (pre / n + 1) - pre) % n;
                 buf[i].re + if j >= pre { self.relief[j - pre] } else { 0.0 }
             })
-            .collect();
+            .collect()
+    }
+
+    /// The window's samples within the section (add the pre-roll).
+    pub fn window(&self) -> Range<usize> {
+        self.window.clone()
+    }
+
+    /// The Wk weighting of the plan's rate.
+    pub fn wk(&self) -> &Sos {
+        &self.sos
+    }
+
+    /// One run: synthesise the profile (inverse FFT of Eq. 6's lines, phases
+    /// from `stream`), add the relief, drive `pre_samples` of the same periodic
+    /// road first, then the section, from static equilibrium; Wk-weight the
+    /// whole record from zero state; RMS over the window.
+    pub fn awz(&self, stream: &mut Stream, pre_samples: usize) -> f64 {
+        let pre = pre_samples;
+        let road = self.road(stream, pre);
         let mut seat = Vec::with_capacity(road.len());
         self.veh.run_seat(&road, &mut seat);
         self.sos.filter_in_place(&mut seat);

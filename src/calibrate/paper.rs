@@ -8,9 +8,11 @@
 //! numbers: every k sees the same phases), and reports the residual
 //! ([`KFit`]).
 
-use super::montecarlo::{plan_moments, plan_values, McError, Moments, PassConfig, PassPlan};
+use super::extended::model_values;
+use super::montecarlo::{plan_moments, McError, Moments, PassConfig, PassPlan};
 use super::stats::{summarize, Summary};
 use crate::road::geometry::{Crossing, Section};
+use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::Serialize;
 
@@ -125,12 +127,21 @@ impl GridOptions {
 /// # Errors
 /// As [`PassPlan::new`].
 pub fn grid(opts: &GridOptions, ks: [f64; 3]) -> Result<Vec<Cell>, McError> {
+    grid_ext(opts, ks, &Extension::None)
+}
+
+/// [`grid`] with the vehicle extended by `ext`.
+///
+/// # Errors
+/// As [`grid`].
+pub fn grid_ext(opts: &GridOptions, ks: [f64; 3], ext: &Extension) -> Result<Vec<Cell>, McError> {
     let mut cells = Vec::with_capacity(30);
     for tracks in [2u8, 1] {
         for (sev, (name, _)) in SEVERITIES.iter().enumerate() {
             for (si, &v) in SPEEDS_KMH.iter().enumerate() {
-                let plan = PassPlan::new(&opts.config(tracks, ks[sev], v))?;
-                let s = summarize(&plan_values(&plan, opts.runs, opts.cell_seed(tracks, si)));
+                let cfg = opts.config(tracks, ks[sev], v);
+                let seed = opts.cell_seed(tracks, si);
+                let s = summarize(&model_values(&cfg, ext, opts.runs, seed)?);
                 let (paper, paper_sd) = paper_cell(tracks, sev, si);
                 cells.push(Cell {
                     tracks,

@@ -38,6 +38,8 @@ use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
+use crate::vehicle::ext_response::input_response;
+use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
 use crate::vehicle::QuarterCarParams;
 use rustfft::num_complex::Complex64;
@@ -225,6 +227,22 @@ pub fn pass_moments(
     seed: u64,
     fs_hz: f64,
 ) -> Result<PassMoments, McError> {
+    pass_moments_ext(pass, params, &Extension::None, runs, seed, fs_hz)
+}
+
+/// [`pass_moments`] with the vehicle extended by the linear extension `ext`
+/// (its input transfer function multiplies the chain's).
+///
+/// # Errors
+/// As [`pass_moments`]; [`McError::Nonlinear`] for a nonlinear extension.
+pub fn pass_moments_ext(
+    pass: &CrossingPass,
+    params: &QuarterCarParams,
+    ext: &Extension,
+    runs: usize,
+    seed: u64,
+    fs_hz: f64,
+) -> Result<PassMoments, McError> {
     let cfg = PassConfig {
         section: section(&pass.crossing, K0),
         speed_mps: pass.speed_mps,
@@ -254,8 +272,11 @@ pub fn pass_moments(
     for (m, fm) in relief.iter().enumerate().take(lines + 1).skip(1) {
         let f = m as f64 * fs_hz / n as f64;
         let h = hp.response(f);
-        let g =
-            veh.seat_response(std::f64::consts::TAU * m as f64 / n as f64) * wk.response(f) * h * h;
+        let theta = std::f64::consts::TAU * m as f64 / n as f64;
+        let e = input_response(ext, theta, dx).ok_or(McError::Nonlinear {
+            extension: ext.name(),
+        })?;
+        let g = e * veh.seat_response(theta) * wk.response(f) * h * h;
         let a = spec.amplitude_m(m);
         let g2 = g.norm_sqr();
         p_r += 0.5 * g2 * a * a;

@@ -7,9 +7,12 @@
 //! geometry is the catalogue's (median flangeway width and depth over its
 //! crossings), the sections the same periodic windows as the roughness fit.
 
-use super::montecarlo::{monte_carlo, McError, PassConfig};
+use super::extended::model_values;
+use super::montecarlo::{McError, PassConfig};
 use super::roughness::section;
+use super::stats::summarize;
 use crate::road::geometry::Crossing;
+use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};
 
@@ -53,6 +56,19 @@ pub fn discomfort_table(
     plan: &TablePlan,
     params: &QuarterCarParams,
 ) -> Result<Vec<TableCell>, McError> {
+    discomfort_table_ext(plan, params, &Extension::None)
+}
+
+/// [`discomfort_table`] with the vehicle extended by `ext`
+/// ([`super::extended::model_values`] picks the route).
+///
+/// # Errors
+/// [`McError`] for unusable geometry or speeds.
+pub fn discomfort_table_ext(
+    plan: &TablePlan,
+    params: &QuarterCarParams,
+    ext: &Extension,
+) -> Result<Vec<TableCell>, McError> {
     let mut out = Vec::new();
     for tracks in [2u8, 1] {
         let mut c = plan.crossing.clone();
@@ -65,7 +81,7 @@ pub fn discomfort_table(
                     fs_hz: 1000.0,
                     params: params.clone(),
                 };
-                let s = monte_carlo(&cfg, plan.runs, plan.seed)?;
+                let s = summarize(&model_values(&cfg, ext, plan.runs, plan.seed)?);
                 out.push(TableCell {
                     speed_kmh: v,
                     tracks,

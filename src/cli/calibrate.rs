@@ -38,6 +38,12 @@ pub struct CalibrateArgs {
     /// (with one capture, all passes do).
     #[arg(long)]
     pub passes: Option<String>,
+    /// Extension of the base model for the roughness fit and the tables:
+    /// `wheelbase:L:SHARE`, `tire_envelope:LEN`, `damper_asymmetry:R`,
+    /// `wheel_liftoff`, inline JSON, or a `diagnose --json` file (see
+    /// docs/diagnose.md).
+    #[arg(long, value_name = "SPEC")]
+    pub model: Option<String>,
     /// Machine-readable JSON (the calibration) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -69,6 +75,9 @@ impl CalibrateArgs {
                 "--runs {} must be at least 4",
                 self.runs
             )));
+        }
+        if let Some(spec) = &self.model {
+            cfg.model = super::model::parse_model(spec, &cfg.fit.start)?;
         }
         cfg.fit.free = free;
         cfg.mc_runs = self.runs;

@@ -14,6 +14,7 @@ pub mod comfort;
 pub mod diagnose;
 pub mod gps;
 pub mod ingest;
+pub mod model;
 pub mod passes;
 pub mod sim;
 pub mod survey;

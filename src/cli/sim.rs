@@ -4,8 +4,12 @@
 //! ([`PassConfig`], [`GridOptions`], [`ProfileSpec`]) before anything runs.
 use super::{CliError, CliResult};
 use crate::calibrate::calibration::Calibration;
-use crate::calibrate::paper::{best_k, grid, Cell, GridOptions, KFit, SEVERITIES};
-use crate::calibrate::{monte_carlo, PassConfig, Summary};
+use crate::calibrate::extended::model_values;
+use crate::calibrate::paper::{best_k, grid, grid_ext, Cell, GridOptions, KFit, SEVERITIES};
+use crate::calibrate::stats::summarize;
+use crate::calibrate::{PassConfig, Summary};
+use crate::vehicle::extended::Extension;
+
 use crate::rng::Stream;
 use crate::road::{
     eq6_profile, fft_profile, fit_profile, iri_m_per_km, profile_from_csv, profile_to_csv,
@@ -56,6 +60,11 @@ pub struct SimulateArgs {
         conflicts_with = "k"
     )]
     pub severity: Option<SeverityArg>,
+    /// Extension of the base model (`wheelbase:L:SHARE`,
+    /// `tire_envelope:LEN`, `damper_asymmetry:R`, `wheel_liftoff`, inline
+    /// JSON or a `diagnose --json` file); default: the calibration's, if any.
+    #[arg(long, value_name = "SPEC")]
+    pub model: Option<String>,
     /// Machine-readable output on stdout.
     #[arg(long)]
     pub json: bool,
@@ -240,8 +249,15 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
     if let Some(c) = &cal {
         opts.params = c.vehicle_params.clone();
     }
+    let ext = match &a.model {
+        Some(spec) => super::model::parse_model(spec, &opts.params)?,
+        None => cal
+            .as_ref()
+            .and_then(|c| c.model.clone())
+            .unwrap_or(Extension::None),
+    };
     if a.table {
-        return run_table(&a, &opts, cal.as_ref());
+        return run_table(&a, &opts, cal.as_ref(), &ext);
     }
     if a.tracks != 1 && a.tracks != 2 {
         return Err(CliError::input(format!(
@@ -260,10 +276,11 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
         )));
     }
     let cfg: PassConfig = opts.config(a.tracks, k, a.speed_kmh);
-    let s = monte_carlo(&cfg, opts.runs, opts.seed)?;
+    let s = summarize(&model_values(&cfg, &ext, opts.runs, opts.seed)?);
     let window_m = cfg.section.window_m;
     if a.json {
         let mut v = summary_json(&s, window_m);
+        v["model"] = serde_json::to_value(&ext)?;
         if let Some(path) = &a.calibration {
             let ks = json!({ "severity": a.severity.map(|s| s.name()), "k": k });
             v["calibration"] = calibration_json(path, ks);
@@ -275,6 +292,9 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
                 .severity
                 .map_or("--k".to_string(), |s| format!("fitted k of {}", s.name()));
             println!("calibrated vehicle from {path}; k = {k} ({from})");
+        }
+        if ext != Extension::None {
+            println!("model: base + {}", model_text(&ext));
         }
         println!(
             "{}-track crossing, k = {}, {} km/h, window {} m, {} runs (seed {})",
@@ -298,11 +318,16 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
 }
 
 /// `simulate --table`, with the calibration's vehicle and k if given.
-fn run_table(a: &SimulateArgs, opts: &GridOptions, cal: Option<&Calibration>) -> CliResult {
+fn run_table(
+    a: &SimulateArgs,
+    opts: &GridOptions,
+    cal: Option<&Calibration>,
+    ext: &Extension,
+) -> CliResult {
     let ks = table_ks(cal);
-    let cells = grid(opts, ks.map(|k| k.0))?;
+    let cells = grid_ext(opts, ks.map(|k| k.0), ext)?;
     if a.json {
-        let mut v = json!({ "cells": cells_json(&cells) });
+        let mut v = json!({ "cells": cells_json(&cells), "model": ext });
         if let Some(path) = &a.calibration {
             let per: serde_json::Map<String, serde_json::Value> = SEVERITIES
                 .iter()
@@ -327,8 +352,24 @@ fn run_table(a: &SimulateArgs, opts: &GridOptions, cal: Option<&Calibration>) ->
             .collect();
         println!("calibrated vehicle and k from {path}: {}", per.join(", "));
     }
+    if *ext != Extension::None {
+        println!("model: base + {}", model_text(ext));
+    }
     print_cells(&cells, opts.runs);
     Ok(())
+}
+
+/// One line naming an extension and its parameters.
+fn model_text(ext: &Extension) -> String {
+    let v = serde_json::to_value(ext).unwrap_or_default();
+    let params: Vec<String> = v
+        .as_object()
+        .into_iter()
+        .flatten()
+        .filter(|(k, _)| k.as_str() != "extension")
+        .map(|(k, x)| format!("{k} = {x}"))
+        .collect();
+    format!("{} ({})", ext.name(), params.join(", "))
 }
 
 fn cells_json(cells: &[Cell]) -> Vec<serde_json::Value> {

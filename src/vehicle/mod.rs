@@ -5,6 +5,7 @@
 //! | [`quarter_car`] | [`QuarterCarParams`] (paper Table 2), state space, modes |
 //! | [`discrete`] | exact FOH discretisation ([`Discrete`]) and [`simulate`] |
 //! | [`extended`] | [`extended::ModelSpec`]: the base model plus one extension (wheelbase, tire envelope, ...), serde-able, simulated |
+//! | [`ext_response`] | the transfer function a linear extension adds, for the frequency-domain Monte Carlo |
 //! | [`model`] | the [`VehicleModel`] trait, RK4 integration for nonlinear models, wheel lift-off |
 //!
 //! ```
@@ -14,6 +15,7 @@
 //! ```
 
 pub mod discrete;
+pub mod ext_response;
 pub mod extended;
 pub mod model;
 pub mod quarter_car;
