@@ -20,8 +20,8 @@ use super::roughness::{
 };
 use super::table::{discomfort_table_ext, TableCell, TablePlan};
 use super::vehicle_fit::{
-    align_pass, fit_vehicle, validate, BumpPass, FitConfig, FitError, ParamEstimate, Validation,
-    ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
+    align_pass_ext, fit_vehicle, validate_ext, BumpPass, FitConfig, FitError, ParamEstimate,
+    Validation, ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
 };
 use crate::capture::Capture;
 use crate::places::{Catalog, PassRecord, PlaceKind, Severity};
@@ -599,10 +599,11 @@ fn vehicle_stage(
     let held: Vec<BumpPass> = held_i.iter().map(|&i| bumps[i].clone()).collect();
     let mut fc = cfg.fit.clone();
     fc.start = start.clone();
+    fc.extension = cfg.model.clone();
     let vf = fit_vehicle(&fit_passes, &fc)?;
     let held_shifts: Vec<f64> = held
         .iter()
-        .map(|p| align_pass(&vf.params, p, fc.max_shift_s))
+        .map(|p| align_pass_ext(&vf.params, &fc.extension, p, fc.max_shift_s))
         .collect();
     let rough = |ps: &[BumpPass]| -> Vec<f64> {
         ps.iter()
@@ -611,8 +612,8 @@ fn vehicle_stage(
             .collect()
     };
     let (rf, rh) = (rough(&fit_passes), rough(&held));
-    let vfit = validate(&vf.params, &fit_passes, &vf.shifts_s, &rf);
-    let vheld = validate(&vf.params, &held, &held_shifts, &rh);
+    let vfit = validate_ext(&vf.params, &fc.extension, &fit_passes, &vf.shifts_s, &rf);
+    let vheld = validate_ext(&vf.params, &fc.extension, &held, &held_shifts, &rh);
     let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
     for n in &mut figures.not_identifiable {
         if let Some(p) = super::vehicle_fit::Param::by_name(&n.name) {

@@ -20,6 +20,7 @@
 
 use crate::comfort::{Sos, Weighting};
 use crate::road::geometry::Bump;
+use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, VecStorage, U1};
@@ -194,6 +195,8 @@ pub struct FitConfig {
     pub max_shift_s: f64,
     /// Largest number of LM iterations.
     pub max_iter: usize,
+    /// The extension of the base model simulated (its parameters fixed).
+    pub extension: Extension,
 }
 
 impl Default for FitConfig {
@@ -203,6 +206,7 @@ impl Default for FitConfig {
             start: QuarterCarParams::default(),
             max_shift_s: 0.15,
             max_iter: 60,
+            extension: Extension::None,
         }
     }
 }
@@ -286,15 +290,39 @@ fn demean(x: &mut [f64]) {
     x.iter_mut().for_each(|v| *v -= m);
 }
 
+/// The vehicle a fit simulates: the base model's exact recursion, or the
+/// base model with an extension (its own route, [`ModelSpec::simulate`]).
+struct Runner {
+    d: Discrete,
+    model: Option<ModelSpec>,
+}
+
+impl Runner {
+    fn new(params: &QuarterCarParams, ext: &Extension, fs_hz: f64) -> Option<Runner> {
+        let d = Discrete::new(params, 1.0 / fs_hz).ok()?;
+        let model = (*ext != Extension::None).then(|| ModelSpec {
+            vehicle: params.clone(),
+            extension: ext.clone(),
+        });
+        Some(Runner { d, model })
+    }
+}
+
 /// Seat and floor simulated over a pass's segment.
-fn simulate_pass(d: &Discrete, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
-    let out = d.run(&pass.road(shift_s));
+fn simulate_pass(d: &Runner, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let road = pass.road(shift_s);
+    let out = match &d.model {
+        None => d.d.run(&road),
+        Some(m) => m
+            .simulate(&road, 1.0 / pass.fs_hz, pass.speed_mps)
+            .unwrap_or_else(|_| d.d.run(&road)),
+    };
     (out.seat_acc_mps2, out.floor_acc_mps2)
 }
 
 /// Residuals (measured − simulated, both demeaned over the fit range), seat
 /// then floor, appended to `out`.
-fn pass_residuals(d: &Discrete, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>) {
+fn pass_residuals(d: &Runner, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>) {
     let r = pass.fit_range();
     let (s, f) = simulate_pass(d, pass, shift_s);
     for (meas, sim) in [(&pass.seat_mps2, &s), (&pass.floor_mps2, &f)] {
@@ -309,6 +337,7 @@ struct Problem<'a> {
     free: &'a [Param],
     base: QuarterCarParams,
     fs_hz: f64,
+    ext: &'a Extension,
 }
 
 impl Problem<'_> {
@@ -320,8 +349,8 @@ impl Problem<'_> {
         p
     }
 
-    fn discrete(&self, theta: &[f64]) -> Option<Discrete> {
-        Discrete::new(&self.params_of(theta), 1.0 / self.fs_hz).ok()
+    fn discrete(&self, theta: &[f64]) -> Option<Runner> {
+        Runner::new(&self.params_of(theta), self.ext, self.fs_hz)
     }
 
     /// Residuals of every pass, and where each pass's block starts.
@@ -368,7 +397,7 @@ fn ssr(r: &[f64]) -> f64 {
 }
 
 /// Best shift of one pass on a 2 ms grid within ±`max_s` with vehicle `d`.
-fn grid_shift(d: &Discrete, pass: &BumpPass, max_s: f64) -> f64 {
+fn grid_shift(d: &Runner, pass: &BumpPass, max_s: f64) -> f64 {
     let steps = (max_s / 0.002).ceil() as i64;
     let mut best = (f64::INFINITY, 0.0);
     for k in -steps..=steps {
@@ -476,6 +505,7 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         free: &cfg.free,
         base: cfg.start.clone(),
         fs_hz: fs,
+        ext: &cfg.extension,
     };
     let nf = cfg.free.len();
     let theta0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
@@ -603,7 +633,17 @@ fn summarise(
 /// Best shift of a held-out pass with a fixed vehicle: grid, then a
 /// parabola through the three best grid points.
 pub fn align_pass(params: &QuarterCarParams, pass: &BumpPass, max_shift_s: f64) -> f64 {
-    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+    align_pass_ext(params, &Extension::None, pass, max_shift_s)
+}
+
+/// [`align_pass`] with the base model extended by `ext`.
+pub fn align_pass_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    pass: &BumpPass,
+    max_shift_s: f64,
+) -> f64 {
+    let Some(d) = Runner::new(params, ext, pass.fs_hz) else {
         return 0.0;
     };
     let s0 = grid_shift(&d, pass, max_shift_s);
@@ -635,7 +675,18 @@ pub fn pass_awz(
     shift_s: f64,
     rough_ms: f64,
 ) -> (f64, f64) {
-    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+    pass_awz_ext(params, &Extension::None, pass, shift_s, rough_ms)
+}
+
+/// [`pass_awz`] with the base model extended by `ext`.
+pub fn pass_awz_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    pass: &BumpPass,
+    shift_s: f64,
+    rough_ms: f64,
+) -> (f64, f64) {
+    let Some(d) = Runner::new(params, ext, pass.fs_hz) else {
         return (f64::NAN, f64::NAN);
     };
     let Ok(sos) = Sos::try_design(&Weighting::wk(), pass.fs_hz) else {
@@ -665,13 +716,25 @@ pub fn validate(
     shifts_s: &[f64],
     rough_ms: &[f64],
 ) -> Validation {
+    validate_ext(params, &Extension::None, passes, shifts_s, rough_ms)
+}
+
+/// [`validate`] with the base model extended by `ext`.
+pub fn validate_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    passes: &[BumpPass],
+    shifts_s: &[f64],
+    rough_ms: &[f64],
+) -> Validation {
     let mut v = Validation::default();
     let (mut es, mut ys, mut ef, mut yf) = (0.0, 0.0, 0.0, 0.0);
-    let Ok(d) = Discrete::new(params, 1.0 / passes.first().map_or(1000.0, |p| p.fs_hz)) else {
+    let fs = passes.first().map_or(1000.0, |p| p.fs_hz);
+    let Some(d) = Runner::new(params, ext, fs) else {
         return v;
     };
     for (i, p) in passes.iter().enumerate() {
-        let (m, pr) = pass_awz(params, p, shifts_s[i], rough_ms[i]);
+        let (m, pr) = pass_awz_ext(params, ext, p, shifts_s[i], rough_ms[i]);
         v.awz_measured.push(m);
         v.awz_predicted.push(pr);
         let r = p.fit_range();
@@ -703,6 +766,10 @@ mod tests {
     use super::*;
 
     fn synthetic(params: &QuarterCarParams, kmh: f64, shift: f64) -> BumpPass {
+        synthetic_ext(params, &Extension::None, kmh, shift)
+    }
+
+    fn synthetic_ext(params: &QuarterCarParams, ext: &Extension, kmh: f64, shift: f64) -> BumpPass {
         let bump = Bump {
             chord_m: 3.6,
             height_m: 0.075,
@@ -721,7 +788,7 @@ mod tests {
         };
         let n = ((SEGMENT_PRE_S + p.window_s() + SEGMENT_POST_S) * 1000.0) as usize;
         p.seat_mps2 = vec![0.0; n];
-        let d = Discrete::new(params, 1e-3).unwrap();
+        let d = Runner::new(params, ext, 1000.0).unwrap();
         let (s, f) = simulate_pass(&d, &p, shift);
         p.seat_mps2 = s;
         p.floor_mps2 = f;
@@ -749,5 +816,34 @@ mod tests {
         let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
         assert_eq!(prof.len(), 1);
         assert!(prof[0].1 > 100.0, "{prof:?}");
+    }
+
+    #[test]
+    fn a_fit_with_the_right_extension_finds_the_truth_and_the_base_fit_does_not() {
+        let mut truth = QuarterCarParams::default();
+        truth.k1_n_per_m *= 1.2;
+        let ext = Extension::Wheelbase {
+            wheelbase_m: 2.6,
+            rear_share: 0.46,
+        };
+        let passes: Vec<BumpPass> = [20.0, 35.0, 50.0]
+            .iter()
+            .map(|v| synthetic_ext(&truth, &ext, *v, 0.0))
+            .collect();
+        let cfg = FitConfig {
+            extension: ext,
+            ..FitConfig::default()
+        };
+        let fit = fit_vehicle(&passes, &cfg).unwrap();
+        let base = fit_vehicle(&passes, &FitConfig::default()).unwrap();
+        let worst = |f: &VehicleFit| {
+            DEFAULT_FREE
+                .iter()
+                .map(|p| (p.get(&f.params) / p.get(&truth) - 1.0).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(worst(&fit) < 1e-3, "extended fit: {:?}", fit.params);
+        assert!(worst(&base) > 0.05, "base fit: {:?}", base.params);
+        assert!(base.ssr > 100.0 * fit.ssr.max(1e-12));
     }
 }
