@@ -357,11 +357,25 @@ impl Problem<'_> {
     fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
         let nf = self.free.len();
         let d = self.discrete(&x[..nf])?;
-        let mut out = Vec::new();
+        // Passes in parallel (the extended models' RK4 route is slow);
+        // concatenated in pass order, so the result does not depend on the
+        // thread count.
+        use rayon::prelude::*;
+        let per: Vec<Vec<f64>> = self
+            .passes
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut r = Vec::new();
+                pass_residuals(&d, p, x[nf + i], &mut r);
+                r
+            })
+            .collect();
+        let mut out = Vec::with_capacity(per.iter().map(Vec::len).sum());
         let mut starts = Vec::with_capacity(self.passes.len());
-        for (i, p) in self.passes.iter().enumerate() {
+        for r in per {
             starts.push(out.len());
-            pass_residuals(&d, p, x[nf + i], &mut out);
+            out.extend(r);
         }
         Some((out, starts))
     }
