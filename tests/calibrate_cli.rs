@@ -58,6 +58,7 @@ fn calibration() -> Calibration {
             table_grooves_m: BTreeMap::new(),
         },
         not_fitted: vec!["H: no passes".into()],
+        model: None,
     }
 }
 

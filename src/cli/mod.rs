@@ -11,10 +11,13 @@ use std::process::ExitCode;
 
 pub mod calibrate;
 pub mod comfort;
+pub mod diagnose;
 pub mod gps;
 pub mod ingest;
+pub mod model;
 pub mod passes;
 pub mod sim;
+pub mod survey;
 
 /// crossride: ride comfort at railroad crossings.
 #[derive(Debug, Parser)]
@@ -48,6 +51,10 @@ pub enum Command {
     ReplicatePaper(sim::ReplicateArgs),
     /// Fit the vehicle and the roughness k to measured passes; write calibration.json.
     Calibrate(calibrate::CalibrateArgs),
+    /// A field day's survey: passes, calibration, per-crossing severity and advisory, reports.
+    Survey(survey::SurveyArgs),
+    /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 /// A failure the user must see: the message names the file and the place.
@@ -100,6 +107,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Iri(a) => sim::run_iri(a),
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
+        Command::Survey(a) => survey::run_survey(a),
+        Command::Diagnose(a) => diagnose::run_diagnose(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
