@@ -366,7 +366,15 @@ impl Cause for GpsLatencyCause {
     }
     /// The passes stage's GLS fit (GPS position error correlated over
     /// tens of seconds), one constant per place and direction.
-    fn parameter(&self, ctx: &Context, _: &CauseTable, _: usize, _: u64) -> Option<Parameter> {
+    /// The interval is the union of the GLS interval and a bootstrap over
+    /// passes (the GLS one can come out implausibly narrow on short days).
+    fn parameter(
+        &self,
+        ctx: &Context,
+        t: &CauseTable,
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
         let mut ids: Vec<&str> = ctx.events.iter().map(|e| e.place_id.as_str()).collect();
         ids.sort_unstable();
         ids.dedup();
@@ -388,18 +396,24 @@ impl Cause for GpsLatencyCause {
             })
             .collect();
         let f = fit_latency(&obs)?;
+        let all: Vec<usize> = (0..t.scores.len()).collect();
+        let b = bootstrap_ci(t, &all, reps, seed)?;
         Some(Parameter {
             name: self.param_name().into(),
             value: f.latency_s,
-            ci95: f.ci95_s,
+            ci95: [f.ci95_s[0].min(b[0]), f.ci95_s[1].max(b[1])],
         })
     }
     fn material(&self, p: &Parameter) -> Result<(), String> {
-        if p.ci95[0] > NOMINAL_LATENCY_S && p.value >= NOMINAL_LATENCY_S + LATENCY_MARGIN_S {
+        let estimable = p.ci95[1] > p.ci95[0];
+        if estimable
+            && p.ci95[0] > NOMINAL_LATENCY_S
+            && p.value >= NOMINAL_LATENCY_S + LATENCY_MARGIN_S
+        {
             Ok(())
         } else {
             Err(format!(
-                "latency {:.3} s [{:.3}, {:.3}] is not beyond the nominal {NOMINAL_LATENCY_S} s by {LATENCY_MARGIN_S} s with its interval above the nominal",
+                "latency {:.3} s [{:.3}, {:.3}] is not beyond the nominal {NOMINAL_LATENCY_S} s by {LATENCY_MARGIN_S} s with an estimable interval above the nominal",
                 p.value, p.ci95[0], p.ci95[1]
             ))
         }

@@ -298,9 +298,8 @@ fn energy_and_shape(events: &[Event], base: &Base, ok: &[usize], rep: &mut Resid
             let n = r.len() as f64;
             sign.push(dot(&r, &sg) / (dot(&r, &r) * n).sqrt().max(1e-30));
         } else {
-            // Energy in short windows at the rail hits, the measured
-            // surface's background (its mean power away from the hits)
-            // taken off.
+            // Energy in short windows at the rail hits (the measured one
+            // includes the random surface, which is not simulated).
             let hits: Vec<f64> = e
                 .place
                 .rails_m()
@@ -323,8 +322,9 @@ fn energy_and_shape(events: &[Event], base: &Base, ok: &[usize], rep: &mut Resid
                     nb += 1.0;
                 }
             }
-            if es > 0.0 && nb > 0.0 {
-                rail.push((em - bg / nb * nh) / es);
+            let _ = (bg, nb, nh);
+            if es > 0.0 {
+                rail.push(em / es);
             }
         }
     }
@@ -334,7 +334,7 @@ fn energy_and_shape(events: &[Event], base: &Base, ok: &[usize], rep: &mut Resid
     rep.sign_correlation = mean(&sign);
     if let (Some(r), Some(b)) = (rep.rail_hit_energy_ratio, rep.bump_energy_ratio) {
         rep.evidence.push(format!(
-            "measured / simulated floor energy: {r:.2} at the rail hits ({} crossing passes; the surface's background power taken off), {b:.2} over the bumps ({} passes); a point contact over-predicts short features when the first is well below the second",
+            "measured / simulated floor energy: {r:.2} at the rail hits ({} crossing passes; the measured includes the unsimulated random surface), {b:.2} over the bumps ({} passes); a point contact over-predicts short features when the first is well below the second",
             rail.len(),
             bump.len()
         ));

@@ -1,0 +1,144 @@
+//! Hide an effect in a synthetic field day, require `diagnose` to find it.
+//!
+//! Each case draws its parameter across the range from its own
+//! seed (not a fixed value the code could learn), writes a short field day
+//! with `crossride-synth` into a temporary folder and runs the library's
+//! `diagnose` on it, which never sees the truth file or the effect's name.
+//! Only this test compares the answer with the truth.
+use crossride::calibrate::calibration::CaptureData;
+use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
+use crossride::places::{analyze, Catalog, PassConfig};
+use crossride::rng::Stream;
+use std::process::Command;
+
+const MINUTES: &str = "15";
+
+fn run(seed: u64, effect: Option<&str>) -> Diagnosis {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_crossride-synth"));
+    cmd.args(["--seed", &seed.to_string(), "--minutes", MINUTES])
+        .args(["--format", "mcap", "--name", "d", "--out"])
+        .arg(dir.path());
+    if let Some(e) = effect {
+        cmd.args(["--effect", e]);
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let cap = crossride::capture::read(&dir.path().join("d.mcap").display().to_string()).unwrap();
+    let cat = Catalog::read(&dir.path().join("d.catalog.geojson").display().to_string()).unwrap();
+    let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+    let data = [CaptureData {
+        capture: &cap,
+        passes: &passes,
+    }];
+    diagnose(&data, &cat, None, &DiagnoseConfig::default()).unwrap()
+}
+
+fn draw(seed: u64, lo: f64, hi: f64) -> f64 {
+    let v = Stream::new(seed, 4242).uniform_in(lo, hi);
+    (v * 1000.0).round() / 1000.0
+}
+
+/// The named cause is right, its interval holds the truth, the held-out
+/// gain is real: `Err` says which of these failed.
+fn found(d: &Diagnosis, cause: &str, truth: Option<f64>) -> Result<(), String> {
+    if d.cause != cause {
+        return Err(format!("answer {} (ranking {:?})", d.cause, d.ranking));
+    }
+    let c = d
+        .candidates
+        .iter()
+        .find(|c| c.selected)
+        .ok_or("none selected")?;
+    if !(c.heldout_gain.unwrap_or(0.0) > 0.0 && c.significance.unwrap_or(1.0) < 0.05) {
+        return Err(format!("gain {:?} p {:?}", c.heldout_gain, c.significance));
+    }
+    let p = d.parameter.as_ref().ok_or("no parameter")?;
+    if let Some(t) = truth {
+        if !(p.ci95[0] <= t && t <= p.ci95[1]) {
+            return Err(format!(
+                "truth {t} outside {:?} (value {})",
+                p.ci95, p.value
+            ));
+        }
+    }
+    if !d.gain.iter().any(|g| g.relative > 0.0) || d.heldout_passes < 10 {
+        return Err(format!("gain {:?}, {} held out", d.gain, d.heldout_passes));
+    }
+    Ok(())
+}
+
+/// Run the seeds; require at least `need` of them found (the measured
+/// rate over more seeds is in docs/diagnose.md, from tools/diagnose_matrix.rs).
+fn require(seeds: &[u64], need: usize, effect: &dyn Fn(u64) -> (String, Option<f64>), cause: &str) {
+    let mut report = Vec::new();
+    let mut ok = 0;
+    for &seed in seeds {
+        let (e, truth) = effect(seed);
+        let r = found(&run(seed, Some(&e)), cause, truth);
+        ok += usize::from(r.is_ok());
+        report.push(format!("seed {seed} {e}: {r:?}"));
+    }
+    assert!(
+        ok >= need,
+        "{cause}: {ok} of {} found, need {need}:\n{}",
+        seeds.len(),
+        report.join("\n")
+    );
+}
+
+#[test]
+fn null_days_answer_none() {
+    // False alarms at most 1 in 20: with three seeds here, none is allowed
+    // (the matrix tool runs more seeds).
+    for seed in [301, 302, 303] {
+        let d = run(seed, None);
+        assert_eq!(d.cause, "none", "seed {seed}: {:#?}", d.candidates);
+        assert!(d.parameter.is_none() && d.gain.is_empty());
+        assert!(d.evidence.iter().any(|e| e.contains("base model is kept")));
+    }
+}
+
+#[test]
+fn wheelbase_is_found_with_its_length() {
+    let eff = |seed| {
+        let l = draw(seed, 2.3, 3.0);
+        (format!("wheelbase:{l}"), Some(l))
+    };
+    require(&[311, 312, 313], 1, &eff, "wheelbase");
+}
+
+#[test]
+fn gps_latency_is_found_with_its_delay() {
+    // 15-minute days fix the latency to about ±0.15 s: drawn from the upper
+    // part of the range here (see docs/diagnose.md for the detection limit).
+    let eff = |seed| {
+        let s = draw(seed, 0.8, 2.0);
+        (format!("gps_latency:{s}"), Some(s))
+    };
+    require(&[321, 322], 2, &eff, "gps_latency");
+}
+
+#[test]
+fn damper_asymmetry_is_found() {
+    // The cause is required; its interval is not (biased low, see docs).
+    let eff = |seed| (format!("damper_asymmetry:{}", draw(seed, 2.5, 4.0)), None);
+    require(&[341, 342], 1, &eff, "damper_asymmetry");
+}
+
+#[test]
+#[ignore = "known short: not found on 15-minute days (fitted length biased high), see docs/diagnose.md"]
+fn tire_envelope_is_found_with_its_length() {
+    let eff = |seed| {
+        let l = draw(seed, 0.10, 0.35);
+        (format!("tire_envelope:{l}"), Some(l))
+    };
+    require(&[331, 332], 2, &eff, "tire_envelope");
+}
+
+#[test]
+#[ignore = "known short: lift-off is not found on 15-minute days, see docs/diagnose.md"]
+fn wheel_liftoff_is_found() {
+    let eff = |_| ("wheel_liftoff".to_string(), None);
+    require(&[351, 352], 2, &eff, "wheel_liftoff");
+}

@@ -1,0 +1,161 @@
+//! The confusion matrix of `diagnose` over hidden effects: for each cause
+//! (and the null case) and each seed, `crossride-synth` makes a field day
+//! with the effect hidden at a parameter drawn across the issue's range,
+//! `diagnose` runs on it without knowing, and the answer is compared with
+//! the truth (only here, never in the library).
+//!
+//! ```text
+//! diagnose-matrix [--seeds N] [--minutes M] [--first-seed S] [--synth PATH]
+//! ```
+use crossride::calibrate::calibration::CaptureData;
+use crossride::diagnose::{diagnose, DiagnoseConfig, CAUSES};
+use crossride::places::{analyze, Catalog, PassConfig};
+use crossride::rng::Stream;
+use std::process::Command;
+
+fn arg(args: &[String], name: &str) -> Option<String> {
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
+}
+
+/// The effect argument and its true parameter for class `c` (0 = none).
+fn effect(c: usize, rng: &mut Stream) -> (Option<String>, Option<f64>) {
+    match c {
+        1 => {
+            let l = rng.uniform_in(2.3, 3.0);
+            (Some(format!("wheelbase:{l:.3}")), Some(l))
+        }
+        2 => {
+            let l = rng.uniform_in(0.10, 0.35);
+            (Some(format!("tire_envelope:{l:.3}")), Some(l))
+        }
+        3 => {
+            let s = rng.uniform_in(0.2, 2.0);
+            (Some(format!("gps_latency:{s:.3}")), Some(s))
+        }
+        4 => {
+            let r = rng.uniform_in(1.5, 4.0);
+            (Some(format!("damper_asymmetry:{r:.3}")), Some(r))
+        }
+        5 => (Some("wheel_liftoff".into()), None),
+        _ => (None, None),
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let seeds: u64 = arg(&args, "--seeds")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
+    let minutes: f64 = arg(&args, "--minutes")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(15.0);
+    let first: u64 = arg(&args, "--first-seed")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
+    let synth = arg(&args, "--synth").unwrap_or_else(|| {
+        let exe = std::env::current_exe().expect("own path");
+        exe.with_file_name("crossride-synth").display().to_string()
+    });
+    let dir = std::env::temp_dir().join(format!("diagnose-matrix-{}", std::process::id()));
+    let classes: Vec<&str> = std::iter::once("none").chain(CAUSES).collect();
+    let mut matrix = vec![vec![0usize; classes.len() + 1]; classes.len()];
+    let mut covered = vec![(0usize, 0usize); classes.len()];
+    println!("class,seed,truth_param,answer,value,ci_lo,ci_hi,seconds");
+    for (c, class) in classes.iter().enumerate() {
+        for k in 0..seeds {
+            let seed = first + 1000 * c as u64 + k;
+            let mut rng = Stream::new(seed, 77);
+            let (eff, truth) = effect(c, &mut rng);
+            let out = dir.join(format!("{class}-{seed}"));
+            let mut cmd = Command::new(&synth);
+            cmd.args([
+                "--seed",
+                &seed.to_string(),
+                "--minutes",
+                &minutes.to_string(),
+            ])
+            .args(["--format", "mcap", "--name", "d", "--out"])
+            .arg(&out);
+            if let Some(e) = &eff {
+                cmd.args(["--effect", e]);
+            }
+            let st = cmd.output().expect("run crossride-synth");
+            assert!(st.status.success(), "synth failed: {st:?}");
+            let t0 = std::time::Instant::now();
+            let cap = crossride::capture::read(&out.join("d.mcap").display().to_string())
+                .expect("read capture");
+            let cat = Catalog::read(&out.join("d.catalog.geojson").display().to_string())
+                .expect("read catalogue");
+            let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+            let data = [CaptureData {
+                capture: &cap,
+                passes: &passes,
+            }];
+            let answer = match diagnose(&data, &cat, None, &DiagnoseConfig::default()) {
+                Ok(d) => d,
+                Err(e) => {
+                    println!("{class},{seed},,error {e},,,,");
+                    matrix[c][classes.len()] += 1;
+                    continue;
+                }
+            };
+            let secs = t0.elapsed().as_secs_f64();
+            let col = classes
+                .iter()
+                .position(|x| *x == answer.cause)
+                .unwrap_or(classes.len());
+            matrix[c][col] += 1;
+            let p = answer.parameter.clone();
+            if let (Some(t), Some(p)) = (truth, &p) {
+                if col == c {
+                    covered[c].1 += 1;
+                    if p.ci95[0] <= t && t <= p.ci95[1] {
+                        covered[c].0 += 1;
+                    }
+                }
+            }
+            println!(
+                "{class},{seed},{},{},{},{},{},{secs:.1}",
+                truth.map_or(String::new(), |t| format!("{t:.3}")),
+                answer.cause,
+                p.as_ref()
+                    .map_or(String::new(), |p| format!("{:.4}", p.value)),
+                p.as_ref()
+                    .map_or(String::new(), |p| format!("{:.4}", p.ci95[0])),
+                p.as_ref()
+                    .map_or(String::new(), |p| format!("{:.4}", p.ci95[1])),
+            );
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    println!();
+    println!("confusion matrix (rows: hidden effect, columns: answer), {seeds} seeds, {minutes} min days");
+    print!("| hidden \\ answer |");
+    for c in &classes {
+        print!(" {c} |");
+    }
+    println!(" error | interval holds truth |");
+    print!("|---|");
+    for _ in 0..=classes.len() + 1 {
+        print!("---|");
+    }
+    println!();
+    for (r, row) in matrix.iter().enumerate() {
+        print!("| {} |", classes[r]);
+        for v in row {
+            print!(" {v} |");
+        }
+        let (a, b) = covered[r];
+        println!(
+            " {} |",
+            if b > 0 {
+                format!("{a}/{b}")
+            } else {
+                "-".into()
+            }
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
