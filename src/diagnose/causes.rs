@@ -16,7 +16,7 @@
 //! | [`DamperAsymmetryCause`] | `rebound_to_compression` | all |
 //! | [`WheelLiftoffCause`] | `static_deflection_m` | where the linear tire pulls |
 
-use super::events::{Event, Score, Sim, SHIFT_LOCAL};
+use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, profile_value};
 use super::Parameter;
@@ -134,14 +134,20 @@ fn spec_with(ctx: &Context, ext: &Extension) -> ModelSpec {
 }
 
 /// Simulate each column's model on event `i`, shift refined about the base
-/// model's, and score it.
+/// model's (a pass the passes stage could not align is searched again over
+/// the whole wide range with each column's own response), and score it.
 pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
     let e = &ctx.events[i];
     let sh = ctx.base.shifts[i];
+    let wide = (WIDE_SEARCH_S * e.fs_hz) as i64;
     cols.iter()
         .map(|c| {
             let s = e.simulate(&spec_with(ctx, &c.extension))?;
-            let b = e.best_shift(&s, sh, SHIFT_LOCAL);
+            let b = if e.aligned {
+                e.best_shift(&s, sh, SHIFT_LOCAL)
+            } else {
+                e.best_shift_coarse(&s, wide, 8)
+            };
             Some(e.score(&s, b, false))
         })
         .collect()
@@ -341,7 +347,12 @@ pub struct GpsLatencyCause;
 /// (1.4 m more window shift at 50 km/h).
 pub const LATENCY_MARGIN_S: f64 = 0.1;
 
+/// The GPS window's lead on the accelerometer's, m (aligned passes only:
+/// an unaligned window is itself the latency model's guess).
 fn gps_obs(e: &Event) -> Option<f64> {
+    if !e.aligned {
+        return None;
+    }
     Some(e.speed_mps * (e.t_gps_s? - e.t_window_s))
 }
 

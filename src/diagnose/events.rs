@@ -25,6 +25,9 @@ const POST_S: f64 = 1.2;
 pub const ECHO_MAX_M: f64 = 4.0;
 /// Largest per-event time refinement of the base model, samples.
 pub const SHIFT_SEARCH: i64 = 40;
+/// Search of the base model's shift for a pass the passes stage could not
+/// align, s.
+pub const WIDE_SEARCH_S: f64 = 1.5;
 /// Time refinement around the base model's shift for an extension, samples.
 pub const SHIFT_LOCAL: i64 = 8;
 
@@ -53,6 +56,9 @@ pub struct Event {
     pub t_window_s: f64,
     /// Window start from GPS alone, s.
     pub t_gps_s: Option<f64>,
+    /// Did the passes stage align the window on the accelerometer (not
+    /// `weak_alignment`)? If not, its window is the latency model's guess.
+    pub aligned: bool,
     /// Measured seat, preprocessed, m/s².
     pub seat: Vec<f64>,
     /// Measured floor, preprocessed, m/s².
@@ -211,6 +217,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 t0_s: ts,
                 t_window_s: t0,
                 t_gps_s: p.t_start_gps_s,
+                aligned: !p.flags.contains(&"weak_alignment"),
                 seat,
                 floor,
                 range,
@@ -295,6 +302,23 @@ impl Event {
             }
         }
         best.1
+    }
+
+    /// The shift (samples) within ±`half` that minimises the error, on a
+    /// grid of `step` samples, then refined ±`step` by single samples.
+    pub fn best_shift_coarse(&self, sim: &Sim, half: i64, step: i64) -> i64 {
+        let w = self.weights;
+        let mut best = (f64::INFINITY, 0);
+        let mut s = -half;
+        while s <= half {
+            let (a, b) = self.ssr_at(sim, s);
+            let e = a * w.0 + b * w.1;
+            if e < best.0 {
+                best = (e, s);
+            }
+            s += step;
+        }
+        self.best_shift(sim, best.1, step)
     }
 
     /// 1 / (measured energy) of seat and floor over the range.

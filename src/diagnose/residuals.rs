@@ -12,7 +12,7 @@
 //! asymmetry); the measured/simulated peak ratio at low and high amplitude
 //! (loss of linearity).
 
-use super::events::{Event, Score, Sim, SHIFT_SEARCH};
+use super::events::{Event, Score, Sim, SHIFT_SEARCH, WIDE_SEARCH_S};
 use super::selection::speed_groups;
 use crate::places::Severity;
 use crate::report::figure::{Figure, Series, Style};
@@ -40,7 +40,13 @@ impl Base {
             .par_iter()
             .map(|e| match e.simulate(spec) {
                 Some(s) => {
-                    let sh = e.best_shift(&s, 0, SHIFT_SEARCH);
+                    // A pass the passes stage could not align gets a wide
+                    // search with the base model's own response.
+                    let sh = if e.aligned {
+                        e.best_shift(&s, 0, SHIFT_SEARCH)
+                    } else {
+                        e.best_shift_coarse(&s, (WIDE_SEARCH_S * e.fs_hz) as i64, 4)
+                    };
                     let sc = e.score(&s, sh, true);
                     (Some(s), sh, Some(sc))
                 }
@@ -187,6 +193,18 @@ pub fn analyse(events: &[Event], base: &Base) -> (ResidualReport, Vec<Figure>) {
         figs.push(f);
     }
     energy_and_shape(events, base, &ok, &mut rep);
+    let crossings = events.iter().filter(|e| !e.is_bump).count();
+    let weak = events.iter().filter(|e| !e.is_bump && !e.aligned).count();
+    if crossings > 0 {
+        rep.evidence.push(format!(
+            "{weak} of {crossings} crossing passes could not be aligned on their rail hits by the passes stage (searched here ±{WIDE_SEARCH_S} s with the base model); {}",
+            if 3 * weak > crossings {
+                "the rail hits do not look like a point contact's"
+            } else {
+                "the rail hits look as a point contact predicts"
+            }
+        ));
+    }
     bias_evidence(&mut rep);
     (rep, figs)
 }
