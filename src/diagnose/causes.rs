@@ -473,3 +473,96 @@ impl Cause for GpsLatencyCause {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::events::Raw;
+    use crate::diagnose::selection::profile_value;
+    use crate::places::{Bump, Direction, Place, PlaceKind};
+    use crate::vehicle::QuarterCarParams;
+
+    fn bump() -> Place {
+        Place {
+            index: 0,
+            id: "B1".into(),
+            name: String::new(),
+            lon_deg: 0.0,
+            lat_deg: 0.0,
+            road_bearing_deg: 0.0,
+            kind: PlaceKind::Bump(Bump {
+                shape: "arc".into(),
+                chord_m: 3.0,
+                height_m: 0.08,
+                lead_m: 5.0,
+            }),
+        }
+    }
+
+    /// Noise-free passes simulated with `truth`: events whose measurement is
+    /// that model's response.
+    fn events(truth: &ModelSpec, place: &Place) -> Vec<Event> {
+        [20.0, 30.0, 40.0, 50.0]
+            .iter()
+            .map(|kmh| {
+                let v = kmh / 3.6;
+                let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
+                let raw = Raw {
+                    place,
+                    direction: Direction::Forward,
+                    speed_mps: v,
+                    fs_hz: 1000.0,
+                    t0_s: 0.0,
+                    t_window_s: 4.0,
+                    t_gps_s: None,
+                    aligned: true,
+                };
+                let zero = Event::new(&raw, vec![0.0; n], vec![0.0; n]).unwrap();
+                let road = zero.relief.clone();
+                let out = truth.simulate(&road, 1e-3, v).unwrap();
+                Event::new(&raw, out.seat_acc_mps2, out.floor_acc_mps2).unwrap()
+            })
+            .collect()
+    }
+
+    fn fitted(cause: &dyn Cause, truth: Extension) -> f64 {
+        let p = QuarterCarParams::default();
+        let truth = ModelSpec {
+            vehicle: p.clone(),
+            extension: truth,
+        };
+        let place = bump();
+        let ev = events(&truth, &place);
+        let base = Base::run(&ev, &ModelSpec::base(p));
+        let ctx = Context {
+            events: &ev,
+            base: &base,
+        };
+        let t = cause.table(&ctx);
+        let all: Vec<usize> = (0..ev.len()).collect();
+        profile_value(&t, &all, None).unwrap()
+    }
+
+    #[test]
+    fn noise_free_wheelbase_is_recovered() {
+        let l = fitted(
+            &WheelbaseCause,
+            Extension::Wheelbase {
+                wheelbase_m: 2.63,
+                rear_share: 0.4,
+            },
+        );
+        assert!((l - 2.63).abs() < 0.03, "{l}");
+    }
+
+    #[test]
+    fn noise_free_damper_ratio_is_recovered() {
+        let r = fitted(
+            &DamperAsymmetryCause,
+            Extension::DamperAsymmetry {
+                rebound_to_compression: 3.0,
+            },
+        );
+        assert!((r - 3.0).abs() < 0.25, "{r}");
+    }
+}

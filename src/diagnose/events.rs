@@ -158,59 +158,8 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 skipped.push(format!("{label}: record does not cover it"));
                 continue;
             };
-            let (is_bump, severity) = match &place.kind {
-                PlaceKind::Bump(_) => (true, None),
-                PlaceKind::Crossing(c) => (false, c.severity),
-            };
-            let idx = |t: f64| (((t - ts) * fs).round().max(0.0) as usize).min(seat.len());
-            let range = match &place.kind {
-                PlaceKind::Bump(b) => {
-                    idx(t0 + b.lead_m / v - 0.3)..idx(t0 + (b.lead_m + b.chord_m) / v + 1.0)
-                }
-                PlaceKind::Crossing(_) => {
-                    let rails = place.rails_m();
-                    let first = rails.first().copied().unwrap_or(0.0);
-                    let last = rails.last().copied().unwrap_or(window_m);
-                    idx(t0 + first / v - 0.2)
-                        ..idx(t0 + last / v + (ECHO_MAX_M / v).min(POST_S) + 0.3)
-                }
-            };
-            if range.len() < 50 {
-                skipped.push(format!("{label}: range too short"));
-                continue;
-            }
-            let hp = stat_filters(fs).ok().map(|f| f.1);
-            preprocess(&mut seat, is_bump, hp.as_ref(), &range);
-            preprocess(&mut floor, is_bump, hp.as_ref(), &range);
-            let awz = wk_awz(&seat, fs, range.clone());
-            let energy =
-                |x: &[f64]| 1.0 / range.clone().map(|i| x[i] * x[i]).sum::<f64>().max(1e-12);
-            let weights = (energy(&seat), energy(&floor));
-            let relief: Vec<f64> = (0..seat.len())
-                .map(|i| {
-                    let x = v * (ts + i as f64 / fs - t0);
-                    if (0.0..=window_m).contains(&x) {
-                        place.surface_m(x)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let lead = relief
-                .iter()
-                .position(|h| *h != 0.0)
-                .unwrap_or(0)
-                .saturating_sub(1);
-            out.push(Event {
-                relief,
-                lead,
-                weights,
-                hp,
-                label: format!("{} t={t0:.3}", p.place_id),
-                place_id: p.place_id.clone(),
-                place: place.clone(),
-                is_bump,
-                severity,
+            let raw = Raw {
+                place,
                 direction: p.direction,
                 speed_mps: v,
                 fs_hz: fs,
@@ -218,17 +167,113 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 t_window_s: t0,
                 t_gps_s: p.t_start_gps_s,
                 aligned: !p.flags.contains(&"weak_alignment"),
-                seat,
-                floor,
-                range,
-                awz_measured: awz,
-            });
+            };
+            match Event::new(&raw, std::mem::take(&mut seat), std::mem::take(&mut floor)) {
+                Some(e) => out.push(e),
+                None => skipped.push(format!("{label}: range too short")),
+            }
         }
     }
     (out, skipped)
 }
 
+/// What an event is built from besides its signals.
+#[derive(Clone, Debug)]
+pub struct Raw<'a> {
+    /// The place.
+    pub place: &'a Place,
+    /// Direction of travel.
+    pub direction: Direction,
+    /// Pass speed, m/s.
+    pub speed_mps: f64,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+    /// Logger time of the first sample, s.
+    pub t0_s: f64,
+    /// Window start (front wheel), s.
+    pub t_window_s: f64,
+    /// GPS-only window start, s.
+    pub t_gps_s: Option<f64>,
+    /// Aligned on the accelerometer?
+    pub aligned: bool,
+}
+
 impl Event {
+    /// An event from raw seat and floor (m/s², gravity removed); None when
+    /// the analysis range is too short.
+    pub fn new(raw: &Raw, mut seat: Vec<f64>, mut floor: Vec<f64>) -> Option<Event> {
+        let (place, v, fs, ts, t0) = (
+            raw.place,
+            raw.speed_mps,
+            raw.fs_hz,
+            raw.t0_s,
+            raw.t_window_s,
+        );
+        let window_m = place.window_m();
+        let (is_bump, severity) = match &place.kind {
+            PlaceKind::Bump(_) => (true, None),
+            PlaceKind::Crossing(c) => (false, c.severity),
+        };
+        let idx = |t: f64| (((t - ts) * fs).round().max(0.0) as usize).min(seat.len());
+        let range = match &place.kind {
+            PlaceKind::Bump(b) => {
+                idx(t0 + b.lead_m / v - 0.3)..idx(t0 + (b.lead_m + b.chord_m) / v + 1.0)
+            }
+            PlaceKind::Crossing(_) => {
+                let rails = place.rails_m();
+                let first = rails.first().copied().unwrap_or(0.0);
+                let last = rails.last().copied().unwrap_or(window_m);
+                idx(t0 + first / v - 0.2)..idx(t0 + last / v + (ECHO_MAX_M / v).min(POST_S) + 0.3)
+            }
+        };
+        if range.len() < 50 || floor.len() != seat.len() {
+            return None;
+        }
+        let hp = stat_filters(fs).ok().map(|f| f.1);
+        preprocess(&mut seat, is_bump, hp.as_ref(), &range);
+        preprocess(&mut floor, is_bump, hp.as_ref(), &range);
+        let awz = wk_awz(&seat, fs, range.clone());
+        let energy = |x: &[f64]| 1.0 / range.clone().map(|i| x[i] * x[i]).sum::<f64>().max(1e-12);
+        let weights = (energy(&seat), energy(&floor));
+        let relief: Vec<f64> = (0..seat.len())
+            .map(|i| {
+                let x = v * (ts + i as f64 / fs - t0);
+                if (0.0..=window_m).contains(&x) {
+                    place.surface_m(x)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let lead = relief
+            .iter()
+            .position(|h| *h != 0.0)
+            .unwrap_or(0)
+            .saturating_sub(1);
+        Some(Event {
+            relief,
+            lead,
+            weights,
+            hp,
+            label: format!("{} t={t0:.3}", place.id),
+            place_id: place.id.clone(),
+            place: place.clone(),
+            is_bump,
+            severity,
+            direction: raw.direction,
+            speed_mps: v,
+            fs_hz: fs,
+            t0_s: ts,
+            t_window_s: t0,
+            t_gps_s: raw.t_gps_s,
+            aligned: raw.aligned,
+            seat,
+            floor,
+            range,
+            awz_measured: awz,
+        })
+    }
+
     /// Simulate `spec` over the event and preprocess like the measurement.
     /// The model is at rest on level road until the relief begins, so only
     /// the samples from there on are simulated.

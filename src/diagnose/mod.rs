@@ -399,8 +399,8 @@ fn gains(ctx: &causes::Context, t: &causes::CauseTable, j: &selection::Judgement
         let awz = |k: usize| set.iter().map(|r| r.awz[k]).sum::<f64>() / n;
         let ssy: f64 = set.iter().map(|r| r.ssy).sum();
         let nrmse = |k: usize| (set.iter().map(|r| r.ssr[k]).sum::<f64>() / ssy).sqrt();
-        out.push(mk(&format!("awz_relative_error_{tag}"), awz(0), awz(1)));
-        out.push(mk(&format!("seat_nrmse_{tag}"), nrmse(0), nrmse(1)));
+        out.push(mk(&format!("awz_relative_error{tag}"), awz(0), awz(1)));
+        out.push(mk(&format!("seat_nrmse{tag}"), nrmse(0), nrmse(1)));
     }
     let prim = |k: usize| rows.iter().map(|r| r.primary[k]).sum::<f64>();
     out.push(mk("residual_energy", prim(0), prim(1)));
