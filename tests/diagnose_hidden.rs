@@ -127,7 +127,7 @@ fn damper_asymmetry_is_found() {
 }
 
 #[test]
-#[ignore = "known short: not found on 15-minute days (fitted length biased high), see docs/diagnose.md"]
+#[ignore = "known short: found in 1 of 6 matrix seeds (the held-out gain is rarely significant), see docs/diagnose.md"]
 fn tire_envelope_is_found_with_its_length() {
     let eff = |seed| {
         let l = draw(seed, 0.10, 0.35);
@@ -137,7 +137,7 @@ fn tire_envelope_is_found_with_its_length() {
 }
 
 #[test]
-#[ignore = "known short: lift-off is not found on 15-minute days, see docs/diagnose.md"]
+#[ignore = "known short: lift-off is never found (0 of 6 matrix seeds), see docs/diagnose.md"]
 fn wheel_liftoff_is_found() {
     let eff = |_| ("wheel_liftoff".to_string(), None);
     require(&[351, 352], 2, &eff, "wheel_liftoff");

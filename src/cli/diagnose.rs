@@ -76,11 +76,11 @@ fn print_human(d: &Diagnosis) {
     }
     for g in &d.gain {
         println!(
-            "held-out {}: base {:.4}, extended {:.4} ({:.1} % lower)",
+            "held-out {}: base {:.4}, extended {:.4} ({:+.1} %)",
             g.metric,
             g.base,
             g.extended,
-            100.0 * g.relative
+            -100.0 * g.relative
         );
     }
     println!("held-out passes: {}", d.heldout_passes);
