@@ -82,38 +82,57 @@ fn truth_param(t: &Value, p: Param) -> f64 {
 fn identifiable_vehicle_parameters_within_5_percent_of_the_truth() {
     let cal = full();
     let t = &day().truth;
-    let unsep: Vec<&String> = cal.fit.unseparable.iter().flatten().collect();
-    let mut identified = 0;
+    let f = &cal.fit;
+    // Every free parameter is either identifiable or listed with its numbers.
+    assert_eq!(
+        f.identifiable.len() + f.not_identifiable.len(),
+        DEFAULT_FREE.len(),
+        "{f:?}"
+    );
     for p in DEFAULT_FREE {
         let e = &cal.vehicle[p.name()];
         assert!(e.free);
-        if unsep.contains(&&p.name().to_string()) {
-            continue;
-        }
         let truth = truth_param(t, p);
-        // A parameter the data pin down (95 % half-width within 5 %) is
-        // within 5 % of the truth. Kse on these bumps has a ±25 % interval:
-        // weakly identified, reported as such, not held to 5 %.
-        let half = 0.5 * (e.ci95[1] - e.ci95[0]) / e.value;
-        if half <= 0.05 {
+        let err = e.value / truth - 1.0;
+        eprintln!(
+            "{}: {:.1} [{:.1}, {:.1}], truth {truth}, error {:+.2} %",
+            p.name(),
+            e.value,
+            e.ci95[0],
+            e.ci95[1],
+            100.0 * err
+        );
+        // The interval is honest for all, identifiable or not.
+        assert!(
+            e.ci95[0] < truth && truth < e.ci95[1],
+            "{}: {e:?} vs {truth}",
+            p.name()
+        );
+        if f.identifiable.iter().any(|n| n == p.name()) {
             assert!(
-                (e.value / truth - 1.0).abs() < 0.05,
+                err.abs() < 0.05,
                 "{}: {} vs truth {truth}",
                 p.name(),
                 e.value
             );
-            identified += 1;
+        } else {
+            let n = f
+                .not_identifiable
+                .iter()
+                .find(|n| n.name == p.name())
+                .unwrap();
+            assert!(n.ci_half_width > 0.05 || n.reason == "unseparable", "{n:?}");
+            // The profile likelihood agrees: ±10 % of the estimate is still
+            // inside its 95 % profile interval (Δχ² < 3.84), so no 5 % claim
+            // can be made.
+            assert_eq!(n.profile.len(), 2, "{n:?}");
+            assert!(n.profile.iter().all(|[_, c]| *c < 3.84), "{n:?}");
+            assert!(cal.not_fitted.iter().any(|s| s.contains(p.name())));
         }
-        assert!(
-            e.ci95[0] < e.value && e.value < e.ci95[1],
-            "{}: {e:?}",
-            p.name()
-        );
     }
-    // K1, c1, K2 and cse at least are pinned down by bump passes at four speeds.
-    assert!(identified >= 4, "{:?}", cal.vehicle);
-    // Kse, K1, c1 and K2 at least must be separable on bump passes at four speeds.
-    assert!(unsep.len() <= 2, "{:?}", cal.fit.unseparable);
+    // On bumps at four speeds K1, c1, K2 and cse are pinned down; Kse (the
+    // overdamped seat: cse·ω dominates Kse at 1–3 Hz) is the weak one.
+    assert!(f.identifiable.len() >= 4, "{f:?}");
 }
 
 #[test]
@@ -304,5 +323,52 @@ fn nothing_usable_is_an_error() {
     match run(&[], &quick()) {
         Err(CalibrateError::NothingUsable { .. }) => {}
         other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn table_uses_each_severitys_own_grooves_and_rises_with_speed() {
+    let cal = full();
+    let d = day();
+    for (sev, s) in [
+        ("L", crossride::places::Severity::L),
+        ("M", crossride::places::Severity::M),
+        ("H", crossride::places::Severity::H),
+    ] {
+        // Median depth of the catalogue's crossings rated so (computed here
+        // from the catalogue, independently of the calibrator).
+        let mut depths: Vec<f64> = d
+            .catalog
+            .places
+            .iter()
+            .filter_map(|p| match &p.kind {
+                crossride::places::PlaceKind::Crossing(c) if c.severity == Some(s) => {
+                    Some(c.groove_depth_m)
+                }
+                _ => None,
+            })
+            .collect();
+        depths.sort_by(f64::total_cmp);
+        let n = depths.len();
+        let med = 0.5 * (depths[(n - 1) / 2] + depths[n / 2]);
+        assert!(
+            (cal.geometry.table_grooves_m[sev][1] - med).abs() < 1e-12,
+            "{sev}"
+        );
+        for tracks in [1u8, 2] {
+            let row: Vec<f64> = cal
+                .table
+                .iter()
+                .filter(|c| c.tracks == tracks && c.severity == sev)
+                .map(|c| c.mean_awz)
+                .collect();
+            assert_eq!(row.len(), 5);
+            // 10 km/h below 20 km/h below 50 km/h (the L row at 10 km/h
+            // used to exceed 20 km/h with one 32.5 mm median groove for all).
+            assert!(
+                row[0] < row[1] && row[1] < row[4],
+                "{sev} {tracks}: {row:?}"
+            );
+        }
     }
 }

@@ -20,6 +20,7 @@
 
 use crate::comfort::{Sos, Weighting};
 use crate::road::geometry::Bump;
+use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, VecStorage, U1};
@@ -194,6 +195,8 @@ pub struct FitConfig {
     pub max_shift_s: f64,
     /// Largest number of LM iterations.
     pub max_iter: usize,
+    /// The extension of the base model simulated (its parameters fixed).
+    pub extension: Extension,
 }
 
 impl Default for FitConfig {
@@ -203,6 +206,7 @@ impl Default for FitConfig {
             start: QuarterCarParams::default(),
             max_shift_s: 0.15,
             max_iter: 60,
+            extension: Extension::None,
         }
     }
 }
@@ -242,6 +246,9 @@ pub struct VehicleFit {
     /// Integrated autocorrelation time of the residuals (samples), the
     /// covariance's inflation factor.
     pub autocorr_samples: f64,
+    /// Sum of squared residuals at the optimum, (m/s²)².
+    #[serde(default)]
+    pub ssr: f64,
 }
 
 /// a_wz measured and predicted and residual energies of a set of passes.
@@ -283,15 +290,39 @@ fn demean(x: &mut [f64]) {
     x.iter_mut().for_each(|v| *v -= m);
 }
 
+/// The vehicle a fit simulates: the base model's exact recursion, or the
+/// base model with an extension (its own route, [`ModelSpec::simulate`]).
+struct Runner {
+    d: Discrete,
+    model: Option<ModelSpec>,
+}
+
+impl Runner {
+    fn new(params: &QuarterCarParams, ext: &Extension, fs_hz: f64) -> Option<Runner> {
+        let d = Discrete::new(params, 1.0 / fs_hz).ok()?;
+        let model = (*ext != Extension::None).then(|| ModelSpec {
+            vehicle: params.clone(),
+            extension: ext.clone(),
+        });
+        Some(Runner { d, model })
+    }
+}
+
 /// Seat and floor simulated over a pass's segment.
-fn simulate_pass(d: &Discrete, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
-    let out = d.run(&pass.road(shift_s));
+fn simulate_pass(d: &Runner, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let road = pass.road(shift_s);
+    let out = match &d.model {
+        None => d.d.run(&road),
+        Some(m) => m
+            .simulate(&road, 1.0 / pass.fs_hz, pass.speed_mps)
+            .unwrap_or_else(|_| d.d.run(&road)),
+    };
     (out.seat_acc_mps2, out.floor_acc_mps2)
 }
 
 /// Residuals (measured − simulated, both demeaned over the fit range), seat
 /// then floor, appended to `out`.
-fn pass_residuals(d: &Discrete, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>) {
+fn pass_residuals(d: &Runner, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>) {
     let r = pass.fit_range();
     let (s, f) = simulate_pass(d, pass, shift_s);
     for (meas, sim) in [(&pass.seat_mps2, &s), (&pass.floor_mps2, &f)] {
@@ -306,6 +337,7 @@ struct Problem<'a> {
     free: &'a [Param],
     base: QuarterCarParams,
     fs_hz: f64,
+    ext: &'a Extension,
 }
 
 impl Problem<'_> {
@@ -317,19 +349,33 @@ impl Problem<'_> {
         p
     }
 
-    fn discrete(&self, theta: &[f64]) -> Option<Discrete> {
-        Discrete::new(&self.params_of(theta), 1.0 / self.fs_hz).ok()
+    fn discrete(&self, theta: &[f64]) -> Option<Runner> {
+        Runner::new(&self.params_of(theta), self.ext, self.fs_hz)
     }
 
     /// Residuals of every pass, and where each pass's block starts.
     fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
         let nf = self.free.len();
         let d = self.discrete(&x[..nf])?;
-        let mut out = Vec::new();
+        // Passes in parallel (the extended models' RK4 route is slow);
+        // concatenated in pass order, so the result does not depend on the
+        // thread count.
+        use rayon::prelude::*;
+        let per: Vec<Vec<f64>> = self
+            .passes
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut r = Vec::new();
+                pass_residuals(&d, p, x[nf + i], &mut r);
+                r
+            })
+            .collect();
+        let mut out = Vec::with_capacity(per.iter().map(Vec::len).sum());
         let mut starts = Vec::with_capacity(self.passes.len());
-        for (i, p) in self.passes.iter().enumerate() {
+        for r in per {
             starts.push(out.len());
-            pass_residuals(&d, p, x[nf + i], &mut out);
+            out.extend(r);
         }
         Some((out, starts))
     }
@@ -365,7 +411,7 @@ fn ssr(r: &[f64]) -> f64 {
 }
 
 /// Best shift of one pass on a 2 ms grid within ±`max_s` with vehicle `d`.
-fn grid_shift(d: &Discrete, pass: &BumpPass, max_s: f64) -> f64 {
+fn grid_shift(d: &Runner, pass: &BumpPass, max_s: f64) -> f64 {
     let steps = (max_s / 0.002).ceil() as i64;
     let mut best = (f64::INFINITY, 0.0);
     for k in -steps..=steps {
@@ -473,6 +519,7 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         free: &cfg.free,
         base: cfg.start.clone(),
         fs_hz: fs,
+        ext: &cfg.extension,
     };
     let nf = cfg.free.len();
     let theta0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
@@ -497,16 +544,39 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(np, np, f64::NAN))
         * (s2 * tau);
-    Ok(summarise(
-        &prob,
-        &x,
-        &cov,
-        nf,
-        iterations,
-        converged,
-        s2.sqrt(),
-        tau,
-    ))
+    let mut fit = summarise(&prob, &x, &cov, nf, iterations, converged, s2.sqrt(), tau);
+    fit.ssr = ssr(&r);
+    Ok(fit)
+}
+
+/// Profile likelihood of `param` about `fit`: for each factor, `param`
+/// fixed at factor × its estimate and the other free parameters (and the
+/// shifts) refitted; returns `(factor, Δχ²)` with `Δχ² = ΔSSR / (s²·τ)`
+/// (s² and τ of `fit`, as its covariance uses them). Δχ² < 3.84 lies
+/// inside a 95 % profile interval. Factors whose refit fails are left out.
+pub fn profile(
+    passes: &[BumpPass],
+    cfg: &FitConfig,
+    fit: &VehicleFit,
+    param: Param,
+    factors: &[f64],
+) -> Vec<(f64, f64)> {
+    let n: usize = passes.iter().map(|p| 2 * p.fit_range().len()).sum();
+    let np = cfg.free.len() + passes.len();
+    let s2 = fit.ssr / n.saturating_sub(np).max(1) as f64;
+    let scale = s2 * fit.autocorr_samples;
+    use rayon::prelude::*;
+    factors
+        .par_iter()
+        .filter_map(|&f| {
+            let mut c = cfg.clone();
+            c.free.retain(|p| *p != param);
+            c.start = fit.params.clone();
+            param.set(&mut c.start, f * param.get(&fit.params));
+            let r = fit_vehicle(passes, &c).ok()?;
+            (scale > 0.0).then(|| (f, (r.ssr - fit.ssr) / scale))
+        })
+        .collect()
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -570,13 +640,24 @@ fn summarise(
         converged,
         residual_sd_mps2: sd,
         autocorr_samples: tau,
+        ssr: 0.0,
     }
 }
 
 /// Best shift of a held-out pass with a fixed vehicle: grid, then a
 /// parabola through the three best grid points.
 pub fn align_pass(params: &QuarterCarParams, pass: &BumpPass, max_shift_s: f64) -> f64 {
-    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+    align_pass_ext(params, &Extension::None, pass, max_shift_s)
+}
+
+/// [`align_pass`] with the base model extended by `ext`.
+pub fn align_pass_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    pass: &BumpPass,
+    max_shift_s: f64,
+) -> f64 {
+    let Some(d) = Runner::new(params, ext, pass.fs_hz) else {
         return 0.0;
     };
     let s0 = grid_shift(&d, pass, max_shift_s);
@@ -608,7 +689,18 @@ pub fn pass_awz(
     shift_s: f64,
     rough_ms: f64,
 ) -> (f64, f64) {
-    let Ok(d) = Discrete::new(params, 1.0 / pass.fs_hz) else {
+    pass_awz_ext(params, &Extension::None, pass, shift_s, rough_ms)
+}
+
+/// [`pass_awz`] with the base model extended by `ext`.
+pub fn pass_awz_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    pass: &BumpPass,
+    shift_s: f64,
+    rough_ms: f64,
+) -> (f64, f64) {
+    let Some(d) = Runner::new(params, ext, pass.fs_hz) else {
         return (f64::NAN, f64::NAN);
     };
     let Ok(sos) = Sos::try_design(&Weighting::wk(), pass.fs_hz) else {
@@ -638,13 +730,25 @@ pub fn validate(
     shifts_s: &[f64],
     rough_ms: &[f64],
 ) -> Validation {
+    validate_ext(params, &Extension::None, passes, shifts_s, rough_ms)
+}
+
+/// [`validate`] with the base model extended by `ext`.
+pub fn validate_ext(
+    params: &QuarterCarParams,
+    ext: &Extension,
+    passes: &[BumpPass],
+    shifts_s: &[f64],
+    rough_ms: &[f64],
+) -> Validation {
     let mut v = Validation::default();
     let (mut es, mut ys, mut ef, mut yf) = (0.0, 0.0, 0.0, 0.0);
-    let Ok(d) = Discrete::new(params, 1.0 / passes.first().map_or(1000.0, |p| p.fs_hz)) else {
+    let fs = passes.first().map_or(1000.0, |p| p.fs_hz);
+    let Some(d) = Runner::new(params, ext, fs) else {
         return v;
     };
     for (i, p) in passes.iter().enumerate() {
-        let (m, pr) = pass_awz(params, p, shifts_s[i], rough_ms[i]);
+        let (m, pr) = pass_awz_ext(params, ext, p, shifts_s[i], rough_ms[i]);
         v.awz_measured.push(m);
         v.awz_predicted.push(pr);
         let r = p.fit_range();
@@ -676,6 +780,10 @@ mod tests {
     use super::*;
 
     fn synthetic(params: &QuarterCarParams, kmh: f64, shift: f64) -> BumpPass {
+        synthetic_ext(params, &Extension::None, kmh, shift)
+    }
+
+    fn synthetic_ext(params: &QuarterCarParams, ext: &Extension, kmh: f64, shift: f64) -> BumpPass {
         let bump = Bump {
             chord_m: 3.6,
             height_m: 0.075,
@@ -694,7 +802,7 @@ mod tests {
         };
         let n = ((SEGMENT_PRE_S + p.window_s() + SEGMENT_POST_S) * 1000.0) as usize;
         p.seat_mps2 = vec![0.0; n];
-        let d = Discrete::new(params, 1e-3).unwrap();
+        let d = Runner::new(params, ext, 1000.0).unwrap();
         let (s, f) = simulate_pass(&d, &p, shift);
         p.seat_mps2 = s;
         p.floor_mps2 = f;
@@ -717,5 +825,39 @@ mod tests {
             assert!((a / b - 1.0).abs() < 1e-3, "{}: {a} vs {b}", p.name());
         }
         assert!((fit.shifts_s[1] + 0.02).abs() < 1e-4, "{:?}", fit.shifts_s);
+        // Noise-free data pin K1 down: 10 % off is far outside the profile.
+        let cfg = FitConfig::default();
+        let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
+        assert_eq!(prof.len(), 1);
+        assert!(prof[0].1 > 100.0, "{prof:?}");
+    }
+
+    #[test]
+    fn a_fit_with_the_right_extension_finds_the_truth_and_the_base_fit_does_not() {
+        let mut truth = QuarterCarParams::default();
+        truth.k1_n_per_m *= 1.2;
+        let ext = Extension::Wheelbase {
+            wheelbase_m: 2.6,
+            rear_share: 0.46,
+        };
+        let passes: Vec<BumpPass> = [20.0, 35.0, 50.0]
+            .iter()
+            .map(|v| synthetic_ext(&truth, &ext, *v, 0.0))
+            .collect();
+        let cfg = FitConfig {
+            extension: ext,
+            ..FitConfig::default()
+        };
+        let fit = fit_vehicle(&passes, &cfg).unwrap();
+        let base = fit_vehicle(&passes, &FitConfig::default()).unwrap();
+        let worst = |f: &VehicleFit| {
+            DEFAULT_FREE
+                .iter()
+                .map(|p| (p.get(&f.params) / p.get(&truth) - 1.0).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(worst(&fit) < 1e-3, "extended fit: {:?}", fit.params);
+        assert!(worst(&base) > 0.05, "base fit: {:?}", base.params);
+        assert!(base.ssr > 100.0 * fit.ssr.max(1e-12));
     }
 }

@@ -14,8 +14,10 @@ pub mod comfort;
 pub mod diagnose;
 pub mod gps;
 pub mod ingest;
+pub mod model;
 pub mod passes;
 pub mod sim;
+pub mod survey;
 
 /// crossride: ride comfort at railroad crossings.
 #[derive(Debug, Parser)]
@@ -49,6 +51,8 @@ pub enum Command {
     ReplicatePaper(sim::ReplicateArgs),
     /// Fit the vehicle and the roughness k to measured passes; write calibration.json.
     Calibrate(calibrate::CalibrateArgs),
+    /// A field day's survey: passes, calibration, per-crossing severity and advisory, reports.
+    Survey(survey::SurveyArgs),
     /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
     Diagnose(diagnose::DiagnoseArgs),
 }
@@ -103,6 +107,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Iri(a) => sim::run_iri(a),
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
+        Command::Survey(a) => survey::run_survey(a),
         Command::Diagnose(a) => diagnose::run_diagnose(a),
     };
     match result {
