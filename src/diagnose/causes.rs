@@ -16,7 +16,7 @@
 //! | [`DamperAsymmetryCause`] | `rebound_to_compression` | all |
 //! | [`WheelLiftoffCause`] | `static_deflection_m` | where the linear tire pulls |
 
-use super::events::{Event, Score, Sim, SHIFT_LOCAL};
+use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, profile_value};
 use super::Parameter;
@@ -134,14 +134,20 @@ fn spec_with(ctx: &Context, ext: &Extension) -> ModelSpec {
 }
 
 /// Simulate each column's model on event `i`, shift refined about the base
-/// model's, and score it.
+/// model's (a pass the passes stage could not align is searched again over
+/// the whole wide range with each column's own response), and score it.
 pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
     let e = &ctx.events[i];
     let sh = ctx.base.shifts[i];
+    let wide = (WIDE_SEARCH_S * e.fs_hz) as i64;
     cols.iter()
         .map(|c| {
             let s = e.simulate(&spec_with(ctx, &c.extension))?;
-            let b = e.best_shift(&s, sh, SHIFT_LOCAL);
+            let b = if e.aligned {
+                e.best_shift(&s, sh, SHIFT_LOCAL)
+            } else {
+                e.best_shift_coarse(&s, wide, 8)
+            };
             Some(e.score(&s, b, false))
         })
         .collect()
@@ -341,7 +347,12 @@ pub struct GpsLatencyCause;
 /// (1.4 m more window shift at 50 km/h).
 pub const LATENCY_MARGIN_S: f64 = 0.1;
 
+/// The GPS window's lead on the accelerometer's, m (aligned passes only:
+/// an unaligned window is itself the latency model's guess).
 fn gps_obs(e: &Event) -> Option<f64> {
+    if !e.aligned {
+        return None;
+    }
     Some(e.speed_mps * (e.t_gps_s? - e.t_window_s))
 }
 
@@ -366,7 +377,15 @@ impl Cause for GpsLatencyCause {
     }
     /// The passes stage's GLS fit (GPS position error correlated over
     /// tens of seconds), one constant per place and direction.
-    fn parameter(&self, ctx: &Context, _: &CauseTable, _: usize, _: u64) -> Option<Parameter> {
+    /// The interval is the union of the GLS interval and a bootstrap over
+    /// passes (the GLS one can come out implausibly narrow on short days).
+    fn parameter(
+        &self,
+        ctx: &Context,
+        t: &CauseTable,
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
         let mut ids: Vec<&str> = ctx.events.iter().map(|e| e.place_id.as_str()).collect();
         ids.sort_unstable();
         ids.dedup();
@@ -388,18 +407,24 @@ impl Cause for GpsLatencyCause {
             })
             .collect();
         let f = fit_latency(&obs)?;
+        let all: Vec<usize> = (0..t.scores.len()).collect();
+        let b = bootstrap_ci(t, &all, reps, seed)?;
         Some(Parameter {
             name: self.param_name().into(),
             value: f.latency_s,
-            ci95: f.ci95_s,
+            ci95: [f.ci95_s[0].min(b[0]), f.ci95_s[1].max(b[1])],
         })
     }
     fn material(&self, p: &Parameter) -> Result<(), String> {
-        if p.ci95[0] > NOMINAL_LATENCY_S && p.value >= NOMINAL_LATENCY_S + LATENCY_MARGIN_S {
+        let estimable = p.ci95[1] > p.ci95[0];
+        if estimable
+            && p.ci95[0] > NOMINAL_LATENCY_S
+            && p.value >= NOMINAL_LATENCY_S + LATENCY_MARGIN_S
+        {
             Ok(())
         } else {
             Err(format!(
-                "latency {:.3} s [{:.3}, {:.3}] is not beyond the nominal {NOMINAL_LATENCY_S} s by {LATENCY_MARGIN_S} s with its interval above the nominal",
+                "latency {:.3} s [{:.3}, {:.3}] is not beyond the nominal {NOMINAL_LATENCY_S} s by {LATENCY_MARGIN_S} s with an estimable interval above the nominal",
                 p.value, p.ci95[0], p.ci95[1]
             ))
         }
@@ -446,5 +471,98 @@ impl Cause for GpsLatencyCause {
             neutral,
             scores,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::events::Raw;
+    use crate::diagnose::selection::profile_value;
+    use crate::places::{Bump, Direction, Place, PlaceKind};
+    use crate::vehicle::QuarterCarParams;
+
+    fn bump() -> Place {
+        Place {
+            index: 0,
+            id: "B1".into(),
+            name: String::new(),
+            lon_deg: 0.0,
+            lat_deg: 0.0,
+            road_bearing_deg: 0.0,
+            kind: PlaceKind::Bump(Bump {
+                shape: "arc".into(),
+                chord_m: 3.0,
+                height_m: 0.08,
+                lead_m: 5.0,
+            }),
+        }
+    }
+
+    /// Noise-free passes simulated with `truth`: events whose measurement is
+    /// that model's response.
+    fn events(truth: &ModelSpec, place: &Place) -> Vec<Event> {
+        [20.0, 30.0, 40.0, 50.0]
+            .iter()
+            .map(|kmh| {
+                let v = kmh / 3.6;
+                let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
+                let raw = Raw {
+                    place,
+                    direction: Direction::Forward,
+                    speed_mps: v,
+                    fs_hz: 1000.0,
+                    t0_s: 0.0,
+                    t_window_s: 4.0,
+                    t_gps_s: None,
+                    aligned: true,
+                };
+                let zero = Event::new(&raw, vec![0.0; n], vec![0.0; n]).unwrap();
+                let road = zero.relief.clone();
+                let out = truth.simulate(&road, 1e-3, v).unwrap();
+                Event::new(&raw, out.seat_acc_mps2, out.floor_acc_mps2).unwrap()
+            })
+            .collect()
+    }
+
+    fn fitted(cause: &dyn Cause, truth: Extension) -> f64 {
+        let p = QuarterCarParams::default();
+        let truth = ModelSpec {
+            vehicle: p.clone(),
+            extension: truth,
+        };
+        let place = bump();
+        let ev = events(&truth, &place);
+        let base = Base::run(&ev, &ModelSpec::base(p));
+        let ctx = Context {
+            events: &ev,
+            base: &base,
+        };
+        let t = cause.table(&ctx);
+        let all: Vec<usize> = (0..ev.len()).collect();
+        profile_value(&t, &all, None).unwrap()
+    }
+
+    #[test]
+    fn noise_free_wheelbase_is_recovered() {
+        let l = fitted(
+            &WheelbaseCause,
+            Extension::Wheelbase {
+                wheelbase_m: 2.63,
+                rear_share: 0.4,
+            },
+        );
+        assert!((l - 2.63).abs() < 0.03, "{l}");
+    }
+
+    #[test]
+    fn noise_free_damper_ratio_is_recovered() {
+        let r = fitted(
+            &DamperAsymmetryCause,
+            Extension::DamperAsymmetry {
+                rebound_to_compression: 3.0,
+            },
+        );
+        assert!((r - 3.0).abs() < 0.25, "{r}");
     }
 }
