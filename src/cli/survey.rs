@@ -132,6 +132,30 @@ impl Bars {
     }
 }
 
+/// Wall-clock seconds per stage, for the report.
+struct Clock {
+    last: std::time::Instant,
+    laps: std::collections::BTreeMap<String, f64>,
+}
+
+impl Default for Clock {
+    fn default() -> Self {
+        Clock {
+            last: std::time::Instant::now(),
+            laps: Default::default(),
+        }
+    }
+}
+
+impl Clock {
+    fn lap(&mut self, name: &str) {
+        let now = std::time::Instant::now();
+        self.laps
+            .insert(name.into(), (now - self.last).as_secs_f64());
+        self.last = now;
+    }
+}
+
 fn duration_s(c: &Capture) -> Option<f64> {
     (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
 }
@@ -307,7 +331,9 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         Some(f) => Some(Calibration::load(f)?),
         None => None,
     };
+    let mut clock = Clock::default();
     let (caps, captures) = read_all(&a.captures, &catalog, &bars);
+    clock.lap("read_and_passes");
     let data: Vec<CaptureData> = caps
         .iter()
         .map(|(c, p)| CaptureData {
@@ -317,6 +343,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         .collect();
     let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
     let calibration = calibration_entry(a, given, &data, &catalog, &cfg, &bars);
+    clock.lap("calibration");
     let cal = calibration.result.as_ref();
     let n = catalog
         .places
@@ -329,9 +356,12 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         pb.inc(1);
     });
     pb.finish_and_clear();
+    clock.lap("crossing_models");
     let priority = rank(&mut crossings);
     let traces = cal.map_or(Vec::new(), |c| bump_traces(&data, &catalog, c, 4, 4));
+    clock.lap("bump_traces");
     let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg, &bars);
+    clock.lap("diagnosis");
     let (rej, by_reason) = rejected(&passes);
     let mut r = SurveyReport {
         format: FORMAT.into(),
@@ -349,9 +379,12 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         diagnosis,
         missing: Vec::new(),
         rules: Rules::default(),
+        timings_s: clock.laps.clone(),
     };
     r.missing = missing_of(&r);
     r.complete = r.missing.is_empty();
+    clock.lap("assembly");
+    r.timings_s = clock.laps.clone();
     let sp = bars.spinner("writing");
     let files = write_all(std::path::Path::new(&a.out), &r)?;
     sp.finish_and_clear();
@@ -449,6 +482,12 @@ fn human(r: &SurveyReport, out: &str) -> String {
     for m in &r.missing {
         s += &format!("missing {} {}: {}\n", m.what, m.which, m.why);
     }
+    let t: Vec<String> = r
+        .timings_s
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.2}"))
+        .collect();
+    s += &format!("time, s: {}\n", t.join(", "));
     s += &format!("wrote {out}/ ({})\n", FILES.join(", "));
     s
 }

@@ -295,6 +295,8 @@ pub struct SurveyReport {
     pub missing: Vec<Missing>,
     /// The rules used.
     pub rules: Rules,
+    /// Wall-clock seconds per stage (writing the files not included).
+    pub timings_s: BTreeMap<String, f64>,
 }
 
 /// How to compute the per-crossing part.
