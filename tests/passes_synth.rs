@@ -149,6 +149,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
     let (mut err, mut gps, mut gps_model, mut spd, mut awz) =
         (vec![], vec![], vec![], vec![], vec![]);
     let lat = day.summary.gps_latency_s.value.unwrap();
+    let (mut speed_sure, mut awz_sure) = (0, 0);
     for (t, p) in &pairs {
         assert_eq!(p.status, "ok", "{p:?}");
         let (te, tx) = (f(t, "t_entry_s"), f(t, "t_exit_s"));
@@ -160,9 +161,38 @@ fn fixture_field_day_every_pass_found_and_placed() {
             continue;
         }
         err.push(((p.t_start_s.unwrap() - te) * v).abs());
-        spd.push((p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs());
-        awz.push((p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs());
+        let se = (p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs();
+        let ae = (p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs();
+        spd.push(se);
+        awz.push(ae);
+        // The reported uncertainties describe the errors (|error| within
+        // 4.5σ), and a pass not flagged meets the 1 %.
+        let (ss, sa) = (
+            p.speed_sd_pct.unwrap() / 100.0,
+            p.awz_sd_pct.unwrap() / 100.0,
+        );
+        let line = format!(
+            "{} {} {:.1} km/h: speed {:+.2} % (sd {:.2} %), a_wz {:+.2} % (sd {:.2} %), start {:+.3} m {:?}",
+            p.place_id, t["direction"], f(t, "speed_kmh"), 100.0 * se, 100.0 * ss, 100.0 * ae,
+            100.0 * sa, (p.t_start_s.unwrap() - te) * v, p.flags
+        );
+        if se > 0.01 || ae > 0.01 {
+            eprintln!("beyond 1 %: {line}");
+        }
+        assert!(se <= 4.5 * ss && ae <= 4.5 * sa, "{line}");
+        if !p.flags.contains(&"speed_uncertain") {
+            assert!(se <= 0.01, "{line}");
+            speed_sure += 1;
+        }
+        if !p.flags.contains(&"awz_uncertain") {
+            assert!(ae <= 0.01, "{line}");
+            awz_sure += 1;
+        }
     }
+    eprintln!(
+        "speed within 1 % asserted on {speed_sure} passes not flagged speed_uncertain, a_wz on {awz_sure} not flagged awz_uncertain; noise {:?}",
+        day.summary.speed_noise
+    );
     let within =
         |x: &[f64], lim: f64| x.iter().filter(|e| **e <= lim).count() as f64 / x.len() as f64;
     eprintln!(
@@ -190,22 +220,35 @@ fn fixture_field_day_every_pass_found_and_placed() {
 
 #[test]
 fn latency_is_recovered_over_0_to_2_s() {
+    // Six 20-minute days, each its own seed (its own GPS error, driver and
+    // roads): the two ends of the range and four latencies drawn uniformly
+    // in 0–2 s.
+    let mut draw = crossride::rng::Stream::new(2026, 1);
+    let mut lats = vec![0.0, 2.0];
+    lats.extend((0..4).map(|_| (draw.uniform_in(0.0, 2.0) * 1000.0).round() / 1000.0));
     let dir = tempfile::tempdir().unwrap();
-    for (i, lat) in [0.0, 1.0, 2.0].iter().enumerate() {
+    let mut worst: f64 = 0.0;
+    for (i, lat) in lats.iter().enumerate() {
         let eff = format!("gps_latency:{lat}");
+        let seed = (7 + i).to_string();
         let stem = synth(
             dir.path(),
             &format!("lat{i}"),
-            &["--seed", "7", "--minutes", "40", "--effect", &eff],
+            &["--seed", &seed, "--minutes", "20", "--effect", &eff],
         );
         let day = run(&stem.with_extension("mcap"), &stem);
         let truth = day.truth["gps"]["latency_s"].as_f64().unwrap();
         let est = day.summary.gps_latency_s.value.unwrap();
         let [lo, hi] = day.summary.gps_latency_s.ci95.unwrap();
-        eprintln!("latency true {truth} s: estimated {est:.4} s, 95 % CI [{lo:.3}, {hi:.3}]");
+        eprintln!(
+            "seed {seed}: latency true {truth} s: estimated {est:.4} s, 95 % CI [{lo:.3}, {hi:.3}]"
+        );
+        worst = worst.max((est - truth).abs());
         assert!((est - truth).abs() < 0.05, "latency {est} vs {truth}");
-        assert!(lo < est && est < hi && hi - lo < 0.3);
+        assert!(lo < est && est < hi && hi - lo < 0.1);
+        std::fs::remove_file(stem.with_extension("mcap")).ok();
     }
+    eprintln!("largest latency error {worst:.4} s");
 }
 
 #[test]

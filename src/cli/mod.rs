@@ -11,6 +11,7 @@ use std::process::ExitCode;
 
 pub mod calibrate;
 pub mod comfort;
+pub mod diagnose;
 pub mod gps;
 pub mod ingest;
 pub mod passes;
@@ -51,6 +52,8 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// A field day's survey: passes, calibration, per-crossing severity and advisory, reports.
     Survey(survey::SurveyArgs),
+    /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 /// A failure the user must see: the message names the file and the place.
@@ -104,6 +107,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Survey(a) => survey::run_survey(a),
+        Command::Diagnose(a) => diagnose::run_diagnose(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
