@@ -301,7 +301,7 @@ const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;max-width:1100px;c
 table{border-collapse:collapse;margin:.6em 0}td,th{border:1px solid #bbb;padding:2px 6px;font-size:13px;text-align:right}
 th{background:#eee}td.l,th.l{text-align:left}.sev{color:#fff;font-weight:bold;text-align:center}
 .partial{background:#fdecea;border:1px solid #d62728;padding:.5em}.complete{background:#eaf7ea;border:1px solid #2ca02c;padding:.5em}
-section.crossing{border-top:1px solid #ccc;margin-top:1em}.charts{display:flex;flex-wrap:wrap;gap:8px}
+section.crossing{border-top:1px solid #ccc;margin-top:1em}.charts{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
 .note{color:#666;font-size:13px}#render-status{font-size:12px;color:#666}";
 
 const HEAD_SCRIPT: &str = "window.__errors=[];window.onerror=function(m,s,l,c){window.__errors.push(String(m)+' at '+l+':'+c);var st=document.getElementById('render-status');if(st){st.setAttribute('data-errors',String(window.__errors.length));st.setAttribute('data-ok','0');st.appendChild(document.createTextNode(' script error: '+m));}};";
@@ -397,7 +397,7 @@ fn summary_table(r: &SurveyReport) -> String {
     for v in MODEL_SPEEDS_KMH {
         let _ = write!(s, "<th>a_wz {v:.0} km/h</th>");
     }
-    s += "<th>advisory: fairly unc. or better, km/h</th><th>a little unc. or better, km/h</th><th>model alone: fairly / a little, km/h</th><th>priority</th></tr>";
+    s += "<th>advisory km/h: fairly unc.</th><th>a little unc.</th><th>model alone</th><th>priority</th></tr>";
     for c in &r.crossings {
         let k = match (c.k, c.k_ci95) {
             (Some(k), Some([a, b])) => format!("{k:.2} [{a:.2}, {b:.2}]"),
@@ -440,9 +440,7 @@ fn summary_table(r: &SurveyReport) -> String {
             c.priority_rank
         );
     }
-    s += "</table><p class=note>a_wz: the calibrated model's mean ± SD (m/s²), cell colour its comfort class. Advisory: ";
-    s += &esc(&r.rules.advisory);
-    s += ".</p>";
+    s += "</table><p class=note>a_wz: the calibrated model's mean ± SD (m/s²), cell colour its comfort class. Advisory: the highest speed keeping a pass 'fairly uncomfortable' (a_wz < 0.9) or 'a little uncomfortable' (< 0.565 m/s²) or better, from the higher of model and measured passes at each speed; 'model alone': fairly / a little from the model's mean only; – : not even at 10 km/h; 50: at least 50 (rules at the end).</p>";
     s
 }
 
@@ -451,7 +449,7 @@ fn priority_html(r: &SurveyReport) -> String {
     for p in &r.priority {
         let _ = write!(
             s,
-            "<li><b>{}</b>: fairly-uncomfortable advisory {} km/h, a-little advisory {} km/h, a_wz at 30 km/h {} m/s²</li>",
+            "<li><b>{}</b>: advisory {} km/h (fairly unc.), {} km/h (a little unc.); a_wz at 30 km/h {} m/s²</li>",
             esc(&p.id),
             o(p.advisory_fairly_kmh, 0),
             o(p.advisory_a_little_kmh, 0),
@@ -660,9 +658,11 @@ pub fn render(r: &SurveyReport) -> String {
     s += &status_html(r);
     s += &captures_html(r);
     s += &summary_table(r);
-    s += "<h2>Map</h2><p class=note>Crossings at their catalogue coordinates (local equirectangular projection, north up), coloured by estimated severity (rated where none was estimated).</p>";
-    s += &map_svg(r, 560.0, 420.0);
+    s += "<div class=charts><div style=\"width:430px\"><h2>Map</h2>";
+    s += &map_svg(r, 420.0, 330.0);
+    s += "<p class=note>Crossings at their catalogue coordinates (local equirectangular projection, north up), coloured by estimated severity (rated where none was estimated).</p></div><div style=\"flex:1;min-width:320px\">";
     s += &priority_html(r);
+    s += "</div></div>";
     s += "<h2>a_wz by speed, per crossing</h2><p class=note>Zones: the ISO 2631-1 comfort classes with the paper's crisp bounds (0.315, 0.565, 0.9, 1.425, 2.25 m/s²), as in the paper's Figures 12 and 13. Band: the calibrated model's mean ± SD over random ISO 8608 roads of the crossing's k; light lines: the mean at the ends of k's 95 % interval; dots: the measured passes.</p>";
     for c in &r.crossings {
         s += &crossing_html(c);
