@@ -275,19 +275,25 @@ fn fixture_day_report_files_hold_what_the_issue_asks() {
         assert!(hits.is_empty(), "external reference {bad}: {hits:?}");
     }
 
-    // The report's calibration, given back with --calibration, is used as is.
+    // The report's calibration given back with --calibration, its k per
+    // crossing and per class blanked out: the survey refits them to the
+    // passes with the file's vehicle, and gets the same k back.
     let cal_file = out.parent().unwrap().join("cal.json");
-    std::fs::write(
-        &cal_file,
-        serde_json::to_string(&r["calibration"]["result"]).unwrap(),
-    )
-    .unwrap();
+    let mut cal = r["calibration"]["result"].clone();
+    cal["crossings"] = serde_json::json!({});
+    cal["roughness"] = serde_json::json!({});
+    std::fs::write(&cal_file, serde_json::to_string(&cal).unwrap()).unwrap();
     let cal_s = cal_file.display().to_string();
     let (code2, _, e2, out2) = survey(&[&stem()], &catalog_path(), &["--calibration", &cal_s]);
     assert_eq!(code2, 0, "{e2}");
     let r2 = read_json(&out2.join("report.json"));
+    assert!(schema_errors(&r2).is_empty());
     assert_eq!(r2["calibration"]["source"], "file");
-    assert_eq!(r2["crossings"][0]["k"], r["crossings"][0]["k"]);
+    for (a, b) in cs.iter().zip(r2["crossings"].as_array().unwrap()) {
+        assert_eq!(b["k_source"], "crossing");
+        assert_eq!(a["k"], b["k"], "{}", a["id"]);
+        assert_eq!(a["estimated_severity"], b["estimated_severity"]);
+    }
 }
 
 fn write_catalog(edit: impl Fn(&mut Vec<Value>)) -> String {

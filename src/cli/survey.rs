@@ -13,8 +13,8 @@ use crate::diagnose::{diagnose, DiagnoseConfig, DiagnoseError};
 use crate::places::{analyze, Catalog, PassConfig, PassRecord};
 use crate::report::files::{write_all, FILES};
 use crate::report::survey::{
-    bump_traces, crossing_reports, never_driven, rank, rejected, CalibrationEntry, CaptureEntry,
-    DiagnosisEntry, Missing, ModelConfig, Rules, SurveyReport, FORMAT,
+    bump_traces, crossing_reports, never_driven, rank, refit_roughness, rejected, CalibrationEntry,
+    CaptureEntry, DiagnosisEntry, Missing, ModelConfig, RefitConfig, Rules, SurveyReport, FORMAT,
 };
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -211,11 +211,28 @@ fn calibration_entry(
     bars: &Bars,
 ) -> CalibrationEntry {
     if let Some(c) = given {
-        return CalibrationEntry {
-            source: "file".into(),
-            file: a.calibration.clone(),
-            error: None,
-            result: Some(c),
+        let sp = bars.spinner("roughness");
+        sp.set_message("k per crossing with the given vehicle");
+        let refit = RefitConfig {
+            mc_runs: cfg.calibrate.mc_runs,
+            bootstrap: cfg.calibrate.bootstrap,
+            seed: cfg.calibrate.seed,
+        };
+        let r = refit_roughness(data, catalog, &c, &refit);
+        sp.finish_and_clear();
+        return match r {
+            Ok(c) => CalibrationEntry {
+                source: "file".into(),
+                file: a.calibration.clone(),
+                error: None,
+                result: Some(c),
+            },
+            Err(e) => CalibrationEntry {
+                source: "file".into(),
+                file: a.calibration.clone(),
+                error: Some(format!("k not refitted to the surveyed passes: {e}")),
+                result: Some(c),
+            },
         };
     }
     let sp = bars.spinner("calibration");
@@ -289,6 +306,9 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
             "no pass in any capture: the place was never driven (or its GPS track missed it)"
                 .into(),
         ));
+    }
+    if let (Some(_), Some(e)) = (&r.calibration.result, &r.calibration.error) {
+        out.push(m("calibration", "k refit", e.clone()));
     }
     match &r.calibration.result {
         Some(cal) => {

@@ -606,10 +606,14 @@ fn demeaned(x: &[f64]) -> Vec<f64> {
     x.iter().map(|v| v - m).collect()
 }
 
-/// Seat traces of up to `max` bump passes (one per speed group first),
-/// measured vs simulated with the calibrated vehicle at the pass's fitted
-/// shift, every `step`-th sample, from 0.5 s before the window start to
-/// 0.8 s after its end.
+/// Seat traces of up to `max` bump passes of the survey (one per 10 km/h
+/// speed group, slowest first), measured vs simulated with the calibrated
+/// vehicle, every `step`-th sample, from 0.5 s before the window start to
+/// 0.8 s after its end. A pass the calibration fitted or validated uses its
+/// refined time shift and a_wz figures; another (a calibration from another
+/// day) is aligned with the calibrated vehicle (`align_pass`) and its a_wz
+/// computed (`pass_awz`, without the road's random part), and is marked held
+/// out.
 pub fn bump_traces(
     data: &[CaptureData],
     catalog: &Catalog,
@@ -617,26 +621,32 @@ pub fn bump_traces(
     max: usize,
     step: usize,
 ) -> Vec<BumpTrace> {
-    let inp = collect_inputs(data, catalog);
-    let mut figs: Vec<_> = cal.fit.bump_passes.iter().collect();
-    figs.sort_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh));
-    // One per 10 km/h group first, then the rest, so the traces span speeds.
-    let mut chosen: Vec<_> = Vec::new();
+    use crate::calibrate::vehicle_fit::{align_pass, pass_awz};
+    let mut bumps = collect_inputs(data, catalog).bumps;
+    bumps.sort_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps));
     let mut seen = Vec::new();
-    for f in &figs {
-        let g = nominal_kmh(f.speed_kmh) as i64;
-        if !seen.contains(&g) {
-            seen.push(g);
-            chosen.push(*f);
-        }
-    }
-    chosen.truncate(max);
-    chosen
+    bumps.retain(|b| {
+        let g = nominal_kmh(b.speed_mps * 3.6) as i64;
+        let new = !seen.contains(&g);
+        seen.push(g);
+        new
+    });
+    bumps.truncate(max);
+    let params = &cal.vehicle_params;
+    bumps
         .iter()
-        .filter_map(|f| {
-            let p = inp.bumps.iter().find(|b| b.label == f.label)?;
-            let d = Discrete::new(&cal.vehicle_params, 1.0 / p.fs_hz).ok()?;
-            let t_w = p.t_start_s + f.shift_s;
+        .filter_map(|p| {
+            let fig = cal.fit.bump_passes.iter().find(|f| f.label == p.label);
+            let (shift, meas_awz, pred_awz, held) = match fig {
+                Some(f) => (f.shift_s, f.awz_measured, f.awz_predicted, f.heldout),
+                None => {
+                    let sh = align_pass(params, p, 0.15);
+                    let (m, pr) = pass_awz(params, p, sh, 0.0);
+                    (sh, m, pr, true)
+                }
+            };
+            let d = Discrete::new(params, 1.0 / p.fs_hz).ok()?;
+            let t_w = p.t_start_s + shift;
             let road: Vec<f64> = (0..p.seat_mps2.len())
                 .map(|i| {
                     let t = p.t0_s + i as f64 / p.fs_hz;
@@ -653,20 +663,146 @@ pub fn bump_traces(
             let simd = demeaned(&sim[a..b]);
             let idx: Vec<usize> = (0..b - a).step_by(step.max(1)).collect();
             Some(BumpTrace {
-                label: f.label.clone(),
-                speed_kmh: f.speed_kmh,
-                heldout: f.heldout,
+                label: p.label.clone(),
+                speed_kmh: p.speed_mps * 3.6,
+                heldout: held,
                 t_s: idx
                     .iter()
                     .map(|&i| p.t0_s + (a + i) as f64 / p.fs_hz - t_w)
                     .collect(),
                 measured_mps2: idx.iter().map(|&i| meas[i]).collect(),
                 simulated_mps2: idx.iter().map(|&i| simd[i]).collect(),
-                awz_measured: f.awz_measured,
-                awz_predicted: f.awz_predicted,
+                awz_measured: meas_awz,
+                awz_predicted: pred_awz,
             })
         })
         .collect()
+}
+
+/// A crossing pass with its crossing's rating.
+type RatedPass = (crate::calibrate::roughness::CrossingPass, Option<Severity>);
+
+/// Runs and resamples of [`refit_roughness`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefitConfig {
+    /// Monte Carlo runs per crossing pass (window moments).
+    pub mc_runs: usize,
+    /// Bootstrap resamples for the k intervals.
+    pub bootstrap: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for RefitConfig {
+    fn default() -> Self {
+        let c = crate::calibrate::calibration::CalibrateConfig::default();
+        RefitConfig {
+            mc_runs: c.mc_runs,
+            bootstrap: c.bootstrap,
+            seed: c.seed,
+        }
+    }
+}
+
+/// A given calibration's vehicle applied to this survey's crossing passes:
+/// k per severity class and per crossing refitted the calibration's way
+/// (approach step removed, matching statistic, likelihood over passes,
+/// bootstrap interval). A class without a usable pass today keeps the
+/// file's k; a crossing without one is left out of `crossings` (the report
+/// then uses its rated class's k). What was done goes into `not_fitted`.
+///
+/// # Errors
+/// [`McError`] when a pass cannot be simulated.
+pub fn refit_roughness(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cal: &Calibration,
+    cfg: &RefitConfig,
+) -> Result<Calibration, McError> {
+    use crate::calibrate::roughness::{corrected_stat, fit_k, pass_moments, severity_of_k};
+    use rayon::prelude::*;
+    let inp = collect_inputs(data, catalog);
+    let params = &cal.vehicle_params;
+    let mut obs = Vec::new();
+    for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {
+        if let Some((stat, _)) = corrected_stat(params, &c.crossing, c.speed_mps, seg) {
+            let mut c = c.clone();
+            c.stat_mps2 = stat;
+            obs.push((c, *sev));
+        }
+    }
+    let moments: Vec<_> = obs
+        .par_iter()
+        .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
+        .collect::<Result<_, _>>()?;
+    let pick = |keep: &dyn Fn(&RatedPass) -> bool| {
+        obs.iter()
+            .zip(&moments)
+            .filter(|(o, _)| keep(o))
+            .map(|(o, m)| (o.0.stat_mps2, m))
+            .collect::<Vec<_>>()
+    };
+    let mut out = cal.clone();
+    for (i, s) in [Severity::L, Severity::M, Severity::H]
+        .into_iter()
+        .enumerate()
+    {
+        let code = sev_code(s);
+        match fit_k(
+            &pick(&|o| o.1 == Some(s)),
+            cfg.bootstrap,
+            cfg.seed + 100 + i as u64,
+        ) {
+            Some(f) => {
+                out.roughness.insert(code.into(), f);
+            }
+            None => out.not_fitted.push(format!(
+                "survey: no usable pass over a crossing rated {code} in the surveyed captures; {}",
+                if out.roughness.contains_key(code) {
+                    "the calibration file's k is kept"
+                } else {
+                    "not fitted"
+                }
+            )),
+        }
+    }
+    let classes: Vec<(String, f64)> = out
+        .roughness
+        .iter()
+        .map(|(s, f)| (s.clone(), f.k))
+        .collect();
+    out.crossings.clear();
+    let mut ids: Vec<&str> = obs.iter().map(|o| o.0.place_id.as_str()).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    for (i, id) in ids.iter().enumerate() {
+        let rated = obs.iter().find(|o| o.0.place_id == *id).and_then(|o| o.1);
+        let Some(f) = fit_k(
+            &pick(&|o| o.0.place_id == *id),
+            cfg.bootstrap,
+            cfg.seed + 1000 + i as u64,
+        ) else {
+            continue;
+        };
+        let sev = severity_of_k(f.k, &classes);
+        let cat = rated.map(|s| sev_code(s).to_string());
+        out.crossings.insert(
+            id.to_string(),
+            crate::calibrate::calibration::CrossingFit {
+                k: f.k,
+                ci95: f.ci95,
+                iso_class: f.iso_class,
+                agrees: cat.as_ref().map(|c| *c == sev),
+                severity: sev,
+                severity_catalog: cat,
+                passes: f.passes,
+            },
+        );
+    }
+    out.not_fitted.push(
+        "survey: k per class and per crossing refitted to the surveyed passes with this calibration's vehicle".into(),
+    );
+    Ok(out)
 }
 
 /// Rejected passes and their count by reason.
