@@ -12,18 +12,21 @@
 //! speed only, a severity without passes) it says in `not_fitted`, and
 //! carries on with what it can.
 
+use super::extended::is_linear;
 use super::montecarlo::{monte_carlo_values, McError, PassConfig};
 use super::roughness::{
-    corrected_stat, fit_k, pass_moments, severity_of_k, CrossingPass, KFit, PassMoments, Segment,
+    corrected_stat, fit_k, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
+    Segment,
 };
-use super::table::{discomfort_table, TableCell, TablePlan};
+use super::table::{discomfort_table_ext, TableCell, TablePlan};
 use super::vehicle_fit::{
-    align_pass, fit_vehicle, validate, BumpPass, FitConfig, FitError, ParamEstimate, Validation,
-    ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
+    align_pass_ext, fit_vehicle, validate_ext, BumpPass, FitConfig, FitError, ParamEstimate,
+    Validation, ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
 };
 use crate::capture::Capture;
 use crate::places::{Catalog, PassRecord, PlaceKind, Severity};
 use crate::road::geometry::{Bump, Crossing, Section};
+use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -84,6 +87,10 @@ pub struct CalibrateConfig {
     pub table_speeds_kmh: Vec<f64>,
     /// Seed of every random choice.
     pub seed: u64,
+    /// The extension of the base model (from `diagnose` or `--model`): the
+    /// roughness fit (linear extensions) and the tables use it; the vehicle
+    /// fit stays the base model's.
+    pub model: Extension,
 }
 
 impl Default for CalibrateConfig {
@@ -96,6 +103,7 @@ impl Default for CalibrateConfig {
             table_runs: 50,
             table_speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
             seed: 2021,
+            model: Extension::None,
         }
     }
 }
@@ -138,12 +146,82 @@ pub struct FitFigures {
     pub correlation: Vec<Vec<f64>>,
     /// Pairs the data cannot separate (|corr| > 0.95).
     pub unseparable: Vec<[String; 2]>,
+    /// Free parameters the passes pin down: 95 % half-width within
+    /// [`IDENTIFIABLE_HALF_WIDTH`] and in no unseparable pair.
+    #[serde(default)]
+    pub identifiable: Vec<String>,
+    /// Free parameters they do not pin down, with the numbers.
+    #[serde(default)]
+    pub not_identifiable: Vec<NotIdentifiable>,
     /// LM iterations.
     pub iterations: usize,
     /// Did LM converge?
     pub converged: bool,
     /// Per bump pass: label, measured and predicted a_wz, held out?
     pub bump_passes: Vec<BumpPassFigure>,
+}
+
+/// Largest relative 95 % half-width of an identifiable parameter: the
+/// issue's 5 % (a parameter known only to ±22 % cannot be promised within
+/// 5 %).
+pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
+
+/// Factors of the estimate at which a non-identifiable parameter's profile
+/// likelihood is evaluated.
+pub const PROFILE_FACTORS: [f64; 2] = [0.9, 1.1];
+
+/// A free parameter the passes do not pin down.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NotIdentifiable {
+    /// Parameter name.
+    pub name: String,
+    /// Relative 95 % half-width, `(ln hi − ln lo)/2`.
+    pub ci_half_width: f64,
+    /// Largest |correlation| with another free parameter.
+    pub max_abs_correlation: f64,
+    /// Why: `wide_interval` (little sensitivity) or `unseparable`.
+    pub reason: String,
+    /// Profile likelihood: `[factor, Δχ²]` with the parameter fixed at
+    /// factor × its estimate and the others refitted (Δχ² < 3.84: inside
+    /// the 95 % profile interval).
+    #[serde(default)]
+    pub profile: Vec<[f64; 2]>,
+}
+
+/// Split the free parameters into identifiable ones and the others.
+fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<NotIdentifiable>) {
+    let (mut yes, mut no) = (Vec::new(), Vec::new());
+    for (i, name) in vf.free_names.iter().enumerate() {
+        let Some((_, e)) = vf.estimates.iter().find(|(n, _)| n == name) else {
+            continue;
+        };
+        let half = 0.5 * (e.ci95[1].ln() - e.ci95[0].ln());
+        let corr = vf.correlation[i]
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, c)| c.abs())
+            .fold(0.0, f64::max);
+        let unsep = vf.unseparable.iter().flatten().any(|n| n == name);
+        let reason = if unsep {
+            Some("unseparable")
+        } else if half.is_nan() || half > IDENTIFIABLE_HALF_WIDTH {
+            Some("wide_interval")
+        } else {
+            None
+        };
+        match reason {
+            None => yes.push(name.clone()),
+            Some(r) => no.push(NotIdentifiable {
+                name: name.clone(),
+                ci_half_width: half,
+                max_abs_correlation: corr,
+                reason: r.into(),
+                profile: Vec::new(),
+            }),
+        }
+    }
+    (yes, no)
 }
 
 /// One bump pass's a_wz, measured and predicted.
@@ -197,6 +275,10 @@ pub struct GeometryNotes {
     pub approach_step_median_m: Option<f64>,
     /// How the crossing's approach road is modelled.
     pub approach: String,
+    /// Flangeway `[width, depth]` (m) the table uses per severity: the
+    /// median over the catalogue's crossings of that rating.
+    #[serde(default)]
+    pub table_grooves_m: BTreeMap<String, [f64; 2]>,
 }
 
 /// `calibration.json`.
@@ -220,6 +302,10 @@ pub struct Calibration {
     pub geometry: GeometryNotes,
     /// What could not be fitted, and why.
     pub not_fitted: Vec<String>,
+    /// The model extension the roughness fit and the tables used (absent:
+    /// the paper's model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<Extension>,
 }
 
 impl Calibration {
@@ -513,10 +599,11 @@ fn vehicle_stage(
     let held: Vec<BumpPass> = held_i.iter().map(|&i| bumps[i].clone()).collect();
     let mut fc = cfg.fit.clone();
     fc.start = start.clone();
+    fc.extension = cfg.model.clone();
     let vf = fit_vehicle(&fit_passes, &fc)?;
     let held_shifts: Vec<f64> = held
         .iter()
-        .map(|p| align_pass(&vf.params, p, fc.max_shift_s))
+        .map(|p| align_pass_ext(&vf.params, &fc.extension, p, fc.max_shift_s))
         .collect();
     let rough = |ps: &[BumpPass]| -> Vec<f64> {
         ps.iter()
@@ -525,9 +612,30 @@ fn vehicle_stage(
             .collect()
     };
     let (rf, rh) = (rough(&fit_passes), rough(&held));
-    let vfit = validate(&vf.params, &fit_passes, &vf.shifts_s, &rf);
-    let vheld = validate(&vf.params, &held, &held_shifts, &rh);
-    let figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    let vfit = validate_ext(&vf.params, &fc.extension, &fit_passes, &vf.shifts_s, &rf);
+    let vheld = validate_ext(&vf.params, &fc.extension, &held, &held_shifts, &rh);
+    let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    for n in &mut figures.not_identifiable {
+        if let Some(p) = super::vehicle_fit::Param::by_name(&n.name) {
+            n.profile = super::vehicle_fit::profile(&fit_passes, &fc, &vf, p, &PROFILE_FACTORS)
+                .into_iter()
+                .map(|(f, c)| [f, c])
+                .collect();
+        }
+        let prof: Vec<String> = n
+            .profile
+            .iter()
+            .map(|[f, c]| format!("×{f}: Δχ² {c:.2}"))
+            .collect();
+        notes.push(format!(
+            "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}; profile {}); reported, not held to the 5 % target",
+            n.name,
+            n.reason,
+            100.0 * n.ci_half_width,
+            n.max_abs_correlation,
+            prof.join(", ")
+        ));
+    }
     let share = {
         let pred: Vec<f64> = vfit
             .awz_predicted
@@ -585,6 +693,7 @@ fn figures_of(
             });
         }
     }
+    let (identifiable, not_identifiable) = identifiability(vf);
     let all_fit: Vec<&BumpPass> = fit.iter().collect();
     let all_held: Vec<&BumpPass> = held.iter().collect();
     FitFigures {
@@ -609,6 +718,8 @@ fn figures_of(
         free: vf.free_names.clone(),
         correlation: vf.correlation.clone(),
         unseparable: vf.unseparable.clone(),
+        identifiable,
+        not_identifiable,
         iterations: vf.iterations,
         converged: vf.converged,
         bump_passes,
@@ -635,9 +746,20 @@ fn roughness_stage(
     notes: &mut Vec<String>,
 ) -> Result<RoughStage, CalibrateError> {
     use rayon::prelude::*;
+    // A nonlinear extension has no exact k scaling: k is matched with the
+    // base model then, and the note says so.
+    let k_model = if is_linear(&cfg.model) {
+        &cfg.model
+    } else {
+        notes.push(format!(
+            "roughness: k matched with the base model (the {} extension is nonlinear); the table uses the extension",
+            cfg.model.name()
+        ));
+        &Extension::None
+    };
     let moments: Vec<PassMoments> = crossings
         .par_iter()
-        .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
+        .map(|(p, _)| pass_moments_ext(p, params, k_model, cfg.mc_runs, cfg.seed, 1000.0))
         .collect::<Result<_, _>>()?;
     let obs = |keep: &dyn Fn(&Rated) -> bool| -> Vec<(f64, &PassMoments)> {
         crossings
@@ -706,8 +828,10 @@ fn median(mut v: Vec<f64>, default: f64) -> f64 {
     0.5 * (v[(n - 1) / 2] + v[n / 2])
 }
 
-fn table_geometry(catalog: &Catalog) -> Crossing {
-    let cs: Vec<&crate::places::Crossing> = catalog
+/// Median geometry of the catalogue's crossings rated `severity` (all
+/// crossings when none is rated so, or for `None`).
+fn table_geometry(catalog: &Catalog, severity: Option<Severity>) -> Crossing {
+    let all: Vec<&crate::places::Crossing> = catalog
         .places
         .iter()
         .filter_map(|p| match &p.kind {
@@ -715,6 +839,12 @@ fn table_geometry(catalog: &Catalog) -> Crossing {
             PlaceKind::Bump(_) => None,
         })
         .collect();
+    let rated: Vec<&crate::places::Crossing> = all
+        .iter()
+        .copied()
+        .filter(|c| severity.is_some() && c.severity == severity)
+        .collect();
+    let cs = if rated.is_empty() { all } else { rated };
     let m = |f: &dyn Fn(&crate::places::Crossing) -> f64, d: f64| {
         median(cs.iter().map(|c| f(c)).collect(), d)
     };
@@ -775,19 +905,35 @@ pub fn calibrate(
     } else {
         roughness_stage(&inp.crossings, &veh.params, cfg, &mut notes)?
     };
-    let geom = table_geometry(catalog);
-    let paper = [("L", 5.0), ("M", 6.0), ("H", 7.0)];
-    let plan = TablePlan {
-        speeds_kmh: cfg.table_speeds_kmh.clone(),
-        severities: paper
-            .iter()
-            .map(|(s, k)| (s.to_string(), rough.classes.get(*s).map_or(*k, |f| f.k)))
-            .collect(),
-        crossing: geom.clone(),
-        runs: cfg.table_runs,
-        seed: cfg.seed,
-    };
-    let table = discomfort_table(&plan, &veh.params)?;
+    let geom = table_geometry(catalog, None);
+    let paper = [
+        ("L", 5.0, Severity::L),
+        ("M", 6.0, Severity::M),
+        ("H", 7.0, Severity::H),
+    ];
+    // Each severity with its own crossings' flangeways: with point contact a
+    // groove deeper than the tyre's static deflection dominates a_wz at low
+    // speed, so one median groove for all classes would misstate L.
+    let mut table = Vec::new();
+    let mut grooves = BTreeMap::new();
+    for (name, k_paper, sev) in paper {
+        let g = table_geometry(catalog, Some(sev));
+        grooves.insert(name.to_string(), [g.groove_width_m, g.groove_depth_m]);
+        let plan = TablePlan {
+            speeds_kmh: cfg.table_speeds_kmh.clone(),
+            severities: vec![(
+                name.to_string(),
+                rough.classes.get(name).map_or(k_paper, |f| f.k),
+            )],
+            crossing: g,
+            runs: cfg.table_runs,
+            seed: cfg.seed,
+        };
+        table.extend(discomfort_table_ext(&plan, &veh.params, &cfg.model)?);
+    }
+    // Rows as before: double track first, then L, M, H, then speed.
+    let rank = |s: &str| ["L", "M", "H"].iter().position(|x| *x == s);
+    table.sort_by_key(|c| (std::cmp::Reverse(c.tracks), rank(&c.severity)));
     Ok(Calibration {
         format: FORMAT.into(),
         vehicle: veh.estimates,
@@ -802,9 +948,11 @@ pub fn calibrate(
             bump_road_k: 3.0,
             bump_road_share: veh.road_share,
             approach_step_median_m: finite(median(steps, f64::NAN)),
+            table_grooves_m: grooves,
             approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves; the level step between approach road and crossing surface (not in the catalogue) is fitted per pass and removed; k is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
         },
         not_fitted: notes,
+        model: (cfg.model != Extension::None).then(|| cfg.model.clone()),
     })
 }
 
