@@ -50,6 +50,11 @@ pub struct SurveyArgs {
     /// Seed of every random choice.
     #[arg(long, default_value_t = 2021)]
     pub seed: u64,
+    /// Extension of the base model for the roughness fit, the tables and the
+    /// crossings' model curves (see `calibrate --model`); with
+    /// `--calibration` it replaces the file's model.
+    #[arg(long)]
+    pub model: Option<String>,
 }
 
 /// What the arguments ask for, validated.
@@ -77,10 +82,13 @@ impl SurveyArgs {
                 self.runs
             )));
         }
-        let calibrate = CalibrateConfig {
+        let mut calibrate = CalibrateConfig {
             seed: self.seed,
             ..CalibrateConfig::default()
         };
+        if let Some(spec) = &self.model {
+            calibrate.model = super::model::parse_model(spec, &calibrate.fit.start)?;
+        }
         Ok(SurveyConfig {
             model: ModelConfig {
                 runs: self.runs,
@@ -210,7 +218,10 @@ fn calibration_entry(
     cfg: &SurveyConfig,
     bars: &Bars,
 ) -> CalibrationEntry {
-    if let Some(c) = given {
+    if let Some(mut c) = given {
+        if a.model.is_some() {
+            c.model = Some(cfg.calibrate.model.clone());
+        }
         let sp = bars.spinner("roughness");
         sp.set_message("k per crossing with the given vehicle");
         let refit = RefitConfig {
@@ -565,6 +576,7 @@ pub fn run_survey(a: SurveyArgs) -> CliResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vehicle::extended::Extension;
     use clap::Parser;
 
     #[derive(Debug, Parser)]
@@ -597,5 +609,29 @@ mod tests {
                 .unwrap();
         assert_eq!(w.args.config().unwrap_err().code, 2);
         assert!(Wrap::try_parse_from(["survey", "a", "--catalog", "c"]).is_err());
+        let w = Wrap::try_parse_from([
+            "survey",
+            "a",
+            "--catalog",
+            "c",
+            "--out",
+            "r",
+            "--model",
+            "bogus:1",
+        ])
+        .unwrap();
+        assert_eq!(w.args.config().unwrap_err().code, 2, "unknown model");
+        let w = Wrap::try_parse_from([
+            "survey",
+            "a",
+            "--catalog",
+            "c",
+            "--out",
+            "r",
+            "--model",
+            "damper_asymmetry:3",
+        ])
+        .unwrap();
+        assert_ne!(w.args.config().unwrap().calibrate.model, Extension::None);
     }
 }

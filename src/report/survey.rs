@@ -11,6 +11,7 @@
 //! carried in the report.
 
 use crate::calibrate::calibration::{collect_inputs, Calibration, CaptureData};
+use crate::calibrate::extended::{is_linear, time_domain_values};
 use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
 use crate::calibrate::roughness::section;
 use crate::calibrate::stats::summarize;
@@ -18,6 +19,7 @@ use crate::comfort::classes::{iso_reactions, paper_class};
 use crate::diagnose::Diagnosis;
 use crate::places::{CaptureSummary, Catalog, PassRecord, Place, PlaceKind, Severity};
 use crate::road::geometry::Crossing;
+use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -257,7 +259,7 @@ impl Default for Rules {
             advisory: ADVISORY_RULE.into(),
             priority: PRIORITY_RULE.into(),
             speed_groups: "accepted passes grouped by nominal speed: the pass speed rounded to the nearest 10 km/h (at least 10)".into(),
-            model: "Monte Carlo over ISO 8608 roads of the crossing's own k (Eq. 6 over the crossing's window, periodic, with its catalogue grooves), the calibrated quarter car with seat, Wk-weighted seat a_wz over the window; band = mean ± SD of the runs".into(),
+            model: "Monte Carlo over ISO 8608 roads of the crossing's own k (Eq. 6 over the crossing's window, periodic, with its catalogue grooves), the calibrated quarter car with seat (with the calibration's model extension when it carries one; a nonlinear one runs in time, at most 50 runs per speed), Wk-weighted seat a_wz over the window; band = mean ± SD of the runs".into(),
         }
     }
 }
@@ -298,6 +300,10 @@ pub struct SurveyReport {
     /// Wall-clock seconds per stage (writing the files not included).
     pub timings_s: BTreeMap<String, f64>,
 }
+
+/// Most Monte Carlo runs per speed of a model curve with a nonlinear
+/// extension (time-domain RK4 route).
+pub const NONLINEAR_RUNS: usize = 50;
 
 /// How to compute the per-crossing part.
 #[derive(Clone, Debug, PartialEq)]
@@ -399,6 +405,7 @@ pub fn model_curve(
     cal: &Calibration,
     cfg: &ModelConfig,
 ) -> Result<Vec<ModelPoint>, McError> {
+    let ext = cal.model.clone().unwrap_or(Extension::None);
     let mut out = Vec::new();
     for (i, &v) in MODEL_SPEEDS_KMH.iter().enumerate() {
         let pc = PassConfig {
@@ -407,18 +414,43 @@ pub fn model_curve(
             fs_hz: 1000.0,
             params: cal.vehicle_params.clone(),
         };
-        let plan = PassPlan::new(&pc)?;
         let seed = cfg.seed + i as u64;
-        let s = summarize(&plan_values(&plan, cfg.runs, seed));
-        let mean_at = |kk: f64| {
-            let vals = plan_values(&plan.with_k(kk), cfg.runs, seed);
-            vals.iter().sum::<f64>() / vals.len().max(1) as f64
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
+        // Linear models: one plan, k rescaled; nonlinear: the time route per k.
+        let (s, ends) = match PassPlan::with_extension(&pc, &ext) {
+            Ok(plan) => {
+                let at = |kk: f64| mean(&plan_values(&plan.with_k(kk), cfg.runs, seed));
+                (
+                    summarize(&plan_values(&plan, cfg.runs, seed)),
+                    ci.map(|[lo, hi]| [at(lo), at(hi)]),
+                )
+            }
+            Err(McError::Nonlinear { .. }) => {
+                // The time route costs ~100× the fast path: fewer runs.
+                let runs = cfg.runs.min(NONLINEAR_RUNS);
+                let at = |kk: f64| -> Result<f64, McError> {
+                    let p = PassConfig {
+                        section: section(c, kk),
+                        ..pc.clone()
+                    };
+                    Ok(mean(&time_domain_values(&p, &ext, runs, seed)?))
+                };
+                let ends = match ci {
+                    Some([lo, hi]) => Some([at(lo)?, at(hi)?]),
+                    None => None,
+                };
+                (
+                    summarize(&time_domain_values(&pc, &ext, cfg.runs, seed)?),
+                    ends,
+                )
+            }
+            Err(e) => return Err(e),
         };
         out.push(ModelPoint {
             speed_kmh: v,
             awz_mean: s.mean,
             awz_sd: s.sd,
-            awz_mean_k_ci95: ci.map(|[lo, hi]| [mean_at(lo), mean_at(hi)]),
+            awz_mean_k_ci95: ends,
             awz_measured_mean: None,
             awz_advisory: s.mean,
             comfort_class: paper_class(s.mean).into(),
@@ -719,7 +751,7 @@ pub fn refit_roughness(
     cal: &Calibration,
     cfg: &RefitConfig,
 ) -> Result<Calibration, McError> {
-    use crate::calibrate::roughness::{corrected_stat, fit_k, pass_moments, severity_of_k};
+    use crate::calibrate::roughness::{corrected_stat, fit_k, pass_moments_ext, severity_of_k};
     use rayon::prelude::*;
     let inp = collect_inputs(data, catalog);
     let params = &cal.vehicle_params;
@@ -731,9 +763,16 @@ pub fn refit_roughness(
             obs.push((c, *sev));
         }
     }
+    // As the calibration: k is matched with a linear extension, else the base model.
+    let ext = cal.model.clone().unwrap_or(Extension::None);
+    let k_model = if is_linear(&ext) {
+        ext
+    } else {
+        Extension::None
+    };
     let moments: Vec<_> = obs
         .par_iter()
-        .map(|(p, _)| pass_moments(p, params, cfg.mc_runs, cfg.seed, 1000.0))
+        .map(|(p, _)| pass_moments_ext(p, params, &k_model, cfg.mc_runs, cfg.seed, 1000.0))
         .collect::<Result<_, _>>()?;
     let pick = |keep: &dyn Fn(&RatedPass) -> bool| {
         obs.iter()
