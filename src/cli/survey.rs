@@ -13,8 +13,8 @@ use crate::diagnose::{diagnose, DiagnoseConfig, DiagnoseError};
 use crate::places::{analyze, Catalog, PassConfig, PassRecord};
 use crate::report::files::{write_all, FILES};
 use crate::report::survey::{
-    bump_traces, crossing_reports, never_driven, rank, rejected, CalibrationEntry, CaptureEntry,
-    DiagnosisEntry, Missing, ModelConfig, Rules, SurveyReport, FORMAT,
+    bump_traces, crossing_reports, never_driven, rank, refit_roughness, rejected, CalibrationEntry,
+    CaptureEntry, DiagnosisEntry, Missing, ModelConfig, RefitConfig, Rules, SurveyReport, FORMAT,
 };
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -50,6 +50,11 @@ pub struct SurveyArgs {
     /// Seed of every random choice.
     #[arg(long, default_value_t = 2021)]
     pub seed: u64,
+    /// Extension of the base model for the roughness fit, the tables and the
+    /// crossings' model curves (see `calibrate --model`); with
+    /// `--calibration` it replaces the file's model.
+    #[arg(long)]
+    pub model: Option<String>,
 }
 
 /// What the arguments ask for, validated.
@@ -77,10 +82,13 @@ impl SurveyArgs {
                 self.runs
             )));
         }
-        let calibrate = CalibrateConfig {
+        let mut calibrate = CalibrateConfig {
             seed: self.seed,
             ..CalibrateConfig::default()
         };
+        if let Some(spec) = &self.model {
+            calibrate.model = super::model::parse_model(spec, &calibrate.fit.start)?;
+        }
         Ok(SurveyConfig {
             model: ModelConfig {
                 runs: self.runs,
@@ -135,6 +143,30 @@ impl Bars {
     }
 }
 
+/// Wall-clock seconds per stage, for the report.
+struct Clock {
+    last: std::time::Instant,
+    laps: std::collections::BTreeMap<String, f64>,
+}
+
+impl Default for Clock {
+    fn default() -> Self {
+        Clock {
+            last: std::time::Instant::now(),
+            laps: Default::default(),
+        }
+    }
+}
+
+impl Clock {
+    fn lap(&mut self, name: &str) {
+        let now = std::time::Instant::now();
+        self.laps
+            .insert(name.into(), (now - self.last).as_secs_f64());
+        self.last = now;
+    }
+}
+
 fn duration_s(c: &Capture) -> Option<f64> {
     (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
 }
@@ -186,12 +218,32 @@ fn calibration_entry(
     cfg: &SurveyConfig,
     bars: &Bars,
 ) -> CalibrationEntry {
-    if let Some(c) = given {
-        return CalibrationEntry {
-            source: "file".into(),
-            file: a.calibration.clone(),
-            error: None,
-            result: Some(c),
+    if let Some(mut c) = given {
+        if a.model.is_some() {
+            c.model = Some(cfg.calibrate.model.clone());
+        }
+        let sp = bars.spinner("roughness");
+        sp.set_message("k per crossing with the given vehicle");
+        let refit = RefitConfig {
+            mc_runs: cfg.calibrate.mc_runs,
+            bootstrap: cfg.calibrate.bootstrap,
+            seed: cfg.calibrate.seed,
+        };
+        let r = refit_roughness(data, catalog, &c, &refit);
+        sp.finish_and_clear();
+        return match r {
+            Ok(c) => CalibrationEntry {
+                source: "file".into(),
+                file: a.calibration.clone(),
+                error: None,
+                result: Some(c),
+            },
+            Err(e) => CalibrationEntry {
+                source: "file".into(),
+                file: a.calibration.clone(),
+                error: Some(format!("k not refitted to the surveyed passes: {e}")),
+                result: Some(c),
+            },
         };
     }
     let sp = bars.spinner("calibration");
@@ -266,6 +318,9 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
                 .into(),
         ));
     }
+    if let (Some(_), Some(e)) = (&r.calibration.result, &r.calibration.error) {
+        out.push(m("calibration", "k refit", e.clone()));
+    }
     match &r.calibration.result {
         Some(cal) => {
             for s in ["L", "M", "H"] {
@@ -310,7 +365,9 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         Some(f) => Some(Calibration::load(f)?),
         None => None,
     };
+    let mut clock = Clock::default();
     let (caps, captures) = read_all(&a.captures, &catalog, &bars);
+    clock.lap("read_and_passes");
     let data: Vec<CaptureData> = caps
         .iter()
         .map(|(c, p)| CaptureData {
@@ -320,6 +377,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         .collect();
     let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
     let calibration = calibration_entry(a, given, &data, &catalog, &cfg, &bars);
+    clock.lap("calibration");
     let cal = calibration.result.as_ref();
     let n = catalog
         .places
@@ -332,9 +390,12 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         pb.inc(1);
     });
     pb.finish_and_clear();
+    clock.lap("crossing_models");
     let priority = rank(&mut crossings);
     let traces = cal.map_or(Vec::new(), |c| bump_traces(&data, &catalog, c, 4, 4));
+    clock.lap("bump_traces");
     let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg, &bars);
+    clock.lap("diagnosis");
     let (rej, by_reason) = rejected(&passes);
     let mut r = SurveyReport {
         format: FORMAT.into(),
@@ -352,9 +413,12 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
         diagnosis,
         missing: Vec::new(),
         rules: Rules::default(),
+        timings_s: clock.laps.clone(),
     };
     r.missing = missing_of(&r);
     r.complete = r.missing.is_empty();
+    clock.lap("assembly");
+    r.timings_s = clock.laps.clone();
     let sp = bars.spinner("writing");
     let files = write_all(std::path::Path::new(&a.out), &r)?;
     sp.finish_and_clear();
@@ -452,6 +516,12 @@ fn human(r: &SurveyReport, out: &str) -> String {
     for m in &r.missing {
         s += &format!("missing {} {}: {}\n", m.what, m.which, m.why);
     }
+    let t: Vec<String> = r
+        .timings_s
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.2}"))
+        .collect();
+    s += &format!("time, s: {}\n", t.join(", "));
     s += &format!("wrote {out}/ ({})\n", FILES.join(", "));
     s
 }
@@ -506,6 +576,7 @@ pub fn run_survey(a: SurveyArgs) -> CliResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vehicle::extended::Extension;
     use clap::Parser;
 
     #[derive(Debug, Parser)]
@@ -538,5 +609,29 @@ mod tests {
                 .unwrap();
         assert_eq!(w.args.config().unwrap_err().code, 2);
         assert!(Wrap::try_parse_from(["survey", "a", "--catalog", "c"]).is_err());
+        let w = Wrap::try_parse_from([
+            "survey",
+            "a",
+            "--catalog",
+            "c",
+            "--out",
+            "r",
+            "--model",
+            "bogus:1",
+        ])
+        .unwrap();
+        assert_eq!(w.args.config().unwrap_err().code, 2, "unknown model");
+        let w = Wrap::try_parse_from([
+            "survey",
+            "a",
+            "--catalog",
+            "c",
+            "--out",
+            "r",
+            "--model",
+            "damper_asymmetry:3",
+        ])
+        .unwrap();
+        assert_ne!(w.args.config().unwrap().calibrate.model, Extension::None);
     }
 }
