@@ -355,9 +355,7 @@ impl Calibration {
 }
 
 fn usable(p: &PassRecord) -> Option<(f64, f64)> {
-    // A weak alignment's window is the latency model's, metres off at
-    // times: not a measurement of the place.
-    if p.status != "ok" || p.flags.contains(&"weak_alignment") {
+    if p.status != "ok" {
         return None;
     }
     Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
@@ -978,8 +976,7 @@ fn known_flag(s: &str) -> Option<&'static str> {
 /// Passes read back from a passes JSON (`crossride passes --json`: an object
 /// with a `passes` array, or the array itself). Only the fields the
 /// calibration uses are read: `capture`, `place_id`, `t_start_s`, `t_end_s`,
-/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else), `flags` (passes
-/// flagged `weak_alignment` are not used).
+/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else), `flags`.
 ///
 /// # Errors
 /// [`CalibrateError::File`] naming the file and the pass index.
