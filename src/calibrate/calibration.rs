@@ -170,6 +170,9 @@ pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
 /// likelihood is evaluated.
 pub const PROFILE_FACTORS: [f64; 2] = [0.9, 1.1];
 
+/// Most fitted bump passes for which the profile likelihood is computed.
+pub const PROFILE_MAX_PASSES: usize = 40;
+
 /// A free parameter the passes do not pin down.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NotIdentifiable {
@@ -617,8 +620,12 @@ fn vehicle_stage(
     let vfit = validate_ext(&vf.params, &fc.extension, &fit_passes, &vf.shifts_s, &rf);
     let vheld = validate_ext(&vf.params, &fc.extension, &held, &held_shifts, &rh);
     let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    // Each profile point is a whole refit; with many passes the linearised
+    // interval is the asymptotic one and the refits would dominate the run
+    // (a 4-hour day: 72 fitted passes, minutes per refit).
+    let profile_passes = fit_passes.len() <= PROFILE_MAX_PASSES;
     for n in &mut figures.not_identifiable {
-        if let Some(p) = super::vehicle_fit::Param::by_name(&n.name) {
+        if let Some(p) = super::vehicle_fit::Param::by_name(&n.name).filter(|_| profile_passes) {
             n.profile = super::vehicle_fit::profile(&fit_passes, &fc, &vf, p, &PROFILE_FACTORS)
                 .into_iter()
                 .map(|(f, c)| [f, c])
@@ -629,6 +636,14 @@ fn vehicle_stage(
             .iter()
             .map(|[f, c]| format!("×{f}: Δχ² {c:.2}"))
             .collect();
+        let prof = if profile_passes {
+            prof
+        } else {
+            vec![format!(
+                "not computed with {} fitted passes (> {PROFILE_MAX_PASSES})",
+                fit_passes.len()
+            )]
+        };
         notes.push(format!(
             "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}; profile {}); reported, not held to the 5 % target",
             n.name,
