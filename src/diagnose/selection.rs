@@ -16,6 +16,7 @@
 
 use super::causes::CauseTable;
 use super::events::Event;
+use crate::calibrate::stats::erfc;
 use crate::rng::Stream;
 
 /// Speed groups: indices sorted by speed, a new group where the gap
@@ -272,28 +273,6 @@ pub fn wilcoxon_greater(d: &[f64]) -> f64 {
     }
     let z = (w_plus - mean - 0.5) / var.sqrt();
     0.5 * erfc(z / std::f64::consts::SQRT_2)
-}
-
-/// Complementary error function (Numerical Recipes' Chebyshev fit,
-/// relative error below 1.2e-7).
-pub fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.26551223
-            + t * (1.00002368
-                + t * (0.37409196
-                    + t * (0.09678418
-                        + t * (-0.18628806
-                            + t * (0.27886807
-                                + t * (-1.13520398
-                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-            .exp();
-    if x >= 0.0 {
-        r
-    } else {
-        2.0 - r
-    }
 }
 
 #[cfg(test)]
