@@ -9,7 +9,7 @@
 use super::{CliError, CliResult};
 use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
 use crate::capture::Capture;
-use crate::diagnose::{diagnose, DiagnoseConfig, DiagnoseError};
+use crate::diagnose::{diagnose, DiagnoseConfig};
 use crate::places::{analyze, Catalog, PassConfig, PassRecord};
 use crate::report::files::{write_all, FILES};
 use crate::report::survey::{
@@ -286,8 +286,7 @@ fn diagnosis_entry(
         Err(e) => DiagnosisEntry {
             available: false,
             reason: Some(format!("diagnosis not available: {e}")),
-            // A stage not built yet is not a fault of this survey's data.
-            failure: !matches!(e, DiagnoseError::NotBuilt),
+            failure: true,
             result: None,
         },
     }

@@ -139,9 +139,12 @@ pub enum DiagnoseError {
         /// Usable crossing passes.
         crossings: usize,
     },
-    /// The diagnosis is not built yet (the issue tracker has it).
-    #[error("diagnose is not built yet")]
-    NotBuilt,
+    /// A selected cause without its held-out judgement (a bug, not bad input).
+    #[error("internal: the selected cause {cause} has no held-out judgement")]
+    Internal {
+        /// The cause.
+        cause: String,
+    },
 }
 
 /// Diagnose the captures' passes against the (given or fitted) calibration.
@@ -272,7 +275,9 @@ pub fn diagnose(
         Some(&(_, ci)) => {
             candidates[ci].selected = true;
             let (t, j, _, _) = &judged[ci];
-            let j = j.as_ref().ok_or(DiagnoseError::NotBuilt)?;
+            let j = j.as_ref().ok_or_else(|| DiagnoseError::Internal {
+                cause: candidates[ci].cause.clone(),
+            })?;
             heldout_passes = j.pairs.len();
             let c = selection::best_column(t, &all).unwrap_or(t.neutral);
             let mut ext = t.columns[c].extension.clone();

@@ -91,7 +91,7 @@ pub struct DiagnosisEntry {
     pub available: bool,
     /// `diagnosis not available: <reason>` when not.
     pub reason: Option<String>,
-    /// Is its absence a failure of the survey (exit 3), or a stage not built?
+    /// Is its absence a failure of the survey (exit 3)?
     pub failure: bool,
     /// The diagnosis.
     pub result: Option<Diagnosis>,
