@@ -364,29 +364,6 @@ fn usable(p: &PassRecord) -> Option<(f64, f64)> {
     Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
 }
 
-/// Seat and floor (m/s², gravity removed) of `cap` from `t_a` to `t_b`, and the
-/// first sample's time; `None` when no block covers the span.
-fn extract(cap: &Capture, t_a: f64, t_b: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
-    let (seat, floor) = (cap.seat.as_ref()?, cap.floor.as_ref()?);
-    let fs = if cap.meta.sample_rate_hz > 0.0 {
-        cap.meta.sample_rate_hz
-    } else {
-        1000.0
-    };
-    let g = crate::vehicle::quarter_car::G_MPS2;
-    cap.blocks.iter().find_map(|b| {
-        let i0 = ((t_a - b.t0_s) * fs).floor();
-        let i1 = ((t_b - b.t0_s) * fs).ceil();
-        if i0 < 0.0 || i1 as usize >= b.len() {
-            return None;
-        }
-        let r = i0 as usize..i1 as usize;
-        let s = b.seat_v[r.clone()].iter().map(|&v| seat.to_mps2(v) - g);
-        let f = b.floor_v[r.clone()].iter().map(|&v| floor.to_mps2(v) - g);
-        Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
-    })
-}
-
 fn bump_geometry(b: &crate::places::Bump) -> Bump {
     Bump {
         chord_m: b.chord_m,
@@ -425,11 +402,7 @@ pub struct Inputs {
 pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
     let mut inp = Inputs::default();
     for d in data {
-        let fs = if d.capture.meta.sample_rate_hz > 0.0 {
-            d.capture.meta.sample_rate_hz
-        } else {
-            1000.0
-        };
+        let fs = d.capture.rate_hz();
         inp.driver_mass_kg = inp.driver_mass_kg.or(d.capture.meta.driver_mass_kg);
         for p in d.passes {
             let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
@@ -448,7 +421,7 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                 PlaceKind::Bump(b) => {
                     let bump = bump_geometry(b);
                     let t_b = t0 + bump.window_m() / v + SEGMENT_POST_S;
-                    match extract(d.capture, t0 - SEGMENT_PRE_S, t_b) {
+                    match d.capture.segment_mps2(t0 - SEGMENT_PRE_S, t_b) {
                         Some((ts, seat, floor)) => inp.bumps.push(BumpPass {
                             label: format!("{} t={t0:.3}", p.place_id),
                             bump,
@@ -466,7 +439,7 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                 }
                 PlaceKind::Crossing(c) => {
                     let t1 = p.t_end_s.unwrap_or(f64::NAN);
-                    let seg = extract(d.capture, t0 - STAT_PRE_S, t1 + 0.01);
+                    let seg = d.capture.segment_mps2(t0 - STAT_PRE_S, t1 + 0.01);
                     match (seg, t1.is_finite()) {
                         (Some((ts, seat, floor)), true) => {
                             inp.crossings.push((

@@ -1,10 +1,41 @@
 //! The capture as time series: per-channel accelerations in m/s² on the
 //! logger clock ([`Capture::channel_mps2`], [`Capture::times_s`]), the static
 //! level (gravity stays in the series; later stages remove it) and clipping.
-use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor};
+use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor, G_MPS2};
 use super::nmea::{self, DecodeOptions, NmeaReport};
 
 impl Capture {
+    /// The sample rate, Hz: the metadata's, or the measurement set's
+    /// documented 1000 Hz when the metadata gives none.
+    pub fn rate_hz(&self) -> f64 {
+        if self.meta.sample_rate_hz > 0.0 {
+            self.meta.sample_rate_hz
+        } else {
+            1000.0
+        }
+    }
+
+    /// Seat and floor (m/s², gravity removed) from `t_a_s` to `t_b_s`, and
+    /// the logger time of the first sample; `None` without both sensors or
+    /// when no single block covers the span (a dropout inside it).
+    pub fn segment_mps2(&self, t_a_s: f64, t_b_s: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+        let (seat, floor) = (self.seat.as_ref()?, self.floor.as_ref()?);
+        let fs = self.rate_hz();
+        self.blocks.iter().find_map(|b| {
+            let i0 = ((t_a_s - b.t0_s) * fs).floor();
+            let i1 = ((t_b_s - b.t0_s) * fs).ceil();
+            if i0 < 0.0 || i1 as usize >= b.len() {
+                return None;
+            }
+            let r = i0 as usize..i1 as usize;
+            let s = b.seat_v[r.clone()]
+                .iter()
+                .map(|&v| seat.to_mps2(v) - G_MPS2);
+            let f = b.floor_v[r].iter().map(|&v| floor.to_mps2(v) - G_MPS2);
+            Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
+        })
+    }
+
     /// Decode the GPS sentences into fixes (the NMEA layer), with the
     /// logger's start time as the reference for week rollover.
     pub fn gps_report(&self) -> NmeaReport {

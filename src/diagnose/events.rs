@@ -77,31 +77,6 @@ pub struct Event {
     hp: Option<Sos>,
 }
 
-fn extract(cap: &crate::capture::Capture, t_a: f64, t_b: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
-    let (seat, floor) = (cap.seat.as_ref()?, cap.floor.as_ref()?);
-    let fs = rate(cap);
-    let g = crate::vehicle::quarter_car::G_MPS2;
-    cap.blocks.iter().find_map(|b| {
-        let i0 = ((t_a - b.t0_s) * fs).floor();
-        let i1 = ((t_b - b.t0_s) * fs).ceil();
-        if i0 < 0.0 || i1 as usize >= b.len() {
-            return None;
-        }
-        let r = i0 as usize..i1 as usize;
-        let s = b.seat_v[r.clone()].iter().map(|&v| seat.to_mps2(v) - g);
-        let f = b.floor_v[r].iter().map(|&v| floor.to_mps2(v) - g);
-        Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
-    })
-}
-
-fn rate(cap: &crate::capture::Capture) -> f64 {
-    if cap.meta.sample_rate_hz > 0.0 {
-        cap.meta.sample_rate_hz
-    } else {
-        1000.0
-    }
-}
-
 /// Signal preprocessing of an event kind (applied alike to measured and
 /// simulated signals; `range` for the bump's demeaning).
 pub fn preprocess(x: &mut [f64], is_bump: bool, hp: Option<&Sos>, range: &std::ops::Range<usize>) {
@@ -136,7 +111,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
     let mut out = Vec::new();
     let mut skipped = Vec::new();
     for d in data {
-        let fs = rate(d.capture);
+        let fs = d.capture.rate_hz();
         for p in d.passes {
             let label = format!("{} t={:?}", p.place_id, p.t_start_s);
             let (Some(t0), Some(v)) = (p.t_start_s, p.speed_kmh.map(|k| k / 3.6)) else {
@@ -153,7 +128,8 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
             };
             let window_m = place.window_m();
             let t_end = t0 + window_m / v;
-            let Some((ts, mut seat, mut floor)) = extract(d.capture, t0 - PRE_S, t_end + POST_S)
+            let Some((ts, mut seat, mut floor)) =
+                d.capture.segment_mps2(t0 - PRE_S, t_end + POST_S)
             else {
                 skipped.push(format!("{label}: record does not cover it"));
                 continue;

@@ -415,46 +415,39 @@ fn bias_evidence(rep: &mut ResidualReport) {
 }
 
 fn nrmse_figure(rep: &ResidualReport) -> Figure {
-    let mut fig = Figure {
-        id: "diagnose_residual_nrmse".into(),
-        title: "Seat residual NRMSE of the base model per pass".into(),
-        x_label: "speed (km/h)".into(),
-        y_label: "seat NRMSE".into(),
-        series: Vec::new(),
-        zones: Vec::new(),
-    };
-    for (kind, color) in [
-        ("bump", "#1f77b4"),
-        ("L", "#2ca02c"),
-        ("M", "#ff7f0e"),
-        ("H", "#d62728"),
-        ("unrated", "#7f7f7f"),
-    ] {
-        let pts: Vec<(f64, f64)> = rep
-            .rows
-            .iter()
-            .filter(|r| r.kind == kind && r.seat_nrmse.is_finite())
-            .map(|r| (r.speed_kmh, r.seat_nrmse))
-            .collect();
-        if !pts.is_empty() {
-            fig.series.push(Series::new(
-                kind,
-                Style::Points,
-                pts.iter().map(|p| p.0).collect(),
-                pts.iter().map(|p| p.1).collect(),
-                color,
-            ));
-        }
-    }
-    fig
+    per_kind_figure(
+        rep,
+        "diagnose_residual_nrmse",
+        "Seat residual NRMSE of the base model per pass",
+        "seat NRMSE",
+        |r| r.seat_nrmse,
+    )
 }
 
 fn awz_figure(rep: &ResidualReport) -> Figure {
+    per_kind_figure(
+        rep,
+        "diagnose_awz_error",
+        "a_wz error of the base model per pass (simulated / measured − 1)",
+        "relative a_wz error",
+        |r| r.awz_rel_error,
+    )
+}
+
+/// One point series per kind of place (bump, severity L/M/H, unrated) of
+/// `value` against pass speed.
+fn per_kind_figure(
+    rep: &ResidualReport,
+    id: &str,
+    title: &str,
+    y_label: &str,
+    value: fn(&EventRow) -> f64,
+) -> Figure {
     let mut fig = Figure {
-        id: "diagnose_awz_error".into(),
-        title: "a_wz error of the base model per pass (simulated / measured − 1)".into(),
+        id: id.into(),
+        title: title.into(),
         x_label: "speed (km/h)".into(),
-        y_label: "relative a_wz error".into(),
+        y_label: y_label.into(),
         series: Vec::new(),
         zones: Vec::new(),
     };
@@ -468,8 +461,8 @@ fn awz_figure(rep: &ResidualReport) -> Figure {
         let pts: Vec<(f64, f64)> = rep
             .rows
             .iter()
-            .filter(|r| r.kind == kind && r.awz_rel_error.is_finite())
-            .map(|r| (r.speed_kmh, r.awz_rel_error))
+            .filter(|r| r.kind == kind && value(r).is_finite())
+            .map(|r| (r.speed_kmh, value(r)))
             .collect();
         if !pts.is_empty() {
             fig.series.push(Series::new(

@@ -198,21 +198,26 @@ fn gls(obs: &[ShiftObs], groups: &[usize], tau_s: f64, rho: f64) -> Option<Gls> 
     })
 }
 
+/// The observations whose residual is within 4 robust sigmas (1.4826 ×
+/// median |residual|, at least `floor_m`).
+fn drop_outliers(kept: &[ShiftObs], resid: &[f64], floor_m: f64) -> Vec<ShiftObs> {
+    let mut a: Vec<f64> = resid.iter().map(|r| r.abs()).collect();
+    a.sort_by(f64::total_cmp);
+    let sigma = (1.4826 * a[a.len() / 2]).max(floor_m);
+    kept.iter()
+        .zip(resid)
+        .filter(|(_, r)| r.abs() <= 4.0 * sigma)
+        .map(|(o, _)| *o)
+        .collect()
+}
+
 /// Fit latency and constant shift, dropping passes whose residual exceeds
 /// 4 robust sigmas (a wrong alignment peak), twice.
 pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
     let mut kept: Vec<ShiftObs> = obs.to_vec();
     for _ in 0..2 {
         let (f, _) = fit_once(&kept)?;
-        let mut a: Vec<f64> = f.resid.iter().map(|r| r.abs()).collect();
-        a.sort_by(f64::total_cmp);
-        let sigma = (1.4826 * a[a.len() / 2]).max(0.05);
-        let next: Vec<ShiftObs> = kept
-            .iter()
-            .zip(&f.resid)
-            .filter(|(_, r)| r.abs() <= 4.0 * sigma)
-            .map(|(o, _)| *o)
-            .collect();
+        let next = drop_outliers(&kept, &f.resid, 0.05);
         if next.len() == kept.len() {
             break;
         }
@@ -298,15 +303,7 @@ pub fn latency_from_pairs(obs: &[PairObs]) -> Option<(f64, [f64; 2], f64, usize)
     let mut kept = as_shift;
     let mut f = ols(&kept, true)?;
     for _ in 0..2 {
-        let mut a: Vec<f64> = f.resid.iter().map(|r| r.abs()).collect();
-        a.sort_by(f64::total_cmp);
-        let sigma = (1.4826 * a[a.len() / 2]).max(0.02);
-        let next: Vec<ShiftObs> = kept
-            .iter()
-            .zip(&f.resid)
-            .filter(|(_, r)| r.abs() <= 4.0 * sigma)
-            .map(|(o, _)| *o)
-            .collect();
+        let next = drop_outliers(&kept, &f.resid, 0.02);
         if next.len() == kept.len() {
             break;
         }

@@ -333,11 +333,7 @@ pub fn analyze(
     summary.fixes_accepted = track.fixes.len();
     summary.fixes_rejected = track.rejected.len();
     summary.gps_gaps = track.gaps.len();
-    let rate = if cap.meta.sample_rate_hz > 0.0 {
-        cap.meta.sample_rate_hz
-    } else {
-        1000.0
-    };
+    let rate = cap.rate_hz();
     let sig = signals(cap, rate);
     let Some(floor) = cap.floor.as_ref() else {
         summary.error = Some("the capture has no floor channel".into());
