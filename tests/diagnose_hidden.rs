@@ -127,13 +127,12 @@ fn damper_asymmetry_is_found() {
 }
 
 #[test]
-#[ignore = "known short: found in 1 of 6 matrix seeds (the held-out gain is rarely significant), see docs/diagnose.md"]
 fn tire_envelope_is_found_with_its_length() {
     let eff = |seed| {
         let l = draw(seed, 0.10, 0.35);
         (format!("tire_envelope:{l}"), Some(l))
     };
-    require(&[331, 332], 2, &eff, "tire_envelope");
+    require(&[331, 332, 333], 2, &eff, "tire_envelope");
 }
 
 #[test]

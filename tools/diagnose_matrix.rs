@@ -5,7 +5,7 @@
 //! the truth (only here, never in the library).
 //!
 //! ```text
-//! diagnose-matrix [--seeds N] [--minutes M] [--first-seed S] [--synth PATH]
+//! diagnose-matrix [--seeds N] [--minutes M] [--first-seed S] [--synth PATH] [--classes none,wheelbase,...]
 //! ```
 use crossride::calibrate::calibration::CaptureData;
 use crossride::diagnose::{diagnose, DiagnoseConfig, CAUSES};
@@ -63,7 +63,12 @@ fn main() {
     let mut matrix = vec![vec![0usize; classes.len() + 1]; classes.len()];
     let mut covered = vec![(0usize, 0usize); classes.len()];
     println!("class,seed,truth_param,answer,value,ci_lo,ci_hi,seconds");
+    let only: Option<Vec<String>> =
+        arg(&args, "--classes").map(|s| s.split(',').map(str::to_string).collect());
     for (c, class) in classes.iter().enumerate() {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|x| x == class)) {
+            continue;
+        }
         for k in 0..seeds {
             let seed = first + 1000 * c as u64 + k;
             let mut rng = Stream::new(seed, 77);

@@ -19,6 +19,7 @@
 use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, profile_value};
+use super::spectrum::{floor_gain2, ApproachSpectrum};
 use super::Parameter;
 use crate::places::{fit_latency, Direction, ShiftObs};
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
@@ -241,8 +242,14 @@ impl Cause for WheelbaseCause {
 }
 
 /// `tire_envelope`: the tire's input is the road averaged over a fixed
-/// contact length.
+/// contact length. Scored on each pass's approach-road floor spectrum
+/// ([`super::spectrum`]): the misfit (ln PSD, road level and slope fitted
+/// per pass) of the base car behind a footprint of each length.
 pub struct TireEnvelopeCause;
+
+/// Seconds kept clear between the approach stretch and the place's relief
+/// (an unaligned window is about a metre off).
+const APPROACH_MARGIN_S: f64 = 0.3;
 
 impl Cause for TireEnvelopeCause {
     fn name(&self) -> &'static str {
@@ -262,6 +269,44 @@ impl Cause for TireEnvelopeCause {
             })
             .collect();
         (c, 0)
+    }
+    fn table(&self, ctx: &Context) -> CauseTable {
+        let (columns, neutral) = self.columns(ctx);
+        let vehicle = &ctx.base.spec.vehicle;
+        let scores = ctx
+            .events
+            .par_iter()
+            .enumerate()
+            .map(|(i, e)| {
+                ctx.base.scores[i]?;
+                let end = e
+                    .lead
+                    .saturating_sub((APPROACH_MARGIN_S * e.fs_hz) as usize);
+                let sp = ApproachSpectrum::new(&e.floor[..end], e.fs_hz, e.speed_mps)?;
+                let log_h2: Vec<f64> = floor_gain2(vehicle, &sp.f_hz)
+                    .iter()
+                    .map(|h| h.max(1e-300).ln())
+                    .collect();
+                Some(
+                    columns
+                        .iter()
+                        .map(|c| {
+                            let Extension::TireEnvelope { contact_length_m } = c.extension else {
+                                return Score::nan(f64::NAN);
+                            };
+                            Score::nan(sp.misfit(&log_h2, contact_length_m))
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        CauseTable {
+            cause: self.name(),
+            param_name: self.param_name(),
+            columns,
+            neutral,
+            scores,
+        }
     }
 }
 
@@ -453,12 +498,7 @@ impl Cause for GpsLatencyCause {
                         .zip(&consts)
                         .map(|(c, k)| {
                             let r = s - c.value * v - k;
-                            Score {
-                                primary: r * r,
-                                seat_ssr: f64::NAN,
-                                seat_ssy: f64::NAN,
-                                awz_sim: None,
-                            }
+                            Score::nan(r * r)
                         })
                         .collect(),
                 )

@@ -395,3 +395,16 @@ pub struct Score {
     /// Simulated seat a_wz over the range, if computed.
     pub awz_sim: Option<f64>,
 }
+
+impl Score {
+    /// A score of `primary` alone (a cause judged on something other than
+    /// the seat and floor residual).
+    pub fn nan(primary: f64) -> Score {
+        Score {
+            primary,
+            seat_ssr: f64::NAN,
+            seat_ssy: f64::NAN,
+            awz_sim: None,
+        }
+    }
+}

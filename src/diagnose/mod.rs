@@ -12,11 +12,13 @@
 //! | [`residuals`] | the base model on every event and its residual structure (numbers, figures) |
 //! | [`causes`] | the [`causes::Cause`] trait and one type per candidate cause |
 //! | [`selection`] | folds (other places and speeds), fit, bootstrap interval, Wilcoxon test |
+//! | [`spectrum`] | the floor's spectrum on the approach road, where a footprint shows |
 
 pub mod causes;
 pub mod events;
 pub mod residuals;
 pub mod selection;
+pub mod spectrum;
 
 use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
 use crate::places::Catalog;

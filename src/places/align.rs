@@ -96,8 +96,27 @@ pub struct Alignment {
 /// Half-width of the high-pass moving average, samples.
 const HP_HALF: usize = 7;
 
-/// `x − moving average of 2·HP_HALF+1 samples` (edges clamped).
-fn highpass(x: &[f64]) -> Vec<f64> {
+/// `x − moving average of 2·half+1 samples` (edges clamped).
+fn highpass(x: &[f64], half: usize) -> Vec<f64> {
+    let m = smooth(x, half);
+    x.iter().zip(m).map(|(a, b)| a - b).collect()
+}
+
+/// Whitened signal: second difference, high-passed.
+fn whiten(x: &[f64]) -> Vec<f64> {
+    highpass(&second_difference(x), HP_HALF)
+}
+
+fn second_difference(x: &[f64]) -> Vec<f64> {
+    let mut d = vec![0.0; x.len()];
+    for i in 1..x.len().saturating_sub(1) {
+        d[i] = x[i + 1] - 2.0 * x[i] + x[i - 1];
+    }
+    d
+}
+
+/// Centred moving average over `2·half+1` samples (edges clamped).
+fn smooth(x: &[f64], half: usize) -> Vec<f64> {
     let n = x.len();
     let mut c = vec![0.0; n + 1];
     for i in 0..n {
@@ -105,20 +124,10 @@ fn highpass(x: &[f64]) -> Vec<f64> {
     }
     (0..n)
         .map(|i| {
-            let a = i.saturating_sub(HP_HALF);
-            let b = (i + HP_HALF + 1).min(n);
-            x[i] - (c[b] - c[a]) / (b - a) as f64
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(n));
+            (c[b] - c[a]) / (b - a) as f64
         })
         .collect()
-}
-
-/// Whitened signal: second difference, high-passed.
-fn whiten(x: &[f64]) -> Vec<f64> {
-    let mut d = vec![0.0; x.len()];
-    for i in 1..x.len().saturating_sub(1) {
-        d[i] = x[i + 1] - 2.0 * x[i] + x[i - 1];
-    }
-    highpass(&d)
 }
 
 /// Linear interpolation of `x` at fractional index `t` (None outside).
@@ -155,6 +164,12 @@ fn grooves(place: &Place) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Contact lengths tried when a point contact's alignment is weak, m: an
+/// enveloping tire (the road averaged over its footprint) turns each
+/// groove's two steps into two ramps, which a point contact's detector
+/// misses (diagnose's `tire_envelope` needs these passes aligned).
+pub const CONTACT_LENGTHS_M: [f64; 7] = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4];
+
 /// The groove detector and the drive distance on one stretch of samples.
 struct Stretch {
     /// Doublet score: `g(i + m) − g(i)` for a groove entered at sample `i`
@@ -170,6 +185,11 @@ struct Stretch {
     x: Vec<f64>,
     /// Half-width of the pooling, samples.
     tol: usize,
+    /// A groove stands out of the background above this many robust
+    /// sigmas of `dbl`: 5 for a point contact's one-sample hats; 3 once
+    /// `g` is smoothed over a ramp, whose correlated noise leaves fewer
+    /// independent chances for a chance peak in the groove's tolerance.
+    strong_sigma: f64,
 }
 
 fn sliding_max(x: &[f64], half: usize) -> Vec<f64> {
@@ -185,10 +205,21 @@ fn sliding_max(x: &[f64], half: usize) -> Vec<f64> {
 }
 
 impl Stretch {
-    fn new(g: &[f64], d: Vec<f64>, place: &Place, v: f64, rate: f64) -> Stretch {
+    /// The detector for a tire of footprint `contact_m` (0: a point). A
+    /// groove of width `w` averaged over `L` has its down and up ramps
+    /// `max(L, w)` apart, each `min(L, w)` long, about the groove's centre:
+    /// `g` is smoothed over a ramp and the doublet spans `max(L, w)`.
+    fn new(x: &[f64], d: Vec<f64>, place: &Place, v: f64, rate: f64, contact_m: f64) -> Stretch {
         let gr = grooves(place);
         let w = gr.first().map_or(0.1, |(a, b)| b - a);
-        let m = ((w / v * rate).round() as usize).max(1);
+        let span_m = w.max(contact_m);
+        let ramp = (0.5 * w.min(contact_m) / v * rate).round() as usize;
+        let g = if ramp == 0 {
+            whiten(x)
+        } else {
+            highpass(&smooth(&second_difference(x), ramp), HP_HALF.max(2 * ramp))
+        };
+        let m = ((span_m / v * rate).round() as usize).max(1);
         let n = g.len();
         let dbl: Vec<f64> = (0..n)
             .map(|i| if i + m < n { g[i + m] - g[i] } else { 0.0 })
@@ -199,8 +230,9 @@ impl Stretch {
             pooled: sliding_max(&dbl, tol),
             dbl,
             d,
-            x: gr.iter().map(|g| g.0).collect(),
+            x: gr.iter().map(|g| g.0 + 0.5 * (w - span_m)).collect(),
             tol,
+            strong_sigma: if ramp == 0 { 5.0 } else { 3.0 },
         }
     }
 
@@ -268,6 +300,32 @@ pub fn align(
     if matches!(place.kind, PlaceKind::Bump(_)) {
         return align_bump(floor, place, v_gps, lo_s, hi_s, cfg);
     }
+    let point = align_crossing(floor, place, v_gps, distance, lo_s, hi_s, cfg, 0.0)?;
+    if !point.weak {
+        return Some(point);
+    }
+    // The clearest enveloped detector that is not weak, if any.
+    CONTACT_LENGTHS_M
+        .iter()
+        .filter_map(|&l| align_crossing(floor, place, v_gps, distance, lo_s, hi_s, cfg, l))
+        .filter(|a| !a.weak)
+        .max_by(|a, b| a.z.total_cmp(&b.z))
+        .or(Some(point))
+}
+
+/// [`align`] of a crossing with the detector of a tire of footprint
+/// `contact_m`.
+#[allow(clippy::too_many_arguments)]
+fn align_crossing(
+    floor: &Series,
+    place: &Place,
+    v_gps: f64,
+    distance: Option<DistanceFn>,
+    lo_s: f64,
+    hi_s: f64,
+    cfg: &AlignConfig,
+    contact_m: f64,
+) -> Option<Alignment> {
     let rate = floor.rate_hz;
     let a_s = (lo_s - 0.05).max(floor.t0_s);
     let b_s = (hi_s + place.window_m() / (0.7 * v_gps) + 0.3).min(floor.end_s());
@@ -277,9 +335,8 @@ pub fn align(
     let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
     let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
-    let g = whiten(&floor.x[i0..i1]);
     let d = distances(distance, seg_t0, rate, i1 - i0, v_gps);
-    let st = Stretch::new(&g, d, place, v_gps, rate);
+    let st = Stretch::new(&floor.x[i0..i1], d, place, v_gps, rate, contact_m);
     let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as usize;
     let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
     let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
@@ -376,7 +433,7 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<R
             .filter(|&i| i > 0 && (i as usize) + 1 < st.dbl.len())
             .max_by(|&a, &b| st.dbl[a as usize].total_cmp(&st.dbl[b as usize]))?;
         let b = best as usize;
-        let strong = st.dbl[b] > 5.0 * noise;
+        let strong = st.dbl[b] > st.strong_sigma * noise;
         found += usize::from(strong);
         let f = parabolic(st.dbl[b - 1], st.dbl[b], st.dbl[b + 1]);
         hits.push((x, b as f64 + f, strong));
@@ -545,21 +602,6 @@ pub fn bump_template(place: &Place, v: f64, rate_hz: f64, pre: usize, n: usize) 
     out
 }
 
-/// `x − centred moving average over 2·half+1 samples`.
-fn detrend(x: &[f64], half: usize) -> Vec<f64> {
-    let n = x.len();
-    let mut c = vec![0.0; n + 1];
-    for i in 0..n {
-        c[i + 1] = c[i] + x[i];
-    }
-    (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(n));
-            x[i] - (c[b] - c[a]) / (b - a) as f64
-        })
-        .collect()
-}
-
 /// Normalised cross-correlation of dense template `w` (unit norm) at lag `l`.
 fn dense_score(y: &[f64], w: &[f64], l: usize) -> (f64, f64) {
     let seg = &y[l.min(y.len())..(l + w.len()).min(y.len())];
@@ -597,7 +639,7 @@ fn align_bump(
         return None;
     }
     let half = (0.25 * rate) as usize;
-    let y = detrend(&floor.x[i0..i1], half);
+    let y = highpass(&floor.x[i0..i1], half);
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
     let lag_of = |t: f64| ((t - seg_t0) * rate - pre as f64).round();
     let (l_lo, l_hi) = (
@@ -608,7 +650,7 @@ fn align_bump(
     if l_hi <= l_lo {
         return None;
     }
-    let tmpl = |v: f64| unit(detrend(&bump_template(place, v, rate, pre, n_t), half));
+    let tmpl = |v: f64| unit(highpass(&bump_template(place, v, rate, pre, n_t), half));
     let dec = 5;
     let yd: Vec<f64> = y
         .chunks(dec)
