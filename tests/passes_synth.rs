@@ -327,3 +327,70 @@ fn window_starting_before_logging_is_rejected_with_reason() {
     // The rest are measured.
     assert!(pairs[1..].iter().all(|(_, p)| p.status == "ok"));
 }
+
+#[test]
+fn enveloping_tire_crossings_are_still_aligned() {
+    // A tire that averages the road over 0.10–0.35 m turns each groove's
+    // steps into ramps; the point contact's groove detector then fails on
+    // most crossings. With the enveloped detectors most are aligned again,
+    // and the ones that are must be where the truth puts them.
+    let dir = tempfile::tempdir().unwrap();
+    // (seed, contact length, least share of crossing passes aligned, the
+    // 90 % quantile of their start error in m): a long footprint leaves
+    // ramps too shallow for some grooves, and a few of its alignments are
+    // off by a groove's ramp (docs/passes.md).
+    for (seed, len, share, q90_m) in [(61, 0.16, 0.5, 0.3), (62, 0.31, 0.25, 0.6)] {
+        let eff = format!("tire_envelope:{len}");
+        let stem = synth(
+            dir.path(),
+            &format!("env{seed}"),
+            &[
+                "--seed",
+                &seed.to_string(),
+                "--minutes",
+                "15",
+                "--effect",
+                &eff,
+            ],
+        );
+        let day = run(&stem.with_extension("mcap"), &stem);
+        let (pairs, missed, _) = pair(&day);
+        assert!(
+            missed.is_empty(),
+            "seed {seed}: {} passes missed",
+            missed.len()
+        );
+        let crossings: Vec<_> = pairs
+            .iter()
+            .filter(|(t, p)| t["kind"] == "crossing" && p.status == "ok")
+            .collect();
+        let aligned: Vec<f64> = crossings
+            .iter()
+            .filter(|(_, p)| !p.flags.contains(&"weak_alignment") && !p.flags.contains(&"clipped"))
+            .map(|(t, p)| {
+                let v = f(t, "speed_kmh") / 3.6;
+                (p.t_start_s.unwrap() - f(t, "t_entry_s")).abs() * v
+            })
+            .collect();
+        eprintln!(
+            "seed {seed}, contact {len} m: {} of {} crossing passes aligned, start error median {:.3} m, 90 % {:.3} m",
+            aligned.len(),
+            crossings.len(),
+            quantile(aligned.clone(), 0.5),
+            quantile(aligned.clone(), 0.9)
+        );
+        assert!(
+            aligned.len() as f64 >= share * crossings.len() as f64,
+            "seed {seed}"
+        );
+        assert!(
+            quantile(aligned.clone(), 0.5) < 0.15,
+            "seed {seed}: {aligned:?}"
+        );
+        assert!(
+            quantile(aligned.clone(), 0.9) < q90_m,
+            "seed {seed}: {aligned:?}"
+        );
+        std::fs::remove_file(stem.with_extension("mcap")).ok();
+    }
+}

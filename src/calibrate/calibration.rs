@@ -88,8 +88,8 @@ pub struct CalibrateConfig {
     /// Seed of every random choice.
     pub seed: u64,
     /// The extension of the base model (from `diagnose` or `--model`): the
-    /// roughness fit (linear extensions) and the tables use it; the vehicle
-    /// fit stays the base model's.
+    /// vehicle fit, the roughness fit (linear extensions) and the tables
+    /// use it.
     pub model: Extension,
 }
 

@@ -91,6 +91,10 @@ pub trait Cause: Sync {
             ci95: bootstrap_ci(t, &all, reps, seed)?,
         })
     }
+    /// Sentences with figures from the cause's own table (default: none).
+    fn evidence(&self, _t: &CauseTable) -> Vec<String> {
+        Vec::new()
+    }
     /// Is the fitted parameter far enough from the base model to matter?
     /// Default: yes (the held-out gain decides).
     fn material(&self, _p: &Parameter) -> Result<(), String> {
@@ -127,10 +131,17 @@ pub fn all_causes() -> Vec<Box<dyn Cause>> {
     ]
 }
 
-fn spec_with(ctx: &Context, ext: &Extension) -> ModelSpec {
-    ModelSpec {
-        vehicle: ctx.base.spec.vehicle.clone(),
-        extension: ext.clone(),
+fn spec_with(ctx: &Context, col: &Column) -> ModelSpec {
+    col.spec(&ctx.base.spec.vehicle)
+}
+
+impl Column {
+    /// The column's model on top of the base `vehicle`.
+    pub fn spec(&self, vehicle: &crate::vehicle::QuarterCarParams) -> ModelSpec {
+        ModelSpec {
+            vehicle: vehicle.clone(),
+            extension: self.extension.clone(),
+        }
     }
 }
 
@@ -143,7 +154,7 @@ pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<
     let wide = (WIDE_SEARCH_S * e.fs_hz) as i64;
     cols.iter()
         .map(|c| {
-            let s = e.simulate(&spec_with(ctx, &c.extension))?;
+            let s = e.simulate(&spec_with(ctx, c))?;
             let b = if e.aligned {
                 e.best_shift(&s, sh, SHIFT_LOCAL)
             } else {
@@ -270,6 +281,30 @@ impl Cause for TireEnvelopeCause {
             .collect();
         (c, 0)
     }
+    fn evidence(&self, t: &CauseTable) -> Vec<String> {
+        let all: Vec<usize> = (0..t.scores.len()).collect();
+        let used = t.scores.iter().flatten().count();
+        let Some(best) = super::selection::best_column(t, &all) else {
+            return Vec::new();
+        };
+        let sum = |c: usize| t.scores.iter().flatten().map(|s| s[c].primary).sum::<f64>();
+        let (b, e) = (sum(t.neutral), sum(best));
+        let l = t.columns[best].value;
+        let mut s = format!(
+            "approach-road floor spectra of {used} passes (4–120 Hz, road level and slope fitted per pass): log misfit {:.3} per pass with a point contact, {:.3} with a {l:.2} m footprint",
+            b / used.max(1) as f64,
+            e / used.max(1) as f64
+        );
+        if l > 0.0 {
+            s.push_str(&format!(
+                " (its first null at {:.1} cycles/m: {:.0} Hz at 30 km/h, {:.0} Hz at 50 km/h: a fall-off fixed in spatial, not temporal, frequency)",
+                1.0 / l,
+                30.0 / 3.6 / l,
+                50.0 / 3.6 / l
+            ));
+        }
+        vec![s]
+    }
     fn table(&self, ctx: &Context) -> CauseTable {
         let (columns, neutral) = self.columns(ctx);
         let vehicle = &ctx.base.spec.vehicle;
@@ -334,6 +369,17 @@ impl Cause for DamperAsymmetryCause {
             })
             .collect();
         (c, neutral)
+    }
+    /// An asymmetry only when its interval excludes a symmetric damper.
+    fn material(&self, p: &Parameter) -> Result<(), String> {
+        if p.ci95[0] > 1.0 || p.ci95[1] < 1.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "ratio {:.2} [{:.2}, {:.2}] does not exclude a symmetric damper",
+                p.value, p.ci95[0], p.ci95[1]
+            ))
+        }
     }
 }
 

@@ -173,25 +173,23 @@ pub fn diagnose(
             skipped[0]
         ));
     }
+    let cc = CalibrateConfig {
+        mc_runs: 8,
+        bootstrap: 10,
+        table_runs: 4,
+        table_speeds_kmh: vec![30.0],
+        seed: cfg.seed,
+        ..CalibrateConfig::default()
+    };
     let vehicle = match calibration {
         Some(c) => c.vehicle_params.clone(),
-        None => {
-            let cc = CalibrateConfig {
-                mc_runs: 8,
-                bootstrap: 10,
-                table_runs: 4,
-                table_speeds_kmh: vec![30.0],
-                seed: cfg.seed,
-                ..CalibrateConfig::default()
-            };
-            match calibrate(data, catalog, &cc) {
-                Ok(c) => c.vehicle_params,
-                Err(e) => {
-                    notes.push(format!("calibration failed ({e}); Table 2 vehicle used"));
-                    crate::vehicle::QuarterCarParams::default()
-                }
+        None => match calibrate(data, catalog, &cc) {
+            Ok(c) => c.vehicle_params,
+            Err(e) => {
+                notes.push(format!("calibration failed ({e}); Table 2 vehicle used"));
+                crate::vehicle::QuarterCarParams::default()
             }
-        }
+        },
     };
     let t_base = std::time::Instant::now();
     let base = residuals::Base::run(&events, &ModelSpec::base(vehicle));
@@ -209,6 +207,7 @@ pub fn diagnose(
     let cells = selection::cells(&events);
     let folds = selection::folds(&cells);
     let mut judged = Vec::new();
+    let mut extra_evidence = Vec::new();
     let timing = std::env::var_os("CROSSRIDE_DIAGNOSE_TIMING").is_some();
     let causes = causes::all_causes();
     for (ci, cause) in causes.iter().enumerate() {
@@ -224,6 +223,7 @@ pub fn diagnose(
         let j = selection::judge(&t, &folds);
         let par = cause.parameter(&ctx, &t, cfg.bootstrap, cfg.seed + ci as u64);
         let material = par.as_ref().map(|p| cause.material(p));
+        extra_evidence.extend(cause.evidence(&t));
         judged.push((t, j, par, material));
     }
     let k = judged.iter().filter(|x| x.1.is_some()).count().max(1);
@@ -270,6 +270,7 @@ pub fn diagnose(
         .map(|(_, i)| candidates[*i].cause.clone())
         .collect();
     let mut evidence = resid.evidence.clone();
+    evidence.extend(extra_evidence);
     let mut gain = Vec::new();
     let mut model = ModelSpec::base(base.spec.vehicle.clone());
     let heldout_passes;
@@ -287,7 +288,23 @@ pub fn diagnose(
                 ext = with_value(&ext, p.value);
             }
             model.extension = ext;
-            gain = gains(&ctx, t, j);
+            // The base vehicle was fitted without the cause and has
+            // absorbed part of it: the extended model gets its own fit on
+            // the same bump passes.
+            if t.cause != "gps_latency" {
+                let cc = CalibrateConfig {
+                    model: model.extension.clone(),
+                    ..cc.clone()
+                };
+                match calibrate(data, catalog, &cc) {
+                    Ok(c) => model.vehicle = c.vehicle_params,
+                    Err(e) => notes.push(format!(
+                        "the vehicle could not be refitted with {} ({e}): the base vehicle is kept under it",
+                        t.cause
+                    )),
+                }
+            }
+            gain = gains(&ctx, t, j, &model);
             evidence.push(format!(
                 "{}: held-out error {:.1} % lower over {} passes at other places and speeds than the fit (Wilcoxon one-sided p = {:.2e} after Bonferroni ×{k})",
                 t.cause,
@@ -350,7 +367,12 @@ fn with_value(ext: &Extension, v: f64) -> Extension {
 
 /// Held-out gains of the selected cause: seat NRMSE and a_wz relative error
 /// (model causes), window placement error (gps_latency).
-fn gains(ctx: &causes::Context, t: &causes::CauseTable, j: &selection::Judgement) -> Vec<Gain> {
+fn gains(
+    ctx: &causes::Context,
+    t: &causes::CauseTable,
+    j: &selection::Judgement,
+    model: &ModelSpec,
+) -> Vec<Gain> {
     let mk = |metric: &str, base: f64, ext: f64| Gain {
         metric: metric.into(),
         base,
@@ -371,10 +393,7 @@ fn gains(ctx: &causes::Context, t: &causes::CauseTable, j: &selection::Judgement
         .filter_map(|(&i, &c)| {
             let e = &ctx.events[i];
             let bs = ctx.base.scores[i]?;
-            let spec = ModelSpec {
-                vehicle: ctx.base.spec.vehicle.clone(),
-                extension: t.columns[c].extension.clone(),
-            };
+            let spec = t.columns[c].spec(&model.vehicle);
             let s = e.simulate(&spec)?;
             let sh = e.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let es = e.score(&s, sh, true);
