@@ -105,7 +105,7 @@ fn wheelbase_is_found_with_its_length() {
         let l = draw(seed, 2.3, 3.0);
         (format!("wheelbase:{l}"), Some(l))
     };
-    require(&[311, 312, 313], 1, &eff, "wheelbase");
+    require(&[311, 312, 313], 2, &eff, "wheelbase");
 }
 
 #[test]
@@ -136,7 +136,7 @@ fn tire_envelope_is_found_with_its_length() {
 }
 
 #[test]
-#[ignore = "known short: lift-off is never found (0 of 6 matrix seeds), see docs/diagnose.md"]
+#[ignore = "known short: lift-off is found in 1 of 12 matrix days (15 min), see docs/diagnose.md"]
 fn wheel_liftoff_is_found() {
     let eff = |_| ("wheel_liftoff".to_string(), None);
     require(&[351, 352], 2, &eff, "wheel_liftoff");

@@ -127,8 +127,8 @@ impl Default for DiagnoseConfig {
     }
 }
 
-/// Default minimum material gain (3 % less held-out residual energy).
-pub const MIN_GAIN: f64 = 0.03;
+/// Default minimum material gain (2 % less held-out error).
+pub const MIN_GAIN: f64 = 0.02;
 
 /// Why no diagnosis could be made.
 #[derive(Debug, thiserror::Error)]
