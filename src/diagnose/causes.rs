@@ -110,6 +110,15 @@ pub trait Cause: Sync {
                 self.score_event(ctx, i, &columns)
             })
             .collect();
+        self.table_of(columns, neutral, scores)
+    }
+    /// This cause's table of `columns` and their `scores`.
+    fn table_of(
+        &self,
+        columns: Vec<Column>,
+        neutral: usize,
+        scores: Vec<Option<Vec<Score>>>,
+    ) -> CauseTable {
         CauseTable {
             cause: self.name(),
             param_name: self.param_name(),
@@ -335,13 +344,7 @@ impl Cause for TireEnvelopeCause {
                 )
             })
             .collect();
-        CauseTable {
-            cause: self.name(),
-            param_name: self.param_name(),
-            columns,
-            neutral,
-            scores,
-        }
+        self.table_of(columns, neutral, scores)
     }
 }
 
@@ -550,13 +553,7 @@ impl Cause for GpsLatencyCause {
                 )
             })
             .collect();
-        CauseTable {
-            cause: self.name(),
-            param_name: self.param_name(),
-            columns,
-            neutral,
-            scores,
-        }
+        self.table_of(columns, neutral, scores)
     }
 }
 

@@ -300,32 +300,52 @@ pub fn align(
     if matches!(place.kind, PlaceKind::Bump(_)) {
         return align_bump(floor, place, v_gps, lo_s, hi_s, cfg);
     }
-    let point = align_crossing(floor, place, v_gps, distance, lo_s, hi_s, cfg, 0.0)?;
+    let search = CrossingSearch {
+        floor,
+        place,
+        v_gps,
+        distance,
+        lo_s,
+        hi_s,
+        cfg,
+    };
+    let point = align_crossing(&search, 0.0)?;
     if !point.weak {
         return Some(point);
     }
     // The clearest enveloped detector that is not weak, if any.
     CONTACT_LENGTHS_M
         .iter()
-        .filter_map(|&l| align_crossing(floor, place, v_gps, distance, lo_s, hi_s, cfg, l))
+        .filter_map(|&l| align_crossing(&search, l))
         .filter(|a| !a.weak)
         .max_by(|a, b| a.z.total_cmp(&b.z))
         .or(Some(point))
 }
 
-/// [`align`] of a crossing with the detector of a tire of footprint
-/// `contact_m`.
-#[allow(clippy::too_many_arguments)]
-fn align_crossing(
-    floor: &Series,
-    place: &Place,
+/// What [`align`] searches for a crossing, whatever the detector.
+#[derive(Clone, Copy)]
+struct CrossingSearch<'a> {
+    floor: &'a Series<'a>,
+    place: &'a Place,
     v_gps: f64,
-    distance: Option<DistanceFn>,
+    distance: Option<DistanceFn<'a>>,
     lo_s: f64,
     hi_s: f64,
-    cfg: &AlignConfig,
-    contact_m: f64,
-) -> Option<Alignment> {
+    cfg: &'a AlignConfig,
+}
+
+/// [`align`] of a crossing with the detector of a tire of footprint
+/// `contact_m`.
+fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> {
+    let CrossingSearch {
+        floor,
+        place,
+        v_gps,
+        distance,
+        lo_s,
+        hi_s,
+        cfg,
+    } = *search;
     let rate = floor.rate_hz;
     let a_s = (lo_s - 0.05).max(floor.t0_s);
     let b_s = (hi_s + place.window_m() / (0.7 * v_gps) + 0.3).min(floor.end_s());
