@@ -117,6 +117,18 @@ pub struct CaptureData<'a> {
     pub passes: &'a [PassRecord],
 }
 
+impl<'a> CaptureData<'a> {
+    /// One entry per (capture, its passes) pair, borrowed.
+    pub fn pairs(caps: &'a [(Capture, Vec<PassRecord>)]) -> Vec<CaptureData<'a>> {
+        caps.iter()
+            .map(|(c, p)| CaptureData {
+                capture: c,
+                passes: p,
+            })
+            .collect()
+    }
+}
+
 /// Figures of the vehicle fit.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct FitFigures {
@@ -848,6 +860,38 @@ fn table_geometry(catalog: &Catalog, severity: Option<Severity>) -> Crossing {
     }
 }
 
+/// The vehicle stage on `inp`'s bump passes, from Table 2 with the
+/// captures' driver mass on the seat.
+fn vehicle_of(
+    inp: &Inputs,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<VehicleStage, CalibrateError> {
+    let mut start = cfg.fit.start.clone();
+    match inp.driver_mass_kg {
+        Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
+        _ => notes.push(format!(
+            "vehicle: no driver mass in the captures; Mse = {} kg kept",
+            start.m_se_kg
+        )),
+    }
+    vehicle_stage(&inp.bumps, &start, cfg, notes)
+}
+
+/// Only the vehicle [`calibrate`] would fit (with `cfg.model` in the
+/// model), without the roughness and table stages.
+///
+/// # Errors
+/// [`CalibrateError`] when the fit fails.
+pub fn fit_vehicle_only(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cfg: &CalibrateConfig,
+) -> Result<QuarterCarParams, CalibrateError> {
+    let inp = collect_inputs(data, catalog);
+    Ok(vehicle_of(&inp, cfg, &mut Vec::new())?.params)
+}
+
 /// Calibrate from the captures' passes against the catalogue.
 ///
 /// # Errors
@@ -866,15 +910,7 @@ pub fn calibrate(
         });
     }
     let mut notes = Vec::new();
-    let mut start = cfg.fit.start.clone();
-    match inp.driver_mass_kg {
-        Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
-        _ => notes.push(format!(
-            "vehicle: no driver mass in the captures; Mse = {} kg kept",
-            start.m_se_kg
-        )),
-    }
-    let veh = vehicle_stage(&inp.bumps, &start, cfg, &mut notes)?;
+    let veh = vehicle_of(&inp, cfg, &mut notes)?;
     let mut crossings = Vec::new();
     let mut steps = Vec::new();
     for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {

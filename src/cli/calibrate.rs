@@ -6,7 +6,7 @@ use crate::calibrate::calibration::{
     calibrate, passes_from_json, CalibrateConfig, Calibration, CaptureData,
 };
 use crate::calibrate::vehicle_fit::Param;
-use crate::places::{analyze, Catalog, PassConfig};
+use crate::places::Catalog;
 use clap::Args;
 
 /// Arguments of `crossride calibrate`.
@@ -104,30 +104,18 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
         None => None,
     };
     for path in &a.captures {
-        let cap = crate::capture::read(path)?;
-        let passes = match &given {
-            Some(all) => all
-                .iter()
-                .filter(|p| a.captures.len() == 1 || p.capture == *path)
-                .cloned()
-                .collect(),
-            None => {
-                let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
-                if let Some(e) = summary.error {
-                    eprintln!("crossride: {path}: {e}");
-                }
-                passes
-            }
-        };
-        caps.push((cap, passes));
+        caps.push(match &given {
+            Some(all) => (
+                crate::capture::read(path)?,
+                all.iter()
+                    .filter(|p| a.captures.len() == 1 || p.capture == *path)
+                    .cloned()
+                    .collect(),
+            ),
+            None => super::read_with_passes(path, &catalog)?,
+        });
     }
-    let data: Vec<CaptureData> = caps
-        .iter()
-        .map(|(c, p)| CaptureData {
-            capture: c,
-            passes: p,
-        })
-        .collect();
+    let data = CaptureData::pairs(&caps);
     Ok(calibrate(&data, &catalog, &cfg)?)
 }
 

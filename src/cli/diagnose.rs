@@ -3,7 +3,7 @@
 use super::{CliError, CliResult};
 use crate::calibrate::calibration::{Calibration, CaptureData};
 use crate::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
-use crate::places::{analyze, Catalog, PassConfig};
+use crate::places::Catalog;
 use clap::Args;
 
 /// Arguments of `crossride diagnose`.
@@ -39,22 +39,12 @@ pub fn diagnosis(a: &DiagnoseArgs) -> Result<Diagnosis, CliError> {
         Some(f) => Some(Calibration::load(f)?),
         None => None,
     };
-    let mut caps = Vec::new();
-    for path in &a.captures {
-        let cap = crate::capture::read(path)?;
-        let (passes, summary) = analyze(&cap, &catalog, &PassConfig::default());
-        if let Some(e) = summary.error {
-            eprintln!("crossride: {path}: {e}");
-        }
-        caps.push((cap, passes));
-    }
-    let data: Vec<CaptureData> = caps
+    let caps = a
+        .captures
         .iter()
-        .map(|(c, p)| CaptureData {
-            capture: c,
-            passes: p,
-        })
-        .collect();
+        .map(|path| super::read_with_passes(path, &catalog))
+        .collect::<Result<Vec<_>, _>>()?;
+    let data = CaptureData::pairs(&caps);
     let cfg = DiagnoseConfig {
         seed: a.seed,
         ..DiagnoseConfig::default()

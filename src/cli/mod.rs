@@ -94,6 +94,25 @@ impl<E: std::fmt::Display> From<E> for CliError {
 /// Result of one command.
 pub type CliResult = Result<(), CliError>;
 
+/// Read one capture and find its passes over `catalog`; a damaged capture's
+/// error is printed on stderr, naming the file, and what could be read is
+/// used.
+///
+/// # Errors
+/// [`CliError`] (exit 2) when the capture cannot be read at all.
+pub fn read_with_passes(
+    path: &str,
+    catalog: &crate::places::Catalog,
+) -> Result<(crate::capture::Capture, Vec<crate::places::PassRecord>), CliError> {
+    let cap = crate::capture::read(path)?;
+    let (passes, summary) =
+        crate::places::analyze(&cap, catalog, &crate::places::PassConfig::default());
+    if let Some(e) = summary.error {
+        eprintln!("crossride: {path}: {e}");
+    }
+    Ok((cap, passes))
+}
+
 /// Run a parsed command line and return the process exit code.
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {

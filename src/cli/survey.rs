@@ -367,13 +367,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     let mut clock = Clock::default();
     let (caps, captures) = read_all(&a.captures, &catalog, &bars);
     clock.lap("read_and_passes");
-    let data: Vec<CaptureData> = caps
-        .iter()
-        .map(|(c, p)| CaptureData {
-            capture: c,
-            passes: p,
-        })
-        .collect();
+    let data = CaptureData::pairs(&caps);
     let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
     let calibration = calibration_entry(a, given, &data, &catalog, &cfg, &bars);
     clock.lap("calibration");

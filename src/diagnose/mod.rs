@@ -20,7 +20,9 @@ pub mod residuals;
 pub mod selection;
 pub mod spectrum;
 
-use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crate::calibrate::calibration::{
+    calibrate, fit_vehicle_only, CalibrateConfig, Calibration, CaptureData,
+};
 use crate::places::Catalog;
 use crate::report::figure::Figure;
 use crate::vehicle::extended::{Extension, ModelSpec};
@@ -296,8 +298,8 @@ pub fn diagnose(
                     model: model.extension.clone(),
                     ..cc.clone()
                 };
-                match calibrate(data, catalog, &cc) {
-                    Ok(c) => model.vehicle = c.vehicle_params,
+                match fit_vehicle_only(data, catalog, &cc) {
+                    Ok(v) => model.vehicle = v,
                     Err(e) => notes.push(format!(
                         "the vehicle could not be refitted with {} ({e}): the base vehicle is kept under it",
                         t.cause

@@ -134,7 +134,6 @@ mod tests {
         let p = QuarterCarParams::default();
         let (fs, f, amp) = (2000.0, 12.0, 0.001);
         let v = 10.0;
-        let dx = v / fs;
         let road: Vec<f64> = (0..(8.0 * fs) as usize)
             .map(|i| amp * (std::f64::consts::TAU * f * i as f64 / fs).sin())
             .collect();
@@ -144,7 +143,6 @@ mod tests {
         let tail = &out.floor_acc_mps2[(6.0 * fs) as usize..];
         let rms = (tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64).sqrt();
         let h = floor_gain2(&p, &[f])[0].sqrt();
-        let _ = dx;
         assert!(
             (rms * std::f64::consts::SQRT_2 / amp / h - 1.0).abs() < 0.01,
             "sim {} vs |H| {h}",
