@@ -18,7 +18,7 @@
 
 use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
 use super::residuals::Base;
-use super::selection::{bootstrap_ci, profile_value};
+use super::selection::{bootstrap_ci, lanes, profile_value};
 use super::spectrum::{floor_gain2, ApproachSpectrum};
 use super::Parameter;
 use crate::places::{fit_latency, Direction, ShiftObs};
@@ -79,7 +79,7 @@ pub trait Cause: Sync {
     /// the profile's minimum, and a bootstrap over events.
     fn parameter(
         &self,
-        _ctx: &Context,
+        ctx: &Context,
         t: &CauseTable,
         reps: usize,
         seed: u64,
@@ -88,7 +88,7 @@ pub trait Cause: Sync {
         Some(Parameter {
             name: self.param_name().into(),
             value: profile_value(t, &all, None)?,
-            ci95: bootstrap_ci(t, &all, reps, seed)?,
+            ci95: bootstrap_ci(t, &all, &lanes(ctx.events), reps, seed)?,
         })
     }
     /// Sentences with figures from the cause's own table (default: none).
@@ -326,7 +326,7 @@ impl Cause for TireEnvelopeCause {
                 let end = e
                     .lead
                     .saturating_sub((APPROACH_MARGIN_S * e.fs_hz) as usize);
-                let sp = ApproachSpectrum::new(&e.floor[..end], e.fs_hz, e.speed_mps)?;
+                let sp = ApproachSpectrum::new(&e.floor[..end], e.fs_hz, e.approach_speed_mps)?;
                 let log_h2: Vec<f64> = floor_gain2(vehicle, &sp.f_hz)
                     .iter()
                     .map(|h| h.max(1e-300).ln())
@@ -351,6 +351,9 @@ impl Cause for TireEnvelopeCause {
 /// `damper_asymmetry`: rebound damping `r` times compression, mean c1.
 pub struct DamperAsymmetryCause;
 
+/// Fewest bump passes the damper ratio is fitted on alone.
+const MIN_BUMPS_FOR_RATIO: usize = 5;
+
 impl Cause for DamperAsymmetryCause {
     fn name(&self) -> &'static str {
         "damper_asymmetry"
@@ -372,6 +375,33 @@ impl Cause for DamperAsymmetryCause {
             })
             .collect();
         (c, neutral)
+    }
+    /// Fitted on the bump passes alone when there are enough: on a
+    /// crossing the random surface, which the model does not know, moves
+    /// the suspension as much as the rails do, so the model's damper
+    /// switches between rebound and compression at the wrong instants and
+    /// the crossings pull the ratio toward 1 (on a 3.29 day, with the true
+    /// vehicle: 2.43 from 35 crossing passes, 2.97 from 10 bump passes).
+    fn parameter(
+        &self,
+        ctx: &Context,
+        t: &CauseTable,
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
+        let bumps: Vec<usize> = (0..t.scores.len())
+            .filter(|&i| ctx.events[i].is_bump && t.scores[i].is_some())
+            .collect();
+        let used = if bumps.len() >= MIN_BUMPS_FOR_RATIO {
+            bumps
+        } else {
+            (0..t.scores.len()).collect()
+        };
+        Some(Parameter {
+            name: self.param_name().into(),
+            value: profile_value(t, &used, None)?,
+            ci95: bootstrap_ci(t, &used, &lanes(ctx.events), reps, seed)?,
+        })
     }
     /// An asymmetry only when its interval excludes a symmetric damper.
     fn material(&self, p: &Parameter) -> Result<(), String> {
@@ -502,7 +532,7 @@ impl Cause for GpsLatencyCause {
             .collect();
         let f = fit_latency(&obs)?;
         let all: Vec<usize> = (0..t.scores.len()).collect();
-        let b = bootstrap_ci(t, &all, reps, seed)?;
+        let b = bootstrap_ci(t, &all, &lanes(ctx.events), reps, seed)?;
         Some(Parameter {
             name: self.param_name().into(),
             value: f.latency_s,

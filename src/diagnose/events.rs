@@ -48,6 +48,10 @@ pub struct Event {
     pub direction: Direction,
     /// Pass speed, m/s.
     pub speed_mps: f64,
+    /// Mean speed over the record before the window (the approach road),
+    /// m/s, from the GPS track; the pass speed when the track has no fix
+    /// there. The driver may still be braking or accelerating there.
+    pub approach_speed_mps: f64,
     /// Sample rate, Hz.
     pub fs_hz: f64,
     /// Logger time of the first sample, s.
@@ -112,6 +116,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
     let mut skipped = Vec::new();
     for d in data {
         let fs = d.capture.rate_hz();
+        let track = crate::places::track_of(d.capture, &crate::track::GateConfig::default()).ok();
         for p in d.passes {
             let label = format!("{} t={:?}", p.place_id, p.t_start_s);
             let (Some(t0), Some(v)) = (p.t_start_s, p.speed_kmh.map(|k| k / 3.6)) else {
@@ -145,7 +150,16 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 aligned: !p.flags.contains(&"weak_alignment"),
             };
             match Event::new(&raw, std::mem::take(&mut seat), std::mem::take(&mut floor)) {
-                Some(e) => out.push(e),
+                Some(mut e) => {
+                    let s = |t: f64| track.as_ref()?.at(t).map(|p| p.s_m);
+                    if let (Some(a), Some(b)) = (s(e.t0_s), s(e.t_window_s)) {
+                        let v = (b - a).abs() / (e.t_window_s - e.t0_s);
+                        if v.is_finite() && v > 0.5 {
+                            e.approach_speed_mps = v;
+                        }
+                    }
+                    out.push(e)
+                }
                 None => skipped.push(format!("{label}: range too short")),
             }
         }
@@ -238,6 +252,7 @@ impl Event {
             severity,
             direction: raw.direction,
             speed_mps: v,
+            approach_speed_mps: v,
             fs_hz: fs,
             t0_s: ts,
             t_window_s: t0,

@@ -17,6 +17,7 @@
 use super::causes::CauseTable;
 use super::events::Event;
 use crate::calibrate::stats::erfc;
+use crate::places::Direction;
 use crate::rng::Stream;
 
 /// Speed groups: indices sorted by speed, a new group where the gap
@@ -155,9 +156,40 @@ pub fn profile_value(t: &CauseTable, events: &[usize], weights: Option<&[f64]>) 
     }
 }
 
-/// Bootstrap 95 % interval of [`profile_value`] over events (resampled
-/// with replacement, `reps` times, seeded).
-pub fn bootstrap_ci(t: &CauseTable, events: &[usize], reps: usize, seed: u64) -> Option<[f64; 2]> {
+/// Per event, the index of its lane: place and direction of travel.
+/// Passes down the same lane share its road, so they are not independent
+/// draws (see [`bootstrap_ci`]).
+pub fn lanes(events: &[Event]) -> Vec<usize> {
+    let mut keys: Vec<(&str, bool)> = Vec::new();
+    events
+        .iter()
+        .map(|e| {
+            let k = (e.place_id.as_str(), e.direction == Direction::Backward);
+            match keys.iter().position(|x| *x == k) {
+                Some(i) => i,
+                None => {
+                    keys.push(k);
+                    keys.len() - 1
+                }
+            }
+        })
+        .collect()
+}
+
+/// Bootstrap 95 % interval of [`profile_value`] over `events` (seeded,
+/// `reps` resamples). Whole lanes (`lane[i]` per event, from [`lanes`])
+/// are resampled with replacement when the events span at least
+/// [`MIN_LANES`] of them, single events otherwise: the passes down one
+/// lane share its random road and its one geometry, and resampling them
+/// one by one gave intervals that held the truth on 3 of 6 tire-envelope
+/// and 2 of 6 damper days.
+pub fn bootstrap_ci(
+    t: &CauseTable,
+    events: &[usize],
+    lane: &[usize],
+    reps: usize,
+    seed: u64,
+) -> Option<[f64; 2]> {
     let used: Vec<usize> = events
         .iter()
         .copied()
@@ -166,12 +198,24 @@ pub fn bootstrap_ci(t: &CauseTable, events: &[usize], reps: usize, seed: u64) ->
     if used.len() < 3 {
         return None;
     }
+    let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (k, &i) in used.iter().enumerate() {
+        match groups.iter_mut().find(|g| g.0 == lane[i]) {
+            Some(g) => g.1.push(k),
+            None => groups.push((lane[i], vec![k])),
+        }
+    }
+    if groups.len() < MIN_LANES {
+        groups = (0..used.len()).map(|k| (k, vec![k])).collect();
+    }
     let mut rng = Stream::new(seed, 8);
     let mut vals = Vec::with_capacity(reps);
     for _ in 0..reps {
         let mut w = vec![0.0; used.len()];
-        for _ in 0..used.len() {
-            w[(rng.next_u64() % used.len() as u64) as usize] += 1.0;
+        for _ in 0..groups.len() {
+            for &k in &groups[(rng.next_u64() % groups.len() as u64) as usize].1 {
+                w[k] += 1.0;
+            }
         }
         if let Some(v) = profile_value(t, &used, Some(&w)) {
             vals.push(v);
@@ -184,6 +228,9 @@ pub fn bootstrap_ci(t: &CauseTable, events: &[usize], reps: usize, seed: u64) ->
     let q = |p: f64| vals[((p * (vals.len() - 1) as f64).round() as usize).min(vals.len() - 1)];
     Some([q(0.025), q(0.975)])
 }
+
+/// Fewest lanes resampled whole by [`bootstrap_ci`].
+pub const MIN_LANES: usize = 4;
 
 /// Held-out verdict on one cause.
 #[derive(Clone, Debug, PartialEq)]

@@ -27,7 +27,7 @@ pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Sever
 pub use detect::{detect, Candidate, DetectConfig, Direction};
 pub use latency::{fit_latency, LatencyFit, ShiftObs};
 pub use survey::{
-    analyze, comfort_class, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
+    analyze, comfort_class, track_of, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
     SpeedNoise,
 };
 

@@ -311,6 +311,20 @@ fn group_of(c: &Candidate) -> usize {
     c.place * 2 + usize::from(c.direction == Direction::Backward)
 }
 
+/// The capture's GPS track: its NMEA decoded, gated and put on the logger
+/// clock.
+///
+/// # Errors
+/// [`crate::track::TrackError`] when too few fixes survive or no clock exists.
+pub fn track_of(cap: &Capture, gate: &GateConfig) -> Result<Track, crate::track::TrackError> {
+    let report = nmea::decode(&cap.nmea);
+    let fixes: Vec<GpsFix> = report.fixes.iter().map(GpsFix::from).collect();
+    let start = chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
+        .ok()
+        .map(|d| d.with_timezone(&chrono::Utc));
+    Track::build(&fixes, gate, start)
+}
+
 /// Analyse one capture against the catalogue.
 pub fn analyze(
     cap: &Capture,
@@ -318,12 +332,7 @@ pub fn analyze(
     cfg: &PassConfig,
 ) -> (Vec<PassRecord>, CaptureSummary) {
     let mut summary = CaptureSummary::empty(&cap.source);
-    let report = nmea::decode(&cap.nmea);
-    let fixes: Vec<GpsFix> = report.fixes.iter().map(GpsFix::from).collect();
-    let start = chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
-        .ok()
-        .map(|d| d.with_timezone(&chrono::Utc));
-    let track = match Track::build(&fixes, &cfg.gate, start) {
+    let track = match track_of(cap, &cfg.gate) {
         Ok(t) => t,
         Err(e) => {
             summary.error = Some(e.to_string());

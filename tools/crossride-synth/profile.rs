@@ -72,25 +72,38 @@ impl LaneRoad {
         self.h_m[i] + f * (self.h_m[i + 1] - self.h_m[i])
     }
 
-    /// The enveloping tire's input: the moving average of the profile over a
-    /// contact length (odd number of grid points, centred).
+    /// The enveloping tire's input: the moving average of the profile (linear
+    /// between grid points) over exactly the contact length, centred, at each
+    /// grid point. An average over a whole number of grid points would make
+    /// the footprint up to half a grid step (2.5 mm) other than the one
+    /// written to the truth file.
     pub fn enveloped(&self, contact_m: f64) -> LaneRoad {
-        let half = (((contact_m / self.dx_m - 1.0) / 2.0).round().max(1.0)) as usize;
-        let n = self.h_m.len();
-        let mut prefix = vec![0.0; n + 1];
-        for i in 0..n {
-            prefix[i + 1] = prefix[i] + self.h_m[i];
+        let (h, dx) = (&self.h_m, self.dx_m);
+        let n = h.len();
+        let mut prefix = vec![0.0; n];
+        for i in 1..n {
+            prefix[i] = prefix[i - 1] + 0.5 * dx * (h[i - 1] + h[i]);
         }
+        // The integral of the profile from grid point 0 to `u` grid steps.
+        let integral = |u: f64| -> f64 {
+            if u <= 0.0 {
+                return h[0] * u * dx;
+            }
+            let last = (n - 1) as f64;
+            if u >= last {
+                return prefix[n - 1] + h[n - 1] * (u - last) * dx;
+            }
+            let i = (u as usize).min(n - 2);
+            let f = u - i as f64;
+            prefix[i] + dx * (h[i] * f + 0.5 * (h[i + 1] - h[i]) * f * f)
+        };
+        let half = 0.5 * contact_m / dx;
         let h_m = (0..n)
-            .map(|i| {
-                let a = i.saturating_sub(half);
-                let b = (i + half + 1).min(n);
-                (prefix[b] - prefix[a]) / (b - a) as f64
-            })
+            .map(|i| (integral(i as f64 + half) - integral(i as f64 - half)) / contact_m)
             .collect();
         LaneRoad {
             x0_m: self.x0_m,
-            dx_m: self.dx_m,
+            dx_m: dx,
             h_m,
         }
     }
@@ -293,16 +306,36 @@ mod tests {
     }
 
     #[test]
-    fn envelope_is_a_moving_average() {
-        let mut h = vec![0.0; 101];
-        h[50] = 1.0;
+    fn envelope_is_a_moving_average_of_the_exact_length() {
+        // A sine of wavelength λ comes out scaled by sinc(π L / λ): zero
+        // when the footprint is a whole wavelength, whatever the grid.
+        for (contact_m, lambda_m) in [(0.05, 0.05), (0.123, 0.123), (0.123, 0.4), (0.2, 1.0)] {
+            let r = LaneRoad {
+                x0_m: 0.0,
+                dx_m: DX_M,
+                h_m: (0..4000)
+                    .map(|i| (2.0 * PI * i as f64 * DX_M / lambda_m).sin())
+                    .collect(),
+            };
+            let e = r.enveloped(contact_m);
+            let x = PI * contact_m / lambda_m;
+            let gain = x.sin() / x;
+            for i in (1000..3000).step_by(37) {
+                let want = gain * (2.0 * PI * i as f64 * DX_M / lambda_m).sin();
+                assert!(
+                    (e.h_m[i] - want).abs() < 2e-3,
+                    "L {contact_m} λ {lambda_m} at {i}: {} vs {want}",
+                    e.h_m[i]
+                );
+            }
+        }
+        // A ramp is kept.
         let r = LaneRoad {
             x0_m: 0.0,
-            dx_m: 0.01,
-            h_m: h,
+            dx_m: DX_M,
+            h_m: (0..200).map(|i| 0.01 * i as f64).collect(),
         };
-        let e = r.enveloped(0.05);
-        assert!((e.h_m[50] - 0.2).abs() < 1e-12 && (e.h_m[48] - 0.2).abs() < 1e-12);
-        assert_eq!(e.h_m[47], 0.0);
+        let e = r.enveloped(0.137);
+        assert!((e.h_m[100] - 1.0).abs() < 1e-12);
     }
 }
