@@ -422,6 +422,13 @@ impl Cause for DamperAsymmetryCause {
 pub struct WheelLiftoffCause;
 
 const LIFTOFF_MIN_M: f64 = 0.008;
+/// The lift-off score's window about each feature, s: from this far ahead
+/// (the shift's uncertainty)...
+const LIFTOFF_BEFORE_S: f64 = 0.010;
+/// ... to this far behind (the wheel's and body's transient).
+const LIFTOFF_AFTER_S: f64 = 0.080;
+/// Corner of the lift-off score's high-pass, Hz.
+const LIFTOFF_HP_HZ: f64 = 20.0;
 
 impl Cause for WheelLiftoffCause {
     fn name(&self) -> &'static str {
@@ -447,6 +454,34 @@ impl Cause for WheelLiftoffCause {
         let _ = stat;
         (c, 0)
     }
+    /// Fitted on the whole record of each pass the cause applies to, not
+    /// on the high-passed groove windows the cause is judged on: there the
+    /// model, which lacks the random surface that also unloads the tire,
+    /// needs more lift-off than there is (about 20 and 18 mm on two days of
+    /// 23.3 mm, intervals excluding it; about 22 and 20 mm over the record,
+    /// intervals holding it).
+    fn parameter(
+        &self,
+        ctx: &Context,
+        t: &CauseTable,
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
+        let scores: Vec<Option<Vec<Score>>> = (0..t.scores.len())
+            .into_par_iter()
+            .map(|i| {
+                t.scores[i].as_ref()?;
+                simulate_columns(ctx, i, &t.columns)
+            })
+            .collect();
+        let full = self.table_of(t.columns.clone(), t.neutral, scores);
+        let all: Vec<usize> = (0..full.scores.len()).collect();
+        Some(Parameter {
+            name: self.param_name().into(),
+            value: profile_value(&full, &all, None)?,
+            ci95: bootstrap_ci(&full, &all, &lanes(ctx.events), reps, seed)?,
+        })
+    }
     fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
         let base = ctx.base.sims[i].as_ref()?;
         let p = &ctx.base.spec.vehicle;
@@ -458,8 +493,43 @@ impl Cause for WheelLiftoffCause {
         if min_dyn_m > -LIFTOFF_MIN_M {
             return None;
         }
-        simulate_columns(ctx, i, cols)
+        // Scored on the floor near the grooves (or the bump) alone, above
+        // LIFTOFF_HP_HZ: a wheel that cannot be pulled into a groove
+        // changes the floor there for tens of ms and over a broad band,
+        // while on a crossing the random surface, which the model does not
+        // know, fills the whole record below the wheel hop. Over the whole
+        // record the gain was diluted to 1–2 % and not significant on 5 of
+        // 6 lift-off days.
+        let e = &ctx.events[i];
+        let hp = liftoff_highpass(e.fs_hz)?;
+        let measured = hp.sosfilt(&e.floor);
+        let energy: f64 = e.range.clone().map(|k| measured[k] * measured[k]).sum();
+        let sh = ctx.base.shifts[i];
+        cols.iter()
+            .map(|c| {
+                let s = e.simulate(&spec_with(ctx, c))?;
+                let b = e.best_shift(&s, sh, SHIFT_LOCAL);
+                let sim = hp.sosfilt(&s.floor);
+                let ssr = e.near_relief_ssr(&measured, &sim, b, LIFTOFF_BEFORE_S, LIFTOFF_AFTER_S);
+                Some(Score::nan(ssr / energy.max(1e-12)))
+            })
+            .collect()
     }
+}
+
+/// The high-pass of the lift-off score.
+fn liftoff_highpass(fs_hz: f64) -> Option<crate::comfort::sos::Sos> {
+    let w = crate::comfort::Weighting {
+        name: "HP-liftoff",
+        purpose:
+            "keeps the groove transients, drops the random surface's body and wheel-hop response",
+        f1_hz: LIFTOFF_HP_HZ,
+        f2_hz: 0.45 * fs_hz,
+        transition: None,
+        step: None,
+        gain: 1.0,
+    };
+    crate::comfort::sos::Sos::try_design(&w, fs_hz).ok()
 }
 
 /// `gps_latency`: a window placed from GPS alone lies `v·τ + c` ahead of

@@ -378,6 +378,46 @@ impl Event {
         }
     }
 
+    /// Residual sum of squares of `simulated` delayed by `shift` samples
+    /// against `measured` (both on this event's samples), over the samples
+    /// of the range from `before_s` ahead of the relief's features
+    /// (grooves, the bump) to `after_s` behind them: where the
+    /// deterministic input acts, and not the random road between.
+    pub fn near_relief_ssr(
+        &self,
+        measured: &[f64],
+        simulated: &[f64],
+        shift: i64,
+        before_s: f64,
+        after_s: f64,
+    ) -> f64 {
+        let (before, after) = (
+            (before_s * self.fs_hz).round() as i64,
+            (after_s * self.fs_hz).round() as i64,
+        );
+        let n = simulated.len() as i64;
+        // Sample j of the simulation is near a feature when one lies in
+        // [j − after, j + before]: a running count of relief samples.
+        let mut prefix = vec![0i64; self.relief.len() + 1];
+        for (k, h) in self.relief.iter().enumerate() {
+            prefix[k + 1] = prefix[k] + i64::from(*h != 0.0);
+        }
+        let len = self.relief.len() as i64;
+        let near = |j: i64| {
+            let a = (j - after).clamp(0, len) as usize;
+            let b = (j + before + 1).clamp(0, len) as usize;
+            prefix[b] > prefix[a]
+        };
+        let mut e = 0.0;
+        for i in self.range.clone() {
+            let j = (i as i64 - shift).clamp(0, n - 1);
+            if near(j) {
+                e += (measured[i] - simulated[j as usize]).powi(2);
+            }
+        }
+        e
+    }
+
     /// Speed, km/h.
     pub fn kmh(&self) -> f64 {
         self.speed_mps * 3.6
