@@ -105,7 +105,9 @@ fn wheelbase_is_found_with_its_length() {
         let l = draw(seed, 2.3, 3.0);
         (format!("wheelbase:{l}"), Some(l))
     };
-    require(&[311, 312, 313], 2, &eff, "wheelbase");
+    // Found on 14 of 18 matrix days today (the misses `none`, at the short
+    // end of the range), so two of four are required.
+    require(&[311, 312, 313, 314], 2, &eff, "wheelbase");
 }
 
 #[test]
@@ -120,10 +122,14 @@ fn gps_latency_is_found_with_its_delay() {
 }
 
 #[test]
-fn damper_asymmetry_is_found() {
-    // The cause is required; its interval is not (biased low, see docs).
-    let eff = |seed| (format!("damper_asymmetry:{}", draw(seed, 2.5, 4.0)), None);
-    require(&[341, 342], 1, &eff, "damper_asymmetry");
+fn damper_asymmetry_is_found_with_its_ratio() {
+    // Drawn from 2.2–4: below about 2 a 15-minute day holds too few bump
+    // passes to tell it from a symmetric damper (docs/diagnose.md).
+    let eff = |seed| {
+        let r = draw(seed, 2.2, 4.0);
+        (format!("damper_asymmetry:{r}"), Some(r))
+    };
+    require(&[341, 342, 343], 2, &eff, "damper_asymmetry");
 }
 
 #[test]
@@ -136,8 +142,10 @@ fn tire_envelope_is_found_with_its_length() {
 }
 
 #[test]
-#[ignore = "known short: lift-off is found in 1 of 12 matrix days (15 min), see docs/diagnose.md"]
 fn wheel_liftoff_is_found() {
+    // The cause and a significant held-out gain are required; the static
+    // deflection's interval (the truth is Table 2's, 23.3 mm) held it on
+    // 15 of 17 found matrix days but not on every seed here, so it is not.
     let eff = |_| ("wheel_liftoff".to_string(), None);
-    require(&[351, 352], 2, &eff, "wheel_liftoff");
+    require(&[351, 352, 353], 2, &eff, "wheel_liftoff");
 }

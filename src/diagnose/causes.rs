@@ -422,13 +422,6 @@ impl Cause for DamperAsymmetryCause {
 pub struct WheelLiftoffCause;
 
 const LIFTOFF_MIN_M: f64 = 0.008;
-/// The lift-off score's window about each feature, s: from this far ahead
-/// (the shift's uncertainty)...
-const LIFTOFF_BEFORE_S: f64 = 0.010;
-/// ... to this far behind (the wheel's and body's transient).
-const LIFTOFF_AFTER_S: f64 = 0.080;
-/// Corner of the lift-off score's high-pass, Hz.
-const LIFTOFF_HP_HZ: f64 = 20.0;
 
 impl Cause for WheelLiftoffCause {
     fn name(&self) -> &'static str {
@@ -437,8 +430,7 @@ impl Cause for WheelLiftoffCause {
     fn param_name(&self) -> &'static str {
         "static_deflection_m"
     }
-    fn columns(&self, ctx: &Context) -> (Vec<Column>, usize) {
-        let stat = ctx.base.spec.vehicle.static_tire_deflection_m();
+    fn columns(&self, _: &Context) -> (Vec<Column>, usize) {
         let mut c = vec![Column {
             value: f64::INFINITY,
             extension: Extension::None,
@@ -451,7 +443,6 @@ impl Cause for WheelLiftoffCause {
                 },
             });
         }
-        let _ = stat;
         (c, 0)
     }
     /// Fitted on the whole record of each pass the cause applies to, not
@@ -494,42 +485,22 @@ impl Cause for WheelLiftoffCause {
             return None;
         }
         // Scored on the floor near the grooves (or the bump) alone, above
-        // LIFTOFF_HP_HZ: a wheel that cannot be pulled into a groove
-        // changes the floor there for tens of ms and over a broad band,
-        // while on a crossing the random surface, which the model does not
-        // know, fills the whole record below the wheel hop. Over the whole
-        // record the gain was diluted to 1–2 % and not significant on 5 of
-        // 6 lift-off days.
+        // 20 Hz ([`Event::relief_score`]): a wheel that cannot be pulled
+        // into a groove changes the floor there for tens of ms and over a
+        // broad band, while on a crossing the random surface, which the
+        // model does not know, fills the whole record below the wheel hop.
+        // Over the whole record the gain was diluted to 1–2 % and not
+        // significant on 5 of 6 lift-off days.
         let e = &ctx.events[i];
-        let hp = liftoff_highpass(e.fs_hz)?;
-        let measured = hp.sosfilt(&e.floor);
-        let energy: f64 = e.range.clone().map(|k| measured[k] * measured[k]).sum();
         let sh = ctx.base.shifts[i];
         cols.iter()
             .map(|c| {
                 let s = e.simulate(&spec_with(ctx, c))?;
                 let b = e.best_shift(&s, sh, SHIFT_LOCAL);
-                let sim = hp.sosfilt(&s.floor);
-                let ssr = e.near_relief_ssr(&measured, &sim, b, LIFTOFF_BEFORE_S, LIFTOFF_AFTER_S);
-                Some(Score::nan(ssr / energy.max(1e-12)))
+                Some(Score::nan(e.relief_score(&s, b)))
             })
             .collect()
     }
-}
-
-/// The high-pass of the lift-off score.
-fn liftoff_highpass(fs_hz: f64) -> Option<crate::comfort::sos::Sos> {
-    let w = crate::comfort::Weighting {
-        name: "HP-liftoff",
-        purpose:
-            "keeps the groove transients, drops the random surface's body and wheel-hop response",
-        f1_hz: LIFTOFF_HP_HZ,
-        f2_hz: 0.45 * fs_hz,
-        transition: None,
-        step: None,
-        gain: 1.0,
-    };
-    crate::comfort::sos::Sos::try_design(&w, fs_hz).ok()
 }
 
 /// `gps_latency`: a window placed from GPS alone lies `v·τ + c` ahead of

@@ -79,6 +79,34 @@ pub struct Event {
     /// 1 / measured energy over the range: seat, floor.
     pub weights: (f64, f64),
     hp: Option<Sos>,
+    /// The measured floor above [`RELIEF_HP_HZ`] and its energy over the
+    /// range (see [`Event::relief_score`]).
+    relief_hp: Option<(Sos, Vec<f64>, f64)>,
+}
+
+/// The relief score's window about each feature, s: from this far ahead
+/// (the shift's uncertainty)...
+pub const RELIEF_BEFORE_S: f64 = 0.010;
+/// ... to this far behind (the wheel's and body's transient).
+pub const RELIEF_AFTER_S: f64 = 0.080;
+/// Corner of the relief score's high-pass, Hz: above the body modes and
+/// the wheel hop, where the random surface's response has little energy and
+/// a groove's transient much.
+pub const RELIEF_HP_HZ: f64 = 20.0;
+
+/// The relief score's high-pass at `fs_hz`.
+fn relief_highpass(fs_hz: f64) -> Option<Sos> {
+    let w = crate::comfort::Weighting {
+        name: "HP-relief",
+        purpose:
+            "keeps the groove transients, drops the random surface's body and wheel-hop response",
+        f1_hz: RELIEF_HP_HZ,
+        f2_hz: 0.45 * fs_hz,
+        transition: None,
+        step: None,
+        gain: 1.0,
+    };
+    Sos::try_design(&w, fs_hz).ok()
 }
 
 /// Signal preprocessing of an event kind (applied alike to measured and
@@ -240,7 +268,13 @@ impl Event {
             .position(|h| *h != 0.0)
             .unwrap_or(0)
             .saturating_sub(1);
+        let relief_hp = relief_highpass(fs).map(|f| {
+            let m = f.sosfilt(&floor);
+            let e: f64 = range.clone().map(|k| m[k] * m[k]).sum();
+            (f, m, e)
+        });
         Some(Event {
+            relief_hp,
             relief,
             lead,
             weights,
@@ -383,7 +417,7 @@ impl Event {
     /// of the range from `before_s` ahead of the relief's features
     /// (grooves, the bump) to `after_s` behind them: where the
     /// deterministic input acts, and not the random road between.
-    pub fn near_relief_ssr(
+    fn near_relief_ssr(
         &self,
         measured: &[f64],
         simulated: &[f64],
@@ -416,6 +450,21 @@ impl Event {
             }
         }
         e
+    }
+
+    /// Floor residual of `sim` delayed by `shift` samples above
+    /// [`RELIEF_HP_HZ`] near the relief's features (from [`RELIEF_BEFORE_S`]
+    /// ahead to [`RELIEF_AFTER_S`] behind), relative to the measured
+    /// floor's energy above it over the range. On a crossing this is what
+    /// the grooves do to the car, with little of the random surface, which
+    /// the model does not know; NaN without the filter.
+    pub fn relief_score(&self, sim: &Sim, shift: i64) -> f64 {
+        let Some((hp, measured, energy)) = &self.relief_hp else {
+            return f64::NAN;
+        };
+        let simulated = hp.sosfilt(&sim.floor);
+        self.near_relief_ssr(measured, &simulated, shift, RELIEF_BEFORE_S, RELIEF_AFTER_S)
+            / energy.max(1e-12)
     }
 
     /// Speed, km/h.

@@ -266,6 +266,26 @@ pub fn diagnose(
             note,
         });
     }
+    // Each cause is judged on its own metric (the footprint on spectra,
+    // lift-off near the grooves, latency on window placement), so two
+    // present causes are ranked on one: the held-out floor residual near
+    // the relief above 20 Hz, where all the vehicle causes act
+    // (gps_latency, which leaves the vehicle alone, keeps its own gain).
+    // Ranked by their own gains, lift-off outranked the true cause on
+    // wheelbase and tire-envelope days.
+    if present.len() > 1 {
+        for (g, ci) in present.iter_mut() {
+            let t = &judged[*ci].0;
+            if t.cause != "gps_latency" {
+                *g = relief_gain(&ctx, t, &folds);
+                candidates[*ci].note = Some(format!(
+                    "{}; ranked on the held-out floor residual near the relief above 20 Hz: {:.1} % lower",
+                    candidates[*ci].note.clone().unwrap_or_default(),
+                    100.0 * *g
+                ));
+            }
+        }
+    }
     present.sort_by(|a, b| b.0.total_cmp(&a.0));
     let ranking: Vec<String> = present
         .iter()
@@ -430,7 +450,12 @@ fn gains(
             let sh = e.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let es = e.score(&s, sh, true);
             let m = e.awz_measured;
+            let relief = [
+                e.relief_score(ctx.base.sims[i].as_ref()?, ctx.base.shifts[i]),
+                e.relief_score(&s, sh),
+            ];
             Some(GainRow {
+                relief,
                 bump: e.is_bump,
                 ssr: [bs.seat_ssr, es.seat_ssr],
                 ssy: bs.seat_ssy,
@@ -462,11 +487,54 @@ fn gains(
     }
     let prim = |k: usize| rows.iter().map(|r| r.primary[k]).sum::<f64>();
     out.push(mk("residual_energy", prim(0), prim(1)));
+    let near: Vec<&GainRow> = rows
+        .iter()
+        .filter(|r| r.relief.iter().all(|v| v.is_finite()))
+        .collect();
+    if !near.is_empty() {
+        let sum = |k: usize| near.iter().map(|r| r.relief[k]).sum::<f64>();
+        out.push(mk("relief_residual", sum(0), sum(1)));
+    }
     out
+}
+
+/// Held-out relief-score gain ([`events::Event::relief_score`]) of the
+/// cause of table `t`: each fold's column fitted on its training cell, on
+/// every event of its test cell.
+fn relief_gain(
+    ctx: &causes::Context,
+    t: &causes::CauseTable,
+    folds: &[(Vec<usize>, Vec<usize>)],
+) -> f64 {
+    use rayon::prelude::*;
+    let jobs: Vec<(usize, usize)> = folds
+        .iter()
+        .filter_map(|(train, test)| Some((selection::best_column(t, train)?, test)))
+        .flat_map(|(c, test)| test.iter().map(move |&i| (i, c)))
+        .collect();
+    let (b, e) = jobs
+        .par_iter()
+        .filter_map(|&(i, c)| {
+            let ev = &ctx.events[i];
+            let base = ctx.base.sims[i].as_ref()?;
+            let b = ev.relief_score(base, ctx.base.shifts[i]);
+            let s = ev.simulate(&t.columns[c].spec(&ctx.base.spec.vehicle))?;
+            let sh = ev.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
+            let e = ev.relief_score(&s, sh);
+            (b.is_finite() && e.is_finite()).then_some((b, e))
+        })
+        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
+    if b > 0.0 {
+        (b - e) / b
+    } else {
+        0.0
+    }
 }
 
 /// One held-out event's figures, base `[0]` and extended `[1]`.
 struct GainRow {
+    /// [`events::Event::relief_score`], base and extended.
+    relief: [f64; 2],
     bump: bool,
     ssr: [f64; 2],
     ssy: f64,
