@@ -679,14 +679,33 @@ mod tests {
             .collect()
     }
 
+    fn crossing() -> Place {
+        Place {
+            id: "C1".into(),
+            kind: PlaceKind::Crossing(crate::places::Crossing {
+                tracks: 2,
+                severity: None,
+                approach_m: 3.5,
+                gauge_m: 1.5,
+                between_tracks_m: 3.0,
+                groove_width_m: 0.10,
+                groove_depth_m: 0.03,
+            }),
+            ..bump()
+        }
+    }
+
     fn fitted(cause: &dyn Cause, truth: Extension) -> f64 {
+        fitted_on(cause, truth, &bump())
+    }
+
+    fn fitted_on(cause: &dyn Cause, truth: Extension, place: &Place) -> f64 {
         let p = QuarterCarParams::default();
         let truth = ModelSpec {
             vehicle: p.clone(),
             extension: truth,
         };
-        let place = bump();
-        let ev = events(&truth, &place);
+        let ev = events(&truth, place);
         let base = Base::run(&ev, &ModelSpec::base(p));
         let ctx = Context {
             events: &ev,
@@ -718,5 +737,61 @@ mod tests {
             },
         );
         assert!((r - 3.0).abs() < 0.25, "{r}");
+    }
+
+    #[test]
+    fn noise_free_liftoff_is_recovered_near_the_grooves() {
+        // The Table 2 car's static deflection, 23.3 mm, on a double-track
+        // crossing with 30 mm flangeways; the grid is 4 mm.
+        let truth = QuarterCarParams::default().static_tire_deflection_m();
+        let s = fitted_on(
+            &WheelLiftoffCause,
+            Extension::WheelLiftoff {
+                static_deflection_m: truth,
+            },
+            &crossing(),
+        );
+        assert!((s - truth).abs() < 0.002, "{s} for {truth}");
+    }
+
+    #[test]
+    fn relief_score_sees_only_the_features() {
+        // A measurement equal to the model scores 0; a disturbance on the
+        // random road after the last groove's transient raises the whole-
+        // range score and leaves the relief score at 0.
+        let spec = ModelSpec::base(QuarterCarParams::default());
+        let place = crossing();
+        let v = 30.0 / 3.6;
+        let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
+        let raw = Raw {
+            place: &place,
+            direction: Direction::Forward,
+            speed_mps: v,
+            fs_hz: 1000.0,
+            t0_s: 0.0,
+            t_window_s: 4.0,
+            t_gps_s: None,
+            aligned: true,
+        };
+        let zero = Event::new(&raw, vec![0.0; n], vec![0.0; n]).unwrap();
+        let out = spec.simulate(&zero.relief, 1e-3, v).unwrap();
+        let clean =
+            Event::new(&raw, out.seat_acc_mps2.clone(), out.floor_acc_mps2.clone()).unwrap();
+        let sim = clean.simulate(&spec).unwrap();
+        assert!(clean.relief_score(&sim, 0) < 1e-20);
+        let last = clean.relief.iter().rposition(|h| *h != 0.0).unwrap();
+        let at = last + 200;
+        assert!(at + 50 < clean.range.end, "{at} {:?}", clean.range);
+        let mut floor = out.floor_acc_mps2;
+        for (k, a) in floor.iter_mut().enumerate().skip(at).take(50) {
+            *a += 5.0 * (k as f64 * 0.7).sin();
+        }
+        let hit = Event::new(&raw, out.seat_acc_mps2, floor).unwrap();
+        assert!(hit.score(&sim, 0, false).primary > 1e-3);
+        assert!(
+            hit.relief_score(&sim, 0) < 1e-6,
+            "{}",
+            hit.relief_score(&sim, 0)
+        );
     }
 }
