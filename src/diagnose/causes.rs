@@ -85,10 +85,22 @@ pub trait Cause: Sync {
         seed: u64,
     ) -> Option<Parameter> {
         let all: Vec<usize> = (0..t.scores.len()).collect();
+        self.fit_on(ctx, t, &all, reps, seed)
+    }
+    /// The parameter fitted on `events` of table `t`: the profile's minimum,
+    /// and a bootstrap over those events (whole lanes when they span enough).
+    fn fit_on(
+        &self,
+        ctx: &Context,
+        t: &CauseTable,
+        events: &[usize],
+        reps: usize,
+        seed: u64,
+    ) -> Option<Parameter> {
         Some(Parameter {
             name: self.param_name().into(),
-            value: profile_value(t, &all, None)?,
-            ci95: bootstrap_ci(t, &all, &lanes(ctx.events), reps, seed)?,
+            value: profile_value(t, events, None)?,
+            ci95: bootstrap_ci(t, events, &lanes(ctx.events), reps, seed)?,
         })
     }
     /// Sentences with figures from the cause's own table (default: none).
@@ -397,11 +409,7 @@ impl Cause for DamperAsymmetryCause {
         } else {
             (0..t.scores.len()).collect()
         };
-        Some(Parameter {
-            name: self.param_name().into(),
-            value: profile_value(t, &used, None)?,
-            ci95: bootstrap_ci(t, &used, &lanes(ctx.events), reps, seed)?,
-        })
+        self.fit_on(ctx, t, &used, reps, seed)
     }
     /// An asymmetry only when its interval excludes a symmetric damper.
     fn material(&self, p: &Parameter) -> Result<(), String> {
@@ -467,11 +475,7 @@ impl Cause for WheelLiftoffCause {
             .collect();
         let full = self.table_of(t.columns.clone(), t.neutral, scores);
         let all: Vec<usize> = (0..full.scores.len()).collect();
-        Some(Parameter {
-            name: self.param_name().into(),
-            value: profile_value(&full, &all, None)?,
-            ci95: bootstrap_ci(&full, &all, &lanes(ctx.events), reps, seed)?,
-        })
+        self.fit_on(ctx, &full, &all, reps, seed)
     }
     fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
         let base = ctx.base.sims[i].as_ref()?;
@@ -653,27 +657,38 @@ mod tests {
         }
     }
 
+    /// A pass over `place` at `kmh` with 4 s of record before the window
+    /// and 1.2 s after, and that record's length in samples.
+    fn raw_at(place: &Place, kmh: f64) -> (Raw<'_>, usize) {
+        let v = kmh / 3.6;
+        let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
+        let raw = Raw {
+            place,
+            direction: Direction::Forward,
+            speed_mps: v,
+            fs_hz: 1000.0,
+            t0_s: 0.0,
+            t_window_s: 4.0,
+            t_gps_s: None,
+            aligned: true,
+        };
+        (raw, n)
+    }
+
+    /// `truth`'s noise-free response over the pass `raw`.
+    fn measured(truth: &ModelSpec, raw: &Raw, n: usize) -> crate::vehicle::discrete::Outputs {
+        let zero = Event::new(raw, vec![0.0; n], vec![0.0; n]).unwrap();
+        truth.simulate(&zero.relief, 1e-3, raw.speed_mps).unwrap()
+    }
+
     /// Noise-free passes simulated with `truth`: events whose measurement is
     /// that model's response.
     fn events(truth: &ModelSpec, place: &Place) -> Vec<Event> {
         [20.0, 30.0, 40.0, 50.0]
             .iter()
-            .map(|kmh| {
-                let v = kmh / 3.6;
-                let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
-                let raw = Raw {
-                    place,
-                    direction: Direction::Forward,
-                    speed_mps: v,
-                    fs_hz: 1000.0,
-                    t0_s: 0.0,
-                    t_window_s: 4.0,
-                    t_gps_s: None,
-                    aligned: true,
-                };
-                let zero = Event::new(&raw, vec![0.0; n], vec![0.0; n]).unwrap();
-                let road = zero.relief.clone();
-                let out = truth.simulate(&road, 1e-3, v).unwrap();
+            .map(|&kmh| {
+                let (raw, n) = raw_at(place, kmh);
+                let out = measured(truth, &raw, n);
                 Event::new(&raw, out.seat_acc_mps2, out.floor_acc_mps2).unwrap()
             })
             .collect()
@@ -761,20 +776,8 @@ mod tests {
         // range score and leaves the relief score at 0.
         let spec = ModelSpec::base(QuarterCarParams::default());
         let place = crossing();
-        let v = 30.0 / 3.6;
-        let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
-        let raw = Raw {
-            place: &place,
-            direction: Direction::Forward,
-            speed_mps: v,
-            fs_hz: 1000.0,
-            t0_s: 0.0,
-            t_window_s: 4.0,
-            t_gps_s: None,
-            aligned: true,
-        };
-        let zero = Event::new(&raw, vec![0.0; n], vec![0.0; n]).unwrap();
-        let out = spec.simulate(&zero.relief, 1e-3, v).unwrap();
+        let (raw, n) = raw_at(&place, 30.0);
+        let out = measured(&spec, &raw, n);
         let clean =
             Event::new(&raw, out.seat_acc_mps2.clone(), out.floor_acc_mps2.clone()).unwrap();
         let sim = clean.simulate(&spec).unwrap();
