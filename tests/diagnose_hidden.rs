@@ -145,7 +145,7 @@ fn tire_envelope_is_found_with_its_length() {
 fn wheel_liftoff_is_found() {
     // The cause and a significant held-out gain are required; the static
     // deflection's interval (the truth is Table 2's, 23.3 mm) held it on
-    // 15 of 17 found matrix days but not on every seed here, so it is not.
+    // 14 of 17 found matrix days but not on every seed here, so it is not.
     let eff = |_| ("wheel_liftoff".to_string(), None);
     require(&[351, 352, 353], 2, &eff, "wheel_liftoff");
 }

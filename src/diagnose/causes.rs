@@ -237,7 +237,7 @@ impl Cause for WheelbaseCause {
                 rear_share,
             } = c.extension
             else {
-                out.push(e.score(base, sh, false));
+                out.push(wheelbase_score(e, base, sh));
                 continue;
             };
             if cache.as_ref().is_none_or(|k| k.0 != wheelbase_m) {
@@ -267,9 +267,21 @@ impl Cause for WheelbaseCause {
                 e.preprocess(&mut s.floor);
             }
             let b = e.best_shift(&s, sh, 2);
-            out.push(e.score(&s, b, false));
+            out.push(wheelbase_score(e, &s, b));
         }
         Some(out)
+    }
+}
+
+/// A wheelbase column's score: on a bump the seat and floor residual, on a
+/// crossing the floor residual above 20 Hz ([`Event::hp_score`]), where the
+/// rear axle's groove transients stand out of the unsimulated random
+/// surface's response.
+fn wheelbase_score(e: &Event, s: &Sim, shift: i64) -> Score {
+    if e.is_bump {
+        e.score(s, shift, false)
+    } else {
+        Score::nan(e.hp_score(s, shift))
     }
 }
 

@@ -467,6 +467,26 @@ impl Event {
             / energy.max(1e-12)
     }
 
+    /// Floor residual of `sim` delayed by `shift` samples above
+    /// [`RELIEF_HP_HZ`] over the whole range, relative to the measured
+    /// floor's energy above it; NaN without the filter.
+    pub fn hp_score(&self, sim: &Sim, shift: i64) -> f64 {
+        let Some((hp, measured, energy)) = &self.relief_hp else {
+            return f64::NAN;
+        };
+        let simulated = hp.sosfilt(&sim.floor);
+        let n = simulated.len() as i64;
+        let ssr: f64 = self
+            .range
+            .clone()
+            .map(|i| {
+                let j = (i as i64 - shift).clamp(0, n - 1) as usize;
+                (measured[i] - simulated[j]).powi(2)
+            })
+            .sum();
+        ssr / energy.max(1e-12)
+    }
+
     /// Speed, km/h.
     pub fn kmh(&self) -> f64 {
         self.speed_mps * 3.6

@@ -268,18 +268,19 @@ pub fn diagnose(
     }
     // Each cause is judged on its own metric (the footprint on spectra,
     // lift-off near the grooves, latency on window placement), so two
-    // present causes are ranked on one: the held-out floor residual near
-    // the relief above 20 Hz, where all the vehicle causes act
-    // (gps_latency, which leaves the vehicle alone, keeps its own gain).
-    // Ranked by their own gains, lift-off outranked the true cause on
-    // wheelbase and tire-envelope days.
+    // present causes are ranked on one: the held-out floor residual above
+    // 20 Hz over the whole range, where all the vehicle causes act and a
+    // rear axle's groove transients are in (gps_latency, which leaves the
+    // vehicle alone, keeps its own gain). Ranked by their own gains,
+    // lift-off outranked the true cause on wheelbase and tire-envelope
+    // days; ranked near the front wheel's grooves only, on a wheelbase day.
     if present.len() > 1 {
         for (g, ci) in present.iter_mut() {
             let t = &judged[*ci].0;
             if t.cause != "gps_latency" {
-                *g = relief_gain(&ctx, t, &folds);
+                *g = hp_gain(&ctx, t, &folds);
                 candidates[*ci].note = Some(format!(
-                    "{}; ranked on the held-out floor residual near the relief above 20 Hz: {:.1} % lower",
+                    "{}; ranked on the held-out floor residual above 20 Hz: {:.1} % lower",
                     candidates[*ci].note.clone().unwrap_or_default(),
                     100.0 * *g
                 ));
@@ -498,10 +499,10 @@ fn gains(
     out
 }
 
-/// Held-out relief-score gain ([`events::Event::relief_score`]) of the
+/// Held-out gain in [`events::Event::hp_score`] of the
 /// cause of table `t`: each fold's column fitted on its training cell, on
 /// every event of its test cell.
-fn relief_gain(
+fn hp_gain(
     ctx: &causes::Context,
     t: &causes::CauseTable,
     folds: &[(Vec<usize>, Vec<usize>)],
@@ -517,10 +518,10 @@ fn relief_gain(
         .filter_map(|&(i, c)| {
             let ev = &ctx.events[i];
             let base = ctx.base.sims[i].as_ref()?;
-            let b = ev.relief_score(base, ctx.base.shifts[i]);
+            let b = ev.hp_score(base, ctx.base.shifts[i]);
             let s = ev.simulate(&t.columns[c].spec(&ctx.base.spec.vehicle))?;
             let sh = ev.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
-            let e = ev.relief_score(&s, sh);
+            let e = ev.hp_score(&s, sh);
             (b.is_finite() && e.is_finite()).then_some((b, e))
         })
         .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
