@@ -105,8 +105,8 @@ fn wheelbase_is_found_with_its_length() {
         let l = draw(seed, 2.3, 3.0);
         (format!("wheelbase:{l}"), Some(l))
     };
-    // Found on 14 of 18 matrix days today (the misses `none`, at the short
-    // end of the range), so two of four are required.
+    // Found on 15 of 18 matrix days today (the misses `none`, two of them
+    // at the short end of the range), so two of four are required.
     require(&[311, 312, 313, 314], 2, &eff, "wheelbase");
 }
 
