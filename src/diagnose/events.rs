@@ -412,44 +412,47 @@ impl Event {
         }
     }
 
-    /// Residual sum of squares of `simulated` delayed by `shift` samples
-    /// against `measured` (both on this event's samples), over the samples
-    /// of the range from `before_s` ahead of the relief's features
-    /// (grooves, the bump) to `after_s` behind them: where the
-    /// deterministic input acts, and not the random road between.
-    fn near_relief_ssr(
-        &self,
-        measured: &[f64],
-        simulated: &[f64],
-        shift: i64,
-        before_s: f64,
-        after_s: f64,
-    ) -> f64 {
+    /// Floor residual of `sim` delayed by `shift` samples above
+    /// [`RELIEF_HP_HZ`], relative to the measured floor's energy above it
+    /// over the range; summed over the whole range, or with `near_relief`
+    /// only over the samples from [`RELIEF_BEFORE_S`] ahead of the relief's
+    /// features (grooves, the bump) to [`RELIEF_AFTER_S`] behind them. NaN
+    /// without the filter.
+    fn hp_residual(&self, sim: &Sim, shift: i64, near_relief: bool) -> f64 {
+        let Some((hp, measured, energy)) = &self.relief_hp else {
+            return f64::NAN;
+        };
+        let simulated = hp.sosfilt(&sim.floor);
         let (before, after) = (
-            (before_s * self.fs_hz).round() as i64,
-            (after_s * self.fs_hz).round() as i64,
+            (RELIEF_BEFORE_S * self.fs_hz).round() as i64,
+            (RELIEF_AFTER_S * self.fs_hz).round() as i64,
         );
-        let n = simulated.len() as i64;
         // Sample j of the simulation is near a feature when one lies in
         // [j − after, j + before]: a running count of relief samples.
-        let mut prefix = vec![0i64; self.relief.len() + 1];
-        for (k, h) in self.relief.iter().enumerate() {
-            prefix[k + 1] = prefix[k] + i64::from(*h != 0.0);
-        }
+        let prefix: Option<Vec<i64>> = near_relief.then(|| {
+            let mut c = vec![0i64; self.relief.len() + 1];
+            for (k, h) in self.relief.iter().enumerate() {
+                c[k + 1] = c[k] + i64::from(*h != 0.0);
+            }
+            c
+        });
         let len = self.relief.len() as i64;
         let near = |j: i64| {
-            let a = (j - after).clamp(0, len) as usize;
-            let b = (j + before + 1).clamp(0, len) as usize;
-            prefix[b] > prefix[a]
+            prefix.as_ref().is_none_or(|c| {
+                let a = (j - after).clamp(0, len) as usize;
+                let b = (j + before + 1).clamp(0, len) as usize;
+                c[b] > c[a]
+            })
         };
-        let mut e = 0.0;
+        let n = simulated.len() as i64;
+        let mut ssr = 0.0;
         for i in self.range.clone() {
             let j = (i as i64 - shift).clamp(0, n - 1);
             if near(j) {
-                e += (measured[i] - simulated[j as usize]).powi(2);
+                ssr += (measured[i] - simulated[j as usize]).powi(2);
             }
         }
-        e
+        ssr / energy.max(1e-12)
     }
 
     /// Floor residual of `sim` delayed by `shift` samples above
@@ -459,32 +462,14 @@ impl Event {
     /// the grooves do to the car, with little of the random surface, which
     /// the model does not know; NaN without the filter.
     pub fn relief_score(&self, sim: &Sim, shift: i64) -> f64 {
-        let Some((hp, measured, energy)) = &self.relief_hp else {
-            return f64::NAN;
-        };
-        let simulated = hp.sosfilt(&sim.floor);
-        self.near_relief_ssr(measured, &simulated, shift, RELIEF_BEFORE_S, RELIEF_AFTER_S)
-            / energy.max(1e-12)
+        self.hp_residual(sim, shift, true)
     }
 
     /// Floor residual of `sim` delayed by `shift` samples above
     /// [`RELIEF_HP_HZ`] over the whole range, relative to the measured
     /// floor's energy above it; NaN without the filter.
     pub fn hp_score(&self, sim: &Sim, shift: i64) -> f64 {
-        let Some((hp, measured, energy)) = &self.relief_hp else {
-            return f64::NAN;
-        };
-        let simulated = hp.sosfilt(&sim.floor);
-        let n = simulated.len() as i64;
-        let ssr: f64 = self
-            .range
-            .clone()
-            .map(|i| {
-                let j = (i as i64 - shift).clamp(0, n - 1) as usize;
-                (measured[i] - simulated[j]).powi(2)
-            })
-            .sum();
-        ssr / energy.max(1e-12)
+        self.hp_residual(sim, shift, false)
     }
 
     /// Speed, km/h.

@@ -317,44 +317,45 @@ pub fn diagnose(
             // The parameter, fitted on that base vehicle, is then fitted
             // again on the refitted one, and the vehicle refitted with it.
             if t.cause != "gps_latency" {
-                for round in 0..2 {
+                let refit = |ext: &Extension| {
                     let cc = CalibrateConfig {
-                        model: model.extension.clone(),
+                        model: ext.clone(),
                         ..cc.clone()
                     };
-                    match fit_vehicle_only(data, catalog, &cc) {
-                        Ok(v) => model.vehicle = v,
-                        Err(e) => {
-                            notes.push(format!(
-                                "the vehicle could not be refitted with {} ({e}): the base vehicle is kept under it",
-                                t.cause
-                            ));
-                            break;
-                        }
-                    }
-                    if round == 1 {
-                        break;
-                    }
-                    let refit =
-                        residuals::Base::run(&events, &ModelSpec::base(model.vehicle.clone()));
+                    fit_vehicle_only(data, catalog, &cc)
+                };
+                let mut refitted = refit(&model.extension);
+                if let Ok(v) = &refitted {
+                    model.vehicle = v.clone();
+                    let base = residuals::Base::run(&events, &ModelSpec::base(v.clone()));
                     let ctx2 = causes::Context {
                         events: &events,
-                        base: &refit,
+                        base: &base,
                     };
                     let cause = &causes[ci];
                     let t2 = cause.table(&ctx2);
-                    let Some(p2) = cause.parameter(&ctx2, &t2, cfg.bootstrap, cfg.seed + ci as u64)
-                    else {
-                        break;
-                    };
-                    if let Some(p1) = &candidates[ci].parameter {
-                        evidence.push(format!(
-                            "{}: {} {:.3} [{:.3}, {:.3}] on the base vehicle, {:.3} [{:.3}, {:.3}] on the vehicle refitted with it",
-                            t.cause, p1.name, p1.value, p1.ci95[0], p1.ci95[1], p2.value, p2.ci95[0], p2.ci95[1]
-                        ));
+                    if let Some(p2) =
+                        cause.parameter(&ctx2, &t2, cfg.bootstrap, cfg.seed + ci as u64)
+                    {
+                        if let Some(p1) = &candidates[ci].parameter {
+                            evidence.push(format!(
+                                "{}: {} {:.3} [{:.3}, {:.3}] on the base vehicle, {:.3} [{:.3}, {:.3}] on the vehicle refitted with it",
+                                t.cause, p1.name, p1.value, p1.ci95[0], p1.ci95[1], p2.value, p2.ci95[0], p2.ci95[1]
+                            ));
+                        }
+                        model.extension = with_value(&model.extension, p2.value);
+                        candidates[ci].parameter = Some(p2);
+                        refitted = refit(&model.extension);
+                        if let Ok(v) = &refitted {
+                            model.vehicle = v.clone();
+                        }
                     }
-                    model.extension = with_value(&model.extension, p2.value);
-                    candidates[ci].parameter = Some(p2);
+                }
+                if let Err(e) = refitted {
+                    notes.push(format!(
+                        "the vehicle could not be refitted with {} ({e}): the base vehicle is kept under it",
+                        t.cause
+                    ));
                 }
             }
             gain = gains(&ctx, t, j, &model);
