@@ -213,8 +213,11 @@ fn convert_of_a_damaged_capture_reports_the_damage_and_exits_3() {
         "--force",
     ]);
     assert_eq!(code, 3, "{err}");
-    let at = format!("byte {}", ci.chunk_start_offset);
-    assert!(err.contains("chunk skipped") && err.contains(&at), "{err}");
+    let at = format!("bytes {}-", ci.chunk_start_offset);
+    assert!(
+        err.contains("chunk_undecodable") && err.contains(&at),
+        "{err}"
+    );
     // the undamaged sample still converts with exit 0 and no warning
     let (code, _, err) = crossride(&[
         "convert",

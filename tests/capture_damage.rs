@@ -8,7 +8,7 @@ use crossride::capture::csv::parse_nmea_text;
 use crossride::capture::mcap_raw::{self, op};
 use crossride::capture::{
     read_csv_text, read_mcap_bytes, write_mcap_bytes, Capture, CaptureError, ChannelName,
-    DefectKind, McapWriteOptions,
+    DamageCause, DefectKind, McapWriteOptions,
 };
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -84,13 +84,10 @@ fn check_cut(cut: usize) -> Result<(), TestCaseError> {
                 .all(|(a, b)| a.sentence == b.sentence));
             if c.truncated {
                 let last = c.times_s().last().copied();
-                let report = c.defects.iter().find_map(|d| match d.kind {
-                    DefectKind::Truncated { offset, last_t_s } => Some((offset, last_t_s)),
-                    _ => None,
-                });
-                let (offset, last_t_s) = report.expect("a truncation report");
-                prop_assert_eq!(offset as usize, cut);
-                prop_assert_eq!(last_t_s, last);
+                let report = c.damage.iter().find(|d| d.cause == DamageCause::Truncated);
+                let report = report.expect("a truncation entry in the ledger");
+                prop_assert_eq!(report.bytes.map(|b| b[1] as usize), Some(cut));
+                prop_assert_eq!(report.t_s.map(|t| t[1]), last);
             } else {
                 prop_assert_eq!(c.samples(), s.cap.samples());
             }
@@ -180,37 +177,49 @@ fn corrupt_chunk_is_skipped_and_its_span_reported() {
     }
     let c = read_mcap_bytes(&bytes, "corrupt.mcap").unwrap();
     let start_ns = 1_623_663_002_000_000_000u64; // logger_start_utc 09:30:02.000Z
-    let span = c
-        .defects
+    let entry = c
+        .damage
         .iter()
-        .find_map(|d| match d.kind {
-            DefectKind::CorruptRecord { span_s, offset, .. } => Some((span_s, offset)),
-            _ => None,
-        })
-        .expect("a corrupt-chunk report");
-    assert_eq!(span.1, ci.chunk_start_offset);
-    let (a, b) = span.0.unwrap();
+        .find(|d| d.bytes.is_some_and(|b| b[0] == ci.chunk_start_offset))
+        .expect("a ledger entry for the damaged chunk");
+    assert!(
+        matches!(
+            entry.cause,
+            DamageCause::ChunkUndecodable | DamageCause::ChunkCrc
+        ),
+        "{entry:?}"
+    );
+    let [a, b] = entry.t_s.unwrap();
     assert!((a - (ci.message_start_time - start_ns) as f64 * 1e-9).abs() < 1e-9);
-    assert!((b - (ci.message_end_time - start_ns) as f64 * 1e-9).abs() < 1e-9);
-    // the chunk's /accel messages are lost, the rest is kept
-    let lost_blocks = {
-        let mut n = 0;
-        for m in mcap::MessageStream::new(&shared_bytes("samples/sample-30kmh.mcap")).unwrap() {
-            let m = m.unwrap();
-            if m.channel.topic == "/accel"
-                && (ci.message_start_time..=ci.message_end_time).contains(&m.log_time)
-            {
-                n += 1;
-            }
-        }
-        n
-    };
-    assert_eq!(c.samples(), 240_587 - lost_blocks * 100);
-    assert!(c
+    assert!(b >= (ci.message_end_time - start_ns) as f64 * 1e-9 - 1e-9);
+    // what the chunk lost is charged to it exactly: the samples around it
+    // count them; nothing of it is called a dropout of the logger
+    let lost: u64 = c
+        .damage
+        .iter()
+        .map(|d| d.samples_lost.exact().expect("exact"))
+        .sum();
+    assert!(lost > 0);
+    assert_eq!(c.samples() as u64 + lost, 240_587);
+    assert!(!c
         .defects
         .iter()
         .any(|d| matches!(d.kind, DefectKind::Dropout { .. })));
     assert!(!c.truncated);
+    // the blocks of the chunk that were read before the damage are the
+    // original's, at the original's times
+    let whole = read_mcap_bytes(&shared_bytes("samples/sample-30kmh.mcap"), "s").unwrap();
+    let (t, s) = (c.times_s(), c.channel_v(ChannelName::Seat));
+    let (tw, sw) = (whole.times_s(), whole.channel_v(ChannelName::Seat));
+    let index: std::collections::HashMap<u64, usize> = tw
+        .iter()
+        .enumerate()
+        .map(|(i, x)| (x.to_bits(), i))
+        .collect();
+    for (x, v) in t.iter().zip(&s) {
+        let i = index[&x.to_bits()];
+        assert_eq!(sw[i].to_bits(), v.to_bits());
+    }
 }
 
 fn topics_of(path: &str) -> Vec<String> {
@@ -282,14 +291,22 @@ proptest! {
         let mut lines: Vec<String> = csv.lines().map(String::from).collect();
         lines[k - 1] = damage(&lines[k - 1], how, at, byte);
         let text = lines.join("\n") + "\n";
+        // a damaged data row costs at most its row, never the capture; when
+        // it costs one, the ledger names its line
         match read_csv_text(text.as_bytes(), Some(nmea.as_bytes()), "damaged") {
-            Ok(c) => prop_assert!(c.samples() == 300 || c.samples() == 299),
-            Err(CaptureError::Malformed { line, .. }) => prop_assert_eq!(line, k),
-            Err(CaptureError::TimeBackwards { position, .. }) => {
-                let ok = position == format!("line {k}") || position == format!("line {}", k + 1);
-                prop_assert!(ok, "{}", position);
+            Ok(c) => {
+                prop_assert!(c.samples() == 300 || c.samples() == 299);
+                let lost: u64 = c.damage.iter().filter_map(|d| d.samples_lost.exact()).sum();
+                prop_assert_eq!(c.samples() as u64 + lost, 300, "{:?}", c.damage);
+                if c.samples() == 299 {
+                    let named = c.damage.iter().any(|d| {
+                        d.lines.is_some_and(|[a, b]| a <= k as u64 && k as u64 <= b + 1)
+                    });
+                    prop_assert!(named, "{:?}", c.damage);
+                }
             }
-            Err(e) => prop_assert!(false, "{}", e),
+            Ok(_) => {}
+            Err(e) => prop_assert!(false, "a damaged row must not cost the capture: {}", e),
         }
     }
 

@@ -1,11 +1,14 @@
 //! [`Assembler`]: joins runs of samples read from either format into the
-//! capture's [`Block`]s, finds dropouts and refuses time going backwards.
+//! capture's [`Block`]s, finds dropouts, and keeps out of the blocks what
+//! cannot be on the logger's timeline (stamps that go back or jump
+//! implausibly), as entries of the damage ledger. Damage the readers find
+//! between runs is charged the samples missing around it.
 //!
 //! A run continues the current block when its first stamp is exactly the text
 //! a writer would give that sample (see [`Block`]); so joining never loses a
 //! stamp, and CSV rows and MCAP blocks of the same samples assemble into the
 //! same blocks.
-use super::error::CaptureError;
+use super::damage::{quote, DamageCause, DamageEntry, Loss};
 use super::model::{Block, Defect, DefectKind, NumFormat};
 use super::numfmt::{stamp_format, write_num};
 
@@ -28,12 +31,53 @@ pub struct Run<'a> {
     pub floor_fmt: NumFormat,
 }
 
+/// Where a run came from in the file, for the ledger and for messages.
+#[derive(Clone, Debug, Default)]
+pub struct Place {
+    /// `line 12`, `chunk at byte 400, message 7`.
+    pub position: String,
+    /// Lines of the run (CSV), inclusive.
+    pub lines: Option<[u64; 2]>,
+    /// Bytes of the record the run came from (MCAP), `[start, end)`.
+    pub bytes: Option<[u64; 2]>,
+}
+
 /// State of the block being filled.
+#[derive(Clone, Copy)]
 struct Current {
     ticks0: Option<i64>,
     step_ticks: Option<i64>,
     stamp_fmt: NumFormat,
 }
+
+/// The last block was opened by a jump forward in time; if the next run
+/// steps back between the jump's two sides, the jump was a bad stamp.
+struct Jump {
+    /// Time of the last sample before the jump (None: the block is the first).
+    before_s: Option<f64>,
+    /// Index of the dropout defect the jump made, if any.
+    defect: Option<usize>,
+    /// Index of the ledger entry the jump's gap was given to, if any.
+    entry: Option<usize>,
+    /// The state of the block before the jump, to continue it again.
+    prev: Option<Current>,
+}
+
+/// A ledger entry still waiting for the samples it cost: the next run's
+/// stamps tell how many are missing.
+struct Pending {
+    entry: usize,
+    /// Samples the reader dropped itself (a bad row, a block with a bad
+    /// stamp), the cost when nothing follows.
+    own: Option<u64>,
+}
+
+/// Latest plausible stamp, s (116 days): later ones are damage, not data.
+pub const MAX_T_S: f64 = 1e7;
+
+/// Largest plausible jump forward between two samples, s: a logger that
+/// stops for a day has made two captures, not a dropout.
+pub const MAX_GAP_S: f64 = 86_400.0;
 
 /// Builds blocks from runs.
 pub struct Assembler {
@@ -43,6 +87,10 @@ pub struct Assembler {
     pub blocks: Vec<Block>,
     /// Dropouts found.
     pub defects: Vec<Defect>,
+    /// The damage ledger so far.
+    pub damage: Vec<DamageEntry>,
+    pending: Vec<Pending>,
+    jump: Option<Jump>,
     cur: Option<Current>,
     reserve: usize,
 }
@@ -65,6 +113,9 @@ impl Assembler {
             rate_hz,
             blocks: Vec::new(),
             defects: Vec::new(),
+            damage: Vec::new(),
+            pending: Vec::new(),
+            jump: None,
             cur: None,
             reserve: 0,
         }
@@ -82,10 +133,31 @@ impl Assembler {
         Some(b.t0_s + (b.len().saturating_sub(1)) as f64 / self.rate_hz)
     }
 
-    /// Add a run; `position` names where it came from (`line 12`, `byte 400`).
-    pub fn push(&mut self, run: &Run, position: &dyn Fn() -> String) -> Result<(), CaptureError> {
+    /// Record damage found at this point of the file (in file order with the
+    /// runs). When `may_hold_samples`, the samples missing between the runs
+    /// on either side of it are its cost, not a dropout of the logger;
+    /// `own` is what the reader itself dropped, the cost if no run follows.
+    pub fn damage(&mut self, entry: DamageEntry, may_hold_samples: bool, own: Option<u64>) {
+        let i = self.damage.len();
+        self.damage.push(entry);
+        if may_hold_samples {
+            self.pending.push(Pending { entry: i, own });
+        }
+    }
+
+    /// Add a run; `at` says where it came from (`line 12`, `byte 400`).
+    /// A run that is not plausible in time becomes a ledger entry.
+    pub fn push(&mut self, run: &Run, at: &dyn Fn() -> Place) {
         if run.seat_v.is_empty() {
-            return Ok(());
+            return;
+        }
+        let n = run.seat_v.len();
+        let dt_s = 1.0 / self.rate_hz;
+        let span = |t0: f64| [t0, t0 + (n - 1) as f64 * dt_s];
+        if !run.t0_s.is_finite() || run.t0_s < 0.0 || run.t0_s > MAX_T_S {
+            let detail = format!("stamp t_s={} is not a logger time", quote(run.t0_text, 80));
+            self.drop_run(DamageCause::BadStamp, detail, None, n, at);
+            return;
         }
         if self.continues(run) {
             let b = self.blocks.last_mut().expect("continues implies a block");
@@ -93,33 +165,169 @@ impl Assembler {
             b.floor_v.extend_from_slice(run.floor_v);
             b.seat_fmt = join_format(b.seat_fmt, run.seat_fmt);
             b.floor_fmt = join_format(b.floor_fmt, run.floor_fmt);
-            return Ok(());
+            self.jump = None;
+            self.settle_pending(None);
+            return;
         }
-        if let Some(last) = self.last_t_s() {
-            let dt = run.t0_s - last;
-            if dt.is_nan() || dt <= 0.0 {
-                return Err(CaptureError::TimeBackwards {
-                    file: self.file.clone(),
-                    position: position(),
-                    prev_s: last,
-                    t_s: run.t0_s,
-                });
+        let Some(last) = self.last_t_s() else {
+            // Damage before the first sample: the logger's clock starts at
+            // 0, so at most the samples before this one are missing.
+            let before = (run.t0_s * self.rate_hz).round() as u64;
+            if let (Some(p), true) = (self.pending.first(), before > 0) {
+                let e = &mut self.damage[p.entry];
+                e.samples_lost = Loss::AtMost(before);
+                e.t_s = Some(union(e.t_s, [0.0, run.t0_s - dt_s]));
+                self.pending.remove(0);
             }
-            let steps = dt * self.rate_hz;
-            if steps > 1.5 {
+            self.start_block(run);
+            self.jump = Some(Jump {
+                before_s: None,
+                defect: None,
+                entry: None,
+                prev: None,
+            });
+            self.settle_pending(None);
+            return;
+        };
+        let dt = run.t0_s - last;
+        if dt <= 0.5 * dt_s {
+            if self.retract_jump(run.t0_s) {
+                return self.push(run, at);
+            }
+            // The samples at or before the last one are dropped; a later
+            // part of the run continues the timeline.
+            // at least one sample, so the rest moves on
+            let k = (((last + 0.5 * dt_s - run.t0_s) * self.rate_hz).ceil() as usize).clamp(1, n);
+            let cause = if dt.abs() < 0.5 * dt_s {
+                DamageCause::RepeatedStamp
+            } else {
+                DamageCause::TimeBackwards
+            };
+            let detail = format!(
+                "t_s={} after t_s={last}: {k} sample(s) dropped",
+                quote(run.t0_text, 80)
+            );
+            self.drop_run(cause, detail, Some(span(run.t0_s)), k, at);
+            if k < n {
+                let rest = sub_run(run, k, self.rate_hz);
+                self.push(&rest.as_run(run), at);
+            }
+            return;
+        }
+        if dt > MAX_GAP_S {
+            let detail = format!(
+                "t_s={} jumps {dt:.0} s past the last sample",
+                quote(run.t0_text, 80)
+            );
+            self.drop_run(DamageCause::BadStamp, detail, Some(span(run.t0_s)), n, at);
+            return;
+        }
+        let steps = dt * self.rate_hz;
+        let mut jump = Jump {
+            before_s: Some(last),
+            defect: None,
+            entry: None,
+            prev: self.cur,
+        };
+        if steps > 1.5 {
+            let missing = (steps.round() as u64).saturating_sub(1);
+            let gap = [last + dt_s, run.t0_s - dt_s];
+            if let Some(p) = self.pending.first() {
+                let e = &mut self.damage[p.entry];
+                e.samples_lost = Loss::Exact(missing);
+                e.t_s = Some(union(e.t_s, gap));
+                jump.entry = Some(p.entry);
+                self.pending.remove(0);
+            } else {
+                jump.defect = Some(self.defects.len());
                 self.defects.push(Defect {
                     file: self.file.clone(),
-                    position: position(),
+                    position: at().position,
                     kind: DefectKind::Dropout {
                         from_s: last,
                         to_s: run.t0_s,
-                        missing: (steps.round() as u64).saturating_sub(1),
+                        missing,
                     },
                 });
             }
         }
+        self.settle_pending(None);
         self.start_block(run);
-        Ok(())
+        self.jump = Some(jump);
+    }
+
+    /// Drop a run (or its first `k` samples) into the ledger.
+    fn drop_run(
+        &mut self,
+        cause: DamageCause,
+        detail: String,
+        t_s: Option<[f64; 2]>,
+        k: usize,
+        at: &dyn Fn() -> Place,
+    ) {
+        let p = at();
+        let mut e = DamageEntry::new(cause, &self.file, detail);
+        e.lines = p.lines.map(|[a, b]| [a, b.min(a + k as u64 - 1)]);
+        e.bytes = p.bytes;
+        e.t_s = t_s.filter(|[a, b]| a.is_finite() && b.is_finite());
+        self.damage(e, true, Some(k as u64));
+    }
+
+    /// The last block was opened by a jump and `t0_s` lies between the
+    /// jump's two sides: the jump was a bad stamp. Take its block back into
+    /// the ledger and undo what the jump reported.
+    fn retract_jump(&mut self, t0_s: f64) -> bool {
+        let Some(j) = &self.jump else {
+            return false;
+        };
+        let Some(b) = self.blocks.last() else {
+            return false;
+        };
+        if t0_s >= b.t0_s || j.before_s.is_some_and(|before| t0_s <= before) {
+            return false;
+        }
+        let j = self.jump.take().expect("checked");
+        let b = self.blocks.pop().expect("checked");
+        if let Some(d) = j.defect {
+            self.defects.remove(d);
+        }
+        let n = b.len();
+        let detail = format!(
+            "stamp t_s={} out of line with the samples around it: {n} sample(s) dropped",
+            quote(&b.t0_text, 80)
+        );
+        let mut e = DamageEntry::new(DamageCause::BadStamp, &self.file, detail);
+        e.t_s = Some([b.t0_s, b.t0_s + (n - 1) as f64 / self.rate_hz]);
+        if let Some(i) = j.entry {
+            // the gap the jump was charged to is open again
+            let prev = &mut self.damage[i];
+            prev.samples_lost = Loss::Exact(0);
+            self.pending.insert(
+                0,
+                Pending {
+                    entry: i,
+                    own: None,
+                },
+            );
+        }
+        self.damage(e, true, Some(n as u64));
+        self.cur = j.prev;
+        true
+    }
+
+    /// Pending damage followed directly by samples cost nothing (or, at the
+    /// end, what the reader dropped itself).
+    fn settle_pending(&mut self, at_end: Option<()>) {
+        for p in std::mem::take(&mut self.pending) {
+            let e = &mut self.damage[p.entry];
+            if at_end.is_some() {
+                if let Some(own) = p.own {
+                    e.samples_lost = Loss::Exact(own);
+                }
+            } else {
+                e.samples_lost = Loss::Exact(0);
+            }
+        }
     }
 
     fn start_block(&mut self, run: &Run) {
@@ -167,9 +375,59 @@ impl Assembler {
         want == run.t0_text.as_bytes()
     }
 
-    /// The blocks and dropouts.
-    pub fn finish(self) -> (Vec<Block>, Vec<Defect>) {
-        (self.blocks, self.defects)
+    /// The blocks, the dropouts and the damage ledger. Damage that no run
+    /// followed keeps the cost the reader gave it (or what it dropped).
+    pub fn finish(mut self) -> (Vec<Block>, Vec<Defect>, Vec<DamageEntry>) {
+        self.settle_pending(Some(()));
+        (self.blocks, self.defects, self.damage)
+    }
+}
+
+fn union(a: Option<[f64; 2]>, b: [f64; 2]) -> [f64; 2] {
+    match a {
+        Some([x, y]) => [x.min(b[0]), y.max(b[1])],
+        None => b,
+    }
+}
+
+/// The part of a run from sample `k` on, with its stamp text written as a
+/// writer would write that sample's stamp.
+struct SubRun {
+    t0_s: f64,
+    t0_text: String,
+    t0_ticks: Option<i64>,
+    k: usize,
+}
+
+fn sub_run(run: &Run, k: usize, rate_hz: f64) -> SubRun {
+    let fmt = stamp_format(run.t0_text);
+    let t0_s = sample_time(run.t0_s, k, rate_hz);
+    let mut text = Vec::new();
+    write_num(&mut text, t0_s, fmt);
+    let ticks = match fmt {
+        NumFormat::Fixed(d) => step_ticks(d, rate_hz)
+            .and_then(|st| run.t0_ticks?.checked_add(st.checked_mul(k as i64)?)),
+        NumFormat::Shortest => None,
+    };
+    SubRun {
+        t0_s,
+        t0_text: String::from_utf8_lossy(&text).into_owned(),
+        t0_ticks: ticks,
+        k,
+    }
+}
+
+impl SubRun {
+    fn as_run<'a>(&'a self, run: &Run<'a>) -> Run<'a> {
+        Run {
+            t0_s: self.t0_s,
+            t0_text: &self.t0_text,
+            t0_ticks: self.t0_ticks,
+            seat_v: &run.seat_v[self.k..],
+            floor_v: &run.floor_v[self.k..],
+            seat_fmt: run.seat_fmt,
+            floor_fmt: run.floor_fmt,
+        }
     }
 }
 
@@ -219,16 +477,24 @@ mod tests {
         }
     }
 
+    fn at() -> Place {
+        Place {
+            position: "here".into(),
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn joins_contiguous_and_marks_dropouts() {
         let mut a = Assembler::new("f", 1000.0);
         let v = [1.0, 2.0];
-        a.push(&run("0.000", &v), &|| "l1".into()).unwrap();
-        a.push(&run("0.002", &v), &|| "l2".into()).unwrap();
-        a.push(&run("0.010", &v), &|| "l3".into()).unwrap();
-        let (blocks, defects) = a.finish();
+        a.push(&run("0.000", &v), &at);
+        a.push(&run("0.002", &v), &at);
+        a.push(&run("0.010", &v), &at);
+        let (blocks, defects, damage) = a.finish();
         assert_eq!(blocks.len(), 2);
         assert_eq!(blocks[0].len(), 4);
+        assert!(damage.is_empty());
         // last sample of block 0 at 0.003, next at 0.010: 6 samples missing
         assert_eq!(
             defects[0].kind,
@@ -241,11 +507,80 @@ mod tests {
     }
 
     #[test]
-    fn refuses_time_backwards_and_repeats() {
+    fn a_repeated_sample_is_dropped_and_costs_nothing() {
         let mut a = Assembler::new("f", 1000.0);
-        let v = [1.0, 2.0];
-        a.push(&run("1.000", &v), &|| "l1".into()).unwrap();
-        assert!(a.push(&run("1.001", &v), &|| "l2".into()).is_err());
+        a.push(&run("1.000", &[1.0, 2.0]), &at);
+        // repeats 1.001, then continues with 1.002 and 1.003
+        a.push(&run("1.001", &[2.0, 3.0, 4.0]), &at);
+        let (blocks, defects, damage) = a.finish();
+        assert_eq!(blocks.len(), 1);
+        assert_eq!(blocks[0].seat_v, vec![1.0, 2.0, 3.0, 4.0]);
+        assert!(defects.is_empty());
+        assert_eq!(damage.len(), 1);
+        assert_eq!(damage[0].cause, DamageCause::RepeatedStamp);
+        assert_eq!(damage[0].samples_lost, Loss::Exact(0));
+    }
+
+    #[test]
+    fn a_stamp_out_of_line_is_taken_back_and_charged_its_gap() {
+        // 0.000 0.001 | 0.052 (a digit changed from 0.002) | 0.003 0.004
+        let mut a = Assembler::new("f", 1000.0);
+        a.push(&run("0.000", &[1.0, 2.0]), &at);
+        a.push(&run("0.052", &[3.0]), &at);
+        a.push(&run("0.003", &[4.0, 5.0]), &at);
+        let (blocks, defects, damage) = a.finish();
+        assert!(defects.is_empty(), "{defects:?}");
+        assert_eq!(blocks.len(), 2);
+        assert_eq!(damage.len(), 1);
+        assert_eq!(damage[0].cause, DamageCause::BadStamp);
+        // the one sample of 0.002 is missing from the timeline
+        assert_eq!(damage[0].samples_lost, Loss::Exact(1));
+        let t = damage[0].t_s.unwrap();
+        assert!(t[0] <= 0.002 && t[1] >= 0.002, "{t:?}");
+    }
+
+    #[test]
+    fn damage_between_runs_is_charged_the_missing_samples() {
+        let mut a = Assembler::new("f", 1000.0);
+        a.push(&run("0.000", &[1.0; 10]), &at);
+        a.damage(
+            DamageEntry::new(DamageCause::BadRecord, "f", "x"),
+            true,
+            None,
+        );
+        a.push(&run("0.030", &[1.0; 10]), &at);
+        a.damage(
+            DamageEntry::new(DamageCause::BadRecord, "f", "y"),
+            true,
+            None,
+        );
+        a.push(&run("0.040", &[1.0; 10]), &at);
+        let mut tail = DamageEntry::new(DamageCause::BadRecord, "f", "z");
+        tail.samples_lost = Loss::Unknown;
+        a.damage(tail, true, None);
+        let (_, defects, damage) = a.finish();
+        assert!(
+            defects.is_empty(),
+            "not a dropout of the logger: {defects:?}"
+        );
+        let lost: Vec<Loss> = damage.iter().map(|d| d.samples_lost).collect();
+        assert_eq!(lost, vec![Loss::Exact(20), Loss::Exact(0), Loss::Unknown]);
+    }
+
+    #[test]
+    fn implausible_stamps_are_damage() {
+        let mut a = Assembler::new("f", 1000.0);
+        a.push(&run("0.000", &[1.0; 3]), &at);
+        a.push(&run("1e308", &[1.0; 3]), &at);
+        a.push(&run("-5.000", &[1.0; 3]), &at);
+        a.push(&run("0.003", &[1.0; 3]), &at);
+        a.push(&run("100000.000", &[1.0; 3]), &at);
+        let (blocks, _, damage) = a.finish();
+        assert_eq!((blocks.len(), blocks[0].len()), (1, 6));
+        assert_eq!(damage.len(), 3);
+        assert!(damage.iter().all(|d| d.cause == DamageCause::BadStamp));
+        // the two between good samples cost nothing; the last one its own 3
+        assert_eq!(damage[2].samples_lost, Loss::Exact(3));
     }
 
     #[test]
@@ -254,9 +589,9 @@ mod tests {
         let mut a = Assembler::new("f", 300.0);
         let v = [1.0];
         for t in ["0.000", "0.003", "0.007", "0.010"] {
-            a.push(&run(t, &v), &|| "l".into()).unwrap();
+            a.push(&run(t, &v), &at);
         }
-        let (blocks, defects) = a.finish();
+        let (blocks, defects, _) = a.finish();
         assert_eq!((blocks.len(), defects.len()), (1, 0));
         let mut o = Vec::new();
         stamp_text(&mut o, &blocks[0], 2, 300.0);

@@ -5,7 +5,8 @@
 //! Rows are parsed in parallel slices of whole lines with the fast number
 //! parser of [`super::numfmt`]; runs of rows whose stamps follow each other
 //! exactly go to the [`Assembler`] in one piece.
-use super::assemble::{stamp_text, Assembler, Run};
+use super::assemble::{stamp_text, Assembler, Place, Run};
+use super::damage::{quote_bytes, DamageCause, DamageEntry, Loss};
 use super::error::{CaptureError, CaptureResult};
 use super::meta;
 use super::model::{Block, Capture, NmeaLine, NumFormat};
@@ -34,7 +35,8 @@ struct Batch {
     seat: Vec<f64>,
     floor: Vec<f64>,
     lines: usize,
-    error: Option<(usize, String)>,
+    /// Rows that did not parse: relative line, cause, what is wrong.
+    bad: Vec<(usize, DamageCause, String)>,
 }
 
 struct BatchRun {
@@ -93,6 +95,10 @@ pub struct AccelCsv {
     pub blocks: Vec<Block>,
     /// Dropouts.
     pub defects: Vec<super::model::Defect>,
+    /// The damage ledger of the accel file.
+    pub damage: Vec<DamageEntry>,
+    /// Whether the last line had no line end (the file was cut).
+    pub truncated: bool,
 }
 
 impl AccelCsvParser {
@@ -220,21 +226,39 @@ impl AccelCsvParser {
             .collect();
         for b in batches {
             let base = self.line;
-            if let Some((l, detail)) = b.error {
-                return Err(CaptureError::malformed(&self.file, base + l, detail));
-            }
-            for r in &b.runs {
-                let run = Run {
-                    t0_s: r.t0_s,
-                    t0_text: &r.t0_text,
-                    t0_ticks: r.t0_ticks,
-                    seat_v: &b.seat[r.start..r.start + r.len],
-                    floor_v: &b.floor[r.start..r.start + r.len],
-                    seat_fmt: r.seat_fmt.unwrap_or_default(),
-                    floor_fmt: r.floor_fmt.unwrap_or_default(),
+            let (mut runs, mut bad) = (b.runs.iter().peekable(), b.bad.iter().peekable());
+            loop {
+                let run_first = match (runs.peek(), bad.peek()) {
+                    (Some(r), Some(x)) => r.line < x.0,
+                    (Some(_), None) => true,
+                    (None, Some(_)) => false,
+                    (None, None) => break,
                 };
-                let _ = r.decimals;
-                ds.asm.push(&run, &|| format!("line {}", base + r.line))?;
+                if run_first {
+                    let r = runs.next().expect("peeked");
+                    let run = Run {
+                        t0_s: r.t0_s,
+                        t0_text: &r.t0_text,
+                        t0_ticks: r.t0_ticks,
+                        seat_v: &b.seat[r.start..r.start + r.len],
+                        floor_v: &b.floor[r.start..r.start + r.len],
+                        seat_fmt: r.seat_fmt.unwrap_or_default(),
+                        floor_fmt: r.floor_fmt.unwrap_or_default(),
+                    };
+                    let first = (base + r.line) as u64;
+                    let last = first + r.len as u64 - 1;
+                    ds.asm.push(&run, &|| Place {
+                        position: format!("line {first}"),
+                        lines: Some([first, last]),
+                        bytes: None,
+                    });
+                } else {
+                    let (l, cause, detail) = bad.next().expect("peeked");
+                    let line = (base + l) as u64;
+                    let mut e = DamageEntry::new(*cause, &self.file, detail.clone());
+                    e.lines = Some([line, line]);
+                    ds.asm.damage(e, true, Some(1));
+                }
             }
             self.line += b.lines;
             ds.pool.push((b.seat, b.floor));
@@ -242,10 +266,15 @@ impl AccelCsvParser {
         Ok(())
     }
 
-    /// End of input: the capture's parts.
+    /// End of input: the capture's parts. A last line without its line end
+    /// is where the file was cut: it is never read as a value (the cut may
+    /// have shortened its last number), and costs its row.
     pub fn finish(mut self) -> CaptureResult<AccelCsv> {
-        if !self.carry.is_empty() {
-            let mut last = std::mem::take(&mut self.carry);
+        let cut = std::mem::take(&mut self.carry);
+        let cut = (!cut.iter().all(u8::is_ascii_whitespace)).then_some(cut);
+        if let (Some(last), State::Header(_)) = (&cut, &self.state) {
+            // a header line is whole even without its line end
+            let mut last = last.clone();
             last.push(b'\n');
             self.lines(&last)?;
         }
@@ -255,14 +284,29 @@ impl AccelCsvParser {
                 self.line.max(1),
                 "no column line t_s,seat_v,floor_v: not a crossride accel CSV",
             )),
-            State::Data(ds) => {
-                let (blocks, defects) = ds.asm.finish();
+            State::Data(mut ds) => {
+                let truncated = cut.is_some();
+                if let Some(last) = cut {
+                    let line = self.line as u64 + 1;
+                    let data_row = !last.starts_with(b"#");
+                    let mut e = DamageEntry::new(
+                        DamageCause::Truncated,
+                        &self.file,
+                        format!("the last line has no line end: {}", quote_bytes(&last)),
+                    );
+                    e.lines = Some([line, line]);
+                    e.samples_lost = Loss::Exact(u64::from(data_row));
+                    ds.asm.damage(e, false, None);
+                }
+                let (blocks, defects, damage) = ds.asm.finish();
                 Ok(AccelCsv {
                     meta: self.meta.unwrap_or_default(),
                     seat: self.seat,
                     floor: self.floor,
                     blocks,
                     defects,
+                    damage,
+                    truncated,
                 })
             }
         }
@@ -381,9 +425,8 @@ fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19], bufs: Buffe
         if line.is_empty() || line[0] == b'#' {
             continue;
         }
-        if let Err(detail) = parse_row(&mut b, line, cols, steps) {
-            b.error = Some((b.lines, detail));
-            return b;
+        if let Err((cause, detail)) = parse_row(&mut b, line, cols, steps) {
+            b.bad.push((b.lines, cause, detail));
         }
     }
     b
@@ -551,7 +594,7 @@ fn parse_row(
     line: &[u8],
     cols: Columns,
     steps: &[Option<i64>; 19],
-) -> Result<(), String> {
+) -> Result<(), (DamageCause, String)> {
     let mut fields: [&[u8]; 3] = [&[]; 3];
     let mut n = 0;
     for (i, f) in line.split(|&c| c == b',').enumerate() {
@@ -565,15 +608,22 @@ fn parse_row(
         n = i + 1;
     }
     if n != cols.n {
-        return Err(format!(
-            "expected {} fields, found {n}: {:?}",
-            cols.n,
-            String::from_utf8_lossy(line)
+        return Err((
+            DamageCause::BadRow,
+            format!(
+                "expected {} fields, found {n}: {}",
+                cols.n,
+                quote_bytes(line)
+            ),
         ));
     }
     let num = |f: &[u8], what: &str| {
-        parse_number(trim_field(f), false)
-            .ok_or_else(|| format!("{what} {:?} is not a number", String::from_utf8_lossy(f)))
+        parse_number(trim_field(f), false).ok_or_else(|| {
+            (
+                DamageCause::BadValue,
+                format!("{what} \"{}\" is not a number", quote_bytes(f)),
+            )
+        })
     };
     let t = num(fields[0], "t_s")?;
     let s = num(fields[1], "seat_v")?;
@@ -647,13 +697,12 @@ pub fn parse_nmea_text(text: &[u8]) -> Vec<NmeaLine> {
         let (t_s, t_text, sentence) = match memchr::memchr(b'\t', line) {
             Some(tab) => {
                 let stamp = &line[..tab];
+                // A stamp that does not read is kept as text (writers give
+                // it back as it was) and the sentence after the tab is kept.
+                let text = Some(String::from_utf8_lossy(stamp).into_owned());
                 match parse_number(trim_field(stamp), false) {
-                    Some(p) => (
-                        Some(p.value),
-                        Some(String::from_utf8_lossy(stamp).into_owned()),
-                        &line[tab + 1..],
-                    ),
-                    None => (None, None, line),
+                    Some(p) if p.value.is_finite() => (Some(p.value), text, &line[tab + 1..]),
+                    _ => (None, text, &line[tab + 1..]),
                 }
             }
             None => (None, None, line),
@@ -683,6 +732,23 @@ pub fn read_csv_text(accel: &[u8], nmea: Option<&[u8]>, name: &str) -> CaptureRe
 }
 
 pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> Capture {
+    let mut damage = a.damage;
+    let nmea_file = format!("{name}.gps.nmea");
+    for l in nmea
+        .iter()
+        .filter(|l| l.t_s.is_none() && l.t_text.is_some())
+    {
+        let mut e = DamageEntry::new(
+            DamageCause::BadStamp,
+            &nmea_file,
+            format!(
+                "stamp \"{}\" does not read: the sentence is kept without a logger time",
+                quote_bytes(l.t_text.as_deref().unwrap_or("").as_bytes())
+            ),
+        );
+        e.lines = Some([l.line as u64; 2]);
+        damage.push(e);
+    }
     let mut c = Capture {
         source: name.to_string(),
         format: "csv".into(),
@@ -692,7 +758,9 @@ pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> 
         blocks: a.blocks,
         nmea,
         defects: a.defects,
-        truncated: false,
+        damage,
+        truncated: a.truncated,
+        foreign: Vec::new(),
     };
     c.finish_read();
     c
@@ -868,20 +936,45 @@ mod tests {
     }
 
     #[test]
-    fn malformed_row_names_its_line() {
-        let e = read("0.000,3.0,2.9\n0.001,3.0\n").unwrap_err().to_string();
-        assert!(e.contains("line 10"), "{e}");
-        let e = read("0.000,3.0,2.9\n0.001,abc,2.9\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("line 10") && e.contains("seat_v"), "{e}");
+    fn a_bad_row_costs_its_row_and_names_its_line() {
+        let c = read("0.000,3.0,2.9\n0.001,3.0\n0.002,3.0,2.9\n").unwrap();
+        assert_eq!(c.samples(), 2);
+        assert_eq!(c.damage.len(), 1, "{:?}", c.damage);
+        let d = &c.damage[0];
+        assert_eq!((d.cause, d.lines), (DamageCause::BadRow, Some([10, 10])));
+        assert_eq!(d.samples_lost, Loss::Exact(1));
+        assert!(c.defects.is_empty(), "not a dropout of the logger");
+        for bad in ["abc", "NaN", "", "inf"] {
+            let c = read(&format!("0.000,3.0,2.9\n0.001,{bad},2.9\n0.002,3.0,2.9\n")).unwrap();
+            let d = &c.damage[0];
+            assert_eq!((d.cause, d.lines), (DamageCause::BadValue, Some([10, 10])));
+            assert!(d.detail.contains("seat_v"), "{}", d.detail);
+        }
     }
 
     #[test]
-    fn time_backwards_is_an_error() {
-        let e = read("0.000,3.0,2.9\n0.001,3.0,2.9\n0.001,3.0,2.9\n").unwrap_err();
-        assert!(matches!(e, CaptureError::TimeBackwards { .. }), "{e}");
-        assert!(e.to_string().contains("line 11"), "{e}");
+    fn a_cut_last_line_is_truncation_never_a_value() {
+        let c = read("0.000,3.0,2.9\n0.001,3.0,2.974972\n0.002,3.0,2.9").unwrap();
+        assert!(c.truncated);
+        assert_eq!(c.samples(), 2);
+        let d = &c.damage[0];
+        assert_eq!((d.cause, d.lines), (DamageCause::Truncated, Some([11, 11])));
+        assert_eq!(d.samples_lost, Loss::Exact(1));
+        // cut in the middle of a row: the same
+        let c = read("0.000,3.0,2.9\n0.001,3.0,2.974972\n0.002,3.").unwrap();
+        assert_eq!((c.samples(), c.truncated), (2, true));
+    }
+
+    #[test]
+    fn repeated_and_backward_stamps_are_ledger_entries() {
+        let c = read("0.000,3.0,2.9\n0.001,3.0,2.9\n0.001,3.0,2.9\n0.002,3.0,2.9\n").unwrap();
+        assert_eq!(c.samples(), 3);
+        assert_eq!(c.damage[0].cause, DamageCause::RepeatedStamp);
+        assert_eq!(c.damage[0].lines, Some([11, 11]));
+        assert_eq!(c.damage[0].samples_lost, Loss::Exact(0));
+        let c = read("0.000,3.0,2.9\n0.001,3.0,2.9\n0.000,3.0,2.9\n0.002,3.0,2.9\n").unwrap();
+        assert_eq!(c.samples(), 3);
+        assert_eq!(c.damage[0].cause, DamageCause::TimeBackwards);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! [`Info`]: the summary `crossride info` prints (duration, samples, rate,
 //! per-channel static level and clipping, dropouts, GPS sentences and fixes,
 //! truncation, warnings), as a serializable struct built by [`info`].
+use super::damage::{totals, DamageCause, DamageEntry, DamageTotals};
 use super::model::{Capture, ChannelName, DefectKind};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -78,8 +79,26 @@ pub struct Info {
     pub channels: Vec<ChannelInfo>,
     /// GPS.
     pub gps: GpsInfo,
+    /// The damage ledger: every stretch of the file that did not become
+    /// samples or sentences, with its cost.
+    pub damage: Vec<DamageEntry>,
+    /// The ledger added up.
+    pub damage_totals: DamageTotals,
+    /// Channels of other topics, kept by a conversion to MCAP.
+    pub foreign_topics: Vec<ForeignTopic>,
     /// Everything a user should know about (corrupt chunks, missing GPS...).
     pub warnings: Vec<String>,
+}
+
+/// A topic of an MCAP file that is not the capture's.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ForeignTopic {
+    /// Topic.
+    pub topic: String,
+    /// Schema name, if any.
+    pub schema: Option<String>,
+    /// Messages.
+    pub messages: usize,
 }
 
 /// Whether an NMEA sentence's checksum is present and right.
@@ -162,34 +181,10 @@ fn gps_info(cap: &Capture) -> GpsInfo {
     }
 }
 
-/// The damage a reader found that lost data: each truncation (where the
-/// file was cut, what survives) and each skipped corrupt chunk or message
-/// (where, and the logger-time span lost when known). Dropouts are not
-/// damage of the file (the logger lost those samples) and are not listed.
+/// The damage ledger as lines for people: each entry with its cause, where
+/// it is, when, and what it cost.
 pub fn damage_warnings(cap: &Capture) -> Vec<String> {
-    let mut warnings = Vec::new();
-    for d in &cap.defects {
-        match &d.kind {
-            DefectKind::Truncated { last_t_s, .. } => {
-                let first = cap.blocks.first().map(|b| b.t0_s);
-                let span = match (first, last_t_s) {
-                    (Some(a), Some(b)) => format!("samples from t_s={a:.3} to t_s={b:.3} survive"),
-                    _ => "no sample survives".into(),
-                };
-                warnings.push(format!("{}: file cut at {}; {span}", d.file, d.position));
-            }
-            DefectKind::CorruptRecord { span_s, detail, .. } => warnings.push(format!(
-                "{}: {}: {detail}{}",
-                d.file,
-                d.position,
-                span_s.map_or(String::new(), |(a, b)| format!(
-                    " (t_s {a:.3} to {b:.3} lost)"
-                ))
-            )),
-            _ => {}
-        }
-    }
-    warnings
+    cap.damage.iter().map(DamageEntry::human).collect()
 }
 
 /// Why a capture has no GPS sentences: for a CSV pair whose
@@ -207,14 +202,23 @@ fn no_gps_warning(cap: &Capture) -> String {
 /// Summarise a capture.
 pub fn info(cap: &Capture) -> Info {
     let mut warnings = damage_warnings(cap);
-    let (mut dropouts, mut dropped_samples, mut truncated_after_s) = (0, 0, None);
+    let (mut dropouts, mut dropped_samples) = (0, 0);
+    let truncated_after_s = cap
+        .damage
+        .iter()
+        .find(|e| e.cause == DamageCause::Truncated)
+        .map(|_| {
+            cap.blocks
+                .last()
+                .map(|b| b.t0_s + (b.len() as f64 - 1.0) / cap.rate_hz())
+        })
+        .unwrap_or(None);
     for d in &cap.defects {
         match &d.kind {
             DefectKind::Dropout { missing, .. } => {
                 dropouts += 1;
                 dropped_samples += missing;
             }
-            DefectKind::Truncated { last_t_s, .. } => truncated_after_s = *last_t_s,
             _ => {}
         }
     }
@@ -250,6 +254,17 @@ pub fn info(cap: &Capture) -> Info {
         logger_start_utc: cap.meta.logger_start_utc.clone(),
         channels,
         gps: gps_info(cap),
+        damage: cap.damage.clone(),
+        damage_totals: totals(&cap.damage),
+        foreign_topics: cap
+            .foreign
+            .iter()
+            .map(|f| ForeignTopic {
+                topic: f.topic.clone(),
+                schema: f.schema.as_ref().map(|s| s.0.clone()),
+                messages: f.messages.len(),
+            })
+            .collect(),
         warnings,
     }
 }

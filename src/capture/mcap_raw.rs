@@ -28,6 +28,8 @@ pub mod op {
     pub const METADATA: u8 = 0x0C;
     /// Data end.
     pub const DATA_END: u8 = 0x0F;
+    /// Highest opcode the spec defines.
+    pub const LAST: u8 = 0x0F;
 }
 
 /// A bounds-checked little-endian cursor.
@@ -209,15 +211,23 @@ pub struct SchemaRec {
     pub name: String,
     /// Encoding (e.g. `jsonschema`).
     pub encoding: String,
+    /// The schema itself.
+    pub data: Vec<u8>,
 }
 
 /// Parse a schema record body.
 pub fn schema(body: &[u8]) -> Option<SchemaRec> {
     let mut c = Cursor::new(body);
+    let id = c.u16()?;
+    let name = c.string()?;
+    let encoding = c.string()?;
+    let n = c.u32()? as usize;
+    let data = c.bytes(n)?.to_vec();
     Some(SchemaRec {
-        id: c.u16()?,
-        name: c.string()?,
-        encoding: c.string()?,
+        id,
+        name,
+        encoding,
+        data,
     })
 }
 
@@ -232,6 +242,8 @@ pub struct ChannelRec {
     pub topic: String,
     /// Message encoding (e.g. `json`).
     pub message_encoding: String,
+    /// Channel metadata.
+    pub metadata: Vec<(String, String)>,
 }
 
 /// Parse a channel record body.
@@ -242,7 +254,156 @@ pub fn channel(body: &[u8]) -> Option<ChannelRec> {
         schema_id: c.u16()?,
         topic: c.string()?,
         message_encoding: c.string()?,
+        metadata: c.string_map().unwrap_or_default(),
     })
+}
+
+/// The footer: where the summary starts and its CRC.
+#[derive(Clone, Copy, Debug)]
+pub struct FooterRec {
+    /// Offset of the summary section (0: none).
+    pub summary_start: u64,
+    /// Offset of the summary offset section (0: none).
+    pub summary_offset_start: u64,
+    /// CRC-32 of the summary up to and including `summary_offset_start`.
+    pub summary_crc: u32,
+}
+
+/// Parse a footer body.
+pub fn footer(body: &[u8]) -> Option<FooterRec> {
+    let mut c = Cursor::new(body);
+    Some(FooterRec {
+        summary_start: c.u64()?,
+        summary_offset_start: c.u64()?,
+        summary_crc: c.u32()?,
+    })
+}
+
+/// Whether a record body is well formed for its opcode, as far as can be
+/// told without context: what resynchronisation takes as a record.
+pub fn plausible(opcode: u8, body: &[u8]) -> bool {
+    match opcode {
+        op::CHUNK => chunk_header(body).is_some_and(|h| {
+            (h.header_len as u64).checked_add(h.compressed_size) == Some(body.len() as u64)
+                && matches!(h.compression.as_str(), "" | "zstd" | "lz4")
+        }),
+        op::MESSAGE => body.len() >= 22,
+        op::SCHEMA => schema(body).is_some_and(|s| printable(&s.name) && printable(&s.encoding)),
+        op::CHANNEL => channel(body).is_some_and(|c| printable(&c.topic)),
+        op::FOOTER => body.len() == 20,
+        op::DATA_END => body.len() == 4,
+        op::HEADER => Cursor::new(body).string().is_some(),
+        op::METADATA => metadata(body).is_some(),
+        o => (0x01..=op::LAST).contains(&o),
+    }
+}
+
+fn printable(s: &str) -> bool {
+    s.len() <= 1024 && !s.chars().any(char::is_control)
+}
+
+/// Framing of a stretch of records that resynchronises after damage.
+#[derive(Debug, Default)]
+pub struct Framed<'a> {
+    /// The records that framed, in order.
+    pub records: Vec<RecordRef<'a>>,
+    /// Stretches that did not frame, `[start, end)` input offsets, each
+    /// with the offset of the record that should have started there.
+    pub skipped: Vec<[u64; 2]>,
+    /// Where the input ends inside a record (the file was cut there).
+    pub cut: Option<u64>,
+}
+
+/// Whether a record frames at `pos` of `data`: known opcode, a length that
+/// fits and a plausible body. Returns its end.
+fn frames_at(data: &[u8], pos: usize, accept: &dyn Fn(u8, &[u8]) -> bool) -> Option<usize> {
+    let head = data.get(pos..pos.checked_add(9)?)?;
+    let len = u64::from_le_bytes(head[1..9].try_into().ok()?);
+    let end = (pos as u64 + 9).checked_add(len)?;
+    if end > data.len() as u64 {
+        return None;
+    }
+    let body = &data[pos + 9..end as usize];
+    accept(head[0], body).then_some(end as usize)
+}
+
+/// Whether a chunk whose header agrees with its record length starts at
+/// `pos` and runs past the end of the input: the file was cut inside it
+/// (its records are not to be read as top-level ones).
+fn cut_chunk_at(data: &[u8], pos: usize) -> bool {
+    let Some(head) = data.get(pos..pos + 9) else {
+        return false;
+    };
+    let len = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
+    head[0] == op::CHUNK
+        && (pos as u64 + 9).saturating_add(len) > data.len() as u64
+        && chunk_header(&data[pos + 9..])
+            .is_some_and(|h| (h.header_len as u64).checked_add(h.compressed_size) == Some(len))
+}
+
+/// Whether a record starts at `pos`: it frames, or its header names a
+/// known opcode and a length that runs past the end of the input.
+fn starts_at(data: &[u8], pos: usize, accept: &dyn Fn(u8, &[u8]) -> bool) -> bool {
+    if frames_at(data, pos, accept).is_some() {
+        return true;
+    }
+    let Some(head) = data.get(pos..pos + 9) else {
+        return data.get(pos).is_some_and(|o| (0x01..=op::LAST).contains(o));
+    };
+    let len = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
+    (0x01..=op::LAST).contains(&head[0]) && (pos as u64 + 9).saturating_add(len) > data.len() as u64
+}
+
+/// Split records like [`records`], but after a record that does not frame
+/// (unknown opcode, a length past the end, a body that does not parse),
+/// resume at the next offset where two records frame in a row (or one ends
+/// the input), recording the stretch between as skipped. `accept` judges a
+/// record's opcode and body. A last record that is cut short is `cut`.
+pub fn frame_resync<'a>(
+    data: &'a [u8],
+    base: u64,
+    accept: &dyn Fn(u8, &[u8]) -> bool,
+) -> Framed<'a> {
+    let mut out = Framed::default();
+    let mut pos = 0usize;
+    while pos < data.len() {
+        if let Some(end) = frames_at(data, pos, accept) {
+            out.records.push(RecordRef {
+                opcode: data[pos],
+                offset: base + pos as u64,
+                body: &data[pos + 9..end],
+                claimed_len: (end - pos - 9) as u64,
+                complete: true,
+            });
+            pos = end;
+            if out.records.last().is_some_and(|r| r.opcode == op::FOOTER) {
+                break;
+            }
+            continue;
+        }
+        if cut_chunk_at(data, pos) {
+            out.cut = Some(base + pos as u64);
+            break;
+        }
+        // A record followed by the input's end or the start of another
+        // (whole, or cut by the end of the input) is taken as the place to
+        // resume: a lone byte pattern that frames is too weak.
+        let resume = (pos + 1..data.len()).find(|&q| {
+            frames_at(data, q, accept)
+                .is_some_and(|e| e == data.len() || starts_at(data, e, accept))
+        });
+        match resume {
+            Some(q) => {
+                out.skipped.push([base + pos as u64, base + q as u64]);
+                pos = q;
+            }
+            None => {
+                out.cut = Some(base + pos as u64);
+                break;
+            }
+        }
+    }
+    out
 }
 
 /// A message record, borrowing its payload.
@@ -297,6 +458,35 @@ mod tests {
             (r[1].offset, r[1].complete, r[1].body),
             (20, false, &b"xy"[..])
         );
+    }
+
+    fn rec(opcode: u8, body: &[u8]) -> Vec<u8> {
+        let mut d = vec![opcode];
+        d.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        d.extend_from_slice(body);
+        d
+    }
+
+    #[test]
+    fn framing_resumes_after_a_bad_length() {
+        let any = |o: u8, b: &[u8]| plausible(o, b);
+        let msg = [7u8; 30];
+        let mut d = rec(op::MESSAGE, &msg);
+        let bad_at = d.len();
+        let mut bad = rec(op::SCHEMA, b"xyz");
+        bad[1..9].copy_from_slice(&(1u64 << 32).to_le_bytes());
+        d.extend_from_slice(&bad);
+        let good_at = d.len();
+        d.extend_from_slice(&rec(op::MESSAGE, &msg));
+        d.extend_from_slice(&rec(op::MESSAGE, &msg));
+        let f = frame_resync(&d, 0, &any);
+        assert_eq!(f.records.len(), 3);
+        assert_eq!(f.skipped, vec![[bad_at as u64, good_at as u64]]);
+        assert_eq!(f.cut, None);
+        // the same bytes cut inside the last record: a cut, not a skip
+        let f = frame_resync(&d[..d.len() - 5], 0, &any);
+        assert_eq!(f.records.len(), 2);
+        assert!(f.cut.is_some());
     }
 
     #[test]

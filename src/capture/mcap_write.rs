@@ -97,8 +97,10 @@ enum Out<'a> {
         from: usize,
         to: usize,
     },
-    Nmea(usize),
+    Nmea(usize, f64),
     Fix(&'a super::nmea::Fix),
+    /// A message of a foreign channel: channel index, message index.
+    Foreign(usize, usize),
 }
 
 /// A `foxglove.LocationFix` message for a fix.
@@ -147,15 +149,15 @@ fn plan<'a>(
             ));
         }
     }
-    for (i, l) in cap.nmea.iter().enumerate() {
-        let t = l.t_s.ok_or_else(|| CaptureError::Unwritable {
-            file: cap.source.clone(),
-            detail: format!(
-                "NMEA line {} has no logger stamp; MCAP /gps/nmea needs one",
-                l.line
-            ),
-        })?;
-        out.push((t, Out::Nmea(i)));
+    for (i, t) in nmea_stamps(cap).into_iter().enumerate() {
+        out.push((t, Out::Nmea(i, t)));
+    }
+    let start_ns = logger_start_ns(cap);
+    for (ci, c) in cap.foreign.iter().enumerate() {
+        for (mi, m) in c.messages.iter().enumerate() {
+            let t = (i128::from(m.log_time) - start_ns) as f64 * 1e-9;
+            out.push((t, Out::Foreign(ci, mi)));
+        }
     }
     for f in fixes {
         if let (true, Some(t)) = (f.valid, f.t_s) {
@@ -165,6 +167,49 @@ fn plan<'a>(
     // stable: equal times keep accel before NMEA and file order
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
+}
+
+/// The logger stamp of every NMEA line, for MCAP's `/gps/nmea`, which
+/// needs one: a line's own, else that of the nearest stamped line before it
+/// (after it, at the start), else, in a plain log, the UTC time of day in
+/// the sentence (or in the last sentence that had one) on the logger's
+/// clock (`logger_start_utc`). [`unstamped_lines`] counts those given one.
+pub fn nmea_stamps(cap: &Capture) -> Vec<f64> {
+    let first = cap.nmea.iter().find_map(|l| l.t_s);
+    let start = chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc).ok();
+    let mut last: Option<f64> = None;
+    cap.nmea
+        .iter()
+        .map(|l| {
+            let t = match (l.t_s, last, first) {
+                (Some(t), _, _) => t,
+                (None, Some(t), _) => t,
+                (None, None, Some(t)) => t,
+                (None, None, None) => utc_stamp(&l.sentence, start).unwrap_or(0.0),
+            };
+            if l.t_s.is_some() || first.is_none() {
+                last = Some(t);
+            }
+            t
+        })
+        .collect()
+}
+
+/// How many NMEA lines have no logger stamp of their own.
+pub fn unstamped_lines(cap: &Capture) -> usize {
+    cap.nmea.iter().filter(|l| l.t_s.is_none()).count()
+}
+
+/// The time of day of a sentence (`hhmmss.ss` in its first field) as
+/// seconds after `logger_start_utc`, within the day.
+fn utc_stamp(sentence: &str, start: Option<chrono::DateTime<chrono::FixedOffset>>) -> Option<f64> {
+    use chrono::Timelike;
+    let field = sentence.split(',').nth(1)?;
+    let tod = super::nmea::sentence::time_of_day(field).ok()??;
+    let start = start?.with_timezone(&chrono::Utc);
+    let s = f64::from(tod.num_seconds_from_midnight()) + f64::from(tod.nanosecond()) * 1e-9;
+    let s0 = f64::from(start.num_seconds_from_midnight()) + f64::from(start.nanosecond()) * 1e-9;
+    Some((s - s0).rem_euclid(86_400.0))
 }
 
 fn metadata_record(cap: &Capture) -> mcap::records::Metadata {
@@ -249,6 +294,17 @@ pub fn write_mcap_to<W: Write + Seek>(
     } else {
         0
     };
+    let mut foreign_ids = Vec::with_capacity(cap.foreign.len());
+    for c in &cap.foreign {
+        let schema = match &c.schema {
+            Some((name, enc, data)) => wr.add_schema(name, enc, data).map_err(e)?,
+            None => 0,
+        };
+        foreign_ids.push(
+            wr.add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
+                .map_err(e)?,
+        );
+    }
     let start_ns = logger_start_ns(cap);
     let rate = cap.meta.sample_rate_hz;
     let rate_text = meta::rate_text(&cap.meta);
@@ -272,10 +328,12 @@ pub fn write_mcap_to<W: Write + Seek>(
                 seq_a += 1;
                 (accel, seq_a - 1, t_s)
             }
-            Out::Nmea(i) => {
+            Out::Nmea(i, t_s) => {
                 let l = &cap.nmea[i];
-                let t_s = l.t_s.unwrap_or(0.0);
-                let text = l.t_text.clone().unwrap_or_else(|| format!("{t_s}"));
+                let text = match (&l.t_text, l.t_s) {
+                    (Some(t), Some(_)) => t.clone(),
+                    _ => format!("{t_s}"),
+                };
                 write_nmea(&mut buf, &text, &l.sentence);
                 seq_n += 1;
                 (nmea, seq_n - 1, t_s)
@@ -284,6 +342,18 @@ pub fn write_mcap_to<W: Write + Seek>(
                 buf.extend_from_slice(location_fix_json(f).to_string().as_bytes());
                 seq_f += 1;
                 (fix_channel, seq_f - 1, f.t_s.unwrap_or(0.0))
+            }
+            Out::Foreign(ci, mi) => {
+                // copied as it was: its own times and sequence
+                let m = &cap.foreign[ci].messages[mi];
+                let header = mcap::records::MessageHeader {
+                    channel_id: foreign_ids[ci],
+                    sequence: m.sequence,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                };
+                wr.write_to_known_channel(&header, &m.data).map_err(e)?;
+                continue;
             }
         };
         let t = log_time_ns(start_ns, t_s);

@@ -20,6 +20,7 @@
 //! capture converts between the formats and back bit for bit.
 pub mod assemble;
 pub mod csv;
+pub mod damage;
 pub mod error;
 pub mod info;
 pub mod json;
@@ -33,6 +34,7 @@ pub mod numfmt;
 pub mod series;
 
 pub use csv::{read_csv_files, read_csv_text, write_csv};
+pub use damage::{DamageCause, DamageEntry, Loss};
 pub use error::{CaptureError, CaptureResult};
 pub use info::{damage_warnings, info, Info};
 pub use mcap_read::read_mcap_bytes;

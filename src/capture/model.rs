@@ -6,6 +6,7 @@
 //! into m/s² ([`Sensor::to_mps2`]), the GPS sentences with their logger stamps,
 //! and every [`Defect`] found while reading.
 
+use super::damage::DamageEntry;
 use std::collections::BTreeMap;
 
 /// Standard gravity, m/s², used by the documented volts -> m/s² conversion.
@@ -145,23 +146,6 @@ pub enum DefectKind {
         /// Time of the first fix after the gap, s.
         to_s: f64,
     },
-    /// The file ends early (power cut): every complete message before
-    /// `offset` was read.
-    Truncated {
-        /// Byte offset of the cut (the file's length).
-        offset: u64,
-        /// Logger time of the last sample that survived, s.
-        last_t_s: Option<f64>,
-    },
-    /// A chunk or record that could not be decoded and was skipped.
-    CorruptRecord {
-        /// Byte offset of the record.
-        offset: u64,
-        /// Logger time span lost, s, when known.
-        span_s: Option<(f64, f64)>,
-        /// What the decoder said.
-        detail: String,
-    },
 }
 
 /// A defect and where it is.
@@ -253,10 +237,46 @@ pub struct Capture {
     pub blocks: Vec<Block>,
     /// GPS lines in file order.
     pub nmea: Vec<NmeaLine>,
-    /// Everything found wrong while reading.
+    /// What the logger recorded as wrong: dropouts, clipping, damaged
+    /// sentences, GPS gaps.
     pub defects: Vec<Defect>,
+    /// The damage ledger: every stretch of the file that did not become
+    /// samples or sentences ([`super::damage`]).
+    pub damage: Vec<DamageEntry>,
     /// Whether the file ended early.
     pub truncated: bool,
+    /// Channels of an MCAP file that are not the capture's, kept as they
+    /// are so that a conversion to MCAP copies them.
+    pub foreign: Vec<ForeignChannel>,
+}
+
+/// A channel of an MCAP file that is not one of the capture's, with its
+/// schema and messages as written.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ForeignChannel {
+    /// Topic.
+    pub topic: String,
+    /// Message encoding.
+    pub message_encoding: String,
+    /// Channel metadata.
+    pub metadata: BTreeMap<String, String>,
+    /// Schema name, encoding and data (None: schema id 0).
+    pub schema: Option<(String, String, Vec<u8>)>,
+    /// Messages: sequence, log time, publish time, payload.
+    pub messages: Vec<ForeignMessage>,
+}
+
+/// One message of a [`ForeignChannel`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ForeignMessage {
+    /// Sequence number.
+    pub sequence: u32,
+    /// Log time, ns.
+    pub log_time: u64,
+    /// Publish time, ns.
+    pub publish_time: u64,
+    /// Payload.
+    pub data: Vec<u8>,
 }
 
 impl Capture {

@@ -254,7 +254,18 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
             vec![x, y]
         }
     };
-    let (damage, dropouts) = damage_and_dropouts(&cap);
+    let (mut damage, dropouts) = damage_and_dropouts(&cap);
+    if matches!(plan.output, CapturePath::CsvStem(_)) {
+        // a CSV pair has no place for other topics: say what stays behind
+        for f in &cap.foreign {
+            damage.push(format!(
+                "{}: topic {} ({} messages) not written: a CSV pair cannot hold it",
+                plan.input,
+                f.topic,
+                f.messages.len()
+            ));
+        }
+    }
     let warnings: Vec<&String> = damage.iter().chain(&dropouts).collect();
     if a.json {
         let v = serde_json::json!({
@@ -265,6 +276,9 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
             "sentences": cap.nmea.len(),
             "truncated": cap.truncated,
             "damaged": !damage.is_empty(),
+            "damage": cap.damage,
+            "damage_totals": capture::damage::totals(&cap.damage),
+            "foreign_topics_kept": if matches!(plan.output, CapturePath::Mcap(_)) { cap.foreign.len() } else { 0 },
             "warnings": warnings,
         });
         emit(&format!("{v}\n"));
@@ -285,7 +299,7 @@ pub fn run_convert(a: ConvertArgs) -> CliResult {
         Ok(())
     } else {
         Err(CliError::partial(format!(
-            "{}: input damaged ({} report(s) above): {} hold(s) only what was readable",
+            "{}: input damaged or not all of it written ({} report(s) above): {} hold(s) only what was readable",
             plan.input,
             damage.len(),
             written.join(" + ")

@@ -144,8 +144,7 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
         floor: Some(sensors.floor.to_sensor("floor")),
         blocks,
         nmea,
-        defects: Vec::new(),
-        truncated: false,
+        ..Capture::default()
     };
     FieldDay {
         cfg: cfg.clone(),
