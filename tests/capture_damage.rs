@@ -211,13 +211,15 @@ fn corrupt_chunk_is_skipped_and_its_span_reported() {
     let whole = read_mcap_bytes(&shared_bytes("samples/sample-30kmh.mcap"), "s").unwrap();
     let (t, s) = (c.times_s(), c.channel_v(ChannelName::Seat));
     let (tw, sw) = (whole.times_s(), whole.channel_v(ChannelName::Seat));
-    let index: std::collections::HashMap<u64, usize> = tw
-        .iter()
-        .enumerate()
-        .map(|(i, x)| (x.to_bits(), i))
-        .collect();
+    // the same sample on two block splits may differ in the last bit of
+    // its computed time: key on the millisecond tick
+    let tick = |x: f64| (x * 1000.0).round() as i64;
+    let index: std::collections::HashMap<i64, usize> =
+        tw.iter().enumerate().map(|(i, x)| (tick(*x), i)).collect();
     for (x, v) in t.iter().zip(&s) {
-        let i = index[&x.to_bits()];
+        let i = *index
+            .get(&tick(*x))
+            .unwrap_or_else(|| panic!("t_s {x} not in the original"));
         assert_eq!(sw[i].to_bits(), v.to_bits());
     }
 }
@@ -296,13 +298,19 @@ proptest! {
         match read_csv_text(text.as_bytes(), Some(nmea.as_bytes()), "damaged") {
             Ok(c) => {
                 prop_assert!(c.samples() == 300 || c.samples() == 299);
+                // a row cut to nothing is a blank line: a one-sample dropout,
+                // as a deleted row is (the file cannot tell them apart)
                 let lost: u64 = c.damage.iter().filter_map(|d| d.samples_lost.exact()).sum();
-                prop_assert_eq!(c.samples() as u64 + lost, 300, "{:?}", c.damage);
+                let dropped: u64 = c.defects.iter().map(|d| match d.kind {
+                    DefectKind::Dropout { missing, .. } => missing,
+                    _ => 0,
+                }).sum();
+                prop_assert_eq!(c.samples() as u64 + lost + dropped, 300, "{:?}", c.damage);
                 if c.samples() == 299 {
                     let named = c.damage.iter().any(|d| {
                         d.lines.is_some_and(|[a, b]| a <= k as u64 && k as u64 <= b + 1)
                     });
-                    prop_assert!(named, "{:?}", c.damage);
+                    prop_assert!(named || dropped == 1, "{:?}", c.damage);
                 }
             }
             Ok(_) => {}

@@ -61,6 +61,8 @@ struct Jump {
     entry: Option<usize>,
     /// The state of the block before the jump, to continue it again.
     prev: Option<Current>,
+    /// Where the jumped block came from.
+    place: Place,
 }
 
 /// A ledger entry still waiting for the samples it cost: the next run's
@@ -185,6 +187,7 @@ impl Assembler {
                 defect: None,
                 entry: None,
                 prev: None,
+                place: at(),
             });
             self.settle_pending(None);
             return;
@@ -228,6 +231,7 @@ impl Assembler {
             defect: None,
             entry: None,
             prev: self.cur,
+            place: at(),
         };
         if steps > 1.5 {
             let missing = (steps.round() as u64).saturating_sub(1);
@@ -235,7 +239,13 @@ impl Assembler {
             if let Some(p) = self.pending.first() {
                 let e = &mut self.damage[p.entry];
                 e.samples_lost = Loss::Exact(missing);
-                e.t_s = Some(union(e.t_s, gap));
+                // a stamp that was wrong says nothing of where its samples
+                // were: the gap they leave does
+                let stamp = matches!(
+                    e.cause,
+                    DamageCause::BadStamp | DamageCause::TimeBackwards | DamageCause::RepeatedStamp
+                );
+                e.t_s = Some(if stamp { gap } else { union(e.t_s, gap) });
                 jump.entry = Some(p.entry);
                 self.pending.remove(0);
             } else {
@@ -298,6 +308,8 @@ impl Assembler {
         );
         let mut e = DamageEntry::new(DamageCause::BadStamp, &self.file, detail);
         e.t_s = Some([b.t0_s, b.t0_s + (n - 1) as f64 / self.rate_hz]);
+        e.lines = j.place.lines;
+        e.bytes = j.place.bytes;
         if let Some(i) = j.entry {
             // the gap the jump was charged to is open again
             let prev = &mut self.damage[i];
