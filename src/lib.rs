@@ -17,7 +17,8 @@
 //! | [`report`] | JSON, CSV, GeoJSON, HTML reports |
 //! | [`cli`] | the command-line front end: clap arguments validated into library calls |
 //!
-//! Shared helpers: [`rng`] (seeded, portable random streams).
+//! Shared helpers: [`rng`] (seeded, portable random streams), [`safe_io`]
+//! (atomic writes, same-file checks, regular-file-only bounded reads).
 #![deny(missing_docs)]
 
 pub mod calibrate;
@@ -29,5 +30,6 @@ pub mod places;
 pub mod report;
 pub mod rng;
 pub mod road;
+pub mod safe_io;
 pub mod track;
 pub mod vehicle;
