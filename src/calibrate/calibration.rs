@@ -333,7 +333,7 @@ impl Calibration {
             path: path.to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| file_err(e.to_string()))?;
+        let text = crate::safe_io::read_text(path).map_err(|e| file_err(e.to_string()))?;
         let cal: Calibration = serde_json::from_str(&text)
             .map_err(|e| file_err(format!("line {} column {}: {e}", e.line(), e.column())))?;
         if cal.format != FORMAT {
@@ -357,9 +357,11 @@ impl Calibration {
             path: path.into(),
             message: e.to_string(),
         })?;
-        std::fs::write(path, text + "\n").map_err(|e| CalibrateError::File {
-            path: path.into(),
-            message: e.to_string(),
+        crate::safe_io::atomic_write(path, (text + "\n").as_bytes()).map_err(|e| {
+            CalibrateError::File {
+                path: path.into(),
+                message: e.to_string(),
+            }
         })
     }
 

@@ -704,7 +704,8 @@ pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> 
 pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
     use std::io::Read;
     let accel_path = format!("{stem}.accel.csv");
-    let mut f = std::fs::File::open(&accel_path).map_err(|e| CaptureError::io(&accel_path, e))?;
+    let mut f =
+        crate::safe_io::open_regular(&accel_path).map_err(|e| CaptureError::io(&accel_path, e))?;
     let mut p = AccelCsvParser::new(&accel_path);
     if let Ok(m) = f.metadata() {
         p.expect_bytes(m.len() as usize);
@@ -723,7 +724,7 @@ pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
     }
     let a = p.finish()?;
     let nmea_path = format!("{stem}.gps.nmea");
-    let nmea = match std::fs::read(&nmea_path) {
+    let nmea = match crate::safe_io::read_regular(&nmea_path, u64::MAX) {
         Ok(bytes) => parse_nmea_text(&bytes),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
         Err(e) => return Err(CaptureError::io(&nmea_path, e)),
@@ -833,8 +834,10 @@ pub fn write_csv(cap: &Capture, stem: &Path) -> CaptureResult<(String, String)> 
     let nmea = format!("{s}.gps.nmea");
     create_parent(&accel)?;
     let write = |path: &str, bytes: &[u8]| -> CaptureResult<()> {
-        let mut f = std::fs::File::create(path).map_err(|e| CaptureError::io(path, e))?;
-        f.write_all(bytes).map_err(|e| CaptureError::io(path, e))
+        let io = |e| CaptureError::io(path, e);
+        let mut f = crate::safe_io::atomic_create(path).map_err(io)?;
+        f.write_all(bytes).map_err(io)?;
+        f.commit().map_err(io)
     };
     write(&accel, &accel_csv_bytes(cap)?)?;
     write(&nmea, &nmea_bytes(cap))?;

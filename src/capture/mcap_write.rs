@@ -313,12 +313,23 @@ pub fn write_mcap_bytes(cap: &Capture, opts: &McapWriteOptions) -> CaptureResult
 pub fn write_mcap(cap: &Capture, path: &Path, opts: &McapWriteOptions) -> CaptureResult<()> {
     let name = path.to_string_lossy().into_owned();
     super::csv::create_parent(&name)?;
-    let f = std::fs::File::create(path).map_err(|e| CaptureError::io(&name, e))?;
-    let w = write_mcap_to(cap, std::io::BufWriter::with_capacity(1 << 20, f), opts)?;
-    w.into_inner()
-        .map_err(|e| CaptureError::io(&name, e.into_error()))?
-        .sync_all()
-        .map_err(|e| CaptureError::io(&name, e))
+    let mut f = crate::safe_io::atomic_create(path).map_err(|e| CaptureError::io(&name, e))?;
+    let written = write_mcap_to(
+        cap,
+        std::io::BufWriter::with_capacity(1 << 20, &mut f),
+        opts,
+    )
+    .and_then(|w| {
+        w.into_inner()
+            .map(|_| ())
+            .map_err(|e| CaptureError::io(&name, e.into_error()))
+    });
+    if let Err(e) = written {
+        // the MCAP writer names the capture it was given, not the file that
+        // failed: a disk error is the output's
+        return Err(f.first_error().map_or(e, |io| CaptureError::io(&name, io)));
+    }
+    f.commit().map_err(|e| CaptureError::io(&name, e))
 }
 
 #[cfg(test)]

@@ -73,7 +73,7 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
     if Path::new(p).is_file() {
         use std::io::Read;
         let mut head = [0u8; 8];
-        let mut f = std::fs::File::open(p).map_err(|e| CaptureError::io(p, e))?;
+        let mut f = crate::safe_io::open_regular(p).map_err(|e| CaptureError::io(p, e))?;
         if f.read_exact(&mut head).is_ok() && &head == mcap_raw::MAGIC {
             return Ok(CapturePath::Mcap(p.to_string()));
         }
@@ -86,6 +86,10 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
     }
     if Path::new(p).is_file() {
         return Err(CaptureError::NotACaptureFile(p.to_string()));
+    }
+    // after the stem forms: `run1` may be a folder beside `run1.accel.csv`
+    if let Some(e) = crate::safe_io::refuse_non_regular(Path::new(p)) {
+        return Err(CaptureError::io(p, e));
     }
     if Path::new(p).extension().is_some() {
         // a file name, not a stem: say plainly that it is not there
@@ -103,7 +107,10 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
 pub fn read(path_or_stem: &str) -> CaptureResult<Capture> {
     match resolve(path_or_stem)? {
         CapturePath::Mcap(p) => {
-            let bytes = std::fs::read(&p).map_err(|e| CaptureError::io(&p, e))?;
+            // a capture is as large as the day was long: no cap beyond
+            // being a regular file
+            let bytes =
+                crate::safe_io::read_regular(&p, u64::MAX).map_err(|e| CaptureError::io(&p, e))?;
             read_mcap_bytes(&bytes, &p)
         }
         CapturePath::CsvStem(s) => read_csv_files(&s),

@@ -98,7 +98,7 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     let given = match &a.passes {
         Some(f) => {
             let text =
-                std::fs::read_to_string(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
+                crate::safe_io::read_text(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
             Some(passes_from_json(&text, f)?)
         }
         None => None,

@@ -110,8 +110,12 @@ struct Record {
 }
 
 fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{path}: {e}")))?;
+    let text = crate::safe_io::read_regular(path, u64::MAX)
+        .and_then(|b| {
+            String::from_utf8(b)
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+        })
+        .map_err(|e| CliError::input(format!("{path}: {e}")))?;
     let s = signal::parse_signal(&text, path)?;
     let fs_hz = match (rate_hz, s.rate_hz) {
         (Some(r), Some(t)) if ((r - t) / r).abs() > 0.01 => {

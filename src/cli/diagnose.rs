@@ -108,7 +108,7 @@ pub fn run_diagnose(a: DiagnoseArgs) -> CliResult {
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("{dir}: {e}")))?;
         for f in &d.figures {
             let path = std::path::Path::new(dir).join(format!("{}.svg", f.id));
-            std::fs::write(&path, f.to_svg(720.0, 420.0))
+            crate::safe_io::atomic_write(&path, f.to_svg(720.0, 420.0).as_bytes())
                 .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         }
     }

@@ -52,7 +52,7 @@ fn resolve(file: &str) -> Source {
 fn starts_with_mcap_magic(file: &str) -> bool {
     use std::io::Read;
     let mut head = [0u8; 8];
-    std::fs::File::open(file).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
+    crate::safe_io::open_regular(file).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
         && &head == crate::capture::mcap_raw::MAGIC
 }
 
@@ -61,7 +61,8 @@ fn starts_with_mcap_magic(file: &str) -> bool {
 fn load(src: &Source) -> Result<NmeaReport, CliError> {
     match src {
         Source::Log(path) => {
-            let bytes = std::fs::read(path).map_err(|e| CliError::input(format!("{path}: {e}")))?;
+            let bytes = crate::safe_io::read_regular(path, u64::MAX)
+                .map_err(|e| CliError::input(format!("{path}: {e}")))?;
             let text = String::from_utf8_lossy(&bytes);
             Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }

@@ -98,7 +98,8 @@ pub fn parse_model(spec: &str, vehicle: &QuarterCarParams) -> Result<Extension, 
         return from_json(&v, "inline JSON");
     }
     if std::path::Path::new(t).is_file() {
-        let text = std::fs::read_to_string(t).map_err(|e| CliError::input(format!("{t}: {e}")))?;
+        let text =
+            crate::safe_io::read_text(t).map_err(|e| CliError::input(format!("{t}: {e}")))?;
         let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
             CliError::input(format!("{t}: line {} column {}: {e}", e.line(), e.column()))
         })?;

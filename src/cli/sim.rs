@@ -443,7 +443,7 @@ pub fn run_profile(a: ProfileArgs) -> CliResult {
 
 /// `crossride iri`.
 pub fn run_iri(a: IriArgs) -> CliResult {
-    let text = std::fs::read_to_string(&a.profile)
+    let text = crate::safe_io::read_text(&a.profile)
         .map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
     let p = profile_from_csv(&text, &a.profile)?;
     let iri = iri_m_per_km(&p).map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;

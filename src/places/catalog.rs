@@ -236,7 +236,7 @@ impl Catalog {
     /// # Errors
     /// [`CatalogError`]; an unreadable file is reported as `NotCollection`.
     pub fn read(path: &str) -> Result<Catalog, CatalogError> {
-        let text = std::fs::read_to_string(path).map_err(|e| CatalogError::NotCollection {
+        let text = crate::safe_io::read_text(path).map_err(|e| CatalogError::NotCollection {
             file: path.into(),
             detail: format!("cannot read: {e}"),
         })?;

@@ -191,14 +191,17 @@ pub fn crossings_geojson(r: &SurveyReport) -> Value {
 
 fn write(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ReportError> {
     let p = dir.join(name);
-    std::fs::write(&p, text).map_err(|e| ReportError::Io {
+    crate::safe_io::atomic_write(&p, text.as_bytes()).map_err(|e| ReportError::Io {
         path: p.display().to_string(),
         message: e.to_string(),
     })?;
     Ok(p)
 }
 
-/// Write every file of [`FILES`] into `dir` (created if missing).
+/// Write every file of [`FILES`] into `dir` (created if missing), each
+/// atomically: an earlier report's file is replaced whole or not at all.
+/// Whether `dir` may be written (it holds no input, no earlier report unless
+/// forced) is the caller's check: see `crossride survey`.
 ///
 /// # Errors
 /// [`ReportError::Io`] naming the file or folder.
