@@ -2,6 +2,7 @@
 //! [`crate::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
 use super::{CliError, CliResult};
 use crate::capture::{self, CapturePath, DefectKind, Info, McapCompression, McapWriteOptions};
+use crate::safe_io;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -24,9 +25,11 @@ pub struct InfoArgs {
 #[derive(Debug, Args)]
 #[command(
     after_help = "Exit codes: 0 converted; 2 unusable input or output (no such \
-input, output directory missing, output is the input, output exists without --force); \
-3 partial: the input was damaged (truncated, corrupt chunks skipped), the output holds \
-only what was readable and the damage is listed on stderr (and under \"warnings\" with --json)."
+input, output directory missing, output is the input or a link to it, output exists without \
+--force); 3 partial: the input was damaged (truncated, corrupt chunks skipped), the output holds \
+only what was readable and the damage is listed on stderr (and under \"warnings\" with --json). \
+Outputs are written to a temporary beside them and renamed into place: a failed write leaves \
+no partial file."
 )]
 pub struct ConvertArgs {
     /// Input capture.
@@ -181,7 +184,9 @@ fn resolved(f: &Path) -> Option<PathBuf> {
 }
 
 /// Refuse an output whose directory is missing, that is (a file of) the
-/// input, or that exists when `--force` was not given.
+/// input (by path, symlinks resolved, or by device and inode, hard links
+/// included: `--force` never allows it), or that exists when `--force` was
+/// not given.
 pub fn check_output(input: &CapturePath, output: &CapturePath, force: bool) -> CliResult {
     let inputs: Vec<(PathBuf, PathBuf)> = files_of(input)
         .into_iter()
@@ -201,6 +206,14 @@ pub fn check_output(input: &CapturePath, output: &CapturePath, force: bool) -> C
                 out.display(),
                 inp.display(),
                 out_at.display()
+            )));
+        }
+        // a hard link has its own path: only the inode gives it away
+        if let Some((_, inp)) = inputs.iter().find(|(_, f)| safe_io::same_file(f, &out)) {
+            return Err(CliError::input(format!(
+                "output {} is the input {} (the same file, by a hard link): refusing to overwrite the input",
+                out.display(),
+                inp.display()
             )));
         }
         if out.exists() && !force {

@@ -19,7 +19,7 @@ use crate::report::survey::{
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Arguments of `crossride survey`.
@@ -35,9 +35,15 @@ pub struct SurveyArgs {
     /// one to the day's passes.
     #[arg(long)]
     pub calibration: Option<String>,
-    /// Folder for the report files (created if missing).
+    /// Folder for the report files (created if missing). It must not hold
+    /// an input (capture, catalogue, calibration, model file), nor an
+    /// earlier report unless `--force` is given.
     #[arg(long)]
     pub out: String,
+    /// Replace an earlier report's files in `--out` (each atomically). Never
+    /// allows writing over an input.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -351,13 +357,105 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
     out
 }
 
+/// The files the survey reads, as given and as the captures resolve.
+fn input_files(a: &SurveyArgs) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for c in &a.captures {
+        files.push(PathBuf::from(c));
+        match crate::capture::resolve(c) {
+            Ok(crate::capture::CapturePath::Mcap(p)) => files.push(p.into()),
+            Ok(crate::capture::CapturePath::CsvStem(s)) => {
+                files.push(format!("{s}.accel.csv").into());
+                files.push(format!("{s}.gps.nmea").into());
+            }
+            Err(_) => {}
+        }
+    }
+    files.push(PathBuf::from(&a.catalog));
+    files.extend(a.calibration.iter().map(PathBuf::from));
+    files.extend(a.model.iter().map(PathBuf::from));
+    files.retain(|f| f.is_file());
+    files
+}
+
+/// Refuse an `--out` the report would damage something in: empty (the
+/// working directory, by accident), not a folder, holding an input (the
+/// report's `crossings.geojson` would replace a catalogue of that name), or
+/// an earlier report without `--force`. Runs before any capture is read, so
+/// a refusal costs nothing.
+///
+/// # Errors
+/// [`CliError`] (exit 2) naming the folder and the file.
+pub fn check_out(a: &SurveyArgs) -> CliResult {
+    if a.out.is_empty() {
+        return Err(CliError::input(
+            "--out is empty: give the folder for the report files (. for this one)",
+        ));
+    }
+    let dir = Path::new(&a.out);
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "--out {}: exists and is not a folder",
+            a.out
+        )));
+    }
+    let inputs = input_files(a);
+    for name in FILES {
+        let f = dir.join(name);
+        // by inode: a hard link of an input under a report's name
+        if let Some(i) = inputs.iter().find(|i| crate::safe_io::same_file(i, &f)) {
+            return Err(CliError::input(format!(
+                "--out {}: {} is the input {}: refusing to overwrite an input",
+                a.out,
+                f.display(),
+                i.display()
+            )));
+        }
+    }
+    if let Ok(d) = dir.canonicalize() {
+        let parent_is_d = |f: &Path| {
+            let p = match f.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            p.canonicalize().is_ok_and(|c| c == d)
+        };
+        // as given and as resolved: a link in the folder, or to a file in it
+        let inside =
+            |i: &PathBuf| parent_is_d(i) || i.canonicalize().is_ok_and(|c| parent_is_d(&c));
+        if let Some(i) = inputs.iter().find(|i| inside(i)) {
+            return Err(CliError::input(format!(
+                "--out {}: the folder holds the input {}: give the report a folder of its own",
+                a.out,
+                i.display()
+            )));
+        }
+    }
+    if !a.force {
+        let earlier: Vec<&str> = FILES
+            .into_iter()
+            .filter(|n| std::fs::symlink_metadata(dir.join(n)).is_ok())
+            .collect();
+        if !earlier.is_empty() {
+            return Err(CliError::input(format!(
+                "--out {}: holds an earlier report ({}): use --force to replace it",
+                a.out,
+                earlier.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Run the whole survey and write the files; the report and the files written.
 ///
 /// # Errors
 /// [`CliError`] (exit 2) for an unusable catalogue, calibration file,
-/// `--runs`, or an output folder that cannot be written.
+/// `--runs`, or an output folder that cannot or must not be written
+/// ([`check_out`]).
 pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> {
     let cfg = a.config()?;
+    check_out(a)?;
     let bars = Bars { on: cfg.progress };
     let catalog = Catalog::read(&a.catalog)?;
     let given = match &a.calibration {
