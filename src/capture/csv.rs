@@ -6,7 +6,7 @@
 //! parser of [`super::numfmt`]; runs of rows whose stamps follow each other
 //! exactly go to the [`Assembler`] in one piece.
 use super::assemble::{stamp_text, Assembler, Place, Run};
-use super::damage::{quote_bytes, DamageCause, DamageEntry, Loss};
+use super::damage::{quote, quote_bytes, DamageCause, DamageEntry, Loss};
 use super::error::{CaptureError, CaptureResult};
 use super::meta;
 use super::model::{Block, Capture, NmeaLine, NumFormat};
@@ -64,6 +64,8 @@ enum State {
 type Buffers = (Vec<f64>, Vec<f64>);
 
 struct DataState {
+    /// Whether the stamps were held against the rate yet.
+    rate_checked: bool,
     pool: Vec<Buffers>,
     cols: Columns,
     asm: Assembler,
@@ -174,8 +176,8 @@ impl AccelCsvParser {
         };
         if let Some(body) = line.strip_prefix('#') {
             let body = body.strip_prefix(' ').unwrap_or(body);
-            parse_header_body(body, map);
-            return Ok(());
+            return parse_header_body(body, map)
+                .map_err(|d| CaptureError::malformed(&self.file, self.line, d));
         }
         if line.trim().is_empty() {
             return Ok(());
@@ -184,7 +186,10 @@ impl AccelCsvParser {
             CaptureError::malformed(
                 &self.file,
                 self.line,
-                format!("expected the column line t_s,seat_v,floor_v, found {line:?}"),
+                format!(
+                    "expected the column line t_s,seat_v,floor_v, found \"{}\"",
+                    super::damage::quote(&line, 80)
+                ),
             )
         })?;
         let (meta, seat, floor) = meta::from_map(&self.file, map)?;
@@ -199,6 +204,7 @@ impl AccelCsvParser {
         self.seat = seat;
         self.floor = floor;
         self.state = State::Data(Box::new(DataState {
+            rate_checked: false,
             pool: Vec::new(),
             cols,
             asm,
@@ -225,6 +231,19 @@ impl AccelCsvParser {
             .map(|(p, bufs)| parse_rows(p, cols, &steps, bufs))
             .collect();
         for b in batches {
+            if !ds.rate_checked && b.runs.len() + b.seat.len() > 0 {
+                ds.rate_checked = true;
+                let rate = self.meta.as_ref().map_or(f64::NAN, |m| m.sample_rate_hz);
+                if let Some(step_s) = contradicting_step(&b.runs, rate) {
+                    return Err(CaptureError::Metadata {
+                        file: self.file.clone(),
+                        detail: format!(
+                            "sample_rate_hz={rate} is contradicted by the stamps, which step by {step_s} s ({:.6} Hz)",
+                            1.0 / step_s
+                        ),
+                    });
+                }
+            }
             let base = self.line;
             let (mut runs, mut bad) = (b.runs.iter().peekable(), b.bad.iter().peekable());
             loop {
@@ -289,13 +308,22 @@ impl AccelCsvParser {
                 if let Some(last) = cut {
                     let line = self.line as u64 + 1;
                     let data_row = !last.starts_with(b"#");
+                    // the cut row is lost, and whatever followed it: a CSV
+                    // does not say how many rows it held
                     let mut e = DamageEntry::new(
                         DamageCause::Truncated,
                         &self.file,
-                        format!("the last line has no line end: {}", quote_bytes(&last)),
+                        format!(
+                            "the last line has no line end (the file was cut in it): {}",
+                            quote_bytes(&last)
+                        ),
                     );
                     e.lines = Some([line, line]);
-                    e.samples_lost = Loss::Exact(u64::from(data_row));
+                    e.samples_lost = if data_row {
+                        Loss::Unknown
+                    } else {
+                        Loss::Exact(0)
+                    };
                     ds.asm.damage(e, false, None);
                 }
                 let (blocks, defects, damage) = ds.asm.finish();
@@ -313,6 +341,27 @@ impl AccelCsvParser {
     }
 }
 
+/// The stamps' own step, when the first rows of a file step by something
+/// else than one sample period: every row then starts a run of its own
+/// (the rate says the next stamp is elsewhere), and the median spacing of
+/// those runs is the step. None when the rows agree with the rate (long
+/// runs) or are too few to tell.
+fn contradicting_step(runs: &[BatchRun], rate_hz: f64) -> Option<f64> {
+    let head = &runs[..runs.len().min(200)];
+    let mut d: Vec<f64> = head
+        .windows(2)
+        .filter(|w| w[0].len == 1 && w[1].len == 1)
+        .map(|w| w[1].t0_s - w[0].t0_s)
+        .filter(|d| *d > 0.0)
+        .collect();
+    if d.len() < 50 || d.len() * 2 < head.len() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let step_s = d[d.len() / 2];
+    ((step_s * rate_hz - 1.0).abs() > 0.01).then_some(step_s)
+}
+
 fn trim_eol(l: &[u8]) -> &[u8] {
     let l = l.strip_suffix(b"\n").unwrap_or(l);
     l.strip_suffix(b"\r").unwrap_or(l)
@@ -322,10 +371,10 @@ fn trim_eol(l: &[u8]) -> &[u8] {
 /// previous value (`vehicle=C-segment passenger car`). A `channel=NAME` line
 /// puts its keys under `NAME.`; the `crossride capture v1` line gives the
 /// format version.
-fn parse_header_body(body: &str, map: &mut BTreeMap<String, String>) {
+fn parse_header_body(body: &str, map: &mut BTreeMap<String, String>) -> Result<(), String> {
     if let Some(v) = body.trim().strip_prefix("crossride capture v") {
         map.insert("format_version".into(), v.to_string());
-        return;
+        return Ok(());
     }
     let mut pairs: Vec<(String, String)> = Vec::new();
     for tok in body.split(' ') {
@@ -344,9 +393,18 @@ fn parse_header_body(body: &str, map: &mut BTreeMap<String, String>) {
         _ => String::new(),
     };
     let skip = usize::from(!prefix.is_empty());
+    if skip == 1 && map.keys().any(|k| k.starts_with(&prefix)) {
+        // a second line for one channel would silently give it the other
+        // line's constants
+        return Err(format!(
+            "a second channel={} line",
+            quote(prefix.trim_end_matches('.'), 80)
+        ));
+    }
     for (k, v) in pairs.into_iter().skip(skip) {
         map.insert(format!("{prefix}{k}"), v);
     }
+    Ok(())
 }
 
 fn parse_columns(line: &str) -> Option<Columns> {
@@ -962,10 +1020,63 @@ mod tests {
         assert_eq!(c.samples(), 2);
         let d = &c.damage[0];
         assert_eq!((d.cause, d.lines), (DamageCause::Truncated, Some([11, 11])));
-        assert_eq!(d.samples_lost, Loss::Exact(1));
+        assert_eq!(d.samples_lost, Loss::Unknown);
         // cut in the middle of a row: the same
         let c = read("0.000,3.0,2.9\n0.001,3.0,2.974972\n0.002,3.").unwrap();
         assert_eq!((c.samples(), c.truncated), (2, true));
+    }
+
+    #[test]
+    fn header_damage_is_refused_with_its_place() {
+        let twice = HEAD.replace(
+            "# vehicle=",
+            "# channel=seat sensitivity_mv_per_g=1 zero_g_v=2 range_g=4\n# vehicle=",
+        );
+        let e = read_csv_text(format!("{twice}0.000,3.0,2.9\n").as_bytes(), None, "x")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 6") && e.contains("second channel=seat"),
+            "{e}"
+        );
+        for (from, to, what) in [
+            ("2021-06-14T09:30:00.000Z", "yesterday", "logger_start_utc"),
+            (
+                "sample_rate_hz=1000",
+                "sample_rate_hz=1e-300",
+                "sample_rate_hz",
+            ),
+            ("capture v1", "capture v7", "format version"),
+        ] {
+            let h = HEAD.replace(from, to);
+            let e = read_csv_text(format!("{h}0.000,3.0,2.9\n").as_bytes(), None, "x")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(what), "{e}");
+        }
+        let nul = HEAD.replace(
+            "sample_rate_hz=1000",
+            &format!("sample_rate_hz={}", "\0".repeat(4096)),
+        );
+        let e = read_csv_text(format!("{nul}0.000,3.0,2.9\n").as_bytes(), None, "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 300, "{} bytes: {e}", e.len());
+    }
+
+    #[test]
+    fn a_rate_the_stamps_contradict_is_refused() {
+        let h = HEAD.replace("sample_rate_hz=1000", "sample_rate_hz=500");
+        let mut rows = String::new();
+        for i in 0..300 {
+            rows.push_str(&format!("0.{i:03},3.0,2.9\n"));
+        }
+        let e = read_csv_text(format!("{h}{rows}").as_bytes(), None, "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("contradicted") && e.contains("0.001"), "{e}");
+        // the same rows at their own rate read whole
+        assert_eq!(read(&rows).unwrap().samples(), 300);
     }
 
     #[test]

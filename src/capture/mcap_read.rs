@@ -267,8 +267,11 @@ fn message_item(reg: &Registry, m: raw::MessageRec, at: MsgPlace, bufs: &mut Buf
     }
 }
 
-/// The records of one chunk (or the top level), framed with resync.
+/// The records of one chunk, framed with resync. The schema and channel
+/// records of a chunk that failed its CRC do not replace copies already
+/// known (the summary's, verified by its own CRC).
 fn inner_records(out: &mut ChunkOut, reg: &mut Registry, data: &[u8], base: Option<u64>) {
+    let trusted = !out.crc_bad && out.error.is_none();
     let accept = |o: u8, b: &[u8]| {
         matches!(o, op::SCHEMA | op::CHANNEL | op::MESSAGE) && raw::plausible(o, b)
     };
@@ -282,7 +285,7 @@ fn inner_records(out: &mut ChunkOut, reg: &mut Registry, data: &[u8], base: Opti
         }
         match r.opcode {
             op::SCHEMA | op::CHANNEL => {
-                reg.record(r.opcode, r.body, out.offset, false);
+                reg.record(r.opcode, r.body, out.offset, !trusted);
                 out.records.push((r.opcode, r.body.to_vec(), out.offset));
             }
             op::MESSAGE => {
@@ -708,8 +711,9 @@ impl ReadState {
     }
 
     fn take(&mut self, out: ChunkOut, reg: &mut Registry) {
+        let trusted = !out.crc_bad && out.error.is_none();
         for (opcode, body, offset) in &out.records {
-            reg.record(*opcode, body, *offset, false);
+            reg.record(*opcode, body, *offset, !trusted);
         }
         let span = out.header.as_ref().map(|h| {
             let a = self.logger_s(h.message_start_time);
@@ -1034,6 +1038,23 @@ impl ReadState {
             Some(a) => a.finish(),
             None => (Vec::new(), Vec::new(), Vec::new()),
         };
+        // Every block contradicting the metadata's rate is a wrong rate in
+        // the metadata, not damage of every block.
+        if blocks.is_empty() {
+            if let Some(e) = asm_damage
+                .iter()
+                .find(|e| e.cause == DamageCause::RateMismatch)
+            {
+                return Err(CaptureError::Metadata {
+                    file: self.file,
+                    detail: format!(
+                        "sample_rate_hz={} is contradicted by every /accel block ({})",
+                        meta.sample_rate_hz,
+                        quote(&e.detail, 120)
+                    ),
+                });
+            }
+        }
         let mut damage = self.damage;
         damage.extend(asm_damage);
         // The data section's CRC adds nothing where a chunk's damage

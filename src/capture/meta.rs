@@ -1,6 +1,7 @@
 //! Capture metadata as flat `key=value` text, the common form of the CSV
 //! header and the MCAP `crossride.capture` record (`seat.zero_g_v=2.5008`),
 //! to and from [`Metadata`] and the two [`Sensor`]s.
+use super::damage::quote;
 use super::error::CaptureError;
 use super::model::{ChannelName, Metadata, Sensor};
 use super::numfmt::parse_number;
@@ -27,11 +28,20 @@ pub const META_KEYS: [&str; 5] = [
 fn number(file: &str, key: &str, text: &str) -> Result<f64, CaptureError> {
     parse_number(text.trim().as_bytes(), false)
         .map(|p| p.value)
+        .filter(|v| v.is_finite())
         .ok_or_else(|| CaptureError::Metadata {
             file: file.to_string(),
-            detail: format!("{key}={text:?} is not a number"),
+            detail: format!("{key}=\"{}\" is not a number", quote(text, 80)),
         })
 }
+
+/// Sample rates a logger of this kind can have, Hz: outside them the
+/// metadata is damaged (a rate of 1e-300 Hz would make one sample span
+/// longer than the universe).
+pub const RATE_RANGE_HZ: (f64, f64) = (1.0, 1e6);
+
+/// Format versions this reader knows.
+pub const FORMAT_VERSIONS: [&str; 1] = ["1"];
 
 fn positive(x: f64) -> bool {
     x.is_finite() && x > 0.0
@@ -55,10 +65,14 @@ pub fn from_map(
         .get("sample_rate_hz")
         .ok_or_else(|| missing(file, "sample_rate_hz"))?;
     meta.sample_rate_hz = number(file, "sample_rate_hz", rate_text)?;
-    if !positive(meta.sample_rate_hz) || meta.sample_rate_hz > 1e7 {
+    let (lo, hi) = RATE_RANGE_HZ;
+    if !(lo..=hi).contains(&meta.sample_rate_hz) {
         return Err(CaptureError::Metadata {
             file: file.to_string(),
-            detail: format!("sample_rate_hz={rate_text} is not a usable rate"),
+            detail: format!(
+                "sample_rate_hz={} is not a usable rate ({lo} to {hi} Hz)",
+                quote(rate_text, 80)
+            ),
         });
     }
     meta.raw.insert("sample_rate_hz".into(), rate_text.clone());
@@ -66,12 +80,31 @@ pub fn from_map(
         .get("logger_start_utc")
         .ok_or_else(|| missing(file, "logger_start_utc"))?
         .clone();
+    if chrono::DateTime::parse_from_rfc3339(meta.logger_start_utc.trim()).is_err() {
+        return Err(CaptureError::Metadata {
+            file: file.to_string(),
+            detail: format!(
+                "logger_start_utc=\"{}\" is not an RFC 3339 time",
+                quote(&meta.logger_start_utc, 80)
+            ),
+        });
+    }
     meta.vehicle = map.get("vehicle").cloned();
     if let Some(t) = map.get("driver_mass_kg") {
         meta.driver_mass_kg = Some(number(file, "driver_mass_kg", t)?);
         meta.raw.insert("driver_mass_kg".into(), t.clone());
     }
     if let Some(v) = map.get("format_version") {
+        if !FORMAT_VERSIONS.contains(&v.trim()) {
+            return Err(CaptureError::Metadata {
+                file: file.to_string(),
+                detail: format!(
+                    "format version \"{}\" is not one this reader knows ({})",
+                    quote(v, 80),
+                    FORMAT_VERSIONS.join(", ")
+                ),
+            });
+        }
         meta.raw.insert("format_version".into(), v.clone());
     }
     for (k, v) in map {
@@ -242,7 +275,7 @@ mod tests {
             .to_string()
             .contains("sample_rate_hz"));
         let m = map(&[
-            ("logger_start_utc", "x"),
+            ("logger_start_utc", "2021-06-14T09:30:00Z"),
             ("sample_rate_hz", "1000"),
             ("floor.zero_g_v", "2.5"),
         ]);
