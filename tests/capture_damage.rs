@@ -313,7 +313,6 @@ proptest! {
                     prop_assert!(named || dropped == 1, "{:?}", c.damage);
                 }
             }
-            Ok(_) => {}
             Err(e) => prop_assert!(false, "a damaged row must not cost the capture: {}", e),
         }
     }

@@ -207,19 +207,15 @@ pub fn info(cap: &Capture) -> Info {
         .damage
         .iter()
         .find(|e| e.cause == DamageCause::Truncated)
-        .map(|_| {
+        .and_then(|_| {
             cap.blocks
                 .last()
                 .map(|b| b.t0_s + (b.len() as f64 - 1.0) / cap.rate_hz())
-        })
-        .unwrap_or(None);
+        });
     for d in &cap.defects {
-        match &d.kind {
-            DefectKind::Dropout { missing, .. } => {
-                dropouts += 1;
-                dropped_samples += missing;
-            }
-            _ => {}
+        if let DefectKind::Dropout { missing, .. } = &d.kind {
+            dropouts += 1;
+            dropped_samples += missing;
         }
     }
     let channels: Vec<ChannelInfo> = [ChannelName::Seat, ChannelName::Floor]
