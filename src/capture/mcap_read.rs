@@ -389,6 +389,51 @@ fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
 /// when no `/accel` channel or no `crossride.capture` metadata was found;
 /// metadata errors as for CSV.
 pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
+    read_mcap_with(bytes, name, &mut |_| {})
+}
+
+/// Read an MCAP capture from a file: mapped, and each stretch of the file
+/// given back to the OS once its chunks are merged, so that the peak memory
+/// is the decoded samples and a window of chunks, not the file as well.
+///
+/// # Errors
+/// As [`read_mcap_bytes`], and the file's I/O errors.
+pub fn read_mcap_file(path: &str) -> CaptureResult<Capture> {
+    let f = crate::safe_io::open_regular(path).map_err(|e| CaptureError::io(path, e))?;
+    let len = f.metadata().map_err(|e| CaptureError::io(path, e))?.len();
+    if len == 0 {
+        return read_mcap_bytes(&[], path);
+    }
+    // SAFETY: the map is read-only and private; a file truncated by another
+    // process while it is read would fault (SIGBUS), as with any mapped
+    // reader: the loggers this reads append, and never truncate.
+    let map = unsafe { memmap2::Mmap::map(&f) }.map_err(|e| CaptureError::io(path, e))?;
+    let page = 1usize << 16;
+    let mut released = 0usize;
+    let mut release = |to: u64| {
+        let to = (to as usize).min(map.len()) / page * page;
+        if to > released {
+            // SAFETY: DontNeed on a private read-only file mapping only drops
+            // pages; touching them again reads them from the file.
+            #[cfg(unix)]
+            let _ = unsafe {
+                map.unchecked_advise_range(
+                    memmap2::UncheckedAdvice::DontNeed,
+                    released,
+                    to - released,
+                )
+            };
+            released = to;
+        }
+    };
+    read_mcap_with(&map, path, &mut release)
+}
+
+fn read_mcap_with(
+    bytes: &[u8],
+    name: &str,
+    release: &mut dyn FnMut(u64),
+) -> CaptureResult<Capture> {
     if bytes.len() < 8 || &bytes[..8] != raw::MAGIC {
         return Err(CaptureError::BadMcap {
             file: name.into(),
@@ -427,7 +472,6 @@ pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
     if let Some(e) = reg.unsupported(name) {
         return Err(e);
     }
-    data_crc_check(bytes, data_end.map(|i| &recs[i]), &mut st);
     st.meta_map = meta_map;
     let chunks: Vec<&RecordRef> = recs
         .iter()
@@ -461,7 +505,25 @@ pub fn read_mcap_bytes(bytes: &[u8], name: &str) -> CaptureResult<Capture> {
     units.extend(chunks.iter().map(|r| Unit::Chunk(**r)));
     units.extend(cut_chunk.map(Unit::Chunk));
     units.sort_by_key(Unit::offset);
-    decode_in_order(units, &mut reg, |out, reg| st.take(out, reg));
+    // The data section's CRC is taken as the merge goes, so that each
+    // stretch of the file is touched once and can then be given back.
+    let crc_to = data_end.map_or(0, |i| recs[i].offset as usize);
+    let mut crc = crc32fast::Hasher::new();
+    let mut hashed = 0usize;
+    decode_in_order(units, &mut reg, |out, reg| {
+        let end = (out.end as usize).min(crc_to);
+        if end > hashed {
+            crc.update(&bytes[hashed..end]);
+            hashed = end;
+        }
+        let at = out.end;
+        st.take(out, reg);
+        release(at);
+    });
+    if crc_to > hashed {
+        crc.update(&bytes[hashed..crc_to]);
+    }
+    data_crc_check(crc.finalize(), data_end.map(|i| &recs[i]), &mut st);
     if let Some(e) = reg.unsupported(name) {
         return Err(e);
     }
@@ -578,7 +640,7 @@ fn summary_check(
 /// Check the data section's CRC (from the file's start to the data end
 /// record). A mismatch is an entry of its own: chunk CRCs tell which chunk
 /// is damaged, this one covers the records between them.
-fn data_crc_check(bytes: &[u8], data_end: Option<&RecordRef>, st: &mut ReadState) {
+fn data_crc_check(hash: u32, data_end: Option<&RecordRef>, st: &mut ReadState) {
     let Some(de) = data_end else {
         return;
     };
@@ -588,7 +650,7 @@ fn data_crc_check(bytes: &[u8], data_end: Option<&RecordRef>, st: &mut ReadState
     if crc == 0 {
         return;
     }
-    if crc32fast::hash(&bytes[..de.offset as usize]) != crc {
+    if hash != crc {
         let mut e = DamageEntry::new(
             DamageCause::DataCrc,
             &st.file,

@@ -37,7 +37,7 @@ pub use csv::{read_csv_files, read_csv_text, write_csv};
 pub use damage::{DamageCause, DamageEntry, Loss};
 pub use error::{CaptureError, CaptureResult};
 pub use info::{damage_warnings, info, Info};
-pub use mcap_read::read_mcap_bytes;
+pub use mcap_read::{read_mcap_bytes, read_mcap_file};
 pub use mcap_write::{write_mcap, write_mcap_bytes, McapCompression, McapWriteOptions};
 pub use model::*;
 
@@ -108,13 +108,9 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
 /// that is not a capture (with its topics).
 pub fn read(path_or_stem: &str) -> CaptureResult<Capture> {
     match resolve(path_or_stem)? {
-        CapturePath::Mcap(p) => {
-            // a capture is as large as the day was long: no cap beyond
-            // being a regular file
-            let bytes =
-                crate::safe_io::read_regular(&p, u64::MAX).map_err(|e| CaptureError::io(&p, e))?;
-            read_mcap_bytes(&bytes, &p)
-        }
+        // a capture is as large as the day was long: no cap beyond being a
+        // regular file
+        CapturePath::Mcap(p) => mcap_read::read_mcap_file(&p),
         CapturePath::CsvStem(s) => read_csv_files(&s),
     }
 }
