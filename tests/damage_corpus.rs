@@ -463,4 +463,25 @@ fn info_and_convert_agree_on_mutants() {
         );
     }
     assert!(damaged > 5, "{damaged}");
+    // the same for CSV pairs, converted to MCAP
+    let mut damaged = 0;
+    for i in 0..21 {
+        let (what, b) = mutate_csv(&csv, &mut rng, i % 7);
+        let stem = dir.path().join(format!("c{i}"));
+        let stem = stem.to_str().unwrap();
+        std::fs::write(format!("{stem}.accel.csv"), &b).unwrap();
+        std::fs::write(format!("{stem}.gps.nmea"), &nmea).unwrap();
+        let (code, out, err) = crossride(&["info", stem, "--json"]);
+        assert_eq!(code, 0, "{what}: {err}");
+        let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let ledger = info["damage"].as_array().unwrap().len();
+        let output = format!("{stem}.out.mcap");
+        let (code, _, err) = crossride(&["convert", stem, &output]);
+        assert_eq!(code, if ledger > 0 { 3 } else { 0 }, "{what}: {err}");
+        damaged += usize::from(ledger > 0);
+        let (_, out, _) = crossride(&["info", &output, "--json"]);
+        let back: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(back["samples"], info["samples"], "{what}");
+    }
+    assert!(damaged > 5, "{damaged}");
 }
