@@ -7,12 +7,14 @@ use common::{crossride, shared_bytes};
 use crossride::capture::{read_mcap_bytes, Capture, DamageCause, Loss};
 use std::collections::BTreeMap;
 
+type McapWriter = mcap::Writer<std::io::Cursor<Vec<u8>>>;
+
 /// The sample (written by another implementation), rewritten by the mcap
 /// crate's own writer with the given options, plus the messages `extra`
 /// adds on channels of its own.
 fn rewrite(
     opts: mcap::WriteOptions,
-    extra: &dyn Fn(&mut mcap::Writer<std::io::Cursor<Vec<u8>>>, u64),
+    extra: &dyn Fn(&mut McapWriter, u64),
     accel_encoding: &str,
 ) -> Vec<u8> {
     let src = shared_bytes("samples/sample-30kmh.mcap");
@@ -211,7 +213,7 @@ fn an_unknown_encoding_on_a_capture_topic_is_refused() {
 
 #[test]
 fn a_foreign_topic_is_kept_by_convert() {
-    let notes = |w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>, t: u64| {
+    let notes = |w: &mut McapWriter, t: u64| {
         let s = w.add_schema("notes.Note", "jsonschema", b"{}").unwrap();
         let mut md = BTreeMap::new();
         md.insert("who".to_string(), "driver".to_string());
