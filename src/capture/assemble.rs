@@ -57,8 +57,9 @@ struct Jump {
     before_s: Option<f64>,
     /// Index of the dropout defect the jump made, if any.
     defect: Option<usize>,
-    /// Index of the ledger entry the jump's gap was given to, if any.
-    entry: Option<usize>,
+    /// The ledger entries the jump's gap was charged to (and what each
+    /// dropped itself).
+    entries: Vec<(usize, Option<u64>)>,
     /// The state of the block before the jump, to continue it again.
     prev: Option<Current>,
     /// Where the jumped block came from.
@@ -185,7 +186,7 @@ impl Assembler {
             self.jump = Some(Jump {
                 before_s: None,
                 defect: None,
-                entry: None,
+                entries: Vec::new(),
                 prev: None,
                 place: at(),
             });
@@ -229,25 +230,15 @@ impl Assembler {
         let mut jump = Jump {
             before_s: Some(last),
             defect: None,
-            entry: None,
+            entries: Vec::new(),
             prev: self.cur,
             place: at(),
         };
         if steps > 1.5 {
             let missing = (steps.round() as u64).saturating_sub(1);
             let gap = [last + dt_s, run.t0_s - dt_s];
-            if let Some(p) = self.pending.first() {
-                let e = &mut self.damage[p.entry];
-                e.samples_lost = Loss::Exact(missing);
-                // a stamp that was wrong says nothing of where its samples
-                // were: the gap they leave does
-                let stamp = matches!(
-                    e.cause,
-                    DamageCause::BadStamp | DamageCause::TimeBackwards | DamageCause::RepeatedStamp
-                );
-                e.t_s = Some(if stamp { gap } else { union(e.t_s, gap) });
-                jump.entry = Some(p.entry);
-                self.pending.remove(0);
+            if !self.pending.is_empty() {
+                jump.entries = self.charge_gap(missing, gap);
             } else {
                 jump.defect = Some(self.defects.len());
                 self.defects.push(Defect {
@@ -264,6 +255,44 @@ impl Assembler {
         self.settle_pending(None);
         self.start_block(run);
         self.jump = Some(jump);
+    }
+
+    /// Charge the `missing` samples of a gap to the pending entries, in file
+    /// order: each takes what it dropped itself (a bad row: one), the last
+    /// takes the rest, and each its part of the gap's time. Returns what was
+    /// charged, to undo if the gap turns out to be a bad stamp's.
+    fn charge_gap(&mut self, missing: u64, gap: [f64; 2]) -> Vec<(usize, Option<u64>)> {
+        let dt_s = 1.0 / self.rate_hz;
+        let pending = std::mem::take(&mut self.pending);
+        let n = pending.len();
+        let mut off = 0u64;
+        let mut charged = Vec::with_capacity(n);
+        for (i, p) in pending.into_iter().enumerate() {
+            let left = missing - off;
+            let take = if i + 1 == n {
+                left
+            } else {
+                p.own.unwrap_or(0).min(left)
+            };
+            let e = &mut self.damage[p.entry];
+            e.samples_lost = Loss::Exact(take);
+            if take > 0 {
+                let part = [
+                    gap[0] + off as f64 * dt_s,
+                    gap[0] + (off + take - 1) as f64 * dt_s,
+                ];
+                // a stamp that was wrong says nothing of where its samples
+                // were: the gap they leave does
+                let stamp = matches!(
+                    e.cause,
+                    DamageCause::BadStamp | DamageCause::TimeBackwards | DamageCause::RepeatedStamp
+                );
+                e.t_s = Some(if stamp { part } else { union(e.t_s, part) });
+            }
+            off += take;
+            charged.push((p.entry, p.own));
+        }
+        charged
     }
 
     /// Drop a run (or its first `k` samples) into the ledger.
@@ -310,17 +339,10 @@ impl Assembler {
         e.t_s = Some([b.t0_s, b.t0_s + (n - 1) as f64 / self.rate_hz]);
         e.lines = j.place.lines;
         e.bytes = j.place.bytes;
-        if let Some(i) = j.entry {
-            // the gap the jump was charged to is open again
-            let prev = &mut self.damage[i];
-            prev.samples_lost = Loss::Exact(0);
-            self.pending.insert(
-                0,
-                Pending {
-                    entry: i,
-                    own: None,
-                },
-            );
+        // the gap the jump was charged to is open again
+        for (k, (i, own)) in j.entries.into_iter().enumerate() {
+            self.damage[i].samples_lost = Loss::Exact(0);
+            self.pending.insert(k, Pending { entry: i, own });
         }
         self.damage(e, true, Some(n as u64));
         self.cur = j.prev;

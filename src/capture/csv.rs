@@ -1014,6 +1014,23 @@ mod tests {
     }
 
     #[test]
+    fn consecutive_bad_rows_are_charged_one_sample_each_at_their_times() {
+        let c =
+            read("0.000,3.0,2.9\n0.001,x,2.9\n0.002,3.0\n0.003,y,2.9\n0.004,3.0,2.9\n").unwrap();
+        assert_eq!(c.samples(), 2);
+        let got: Vec<(Loss, Option<[f64; 2]>)> =
+            c.damage.iter().map(|d| (d.samples_lost, d.t_s)).collect();
+        assert_eq!(
+            got,
+            vec![
+                (Loss::Exact(1), Some([0.001, 0.001])),
+                (Loss::Exact(1), Some([0.002, 0.002])),
+                (Loss::Exact(1), Some([0.003, 0.003])),
+            ]
+        );
+    }
+
+    #[test]
     fn a_cut_last_line_is_truncation_never_a_value() {
         let c = read("0.000,3.0,2.9\n0.001,3.0,2.974972\n0.002,3.0,2.9").unwrap();
         assert!(c.truncated);

@@ -255,8 +255,10 @@ impl FeatureCtx<'_> {
         self.f
             .pointer("/properties/id")
             .and_then(Value::as_str)
-            .unwrap_or("?")
-            .to_string()
+            .map_or_else(
+                || "?".to_string(),
+                |id| crate::capture::damage::quote(id, 80),
+            )
     }
 
     fn err(&self, property: &str, detail: impl Into<String>) -> CatalogError {
@@ -265,7 +267,8 @@ impl FeatureCtx<'_> {
             index: self.index,
             id: self.id(),
             property: property.into(),
-            detail: detail.into(),
+            // a value can be kilobytes of text: quote what names it
+            detail: crate::capture::damage::quote(&detail.into(), 120),
         }
     }
 
