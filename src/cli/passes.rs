@@ -1,10 +1,20 @@
 //! `passes`: every pass of the captures through the catalogue's places.
 use super::{CliError, CliResult};
-use crate::places::{analyze, CaptureSummary, Catalog, PassConfig, PassRecord, PassReport};
+use crate::places::{
+    analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord, PassReport,
+};
 use clap::Args;
 
 /// Arguments of `crossride passes`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Exit codes: 0 every capture was read whole and searched; 2 unusable \
+input (catalogue, --max-hdop, or no capture could be read); 3 partial result: a capture \
+could not be read, or a capture's input was damaged (its damage ledger has an entry that \
+cost samples or sentences or left some suspect: listed per capture, and the passes whose \
+window overlaps one are flagged damaged_input). Places no pass reached are listed with \
+the closest the drive came to them."
+)]
 pub struct PassesArgs {
     /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
     #[arg(required = true)]
@@ -60,6 +70,7 @@ pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
             Err(e) => rep.captures.push(failed(path, e.to_string())),
         }
     }
+    rep.unreached = unreached(&catalog, &rep.passes, &rep.captures);
     Ok(rep)
 }
 
@@ -120,6 +131,16 @@ fn human(rep: &PassReport) -> String {
             s += &format!(", ERROR: {e}");
         }
         s += "\n";
+        if !c.damage.is_empty() {
+            s += &format!(
+                "  damage: {}; {} passes flagged damaged_input\n",
+                damage_line(c),
+                c.passes_damaged_input
+            );
+            for e in &c.damage {
+                s += &format!("    {}\n", e.human());
+            }
+        }
     }
     s += &format!(
         "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {}\n",
@@ -162,7 +183,61 @@ fn human(rep: &PassReport) -> String {
             p.comfort.unwrap_or("-"),
         );
     }
+    for u in &rep.unreached {
+        match (u.closest_m, &u.capture) {
+            (Some(d), Some(c)) => {
+                s += &format!(
+                    "no pass: {} {}: the drive came within {d:.0} m ({c})\n",
+                    u.kind, u.place_id
+                )
+            }
+            _ => s += &format!("no pass: {} {}: no GPS track\n", u.kind, u.place_id),
+        }
+    }
+    if let Some(h) = far_hint(rep) {
+        s += &h;
+        s += "\n";
+    }
     s
+}
+
+/// A catalogue farther than this from every point of the drive, with no
+/// pass at all, is likely the wrong catalogue for the captures.
+const FAR_M: f64 = 1000.0;
+
+/// The hint for a catalogue that no capture came near.
+fn far_hint(rep: &PassReport) -> Option<String> {
+    if !rep.passes.is_empty() {
+        return None;
+    }
+    let d: Vec<(f64, &str)> = rep
+        .unreached
+        .iter()
+        .map(|u| Some((u.closest_m?, u.place_id.as_str())))
+        .collect::<Option<_>>()?;
+    let (m, id) = d.into_iter().min_by(|a, b| a.0.total_cmp(&b.0))?;
+    (m > FAR_M).then(|| {
+        format!(
+            "no pass: the closest the drive came to any catalogued place is {m:.0} m (place {id}): is this the right catalogue?"
+        )
+    })
+}
+
+/// The ledger's totals as one phrase: entries, samples lost, suspect.
+pub fn damage_line(c: &CaptureSummary) -> String {
+    let t = &c.damage_totals;
+    let mut lost = format!("{} samples lost", t.samples_lost_exact);
+    if t.samples_lost_at_most > 0 {
+        lost += &format!(" (and at most {} more)", t.samples_lost_at_most);
+    }
+    if t.unknown > 0 {
+        lost += &format!(", {} entries of unknown cost", t.unknown);
+    }
+    format!(
+        "{} entries, {lost}, {} suspect",
+        c.damage.len(),
+        t.samples_suspect
+    )
 }
 
 /// `crossride passes`.
@@ -183,15 +258,31 @@ pub fn run_passes(a: PassesArgs) -> CliResult {
         .iter()
         .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e}", c.capture)))
         .collect();
-    if bad.is_empty() {
-        Ok(())
-    } else if bad.len() == rep.captures.len() {
-        Err(CliError::input(bad.join("; ")))
-    } else {
-        Err(CliError {
-            code: 3,
-            message: format!("partial result: {}", bad.join("; ")),
+    // A ledger entry that cost nothing (a damaged summary replaced by a
+    // scan) is listed but does not make the result partial.
+    let damaged: Vec<String> = rep
+        .captures
+        .iter()
+        .filter(|c| c.damage.iter().any(|e| e.costs()))
+        .map(|c| {
+            format!(
+                "{}: input damaged: {}; {} passes flagged damaged_input",
+                c.capture,
+                damage_line(c),
+                c.passes_damaged_input
+            )
         })
+        .collect();
+    if !bad.is_empty() && bad.len() == rep.captures.len() {
+        Err(CliError::input(bad.join("; ")))
+    } else if bad.is_empty() && damaged.is_empty() {
+        Ok(())
+    } else {
+        let all: Vec<String> = bad.into_iter().chain(damaged).collect();
+        Err(CliError::partial(format!(
+            "partial result: {}",
+            all.join("; ")
+        )))
     }
 }
 

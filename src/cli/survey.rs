@@ -3,14 +3,15 @@
 //! write `report.json`, `passes.csv`, `crossings.csv`, `crossings.geojson`
 //! and `report.html` into `--out`.
 //!
-//! Exit 0 when complete, 3 when partial (a capture unreadable, a place never
-//! driven, a severity without passes, no calibration, a real diagnosis
-//! failure: the report says what and why), 2 for unusable arguments.
+//! Exit 0 when complete, 3 when partial (a capture unreadable or damaged, a
+//! place never driven, a severity without passes, no calibration, a real
+//! diagnosis failure: the report says what and why), 2 for unusable
+//! arguments.
 use super::{CliError, CliResult};
 use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
 use crate::capture::Capture;
 use crate::diagnose::{diagnose, DiagnoseConfig};
-use crate::places::{analyze, Catalog, PassConfig, PassRecord};
+use crate::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord};
 use crate::report::files::{write_all, FILES};
 use crate::report::survey::{
     bump_traces, crossing_reports, never_driven, rank, refit_roughness, rejected, CalibrationEntry,
@@ -314,14 +315,29 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
             };
             out.push(m("capture", &c.path, why));
         }
+        // Damage that cost nothing (a summary replaced by a scan) is in the
+        // ledger but leaves the survey complete.
+        if let Some(s) = c
+            .summary
+            .as_ref()
+            .filter(|s| s.damage.iter().any(|e| e.costs()))
+        {
+            out.push(m("damage", &c.path, damage_why(s)));
+        }
     }
     for id in &r.never_driven {
-        out.push(m(
-            "place",
-            id,
-            "no pass in any capture: the place was never driven (or its GPS track missed it)"
-                .into(),
-        ));
+        let closest = r
+            .unreached
+            .iter()
+            .find(|u| &u.place_id == id)
+            .and_then(|u| Some((u.closest_m?, u.capture.as_deref()?)));
+        let why = match closest {
+            Some((d, c)) => format!(
+                "no pass in any capture: the place was never driven (or its GPS track missed it); the closest the drive came is {d:.0} m ({c})"
+            ),
+            None => "no pass in any capture: the place was never driven (or its GPS track missed it)".into(),
+        };
+        out.push(m("place", id, why));
     }
     if let (Some(_), Some(e)) = (&r.calibration.result, &r.calibration.error) {
         out.push(m("calibration", "k refit", e.clone()));
@@ -355,6 +371,28 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
         out.push(m("diagnosis", "diagnosis", why));
     }
     out
+}
+
+/// Why a damaged capture makes the survey partial: its ledger's totals,
+/// the passes it touches, and its first entries.
+fn damage_why(s: &CaptureSummary) -> String {
+    let mut why = format!(
+        "input damaged: {}; {} passes flagged damaged_input",
+        super::passes::damage_line(s),
+        s.passes_damaged_input
+    );
+    const SHOWN: usize = 3;
+    for e in s.damage.iter().filter(|e| e.costs()).take(SHOWN) {
+        why += &format!("; {}", e.human());
+    }
+    let n = s.damage.iter().filter(|e| e.costs()).count();
+    if n > SHOWN {
+        why += &format!(
+            "; and {} more (report.json captures[].summary.damage)",
+            n - SHOWN
+        );
+    }
+    why
 }
 
 /// The files the survey reads, as given and as the captures resolve.
@@ -488,12 +526,16 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg, &bars);
     clock.lap("diagnosis");
     let (rej, by_reason) = rejected(&passes);
+    let summaries: Vec<CaptureSummary> =
+        captures.iter().filter_map(|c| c.summary.clone()).collect();
+    let unreached = unreached(&catalog, &passes, &summaries);
     let mut r = SurveyReport {
         format: FORMAT.into(),
         catalog: a.catalog.clone(),
         complete: false,
         captures,
         never_driven: never_driven(&catalog, &passes),
+        unreached,
         passes,
         rejected: rej,
         rejected_by_reason: by_reason,
@@ -623,7 +665,11 @@ fn json_summary(r: &SurveyReport, files: &[PathBuf]) -> serde_json::Value {
         "complete": r.complete,
         "exit_code": if r.complete { 0 } else { 3 },
         "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
-        "captures": r.captures.iter().map(|c| serde_json::json!({"path": c.path, "read": c.read, "error": c.error})).collect::<Vec<_>>(),
+        "captures": r.captures.iter().map(|c| serde_json::json!({
+            "path": c.path, "read": c.read, "error": c.error,
+            "damage_entries": c.summary.as_ref().map_or(0, |s| s.damage.len()),
+            "passes_damaged_input": c.summary.as_ref().map_or(0, |s| s.passes_damaged_input),
+        })).collect::<Vec<_>>(),
         "passes_ok": ok,
         "passes_rejected": r.rejected.len(),
         "rejected_by_reason": r.rejected_by_reason,
@@ -634,6 +680,7 @@ fn json_summary(r: &SurveyReport, files: &[PathBuf]) -> serde_json::Value {
         })).collect::<Vec<_>>(),
         "diagnosis": {"available": r.diagnosis.available, "reason": r.diagnosis.reason},
         "never_driven": r.never_driven,
+        "unreached": r.unreached,
         "missing": r.missing,
     })
 }

@@ -136,6 +136,30 @@ fn groups(ev: &[Event], uw: &[(f64, f64)], near_m: f64) -> Vec<Vec<Event>> {
     out
 }
 
+/// The closest the drive came to the place's point, m: the smallest
+/// distance to the track's polyline in its tangent plane (straight between
+/// consecutive accepted fixes; across a GPS gap only the fixes count, as
+/// where the car went then is not known). None without fixes.
+pub fn closest_m(track: &Track, place: &Place) -> Option<f64> {
+    let (ce, cn) = track.frame.to_en(place.lat_deg, place.lon_deg);
+    let fx = &track.fixes;
+    let mut best = f64::INFINITY;
+    for (k, f) in fx.iter().enumerate() {
+        best = best.min((f.e_m - ce).hypot(f.n_m - cn));
+        let Some(g) = fx.get(k + 1) else { continue };
+        if track.gap_over(f.t_s, g.t_s) {
+            continue;
+        }
+        let (de, dn) = (g.e_m - f.e_m, g.n_m - f.n_m);
+        let l2 = de * de + dn * dn;
+        if l2 > 0.0 {
+            let u = (((ce - f.e_m) * de + (cn - f.n_m) * dn) / l2).clamp(0.0, 1.0);
+            best = best.min((f.e_m + u * de - ce).hypot(f.n_m + u * dn - cn));
+        }
+    }
+    best.is_finite().then_some(best)
+}
+
 /// Every pass of the track through the place.
 pub fn detect(
     track: &Track,

@@ -24,11 +24,11 @@ pub mod survey;
 
 pub use align::{align, AlignConfig, Alignment, Series};
 pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Severity};
-pub use detect::{detect, Candidate, DetectConfig, Direction};
+pub use detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 pub use latency::{fit_latency, LatencyFit, ShiftObs};
 pub use survey::{
-    analyze, comfort_class, track_of, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
-    SpeedNoise,
+    analyze, comfort_class, track_of, unreached, CaptureSummary, Estimate, PassConfig, PassRecord,
+    PassReport, SpeedNoise, Unreached,
 };
 
 #[cfg(test)]

@@ -11,10 +11,11 @@
 
 use super::align::{align, AlignConfig, Alignment, DistanceFn, Series};
 use super::catalog::{Catalog, PlaceKind};
-use super::detect::{detect, Candidate, DetectConfig, Direction};
+use super::detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 use super::latency::{
     fit_latency, latency_from_pairs, with_latency, LatencyFit, PairObs, ShiftObs,
 };
+use crate::capture::damage::{totals, DamageEntry, DamageTotals};
 use crate::capture::{nmea, Capture};
 use crate::comfort::{metrics, Sos, Weighting};
 use crate::track::{GateConfig, GpsFix, Track};
@@ -80,7 +81,12 @@ pub struct PassRecord {
     pub status: &'static str,
     /// Why rejected (null when ok).
     pub reason: Option<String>,
-    /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`.
+    /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`,
+    /// `speed_uncertain`, `awz_uncertain`, `damaged_input` (the window, or
+    /// the GPS-only window when there is no other, overlaps the logger time
+    /// of an entry of the capture's damage ledger: samples in it were lost
+    /// or are suspect; a lost sample splits the record, so such a pass is
+    /// also rejected as a dropout, while a suspect one is measured).
     pub flags: Vec<&'static str>,
     /// Shift applied to the GPS window, m along the drive (positive: the
     /// GPS placed the window late).
@@ -120,6 +126,19 @@ pub struct CaptureSummary {
     pub speed_noise: Option<SpeedNoise>,
     /// Why no pass could be searched at all, if so.
     pub error: Option<String>,
+    /// The capture's damage ledger ([`crate::capture::damage`]), entries
+    /// without a logger time included (empty when the capture could not
+    /// be read).
+    pub damage: Vec<DamageEntry>,
+    /// The ledger's totals.
+    pub damage_totals: DamageTotals,
+    /// Passes flagged `damaged_input`.
+    pub passes_damaged_input: usize,
+    /// Closest the track came to each catalogue place, m, in catalogue
+    /// order (None without a track). Not serialised: [`unreached`] turns it
+    /// into the report's list of places no pass reached.
+    #[serde(skip)]
+    pub closest_m: Vec<Option<f64>>,
 }
 
 /// How well a pass's speed and window ends are known where nothing in the
@@ -222,6 +241,10 @@ impl CaptureSummary {
             passes: 0,
             speed_noise: None,
             error: None,
+            damage: Vec::new(),
+            damage_totals: DamageTotals::default(),
+            passes_damaged_input: 0,
+            closest_m: Vec::new(),
         }
     }
 }
@@ -233,6 +256,51 @@ pub struct PassReport {
     pub passes: Vec<PassRecord>,
     /// Every capture.
     pub captures: Vec<CaptureSummary>,
+    /// Every catalogue place that no pass reached, with the closest the
+    /// drive came to it.
+    pub unreached: Vec<Unreached>,
+}
+
+/// A catalogue place no pass went through.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Unreached {
+    /// Catalogue id.
+    pub place_id: String,
+    /// `crossing` or `bump`.
+    pub kind: &'static str,
+    /// Smallest distance from the place's point to any capture's GPS
+    /// track, m (null when no capture has a track).
+    pub closest_m: Option<f64>,
+    /// The capture that came closest.
+    pub capture: Option<String>,
+}
+
+/// The places of `catalog` that no pass (accepted or rejected) reached,
+/// in catalogue order, each with the closest approach over `captures`
+/// (their [`CaptureSummary::closest_m`]).
+pub fn unreached(
+    catalog: &Catalog,
+    passes: &[PassRecord],
+    captures: &[CaptureSummary],
+) -> Vec<Unreached> {
+    catalog
+        .places
+        .iter()
+        .enumerate()
+        .filter(|(_, pl)| !passes.iter().any(|p| p.place_id == pl.id))
+        .map(|(i, pl)| {
+            let best = captures
+                .iter()
+                .filter_map(|c| Some((c.closest_m.get(i).copied().flatten()?, &c.capture)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            Unreached {
+                place_id: pl.id.clone(),
+                kind: pl.kind_str(),
+                closest_m: best.map(|b| b.0),
+                capture: best.map(|b| b.1.clone()),
+            }
+        })
+        .collect()
 }
 
 /// The paper's crisp ISO 2631-1 reaction classes (midpoints of overlaps).
@@ -332,6 +400,10 @@ pub fn analyze(
     cfg: &PassConfig,
 ) -> (Vec<PassRecord>, CaptureSummary) {
     let mut summary = CaptureSummary::empty(&cap.source);
+    // The ledger goes with the summary even when no pass can be searched:
+    // the damage may be why.
+    summary.damage = cap.damage.clone();
+    summary.damage_totals = totals(&cap.damage);
     let track = match track_of(cap, &cfg.gate) {
         Ok(t) => t,
         Err(e) => {
@@ -339,6 +411,11 @@ pub fn analyze(
             return (Vec::new(), summary);
         }
     };
+    summary.closest_m = catalog
+        .places
+        .iter()
+        .map(|p| closest_m(&track, p))
+        .collect();
     summary.fixes_accepted = track.fixes.len();
     summary.fixes_rejected = track.rejected.len();
     summary.gps_gaps = track.gaps.len();
@@ -471,6 +548,10 @@ pub fn analyze(
     }
     summary.latency_fit = fit;
     summary.passes = out.len();
+    summary.passes_damaged_input = out
+        .iter()
+        .filter(|p| p.flags.contains(&"damaged_input"))
+        .count();
     (out, summary)
 }
 
@@ -667,6 +748,18 @@ fn record(
         }
         if r.reason.is_none() {
             measure(cap, &mut r, w, sig, rate, t0, t1);
+        }
+    }
+    // Flag only: a window that lost samples is already rejected where the
+    // loss split the record (`dropout_in_window`); a suspect stretch was
+    // read and is measured, but the pass says it rests on it.
+    let window = match (r.t_start_s, r.t_end_s) {
+        (Some(a), Some(b)) => Some((a, b)),
+        _ => w.cand.t_start_s.zip(w.cand.t_end_s),
+    };
+    if let Some((a, b)) = window {
+        if cap.damage.iter().any(|e| e.overlaps(a.min(b), a.max(b))) {
+            w.flags.push("damaged_input");
         }
     }
     if r.reason.is_some() {

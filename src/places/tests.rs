@@ -459,3 +459,27 @@ fn alignment_on_noise_alone_is_weak() {
     )
     .is_none());
 }
+
+#[test]
+fn closest_approach_is_to_the_polyline_between_fixes() {
+    // East at 10 m/s for 59 s: fixes every 10 m from e = 0 to 590 m.
+    let tr = drive(60, |t| 10.0 * t, |_| 10.0);
+    let m_per_deg_lat = 111_000.0; // close enough: the check below is to 1 %
+    let at = |e_m: f64, n_m: f64| {
+        let f = format!(
+            r#"{{"type":"Feature","geometry":{{"type":"Point","coordinates":[{},{}]}},"properties":{{"id":"P","kind":"crossing","road_bearing_deg":0,"tracks":1}}}}"#,
+            30.0 + e_m / m_per_deg_lon(),
+            LAT + n_m / m_per_deg_lat
+        );
+        Catalog::parse(&collection(&[f]), "t").unwrap().places[0].clone()
+    };
+    let d = closest_m(&tr, &at(305.0, 200.0)).unwrap();
+    assert!((d - 200.0).abs() < 2.0, "{d}");
+    // Abeam the middle of a segment: the perpendicular (3 m), not the
+    // distance to the nearest fix (5.8 m).
+    let near = closest_m(&tr, &at(305.0, 3.0)).unwrap();
+    assert!((near - 3.0).abs() < 0.1, "{near}");
+    // Beyond the last fix: the distance to it.
+    let end = closest_m(&tr, &at(700.0, 0.0)).unwrap();
+    assert!((end - 110.0).abs() < 0.5, "{end}");
+}

@@ -2,7 +2,8 @@
 //! inline script; no network, no external font or script).
 //!
 //! [`render`] writes, in order: the status (complete or partial, with what
-//! is missing), the captures and passes, the summary table of crossings,
+//! is missing), the captures and passes (each damaged capture with its
+//! ledger: totals and entries), the summary table of crossings,
 //! the map of the crossings coloured by severity ([`map_svg`], a local
 //! equirectangular projection of the catalogue's coordinates), the
 //! maintenance ranking, per crossing the a_wz vs speed chart with the ISO
@@ -333,7 +334,7 @@ fn sev_cell(s: Option<&str>) -> String {
 fn status_html(r: &SurveyReport) -> String {
     let mut s = String::new();
     if r.complete {
-        s += r#"<p class="complete"><b>Survey complete.</b> Every capture was read, every place driven, every severity class fitted.</p>"#;
+        s += r#"<p class="complete"><b>Survey complete.</b> Every capture was read whole, every place driven, every severity class fitted.</p>"#;
     } else {
         s += r#"<div class="partial"><b>Partial survey</b> (exit code 3). Missing:<ul>"#;
         for m in &r.missing {
@@ -370,6 +371,7 @@ fn captures_html(r: &SurveyReport) -> String {
         );
     }
     s += "</table>";
+    s += &damage_html(r);
     let ok = r.passes.iter().filter(|p| p.status == "ok").count();
     let _ = write!(
         s,
@@ -387,8 +389,38 @@ fn captures_html(r: &SurveyReport) -> String {
             " Never driven: <b>{}</b>.",
             esc(&r.never_driven.join(", "))
         );
+        let near: Vec<String> = r
+            .unreached
+            .iter()
+            .filter_map(|u| Some(format!("{} {:.0} m", u.place_id, u.closest_m?)))
+            .collect();
+        if !near.is_empty() {
+            let _ = write!(s, " Closest approach: {}.", esc(&near.join(", ")));
+        }
     }
     s += "</p>";
+    s
+}
+
+/// Per damaged capture: one line of totals and the ledger's entries.
+fn damage_html(r: &SurveyReport) -> String {
+    let mut s = String::new();
+    for c in &r.captures {
+        let Some(m) = c.summary.as_ref().filter(|m| !m.damage.is_empty()) else {
+            continue;
+        };
+        let _ = write!(
+            s,
+            "<p class=damage><b>Damaged input</b> {}: {}; {} passes flagged damaged_input.</p><ul class=damage>",
+            esc(&c.path),
+            esc(&crate::cli::passes::damage_line(m)),
+            m.passes_damaged_input
+        );
+        for e in &m.damage {
+            let _ = write!(s, "<li>{}</li>", esc(&e.human()));
+        }
+        s += "</ul>";
+    }
     s
 }
 

@@ -17,7 +17,7 @@ use crate::calibrate::roughness::section;
 use crate::calibrate::stats::summarize;
 use crate::comfort::classes::{iso_reactions, paper_class};
 use crate::diagnose::Diagnosis;
-use crate::places::{CaptureSummary, Catalog, PassRecord, Place, PlaceKind, Severity};
+use crate::places::{CaptureSummary, Catalog, PassRecord, Place, PlaceKind, Severity, Unreached};
 use crate::road::geometry::Crossing;
 use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
@@ -52,7 +52,9 @@ pub struct CaptureEntry {
     pub error: Option<String>,
     /// Duration of the record, s.
     pub duration_s: Option<f64>,
-    /// The passes stage's summary (latency, fixes, passes).
+    /// The passes stage's summary (latency, fixes, passes, and the
+    /// capture's damage ledger with the count of passes flagged
+    /// `damaged_input`).
     pub summary: Option<CaptureSummary>,
 }
 
@@ -232,7 +234,8 @@ pub struct BumpTrace {
 /// Something the survey could not do, and why.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Missing {
-    /// What: `capture`, `place`, `severity`, `calibration`, `diagnosis`, `model`.
+    /// What: `capture`, `damage` (a capture read with losses: its ledger),
+    /// `place`, `severity`, `calibration`, `diagnosis`, `model`.
     pub what: String,
     /// Which (path, id, class).
     pub which: String,
@@ -293,6 +296,8 @@ pub struct SurveyReport {
     pub diagnosis: DiagnosisEntry,
     /// Catalogue places with no pass at all.
     pub never_driven: Vec<String>,
+    /// The same places with the closest any capture's track came to them.
+    pub unreached: Vec<Unreached>,
     /// Everything missing, and why.
     pub missing: Vec<Missing>,
     /// The rules used.
