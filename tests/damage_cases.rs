@@ -53,6 +53,12 @@ fn rewrite(
     w.into_inner().into_inner()
 }
 
+/// The sample as the mcap crate writes it with zstd chunks.
+fn zstd_sample() -> Vec<u8> {
+    let opts = mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd));
+    rewrite(opts, &|_, _| {}, "json")
+}
+
 fn read(b: &[u8]) -> Capture {
     read_mcap_bytes(b, "case.mcap").unwrap()
 }
@@ -132,11 +138,7 @@ fn a_changed_digit_in_an_uncompressed_chunk_is_caught() {
 
 #[test]
 fn a_zeroed_compression_name_costs_its_chunk_exactly() {
-    let b = rewrite(
-        mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)),
-        &|_, _| {},
-        "json",
-    );
+    let b = zstd_sample();
     let whole = read(&b);
     let recs = crossride::capture::mcap_raw::records(&b[8..], 8);
     let chunks: Vec<_> = recs.iter().filter(|r| r.opcode == 6).collect();
@@ -158,11 +160,7 @@ fn a_zeroed_compression_name_costs_its_chunk_exactly() {
 
 #[test]
 fn a_damaged_summary_does_not_hide_intact_chunks() {
-    let b = rewrite(
-        mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)),
-        &|_, _| {},
-        "json",
-    );
+    let b = zstd_sample();
     let whole = read(&b);
     let recs = crossride::capture::mcap_raw::records(&b[8..], 8);
     let de = recs.iter().position(|r| r.opcode == 0x0F).unwrap();

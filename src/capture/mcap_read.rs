@@ -79,42 +79,26 @@ impl Registry {
         match opcode {
             op::SCHEMA => {
                 if let Some(s) = raw::schema(body) {
-                    let replace = self
-                        .schemas
-                        .get(&s.id)
-                        .is_none_or(|old| old.from_summary && !from_summary);
-                    if replace {
-                        self.schemas.insert(
-                            s.id,
-                            Schema {
-                                name: s.name,
-                                encoding: s.encoding,
-                                data: s.data,
-                                from_summary,
-                            },
-                        );
-                    }
+                    let v = Schema {
+                        name: s.name,
+                        encoding: s.encoding,
+                        data: s.data,
+                        from_summary,
+                    };
+                    learn(&mut self.schemas, s.id, v, |o| o.from_summary);
                 }
             }
             op::CHANNEL => {
                 if let Some(c) = raw::channel(body) {
-                    let replace = self
-                        .channels
-                        .get(&c.id)
-                        .is_none_or(|old| old.from_summary && !from_summary);
-                    if replace {
-                        self.channels.insert(
-                            c.id,
-                            Chan {
-                                topic: c.topic,
-                                schema_id: c.schema_id,
-                                encoding: c.message_encoding,
-                                metadata: c.metadata,
-                                offset,
-                                from_summary,
-                            },
-                        );
-                    }
+                    let v = Chan {
+                        topic: c.topic,
+                        schema_id: c.schema_id,
+                        encoding: c.message_encoding,
+                        metadata: c.metadata,
+                        offset,
+                        from_summary,
+                    };
+                    learn(&mut self.channels, c.id, v, |o| o.from_summary);
                 }
             }
             _ => {}
@@ -169,6 +153,17 @@ impl Registry {
                 ),
             })
         })
+    }
+}
+
+/// Keep `v` under `id` unless a definition is there already; one from the
+/// summary gives way to one from the data section.
+fn learn<T>(map: &mut HashMap<u16, T>, id: u16, v: T, from_summary: impl Fn(&T) -> bool) {
+    let replace = map
+        .get(&id)
+        .is_none_or(|old| from_summary(old) && !from_summary(&v));
+    if replace {
+        map.insert(id, v);
     }
 }
 
