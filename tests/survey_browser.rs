@@ -4,8 +4,11 @@
 //! with `data-rendered="1"`, as many as the page was written with) and no
 //! script error (`window.onerror` writes into `#render-status`).
 //!
-//! CI installs chromium (`.ci/run`). Without it the test fails with a message
-//! saying so, unless `CROSSRIDE_SKIP_BROWSER=1`.
+//! Without chromium the test brings it through the package manager
+//! (`apt-get install chromium`, when it runs as root on a Debian machine, as
+//! CI and a fresh machine of this project do), so that `cargo test` alone
+//! sets up what it needs; elsewhere it fails with a message saying how to
+//! install it, unless `CROSSRIDE_SKIP_BROWSER=1`.
 mod common;
 use common::crossride;
 use std::path::{Path, PathBuf};
@@ -23,6 +26,31 @@ fn chromium() -> Option<PathBuf> {
         .iter()
         .map(PathBuf::from)
         .find(|p| p.is_file())
+}
+
+/// Install Debian's chromium when this runs as root with apt-get (a fresh
+/// machine of this project, or CI); None where it cannot.
+fn install_chromium() -> Option<PathBuf> {
+    let root = Command::new("id").arg("-u").output().ok()?;
+    if String::from_utf8_lossy(&root.stdout).trim() != "0"
+        || !Path::new("/usr/bin/apt-get").is_file()
+    {
+        return None;
+    }
+    eprintln!("chromium not found: installing Debian's chromium with apt-get");
+    let apt = |args: &[&str]| {
+        Command::new("apt-get")
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !apt(&["install", "-y", "-qq", "chromium"]) {
+        // the package lists of a fresh machine are empty
+        let _ = apt(&["update", "-qq"]);
+        apt(&["install", "-y", "-qq", "chromium"]);
+    }
+    chromium()
 }
 
 fn dump_dom(browser: &Path, html: &Path) -> String {
@@ -115,10 +143,10 @@ fn every_chart_renders_without_script_errors_in_chromium() {
         eprintln!("CROSSRIDE_SKIP_BROWSER=1: browser test skipped");
         return;
     }
-    let browser = chromium().unwrap_or_else(|| {
+    let browser = chromium().or_else(install_chromium).unwrap_or_else(|| {
         panic!(
-            "chromium not found (/usr/bin/chromium): install it with `apt-get install -y chromium` \
-             (.ci/run does), or set CROSSRIDE_SKIP_BROWSER=1 to skip this test"
+            "chromium not found (/usr/bin/chromium) and could not be installed: install it with \
+             `apt-get install -y chromium`, or set CROSSRIDE_SKIP_BROWSER=1 to skip this test"
         )
     });
     let stem = root().join("fixtures/fieldday-4min").display().to_string();
