@@ -339,3 +339,22 @@ fn device_inputs_are_refused_without_reading() {
         "{err}"
     );
 }
+
+#[test]
+fn calibrate_refuses_an_out_that_is_one_of_its_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cat = dir.path().join("c.geojson");
+    std::fs::copy(fixture("fieldday-4min.catalog.geojson"), &cat).unwrap();
+    let before = std::fs::read(&cat).unwrap();
+    let stem = copy_pair(dir.path(), "day");
+    let accel = format!("{}.accel.csv", stem.display());
+    let link = dir.path().join("link.json");
+    std::fs::hard_link(&accel, &link).unwrap();
+    for out in [s(&cat), s(&link)] {
+        let (code, _, err) =
+            crossride(&["calibrate", s(&stem), "--catalog", s(&cat), "--out", out]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("refusing to overwrite an input"), "{err}");
+    }
+    assert_eq!(std::fs::read(&cat).unwrap(), before);
+}

@@ -180,6 +180,19 @@ fn print_human(c: &Calibration, out: &str) {
 
 /// `crossride calibrate`.
 pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
+    let extra: Vec<&String> = std::iter::once(&a.catalog)
+        .chain(&a.passes)
+        .chain(&a.model)
+        .collect();
+    let inputs = super::input_files(&a.captures, &extra);
+    // by inode, before any work: `--out` onto an input would destroy it
+    if let Some(i) = inputs.iter().find(|i| crate::safe_io::same_file(i, &a.out)) {
+        return Err(CliError::input(format!(
+            "--out {} is the input {}: refusing to overwrite an input",
+            a.out,
+            i.display()
+        )));
+    }
     let c = calibration(&a)?;
     c.save(&a.out)?;
     if a.json {

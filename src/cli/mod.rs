@@ -57,6 +57,28 @@ pub enum Command {
     Diagnose(diagnose::DiagnoseArgs),
 }
 
+/// The files a command reads: each capture's (the `.mcap`, or both files of
+/// a CSV pair) and the `extra` ones, those that exist; what an output must
+/// never be.
+pub fn input_files(captures: &[String], extra: &[&String]) -> Vec<std::path::PathBuf> {
+    use std::path::PathBuf;
+    let mut files = Vec::new();
+    for c in captures {
+        files.push(PathBuf::from(c));
+        match crate::capture::resolve(c) {
+            Ok(crate::capture::CapturePath::Mcap(p)) => files.push(p.into()),
+            Ok(crate::capture::CapturePath::CsvStem(s)) => {
+                files.push(format!("{s}.accel.csv").into());
+                files.push(format!("{s}.gps.nmea").into());
+            }
+            Err(_) => {}
+        }
+    }
+    files.extend(extra.iter().map(PathBuf::from));
+    files.retain(|f| f.is_file());
+    files
+}
+
 /// A failure the user must see: the message names the file and the place.
 #[derive(Debug)]
 pub struct CliError {

@@ -397,23 +397,11 @@ fn damage_why(s: &CaptureSummary) -> String {
 
 /// The files the survey reads, as given and as the captures resolve.
 fn input_files(a: &SurveyArgs) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for c in &a.captures {
-        files.push(PathBuf::from(c));
-        match crate::capture::resolve(c) {
-            Ok(crate::capture::CapturePath::Mcap(p)) => files.push(p.into()),
-            Ok(crate::capture::CapturePath::CsvStem(s)) => {
-                files.push(format!("{s}.accel.csv").into());
-                files.push(format!("{s}.gps.nmea").into());
-            }
-            Err(_) => {}
-        }
-    }
-    files.push(PathBuf::from(&a.catalog));
-    files.extend(a.calibration.iter().map(PathBuf::from));
-    files.extend(a.model.iter().map(PathBuf::from));
-    files.retain(|f| f.is_file());
-    files
+    let extra: Vec<&String> = std::iter::once(&a.catalog)
+        .chain(&a.calibration)
+        .chain(&a.model)
+        .collect();
+    super::input_files(&a.captures, &extra)
 }
 
 /// Refuse an `--out` the report would damage something in: empty (the
