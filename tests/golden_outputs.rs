@@ -114,7 +114,7 @@ fn check(rel: &str, actual: &[u8], normalise: fn(&[u8]) -> Vec<u8>) {
         None => "<end of file>".into(),
     };
     panic!(
-        "{rel} differs from {} ({} vs {} bytes golden); first difference at line {}:\n  golden: {}\n  actual: {}",
+        "{rel} differs from {} (actual {} bytes, golden {}); first difference at line {}:\n  golden: {}\n  actual: {}",
         path.display(),
         got.len(),
         want.len(),
@@ -146,7 +146,13 @@ fn survey_files() {
     let out = dir.path().join("survey");
     let out_s = out.display().to_string();
     run_ok(&[
-        "survey", CAPTURE, "--catalog", CATALOG, "--out", &out_s, "--quiet",
+        "survey",
+        CAPTURE,
+        "--catalog",
+        CATALOG,
+        "--out",
+        &out_s,
+        "--quiet",
     ]);
     for f in [
         "report.json",
@@ -215,7 +221,8 @@ fn diagnose_json() {
 #[test]
 fn normalise_timings_zeroes_only_the_timings() {
     let text = b"{\n  \"a\": 1.5,\n  \"timings_s\": {\n    \"x\": 0.25,\n    \"y\": 3e-5\n  },\n  \"b\": 2\n}\n";
-    let want = b"{\n  \"a\": 1.5,\n  \"timings_s\": {\n    \"x\": 0,\n    \"y\": 0\n  },\n  \"b\": 2\n}\n";
+    let want =
+        b"{\n  \"a\": 1.5,\n  \"timings_s\": {\n    \"x\": 0,\n    \"y\": 0\n  },\n  \"b\": 2\n}\n";
     assert_eq!(
         String::from_utf8(normalise_timings(text)).unwrap(),
         String::from_utf8(want.to_vec()).unwrap()

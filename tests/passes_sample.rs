@@ -3,7 +3,7 @@
 //! direction, in both file forms, and the two forms agree.
 
 use crossride::capture;
-use crossride::places::{analyze, Catalog, Direction, PassConfig, PassRecord};
+use crossride::places::{analyze, Catalog, Direction, PassConfig, PassFlag, PassRecord};
 use std::path::PathBuf;
 
 fn shared_dir() -> PathBuf {
@@ -44,7 +44,7 @@ fn sample_capture_every_place_found_once_each_way() {
     assert_eq!(p.len(), 20);
     for x in &p {
         assert_eq!(x.status, "ok", "{x:?}");
-        assert!(!x.flags.contains(&"weak_alignment"), "{x:?}");
+        assert!(!x.flags.contains(&PassFlag::WeakAlignment), "{x:?}");
         // "about 30 km/h" (samples/README.md).
         let v = x.speed_kmh.unwrap();
         assert!((25.0..35.0).contains(&v), "{x:?}");

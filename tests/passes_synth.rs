@@ -4,7 +4,7 @@
 
 use crossride::capture::{self, Capture};
 use crossride::comfort::{metrics, Sos, Weighting};
-use crossride::places::{analyze, CaptureSummary, Catalog, PassConfig, PassRecord};
+use crossride::places::{analyze, CaptureSummary, Catalog, PassConfig, PassFlag, PassRecord};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -157,7 +157,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
         let tg = p.t_start_gps_s.unwrap();
         gps.push(((tg - te) * v).abs());
         gps_model.push(((tg - lat - te) * v).abs());
-        if p.flags.contains(&"weak_alignment") {
+        if p.flags.contains(&PassFlag::WeakAlignment) {
             continue;
         }
         err.push(((p.t_start_s.unwrap() - te) * v).abs());
@@ -180,11 +180,11 @@ fn fixture_field_day_every_pass_found_and_placed() {
             eprintln!("beyond 1 %: {line}");
         }
         assert!(se <= 5.0 * ss && ae <= 5.0 * sa, "{line}");
-        if !p.flags.contains(&"speed_uncertain") {
+        if !p.flags.contains(&PassFlag::SpeedUncertain) {
             assert!(se <= 0.01, "{line}");
             speed_sure += 1;
         }
-        if !p.flags.contains(&"awz_uncertain") {
+        if !p.flags.contains(&PassFlag::AwzUncertain) {
             assert!(ae <= 0.01, "{line}");
             awz_sure += 1;
         }
@@ -283,7 +283,7 @@ fn outage_dropout_and_early_window_end_rejected_or_correct() {
         }
         let v = f(t, "speed_kmh") / 3.6;
         let e = (p.t_start_s.unwrap() - f(t, "t_entry_s")) * v;
-        if !p.flags.contains(&"weak_alignment") {
+        if !p.flags.contains(&PassFlag::WeakAlignment) {
             assert!(e.abs() < 1.6, "{e} m: {p:?}");
         }
     }
@@ -366,7 +366,9 @@ fn enveloping_tire_crossings_are_still_aligned() {
             .collect();
         let aligned: Vec<f64> = crossings
             .iter()
-            .filter(|(_, p)| !p.flags.contains(&"weak_alignment") && !p.flags.contains(&"clipped"))
+            .filter(|(_, p)| {
+                !p.flags.contains(&PassFlag::WeakAlignment) && !p.flags.contains(&PassFlag::Clipped)
+            })
             .map(|(t, p)| {
                 let v = f(t, "speed_kmh") / 3.6;
                 (p.t_start_s.unwrap() - f(t, "t_entry_s")).abs() * v

@@ -24,7 +24,10 @@ use super::vehicle_fit::{
     Validation, ALL_PARAMS, SEGMENT_POST_S, SEGMENT_PRE_S,
 };
 use crate::capture::Capture;
-use crate::places::{Catalog, PassRecord, PlaceKind, Severity};
+use crate::places::{
+    Catalog, Direction, PassFlag, PassRecord, PassStatus, PlaceKind, PlaceType, Severity,
+    SpeedSource,
+};
 use crate::road::geometry::{Bump, Crossing, Section};
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
@@ -372,7 +375,7 @@ impl Calibration {
 }
 
 fn usable(p: &PassRecord) -> Option<(f64, f64)> {
-    if p.status != "ok" {
+    if !p.status.is_ok() {
         return None;
     }
     Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
@@ -984,25 +987,77 @@ pub fn calibrate(
     })
 }
 
-/// The pass flags the passes stage writes, as static names.
-fn known_flag(s: &str) -> Option<&'static str> {
-    [
-        "clipped",
-        "gps_gap",
-        "dropout",
-        "unsteady_speed",
-        "weak_alignment",
-        "speed_uncertain",
-        "awz_uncertain",
-    ]
-    .into_iter()
-    .find(|f| *f == s)
+/// One pass as [`passes_from_json`] reads it: the fields the calibration
+/// uses, by their names in `crossride passes --json`; every other field is
+/// ignored.
+#[derive(Deserialize)]
+struct PassIn {
+    #[serde(default)]
+    capture: String,
+    place_id: String,
+    #[serde(default)]
+    kind: Option<PlaceType>,
+    #[serde(default)]
+    direction: Option<Direction>,
+    #[serde(default)]
+    t_start_s: Option<f64>,
+    #[serde(default)]
+    t_end_s: Option<f64>,
+    #[serde(default)]
+    speed_kmh: Option<f64>,
+    #[serde(default)]
+    awz_seat: Option<f64>,
+    #[serde(default)]
+    status: Option<PassStatus>,
+    #[serde(default)]
+    reason: Option<String>,
+    #[serde(default)]
+    flags: Vec<PassFlag>,
+    #[serde(default)]
+    speed_sd_pct: Option<f64>,
+    #[serde(default)]
+    awz_sd_pct: Option<f64>,
+}
+
+impl From<PassIn> for PassRecord {
+    fn from(p: PassIn) -> Self {
+        PassRecord {
+            capture: p.capture,
+            place_id: p.place_id,
+            kind: p.kind.unwrap_or(PlaceType::Crossing),
+            direction: p.direction.unwrap_or(Direction::Forward),
+            t_start_s: p.t_start_s,
+            t_end_s: p.t_end_s,
+            speed_kmh: p.speed_kmh,
+            speed_source: SpeedSource::File,
+            speed_gps_kmh: None,
+            speed_align_kmh: None,
+            awz_seat: p.awz_seat,
+            aw_floor: None,
+            vdv_seat: None,
+            mtvv_seat: None,
+            crest_seat: None,
+            comfort: None,
+            status: p.status.unwrap_or(PassStatus::Rejected),
+            reason: p.reason,
+            flags: p.flags,
+            alignment_shift_m: None,
+            alignment_rho: None,
+            t_start_gps_s: None,
+            speed_sd_pct: p.speed_sd_pct,
+            awz_sd_pct: p.awz_sd_pct,
+        }
+    }
 }
 
 /// Passes read back from a passes JSON (`crossride passes --json`: an object
 /// with a `passes` array, or the array itself). Only the fields the
-/// calibration uses are read: `capture`, `place_id`, `t_start_s`, `t_end_s`,
-/// `speed_kmh`, `awz_seat`, `status` (`ok` or anything else), `flags`.
+/// calibration uses are read: `capture` (default empty), `place_id`
+/// (required), `kind` (default `crossing`), `direction` (default
+/// `forward`), `t_start_s`, `t_end_s`, `speed_kmh`, `awz_seat`, `status`
+/// (default `rejected`), `reason`, `flags`, `speed_sd_pct`, `awz_sd_pct`;
+/// a value outside its closed set (an unknown status or flag) is an error.
+/// The speed source of a pass read back is `file`.
 ///
 /// # Errors
 /// [`CalibrateError::File`] naming the file and the pass index.
@@ -1021,56 +1076,9 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
     arr.iter()
         .enumerate()
         .map(|(i, p)| {
-            let num = |k: &str| p.get(k).and_then(serde_json::Value::as_f64);
-            let text = |k: &str| p.get(k).and_then(serde_json::Value::as_str);
-            let place_id = text("place_id").ok_or_else(|| err(format!("pass {i}: no place_id")))?;
-            Ok(PassRecord {
-                capture: text("capture").unwrap_or("").to_string(),
-                place_id: place_id.to_string(),
-                kind: if text("kind") == Some("bump") {
-                    "bump"
-                } else {
-                    "crossing"
-                },
-                direction: if text("direction") == Some("backward") {
-                    crate::places::Direction::Backward
-                } else {
-                    crate::places::Direction::Forward
-                },
-                t_start_s: num("t_start_s"),
-                t_end_s: num("t_end_s"),
-                speed_kmh: num("speed_kmh"),
-                speed_source: "file",
-                speed_gps_kmh: None,
-                speed_align_kmh: None,
-                awz_seat: num("awz_seat"),
-                aw_floor: None,
-                vdv_seat: None,
-                mtvv_seat: None,
-                crest_seat: None,
-                comfort: None,
-                status: if text("status") == Some("ok") {
-                    "ok"
-                } else {
-                    "rejected"
-                },
-                reason: text("reason").map(str::to_string),
-                flags: p
-                    .get("flags")
-                    .and_then(serde_json::Value::as_array)
-                    .map(|a| {
-                        a.iter()
-                            .filter_map(serde_json::Value::as_str)
-                            .filter_map(known_flag)
-                            .collect()
-                    })
-                    .unwrap_or_default(),
-                alignment_shift_m: None,
-                alignment_rho: None,
-                t_start_gps_s: None,
-                speed_sd_pct: num("speed_sd_pct"),
-                awz_sd_pct: num("awz_sd_pct"),
-            })
+            PassIn::deserialize(p)
+                .map(PassRecord::from)
+                .map_err(|e| err(format!("pass {i}: {e}")))
         })
         .collect()
 }

@@ -98,12 +98,12 @@ pub fn csv_row(p: &PassRecord) -> String {
     [
         csv_field(&p.capture),
         csv_field(&p.place_id),
-        p.kind.into(),
+        p.kind.as_str().into(),
         dir.into(),
         opt(p.t_start_s, 4),
         opt(p.t_end_s, 4),
         opt(p.speed_kmh, 2),
-        p.speed_source.into(),
+        p.speed_source.as_str().into(),
         opt(p.speed_gps_kmh, 2),
         opt(p.awz_seat, 4),
         opt(p.aw_floor, 4),
@@ -111,9 +111,9 @@ pub fn csv_row(p: &PassRecord) -> String {
         opt(p.mtvv_seat, 4),
         opt(p.crest_seat, 2),
         p.comfort.unwrap_or("").into(),
-        p.status.into(),
+        p.status.as_str().into(),
         csv_field(p.reason.as_deref().unwrap_or("")),
-        p.flags.join(";"),
+        crate::places::join_flags(&p.flags, ";"),
         opt(p.alignment_shift_m, 3),
     ]
     .join(",")
@@ -166,7 +166,7 @@ fn human(rep: &PassReport) -> String {
         let flags = if p.flags.is_empty() {
             String::new()
         } else {
-            format!(" [{}]", p.flags.join(","))
+            format!(" [{}]", crate::places::join_flags(&p.flags, ","))
         };
         s += &format!(
             "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {status}{flags}\n",
@@ -328,12 +328,12 @@ mod tests {
         let p = PassRecord {
             capture: "x,y".into(),
             place_id: "C1".into(),
-            kind: "crossing",
+            kind: crate::places::PlaceType::Crossing,
             direction: crate::places::Direction::Forward,
             t_start_s: Some(1.0),
             t_end_s: Some(2.0),
             speed_kmh: Some(30.0),
-            speed_source: "rails",
+            speed_source: crate::places::SpeedSource::Rails,
             speed_gps_kmh: None,
             speed_align_kmh: None,
             awz_seat: None,
@@ -342,9 +342,12 @@ mod tests {
             mtvv_seat: None,
             crest_seat: None,
             comfort: None,
-            status: "rejected",
+            status: crate::places::PassStatus::Rejected,
             reason: Some("dropout_in_window".into()),
-            flags: vec!["dropout", "clipped"],
+            flags: vec![
+                crate::places::PassFlag::Dropout,
+                crate::places::PassFlag::Clipped,
+            ],
             alignment_shift_m: None,
             alignment_rho: None,
             t_start_gps_s: None,

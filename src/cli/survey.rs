@@ -511,7 +511,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     let n = catalog
         .places
         .iter()
-        .filter(|p| p.kind_str() == "crossing")
+        .filter(|p| p.place_type() == crate::places::PlaceType::Crossing)
         .count();
     let pb = bars.bar(n, "crossings");
     let mut crossings = crossing_reports(&catalog, &passes, cal, &cfg.model, &|id| {
@@ -564,7 +564,7 @@ fn opt(x: Option<f64>, d: usize) -> String {
 
 fn human(r: &SurveyReport, out: &str) -> String {
     let mut s = String::new();
-    let ok = r.passes.iter().filter(|p| p.status == "ok").count();
+    let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     let read = r.captures.iter().filter(|c| c.read).count();
     s += &format!(
         "survey: {} captures ({read} read), {} passes: {ok} ok, {} rejected\n",
@@ -660,7 +660,7 @@ fn human(r: &SurveyReport, out: &str) -> String {
 }
 
 fn json_summary(r: &SurveyReport, files: &[PathBuf]) -> serde_json::Value {
-    let ok = r.passes.iter().filter(|p| p.status == "ok").count();
+    let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     serde_json::json!({
         "complete": r.complete,
         "exit_code": if r.complete { 0 } else { 3 },

@@ -13,7 +13,7 @@
 use crate::calibrate::calibration::CaptureData;
 use crate::calibrate::roughness::stat_filters;
 use crate::comfort::{Sos, Weighting};
-use crate::places::{Catalog, Direction, Place, PlaceKind, Severity};
+use crate::places::{Catalog, Direction, PassFlag, Place, PlaceKind, Severity};
 use crate::vehicle::extended::ModelSpec;
 use crate::vehicle::Outputs;
 
@@ -151,7 +151,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 skipped.push(format!("{label}: no window"));
                 continue;
             };
-            if p.status != "ok" || v < 0.5 || p.flags.contains(&"clipped") {
+            if !p.status.is_ok() || v < 0.5 || p.flags.contains(&PassFlag::Clipped) {
                 skipped.push(format!("{label}: status {} {:?}", p.status, p.flags));
                 continue;
             }
@@ -175,7 +175,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
                 t0_s: ts,
                 t_window_s: t0,
                 t_gps_s: p.t_start_gps_s,
-                aligned: !p.flags.contains(&"weak_alignment"),
+                aligned: !p.flags.contains(&PassFlag::WeakAlignment),
             };
             match Event::new(&raw, std::mem::take(&mut seat), std::mem::take(&mut floor)) {
                 Some(mut e) => {

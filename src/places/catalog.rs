@@ -80,9 +80,14 @@ pub struct Place {
 impl Place {
     /// `crossing` or `bump`.
     pub fn kind_str(&self) -> &'static str {
+        self.place_type().as_str()
+    }
+
+    /// The place's type without its geometry.
+    pub fn place_type(&self) -> super::PlaceType {
         match self.kind {
-            PlaceKind::Crossing(_) => "crossing",
-            PlaceKind::Bump(_) => "bump",
+            PlaceKind::Crossing(_) => super::PlaceType::Crossing,
+            PlaceKind::Bump(_) => super::PlaceType::Bump,
         }
     }
 

@@ -3,10 +3,10 @@
 
 use super::catalog::Place;
 use crate::track::{Track, TrackFix};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Direction of travel relative to the place's road bearing.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Direction {
     /// Along `road_bearing_deg`.

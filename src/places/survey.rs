@@ -15,6 +15,7 @@ use super::detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 use super::latency::{
     fit_latency, latency_from_pairs, with_latency, LatencyFit, PairObs, ShiftObs,
 };
+use super::record::{PassFlag, PassStatus, PlaceType, SpeedSource};
 use crate::capture::damage::{totals, DamageEntry, DamageTotals};
 use crate::capture::{nmea, Capture};
 use crate::comfort::{metrics, Sos, Weighting};
@@ -50,7 +51,7 @@ pub struct PassRecord {
     /// Catalogue id of the place.
     pub place_id: String,
     /// `crossing` or `bump`.
-    pub kind: &'static str,
+    pub kind: PlaceType,
     /// `forward` (along the road bearing) or `backward`.
     pub direction: Direction,
     /// Logger time of the front wheel entering the window, s.
@@ -60,7 +61,7 @@ pub struct PassRecord {
     /// Pass speed, km/h.
     pub speed_kmh: Option<f64>,
     /// `rails`, `bump` (edge spacing) or `gps`.
-    pub speed_source: &'static str,
+    pub speed_source: SpeedSource,
     /// Mean GPS speed over the window, km/h.
     pub speed_gps_kmh: Option<f64>,
     /// Speed from the alignment (edge spacing), km/h.
@@ -78,7 +79,7 @@ pub struct PassRecord {
     /// ISO 2631-1 reaction class of `awz_seat` (the paper's crisp bounds).
     pub comfort: Option<&'static str>,
     /// `ok` or `rejected`.
-    pub status: &'static str,
+    pub status: PassStatus,
     /// Why rejected (null when ok).
     pub reason: Option<String>,
     /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`,
@@ -87,7 +88,7 @@ pub struct PassRecord {
     /// of an entry of the capture's damage ledger: samples in it were lost
     /// or are suspect; a lost sample splits the record, so such a pass is
     /// also rejected as a dropout, while a suspect one is measured).
-    pub flags: Vec<&'static str>,
+    pub flags: Vec<PassFlag>,
     /// Shift applied to the GPS window, m along the drive (positive: the
     /// GPS placed the window late).
     pub alignment_shift_m: Option<f64>,
@@ -267,7 +268,7 @@ pub struct Unreached {
     /// Catalogue id.
     pub place_id: String,
     /// `crossing` or `bump`.
-    pub kind: &'static str,
+    pub kind: PlaceType,
     /// Smallest distance from the place's point to any capture's GPS
     /// track, m (null when no capture has a track).
     pub closest_m: Option<f64>,
@@ -295,7 +296,7 @@ pub fn unreached(
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             Unreached {
                 place_id: pl.id.clone(),
-                kind: pl.kind_str(),
+                kind: pl.place_type(),
                 closest_m: best.map(|b| b.0),
                 capture: best.map(|b| b.1.clone()),
             }
@@ -365,8 +366,8 @@ struct Work {
     shift_m: Option<f64>,
     t_start: Option<f64>,
     t_end: Option<f64>,
-    speed: Option<(f64, &'static str)>,
-    flags: Vec<&'static str>,
+    speed: Option<(f64, SpeedSource)>,
+    flags: Vec<PassFlag>,
     problem: Option<String>,
     is_bump: bool,
     dir_en: (f64, f64),
@@ -550,7 +551,7 @@ pub fn analyze(
     summary.passes = out.len();
     summary.passes_damaged_input = out
         .iter()
-        .filter(|p| p.flags.contains(&"damaged_input"))
+        .filter(|p| p.flags.contains(&PassFlag::DamagedInput))
         .count();
     (out, summary)
 }
@@ -645,8 +646,8 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
     if let Some(a) = w.final_al {
         // A bump's shape fixes its speed only to about 1 %: keep the GPS's.
         let (v, src) = match kind {
-            PlaceKind::Crossing(_) => (a.speed_mps, "rails"),
-            PlaceKind::Bump(_) => (vg, "gps"),
+            PlaceKind::Crossing(_) => (a.speed_mps, SpeedSource::Rails),
+            PlaceKind::Bump(_) => (vg, SpeedSource::Gps),
         };
         w.t_start = Some(a.t_start_s);
         w.t_end = Some(a.t_end_s);
@@ -654,11 +655,11 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
         w.shift_m = Some(v * (tg - a.t_start_s));
         return;
     }
-    w.flags.push("weak_alignment");
+    w.flags.push(PassFlag::WeakAlignment);
     let shift = fit.map_or(0.0, |f| f.predict_m(vg, group_of(&w.cand)));
     w.t_start = Some(tg - shift / vg);
     w.t_end = w.cand.t_end_s.map(|t| t - shift / vg);
-    w.speed = Some((vg, "gps"));
+    w.speed = Some((vg, SpeedSource::Gps));
     w.shift_m = Some(shift);
 }
 
@@ -680,7 +681,7 @@ fn uncertainty(
         let sd = fit.map_or(3.0, |f| f.residual_sd_m.max(EDGE_FLOOR_M));
         return Some((gps_rel, sd, (sd * sd + (len * gps_rel).powi(2)).sqrt()));
     }
-    if src == "rails" {
+    if src == SpeedSource::Rails {
         let rails = place.rails_m();
         let (first, last) = (rails.first()?, rails.last()?);
         let fit = w.final_al.map_or([0.0, 0.0], |a| a.fit_sd_m);
@@ -704,12 +705,12 @@ fn record(
     let mut r = PassRecord {
         capture: cap.source.clone(),
         place_id: place.id.clone(),
-        kind: place.kind_str(),
+        kind: place.place_type(),
         direction: w.cand.direction,
         t_start_s: None,
         t_end_s: None,
         speed_kmh: None,
-        speed_source: "gps",
+        speed_source: SpeedSource::Gps,
         speed_gps_kmh: w.v_gps.map(|v| v * 3.6),
         speed_align_kmh: w.final_al.map(|a| a.speed_mps * 3.6),
         awz_seat: None,
@@ -718,7 +719,7 @@ fn record(
         mtvv_seat: None,
         crest_seat: None,
         comfort: None,
-        status: "ok",
+        status: PassStatus::Ok,
         reason: w.problem.clone(),
         flags: Vec::new(),
         alignment_shift_m: w.shift_m,
@@ -728,11 +729,11 @@ fn record(
         awz_sd_pct: None,
     };
     if w.cand.gps_gap {
-        w.flags.push("gps_gap");
+        w.flags.push(PassFlag::GpsGap);
     }
     if let Some((lo, hi)) = w.cand.speed_range_mps {
         if hi - lo > cfg.detect.unsteady_rel * 0.5 * (hi + lo) {
-            w.flags.push("unsteady_speed");
+            w.flags.push(PassFlag::UnsteadySpeed);
         }
     }
     if let (Some(t0), Some(t1), Some((v, src))) = (w.t_start, w.t_end, w.speed) {
@@ -743,7 +744,7 @@ fn record(
         if let Some((rel, _, _)) = w.uncertainty {
             r.speed_sd_pct = Some(100.0 * rel);
             if 3.0 * rel > SPEED_TARGET {
-                w.flags.push("speed_uncertain");
+                w.flags.push(PassFlag::SpeedUncertain);
             }
         }
         if r.reason.is_none() {
@@ -759,11 +760,11 @@ fn record(
     };
     if let Some((a, b)) = window {
         if cap.damage.iter().any(|e| e.overlaps(a.min(b), a.max(b))) {
-            w.flags.push("damaged_input");
+            w.flags.push(PassFlag::DamagedInput);
         }
     }
     if r.reason.is_some() {
-        r.status = "rejected";
+        r.status = PassStatus::Rejected;
     }
     r.flags = std::mem::take(&mut w.flags);
     r
@@ -783,7 +784,7 @@ fn measure(
     let b = match (b0, b1) {
         (Some(a), Some(b)) if a == b => a,
         (Some(_), Some(_)) => {
-            w.flags.push("dropout");
+            w.flags.push(PassFlag::Dropout);
             r.reason = Some("dropout_in_window".into());
             return;
         }
@@ -810,7 +811,7 @@ fn measure(
             .is_some_and(|c| v.iter().any(|&x| c.is_clipped(x)))
     };
     if clipped(seat, &blk.seat_v[i0..i1]) || clipped(floor, &blk.floor_v[i0..i1]) {
-        w.flags.push("clipped");
+        w.flags.push(PassFlag::Clipped);
     }
     let seat = &s.seat_w[i0..i1];
     let awz = metrics::rms(seat);
@@ -824,7 +825,7 @@ fn measure(
         let rel = awz_edge_sd(&s.seat_w, rate, i0, i1, s0 / v, s1 / v);
         r.awz_sd_pct = Some(100.0 * rel);
         if 3.0 * rel > AWZ_TARGET {
-            w.flags.push("awz_uncertain");
+            w.flags.push(PassFlag::AwzUncertain);
         }
     }
 }

@@ -372,7 +372,7 @@ fn captures_html(r: &SurveyReport) -> String {
     }
     s += "</table>";
     s += &damage_html(r);
-    let ok = r.passes.iter().filter(|p| p.status == "ok").count();
+    let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     let _ = write!(
         s,
         "<p>{} passes: {ok} accepted, {} rejected",

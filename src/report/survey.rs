@@ -346,7 +346,7 @@ pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
     let mut by: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
     for p in passes
         .iter()
-        .filter(|p| p.place_id == id && p.status == "ok")
+        .filter(|p| p.place_id == id && p.status.is_ok())
     {
         if let (Some(v), Some(a)) = (p.speed_kmh, p.awz_seat) {
             if v.is_finite() && a.is_finite() {
@@ -556,7 +556,7 @@ pub fn crossing_report(
             })
         }),
         passes_used: groups.iter().map(|g| g.passes).sum(),
-        passes_rejected: mine().filter(|p| p.status != "ok").count(),
+        passes_rejected: mine().filter(|p| !p.status.is_ok()).count(),
         awz_by_speed: groups,
         advisory_kmh: advisory(&design),
         advisory_model_kmh: advisory(&means),
@@ -854,7 +854,7 @@ pub fn rejected(passes: &[PassRecord]) -> (Vec<RejectedPass>, BTreeMap<String, u
     let mut by = BTreeMap::new();
     let list = passes
         .iter()
-        .filter(|p| p.status != "ok")
+        .filter(|p| !p.status.is_ok())
         .map(|p| {
             let reason = p.reason.clone().unwrap_or_else(|| "unknown".into());
             *by.entry(reason.clone()).or_insert(0) += 1;
