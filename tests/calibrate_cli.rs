@@ -7,6 +7,7 @@ use crossride::calibrate::calibration::{Calibration, FitFigures, GeometryNotes, 
 use crossride::calibrate::monte_carlo;
 use crossride::calibrate::paper::GridOptions;
 use crossride::calibrate::roughness::KFit;
+use crossride::places::Severity;
 use crossride::vehicle::QuarterCarParams;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -45,7 +46,7 @@ fn calibration() -> Calibration {
         vehicle: BTreeMap::new(),
         vehicle_params: stiff_params(),
         fit: FitFigures::default(),
-        roughness: [("L".to_string(), kfit(K_L)), ("M".to_string(), kfit(K_M))].into(),
+        roughness: [(Severity::L, kfit(K_L)), (Severity::M, kfit(K_M))].into(),
         crossings: BTreeMap::new(),
         table: Vec::new(),
         geometry: GeometryNotes {

@@ -311,7 +311,7 @@ pub struct Calibration {
     /// Vehicle fit figures.
     pub fit: FitFigures,
     /// k per severity class (`L`, `M`, `H`) that had passes.
-    pub roughness: BTreeMap<String, KFit>,
+    pub roughness: BTreeMap<Severity, KFit>,
     /// k per crossing id.
     pub crossings: BTreeMap<String, CrossingFit>,
     /// Tables 3 and 4 with the calibrated model.
@@ -733,16 +733,8 @@ fn figures_of(
     }
 }
 
-fn sev_name(s: Severity) -> &'static str {
-    match s {
-        Severity::L => "L",
-        Severity::M => "M",
-        Severity::H => "H",
-    }
-}
-
 struct RoughStage {
-    classes: BTreeMap<String, KFit>,
+    classes: BTreeMap<Severity, KFit>,
     crossings: BTreeMap<String, CrossingFit>,
 }
 
@@ -784,15 +776,18 @@ fn roughness_stage(
         let o = obs(&|c| c.1 == Some(s));
         match fit_k(&o, cfg.bootstrap, cfg.seed + 100 + i as u64) {
             Some(f) => {
-                classes.insert(sev_name(s).to_string(), f);
+                classes.insert(s, f);
             }
             None => notes.push(format!(
                 "roughness: no usable pass over a crossing rated {}; its k is not fitted (the table uses the paper's k)",
-                sev_name(s)
+                s.as_str()
             )),
         }
     }
-    let fitted: Vec<(String, f64)> = classes.iter().map(|(s, f)| (s.clone(), f.k)).collect();
+    let fitted: Vec<(String, f64)> = classes
+        .iter()
+        .map(|(s, f)| (s.as_str().to_string(), f.k))
+        .collect();
     let mut ids: Vec<&str> = crossings.iter().map(|c| c.0.place_id.as_str()).collect();
     ids.sort_unstable();
     ids.dedup();
@@ -805,7 +800,7 @@ fn roughness_stage(
             .and_then(|c| c.1);
         if let Some(f) = fit_k(&o, cfg.bootstrap, cfg.seed + 1000 + i as u64) {
             let sev = severity_of_k(f.k, &fitted);
-            let cat = rated.map(|s| sev_name(s).to_string());
+            let cat = rated.map(|s| s.as_str().to_string());
             per.insert(
                 id.to_string(),
                 CrossingFit {

@@ -344,11 +344,11 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
     }
     match &r.calibration.result {
         Some(cal) => {
-            for s in ["L", "M", "H"] {
-                if !cal.roughness.contains_key(s) {
+            for s in crate::places::Severity::ALL {
+                if !cal.roughness.contains_key(&s) {
                     out.push(m(
                         "severity",
-                        s,
+                        s.as_str(),
                         format!("no usable pass over a crossing rated {s}: its k is not fitted"),
                     ));
                 }

@@ -111,13 +111,7 @@ fn kind_of(e: &Event) -> String {
     if e.is_bump {
         return "bump".into();
     }
-    match e.severity {
-        Some(Severity::L) => "L",
-        Some(Severity::M) => "M",
-        Some(Severity::H) => "H",
-        None => "unrated",
-    }
-    .into()
+    e.severity.map_or("unrated", Severity::as_str).into()
 }
 
 fn residual(e: &Event, s: &[f64], m: &[f64], shift: i64) -> Vec<f64> {

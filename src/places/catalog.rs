@@ -2,11 +2,15 @@
 //! checked by the rules of `schemas/catalog.schema.json` ([`Catalog`],
 //! [`Place`], [`PlaceKind`], [`CatalogError`]).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 /// ASTM D6433 distress 14 rating of a crossing.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+///
+/// Ordered, hashed and borrowed as its name (`"H" < "L" < "M"`), so that a
+/// map keyed by it (`Calibration::roughness`) is written in the order the
+/// string-keyed map had and can be looked up by name (`roughness.get("M")`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Severity {
     /// Low.
     L,
@@ -14,6 +18,55 @@ pub enum Severity {
     M,
     /// High.
     H,
+}
+
+impl Severity {
+    /// L, M, H: the order of the rating.
+    pub const ALL: [Severity; 3] = [Severity::L, Severity::M, Severity::H];
+
+    /// `"L"`, `"M"` or `"H"`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Severity::L => "L",
+            Severity::M => "M",
+            Severity::H => "H",
+        }
+    }
+
+    /// The severity of a name, if it is one.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.as_str() == s)
+    }
+}
+
+impl std::fmt::Display for Severity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialOrd for Severity {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Severity {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.as_str().cmp(other.as_str())
+    }
+}
+
+impl std::hash::Hash for Severity {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.as_str().hash(state);
+    }
+}
+
+impl std::borrow::Borrow<str> for Severity {
+    fn borrow(&self) -> &str {
+        self.as_str()
+    }
 }
 
 /// A railroad crossing's geometry as measured on site.
@@ -382,9 +435,7 @@ impl FeatureCtx<'_> {
         };
         let severity = match p.get("severity") {
             None | Some(Value::Null) => None,
-            Some(Value::String(s)) if s == "L" => Some(Severity::L),
-            Some(Value::String(s)) if s == "M" => Some(Severity::M),
-            Some(Value::String(s)) if s == "H" => Some(Severity::H),
+            Some(Value::String(s)) if Severity::from_name(s).is_some() => Severity::from_name(s),
             Some(v) => return Err(self.err("severity", format!("{v} is not L, M, H or null"))),
         };
         let mut g = [0.0; 5];

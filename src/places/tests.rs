@@ -483,3 +483,14 @@ fn closest_approach_is_to_the_polyline_between_fixes() {
     let end = closest_m(&tr, &at(700.0, 0.0)).unwrap();
     assert!((end - 110.0).abs() < 0.5, "{end}");
 }
+
+#[test]
+fn severity_keys_keep_the_name_order_and_lookup() {
+    use std::collections::BTreeMap;
+    let m: BTreeMap<Severity, u8> = Severity::ALL.into_iter().zip([1, 2, 3]).collect();
+    assert_eq!(serde_json::to_string(&m).unwrap(), r#"{"H":3,"L":1,"M":2}"#);
+    assert_eq!(m.get("M"), Some(&2));
+    let back: BTreeMap<Severity, u8> = serde_json::from_str(r#"{"L":1,"H":3}"#).unwrap();
+    assert_eq!(back.keys().map(|s| s.as_str()).collect::<String>(), "HL");
+    assert_eq!(Severity::from_name("X"), None);
+}

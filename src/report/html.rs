@@ -578,7 +578,7 @@ fn calibration_html(r: &SurveyReport) -> String {
         let _ = write!(
             s,
             "<tr><td>{}</td><td>{:.3}</td><td>[{:.3}, {:.3}]</td><td>{}</td></tr>",
-            esc(c),
+            esc(c.as_str()),
             k.k,
             k.ci95[0],
             k.ci95[1],

@@ -328,14 +328,6 @@ impl Default for ModelConfig {
     }
 }
 
-fn sev_code(s: Severity) -> &'static str {
-    match s {
-        Severity::L => "L",
-        Severity::M => "M",
-        Severity::H => "H",
-    }
-}
-
 /// Nominal speed of a pass: rounded to 10 km/h, at least 10.
 pub fn nominal_kmh(speed_kmh: f64) -> f64 {
     ((speed_kmh / 10.0).round() * 10.0).max(10.0)
@@ -496,7 +488,7 @@ pub fn crossing_report(
     let PlaceKind::Crossing(c) = &place.kind else {
         return None;
     };
-    let rated = c.severity.map(|s| sev_code(s).to_string());
+    let rated = c.severity.map(|s| s.as_str().to_string());
     let mine = || passes.iter().filter(|p| p.place_id == place.id);
     let groups = speed_groups(passes, &place.id);
     let mut notes = Vec::new();
@@ -791,18 +783,18 @@ pub fn refit_roughness(
         .into_iter()
         .enumerate()
     {
-        let code = sev_code(s);
+        let code = s.as_str();
         match fit_k(
             &pick(&|o| o.1 == Some(s)),
             cfg.bootstrap,
             cfg.seed + 100 + i as u64,
         ) {
             Some(f) => {
-                out.roughness.insert(code.into(), f);
+                out.roughness.insert(s, f);
             }
             None => out.not_fitted.push(format!(
                 "survey: no usable pass over a crossing rated {code} in the surveyed captures; {}",
-                if out.roughness.contains_key(code) {
+                if out.roughness.contains_key(&s) {
                     "the calibration file's k is kept"
                 } else {
                     "not fitted"
@@ -813,7 +805,7 @@ pub fn refit_roughness(
     let classes: Vec<(String, f64)> = out
         .roughness
         .iter()
-        .map(|(s, f)| (s.clone(), f.k))
+        .map(|(s, f)| (s.as_str().to_string(), f.k))
         .collect();
     out.crossings.clear();
     let mut ids: Vec<&str> = obs.iter().map(|o| o.0.place_id.as_str()).collect();
@@ -829,7 +821,7 @@ pub fn refit_roughness(
             continue;
         };
         let sev = severity_of_k(f.k, &classes);
-        let cat = rated.map(|s| sev_code(s).to_string());
+        let cat = rated.map(|s| s.as_str().to_string());
         out.crossings.insert(
             id.to_string(),
             crate::calibrate::calibration::CrossingFit {
