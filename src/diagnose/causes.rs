@@ -24,6 +24,7 @@ use super::Parameter;
 use crate::places::{fit_latency, Direction, ShiftObs};
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// A receiver's nominal output latency, s: NMEA receivers emit the fix's
 /// sentences within about 0.1 s of its epoch. The base model assumes it;
@@ -47,11 +48,61 @@ pub struct Column {
     pub extension: Extension,
 }
 
+/// The name of a candidate cause, as `diagnose --json` writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CauseName {
+    /// A rear axle: the wheelbase and the rear share of the load.
+    Wheelbase,
+    /// The tyre's contact length bridging the grooves.
+    TireEnvelope,
+    /// GPS latency misplacing the window.
+    GpsLatency,
+    /// A damper harder in rebound than in compression.
+    DamperAsymmetry,
+    /// The wheel leaving the road.
+    WheelLiftoff,
+}
+
+impl CauseName {
+    /// Every cause, in the order they are tried.
+    pub const ALL: [CauseName; 5] = [
+        CauseName::Wheelbase,
+        CauseName::TireEnvelope,
+        CauseName::GpsLatency,
+        CauseName::DamperAsymmetry,
+        CauseName::WheelLiftoff,
+    ];
+
+    /// The name (`gps_latency`).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            CauseName::Wheelbase => "wheelbase",
+            CauseName::TireEnvelope => "tire_envelope",
+            CauseName::GpsLatency => "gps_latency",
+            CauseName::DamperAsymmetry => "damper_asymmetry",
+            CauseName::WheelLiftoff => "wheel_liftoff",
+        }
+    }
+}
+
+impl std::fmt::Display for CauseName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for CauseName {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
 /// A cause's columns scored on every event.
 #[derive(Clone, Debug)]
 pub struct CauseTable {
     /// Cause name.
-    pub cause: &'static str,
+    pub cause: CauseName,
     /// Name of the reported parameter, with unit.
     pub param_name: &'static str,
     /// The grid.
@@ -65,7 +116,7 @@ pub struct CauseTable {
 /// A candidate cause.
 pub trait Cause: Sync {
     /// Its name (one of [`super::CAUSES`]).
-    fn name(&self) -> &'static str;
+    fn name(&self) -> CauseName;
     /// Name of its parameter, with unit.
     fn param_name(&self) -> &'static str;
     /// The grid, and the index of the neutral column.
@@ -201,8 +252,8 @@ pub struct WheelbaseCause;
 const REAR_SHARES: [f64; 6] = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
 
 impl Cause for WheelbaseCause {
-    fn name(&self) -> &'static str {
-        "wheelbase"
+    fn name(&self) -> CauseName {
+        CauseName::Wheelbase
     }
     fn param_name(&self) -> &'static str {
         "wheelbase_m"
@@ -296,8 +347,8 @@ pub struct TireEnvelopeCause;
 const APPROACH_MARGIN_S: f64 = 0.3;
 
 impl Cause for TireEnvelopeCause {
-    fn name(&self) -> &'static str {
-        "tire_envelope"
+    fn name(&self) -> CauseName {
+        CauseName::TireEnvelope
     }
     fn param_name(&self) -> &'static str {
         "contact_length_m"
@@ -379,8 +430,8 @@ pub struct DamperAsymmetryCause;
 const MIN_BUMPS_FOR_RATIO: usize = 5;
 
 impl Cause for DamperAsymmetryCause {
-    fn name(&self) -> &'static str {
-        "damper_asymmetry"
+    fn name(&self) -> CauseName {
+        CauseName::DamperAsymmetry
     }
     fn param_name(&self) -> &'static str {
         "rebound_to_compression"
@@ -444,8 +495,8 @@ pub struct WheelLiftoffCause;
 const LIFTOFF_MIN_M: f64 = 0.008;
 
 impl Cause for WheelLiftoffCause {
-    fn name(&self) -> &'static str {
-        "wheel_liftoff"
+    fn name(&self) -> CauseName {
+        CauseName::WheelLiftoff
     }
     fn param_name(&self) -> &'static str {
         "static_deflection_m"
@@ -538,8 +589,8 @@ fn gps_obs(e: &Event) -> Option<f64> {
 }
 
 impl Cause for GpsLatencyCause {
-    fn name(&self) -> &'static str {
-        "gps_latency"
+    fn name(&self) -> CauseName {
+        CauseName::GpsLatency
     }
     fn param_name(&self) -> &'static str {
         "latency_s"
@@ -651,6 +702,15 @@ mod tests {
     use crate::diagnose::selection::profile_value;
     use crate::places::{Bump, Direction, Place, PlaceKind};
     use crate::vehicle::QuarterCarParams;
+
+    #[test]
+    fn cause_names_are_the_serde_names_in_the_order_tried() {
+        let names: Vec<&str> = all_causes().iter().map(|c| c.name().as_str()).collect();
+        assert_eq!(names, super::super::CAUSES);
+        for c in CauseName::ALL {
+            assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{c}\""));
+        }
+    }
 
     fn bump() -> Place {
         Place {

@@ -26,15 +26,16 @@ use crate::calibrate::calibration::{
 use crate::places::Catalog;
 use crate::report::figure::Figure;
 use crate::vehicle::extended::{Extension, ModelSpec};
+pub use causes::CauseName;
 use serde::{Deserialize, Serialize};
 
 /// The causes the library knows, in the order they are tried.
 pub const CAUSES: [&str; 5] = [
-    "wheelbase",
-    "tire_envelope",
-    "gps_latency",
-    "damper_asymmetry",
-    "wheel_liftoff",
+    CauseName::Wheelbase.as_str(),
+    CauseName::TireEnvelope.as_str(),
+    CauseName::GpsLatency.as_str(),
+    CauseName::DamperAsymmetry.as_str(),
+    CauseName::WheelLiftoff.as_str(),
 ];
 
 /// A fitted parameter with its 95 % interval.
@@ -258,7 +259,7 @@ pub fn diagnose(
             present.push((gain.unwrap_or(0.0), ci));
         }
         candidates.push(CandidateResult {
-            cause: t.cause.into(),
+            cause: t.cause.as_str().into(),
             heldout_gain: gain,
             significance: p,
             selected: false,
@@ -277,7 +278,7 @@ pub fn diagnose(
     if present.len() > 1 {
         for (g, ci) in present.iter_mut() {
             let t = &judged[*ci].0;
-            if t.cause != "gps_latency" {
+            if t.cause != CauseName::GpsLatency {
                 *g = hp_gain(&ctx, t, &folds);
                 candidates[*ci].note = Some(format!(
                     "{}; ranked on the held-out floor residual above 20 Hz: {:.1} % lower",
@@ -316,7 +317,7 @@ pub fn diagnose(
             // the same bump passes.
             // The parameter, fitted on that base vehicle, is then fitted
             // again on the refitted one, and the vehicle refitted with it.
-            if t.cause != "gps_latency" {
+            if t.cause != CauseName::GpsLatency {
                 let refit = |ext: &Extension| {
                     let cc = CalibrateConfig {
                         model: ext.clone(),
@@ -433,7 +434,7 @@ fn gains(
         extended: ext,
         relative: (base - ext) / base,
     };
-    if t.cause == "gps_latency" {
+    if t.cause == CauseName::GpsLatency {
         let n = j.pairs.len().max(1) as f64;
         let b = (j.pairs.iter().map(|p| p.0).sum::<f64>() / n).sqrt();
         let e = (j.pairs.iter().map(|p| p.1).sum::<f64>() / n).sqrt();
