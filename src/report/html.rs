@@ -372,7 +372,7 @@ fn captures_html(r: &SurveyReport) -> String {
     }
     s += "</table>";
     s += &damage_html(r);
-    let ok = r.passes.iter().filter(|p| p.status == "ok").count();
+    let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     let _ = write!(
         s,
         "<p>{} passes: {ok} accepted, {} rejected",
@@ -578,7 +578,7 @@ fn calibration_html(r: &SurveyReport) -> String {
         let _ = write!(
             s,
             "<tr><td>{}</td><td>{:.3}</td><td>[{:.3}, {:.3}]</td><td>{}</td></tr>",
-            esc(c),
+            esc(c.as_str()),
             k.k,
             k.ci95[0],
             k.ci95[1],
