@@ -781,6 +781,8 @@ impl ReadState {
             .and_then(|(a, b)| Some([a?, b?]))
             .filter(|[a, b]| a <= b);
         let bytes = [out.offset, out.end];
+        // a chunk that stopped decoding is damage after what it gave
+        let mut after = None;
         if out.crc_bad || out.error.is_some() {
             // What the chunk still gave is kept, as suspect: count it.
             let n: u64 = out
@@ -824,19 +826,17 @@ impl ReadState {
                 // the part after the damage is lost: charged by the gap
                 // after it, bounded by the chunk's span when nothing follows
                 e.samples_lost = self.bound_after(span);
-                let mut items = out.items;
-                let mut samples = out.samples;
-                for item in items.drain(..) {
-                    self.item(item, reg, &mut samples);
-                }
-                self.damage(e, true);
-                return;
+                after = Some(e);
+            } else {
+                self.damage.push(e);
             }
-            self.damage.push(e);
         }
         let mut samples = out.samples;
         for item in out.items {
             self.item(item, reg, &mut samples);
+        }
+        if let Some(e) = after {
+            self.damage(e, true);
         }
     }
 
@@ -976,9 +976,26 @@ impl ReadState {
         payload_len: usize,
     ) {
         let rate = self.rate();
-        let records_bytes = self.records_bytes;
-        let expected = self.expected;
-        let file = self.file.clone();
+        let position = move || match at.chunk {
+            Some(c) => format!("chunk at byte {c}, message {}", at.sequence),
+            None => format!("byte {}, message {}", at.bytes[0], at.sequence),
+        };
+        let mismatch = ((a.rate_hz - rate).abs() > 1e-9 * rate).then(|| {
+            let mut e = DamageEntry::new(
+                DamageCause::RateMismatch,
+                &self.file,
+                format!(
+                    "{}: block rate_hz={} differs from sample_rate_hz={rate}",
+                    position(),
+                    a.rate_hz
+                ),
+            );
+            e.bytes = Some(at.bytes);
+            e.t_s = Some([a.t0_s, a.t0_s + (a.len as f64 - 1.0) / a.rate_hz])
+                .filter(|r| r[0].is_finite() && r[1].is_finite());
+            e
+        });
+        let (records_bytes, expected) = (self.records_bytes, self.expected);
         let Some(asm) = self.asm() else {
             return; // reported as missing metadata at the end
         };
@@ -989,42 +1006,25 @@ impl ReadState {
             let est = per_byte * records_bytes as f64 * 1.02;
             asm.expect_samples(est.min(MAX_RESERVE as f64) as usize);
         }
-        self.expected = true;
-        let asm = self.asm.as_mut().expect("made above");
-        let position = move || match at.chunk {
-            Some(c) => format!("chunk at byte {c}, message {}", at.sequence),
-            None => format!("byte {}, message {}", at.bytes[0], at.sequence),
-        };
-        if (a.rate_hz - rate).abs() > 1e-9 * rate {
-            let mut e = DamageEntry::new(
-                DamageCause::RateMismatch,
-                &file,
-                format!(
-                    "{}: block rate_hz={} differs from sample_rate_hz={rate}",
-                    position(),
-                    a.rate_hz
-                ),
-            );
-            e.bytes = Some(at.bytes);
-            e.t_s = Some([a.t0_s, a.t0_s + (a.len as f64 - 1.0) / a.rate_hz])
-                .filter(|r| r[0].is_finite() && r[1].is_finite());
+        if let Some(e) = mismatch {
             asm.damage(e, true, Some(a.len as u64));
-            return;
+        } else {
+            let run = Run {
+                t0_s: a.t0_s,
+                t0_text: &a.t0_text,
+                t0_ticks: a.t0_ticks,
+                seat_v,
+                floor_v,
+                seat_fmt: a.seat_fmt,
+                floor_fmt: a.floor_fmt,
+            };
+            asm.push(&run, &|| Place {
+                position: position(),
+                lines: None,
+                bytes: Some(at.bytes),
+            });
         }
-        let run = Run {
-            t0_s: a.t0_s,
-            t0_text: &a.t0_text,
-            t0_ticks: a.t0_ticks,
-            seat_v,
-            floor_v,
-            seat_fmt: a.seat_fmt,
-            floor_fmt: a.floor_fmt,
-        };
-        asm.push(&run, &|| Place {
-            position: position(),
-            lines: None,
-            bytes: Some(at.bytes),
-        });
+        self.expected = true;
     }
 
     fn finish(
