@@ -46,12 +46,7 @@ fn each(target: &str, f: impl Fn(&[u8])) -> usize {
 
 #[test]
 fn mcap_inputs() {
-    let n = each("mcap", |data| {
-        if let Ok(cap) = crossride::capture::read_mcap_bytes(data, "fuzz.mcap") {
-            checks::capture_invariants(&cap);
-        }
-    });
-    assert!(n > 0, "no mcap seed");
+    assert!(each("mcap", checks::mcap) > 0, "no mcap seed");
 }
 
 #[test]
@@ -70,77 +65,20 @@ fn mcap_seeds_read() {
 
 #[test]
 fn csv_inputs() {
-    let n = each("csv", |data| {
-        if let Ok(cap) = crossride::capture::read_csv_text(data, Some(data), "fuzz") {
-            checks::capture_invariants(&cap);
-        }
-        let (accel, nmea) = match data.iter().position(|&b| b == 0xFF) {
-            Some(i) => (&data[..i], Some(&data[i + 1..])),
-            None => (data, None),
-        };
-        if let Ok(cap) = crossride::capture::read_csv_text(accel, nmea, "fuzz") {
-            checks::capture_invariants(&cap);
-        }
-    });
-    assert!(n > 0, "no csv seed");
+    assert!(each("csv", checks::csv) > 0, "no csv seed");
 }
 
 #[test]
 fn nmea_inputs() {
-    let n = each("nmea", |data| {
-        let lines = crossride::capture::csv::parse_nmea_text(data);
-        let report = crossride::capture::nmea::decode_with(&lines, &Default::default());
-        let _ = report.dropped_by_reason();
-        let _ = report.defects("fuzz.gps.nmea");
-        let _ = crossride::capture::nmea::distance_m(&report.fixes);
-    });
-    assert!(n > 0, "no nmea seed");
+    assert!(each("nmea", checks::nmea) > 0, "no nmea seed");
 }
 
 #[test]
 fn catalog_inputs() {
-    let n = each("catalog", |data| {
-        let Ok(text) = std::str::from_utf8(data) else {
-            return;
-        };
-        if let Ok(cat) = crossride::places::catalog::Catalog::parse(text, "fuzz.geojson") {
-            for p in &cat.places {
-                let _ = p.window_m();
-                for x in p.rails_m() {
-                    let _ = p.surface_m(x);
-                }
-            }
-        }
-    });
-    assert!(n > 0, "no catalog seed");
+    assert!(each("catalog", checks::catalog) > 0, "no catalog seed");
 }
 
 #[test]
 fn awz_inputs() {
-    use crossride::comfort::{self, Method, Weighting};
-    // the byte layout of fuzz/fuzz_targets/awz.rs
-    let n = each("awz", |data| {
-        let Some((&sel, rest)) = data.split_first() else {
-            return;
-        };
-        let ws = Weighting::all();
-        let w = &ws[usize::from(sel & 0x07) % ws.len()];
-        let method = if sel & 0x08 == 0 {
-            Method::Iir
-        } else {
-            Method::Fft
-        };
-        let fs_hz = [250.0, 500.0][usize::from(sel >> 4) % 2];
-        let x: Vec<f64> = rest
-            .chunks_exact(8)
-            .filter_map(|c| {
-                let v = f64::from_le_bytes(c.try_into().ok()?);
-                v.is_finite().then_some(v)
-            })
-            .collect();
-        if let Ok(a) = comfort::a_w(&x, fs_hz, w, method) {
-            assert!(a.is_nan() || a >= 0.0, "a_w {a} < 0");
-        }
-    });
-    assert!(n > 0, "no awz seed");
+    assert!(each("awz", checks::awz) > 0, "no awz seed");
 }

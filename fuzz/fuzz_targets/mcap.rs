@@ -7,8 +7,4 @@ use libfuzzer_sys::fuzz_target;
 #[path = "../checks.rs"]
 mod checks;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(cap) = crossride::capture::read_mcap_bytes(data, "fuzz.mcap") {
-        checks::capture_invariants(&cap);
-    }
-});
+fuzz_target!(|data: &[u8]| checks::mcap(data));
