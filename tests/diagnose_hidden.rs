@@ -5,25 +5,24 @@
 //! with `crossride-synth` into a temporary folder and runs the library's
 //! `diagnose` on it, which never sees the truth file or the effect's name.
 //! Only this test compares the answer with the truth.
+mod common;
 use crossride::calibrate::calibration::CaptureData;
 use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
 use crossride::places::{analyze, Catalog, PassConfig};
 use crossride::rng::Stream;
-use std::process::Command;
 
 const MINUTES: &str = "15";
 
 fn run(seed: u64, effect: Option<&str>) -> Diagnosis {
     let dir = tempfile::tempdir().unwrap();
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_crossride-synth"));
-    cmd.args(["--seed", &seed.to_string(), "--minutes", MINUTES])
-        .args(["--format", "mcap", "--name", "d", "--out"])
-        .arg(dir.path());
+    let seed = seed.to_string();
+    let mut args = vec!["--seed", &seed, "--minutes", MINUTES];
+    args.extend(["--format", "mcap", "--name", "d", "--out"]);
+    args.push(dir.path().to_str().unwrap());
     if let Some(e) = effect {
-        cmd.args(["--effect", e]);
+        args.extend(["--effect", e]);
     }
-    let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{out:?}");
+    common::synth(args);
     let cap = crossride::capture::read(&dir.path().join("d.mcap").display().to_string()).unwrap();
     let cat = Catalog::read(&dir.path().join("d.catalog.geojson").display().to_string()).unwrap();
     let (passes, _) = analyze(&cap, &cat, &PassConfig::default());

@@ -11,26 +11,18 @@ use common::crossride;
 use serde_json::Value;
 
 fn synth(dir: &std::path::Path, effect: &str) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_crossride-synth"))
-        .args([
-            "--seed",
-            "12",
-            "--minutes",
-            "24",
-            "--format",
-            "mcap",
-            "--effect",
-            effect,
-        ])
-        .arg("--out")
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::synth([
+        "--seed",
+        "12",
+        "--minutes",
+        "24",
+        "--format",
+        "mcap",
+        "--effect",
+        effect,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
 }
 
 fn calibrate(dir: &std::path::Path, model: &str) -> Value {

@@ -2,6 +2,7 @@
 //! (`crossride-synth`, fixtures in `fixtures/`). Tests read the truth; the
 //! library never does.
 
+mod common;
 use crossride::capture::{self, Capture};
 use crossride::comfort::{metrics, Sos, Weighting};
 use crossride::places::{analyze, CaptureSummary, Catalog, PassConfig, PassFlag, PassRecord};
@@ -36,23 +37,16 @@ fn run(capture: &Path, stem: &Path) -> Day {
 }
 
 fn synth(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_crossride-synth"))
-        .args([
-            "--format",
-            "mcap",
-            "--out",
-            dir.to_str().unwrap(),
-            "--name",
-            name,
-        ])
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let mut all = vec![
+        "--format",
+        "mcap",
+        "--out",
+        dir.to_str().unwrap(),
+        "--name",
+        name,
+    ];
+    all.extend_from_slice(args);
+    common::synth(all);
     dir.join(name)
 }
 

@@ -1,24 +1,11 @@
 //! The field-day synthesizer: its physics, its measurement set, its files.
 //!
-//! The generator's modules are compiled into this test (they live in
-//! `tools/crossride-synth/`, outside the library) so that the truth signals,
-//! tire forces and suspension velocities can be inspected directly.
+//! The generator is a library (`crates/crossride-synth`), so the truth
+//! signals, tire forces and suspension velocities can be inspected directly.
 
-#[allow(dead_code)]
-#[path = "../tools/crossride-synth"]
-mod synth {
-    pub mod car;
-    pub mod config;
-    pub mod generate;
-    pub mod geo;
-    pub mod gps;
-    pub mod output;
-    pub mod plan;
-    pub mod profile;
-    pub mod scenario;
-    pub mod sensors;
-    pub mod write;
-}
+mod common;
+
+use crossride_synth as synth;
 
 use crossride::capture::{Capture, G_MPS2};
 use crossride::comfort::{metrics, Sos, Weighting};
@@ -534,20 +521,11 @@ mod files {
     use crossride::capture::{self, ChannelName, DefectKind};
     use serde_json::Value;
     use std::path::Path;
-    use std::process::Command;
 
     fn synth(args: &[&str], out: &Path) {
-        let st = Command::new(env!("CARGO_BIN_EXE_crossride-synth"))
-            .args(args)
-            .arg("--out")
-            .arg(out)
-            .output()
-            .expect("runs");
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        let mut all = args.to_vec();
+        all.extend(["--out", out.to_str().unwrap()]);
+        super::common::synth(all);
     }
 
     fn truth(path: &Path) -> Value {

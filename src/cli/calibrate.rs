@@ -2,12 +2,12 @@
 //! per crossing from the crossing passes, the discomfort tables; writes
 //! `calibration.json`.
 use super::{CliError, CliResult};
-use crate::calibrate::calibration::{
+use clap::Args;
+use crossride::calibrate::calibration::{
     calibrate, passes_from_json, CalibrateConfig, Calibration, CaptureData,
 };
-use crate::calibrate::vehicle_fit::Param;
-use crate::places::Catalog;
-use clap::Args;
+use crossride::calibrate::vehicle_fit::Param;
+use crossride::places::Catalog;
 
 /// Arguments of `crossride calibrate`.
 #[derive(Debug, Args)]
@@ -97,8 +97,8 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     let mut caps = Vec::new();
     let given = match &a.passes {
         Some(f) => {
-            let text =
-                crate::safe_io::read_text(f).map_err(|e| CliError::input(format!("{f}: {e}")))?;
+            let text = crossride::safe_io::read_text(f)
+                .map_err(|e| CliError::input(format!("{f}: {e}")))?;
             Some(passes_from_json(&text, f)?)
         }
         None => None,
@@ -106,7 +106,7 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     for path in &a.captures {
         caps.push(match &given {
             Some(all) => (
-                crate::capture::read(path)?,
+                crossride::capture::read(path)?,
                 all.iter()
                     .filter(|p| a.captures.len() == 1 || p.capture == *path)
                     .cloned()
@@ -186,7 +186,10 @@ pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
         .collect();
     let inputs = super::input_files(&a.captures, &extra);
     // by inode, before any work: `--out` onto an input would destroy it
-    if let Some(i) = inputs.iter().find(|i| crate::safe_io::same_file(i, &a.out)) {
+    if let Some(i) = inputs
+        .iter()
+        .find(|i| crossride::safe_io::same_file(i, &a.out))
+    {
         return Err(CliError::input(format!(
             "--out {} is the input {}: refusing to overwrite an input",
             a.out,

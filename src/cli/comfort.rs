@@ -1,10 +1,10 @@
 //! `awz`: ISO 2631-1 frequency-weighted acceleration of a capture channel or a
 //! plain signal file. [`AwzArgs`] is validated into an [`AwzConfig`], then
-//! [`crate::comfort::evaluate`] does the work.
+//! [`crossride::comfort::evaluate`] does the work.
 use super::{CliError, CliResult};
-use crate::capture::{self, ChannelName};
-use crate::comfort::{self, signal, Evaluation, Method, Weighting};
 use clap::{Args, ValueEnum};
+use crossride::capture::{self, ChannelName};
+use crossride::comfort::{self, signal, Evaluation, Method, Weighting};
 
 /// Which accelerometer of a capture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -110,7 +110,7 @@ struct Record {
 }
 
 fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
-    let text = crate::safe_io::read_regular(path, u64::MAX)
+    let text = crossride::safe_io::read_regular(path, u64::MAX)
         .and_then(|b| {
             String::from_utf8(b)
                 .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
@@ -169,29 +169,13 @@ fn read_capture(path: &str, channel: ChannelArg) -> Result<Record, CliError> {
     })
 }
 
-/// The stretches of consecutive samples (no step above 1.5 periods), as index ranges.
-fn continuous_stretches(t_s: &[f64], fs_hz: f64) -> Vec<std::ops::Range<usize>> {
-    let mut out = Vec::new();
-    let mut start = 0;
-    for i in 1..t_s.len() {
-        if t_s[i] - t_s[i - 1] > 1.5 / fs_hz {
-            out.push(start..i);
-            start = i;
-        }
-    }
-    if !t_s.is_empty() {
-        out.push(start..t_s.len());
-    }
-    out
-}
-
 /// Keep the continuous stretch of a capture that holds the window: a window
 /// is never weighted across a dropout, and a dropout is never filled in.
 fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> CliResult {
     if rec.t_s.is_empty() {
         return Ok(());
     }
-    let stretches = continuous_stretches(&rec.t_s, rec.fs_hz);
+    let stretches = crossride::comfort::signal::continuous_stretches(&rec.t_s, rec.fs_hz);
     let span =
         |r: &std::ops::Range<usize>| (rec.t_s[r.start], rec.t_s[r.end - 1] + 1.0 / rec.fs_hz);
     let pick = if stretches.len() == 1 {

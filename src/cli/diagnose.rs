@@ -1,10 +1,10 @@
 //! `diagnose`: what the calibrated simulation gets wrong, the cause, the
 //! extended model and its held-out gain.
 use super::{CliError, CliResult};
-use crate::calibrate::calibration::{Calibration, CaptureData};
-use crate::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
-use crate::places::Catalog;
 use clap::Args;
+use crossride::calibrate::calibration::{Calibration, CaptureData};
+use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
+use crossride::places::Catalog;
 
 /// Arguments of `crossride diagnose`.
 #[derive(Debug, Args)]
@@ -108,7 +108,7 @@ pub fn run_diagnose(a: DiagnoseArgs) -> CliResult {
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("{dir}: {e}")))?;
         for f in &d.figures {
             let path = std::path::Path::new(dir).join(format!("{}.svg", f.id));
-            crate::safe_io::atomic_write(&path, f.to_svg(720.0, 420.0).as_bytes())
+            crossride::safe_io::atomic_write(&path, f.to_svg(720.0, 420.0).as_bytes())
                 .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         }
     }

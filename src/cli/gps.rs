@@ -1,7 +1,7 @@
 //! `crossride gps`: the fixes of a capture or of any NMEA log.
 use super::{CliError, CliResult};
-use crate::capture::nmea::{self, Fix, NmeaReport};
 use clap::Args;
+use crossride::capture::nmea::{self, Fix, NmeaReport};
 use std::path::Path;
 
 /// Arguments of `crossride gps`.
@@ -52,8 +52,8 @@ fn resolve(file: &str) -> Source {
 fn starts_with_mcap_magic(file: &str) -> bool {
     use std::io::Read;
     let mut head = [0u8; 8];
-    crate::safe_io::open_regular(file).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
-        && &head == crate::capture::mcap_raw::MAGIC
+    crossride::safe_io::open_regular(file).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
+        && &head == crossride::capture::mcap_raw::MAGIC
 }
 
 /// Decode the source; a capture's logger clock is the reference for the
@@ -61,15 +61,15 @@ fn starts_with_mcap_magic(file: &str) -> bool {
 fn load(src: &Source) -> Result<NmeaReport, CliError> {
     match src {
         Source::Log(path) => {
-            let bytes = crate::safe_io::read_regular(path, u64::MAX)
+            let bytes = crossride::safe_io::read_regular(path, u64::MAX)
                 .map_err(|e| CliError::input(format!("{path}: {e}")))?;
             let text = String::from_utf8_lossy(&bytes);
             Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }
         Source::Capture(path) => {
-            let cap = crate::capture::read(path)?;
+            let cap = crossride::capture::read(path)?;
             // the GPS of a damaged capture is incomplete: say so
-            for w in crate::capture::damage_warnings(&cap) {
+            for w in crossride::capture::damage_warnings(&cap) {
                 eprintln!("warning: {w}");
             }
             Ok(nmea::decode_capture(&cap))

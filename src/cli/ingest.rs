@@ -1,9 +1,9 @@
 //! `info` and `convert`: their arguments turned into library calls on
-//! [`crate::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
+//! [`crossride::capture`] (`gps` lives in `gps.rs`, with the NMEA layer).
 use super::{CliError, CliResult};
-use crate::capture::{self, CapturePath, DefectKind, Info, McapCompression, McapWriteOptions};
-use crate::safe_io;
 use clap::Args;
+use crossride::capture::{self, CapturePath, DefectKind, Info, McapCompression, McapWriteOptions};
+use crossride::safe_io;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `crossride info`.

@@ -65,9 +65,9 @@ pub fn input_files(captures: &[String], extra: &[&String]) -> Vec<std::path::Pat
     let mut files = Vec::new();
     for c in captures {
         files.push(PathBuf::from(c));
-        match crate::capture::resolve(c) {
-            Ok(crate::capture::CapturePath::Mcap(p)) => files.push(p.into()),
-            Ok(crate::capture::CapturePath::CsvStem(s)) => {
+        match crossride::capture::resolve(c) {
+            Ok(crossride::capture::CapturePath::Mcap(p)) => files.push(p.into()),
+            Ok(crossride::capture::CapturePath::CsvStem(s)) => {
                 files.push(format!("{s}.accel.csv").into());
                 files.push(format!("{s}.gps.nmea").into());
             }
@@ -124,11 +124,17 @@ pub type CliResult = Result<(), CliError>;
 /// [`CliError`] (exit 2) when the capture cannot be read at all.
 pub fn read_with_passes(
     path: &str,
-    catalog: &crate::places::Catalog,
-) -> Result<(crate::capture::Capture, Vec<crate::places::PassRecord>), CliError> {
-    let cap = crate::capture::read(path)?;
+    catalog: &crossride::places::Catalog,
+) -> Result<
+    (
+        crossride::capture::Capture,
+        Vec<crossride::places::PassRecord>,
+    ),
+    CliError,
+> {
+    let cap = crossride::capture::read(path)?;
     let (passes, summary) =
-        crate::places::analyze(&cap, catalog, &crate::places::PassConfig::default());
+        crossride::places::analyze(&cap, catalog, &crossride::places::PassConfig::default());
     if let Some(e) = summary.error {
         eprintln!("crossride: {path}: {e}");
     }

@@ -10,8 +10,8 @@
 //!   `calibration.json` (their `model`), or a model spec itself.
 
 use super::CliError;
-use crate::vehicle::extended::{Extension, ModelSpec};
-use crate::vehicle::QuarterCarParams;
+use crossride::vehicle::extended::{Extension, ModelSpec};
+use crossride::vehicle::QuarterCarParams;
 
 fn num(name: &str, text: Option<&str>) -> Result<f64, CliError> {
     let t = text.ok_or_else(|| CliError::input(format!("--model {name}: needs a value")))?;
@@ -99,7 +99,7 @@ pub fn parse_model(spec: &str, vehicle: &QuarterCarParams) -> Result<Extension, 
     }
     if std::path::Path::new(t).is_file() {
         let text =
-            crate::safe_io::read_text(t).map_err(|e| CliError::input(format!("{t}: {e}")))?;
+            crossride::safe_io::read_text(t).map_err(|e| CliError::input(format!("{t}: {e}")))?;
         let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
             CliError::input(format!("{t}: line {} column {}: {e}", e.line(), e.column()))
         })?;

@@ -1,9 +1,8 @@
 //! `passes`: every pass of the captures through the catalogue's places.
 use super::{CliError, CliResult};
-use crate::places::{
-    analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord, PassReport,
-};
 use clap::Args;
+use crossride::places::table::fixed_or_empty;
+use crossride::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig, PassReport};
 
 /// Arguments of `crossride passes`.
 #[derive(Debug, Args)]
@@ -61,7 +60,7 @@ pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
     let catalog = Catalog::read(&args.catalog)?;
     let mut rep = PassReport::default();
     for path in &args.captures {
-        match crate::capture::read(path) {
+        match crossride::capture::read(path) {
             Ok(cap) => {
                 let (passes, summary) = analyze(&cap, &catalog, &cfg);
                 rep.passes.extend(passes);
@@ -72,51 +71,6 @@ pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
     }
     rep.unreached = unreached(&catalog, &rep.passes, &rep.captures);
     Ok(rep)
-}
-
-fn opt(x: Option<f64>, digits: usize) -> String {
-    x.map_or(String::new(), |v| format!("{v:.digits$}"))
-}
-
-/// CSV columns, in order.
-pub const CSV_HEADER: &str = "capture,place_id,kind,direction,t_start_s,t_end_s,speed_kmh,speed_source,speed_gps_kmh,awz_seat,aw_floor,vdv_seat,mtvv_seat,crest_seat,comfort,status,reason,flags,alignment_shift_m";
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// One CSV row of a pass.
-pub fn csv_row(p: &PassRecord) -> String {
-    let dir = match p.direction {
-        crate::places::Direction::Forward => "forward",
-        crate::places::Direction::Backward => "backward",
-    };
-    [
-        csv_field(&p.capture),
-        csv_field(&p.place_id),
-        p.kind.as_str().into(),
-        dir.into(),
-        opt(p.t_start_s, 4),
-        opt(p.t_end_s, 4),
-        opt(p.speed_kmh, 2),
-        p.speed_source.as_str().into(),
-        opt(p.speed_gps_kmh, 2),
-        opt(p.awz_seat, 4),
-        opt(p.aw_floor, 4),
-        opt(p.vdv_seat, 4),
-        opt(p.mtvv_seat, 4),
-        opt(p.crest_seat, 2),
-        p.comfort.unwrap_or("").into(),
-        p.status.as_str().into(),
-        csv_field(p.reason.as_deref().unwrap_or("")),
-        crate::places::join_flags(&p.flags, ";"),
-        opt(p.alignment_shift_m, 3),
-    ]
-    .join(",")
 }
 
 fn human(rep: &PassReport) -> String {
@@ -134,7 +88,7 @@ fn human(rep: &PassReport) -> String {
         if !c.damage.is_empty() {
             s += &format!(
                 "  damage: {}; {} passes flagged damaged_input\n",
-                damage_line(c),
+                c.damage_phrase(),
                 c.passes_damaged_input
             );
             for e in &c.damage {
@@ -166,20 +120,20 @@ fn human(rep: &PassReport) -> String {
         let flags = if p.flags.is_empty() {
             String::new()
         } else {
-            format!(" [{}]", crate::places::join_flags(&p.flags, ","))
+            format!(" [{}]", crossride::places::join_flags(&p.flags, ","))
         };
         s += &format!(
             "{:<6} {:<8} {:<8} {:>10} {:>7} {:<5} {:>7} {:>7} {:>7} {:>8} {:<22} {status}{flags}\n",
             p.place_id,
             p.kind,
             dir,
-            opt(p.t_start_s, 3),
-            opt(p.speed_kmh, 1),
+            fixed_or_empty(p.t_start_s, 3),
+            fixed_or_empty(p.speed_kmh, 1),
             p.speed_source,
-            opt(p.awz_seat, 3),
-            opt(p.aw_floor, 3),
-            opt(p.vdv_seat, 3),
-            opt(p.alignment_shift_m, 2),
+            fixed_or_empty(p.awz_seat, 3),
+            fixed_or_empty(p.aw_floor, 3),
+            fixed_or_empty(p.vdv_seat, 3),
+            fixed_or_empty(p.alignment_shift_m, 2),
             p.comfort.unwrap_or("-"),
         );
     }
@@ -223,32 +177,15 @@ fn far_hint(rep: &PassReport) -> Option<String> {
     })
 }
 
-/// The ledger's totals as one phrase: entries, samples lost, suspect.
-pub fn damage_line(c: &CaptureSummary) -> String {
-    let t = &c.damage_totals;
-    let mut lost = format!("{} samples lost", t.samples_lost_exact);
-    if t.samples_lost_at_most > 0 {
-        lost += &format!(" (and at most {} more)", t.samples_lost_at_most);
-    }
-    if t.unknown > 0 {
-        lost += &format!(", {} entries of unknown cost", t.unknown);
-    }
-    format!(
-        "{} entries, {lost}, {} suspect",
-        c.damage.len(),
-        t.samples_suspect
-    )
-}
-
 /// `crossride passes`.
 pub fn run_passes(a: PassesArgs) -> CliResult {
     let rep = report(&a)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
     } else if a.csv {
-        println!("{CSV_HEADER}");
+        println!("{}", crossride::places::table::CSV_HEADER);
         for p in &rep.passes {
-            println!("{}", csv_row(p));
+            println!("{}", crossride::places::table::csv_row(p));
         }
     } else {
         print!("{}", human(&rep));
@@ -268,7 +205,7 @@ pub fn run_passes(a: PassesArgs) -> CliResult {
             format!(
                 "{}: input damaged: {}; {} passes flagged damaged_input",
                 c.capture,
-                damage_line(c),
+                c.damage_phrase(),
                 c.passes_damaged_input
             )
         })
@@ -288,7 +225,6 @@ pub fn run_passes(a: PassesArgs) -> CliResult {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use clap::Parser;
 
     #[test]
@@ -321,46 +257,5 @@ mod tests {
             "--json"
         ])
         .is_err());
-    }
-
-    #[test]
-    fn csv_row_has_a_field_per_header_column() {
-        let p = PassRecord {
-            capture: "x,y".into(),
-            place_id: "C1".into(),
-            kind: crate::places::PlaceType::Crossing,
-            direction: crate::places::Direction::Forward,
-            t_start_s: Some(1.0),
-            t_end_s: Some(2.0),
-            speed_kmh: Some(30.0),
-            speed_source: crate::places::SpeedSource::Rails,
-            speed_gps_kmh: None,
-            speed_align_kmh: None,
-            awz_seat: None,
-            aw_floor: None,
-            vdv_seat: None,
-            mtvv_seat: None,
-            crest_seat: None,
-            comfort: None,
-            status: crate::places::PassStatus::Rejected,
-            reason: Some("dropout_in_window".into()),
-            flags: vec![
-                crate::places::PassFlag::Dropout,
-                crate::places::PassFlag::Clipped,
-            ],
-            alignment_shift_m: None,
-            alignment_rho: None,
-            t_start_gps_s: None,
-            speed_sd_pct: None,
-            awz_sd_pct: None,
-        };
-        let row = csv_row(&p);
-        assert!(row.starts_with("\"x,y\",C1,crossing,forward,1.0000,2.0000,30.00,rails"));
-        assert!(row.contains(",rejected,dropout_in_window,dropout;clipped,"));
-        // The quoted capture holds one comma: one more than the header's.
-        assert_eq!(
-            row.matches(',').count(),
-            CSV_HEADER.matches(',').count() + 1
-        );
     }
 }

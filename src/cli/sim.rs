@@ -3,19 +3,19 @@
 //! Each `Args` struct is validated here into the library's own configuration
 //! ([`PassConfig`], [`GridOptions`], [`ProfileSpec`]) before anything runs.
 use super::{CliError, CliResult};
-use crate::calibrate::calibration::Calibration;
-use crate::calibrate::extended::model_values;
-use crate::calibrate::paper::{best_k, grid, grid_ext, Cell, GridOptions, KFit, SEVERITIES};
-use crate::calibrate::stats::summarize;
-use crate::calibrate::{PassConfig, Summary};
-use crate::vehicle::extended::Extension;
+use crossride::calibrate::calibration::Calibration;
+use crossride::calibrate::extended::model_values;
+use crossride::calibrate::paper::{best_k, grid, grid_ext, Cell, GridOptions, KFit, SEVERITIES};
+use crossride::calibrate::stats::summarize;
+use crossride::calibrate::{PassConfig, Summary};
+use crossride::vehicle::extended::Extension;
 
-use crate::rng::Stream;
-use crate::road::{
+use clap::{Args, ValueEnum};
+use crossride::rng::Stream;
+use crossride::road::{
     eq6_profile, fft_profile, fit_profile, iri_m_per_km, profile_from_csv, profile_to_csv,
     random_phases, ProfileSpec,
 };
-use clap::{Args, ValueEnum};
 use serde_json::json;
 
 /// Arguments of `crossride simulate`.
@@ -443,7 +443,7 @@ pub fn run_profile(a: ProfileArgs) -> CliResult {
 
 /// `crossride iri`.
 pub fn run_iri(a: IriArgs) -> CliResult {
-    let text = crate::safe_io::read_text(&a.profile)
+    let text = crossride::safe_io::read_text(&a.profile)
         .map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
     let p = profile_from_csv(&text, &a.profile)?;
     let iri = iri_m_per_km(&p).map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
@@ -507,7 +507,7 @@ fn print_fits(fits: &[KFit]) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::Cli;
+    use crate::cli::Cli;
     use clap::Parser;
 
     #[test]
@@ -529,7 +529,7 @@ mod tests {
         ])
         .unwrap();
         match c.command {
-            super::super::Command::Simulate(a) => {
+            crate::cli::Command::Simulate(a) => {
                 assert_eq!((a.tracks, a.k, a.speed_kmh, a.runs), (1, 6.0, 40.0, 50));
                 assert!(a.json && (a.groove_depth_m - 0.02).abs() < 1e-12);
             }

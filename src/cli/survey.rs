@@ -8,16 +8,16 @@
 //! diagnosis failure: the report says what and why), 2 for unusable
 //! arguments.
 use super::{CliError, CliResult};
-use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
-use crate::capture::Capture;
-use crate::diagnose::{diagnose, DiagnoseConfig};
-use crate::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord};
-use crate::report::files::{write_all, FILES};
-use crate::report::survey::{
+use clap::Args;
+use crossride::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crossride::capture::Capture;
+use crossride::diagnose::{diagnose, DiagnoseConfig};
+use crossride::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord};
+use crossride::report::files::{write_all, FILES};
+use crossride::report::survey::{
     bump_traces, crossing_reports, never_driven, rank, refit_roughness, rejected, CalibrationEntry,
     CaptureEntry, DiagnosisEntry, Missing, ModelConfig, RefitConfig, Rules, SurveyReport, FORMAT,
 };
-use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -190,7 +190,7 @@ fn read_all(
     let mut entries = Vec::new();
     for path in paths {
         pb.set_message(format!("reading {path}"));
-        match crate::capture::read(path) {
+        match crossride::capture::read(path) {
             Ok(cap) => {
                 pb.set_message(format!("passes in {path}"));
                 let (passes, summary) = analyze(&cap, catalog, &PassConfig::default());
@@ -344,7 +344,7 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
     }
     match &r.calibration.result {
         Some(cal) => {
-            for s in crate::places::Severity::ALL {
+            for s in crossride::places::Severity::ALL {
                 if !cal.roughness.contains_key(&s) {
                     out.push(m(
                         "severity",
@@ -378,7 +378,7 @@ fn missing_of(r: &SurveyReport) -> Vec<Missing> {
 fn damage_why(s: &CaptureSummary) -> String {
     let mut why = format!(
         "input damaged: {}; {} passes flagged damaged_input",
-        super::passes::damage_line(s),
+        s.damage_phrase(),
         s.passes_damaged_input
     );
     const SHOWN: usize = 3;
@@ -429,7 +429,7 @@ pub fn check_out(a: &SurveyArgs) -> CliResult {
     for name in FILES {
         let f = dir.join(name);
         // by inode: a hard link of an input under a report's name
-        if let Some(i) = inputs.iter().find(|i| crate::safe_io::same_file(i, &f)) {
+        if let Some(i) = inputs.iter().find(|i| crossride::safe_io::same_file(i, &f)) {
             return Err(CliError::input(format!(
                 "--out {}: {} is the input {}: refusing to overwrite an input",
                 a.out,
@@ -499,7 +499,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     let n = catalog
         .places
         .iter()
-        .filter(|p| p.place_type() == crate::places::PlaceType::Crossing)
+        .filter(|p| p.place_type() == crossride::places::PlaceType::Crossing)
         .count();
     let pb = bars.bar(n, "crossings");
     let mut crossings = crossing_reports(&catalog, &passes, cal, &cfg.model, &|id| {
@@ -702,8 +702,8 @@ pub fn run_survey(a: SurveyArgs) -> CliResult {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::extended::Extension;
     use clap::Parser;
+    use crossride::vehicle::extended::Extension;
 
     #[derive(Debug, Parser)]
     struct Wrap {

@@ -67,3 +67,14 @@ pub fn crossride(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// Make a synthesized field day in-process (the `crossride-synth` command
+/// line without its program name); panics with the synthesizer's message if
+/// it refuses the options or cannot write.
+pub fn synth<I, T>(args: I) -> crossride_synth::cli::Made
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    crossride_synth::cli::run(args).unwrap_or_else(|e| panic!("crossride-synth: {e}"))
+}

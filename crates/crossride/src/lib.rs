@@ -15,7 +15,6 @@
 //! | [`calibrate`] | vehicle fit, roughness k per severity, Monte Carlo tables |
 //! | [`diagnose`] | residuals, candidate causes, model selection, gain |
 //! | [`report`] | JSON, CSV, GeoJSON, HTML reports |
-//! | [`cli`] | the command-line front end: clap arguments validated into library calls |
 //!
 //! Shared helpers: [`rng`] (seeded, portable random streams), [`safe_io`]
 //! (atomic writes, same-file checks, regular-file-only bounded reads).
@@ -23,7 +22,6 @@
 
 pub mod calibrate;
 pub mod capture;
-pub mod cli;
 pub mod comfort;
 pub mod diagnose;
 pub mod places;

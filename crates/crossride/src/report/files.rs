@@ -55,10 +55,10 @@ pub fn report_json(r: &SurveyReport) -> String {
 
 /// `passes.csv`: the columns of `crossride passes --csv`.
 pub fn passes_csv(r: &SurveyReport) -> String {
-    let mut s = String::from(crate::cli::passes::CSV_HEADER);
+    let mut s = String::from(crate::places::table::CSV_HEADER);
     s.push('\n');
     for p in &r.passes {
-        s += &crate::cli::passes::csv_row(p);
+        s += &crate::places::table::csv_row(p);
         s.push('\n');
     }
     s

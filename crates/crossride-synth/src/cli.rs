@@ -1,38 +1,15 @@
-//! `crossride-synth`: a field-day synthesizer. Drives a simulated survey car over
-//! a simulated street of bumps and railroad crossings and writes what the
-//! measurement set would have written (MCAP and/or CSV + NMEA), the catalogue,
-//! and the truth that produced it (`NAME.truth.json`).
-//!
-//! ```text
-//! crossride-synth --seed S [--effect NAME:PARAM]... [--format mcap|csv|both] [--minutes M] --out DIR
-//! ```
-//!
-//! Modules: [`config`] (options, effects), [`scenario`] and [`geo`] (the street
-//! and its places), [`profile`] (road surfaces), [`plan`] (the drive), [`car`]
-//! (the truth vehicle), [`sensors`] and [`gps`] (the measurement set),
-//! [`generate`] (all of it), [`output`] and [`write`] (files).
+//! The synthesizer's command line: options validated into a [`config::Config`],
+//! the day generated and written. The binary and the tests both call [`run`].
 
-mod car;
-mod config;
-mod generate;
-mod geo;
-mod gps;
-mod output;
-mod plan;
-mod profile;
-mod scenario;
-mod sensors;
-mod write;
-
+use crate::{config, generate, scenario, write};
 use clap::Parser;
-use std::io::Write as _;
+use std::ffi::OsString;
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 /// Field-day synthesizer: a survey capture with a known truth.
 #[derive(Debug, Parser)]
 #[command(name = "crossride-synth", version, about)]
-struct Args {
+pub struct Args {
     /// Seed of every random stream (same seed, same bytes).
     #[arg(long)]
     seed: u64,
@@ -153,38 +130,62 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     Ok((cfg, config::Format::parse(&a.format)?))
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
-    let (cfg, format) = match to_config(&args) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("crossride-synth: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let fd = generate::generate(&cfg, false);
-    match write::write_all(&fd, &args.out, &args.name, format) {
-        Ok(files) => {
-            // A closed stdout (`| head`) is not an error of the generator.
-            let mut out = std::io::stdout().lock();
-            let _ = writeln!(
-                out,
-                "crossride-synth: seed {} effects [{}], {} min, {} samples, {} NMEA lines, {} passes",
-                cfg.seed,
-                args.effects.join(", "),
-                cfg.minutes,
-                fd.capture.samples(),
-                fd.capture.nmea.len(),
-                fd.passes.len() + fd.partial.len()
-            );
-            for f in files {
-                let _ = writeln!(out, "  {}", args.out.join(f).display());
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("crossride-synth: {e}");
-            ExitCode::from(1)
+/// What one run made: the line the binary prints and the files written.
+#[derive(Debug)]
+pub struct Made {
+    /// `crossride-synth: seed S effects [...], M min, N samples, ...`
+    pub summary: String,
+    /// The files written, each joined to the output directory.
+    pub files: Vec<PathBuf>,
+}
+
+/// Why a run failed: bad options (exit 2) or a file that could not be
+/// written (exit 1).
+#[derive(Debug)]
+pub enum Failed {
+    /// The options were refused; the text says which and why.
+    Usage(String),
+    /// Writing the output failed.
+    Write(String),
+}
+
+impl std::fmt::Display for Failed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failed::Usage(m) | Failed::Write(m) => f.write_str(m),
         }
     }
+}
+
+/// Parses the arguments (without the program name) and makes the day.
+pub fn run<I, T>(args: I) -> Result<Made, Failed>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let argv =
+        std::iter::once(OsString::from("crossride-synth")).chain(args.into_iter().map(Into::into));
+    let args = Args::try_parse_from(argv).map_err(|e| Failed::Usage(e.to_string()))?;
+    run_args(&args)
+}
+
+/// Makes the day the parsed arguments describe.
+pub fn run_args(args: &Args) -> Result<Made, Failed> {
+    let (cfg, format) = to_config(args).map_err(|e| Failed::Usage(e.to_string()))?;
+    let fd = generate::generate(&cfg, false);
+    let files = write::write_all(&fd, &args.out, &args.name, format)
+        .map_err(|e| Failed::Write(e.to_string()))?;
+    let summary = format!(
+        "crossride-synth: seed {} effects [{}], {} min, {} samples, {} NMEA lines, {} passes",
+        cfg.seed,
+        args.effects.join(", "),
+        cfg.minutes,
+        fd.capture.samples(),
+        fd.capture.nmea.len(),
+        fd.passes.len() + fd.partial.len()
+    );
+    Ok(Made {
+        summary,
+        files: files.into_iter().map(|f| args.out.join(f)).collect(),
+    })
 }

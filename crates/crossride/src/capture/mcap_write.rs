@@ -17,13 +17,13 @@ use std::io::{Seek, Write};
 use std::path::Path;
 
 /// JSON Schema of `/accel` messages.
-pub const ACCEL_SCHEMA: &str = include_str!("../../schemas/crossride.AccelBlock.json");
+pub const ACCEL_SCHEMA: &str = include_str!("../../../../schemas/crossride.AccelBlock.json");
 /// JSON Schema of `/gps/nmea` messages.
-pub const NMEA_SCHEMA: &str = include_str!("../../schemas/crossride.NmeaSentence.json");
+pub const NMEA_SCHEMA: &str = include_str!("../../../../schemas/crossride.NmeaSentence.json");
 /// JSON Schema of the `crossride.capture` metadata (as a JSON object).
-pub const META_SCHEMA: &str = include_str!("../../schemas/crossride.capture-metadata.json");
+pub const META_SCHEMA: &str = include_str!("../../../../schemas/crossride.capture-metadata.json");
 /// Foxglove's published `foxglove.LocationFix` JSON Schema.
-pub const LOCATION_FIX_SCHEMA: &str = include_str!("../../schemas/foxglove.LocationFix.json");
+pub const LOCATION_FIX_SCHEMA: &str = include_str!("../../../../schemas/foxglove.LocationFix.json");
 
 /// Chunk compression.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -5,13 +5,12 @@
 //! the truth (only here, never in the library).
 //!
 //! ```text
-//! diagnose-matrix [--seeds N] [--minutes M] [--first-seed S] [--synth PATH] [--classes none,wheelbase,...]
+//! diagnose-matrix [--seeds N] [--minutes M] [--first-seed S] [--classes none,wheelbase,...]
 //! ```
 use crossride::calibrate::calibration::CaptureData;
 use crossride::diagnose::{diagnose, DiagnoseConfig, CAUSES};
 use crossride::places::{analyze, Catalog, PassConfig};
 use crossride::rng::Stream;
-use std::process::Command;
 
 fn arg(args: &[String], name: &str) -> Option<String> {
     args.iter()
@@ -54,10 +53,6 @@ fn main() {
     let first: u64 = arg(&args, "--first-seed")
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
-    let synth = arg(&args, "--synth").unwrap_or_else(|| {
-        let exe = std::env::current_exe().expect("own path");
-        exe.with_file_name("crossride-synth").display().to_string()
-    });
     let dir = std::env::temp_dir().join(format!("diagnose-matrix-{}", std::process::id()));
     let classes: Vec<&str> = std::iter::once("none").chain(CAUSES).collect();
     let mut matrix = vec![vec![0usize; classes.len() + 1]; classes.len()];
@@ -74,20 +69,16 @@ fn main() {
             let mut rng = Stream::new(seed, 77);
             let (eff, truth) = effect(c, &mut rng);
             let out = dir.join(format!("{class}-{seed}"));
-            let mut cmd = Command::new(&synth);
-            cmd.args([
-                "--seed",
-                &seed.to_string(),
-                "--minutes",
-                &minutes.to_string(),
-            ])
-            .args(["--format", "mcap", "--name", "d", "--out"])
-            .arg(&out);
+            let (seed_s, minutes_s) = (seed.to_string(), minutes.to_string());
+            let mut synth_args = vec!["--seed", &seed_s, "--minutes", &minutes_s];
+            synth_args.extend(["--format", "mcap", "--name", "d", "--out"]);
+            synth_args.push(out.to_str().expect("a UTF-8 temporary folder"));
             if let Some(e) = &eff {
-                cmd.args(["--effect", e]);
+                synth_args.extend(["--effect", e]);
             }
-            let st = cmd.output().expect("run crossride-synth");
-            assert!(st.status.success(), "synth failed: {st:?}");
+            if let Err(e) = crossride_synth::cli::run(synth_args) {
+                panic!("crossride-synth: {e}");
+            }
             let t0 = std::time::Instant::now();
             let cap = crossride::capture::read(&out.join("d.mcap").display().to_string())
                 .expect("read capture");

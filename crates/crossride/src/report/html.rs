@@ -413,7 +413,7 @@ fn damage_html(r: &SurveyReport) -> String {
             s,
             "<p class=damage><b>Damaged input</b> {}: {}; {} passes flagged damaged_input.</p><ul class=damage>",
             esc(&c.path),
-            esc(&crate::cli::passes::damage_line(m)),
+            esc(&m.damage_phrase()),
             m.passes_damaged_input
         );
         for e in &m.damage {

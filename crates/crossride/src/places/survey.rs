@@ -142,6 +142,26 @@ pub struct CaptureSummary {
     pub closest_m: Vec<Option<f64>>,
 }
 
+impl CaptureSummary {
+    /// The ledger's totals as one phrase: entries, samples lost, suspect.
+    pub fn damage_phrase(&self) -> String {
+        let c = self;
+        let t = &c.damage_totals;
+        let mut lost = format!("{} samples lost", t.samples_lost_exact);
+        if t.samples_lost_at_most > 0 {
+            lost += &format!(" (and at most {} more)", t.samples_lost_at_most);
+        }
+        if t.unknown > 0 {
+            lost += &format!(", {} entries of unknown cost", t.unknown);
+        }
+        format!(
+            "{} entries, {lost}, {} suspect",
+            c.damage.len(),
+            t.samples_suspect
+        )
+    }
+}
+
 /// How well a pass's speed and window ends are known where nothing in the
 /// floor signal marks them: the car's speed wanders like a random walk of
 /// diffusion `wander_m2ps3` (m²/s³) about the driver's target, and each GPS

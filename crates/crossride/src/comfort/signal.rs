@@ -51,6 +51,24 @@ impl Signal {
     }
 }
 
+/// The stretches of consecutive samples (no step above 1.5 periods of
+/// `fs_hz`), as index ranges: the pieces a weighting may run over without
+/// crossing a dropout.
+pub fn continuous_stretches(t_s: &[f64], fs_hz: f64) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..t_s.len() {
+        if t_s[i] - t_s[i - 1] > 1.5 / fs_hz {
+            out.push(start..i);
+            start = i;
+        }
+    }
+    if !t_s.is_empty() {
+        out.push(start..t_s.len());
+    }
+    out
+}
+
 fn fields(line: &str) -> Vec<&str> {
     line.split(|c: char| c == ',' || c == ';' || c.is_whitespace())
         .filter(|f| !f.is_empty())

@@ -7,7 +7,7 @@ fn shared_dir() -> std::path::PathBuf {
     if let Ok(d) = std::env::var("CROSSRIDE_SHARED") {
         return d.into();
     }
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
     if p.exists() {
         p
     } else {

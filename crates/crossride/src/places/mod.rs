@@ -22,6 +22,7 @@ pub mod detect;
 pub mod latency;
 pub mod record;
 pub mod survey;
+pub mod table;
 
 pub use align::{align, AlignConfig, Alignment, Series};
 pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Severity};
