@@ -6,8 +6,8 @@ use super::{CliError, CliResult};
 use crossride::calibrate::calibration::Calibration;
 use crossride::calibrate::extended::model_values;
 use crossride::calibrate::paper::{best_k, grid, grid_ext, Cell, GridOptions, KFit, SEVERITIES};
-use crossride::calibrate::stats::summarize;
 use crossride::calibrate::{PassConfig, Summary};
+use crossride::stats::summarize;
 use crossride::vehicle::extended::Extension;
 
 use clap::{Args, ValueEnum};

@@ -9,15 +9,10 @@
 //! arguments.
 use super::{CliError, CliResult};
 use clap::Args;
-use crossride::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
-use crossride::capture::Capture;
-use crossride::diagnose::{diagnose, DiagnoseConfig};
-use crossride::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig, PassRecord};
+use crossride::calibrate::calibration::CalibrateConfig;
+use crossride::diagnose::DiagnoseConfig;
 use crossride::report::files::{write_all, FILES};
-use crossride::report::survey::{
-    bump_traces, crossing_reports, never_driven, rank, refit_roughness, rejected, CalibrationEntry,
-    CaptureEntry, DiagnosisEntry, Missing, ModelConfig, RefitConfig, Rules, SurveyReport, FORMAT,
-};
+use crossride::survey::{CalibrationSource, ModelConfig, Progress, Stage, Survey, SurveyConfig};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -64,15 +59,12 @@ pub struct SurveyArgs {
     pub model: Option<String>,
 }
 
-/// What the arguments ask for, validated.
+/// What the arguments ask for, validated: the library's survey and whether
+/// to draw progress bars.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SurveyConfig {
-    /// Model curves.
-    pub model: ModelConfig,
-    /// Calibration (when fitted).
-    pub calibrate: CalibrateConfig,
-    /// Diagnosis.
-    pub diagnose: DiagnoseConfig,
+pub struct Planned {
+    /// The survey to run.
+    pub survey: SurveyConfig,
     /// Draw progress bars?
     pub progress: bool,
 }
@@ -81,8 +73,8 @@ impl SurveyArgs {
     /// The library configuration.
     ///
     /// # Errors
-    /// [`CliError`] (exit 2) for fewer than 4 runs.
-    pub fn config(&self) -> Result<SurveyConfig, CliError> {
+    /// [`CliError`] (exit 2) for fewer than 4 runs or an unknown model.
+    pub fn config(&self) -> Result<Planned, CliError> {
         if self.runs < 4 {
             return Err(CliError::input(format!(
                 "--runs {} must be at least 4",
@@ -96,51 +88,41 @@ impl SurveyArgs {
         if let Some(spec) = &self.model {
             calibrate.model = super::model::parse_model(spec, &calibrate.fit.start)?;
         }
-        Ok(SurveyConfig {
-            model: ModelConfig {
-                runs: self.runs,
-                seed: self.seed,
+        let calibration = match &self.calibration {
+            Some(path) => CalibrationSource::File {
+                path: path.clone(),
+                model: self.model.as_ref().map(|_| calibrate.model.clone()),
             },
-            calibrate,
-            diagnose: DiagnoseConfig {
-                seed: self.seed,
-                ..DiagnoseConfig::default()
+            None => CalibrationSource::Fit,
+        };
+        Ok(Planned {
+            survey: SurveyConfig {
+                captures: self.captures.clone(),
+                catalog: self.catalog.clone(),
+                calibration,
+                model: ModelConfig {
+                    runs: self.runs,
+                    seed: self.seed,
+                },
+                calibrate,
+                diagnose: DiagnoseConfig {
+                    seed: self.seed,
+                    ..DiagnoseConfig::default()
+                },
             },
             progress: !self.quiet && std::io::stderr().is_terminal(),
         })
     }
 }
 
-/// Progress bars on stderr, or nothing.
+/// Progress bars on stderr (a bar for a counted stage, a spinner for one
+/// step), or nothing.
 struct Bars {
     on: bool,
+    bar: Option<ProgressBar>,
 }
 
 impl Bars {
-    fn bar(&self, len: usize, what: &str) -> ProgressBar {
-        let b = ProgressBar::with_draw_target(Some(len as u64), self.target());
-        b.set_style(
-            ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        b.set_prefix(what.to_string());
-        b
-    }
-
-    fn spinner(&self, what: &str) -> ProgressBar {
-        let b = ProgressBar::with_draw_target(None, self.target());
-        b.set_style(
-            ProgressStyle::with_template("{prefix:>12} {spinner} {elapsed} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-        );
-        b.set_prefix(what.to_string());
-        if self.on {
-            b.enable_steady_tick(Duration::from_millis(120));
-        }
-        b
-    }
-
     fn target(&self) -> ProgressDrawTarget {
         if self.on {
             ProgressDrawTarget::stderr()
@@ -148,251 +130,57 @@ impl Bars {
             ProgressDrawTarget::hidden()
         }
     }
-}
 
-/// Wall-clock seconds per stage, for the report.
-struct Clock {
-    last: std::time::Instant,
-    laps: std::collections::BTreeMap<String, f64>,
-}
-
-impl Default for Clock {
-    fn default() -> Self {
-        Clock {
-            last: std::time::Instant::now(),
-            laps: Default::default(),
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
         }
     }
-}
 
-impl Clock {
-    fn lap(&mut self, name: &str) {
-        let now = std::time::Instant::now();
-        self.laps
-            .insert(name.into(), (now - self.last).as_secs_f64());
-        self.last = now;
-    }
-}
-
-fn duration_s(c: &Capture) -> Option<f64> {
-    (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
-}
-
-/// Read every capture and find its passes; an unreadable one is an entry
-/// with its error.
-fn read_all(
-    paths: &[String],
-    catalog: &Catalog,
-    bars: &Bars,
-) -> (Vec<(Capture, Vec<PassRecord>)>, Vec<CaptureEntry>) {
-    let pb = bars.bar(paths.len(), "captures");
-    let mut caps = Vec::new();
-    let mut entries = Vec::new();
-    for path in paths {
-        pb.set_message(format!("reading {path}"));
-        match crossride::capture::read(path) {
-            Ok(cap) => {
-                pb.set_message(format!("passes in {path}"));
-                let (passes, summary) = analyze(&cap, catalog, &PassConfig::default());
-                entries.push(CaptureEntry {
-                    path: path.clone(),
-                    read: true,
-                    error: summary.error.clone(),
-                    duration_s: duration_s(&cap),
-                    summary: Some(summary),
-                });
-                caps.push((cap, passes));
-            }
-            Err(e) => entries.push(CaptureEntry {
-                path: path.clone(),
-                read: false,
-                error: Some(e.to_string()),
-                duration_s: None,
-                summary: None,
-            }),
-        }
-        pb.inc(1);
-    }
-    pb.finish_and_clear();
-    (caps, entries)
-}
-
-fn calibration_entry(
-    a: &SurveyArgs,
-    given: Option<Calibration>,
-    data: &[CaptureData],
-    catalog: &Catalog,
-    cfg: &SurveyConfig,
-    bars: &Bars,
-) -> CalibrationEntry {
-    if let Some(mut c) = given {
-        if a.model.is_some() {
-            c.model = Some(cfg.calibrate.model.clone());
-        }
-        let sp = bars.spinner("roughness");
-        sp.set_message("k per crossing with the given vehicle");
-        let refit = RefitConfig {
-            mc_runs: cfg.calibrate.mc_runs,
-            bootstrap: cfg.calibrate.bootstrap,
-            seed: cfg.calibrate.seed,
-        };
-        let r = refit_roughness(data, catalog, &c, &refit);
-        sp.finish_and_clear();
-        return match r {
-            Ok(c) => CalibrationEntry {
-                source: "file".into(),
-                file: a.calibration.clone(),
-                error: None,
-                result: Some(c),
-            },
-            Err(e) => CalibrationEntry {
-                source: "file".into(),
-                file: a.calibration.clone(),
-                error: Some(format!("k not refitted to the surveyed passes: {e}")),
-                result: Some(c),
-            },
-        };
-    }
-    let sp = bars.spinner("calibration");
-    sp.set_message("vehicle fit on the bump passes, k per crossing");
-    let r = calibrate(data, catalog, &cfg.calibrate);
-    sp.finish_and_clear();
-    match r {
-        Ok(c) => CalibrationEntry {
-            source: "fitted".into(),
-            file: None,
-            error: None,
-            result: Some(c),
-        },
-        Err(e) => CalibrationEntry {
-            source: "none".into(),
-            file: None,
-            error: Some(e.to_string()),
-            result: None,
-        },
-    }
-}
-
-fn diagnosis_entry(
-    data: &[CaptureData],
-    catalog: &Catalog,
-    cal: Option<&Calibration>,
-    cfg: &SurveyConfig,
-    bars: &Bars,
-) -> DiagnosisEntry {
-    let sp = bars.spinner("diagnosis");
-    let r = diagnose(data, catalog, cal, &cfg.diagnose);
-    sp.finish_and_clear();
-    match r {
-        Ok(d) => DiagnosisEntry {
-            available: true,
-            reason: None,
-            failure: false,
-            result: Some(d),
-        },
-        Err(e) => DiagnosisEntry {
-            available: false,
-            reason: Some(format!("diagnosis not available: {e}")),
-            failure: true,
-            result: None,
-        },
-    }
-}
-
-fn missing_of(r: &SurveyReport) -> Vec<Missing> {
-    let m = |what: &str, which: &str, why: String| Missing {
-        what: what.into(),
-        which: which.into(),
-        why,
-    };
-    let mut out = Vec::new();
-    for c in &r.captures {
-        if let Some(e) = &c.error {
-            let why = if c.read {
-                format!("no pass could be searched: {e}")
-            } else {
-                format!("could not be read: {e}")
-            };
-            out.push(m("capture", &c.path, why));
-        }
-        // Damage that cost nothing (a summary replaced by a scan) is in the
-        // ledger but leaves the survey complete.
-        if let Some(s) = c
-            .summary
-            .as_ref()
-            .filter(|s| s.damage.iter().any(|e| e.costs()))
-        {
-            out.push(m("damage", &c.path, damage_why(s)));
-        }
-    }
-    for id in &r.never_driven {
-        let closest = r
-            .unreached
-            .iter()
-            .find(|u| &u.place_id == id)
-            .and_then(|u| Some((u.closest_m?, u.capture.as_deref()?)));
-        let why = match closest {
-            Some((d, c)) => format!(
-                "no pass in any capture: the place was never driven (or its GPS track missed it); the closest the drive came is {d:.0} m ({c})"
-            ),
-            None => "no pass in any capture: the place was never driven (or its GPS track missed it)".into(),
-        };
-        out.push(m("place", id, why));
-    }
-    if let (Some(_), Some(e)) = (&r.calibration.result, &r.calibration.error) {
-        out.push(m("calibration", "k refit", e.clone()));
-    }
-    match &r.calibration.result {
-        Some(cal) => {
-            for s in crossride::places::Severity::ALL {
-                if !cal.roughness.contains_key(&s) {
-                    out.push(m(
-                        "severity",
-                        s.as_str(),
-                        format!("no usable pass over a crossing rated {s}: its k is not fitted"),
-                    ));
-                }
-            }
-        }
-        None => out.push(m(
-            "calibration",
-            "vehicle and k",
-            r.calibration
-                .error
-                .clone()
-                .unwrap_or_else(|| "not fitted".into()),
-        )),
-    }
-    for c in r.crossings.iter().filter(|c| c.model.is_empty()) {
-        out.push(m("model", &c.id, c.notes.join("; ")));
-    }
-    if r.diagnosis.failure {
-        let why = r.diagnosis.reason.clone().unwrap_or_default();
-        out.push(m("diagnosis", "diagnosis", why));
-    }
-    out
-}
-
-/// Why a damaged capture makes the survey partial: its ledger's totals,
-/// the passes it touches, and its first entries.
-fn damage_why(s: &CaptureSummary) -> String {
-    let mut why = format!(
-        "input damaged: {}; {} passes flagged damaged_input",
-        s.damage_phrase(),
-        s.passes_damaged_input
-    );
-    const SHOWN: usize = 3;
-    for e in s.damage.iter().filter(|e| e.costs()).take(SHOWN) {
-        why += &format!("; {}", e.human());
-    }
-    let n = s.damage.iter().filter(|e| e.costs()).count();
-    if n > SHOWN {
-        why += &format!(
-            "; and {} more (report.json captures[].summary.damage)",
-            n - SHOWN
+    fn spinner(&mut self, prefix: &str, what: &str) {
+        self.finish();
+        let b = ProgressBar::with_draw_target(None, self.target());
+        b.set_style(
+            ProgressStyle::with_template("{prefix:>12} {spinner} {elapsed} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
         );
+        b.set_prefix(prefix.to_string());
+        b.set_message(what.to_string());
+        if self.on {
+            b.enable_steady_tick(Duration::from_millis(120));
+        }
+        self.bar = Some(b);
     }
-    why
+}
+
+impl Progress for Bars {
+    fn begin(&mut self, stage: Stage, items: Option<usize>, what: &str) {
+        let Some(len) = items else {
+            return self.spinner(stage.as_str(), what);
+        };
+        self.finish();
+        let b = ProgressBar::with_draw_target(Some(len as u64), self.target());
+        b.set_style(
+            ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b.set_prefix(what.to_string());
+        self.bar = Some(b);
+    }
+
+    fn item(&mut self, what: &str, done: bool) {
+        if let Some(b) = &self.bar {
+            b.set_message(what.to_string());
+            if done {
+                b.inc(1);
+            }
+        }
+    }
+
+    fn end(&mut self, _stage: Stage, _seconds: f64) {
+        self.finish();
+    }
 }
 
 /// The files the survey reads, as given and as the captures resolve.
@@ -479,70 +267,17 @@ pub fn check_out(a: &SurveyArgs) -> CliResult {
 /// [`CliError`] (exit 2) for an unusable catalogue, calibration file,
 /// `--runs`, or an output folder that cannot or must not be written
 /// ([`check_out`]).
-pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> {
-    let cfg = a.config()?;
+pub fn survey(a: &SurveyArgs) -> Result<(Survey, Vec<PathBuf>), CliError> {
+    let planned = a.config()?;
     check_out(a)?;
-    let bars = Bars { on: cfg.progress };
-    let catalog = Catalog::read(&a.catalog)?;
-    let given = match &a.calibration {
-        Some(f) => Some(Calibration::load(f)?),
-        None => None,
+    let mut bars = Bars {
+        on: planned.progress,
+        bar: None,
     };
-    let mut clock = Clock::default();
-    let (caps, captures) = read_all(&a.captures, &catalog, &bars);
-    clock.lap("read_and_passes");
-    let data = CaptureData::pairs(&caps);
-    let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
-    let calibration = calibration_entry(a, given, &data, &catalog, &cfg, &bars);
-    clock.lap("calibration");
-    let cal = calibration.result.as_ref();
-    let n = catalog
-        .places
-        .iter()
-        .filter(|p| p.place_type() == crossride::places::PlaceType::Crossing)
-        .count();
-    let pb = bars.bar(n, "crossings");
-    let mut crossings = crossing_reports(&catalog, &passes, cal, &cfg.model, &|id| {
-        pb.set_message(format!("model of {id}"));
-        pb.inc(1);
-    });
-    pb.finish_and_clear();
-    clock.lap("crossing_models");
-    let priority = rank(&mut crossings);
-    let traces = cal.map_or(Vec::new(), |c| bump_traces(&data, &catalog, c, 4, 4));
-    clock.lap("bump_traces");
-    let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg, &bars);
-    clock.lap("diagnosis");
-    let (rej, by_reason) = rejected(&passes);
-    let summaries: Vec<CaptureSummary> =
-        captures.iter().filter_map(|c| c.summary.clone()).collect();
-    let unreached = unreached(&catalog, &passes, &summaries);
-    let mut r = SurveyReport {
-        format: FORMAT.into(),
-        catalog: a.catalog.clone(),
-        complete: false,
-        captures,
-        never_driven: never_driven(&catalog, &passes),
-        unreached,
-        passes,
-        rejected: rej,
-        rejected_by_reason: by_reason,
-        calibration,
-        crossings,
-        priority,
-        bump_traces: traces,
-        diagnosis,
-        missing: Vec::new(),
-        rules: Rules::default(),
-        timings_s: clock.laps.clone(),
-    };
-    r.missing = missing_of(&r);
-    r.complete = r.missing.is_empty();
-    clock.lap("assembly");
-    r.timings_s = clock.laps.clone();
-    let sp = bars.spinner("writing");
+    let r = crossride::survey::run(&planned.survey, &mut bars)?;
+    bars.spinner("writing", "report files");
     let files = write_all(std::path::Path::new(&a.out), &r)?;
-    sp.finish_and_clear();
+    bars.finish();
     Ok((r, files))
 }
 
@@ -550,7 +285,7 @@ fn opt(x: Option<f64>, d: usize) -> String {
     x.map_or("-".into(), |v| format!("{v:.d$}"))
 }
 
-fn human(r: &SurveyReport, out: &str) -> String {
+fn human(r: &Survey, out: &str) -> String {
     let mut s = String::new();
     let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     let read = r.captures.iter().filter(|c| c.read).count();
@@ -647,7 +382,7 @@ fn human(r: &SurveyReport, out: &str) -> String {
     s
 }
 
-fn json_summary(r: &SurveyReport, files: &[PathBuf]) -> serde_json::Value {
+fn json_summary(r: &Survey, files: &[PathBuf]) -> serde_json::Value {
     let ok = r.passes.iter().filter(|p| p.status.is_ok()).count();
     serde_json::json!({
         "complete": r.complete,
@@ -728,7 +463,7 @@ mod tests {
         .unwrap();
         let cfg = w.args.config().unwrap();
         assert_eq!(w.args.captures, ["a.mcap", "b"]);
-        assert_eq!(cfg.model.runs, 50);
+        assert_eq!(cfg.survey.model.runs, 50);
         assert!(!cfg.progress, "--quiet hides the bars");
         let w =
             Wrap::try_parse_from(["survey", "a", "--catalog", "c", "--out", "r", "--runs", "2"])
@@ -758,6 +493,9 @@ mod tests {
             "damper_asymmetry:3",
         ])
         .unwrap();
-        assert_ne!(w.args.config().unwrap().calibrate.model, Extension::None);
+        assert_ne!(
+            w.args.config().unwrap().survey.calibrate.model,
+            Extension::None
+        );
     }
 }

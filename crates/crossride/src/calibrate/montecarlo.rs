@@ -24,12 +24,12 @@
 //! reference path with an infinitely long lead-in; the tests check that the
 //! two agree to 1e-6 once the reference's start-up transient has decayed.
 
-use super::stats::{summarize, Summary};
 use crate::comfort::{Sos, Weighting};
 use crate::rng::Stream;
 use crate::road::geometry::Section;
 use crate::road::profile::{hermitian_spectrum, random_phase, random_phases, ProfileSpec};
 use crate::road::RoadError;
+use crate::stats::{summarize, Summary};
 use crate::vehicle::ext_response::input_response;
 use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams, VehicleError};

@@ -10,8 +10,8 @@
 
 use super::extended::model_values;
 use super::montecarlo::{plan_moments, McError, Moments, PassConfig, PassPlan};
-use super::stats::{summarize, Summary};
 use crate::road::geometry::{Crossing, Section};
+use crate::stats::{summarize, Summary};
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::Serialize;

@@ -368,8 +368,8 @@ pub fn fit_k(obs: &[(f64, &PassMoments)], boot: usize, seed: u64) -> Option<KFit
     ks.sort_by(f64::total_cmp);
     let ci95 = if ks.len() >= 2 {
         [
-            super::stats::percentile_sorted(&ks, 2.5),
-            super::stats::percentile_sorted(&ks, 97.5),
+            crate::stats::percentile_sorted(&ks, 2.5),
+            crate::stats::percentile_sorted(&ks, 97.5),
         ]
     } else {
         [k, k]

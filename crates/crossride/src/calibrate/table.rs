@@ -10,8 +10,8 @@
 use super::extended::model_values;
 use super::montecarlo::{McError, PassConfig};
 use super::roughness::section;
-use super::stats::summarize;
 use crate::road::geometry::Crossing;
+use crate::stats::summarize;
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use serde::{Deserialize, Serialize};

@@ -23,8 +23,8 @@ pub mod spectrum;
 use crate::calibrate::calibration::{
     calibrate, fit_vehicle_only, CalibrateConfig, Calibration, CaptureData,
 };
+use crate::figure::Figure;
 use crate::places::Catalog;
-use crate::report::figure::Figure;
 use crate::vehicle::extended::{Extension, ModelSpec};
 pub use causes::CauseName;
 use serde::{Deserialize, Serialize};
@@ -96,7 +96,7 @@ pub struct Diagnosis {
     pub heldout_passes: usize,
     /// Causes judged present, strongest first (the first is `cause`).
     pub ranking: Vec<String>,
-    /// Residual plots (rendered to SVG by [`crate::report::figure`]).
+    /// Residual plots (rendered to SVG by [`crate::figure`]).
     pub figures: Vec<Figure>,
     /// What could not be done, and why.
     pub notes: Vec<String>,
@@ -546,7 +546,7 @@ struct GainRow {
 }
 
 fn gain_figure(t: &causes::CauseTable, j: &selection::Judgement) -> Figure {
-    use crate::report::figure::{Series, Style};
+    use crate::figure::{Series, Style};
     let lim = j.pairs.iter().fold(0.0f64, |m, p| m.max(p.0).max(p.1));
     Figure {
         id: "diagnose_heldout_gain".into(),

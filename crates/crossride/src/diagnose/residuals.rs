@@ -14,8 +14,8 @@
 
 use super::events::{Event, Score, Sim, SHIFT_SEARCH, WIDE_SEARCH_S};
 use super::selection::speed_groups;
+use crate::figure::{Figure, Series, Style};
 use crate::places::Severity;
-use crate::report::figure::{Figure, Series, Style};
 use crate::vehicle::extended::ModelSpec;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -16,9 +16,9 @@
 
 use super::causes::CauseTable;
 use super::events::Event;
-use crate::calibrate::stats::erfc;
 use crate::places::Direction;
 use crate::rng::Stream;
+use crate::stats::erfc;
 
 /// Speed groups: indices sorted by speed, a new group where the gap
 /// exceeds 4 km/h.

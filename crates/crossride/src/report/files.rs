@@ -1,4 +1,4 @@
-//! The survey's files: `report.json` ([`SurveyReport`] as JSON, schema
+//! The survey's files: `report.json` ([`Survey`] as JSON, schema
 //! `schemas/report.schema.json`), `passes.csv` (the `passes --csv` columns),
 //! `crossings.csv` (one row per crossing), `crossings.geojson` (RFC 7946
 //! FeatureCollection of points, WGS84, lon/lat order, severity, k and
@@ -8,7 +8,7 @@
 //! function returning the text, so tests need no files. Errors are
 //! [`ReportError`], naming the file.
 
-use super::survey::{CrossingReport, SurveyReport, MODEL_SPEEDS_KMH};
+use crate::survey::{CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -48,13 +48,13 @@ fn csv_field(s: &str) -> String {
 }
 
 /// `report.json`.
-pub fn report_json(r: &SurveyReport) -> String {
+pub fn report_json(r: &Survey) -> String {
     // NaN is not JSON: serde_json writes null for non-finite floats.
     serde_json::to_string_pretty(r).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")) + "\n"
 }
 
 /// `passes.csv`: the columns of `crossride passes --csv`.
-pub fn passes_csv(r: &SurveyReport) -> String {
+pub fn passes_csv(r: &Survey) -> String {
     let mut s = String::from(crate::places::table::CSV_HEADER);
     s.push('\n');
     for p in &r.passes {
@@ -133,7 +133,7 @@ fn crossing_row(c: &CrossingReport) -> String {
 }
 
 /// `crossings.csv`.
-pub fn crossings_csv(r: &SurveyReport) -> String {
+pub fn crossings_csv(r: &Survey) -> String {
     let mut s = crossings_csv_header();
     s.push('\n');
     for c in &r.crossings {
@@ -149,7 +149,7 @@ fn num(x: Option<f64>) -> Value {
 
 /// `crossings.geojson`: RFC 7946 FeatureCollection, one Point per crossing
 /// at the catalogue's coordinates (`[lon, lat]`, WGS84; no `crs` member).
-pub fn crossings_geojson(r: &SurveyReport) -> Value {
+pub fn crossings_geojson(r: &Survey) -> Value {
     let features: Vec<Value> = r
         .crossings
         .iter()
@@ -205,7 +205,7 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ReportError> {
 ///
 /// # Errors
 /// [`ReportError::Io`] naming the file or folder.
-pub fn write_all(dir: &Path, r: &SurveyReport) -> Result<Vec<PathBuf>, ReportError> {
+pub fn write_all(dir: &Path, r: &Survey) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(|e| ReportError::Io {
         path: dir.display().to_string(),
         message: e.to_string(),

@@ -18,8 +18,8 @@
 //! (`data-expected`, `data-charts`, `data-rendered`, `data-errors`,
 //! `data-ok`), so a headless browser's DOM dump shows the result.
 
-use super::figure::{xml_escape, Figure, Series, Style, Zone};
-use super::survey::{BumpTrace, CrossingReport, SurveyReport, MODEL_SPEEDS_KMH};
+use crate::figure::{xml_escape, Figure, Series, Style, Zone};
+use crate::survey::{BumpTrace, CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use std::fmt::Write as _;
 
 /// The comfort zones of the charts: the paper's crisp ISO 2631-1 classes.
@@ -127,7 +127,7 @@ pub fn crossing_figure(c: &CrossingReport) -> Figure {
 }
 
 /// Bump passes' a_wz, measured (x) vs predicted (y), with the 1:1 line.
-pub fn bump_scatter(r: &SurveyReport) -> Option<Figure> {
+pub fn bump_scatter(r: &Survey) -> Option<Figure> {
     let cal = r.calibration.result.as_ref()?;
     let b = &cal.fit.bump_passes;
     if b.is_empty() {
@@ -191,7 +191,7 @@ pub fn trace_figure(i: usize, t: &BumpTrace) -> Figure {
 /// Map of the crossings: local equirectangular projection about their mean
 /// position, equal scale on both axes, points coloured by severity
 /// (estimated, else rated), with a scale bar and a north arrow.
-pub fn map_svg(r: &SurveyReport, width_px: f64, height_px: f64) -> String {
+pub fn map_svg(r: &Survey, width_px: f64, height_px: f64) -> String {
     let pts: Vec<&CrossingReport> = r
         .crossings
         .iter()
@@ -331,7 +331,7 @@ fn sev_cell(s: Option<&str>) -> String {
     )
 }
 
-fn status_html(r: &SurveyReport) -> String {
+fn status_html(r: &Survey) -> String {
     let mut s = String::new();
     if r.complete {
         s += r#"<p class="complete"><b>Survey complete.</b> Every capture was read whole, every place driven, every severity class fitted.</p>"#;
@@ -351,7 +351,7 @@ fn status_html(r: &SurveyReport) -> String {
     s
 }
 
-fn captures_html(r: &SurveyReport) -> String {
+fn captures_html(r: &Survey) -> String {
     let mut s = String::from("<h2>Captures and passes</h2><table><tr><th class=l>capture</th><th>read</th><th>duration, s</th><th>passes</th><th>GPS latency, s (95 %)</th><th class=l>error</th></tr>");
     for c in &r.captures {
         let (n, lat) = c.summary.as_ref().map_or((0, "–".to_string()), |m| {
@@ -403,7 +403,7 @@ fn captures_html(r: &SurveyReport) -> String {
 }
 
 /// Per damaged capture: one line of totals and the ledger's entries.
-fn damage_html(r: &SurveyReport) -> String {
+fn damage_html(r: &Survey) -> String {
     let mut s = String::new();
     for c in &r.captures {
         let Some(m) = c.summary.as_ref().filter(|m| !m.damage.is_empty()) else {
@@ -424,7 +424,7 @@ fn damage_html(r: &SurveyReport) -> String {
     s
 }
 
-fn summary_table(r: &SurveyReport) -> String {
+fn summary_table(r: &Survey) -> String {
     let mut s = String::from("<h2>Crossings</h2><table><tr><th class=l>id</th><th class=l>name</th><th>tracks</th><th>rated</th><th>estimated</th><th>k [95 %]</th><th>passes used / rejected</th>");
     for v in MODEL_SPEEDS_KMH {
         let _ = write!(s, "<th>a_wz {v:.0} km/h</th>");
@@ -476,7 +476,7 @@ fn summary_table(r: &SurveyReport) -> String {
     s
 }
 
-fn priority_html(r: &SurveyReport) -> String {
+fn priority_html(r: &Survey) -> String {
     let mut s = String::from("<h2>Maintenance priority</h2><ol>");
     for p in &r.priority {
         let _ = write!(
@@ -541,7 +541,7 @@ fn crossing_html(c: &CrossingReport) -> String {
     s
 }
 
-fn calibration_html(r: &SurveyReport) -> String {
+fn calibration_html(r: &Survey) -> String {
     let mut s = String::from("<h2>Calibration</h2>");
     let Some(cal) = &r.calibration.result else {
         let _ = write!(
@@ -600,7 +600,7 @@ fn calibration_html(r: &SurveyReport) -> String {
     s
 }
 
-fn diagnosis_html(r: &SurveyReport) -> String {
+fn diagnosis_html(r: &Survey) -> String {
     let mut s = String::from("<h2>Diagnosis</h2>");
     let Some(d) = &r.diagnosis.result else {
         let _ = write!(
@@ -668,13 +668,13 @@ fn diagnosis_html(r: &SurveyReport) -> String {
 }
 
 /// Number of charts [`render`] draws (each an `svg.chart`).
-pub fn chart_count(r: &SurveyReport) -> usize {
+pub fn chart_count(r: &Survey) -> usize {
     let diag = r.diagnosis.result.as_ref().map_or(0, |d| d.figures.len());
     1 + r.crossings.len() + usize::from(bump_scatter(r).is_some()) + r.bump_traces.len() + diag
 }
 
 /// The whole page.
-pub fn render(r: &SurveyReport) -> String {
+pub fn render(r: &Survey) -> String {
     let mut s = String::new();
     let _ = write!(
         s,

@@ -44,6 +44,20 @@ pub struct Crossing {
     pub groove_depth_m: f64,
 }
 
+/// The catalogue's description of a crossing as the road model takes it.
+impl From<&crate::places::Crossing> for Crossing {
+    fn from(c: &crate::places::Crossing) -> Self {
+        Crossing {
+            tracks: c.tracks,
+            approach_m: c.approach_m,
+            gauge_m: c.gauge_m,
+            between_tracks_m: c.between_tracks_m,
+            groove_width_m: c.groove_width_m,
+            groove_depth_m: c.groove_depth_m,
+        }
+    }
+}
+
 impl Crossing {
     /// The paper's crossing: 3.5 m approach, 1.5 m gauge, 3 m between tracks,
     /// 10 cm grooves, depth 0 (not given in the paper).
@@ -132,6 +146,17 @@ pub struct Bump {
     pub height_m: f64,
     /// Class A road before and after the bump inside the window, m (paper: 5).
     pub lead_m: f64,
+}
+
+/// The catalogue's description of a bump as the road model takes it.
+impl From<&crate::places::Bump> for Bump {
+    fn from(b: &crate::places::Bump) -> Self {
+        Bump {
+            chord_m: b.chord_m,
+            height_m: b.height_m,
+            lead_m: b.lead_m,
+        }
+    }
 }
 
 impl Bump {

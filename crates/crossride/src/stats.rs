@@ -1,5 +1,6 @@
-//! Summary statistics of Monte Carlo samples: mean, SD, percentiles and the
-//! one-sample Kolmogorov–Smirnov normality test the paper reports.
+//! The statistics every stage shares: medians, RMS, grouping by gaps, and
+//! the summary of Monte Carlo samples (mean, SD, percentiles and the
+//! one-sample Kolmogorov–Smirnov normality test the paper reports).
 //!
 //! The KS test here is the *plain* one with the mean and SD estimated from the
 //! sample (what SPSS's "One-Sample Kolmogorov-Smirnov Test" prints without the
@@ -10,6 +11,55 @@
 //! carries D so a Lilliefors table can be applied.
 
 use serde::Serialize;
+
+/// The median (the mean of the two middle values for an even count), as
+/// numpy's `median`; `None` for an empty sample. Reorders `x`.
+pub fn median(x: &mut [f64]) -> Option<f64> {
+    x.sort_by(f64::total_cmp);
+    let n = x.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(x[n / 2]),
+        _ => Some(0.5 * (x[n / 2 - 1] + x[n / 2])),
+    }
+}
+
+/// The high median: the larger of the two middle values for an even count
+/// (Python's `statistics.median_high`), always a member of the sample;
+/// `None` for an empty sample. Reorders `x`.
+pub fn median_high(x: &mut [f64]) -> Option<f64> {
+    x.sort_by(f64::total_cmp);
+    x.get(x.len() / 2).copied()
+}
+
+/// Root mean square; 0 for an empty slice.
+pub fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// `x` when finite.
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// Groups of indices of `values` sorted ascending, a new group wherever the
+/// step to the next value exceeds `gap` (the speed groups of a drive that
+/// repeats each place at a few nominal speeds: `gap` 4 km/h).
+pub fn groups_by_gap(values: &[f64], gap: f64) -> Vec<Vec<usize>> {
+    let mut idx: Vec<usize> = (0..values.len()).collect();
+    idx.sort_by(|a, b| values[*a].total_cmp(&values[*b]));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in idx {
+        match groups.last_mut() {
+            Some(g) if values[i] - values[g[g.len() - 1]] <= gap => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    groups
+}
 
 /// Summary of a sample.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -132,6 +182,25 @@ pub fn erfc(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn medians_of_odd_even_and_empty_samples() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median_high(&mut [4.0, 1.0, 3.0, 2.0]), Some(3.0));
+        assert_eq!(median_high(&mut [5.0]), Some(5.0));
+        assert_eq!(median(&mut []), None);
+        assert_eq!(median_high(&mut []), None);
+    }
+
+    #[test]
+    fn rms_and_groups() {
+        assert_eq!(rms(&[]), 0.0);
+        assert!((rms(&[3.0, -4.0]) - (12.5f64).sqrt()).abs() < 1e-15);
+        let g = groups_by_gap(&[30.0, 10.5, 31.0, 9.0, 50.0, 12.0], 4.0);
+        assert_eq!(g, vec![vec![3, 1, 5], vec![0, 2], vec![4]]);
+        assert_eq!(groups_by_gap(&[], 4.0), Vec::<Vec<usize>>::new());
+    }
+
     use super::*;
     use crate::rng::Stream;
 

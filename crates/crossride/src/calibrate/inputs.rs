@@ -1,0 +1,229 @@
+//! The calibration's inputs: the usable passes of the captures, cut into
+//! the record segments the vehicle and roughness fits take ([`collect_inputs`]),
+//! and passes read back from a `passes --json` file ([`passes_from_json`]).
+
+use super::error::CalibrateError;
+use super::roughness::{CrossingPass, Segment};
+use super::vehicle_fit::{BumpPass, SEGMENT_POST_S, SEGMENT_PRE_S};
+use crate::capture::Capture;
+use crate::places::{
+    Catalog, Direction, PassFlag, PassRecord, PassStatus, PlaceKind, PlaceType, Severity,
+    SpeedSource,
+};
+use crate::road::geometry::{Bump, Crossing};
+use serde::Deserialize;
+
+/// Seconds of record filtered before a crossing window (Wk settling).
+const STAT_PRE_S: f64 = 5.0;
+
+/// A capture and the passes found in it.
+#[derive(Clone, Copy, Debug)]
+pub struct CaptureData<'a> {
+    /// The capture.
+    pub capture: &'a Capture,
+    /// Its passes (from [`crate::places::analyze`]).
+    pub passes: &'a [PassRecord],
+}
+
+impl<'a> CaptureData<'a> {
+    /// One entry per (capture, its passes) pair, borrowed.
+    pub fn pairs(caps: &'a [(Capture, Vec<PassRecord>)]) -> Vec<CaptureData<'a>> {
+        caps.iter()
+            .map(|(c, p)| CaptureData {
+                capture: c,
+                passes: p,
+            })
+            .collect()
+    }
+}
+
+fn usable(p: &PassRecord) -> Option<(f64, f64)> {
+    if !p.status.is_ok() {
+        return None;
+    }
+    Some((p.t_start_s?, p.speed_kmh? / 3.6)).filter(|(_, v)| *v > 0.5)
+}
+
+/// The measured passes, turned into the fitters' inputs.
+#[derive(Clone, Debug, Default)]
+pub struct Inputs {
+    /// Bump passes with their record segments.
+    pub bumps: Vec<BumpPass>,
+    /// Crossing passes with their severity rating.
+    pub crossings: Vec<(CrossingPass, Option<Severity>)>,
+    /// The record of each crossing pass, in the order of `crossings`.
+    pub segments: Vec<Segment>,
+    /// Driver mass of the captures, kg (the first that gives one).
+    pub driver_mass_kg: Option<f64>,
+    /// Passes not used, with the reason.
+    pub skipped: Vec<String>,
+}
+
+/// Collect the usable passes of `data` against `catalog`.
+pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
+    let mut inp = Inputs::default();
+    for d in data {
+        let fs = d.capture.rate_hz();
+        inp.driver_mass_kg = inp.driver_mass_kg.or(d.capture.meta.driver_mass_kg);
+        for p in d.passes {
+            let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
+            let Some((t0, v)) = usable(p) else {
+                inp.skipped.push(format!(
+                    "{label}: status {} ({:?}), flags {:?}",
+                    p.status, p.reason, p.flags
+                ));
+                continue;
+            };
+            let Some(place) = catalog.places.iter().find(|x| x.id == p.place_id) else {
+                inp.skipped.push(format!("{label}: not in the catalogue"));
+                continue;
+            };
+            match &place.kind {
+                PlaceKind::Bump(b) => {
+                    let bump = Bump::from(b);
+                    let t_b = t0 + bump.window_m() / v + SEGMENT_POST_S;
+                    match d.capture.segment_mps2(t0 - SEGMENT_PRE_S, t_b) {
+                        Some((ts, seat, floor)) => inp.bumps.push(BumpPass {
+                            label: format!("{} t={t0:.3}", p.place_id),
+                            bump,
+                            speed_mps: v,
+                            t_start_s: t0,
+                            t0_s: ts,
+                            fs_hz: fs,
+                            seat_mps2: seat,
+                            floor_mps2: floor,
+                        }),
+                        None => inp
+                            .skipped
+                            .push(format!("{label}: record does not cover it")),
+                    }
+                }
+                PlaceKind::Crossing(c) => {
+                    let t1 = p.t_end_s.unwrap_or(f64::NAN);
+                    let seg = d.capture.segment_mps2(t0 - STAT_PRE_S, t1 + 0.01);
+                    match (seg, t1.is_finite()) {
+                        (Some((ts, seat, floor)), true) => {
+                            inp.crossings.push((
+                                CrossingPass {
+                                    place_id: p.place_id.clone(),
+                                    crossing: Crossing::from(c),
+                                    speed_mps: v,
+                                    awz_mps2: p.awz_seat.unwrap_or(f64::NAN),
+                                    stat_mps2: f64::NAN,
+                                },
+                                c.severity,
+                            ));
+                            inp.segments.push(Segment {
+                                ts_s: ts,
+                                window_s: (t0, t1),
+                                seat_mps2: seat,
+                                floor_mps2: floor,
+                                fs_hz: fs,
+                            });
+                        }
+                        _ => inp
+                            .skipped
+                            .push(format!("{label}: record does not cover it")),
+                    }
+                }
+            }
+        }
+    }
+    inp
+}
+
+/// One pass as [`passes_from_json`] reads it: the fields the calibration
+/// uses, by their names in `crossride passes --json`; every other field is
+/// ignored.
+#[derive(Deserialize)]
+struct PassIn {
+    #[serde(default)]
+    capture: String,
+    place_id: String,
+    #[serde(default)]
+    kind: Option<PlaceType>,
+    #[serde(default)]
+    direction: Option<Direction>,
+    #[serde(default)]
+    t_start_s: Option<f64>,
+    #[serde(default)]
+    t_end_s: Option<f64>,
+    #[serde(default)]
+    speed_kmh: Option<f64>,
+    #[serde(default)]
+    awz_seat: Option<f64>,
+    #[serde(default)]
+    status: Option<PassStatus>,
+    #[serde(default)]
+    reason: Option<String>,
+    #[serde(default)]
+    flags: Vec<PassFlag>,
+    #[serde(default)]
+    speed_sd_pct: Option<f64>,
+    #[serde(default)]
+    awz_sd_pct: Option<f64>,
+}
+
+impl From<PassIn> for PassRecord {
+    fn from(p: PassIn) -> Self {
+        PassRecord {
+            capture: p.capture,
+            place_id: p.place_id,
+            kind: p.kind.unwrap_or(PlaceType::Crossing),
+            direction: p.direction.unwrap_or(Direction::Forward),
+            t_start_s: p.t_start_s,
+            t_end_s: p.t_end_s,
+            speed_kmh: p.speed_kmh,
+            speed_source: SpeedSource::File,
+            speed_gps_kmh: None,
+            speed_align_kmh: None,
+            awz_seat: p.awz_seat,
+            aw_floor: None,
+            vdv_seat: None,
+            mtvv_seat: None,
+            crest_seat: None,
+            comfort: None,
+            status: p.status.unwrap_or(PassStatus::Rejected),
+            reason: p.reason,
+            flags: p.flags,
+            alignment_shift_m: None,
+            alignment_rho: None,
+            t_start_gps_s: None,
+            speed_sd_pct: p.speed_sd_pct,
+            awz_sd_pct: p.awz_sd_pct,
+        }
+    }
+}
+
+/// Passes read back from a passes JSON (`crossride passes --json`: an object
+/// with a `passes` array, or the array itself). Only the fields the
+/// calibration uses are read: `capture` (default empty), `place_id`
+/// (required), `kind` (default `crossing`), `direction` (default
+/// `forward`), `t_start_s`, `t_end_s`, `speed_kmh`, `awz_seat`, `status`
+/// (default `rejected`), `reason`, `flags`, `speed_sd_pct`, `awz_sd_pct`;
+/// a value outside its closed set (an unknown status or flag) is an error.
+/// The speed source of a pass read back is `file`.
+///
+/// # Errors
+/// [`CalibrateError::File`] naming the file and the pass index.
+pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, CalibrateError> {
+    let err = |message: String| CalibrateError::File {
+        path: file.into(),
+        message,
+    };
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| err(format!("line {} column {}: {e}", e.line(), e.column())))?;
+    let arr = v
+        .get("passes")
+        .unwrap_or(&v)
+        .as_array()
+        .ok_or_else(|| err("no `passes` array".into()))?;
+    arr.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            PassIn::deserialize(p)
+                .map(PassRecord::from)
+                .map_err(|e| err(format!("pass {i}: {e}")))
+        })
+        .collect()
+}

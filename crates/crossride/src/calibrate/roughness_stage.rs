@@ -1,0 +1,224 @@
+//! The roughness stage: k per severity class and per crossing from the
+//! crossing passes, with the vehicle the vehicle stage fitted
+//! ([`roughness_stage`], inside [`super::calibration::calibrate`]) or with a
+//! given calibration's vehicle on another day's passes ([`refit_roughness`]).
+//! Both run the same steps: the approach level step removed from each pass
+//! ([`corrected_passes`]), window moments simulated per pass, k matched by
+//! likelihood over the passes with a bootstrap interval.
+
+use super::calibration::{CalibrateConfig, Calibration};
+use super::extended::is_linear;
+use super::inputs::{collect_inputs, CaptureData, Inputs};
+use super::montecarlo::McError;
+use super::roughness::{
+    corrected_stat, fit_k, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
+};
+use crate::places::{Catalog, Severity};
+use crate::vehicle::extended::Extension;
+use crate::vehicle::QuarterCarParams;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A crossing pass with its crossing's rating.
+pub type Rated = (CrossingPass, Option<Severity>);
+
+/// k of one crossing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CrossingFit {
+    /// Maximum-likelihood k.
+    pub k: f64,
+    /// 95 % bootstrap interval.
+    pub ci95: [f64; 2],
+    /// ISO 8608 class.
+    pub iso_class: String,
+    /// Estimated severity (nearest fitted class k).
+    pub severity: String,
+    /// The catalogue's rating, if rated.
+    pub severity_catalog: Option<String>,
+    /// Does the estimate agree with the rating?
+    pub agrees: Option<bool>,
+    /// Passes used.
+    pub passes: usize,
+}
+
+/// The crossing passes of `inp` whose statistic could be corrected for the
+/// approach level step with `params` (the others are left out), each with
+/// the |step| fitted, m.
+pub fn corrected_passes(inp: &Inputs, params: &QuarterCarParams) -> (Vec<Rated>, Vec<f64>) {
+    let mut rated = Vec::new();
+    let mut steps_m = Vec::new();
+    for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {
+        if let Some((stat, step_m)) = corrected_stat(params, &c.crossing, c.speed_mps, seg) {
+            let mut c = c.clone();
+            c.stat_mps2 = stat;
+            rated.push((c, *sev));
+            steps_m.push(step_m.abs());
+        }
+    }
+    (rated, steps_m)
+}
+
+/// The model k is matched with: the extension when it is linear (k then
+/// scales the response exactly), else the base model.
+pub fn k_model(ext: &Extension) -> &Extension {
+    if is_linear(ext) {
+        ext
+    } else {
+        &Extension::None
+    }
+}
+
+/// Runs, resamples and seed of the roughness stage.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefitConfig {
+    /// Monte Carlo runs per crossing pass (window moments).
+    pub mc_runs: usize,
+    /// Bootstrap resamples for the k intervals.
+    pub bootstrap: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for RefitConfig {
+    fn default() -> Self {
+        RefitConfig::from(&CalibrateConfig::default())
+    }
+}
+
+impl From<&CalibrateConfig> for RefitConfig {
+    fn from(c: &CalibrateConfig) -> Self {
+        RefitConfig {
+            mc_runs: c.mc_runs,
+            bootstrap: c.bootstrap,
+            seed: c.seed,
+        }
+    }
+}
+
+/// What the roughness stage found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RoughStage {
+    /// k per class: the prior's, replaced by every class fitted here.
+    pub classes: BTreeMap<Severity, KFit>,
+    /// The classes without a usable pass here, L, M, H order.
+    pub unfitted: Vec<Severity>,
+    /// k per crossing with a usable pass, its severity estimated against
+    /// `classes`.
+    pub crossings: BTreeMap<String, CrossingFit>,
+}
+
+/// k per severity class and per crossing from `crossings` (statistics
+/// already corrected), simulated with `params` and `k_model`. A class
+/// without a pass keeps its `prior` k (if any) and is listed in
+/// `unfitted`.
+///
+/// # Errors
+/// [`McError`] when a pass cannot be simulated.
+pub fn roughness_stage(
+    crossings: &[Rated],
+    params: &QuarterCarParams,
+    k_model: &Extension,
+    cfg: &RefitConfig,
+    prior: &BTreeMap<Severity, KFit>,
+) -> Result<RoughStage, McError> {
+    use rayon::prelude::*;
+    let moments: Vec<PassMoments> = crossings
+        .par_iter()
+        .map(|(p, _)| pass_moments_ext(p, params, k_model, cfg.mc_runs, cfg.seed, 1000.0))
+        .collect::<Result<_, _>>()?;
+    let obs = |keep: &dyn Fn(&Rated) -> bool| -> Vec<(f64, &PassMoments)> {
+        crossings
+            .iter()
+            .zip(&moments)
+            .filter(|(c, _)| keep(c))
+            .map(|(c, m)| (c.0.stat_mps2, m))
+            .collect()
+    };
+    let mut out = RoughStage {
+        classes: prior.clone(),
+        ..RoughStage::default()
+    };
+    for (i, s) in Severity::ALL.into_iter().enumerate() {
+        match fit_k(
+            &obs(&|c| c.1 == Some(s)),
+            cfg.bootstrap,
+            cfg.seed + 100 + i as u64,
+        ) {
+            Some(f) => {
+                out.classes.insert(s, f);
+            }
+            None => out.unfitted.push(s),
+        }
+    }
+    let fitted: Vec<(String, f64)> = out
+        .classes
+        .iter()
+        .map(|(s, f)| (s.as_str().to_string(), f.k))
+        .collect();
+    let mut ids: Vec<&str> = crossings.iter().map(|c| c.0.place_id.as_str()).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    for (i, id) in ids.iter().enumerate() {
+        let rated = crossings
+            .iter()
+            .find(|c| c.0.place_id == *id)
+            .and_then(|c| c.1);
+        let o = obs(&|c| c.0.place_id == *id);
+        if let Some(f) = fit_k(&o, cfg.bootstrap, cfg.seed + 1000 + i as u64) {
+            let sev = severity_of_k(f.k, &fitted);
+            let cat = rated.map(|s| s.as_str().to_string());
+            out.crossings.insert(
+                id.to_string(),
+                CrossingFit {
+                    k: f.k,
+                    ci95: f.ci95,
+                    iso_class: f.iso_class,
+                    agrees: cat.as_ref().map(|c| *c == sev),
+                    severity: sev,
+                    severity_catalog: cat,
+                    passes: f.passes,
+                },
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// A given calibration's vehicle applied to this survey's crossing passes:
+/// k per severity class and per crossing refitted the calibration's way
+/// ([`roughness_stage`]). A class without a usable pass today keeps the
+/// file's k; a crossing without one is left out of `crossings` (the report
+/// then uses its rated class's k). What was done goes into `not_fitted`.
+///
+/// # Errors
+/// [`McError`] when a pass cannot be simulated.
+pub fn refit_roughness(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cal: &Calibration,
+    cfg: &RefitConfig,
+) -> Result<Calibration, McError> {
+    let inp = collect_inputs(data, catalog);
+    let params = &cal.vehicle_params;
+    let (obs, _) = corrected_passes(&inp, params);
+    let ext = cal.model.clone().unwrap_or(Extension::None);
+    let rough = roughness_stage(&obs, params, k_model(&ext), cfg, &cal.roughness)?;
+    let mut out = cal.clone();
+    for s in &rough.unfitted {
+        out.not_fitted.push(format!(
+            "survey: no usable pass over a crossing rated {} in the surveyed captures; {}",
+            s.as_str(),
+            if cal.roughness.contains_key(s) {
+                "the calibration file's k is kept"
+            } else {
+                "not fitted"
+            }
+        ));
+    }
+    out.roughness = rough.classes;
+    out.crossings = rough.crossings;
+    out.not_fitted.push(
+        "survey: k per class and per crossing refitted to the surveyed passes with this calibration's vehicle".into(),
+    );
+    Ok(out)
+}

@@ -1,0 +1,404 @@
+//! The vehicle stage: the quarter car with seat fitted to the bump passes
+//! at some speeds and validated at the others, with its fit figures and
+//! what the passes cannot identify.
+
+use super::calibration::CalibrateConfig;
+use super::error::CalibrateError;
+use super::inputs::{collect_inputs, CaptureData, Inputs};
+use super::montecarlo::{monte_carlo_values, PassConfig};
+use super::vehicle_fit::{
+    align_pass_ext, fit_vehicle, validate_ext, BumpPass, ParamEstimate, Validation, ALL_PARAMS,
+};
+use crate::places::Catalog;
+use crate::road::geometry::Section;
+use crate::stats::{finite, groups_by_gap};
+use crate::vehicle::QuarterCarParams;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Figures of the vehicle fit.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct FitFigures {
+    /// R² of a_wz, measured vs predicted, over all bump passes.
+    pub r2_awz: Option<f64>,
+    /// R² of a_wz over the held-out passes.
+    pub r2_awz_heldout: Option<f64>,
+    /// NRMSE of the seat signal (held-out passes; fit passes if none).
+    pub nrmse_seat: Option<f64>,
+    /// NRMSE of the floor signal (held-out passes; fit passes if none).
+    pub nrmse_floor: Option<f64>,
+    /// NRMSE of the seat signal on the fit passes.
+    pub nrmse_seat_fit: Option<f64>,
+    /// NRMSE of the floor signal on the fit passes.
+    pub nrmse_floor_fit: Option<f64>,
+    /// Passes fitted.
+    pub passes_fit: usize,
+    /// Passes held out.
+    pub passes_heldout: usize,
+    /// Speed groups fitted, km/h.
+    pub speeds_fit_kmh: Vec<f64>,
+    /// Speed groups held out, km/h.
+    pub speeds_heldout_kmh: Vec<f64>,
+    /// Free parameters, in the order of `correlation`.
+    pub free: Vec<String>,
+    /// Correlation matrix of the free (log) parameters.
+    pub correlation: Vec<Vec<f64>>,
+    /// Pairs the data cannot separate (|corr| > 0.95).
+    pub unseparable: Vec<[String; 2]>,
+    /// Free parameters the passes pin down: 95 % half-width within
+    /// [`IDENTIFIABLE_HALF_WIDTH`] and in no unseparable pair.
+    #[serde(default)]
+    pub identifiable: Vec<String>,
+    /// Free parameters they do not pin down, with the numbers.
+    #[serde(default)]
+    pub not_identifiable: Vec<NotIdentifiable>,
+    /// LM iterations.
+    pub iterations: usize,
+    /// Did LM converge?
+    pub converged: bool,
+    /// Per bump pass: label, measured and predicted a_wz, held out?
+    pub bump_passes: Vec<BumpPassFigure>,
+}
+
+/// Largest relative 95 % half-width of an identifiable parameter: the
+/// issue's 5 % (a parameter known only to ±22 % cannot be promised within
+/// 5 %).
+pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
+
+/// Factors of the estimate at which a non-identifiable parameter's profile
+/// likelihood is evaluated.
+pub const PROFILE_FACTORS: [f64; 2] = [0.9, 1.1];
+
+/// Most fitted bump passes for which the profile likelihood is computed.
+pub const PROFILE_MAX_PASSES: usize = 40;
+
+/// A free parameter the passes do not pin down.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NotIdentifiable {
+    /// Parameter name.
+    pub name: String,
+    /// Relative 95 % half-width, `(ln hi − ln lo)/2`.
+    pub ci_half_width: f64,
+    /// Largest |correlation| with another free parameter.
+    pub max_abs_correlation: f64,
+    /// Why: `wide_interval` (little sensitivity) or `unseparable`.
+    pub reason: String,
+    /// Profile likelihood: `[factor, Δχ²]` with the parameter fixed at
+    /// factor × its estimate and the others refitted (Δχ² < 3.84: inside
+    /// the 95 % profile interval).
+    #[serde(default)]
+    pub profile: Vec<[f64; 2]>,
+}
+
+/// Split the free parameters into identifiable ones and the others.
+fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<NotIdentifiable>) {
+    let (mut yes, mut no) = (Vec::new(), Vec::new());
+    for (i, name) in vf.free_names.iter().enumerate() {
+        let Some((_, e)) = vf.estimates.iter().find(|(n, _)| n == name) else {
+            continue;
+        };
+        let half = 0.5 * (e.ci95[1].ln() - e.ci95[0].ln());
+        let corr = vf.correlation[i]
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, c)| c.abs())
+            .fold(0.0, f64::max);
+        let unsep = vf.unseparable.iter().flatten().any(|n| n == name);
+        let reason = if unsep {
+            Some("unseparable")
+        } else if half.is_nan() || half > IDENTIFIABLE_HALF_WIDTH {
+            Some("wide_interval")
+        } else {
+            None
+        };
+        match reason {
+            None => yes.push(name.clone()),
+            Some(r) => no.push(NotIdentifiable {
+                name: name.clone(),
+                ci_half_width: half,
+                max_abs_correlation: corr,
+                reason: r.into(),
+                profile: Vec::new(),
+            }),
+        }
+    }
+    (yes, no)
+}
+
+/// One bump pass's a_wz, measured and predicted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BumpPassFigure {
+    /// Place id and window start.
+    pub label: String,
+    /// Speed, km/h.
+    pub speed_kmh: f64,
+    /// Measured a_wz, m/s².
+    pub awz_measured: f64,
+    /// Predicted a_wz, m/s².
+    pub awz_predicted: f64,
+    /// Time shift refined on this pass, s.
+    pub shift_s: f64,
+    /// Held out of the fit?
+    pub heldout: bool,
+}
+
+/// Split passes into (fit, held-out) by speed group: every other group from
+/// the second is held out, so the fit spans the range and validation sits
+/// at other speeds. One group: everything is fitted, nothing held out.
+pub fn split_by_speed(speeds_kmh: &[f64]) -> (Vec<usize>, Vec<usize>) {
+    let groups = groups_by_gap(speeds_kmh, 4.0);
+    let (mut fit, mut held) = (Vec::new(), Vec::new());
+    for (gi, g) in groups.iter().enumerate() {
+        if groups.len() >= 2 && gi % 2 == 1 {
+            held.extend(g);
+        } else {
+            fit.extend(g);
+        }
+    }
+    (fit, held)
+}
+
+fn mean_kmh(passes: &[&BumpPass], idx: &[usize]) -> Vec<f64> {
+    let speeds: Vec<f64> = idx.iter().map(|&i| passes[i].speed_mps * 3.6).collect();
+    groups_by_gap(&speeds, 4.0)
+        .iter()
+        .map(|g| (g.iter().map(|&i| speeds[i]).sum::<f64>() / g.len() as f64 * 10.0).round() / 10.0)
+        .collect()
+}
+
+/// Mean square a_wz of the class-A road around a bump at its speed.
+fn bump_road_ms(p: &BumpPass, params: &QuarterCarParams, k: f64, seed: u64) -> f64 {
+    let cfg = PassConfig {
+        section: Section::plain(p.window_m(), k, 0.0),
+        speed_mps: p.speed_mps,
+        fs_hz: p.fs_hz,
+        params: params.clone(),
+    };
+    monte_carlo_values(&cfg, 16, seed)
+        .map(|v| v.iter().map(|a| a * a).sum::<f64>() / v.len().max(1) as f64)
+        .unwrap_or(0.0)
+}
+
+/// What the vehicle stage gives the later ones.
+pub(super) struct VehicleStage {
+    pub(super) params: QuarterCarParams,
+    pub(super) estimates: BTreeMap<String, ParamEstimate>,
+    pub(super) figures: FitFigures,
+    pub(super) road_share: Option<f64>,
+}
+
+fn fixed_estimates(p: &QuarterCarParams) -> BTreeMap<String, ParamEstimate> {
+    ALL_PARAMS
+        .iter()
+        .map(|k| {
+            let v = k.get(p);
+            let e = ParamEstimate {
+                value: v,
+                ci95: [v, v],
+                free: false,
+            };
+            (k.name().to_string(), e)
+        })
+        .collect()
+}
+
+fn vehicle_stage(
+    bumps: &[BumpPass],
+    start: &QuarterCarParams,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<VehicleStage, CalibrateError> {
+    if bumps.is_empty() {
+        notes.push(
+            "vehicle: no usable bump pass; Table 2 values (with the driver mass) kept, no R²/NRMSE"
+                .into(),
+        );
+        return Ok(VehicleStage {
+            params: start.clone(),
+            estimates: fixed_estimates(start),
+            figures: FitFigures::default(),
+            road_share: None,
+        });
+    }
+    let speeds: Vec<f64> = bumps.iter().map(|b| b.speed_mps * 3.6).collect();
+    let (fit_i, held_i) = split_by_speed(&speeds);
+    if held_i.is_empty() {
+        notes.push(
+            "vehicle: bump passes at one speed only; fitted on all, no held-out validation".into(),
+        );
+    }
+    let fit_passes: Vec<BumpPass> = fit_i.iter().map(|&i| bumps[i].clone()).collect();
+    let held: Vec<BumpPass> = held_i.iter().map(|&i| bumps[i].clone()).collect();
+    let mut fc = cfg.fit.clone();
+    fc.start = start.clone();
+    fc.extension = cfg.model.clone();
+    let vf = fit_vehicle(&fit_passes, &fc)?;
+    let held_shifts: Vec<f64> = held
+        .iter()
+        .map(|p| align_pass_ext(&vf.params, &fc.extension, p, fc.max_shift_s))
+        .collect();
+    let rough = |ps: &[BumpPass]| -> Vec<f64> {
+        ps.iter()
+            .enumerate()
+            .map(|(i, p)| bump_road_ms(p, &vf.params, 3.0, cfg.seed + i as u64))
+            .collect()
+    };
+    let (rf, rh) = (rough(&fit_passes), rough(&held));
+    let vfit = validate_ext(&vf.params, &fc.extension, &fit_passes, &vf.shifts_s, &rf);
+    let vheld = validate_ext(&vf.params, &fc.extension, &held, &held_shifts, &rh);
+    let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    // Each profile point is a whole refit; with many passes the linearised
+    // interval is the asymptotic one and the refits would dominate the run
+    // (a 4-hour day: 72 fitted passes, minutes per refit).
+    let profile_passes = fit_passes.len() <= PROFILE_MAX_PASSES;
+    for n in &mut figures.not_identifiable {
+        if let Some(p) = super::vehicle_fit::Param::by_name(&n.name).filter(|_| profile_passes) {
+            n.profile = super::vehicle_fit::profile(&fit_passes, &fc, &vf, p, &PROFILE_FACTORS)
+                .into_iter()
+                .map(|(f, c)| [f, c])
+                .collect();
+        }
+        let prof: Vec<String> = n
+            .profile
+            .iter()
+            .map(|[f, c]| format!("×{f}: Δχ² {c:.2}"))
+            .collect();
+        let prof = if profile_passes {
+            prof
+        } else {
+            vec![format!(
+                "not computed with {} fitted passes (> {PROFILE_MAX_PASSES})",
+                fit_passes.len()
+            )]
+        };
+        notes.push(format!(
+            "vehicle: {} not identifiable from these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}; profile {}); reported, not held to the 5 % target",
+            n.name,
+            n.reason,
+            100.0 * n.ci_half_width,
+            n.max_abs_correlation,
+            prof.join(", ")
+        ));
+    }
+    let share = {
+        let pred: Vec<f64> = vfit
+            .awz_predicted
+            .iter()
+            .chain(&vheld.awz_predicted)
+            .copied()
+            .collect();
+        let r: Vec<f64> = rf.iter().chain(&rh).copied().collect();
+        let s: f64 = r.iter().zip(&pred).map(|(a, p)| a / (p * p)).sum::<f64>() / r.len() as f64;
+        finite(s)
+    };
+    let estimates = vf.estimates.iter().cloned().collect();
+    Ok(VehicleStage {
+        params: vf.params.clone(),
+        estimates,
+        figures,
+        road_share: share,
+    })
+}
+
+fn figures_of(
+    vf: &super::vehicle_fit::VehicleFit,
+    fit: &[BumpPass],
+    held: &[BumpPass],
+    vfit: &Validation,
+    vheld: &Validation,
+    held_shifts: &[f64],
+) -> FitFigures {
+    let meas: Vec<f64> = vfit
+        .awz_measured
+        .iter()
+        .chain(&vheld.awz_measured)
+        .copied()
+        .collect();
+    let pred: Vec<f64> = vfit
+        .awz_predicted
+        .iter()
+        .chain(&vheld.awz_predicted)
+        .copied()
+        .collect();
+    let has_held = !held.is_empty();
+    let mut bump_passes = Vec::new();
+    for (set, v, shifts, ho) in [
+        (fit, vfit, &vf.shifts_s[..], false),
+        (held, vheld, held_shifts, true),
+    ] {
+        for (i, p) in set.iter().enumerate() {
+            bump_passes.push(BumpPassFigure {
+                label: p.label.clone(),
+                speed_kmh: p.speed_mps * 3.6,
+                awz_measured: v.awz_measured[i],
+                awz_predicted: v.awz_predicted[i],
+                shift_s: shifts[i],
+                heldout: ho,
+            });
+        }
+    }
+    let (identifiable, not_identifiable) = identifiability(vf);
+    let all_fit: Vec<&BumpPass> = fit.iter().collect();
+    let all_held: Vec<&BumpPass> = held.iter().collect();
+    FitFigures {
+        r2_awz: finite(super::vehicle_fit::r_squared(&meas, &pred)),
+        r2_awz_heldout: if has_held { finite(vheld.r2_awz) } else { None },
+        nrmse_seat: finite(if has_held {
+            vheld.nrmse_seat
+        } else {
+            vfit.nrmse_seat
+        }),
+        nrmse_floor: finite(if has_held {
+            vheld.nrmse_floor
+        } else {
+            vfit.nrmse_floor
+        }),
+        nrmse_seat_fit: finite(vfit.nrmse_seat),
+        nrmse_floor_fit: finite(vfit.nrmse_floor),
+        passes_fit: fit.len(),
+        passes_heldout: held.len(),
+        speeds_fit_kmh: mean_kmh(&all_fit, &(0..fit.len()).collect::<Vec<_>>()),
+        speeds_heldout_kmh: mean_kmh(&all_held, &(0..held.len()).collect::<Vec<_>>()),
+        free: vf.free_names.clone(),
+        correlation: vf.correlation.clone(),
+        unseparable: vf.unseparable.clone(),
+        identifiable,
+        not_identifiable,
+        iterations: vf.iterations,
+        converged: vf.converged,
+        bump_passes,
+    }
+}
+
+/// The vehicle stage on `inp`'s bump passes, from Table 2 with the
+/// captures' driver mass on the seat.
+pub(super) fn vehicle_of(
+    inp: &Inputs,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<VehicleStage, CalibrateError> {
+    let mut start = cfg.fit.start.clone();
+    match inp.driver_mass_kg {
+        Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
+        _ => notes.push(format!(
+            "vehicle: no driver mass in the captures; Mse = {} kg kept",
+            start.m_se_kg
+        )),
+    }
+    vehicle_stage(&inp.bumps, &start, cfg, notes)
+}
+
+/// Only the vehicle [`calibrate`] would fit (with `cfg.model` in the
+/// model), without the roughness and table stages.
+///
+/// # Errors
+/// [`CalibrateError`] when the fit fails.
+pub fn fit_vehicle_only(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cfg: &CalibrateConfig,
+) -> Result<QuarterCarParams, CalibrateError> {
+    let inp = collect_inputs(data, catalog);
+    Ok(vehicle_of(&inp, cfg, &mut Vec::new())?.params)
+}

@@ -1,0 +1,432 @@
+//! Per crossing: the measured a_wz by nominal speed, the calibrated model's
+//! a_wz at 10–50 km/h with its spread and comfort classes, the speed
+//! [`Advisory`], and the maintenance ranking ([`rank`]). The rules used are
+//! stated in [`ADVISORY_RULE`] and [`PRIORITY_RULE`] and carried in the
+//! report.
+
+use super::record::{Advisory, CrossingReport, ModelPoint, PriorityEntry, SpeedGroup};
+use crate::calibrate::calibration::Calibration;
+use crate::calibrate::extended::time_domain_values;
+use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
+use crate::calibrate::roughness::section;
+use crate::comfort::classes::{iso_reactions, paper_class};
+use crate::places::{Catalog, PassRecord, Place, PlaceKind};
+use crate::road::geometry::Crossing;
+use crate::stats::summarize;
+use crate::vehicle::extended::Extension;
+use std::collections::BTreeMap;
+
+/// The model speeds of every crossing, km/h (the paper's Tables 3 and 4).
+pub const MODEL_SPEEDS_KMH: [f64; 5] = [10.0, 20.0, 30.0, 40.0, 50.0];
+
+/// Upper a_wz bound of "a little uncomfortable" (the paper's crisp class), m/s².
+pub const A_LITTLE_MAX: f64 = 0.565;
+/// Upper a_wz bound of "fairly uncomfortable" (the paper's crisp class), m/s².
+pub const FAIRLY_MAX: f64 = 0.9;
+
+/// How the speed advisory is computed.
+pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that a_wz stays below the class bound at every speed from 10 km/h up to v, a_wz interpolated linearly between 10, 20, 30, 40 and 50 km/h; at each of these speeds a_wz is the higher of the model's mean and the mean of the measured passes at that nominal speed (the model alone leaves out what the roughness k does not describe, such as a level step at the approach, which the passes feel); bounds: 'a little uncomfortable or better' a_wz < 0.565 m/s², 'fairly uncomfortable or better' a_wz < 0.9 m/s² (the paper's crisp ISO 2631-1 classes). 50 means at least 50 (the top of the simulated range); null means above the bound already at 10 km/h. advisory_model_kmh applies the same rule to the model's mean alone (the paper's method)";
+
+/// How the maintenance priority is ranked.
+pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed (advisory_kmh), lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by a_wz at 30 km/h (the higher of the model's mean and the measured mean), highest first; crossings without a model come last, by their highest measured a_wz";
+
+/// Most Monte Carlo runs per speed of a model curve with a nonlinear
+/// extension (time-domain RK4 route).
+pub const NONLINEAR_RUNS: usize = 50;
+
+/// How to compute the per-crossing part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelConfig {
+    /// Monte Carlo runs per crossing and speed.
+    pub runs: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        ModelConfig {
+            runs: 200,
+            seed: 2021,
+        }
+    }
+}
+
+/// Nominal speed of a pass: rounded to 10 km/h, at least 10.
+pub fn nominal_kmh(speed_kmh: f64) -> f64 {
+    ((speed_kmh / 10.0).round() * 10.0).max(10.0)
+}
+
+/// The measured passes of `id` grouped by nominal speed.
+pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
+    let mut by: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
+    for p in passes
+        .iter()
+        .filter(|p| p.place_id == id && p.status.is_ok())
+    {
+        if let (Some(v), Some(a)) = (p.speed_kmh, p.awz_seat) {
+            if v.is_finite() && a.is_finite() {
+                by.entry(nominal_kmh(v) as i64).or_default().push((v, a));
+            }
+        }
+    }
+    by.into_iter()
+        .map(|(n, vals)| {
+            let awz: Vec<f64> = vals.iter().map(|x| x.1).collect();
+            let mean = awz.iter().sum::<f64>() / awz.len() as f64;
+            SpeedGroup {
+                nominal_kmh: n as f64,
+                passes: vals.len(),
+                speed_kmh: vals.iter().map(|x| x.0).collect(),
+                awz,
+                awz_mean: mean,
+                comfort_class: paper_class(mean).into(),
+            }
+        })
+        .collect()
+}
+
+/// The highest speed up to which `awz` (at `speeds`, increasing) stays
+/// below `bound`, linearly interpolated; `None` when `awz[0] >= bound`.
+pub fn advisory_speed(speeds: &[f64], awz: &[f64], bound: f64) -> Option<f64> {
+    // NaN counts as above the bound.
+    let below = |x: f64| x < bound;
+    if !below(*awz.first()?) {
+        return None;
+    }
+    for i in 0..awz.len().saturating_sub(1) {
+        let (a, b) = (awz[i], awz[i + 1]);
+        if !below(b) {
+            let f = if b > a { (bound - a) / (b - a) } else { 0.0 };
+            return Some(speeds[i] + f * (speeds[i + 1] - speeds[i]));
+        }
+    }
+    speeds.last().copied()
+}
+
+/// The model of crossing `c` at `k` (and mean a_wz at the ends of `ci`).
+///
+/// # Errors
+/// [`McError`] when the section cannot be simulated.
+pub fn model_curve(
+    c: &Crossing,
+    k: f64,
+    ci: Option<[f64; 2]>,
+    cal: &Calibration,
+    cfg: &ModelConfig,
+) -> Result<Vec<ModelPoint>, McError> {
+    let ext = cal.model.clone().unwrap_or(Extension::None);
+    let mut out = Vec::new();
+    for (i, &v) in MODEL_SPEEDS_KMH.iter().enumerate() {
+        let pc = PassConfig {
+            section: section(c, k),
+            speed_mps: v / 3.6,
+            fs_hz: 1000.0,
+            params: cal.vehicle_params.clone(),
+        };
+        let seed = cfg.seed + i as u64;
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
+        // Linear models: one plan, k rescaled; nonlinear: the time route per k.
+        let (s, ends) = match PassPlan::with_extension(&pc, &ext) {
+            Ok(plan) => {
+                let at = |kk: f64| mean(&plan_values(&plan.with_k(kk), cfg.runs, seed));
+                (
+                    summarize(&plan_values(&plan, cfg.runs, seed)),
+                    ci.map(|[lo, hi]| [at(lo), at(hi)]),
+                )
+            }
+            Err(McError::Nonlinear { .. }) => {
+                // The time route costs ~100× the fast path: fewer runs.
+                let runs = cfg.runs.min(NONLINEAR_RUNS);
+                let at = |kk: f64| -> Result<f64, McError> {
+                    let p = PassConfig {
+                        section: section(c, kk),
+                        ..pc.clone()
+                    };
+                    Ok(mean(&time_domain_values(&p, &ext, runs, seed)?))
+                };
+                let ends = match ci {
+                    Some([lo, hi]) => Some([at(lo)?, at(hi)?]),
+                    None => None,
+                };
+                (
+                    summarize(&time_domain_values(&pc, &ext, cfg.runs, seed)?),
+                    ends,
+                )
+            }
+            Err(e) => return Err(e),
+        };
+        out.push(ModelPoint {
+            speed_kmh: v,
+            awz_mean: s.mean,
+            awz_sd: s.sd,
+            awz_mean_k_ci95: ends,
+            awz_measured_mean: None,
+            awz_advisory: s.mean,
+            comfort_class: paper_class(s.mean).into(),
+            iso_reactions: iso_reactions(s.mean)
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+        });
+    }
+    Ok(out)
+}
+
+/// The k of a crossing: its own fit, else its rated class's, else none.
+fn k_of(
+    id: &str,
+    rated: Option<&str>,
+    cal: Option<&Calibration>,
+) -> (Option<f64>, Option<[f64; 2]>, &'static str) {
+    let Some(cal) = cal else {
+        return (None, None, "none");
+    };
+    if let Some(f) = cal.crossings.get(id) {
+        return (Some(f.k), Some(f.ci95), "crossing");
+    }
+    match rated.and_then(|r| cal.roughness.get(r)) {
+        Some(f) => (Some(f.k), Some(f.ci95), "severity_class"),
+        None => (None, None, "none"),
+    }
+}
+
+/// One crossing's report (rank left 0: see [`rank`]).
+pub fn crossing_report(
+    place: &Place,
+    passes: &[PassRecord],
+    cal: Option<&Calibration>,
+    cfg: &ModelConfig,
+) -> Option<CrossingReport> {
+    let PlaceKind::Crossing(c) = &place.kind else {
+        return None;
+    };
+    let rated = c.severity.map(|s| s.as_str().to_string());
+    let mine = || passes.iter().filter(|p| p.place_id == place.id);
+    let groups = speed_groups(passes, &place.id);
+    let mut notes = Vec::new();
+    let fit = cal.and_then(|c| c.crossings.get(&place.id));
+    let (k, k_ci, src) = k_of(&place.id, rated.as_deref(), cal);
+    if src == "severity_class" {
+        notes.push(format!(
+            "no k fitted to this crossing's own passes: its rated class's k ({}) is used",
+            rated.as_deref().unwrap_or("?")
+        ));
+    }
+    let mut model = match (k, cal) {
+        (Some(k), Some(cal)) => match model_curve(&Crossing::from(c), k, k_ci, cal, cfg) {
+            Ok(m) => m,
+            Err(e) => {
+                notes.push(format!("model not simulated: {e}"));
+                Vec::new()
+            }
+        },
+        _ => {
+            notes.push("no k for this crossing: no model, no advisory".into());
+            Vec::new()
+        }
+    };
+    for m in &mut model {
+        m.awz_measured_mean = groups
+            .iter()
+            .find(|g| g.nominal_kmh == m.speed_kmh)
+            .map(|g| g.awz_mean);
+        m.awz_advisory = m.awz_mean.max(m.awz_measured_mean.unwrap_or(0.0));
+    }
+    let speeds: Vec<f64> = model.iter().map(|m| m.speed_kmh).collect();
+    let means: Vec<f64> = model.iter().map(|m| m.awz_mean).collect();
+    let design: Vec<f64> = model.iter().map(|m| m.awz_advisory).collect();
+    let advisory = |curve: &[f64]| Advisory {
+        a_little_uncomfortable: advisory_speed(&speeds, curve, A_LITTLE_MAX),
+        fairly_uncomfortable: advisory_speed(&speeds, curve, FAIRLY_MAX),
+    };
+    Some(CrossingReport {
+        id: place.id.clone(),
+        name: place.name.clone(),
+        tracks: c.tracks,
+        lon_deg: place.lon_deg,
+        lat_deg: place.lat_deg,
+        estimated_severity: fit.map(|f| f.severity.clone()),
+        severity_agrees: fit.and_then(|f| f.agrees),
+        rated_severity: rated,
+        k,
+        k_ci95: k_ci,
+        k_source: src.into(),
+        iso_class: fit.map(|f| f.iso_class.clone()).or_else(|| {
+            k.map(|k| {
+                let gd = crate::road::iso8608::gd_n0_from_k(k);
+                crate::road::iso8608::IsoClass::of_gd_n0(gd)
+                    .letter()
+                    .to_string()
+            })
+        }),
+        passes_used: groups.iter().map(|g| g.passes).sum(),
+        passes_rejected: mine().filter(|p| !p.status.is_ok()).count(),
+        awz_by_speed: groups,
+        advisory_kmh: advisory(&design),
+        advisory_model_kmh: advisory(&means),
+        model,
+        priority_rank: 0,
+        notes,
+    })
+}
+
+/// Every crossing of the catalogue, in catalogue order; `progress` is
+/// called after each.
+pub fn crossing_reports(
+    catalog: &Catalog,
+    passes: &[PassRecord],
+    cal: Option<&Calibration>,
+    cfg: &ModelConfig,
+    progress: &mut dyn FnMut(&str),
+) -> Vec<CrossingReport> {
+    catalog
+        .places
+        .iter()
+        .filter_map(|p| {
+            let r = crossing_report(p, passes, cal, cfg);
+            progress(&p.id);
+            r
+        })
+        .collect()
+}
+
+fn awz_at(c: &CrossingReport, v: f64) -> Option<f64> {
+    c.model
+        .iter()
+        .find(|m| m.speed_kmh == v)
+        .map(|m| m.awz_advisory)
+}
+
+fn max_measured(c: &CrossingReport) -> f64 {
+    c.awz_by_speed
+        .iter()
+        .flat_map(|g| g.awz.iter().copied())
+        .fold(0.0, f64::max)
+}
+
+/// Rank the crossings by [`PRIORITY_RULE`]; sets each `priority_rank`.
+pub fn rank(crossings: &mut [CrossingReport]) -> Vec<PriorityEntry> {
+    let key = |c: &CrossingReport| {
+        let has = !c.model.is_empty();
+        let a = &c.advisory_kmh;
+        (
+            !has,
+            a.fairly_uncomfortable.unwrap_or(0.0),
+            a.a_little_uncomfortable.unwrap_or(0.0),
+            -awz_at(c, 30.0).unwrap_or_else(|| max_measured(c)),
+        )
+    };
+    let mut order: Vec<usize> = (0..crossings.len()).collect();
+    order.sort_by(|&i, &j| {
+        let (a, b) = (key(&crossings[i]), key(&crossings[j]));
+        a.0.cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.total_cmp(&b.2))
+            .then(a.3.total_cmp(&b.3))
+            .then(crossings[i].id.cmp(&crossings[j].id))
+    });
+    order
+        .iter()
+        .enumerate()
+        .map(|(r, &i)| {
+            let c = &mut crossings[i];
+            c.priority_rank = r + 1;
+            PriorityEntry {
+                rank: r + 1,
+                id: c.id.clone(),
+                advisory_fairly_kmh: c.advisory_kmh.fairly_uncomfortable,
+                advisory_a_little_kmh: c.advisory_kmh.a_little_uncomfortable,
+                awz_30_kmh: awz_at(c, 30.0),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn advisory_interpolates_the_first_crossing_of_the_bound() {
+        let v = MODEL_SPEEDS_KMH;
+        // 0.5 at 20, 0.7 at 30: 0.565 is crossed at 20 + 10·0.065/0.2.
+        let a = [0.4, 0.5, 0.7, 0.8, 1.0];
+        let got = advisory_speed(&v, &a, 0.565).unwrap();
+        assert!((got - 23.25).abs() < 1e-12, "{got}");
+        assert_eq!(advisory_speed(&v, &a, 2.0), Some(50.0));
+        assert_eq!(advisory_speed(&v, &a, 0.3), None);
+        // A dip after the first crossing does not raise the advisory.
+        let dip = [0.5, 0.95, 0.6, 0.7, 0.8];
+        let got = advisory_speed(&v, &dip, 0.9).unwrap();
+        assert!((got - (10.0 + 10.0 * 0.4 / 0.45)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nominal_speed_rounds_to_tens() {
+        assert_eq!(nominal_kmh(8.5), 10.0);
+        assert_eq!(nominal_kmh(3.0), 10.0);
+        assert_eq!(nominal_kmh(24.9), 20.0);
+        assert_eq!(nominal_kmh(25.1), 30.0);
+        assert_eq!(nominal_kmh(49.3), 50.0);
+    }
+
+    fn cr(id: &str, fairly: Option<f64>, little: Option<f64>, a30: Option<f64>) -> CrossingReport {
+        CrossingReport {
+            id: id.into(),
+            name: id.into(),
+            tracks: 2,
+            lon_deg: 0.0,
+            lat_deg: 0.0,
+            rated_severity: None,
+            estimated_severity: None,
+            severity_agrees: None,
+            k: None,
+            k_ci95: None,
+            k_source: "none".into(),
+            iso_class: None,
+            passes_used: 0,
+            passes_rejected: 0,
+            awz_by_speed: Vec::new(),
+            model: a30
+                .map(|a| ModelPoint {
+                    speed_kmh: 30.0,
+                    awz_mean: a,
+                    awz_sd: 0.0,
+                    awz_mean_k_ci95: None,
+                    awz_measured_mean: None,
+                    awz_advisory: a,
+                    comfort_class: String::new(),
+                    iso_reactions: Vec::new(),
+                })
+                .into_iter()
+                .collect(),
+            advisory_kmh: Advisory {
+                a_little_uncomfortable: little,
+                fairly_uncomfortable: fairly,
+            },
+            advisory_model_kmh: Advisory {
+                a_little_uncomfortable: None,
+                fairly_uncomfortable: None,
+            },
+            priority_rank: 0,
+            notes: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn ranking_follows_the_stated_rule() {
+        let mut cs = vec![
+            cr("A", Some(40.0), None, Some(0.8)),
+            cr("B", None, None, Some(1.5)),
+            cr("C", None, None, Some(2.0)),
+            cr("D", None, None, None),
+            cr("E", Some(50.0), Some(20.0), Some(0.6)),
+            cr("F", Some(50.0), Some(10.5), Some(0.7)),
+        ];
+        let order: Vec<String> = rank(&mut cs).into_iter().map(|e| e.id).collect();
+        assert_eq!(order, ["C", "B", "A", "F", "E", "D"]);
+        assert_eq!(cs[2].priority_rank, 1);
+        assert_eq!(cs[3].priority_rank, 6);
+    }
+}

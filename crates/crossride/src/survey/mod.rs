@@ -1,0 +1,333 @@
+//! The main job as one library call: [`run`] reads a field day's captures,
+//! finds every pass, calibrates (or refits a given calibration's k), models
+//! every crossing, diagnoses the model, and decides whether the survey is
+//! complete. Every front end (the CLI, and in time a live recorder and the
+//! Python package) calls it and only writes or shows what it returns
+//! ([`crate::report`] turns a [`Survey`] into files).
+//!
+//! | item | what |
+//! | --- | --- |
+//! | [`record`] | [`Survey`], what `report.json` holds, and its parts |
+//! | [`crossings`] | per crossing: measured a_wz by speed, the model curve, the advisory, the ranking |
+//! | [`traces`] | bump passes measured against simulated |
+//! | [`completeness`] | rejected passes, places never driven, what is [`Missing`] |
+
+pub mod completeness;
+pub mod crossings;
+pub mod record;
+pub mod traces;
+
+pub use crossings::{ModelConfig, MODEL_SPEEDS_KMH};
+pub use record::{
+    BumpTrace, CalibrationEntry, CaptureEntry, CrossingReport, DiagnosisEntry, Missing, Survey,
+    FORMAT,
+};
+
+use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crate::calibrate::roughness_stage::{refit_roughness, RefitConfig};
+use crate::calibrate::CalibrateError;
+use crate::capture::Capture;
+use crate::diagnose::{diagnose, DiagnoseConfig};
+use crate::places::{
+    analyze, unreached, CaptureSummary, Catalog, CatalogError, PassConfig, PassRecord, PlaceType,
+};
+use crate::vehicle::extended::Extension;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Where the vehicle and the roughness come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationSource {
+    /// Fitted to the day's passes with [`SurveyConfig::calibrate`].
+    Fit,
+    /// A `calibration.json` from an earlier day: its vehicle is kept and its
+    /// k refitted to the day's crossing passes.
+    File {
+        /// The file.
+        path: String,
+        /// A model extension replacing the file's.
+        model: Option<Extension>,
+    },
+}
+
+/// What to survey and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurveyConfig {
+    /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
+    pub captures: Vec<String>,
+    /// The GeoJSON catalogue of crossings and bumps.
+    pub catalog: String,
+    /// Where the calibration comes from.
+    pub calibration: CalibrationSource,
+    /// The crossings' model curves.
+    pub model: ModelConfig,
+    /// The calibration (when fitted; its runs and seed also refit a file's k).
+    pub calibrate: CalibrateConfig,
+    /// The diagnosis.
+    pub diagnose: DiagnoseConfig,
+}
+
+/// The stages of a survey, in the order they run; each is timed in
+/// [`Survey::timings_s`] under [`Stage::as_str`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    /// Reading every capture and finding its passes.
+    ReadAndPasses,
+    /// Fitting the calibration, or refitting a given one's k.
+    Calibration,
+    /// The model curve of every crossing.
+    CrossingModels,
+    /// Bump passes re-simulated for the report.
+    BumpTraces,
+    /// The diagnosis.
+    Diagnosis,
+    /// Putting the survey together and judging its completeness.
+    Assembly,
+}
+
+impl Stage {
+    /// The stage's key in `timings_s`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stage::ReadAndPasses => "read_and_passes",
+            Stage::Calibration => "calibration",
+            Stage::CrossingModels => "crossing_models",
+            Stage::BumpTraces => "bump_traces",
+            Stage::Diagnosis => "diagnosis",
+            Stage::Assembly => "assembly",
+        }
+    }
+}
+
+/// What a front end shows while a survey runs. Every method has an empty
+/// default, so a front end implements only what it draws.
+pub trait Progress {
+    /// `stage` begins: `items` it will count through ([`Progress::item`]),
+    /// or `None` for one step; `what` says what it does.
+    fn begin(&mut self, _stage: Stage, _items: Option<usize>, _what: &str) {}
+    /// The current stage is at `what`; `done` says whether that item is
+    /// finished (a counted stage advances) or just started.
+    fn item(&mut self, _what: &str, _done: bool) {}
+    /// `stage` ended after `seconds` of wall clock.
+    fn end(&mut self, _stage: Stage, _seconds: f64) {}
+}
+
+/// Shows nothing.
+pub struct NoProgress;
+
+impl Progress for NoProgress {}
+
+/// A survey that could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum SurveyError {
+    /// The catalogue could not be read.
+    #[error(transparent)]
+    Catalog(#[from] CatalogError),
+    /// The calibration file could not be read.
+    #[error(transparent)]
+    Calibration(#[from] CalibrateError),
+}
+
+/// Times the stages and tells the front end.
+struct Stages<'a> {
+    progress: &'a mut dyn Progress,
+    current: Option<(Stage, Instant)>,
+    timings_s: BTreeMap<String, f64>,
+}
+
+impl Stages<'_> {
+    fn begin(&mut self, stage: Stage, items: Option<usize>, what: &str) {
+        self.end();
+        self.progress.begin(stage, items, what);
+        self.current = Some((stage, Instant::now()));
+    }
+
+    fn end(&mut self) {
+        if let Some((stage, t0)) = self.current.take() {
+            let s = t0.elapsed().as_secs_f64();
+            self.timings_s.insert(stage.as_str().into(), s);
+            self.progress.end(stage, s);
+        }
+    }
+}
+
+fn duration_s(c: &Capture) -> Option<f64> {
+    (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
+}
+
+/// Read every capture and find its passes; an unreadable one is an entry
+/// with its error.
+fn read_all(
+    paths: &[String],
+    catalog: &Catalog,
+    stages: &mut Stages,
+) -> (Vec<(Capture, Vec<PassRecord>)>, Vec<CaptureEntry>) {
+    let mut caps = Vec::new();
+    let mut entries = Vec::new();
+    for path in paths {
+        stages.progress.item(&format!("reading {path}"), false);
+        match crate::capture::read(path) {
+            Ok(cap) => {
+                stages.progress.item(&format!("passes in {path}"), false);
+                let (passes, summary) = analyze(&cap, catalog, &PassConfig::default());
+                entries.push(CaptureEntry {
+                    path: path.clone(),
+                    read: true,
+                    error: summary.error.clone(),
+                    duration_s: duration_s(&cap),
+                    summary: Some(summary),
+                });
+                caps.push((cap, passes));
+            }
+            Err(e) => entries.push(CaptureEntry {
+                path: path.clone(),
+                read: false,
+                error: Some(e.to_string()),
+                duration_s: None,
+                summary: None,
+            }),
+        }
+        stages.progress.item(path, true);
+    }
+    (caps, entries)
+}
+
+fn calibration_entry(
+    cfg: &SurveyConfig,
+    given: Option<Calibration>,
+    data: &[CaptureData],
+    catalog: &Catalog,
+) -> CalibrationEntry {
+    if let (Some(mut c), CalibrationSource::File { path, model }) = (given, &cfg.calibration) {
+        if let Some(m) = model {
+            c.model = Some(m.clone());
+        }
+        let r = refit_roughness(data, catalog, &c, &RefitConfig::from(&cfg.calibrate));
+        let error = r
+            .as_ref()
+            .err()
+            .map(|e| format!("k not refitted to the surveyed passes: {e}"));
+        return CalibrationEntry {
+            source: "file".into(),
+            file: Some(path.clone()),
+            error,
+            result: Some(r.unwrap_or(c)),
+        };
+    }
+    match calibrate(data, catalog, &cfg.calibrate) {
+        Ok(c) => CalibrationEntry {
+            source: "fitted".into(),
+            file: None,
+            error: None,
+            result: Some(c),
+        },
+        Err(e) => CalibrationEntry {
+            source: "none".into(),
+            file: None,
+            error: Some(e.to_string()),
+            result: None,
+        },
+    }
+}
+
+fn diagnosis_entry(
+    data: &[CaptureData],
+    catalog: &Catalog,
+    cal: Option<&Calibration>,
+    cfg: &DiagnoseConfig,
+) -> DiagnosisEntry {
+    match diagnose(data, catalog, cal, cfg) {
+        Ok(d) => DiagnosisEntry {
+            available: true,
+            reason: None,
+            failure: false,
+            result: Some(d),
+        },
+        Err(e) => DiagnosisEntry {
+            available: false,
+            reason: Some(format!("diagnosis not available: {e}")),
+            failure: true,
+            result: None,
+        },
+    }
+}
+
+/// Run the whole survey: everything [`Survey`] holds, its completeness
+/// decided ([`Survey::complete`], [`Survey::missing`]). An unreadable or
+/// damaged capture, a place never driven, a calibration or diagnosis that
+/// failed make the survey partial; they are not errors.
+///
+/// # Errors
+/// [`SurveyError`] when the catalogue or the calibration file cannot be
+/// read: nothing could be surveyed.
+pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, SurveyError> {
+    let catalog = Catalog::read(&cfg.catalog)?;
+    let given = match &cfg.calibration {
+        CalibrationSource::File { path, .. } => Some(Calibration::load(path)?),
+        CalibrationSource::Fit => None,
+    };
+    let mut stages = Stages {
+        progress,
+        current: None,
+        timings_s: BTreeMap::new(),
+    };
+    stages.begin(Stage::ReadAndPasses, Some(cfg.captures.len()), "captures");
+    let (caps, captures) = read_all(&cfg.captures, &catalog, &mut stages);
+    let data = CaptureData::pairs(&caps);
+    let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
+    let what = match given {
+        Some(_) => "k per crossing with the given vehicle",
+        None => "vehicle fit on the bump passes, k per crossing",
+    };
+    stages.begin(Stage::Calibration, None, what);
+    let calibration = calibration_entry(cfg, given, &data, &catalog);
+    let cal = calibration.result.as_ref();
+    let n = catalog
+        .places
+        .iter()
+        .filter(|p| p.place_type() == PlaceType::Crossing)
+        .count();
+    stages.begin(Stage::CrossingModels, Some(n), "crossings");
+    let mut crossings = {
+        let progress = &mut *stages.progress;
+        crossings::crossing_reports(&catalog, &passes, cal, &cfg.model, &mut |id| {
+            progress.item(&format!("model of {id}"), true);
+        })
+    };
+    let priority = crossings::rank(&mut crossings);
+    stages.begin(Stage::BumpTraces, None, "bump passes re-simulated");
+    let traces = cal.map_or(Vec::new(), |c| {
+        traces::bump_traces(&data, &catalog, c, 4, 4)
+    });
+    stages.begin(Stage::Diagnosis, None, "what the model gets wrong");
+    let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg.diagnose);
+    stages.begin(Stage::Assembly, None, "completeness");
+    let (rejected, rejected_by_reason) = completeness::rejected(&passes);
+    let summaries: Vec<CaptureSummary> =
+        captures.iter().filter_map(|c| c.summary.clone()).collect();
+    let unreached = unreached(&catalog, &passes, &summaries);
+    let mut survey = Survey {
+        format: FORMAT.into(),
+        catalog: cfg.catalog.clone(),
+        complete: false,
+        captures,
+        never_driven: completeness::never_driven(&catalog, &passes),
+        unreached,
+        passes,
+        rejected,
+        rejected_by_reason,
+        calibration,
+        crossings,
+        priority,
+        bump_traces: traces,
+        diagnosis,
+        missing: Vec::new(),
+        rules: record::Rules::default(),
+        timings_s: BTreeMap::new(),
+    };
+    survey.missing = completeness::missing(&survey);
+    survey.complete = survey.missing.is_empty();
+    stages.end();
+    survey.timings_s = stages.timings_s;
+    Ok(survey)
+}
