@@ -41,8 +41,12 @@ fn draw(seed: u64, lo: f64, hi: f64) -> f64 {
 /// The named cause is right, its interval holds the truth, the held-out
 /// gain is real: `Err` says which of these failed.
 fn found(d: &Diagnosis, cause: &str, truth: Option<f64>) -> Result<(), String> {
-    if d.cause != cause {
-        return Err(format!("answer {} (ranking {:?})", d.cause, d.ranking));
+    if d.cause_name() != cause {
+        return Err(format!(
+            "answer {} (ranking {:?})",
+            d.cause_name(),
+            d.ranking
+        ));
     }
     let c = d
         .candidates
@@ -92,7 +96,7 @@ fn null_days_answer_none() {
     // (the matrix tool runs more seeds).
     for seed in [301, 302, 303] {
         let d = run(seed, None);
-        assert_eq!(d.cause, "none", "seed {seed}: {:#?}", d.candidates);
+        assert_eq!(d.cause_name(), "none", "seed {seed}: {:#?}", d.candidates);
         assert!(d.parameter.is_none() && d.gain.is_empty());
         assert!(d.evidence.iter().any(|e| e.contains("base model is kept")));
     }

@@ -3,7 +3,7 @@
 use super::{CliError, CliResult};
 use clap::Args;
 use crossride::calibrate::calibration::{Calibration, CaptureData};
-use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
+use crossride::diagnose::{diagnose_timed, DiagnoseConfig, Diagnosis};
 use crossride::places::Catalog;
 
 /// Arguments of `crossride diagnose`.
@@ -27,6 +27,9 @@ pub struct DiagnoseArgs {
     /// Machine-readable JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Print each step's wall-clock seconds on stderr as it ends.
+    #[arg(long)]
+    pub timings: bool,
 }
 
 /// Read, find passes, diagnose.
@@ -49,7 +52,12 @@ pub fn diagnosis(a: &DiagnoseArgs) -> Result<Diagnosis, CliError> {
         seed: a.seed,
         ..DiagnoseConfig::default()
     };
-    diagnose(&data, &catalog, cal.as_ref(), &cfg)
+    let mut timings = |step: &str, s: f64| {
+        if a.timings {
+            eprintln!("diagnose: {step} {s:.2} s");
+        }
+    };
+    diagnose_timed(&data, &catalog, cal.as_ref(), &cfg, &mut timings)
         .map_err(|e| CliError::input(format!("{}: {e}", a.captures.join(", "))))
 }
 
@@ -57,12 +65,23 @@ fn print_human(d: &Diagnosis) {
     match &d.parameter {
         Some(p) => println!(
             "cause: {}  {} = {:.4} [{:.4}, {:.4}] (95 %)",
-            d.cause, p.name, p.value, p.ci95[0], p.ci95[1]
+            d.cause_name(),
+            p.name,
+            p.value,
+            p.ci95[0],
+            p.ci95[1]
         ),
-        None => println!("cause: {}", d.cause),
+        None => println!("cause: {}", d.cause_name()),
     }
     if d.ranking.len() > 1 {
-        println!("present, strongest first: {}", d.ranking.join(", "));
+        println!(
+            "present, strongest first: {}",
+            d.ranking
+                .iter()
+                .map(|c| c.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     for g in &d.gain {
         println!(

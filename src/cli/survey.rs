@@ -363,7 +363,7 @@ fn human(r: &Survey, out: &str) -> String {
     }
     s += "(awz@30 and advisory: the higher of the model's mean and the measured mean at each speed; advisory = highest km/h at which it stays below 0.9 (fairly) / 0.565 (a little) m/s², 50 = at least 50, - = not even at 10; model f/l: the model's mean alone)\n";
     match &r.diagnosis.result {
-        Some(d) => s += &format!("diagnosis: cause {}\n", d.cause),
+        Some(d) => s += &format!("diagnosis: cause {}\n", d.cause_name()),
         None => s += &format!("{}\n", r.diagnosis.reason.as_deref().unwrap_or("")),
     }
     if !r.never_driven.is_empty() {

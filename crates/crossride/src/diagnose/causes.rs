@@ -20,11 +20,11 @@ use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, lanes, profile_value};
 use super::spectrum::{floor_gain2, ApproachSpectrum};
+pub use super::table::{CauseName, CauseTable, Column};
 use super::Parameter;
 use crate::places::{fit_latency, Direction, ShiftObs};
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// A receiver's nominal output latency, s: NMEA receivers emit the fix's
 /// sentences within about 0.1 s of its epoch. The base model assumes it;
@@ -37,80 +37,6 @@ pub struct Context<'a> {
     pub events: &'a [Event],
     /// The base model on them.
     pub base: &'a Base,
-}
-
-/// One extension on a cause's grid.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Column {
-    /// The reported parameter's value.
-    pub value: f64,
-    /// The model it means.
-    pub extension: Extension,
-}
-
-/// The name of a candidate cause, as `diagnose --json` writes it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CauseName {
-    /// A rear axle: the wheelbase and the rear share of the load.
-    Wheelbase,
-    /// The tyre's contact length bridging the grooves.
-    TireEnvelope,
-    /// GPS latency misplacing the window.
-    GpsLatency,
-    /// A damper harder in rebound than in compression.
-    DamperAsymmetry,
-    /// The wheel leaving the road.
-    WheelLiftoff,
-}
-
-impl CauseName {
-    /// Every cause, in the order they are tried.
-    pub const ALL: [CauseName; 5] = [
-        CauseName::Wheelbase,
-        CauseName::TireEnvelope,
-        CauseName::GpsLatency,
-        CauseName::DamperAsymmetry,
-        CauseName::WheelLiftoff,
-    ];
-
-    /// The name (`gps_latency`).
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            CauseName::Wheelbase => "wheelbase",
-            CauseName::TireEnvelope => "tire_envelope",
-            CauseName::GpsLatency => "gps_latency",
-            CauseName::DamperAsymmetry => "damper_asymmetry",
-            CauseName::WheelLiftoff => "wheel_liftoff",
-        }
-    }
-}
-
-impl std::fmt::Display for CauseName {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl PartialEq<&str> for CauseName {
-    fn eq(&self, other: &&str) -> bool {
-        self.as_str() == *other
-    }
-}
-
-/// A cause's columns scored on every event.
-#[derive(Clone, Debug)]
-pub struct CauseTable {
-    /// Cause name.
-    pub cause: CauseName,
-    /// Name of the reported parameter, with unit.
-    pub param_name: &'static str,
-    /// The grid.
-    pub columns: Vec<Column>,
-    /// The column equal to the base model.
-    pub neutral: usize,
-    /// Per event: the score of every column (None: not applicable).
-    pub scores: Vec<Option<Vec<Score>>>,
 }
 
 /// A candidate cause.

@@ -14,8 +14,8 @@
 //! material gain, and the extension fitted on all passes is not the base
 //! model. The simpler model (the base) is kept otherwise.
 
-use super::causes::CauseTable;
 use super::events::Event;
+use super::table::CauseTable;
 use crate::places::Direction;
 use crate::rng::Stream;
 use crate::stats::erfc;
@@ -23,16 +23,7 @@ use crate::stats::erfc;
 /// Speed groups: indices sorted by speed, a new group where the gap
 /// exceeds 4 km/h.
 pub fn speed_groups(speeds_kmh: &[f64]) -> Vec<Vec<usize>> {
-    let mut idx: Vec<usize> = (0..speeds_kmh.len()).collect();
-    idx.sort_by(|a, b| speeds_kmh[*a].total_cmp(&speeds_kmh[*b]));
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for i in idx {
-        match groups.last_mut() {
-            Some(g) if speeds_kmh[i] - speeds_kmh[g[g.len() - 1]] <= 4.0 => g.push(i),
-            _ => groups.push(vec![i]),
-        }
-    }
-    groups
+    crate::stats::groups_by_gap(speeds_kmh, 4.0)
 }
 
 /// Cell of every event: 2·(place parity) + (speed parity). Places are

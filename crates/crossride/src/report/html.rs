@@ -614,7 +614,7 @@ fn diagnosis_html(r: &Survey) -> String {
         );
         return s;
     };
-    let _ = write!(s, "<p>Cause: <b>{}</b>", esc(&d.cause));
+    let _ = write!(s, "<p>Cause: <b>{}</b>", esc(d.cause_name()));
     if let Some(p) = &d.parameter {
         let _ = write!(
             s,
@@ -638,7 +638,7 @@ fn diagnosis_html(r: &Survey) -> String {
         let _ = write!(
             s,
             "<tr><td class=l>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=l>{}</td></tr>",
-            esc(&c.cause),
+            esc(c.cause.as_str()),
             o(c.heldout_gain, 3),
             o(c.significance, 4),
             if c.selected { "yes" } else { "" },

@@ -100,7 +100,7 @@ fn main() {
             let secs = t0.elapsed().as_secs_f64();
             let col = classes
                 .iter()
-                .position(|x| *x == answer.cause)
+                .position(|x| *x == answer.cause_name())
                 .unwrap_or(classes.len());
             matrix[c][col] += 1;
             let p = answer.parameter.clone();
@@ -115,7 +115,7 @@ fn main() {
             println!(
                 "{class},{seed},{},{},{},{},{},{secs:.1}",
                 truth.map_or(String::new(), |t| format!("{t:.3}")),
-                answer.cause,
+                answer.cause_name(),
                 p.as_ref()
                     .map_or(String::new(), |p| format!("{:.4}", p.value)),
                 p.as_ref()
