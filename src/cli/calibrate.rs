@@ -162,7 +162,7 @@ fn print_human(c: &Calibration, out: &str) {
             k.ci95[0],
             k.ci95[1],
             k.severity,
-            k.severity_catalog.as_deref().unwrap_or("unrated")
+            k.severity_catalog.map_or("unrated", |s| s.as_str())
         );
     }
     println!("table (mean a_wz ± SD, m/s²):");

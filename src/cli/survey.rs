@@ -348,8 +348,8 @@ fn human(r: &Survey, out: &str) -> String {
         s += &format!(
             "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>11} {:>4}\n",
             c.id,
-            c.rated_severity.as_deref().unwrap_or("-"),
-            c.estimated_severity.as_deref().unwrap_or("-"),
+            c.rated_severity.map_or("-", |s| s.as_str()),
+            c.estimated_severity.map_or("-", |s| s.as_str()),
             opt(c.k, 3),
             ci,
             c.passes_used,

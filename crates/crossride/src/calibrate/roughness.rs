@@ -35,6 +35,7 @@
 
 use super::montecarlo::{McError, PassConfig};
 use crate::comfort::{Sos, Weighting};
+use crate::places::Severity;
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
@@ -388,17 +389,16 @@ pub fn fit_k(obs: &[(f64, &PassMoments)], boot: usize, seed: u64) -> Option<KFit
 /// Severity of a crossing from its k: the class whose fitted k is nearest;
 /// without fitted classes, the paper's k = 5/6/7 for L/M/H (boundaries 5.5
 /// and 6.5).
-pub fn severity_of_k(k: f64, classes: &[(String, f64)]) -> String {
-    let paper = [("L", 5.0), ("M", 6.0), ("H", 7.0)];
-    let pick = |list: &mut dyn Iterator<Item = (String, f64)>| {
-        list.min_by(|a, b| (a.1 - k).abs().total_cmp(&(b.1 - k).abs()))
-            .map(|c| c.0)
-    };
-    if classes.is_empty() {
-        pick(&mut paper.iter().map(|(s, v)| (s.to_string(), *v))).unwrap_or_default()
+pub fn severity_of_k(k: f64, classes: &[(Severity, f64)]) -> Severity {
+    let paper = [(Severity::L, 5.0), (Severity::M, 6.0), (Severity::H, 7.0)];
+    let list = if classes.is_empty() {
+        &paper[..]
     } else {
-        pick(&mut classes.iter().cloned()).unwrap_or_default()
-    }
+        classes
+    };
+    list.iter()
+        .min_by(|a, b| (a.1 - k).abs().total_cmp(&(b.1 - k).abs()))
+        .map_or(Severity::L, |c| c.0)
 }
 
 #[cfg(test)]
@@ -460,7 +460,7 @@ mod tests {
 
     #[test]
     fn severity_is_the_nearest_fitted_class() {
-        let classes = vec![("L".to_string(), 4.9), ("M".to_string(), 6.1)];
+        let classes = vec![(Severity::L, 4.9), (Severity::M, 6.1)];
         assert_eq!(severity_of_k(5.4, &classes), "L");
         assert_eq!(severity_of_k(5.6, &classes), "M");
         assert_eq!(severity_of_k(6.6, &[]), "H");

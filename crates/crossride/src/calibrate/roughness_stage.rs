@@ -32,9 +32,9 @@ pub struct CrossingFit {
     /// ISO 8608 class.
     pub iso_class: String,
     /// Estimated severity (nearest fitted class k).
-    pub severity: String,
+    pub severity: Severity,
     /// The catalogue's rating, if rated.
-    pub severity_catalog: Option<String>,
+    pub severity_catalog: Option<Severity>,
     /// Does the estimate agree with the rating?
     pub agrees: Option<bool>,
     /// Passes used.
@@ -150,11 +150,7 @@ pub fn roughness_stage(
             None => out.unfitted.push(s),
         }
     }
-    let fitted: Vec<(String, f64)> = out
-        .classes
-        .iter()
-        .map(|(s, f)| (s.as_str().to_string(), f.k))
-        .collect();
+    let fitted: Vec<(Severity, f64)> = out.classes.iter().map(|(s, f)| (*s, f.k)).collect();
     let mut ids: Vec<&str> = crossings.iter().map(|c| c.0.place_id.as_str()).collect();
     ids.sort_unstable();
     ids.dedup();
@@ -166,16 +162,15 @@ pub fn roughness_stage(
         let o = obs(&|c| c.0.place_id == *id);
         if let Some(f) = fit_k(&o, cfg.bootstrap, cfg.seed + 1000 + i as u64) {
             let sev = severity_of_k(f.k, &fitted);
-            let cat = rated.map(|s| s.as_str().to_string());
             out.crossings.insert(
                 id.to_string(),
                 CrossingFit {
                     k: f.k,
                     ci95: f.ci95,
                     iso_class: f.iso_class,
-                    agrees: cat.as_ref().map(|c| *c == sev),
+                    agrees: rated.map(|c| c == sev),
                     severity: sev,
-                    severity_catalog: cat,
+                    severity_catalog: rated,
                     passes: f.passes,
                 },
             );

@@ -63,6 +63,12 @@ impl std::hash::Hash for Severity {
     }
 }
 
+impl PartialEq<&str> for Severity {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
 impl std::borrow::Borrow<str> for Severity {
     fn borrow(&self) -> &str {
         self.as_str()

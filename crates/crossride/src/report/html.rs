@@ -239,8 +239,8 @@ pub fn map_svg(r: &Survey, width_px: f64, height_px: f64) -> String {
     for (c, (e, nn)) in pts.iter().zip(&en) {
         let sev = c
             .estimated_severity
-            .as_deref()
-            .or(c.rated_severity.as_deref());
+            .map(|s| s.as_str())
+            .or(c.rated_severity.map(|s| s.as_str()));
         let _ = write!(
             s,
             r##"<g class="crossing"><circle cx="{:.1}" cy="{:.1}" r="7" fill="{}" stroke="#222"><title>{}: severity {} (rated {}), k {}</title></circle><text x="{:.1}" y="{:.1}">{}</text></g>"##,
@@ -249,7 +249,7 @@ pub fn map_svg(r: &Survey, width_px: f64, height_px: f64) -> String {
             severity_color(sev),
             xml_escape(&c.name),
             sev.unwrap_or("-"),
-            c.rated_severity.as_deref().unwrap_or("unrated"),
+            c.rated_severity.map(|s| s.as_str()).unwrap_or("unrated"),
             c.k.map_or("-".into(), |k| format!("{k:.2}")),
             px(*e) + 10.0,
             py(*nn) + 4.0,
@@ -341,7 +341,7 @@ fn status_html(r: &Survey) -> String {
             let _ = write!(
                 s,
                 "<li>{} <b>{}</b>: {}</li>",
-                esc(&m.what),
+                esc(m.what.as_str()),
                 esc(&m.which),
                 esc(&m.why)
             );
@@ -442,8 +442,8 @@ fn summary_table(r: &Survey) -> String {
             esc(&c.id),
             esc(&c.name),
             c.tracks,
-            sev_cell(c.rated_severity.as_deref()),
-            sev_cell(c.estimated_severity.as_deref()),
+            sev_cell(c.rated_severity.map(|s| s.as_str())),
+            sev_cell(c.estimated_severity.map(|s| s.as_str())),
             c.passes_used,
             c.passes_rejected
         );
@@ -502,13 +502,13 @@ fn crossing_html(c: &CrossingReport) -> String {
         esc(&c.id),
         esc(&c.name),
         c.tracks,
-        c.rated_severity.as_deref().unwrap_or("unrated"),
-        c.estimated_severity.as_deref().unwrap_or("–"),
+        c.rated_severity.map(|s| s.as_str()).unwrap_or("unrated"),
+        c.estimated_severity.map(|s| s.as_str()).unwrap_or("–"),
         match (c.k, c.k_ci95) {
             (Some(k), Some([a, b])) => format!("{k:.3} [{a:.3}, {b:.3}]"),
             _ => "–".into(),
         },
-        esc(&c.k_source),
+        esc(c.k_source.as_str()),
         c.iso_class.as_deref().unwrap_or("–"),
         c.passes_used,
         c.passes_rejected,

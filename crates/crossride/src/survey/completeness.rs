@@ -2,7 +2,7 @@
 //! places never driven, and every [`Missing`] item that makes a survey
 //! partial (exit 3 in the CLI).
 
-use super::record::{Missing, RejectedPass, Survey};
+use super::record::{Missing, MissingKind, RejectedPass, Survey};
 use crate::places::{CaptureSummary, Catalog, PassRecord, Severity};
 use std::collections::BTreeMap;
 
@@ -42,8 +42,8 @@ pub fn never_driven(catalog: &Catalog, passes: &[PassRecord]) -> Vec<String> {
 /// crossing without a model, a diagnosis that failed. The survey is
 /// complete when this is empty.
 pub fn missing(r: &Survey) -> Vec<Missing> {
-    let m = |what: &str, which: &str, why: String| Missing {
-        what: what.into(),
+    let m = |what: MissingKind, which: &str, why: String| Missing {
+        what,
         which: which.into(),
         why,
     };
@@ -55,7 +55,7 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
             } else {
                 format!("could not be read: {e}")
             };
-            out.push(m("capture", &c.path, why));
+            out.push(m(MissingKind::Capture, &c.path, why));
         }
         // Damage that cost nothing (a summary replaced by a scan) is in the
         // ledger but leaves the survey complete.
@@ -64,7 +64,7 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
             .as_ref()
             .filter(|s| s.damage.iter().any(|e| e.costs()))
         {
-            out.push(m("damage", &c.path, damage_why(s)));
+            out.push(m(MissingKind::Damage, &c.path, damage_why(s)));
         }
     }
     for id in &r.never_driven {
@@ -79,17 +79,17 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
             ),
             None => "no pass in any capture: the place was never driven (or its GPS track missed it)".into(),
         };
-        out.push(m("place", id, why));
+        out.push(m(MissingKind::Place, id, why));
     }
     if let (Some(_), Some(e)) = (&r.calibration.result, &r.calibration.error) {
-        out.push(m("calibration", "k refit", e.clone()));
+        out.push(m(MissingKind::Calibration, "k refit", e.clone()));
     }
     match &r.calibration.result {
         Some(cal) => {
             for s in Severity::ALL {
                 if !cal.roughness.contains_key(&s) {
                     out.push(m(
-                        "severity",
+                        MissingKind::Severity,
                         s.as_str(),
                         format!("no usable pass over a crossing rated {s}: its k is not fitted"),
                     ));
@@ -97,7 +97,7 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
             }
         }
         None => out.push(m(
-            "calibration",
+            MissingKind::Calibration,
             "vehicle and k",
             r.calibration
                 .error
@@ -106,11 +106,11 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
         )),
     }
     for c in r.crossings.iter().filter(|c| c.model.is_empty()) {
-        out.push(m("model", &c.id, c.notes.join("; ")));
+        out.push(m(MissingKind::Model, &c.id, c.notes.join("; ")));
     }
     if r.diagnosis.failure {
         let why = r.diagnosis.reason.clone().unwrap_or_default();
-        out.push(m("diagnosis", "diagnosis", why));
+        out.push(m(MissingKind::Diagnosis, "diagnosis", why));
     }
     out
 }

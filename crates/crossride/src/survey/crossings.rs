@@ -4,13 +4,13 @@
 //! stated in [`ADVISORY_RULE`] and [`PRIORITY_RULE`] and carried in the
 //! report.
 
-use super::record::{Advisory, CrossingReport, ModelPoint, PriorityEntry, SpeedGroup};
+use super::record::{Advisory, CrossingReport, KSource, ModelPoint, PriorityEntry, SpeedGroup};
 use crate::calibrate::calibration::Calibration;
 use crate::calibrate::extended::time_domain_values;
 use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
 use crate::calibrate::roughness::section;
 use crate::comfort::classes::{iso_reactions, paper_class};
-use crate::places::{Catalog, PassRecord, Place, PlaceKind};
+use crate::places::{Catalog, PassRecord, Place, PlaceKind, Severity};
 use crate::road::geometry::Crossing;
 use crate::stats::summarize;
 use crate::vehicle::extended::Extension;
@@ -176,18 +176,18 @@ pub fn model_curve(
 /// The k of a crossing: its own fit, else its rated class's, else none.
 fn k_of(
     id: &str,
-    rated: Option<&str>,
+    rated: Option<Severity>,
     cal: Option<&Calibration>,
-) -> (Option<f64>, Option<[f64; 2]>, &'static str) {
+) -> (Option<f64>, Option<[f64; 2]>, KSource) {
     let Some(cal) = cal else {
-        return (None, None, "none");
+        return (None, None, KSource::None);
     };
     if let Some(f) = cal.crossings.get(id) {
-        return (Some(f.k), Some(f.ci95), "crossing");
+        return (Some(f.k), Some(f.ci95), KSource::Crossing);
     }
-    match rated.and_then(|r| cal.roughness.get(r)) {
-        Some(f) => (Some(f.k), Some(f.ci95), "severity_class"),
-        None => (None, None, "none"),
+    match rated.and_then(|r| cal.roughness.get(&r)) {
+        Some(f) => (Some(f.k), Some(f.ci95), KSource::SeverityClass),
+        None => (None, None, KSource::None),
     }
 }
 
@@ -201,16 +201,16 @@ pub fn crossing_report(
     let PlaceKind::Crossing(c) = &place.kind else {
         return None;
     };
-    let rated = c.severity.map(|s| s.as_str().to_string());
+    let rated = c.severity;
     let mine = || passes.iter().filter(|p| p.place_id == place.id);
     let groups = speed_groups(passes, &place.id);
     let mut notes = Vec::new();
     let fit = cal.and_then(|c| c.crossings.get(&place.id));
-    let (k, k_ci, src) = k_of(&place.id, rated.as_deref(), cal);
-    if src == "severity_class" {
+    let (k, k_ci, src) = k_of(&place.id, rated, cal);
+    if src == KSource::SeverityClass {
         notes.push(format!(
             "no k fitted to this crossing's own passes: its rated class's k ({}) is used",
-            rated.as_deref().unwrap_or("?")
+            rated.map_or("?", Severity::as_str)
         ));
     }
     let mut model = match (k, cal) {
@@ -246,12 +246,12 @@ pub fn crossing_report(
         tracks: c.tracks,
         lon_deg: place.lon_deg,
         lat_deg: place.lat_deg,
-        estimated_severity: fit.map(|f| f.severity.clone()),
+        estimated_severity: fit.map(|f| f.severity),
         severity_agrees: fit.and_then(|f| f.agrees),
         rated_severity: rated,
         k,
         k_ci95: k_ci,
-        k_source: src.into(),
+        k_source: src,
         iso_class: fit.map(|f| f.iso_class.clone()).or_else(|| {
             k.map(|k| {
                 let gd = crate::road::iso8608::gd_n0_from_k(k);
@@ -383,7 +383,7 @@ mod tests {
             severity_agrees: None,
             k: None,
             k_ci95: None,
-            k_source: "none".into(),
+            k_source: KSource::None,
             iso_class: None,
             passes_used: 0,
             passes_rejected: 0,

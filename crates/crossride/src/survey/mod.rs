@@ -19,8 +19,8 @@ pub mod traces;
 
 pub use crossings::{ModelConfig, MODEL_SPEEDS_KMH};
 pub use record::{
-    BumpTrace, CalibrationEntry, CaptureEntry, CrossingReport, DiagnosisEntry, Missing, Survey,
-    FORMAT,
+    BumpTrace, CalibrationEntry, CalibrationOrigin, CaptureEntry, CrossingReport, DiagnosisEntry,
+    KSource, Missing, MissingKind, Survey, FORMAT,
 };
 
 use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
@@ -208,7 +208,7 @@ fn calibration_entry(
             .err()
             .map(|e| format!("k not refitted to the surveyed passes: {e}"));
         return CalibrationEntry {
-            source: "file".into(),
+            source: CalibrationOrigin::File,
             file: Some(path.clone()),
             error,
             result: Some(r.unwrap_or(c)),
@@ -216,13 +216,13 @@ fn calibration_entry(
     }
     match calibrate(data, catalog, &cfg.calibrate) {
         Ok(c) => CalibrationEntry {
-            source: "fitted".into(),
+            source: CalibrationOrigin::Fitted,
             file: None,
             error: None,
             result: Some(c),
         },
         Err(e) => CalibrationEntry {
-            source: "none".into(),
+            source: CalibrationOrigin::None,
             file: None,
             error: Some(e.to_string()),
             result: None,

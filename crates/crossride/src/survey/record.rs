@@ -5,7 +5,7 @@
 use super::crossings::{ADVISORY_RULE, PRIORITY_RULE};
 use crate::calibrate::calibration::Calibration;
 use crate::diagnose::Diagnosis;
-use crate::places::{CaptureSummary, PassRecord, Unreached};
+use crate::places::{CaptureSummary, PassRecord, Severity, Unreached};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -47,14 +47,26 @@ pub struct RejectedPass {
 /// Where the calibration came from and what it is.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CalibrationEntry {
-    /// `fitted` (from the day's passes), `file` (`--calibration`) or `none`.
-    pub source: String,
+    /// Where it came from.
+    pub source: CalibrationOrigin,
     /// The file, when given.
     pub file: Option<String>,
     /// Why it could not be fitted, if so.
     pub error: Option<String>,
     /// The calibration itself (`calibration.json`'s content).
     pub result: Option<Calibration>,
+}
+
+/// Where the survey's calibration came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CalibrationOrigin {
+    /// Fitted to the day's passes.
+    Fitted,
+    /// A calibration file (`--calibration`), its k refitted.
+    File,
+    /// None could be fitted.
+    None,
 }
 
 /// The diagnosis, or why there is none.
@@ -118,6 +130,29 @@ pub struct Advisory {
     pub fairly_uncomfortable: Option<f64>,
 }
 
+/// Where a crossing's k comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KSource {
+    /// Fitted to its own passes.
+    Crossing,
+    /// Its rated class's k: not driven, or not fitted.
+    SeverityClass,
+    /// No calibration, or neither.
+    None,
+}
+
+impl KSource {
+    /// The name as the report writes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            KSource::Crossing => "crossing",
+            KSource::SeverityClass => "severity_class",
+            KSource::None => "none",
+        }
+    }
+}
+
 /// Everything about one crossing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CrossingReport {
@@ -132,18 +167,17 @@ pub struct CrossingReport {
     /// Latitude (WGS84), degrees, as in the catalogue.
     pub lat_deg: f64,
     /// The catalogue's rating (`L`, `M`, `H`), null when unrated.
-    pub rated_severity: Option<String>,
+    pub rated_severity: Option<Severity>,
     /// The severity estimated from the crossing's k, null without k.
-    pub estimated_severity: Option<String>,
+    pub estimated_severity: Option<Severity>,
     /// Does the estimate agree with the rating?
     pub severity_agrees: Option<bool>,
     /// ISO 8608 roughness k of the crossing (the calibration's fit).
     pub k: Option<f64>,
     /// 95 % interval of k.
     pub k_ci95: Option<[f64; 2]>,
-    /// `crossing` (fitted to its own passes), `severity_class` (its rated
-    /// class's k: not driven or not fitted) or `none`.
-    pub k_source: String,
+    /// Where k comes from.
+    pub k_source: KSource,
     /// ISO 8608 class of k.
     pub iso_class: Option<String>,
     /// Accepted passes with a measured a_wz.
@@ -202,12 +236,52 @@ pub struct BumpTrace {
     pub awz_predicted: f64,
 }
 
+/// What kind of thing is missing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissingKind {
+    /// A capture that could not be read, or searched.
+    Capture,
+    /// A capture read with losses (its damage ledger).
+    Damage,
+    /// A catalogue place never driven.
+    Place,
+    /// A severity class without a fitted k.
+    Severity,
+    /// The calibration, or the refit of a given one's k.
+    Calibration,
+    /// The diagnosis.
+    Diagnosis,
+    /// A crossing's model.
+    Model,
+}
+
+impl MissingKind {
+    /// The name as the report writes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MissingKind::Capture => "capture",
+            MissingKind::Damage => "damage",
+            MissingKind::Place => "place",
+            MissingKind::Severity => "severity",
+            MissingKind::Calibration => "calibration",
+            MissingKind::Diagnosis => "diagnosis",
+            MissingKind::Model => "model",
+        }
+    }
+}
+
+impl std::fmt::Display for MissingKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
 /// Something the survey could not do, and why.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Missing {
-    /// What: `capture`, `damage` (a capture read with losses: its ledger),
-    /// `place`, `severity`, `calibration`, `diagnosis`, `model`.
-    pub what: String,
+    /// What kind of thing.
+    pub what: MissingKind,
     /// Which (path, id, class).
     pub which: String,
     /// Why.
