@@ -261,7 +261,7 @@ impl Assembler {
     /// order: each takes what it dropped itself (a bad row: one), the last
     /// takes the rest, and each its part of the gap's time. Returns what was
     /// charged, to undo if the gap turns out to be a bad stamp's.
-    fn charge_gap(&mut self, missing: u64, gap: [f64; 2]) -> Vec<(usize, Option<u64>)> {
+    fn charge_gap(&mut self, missing: u64, gap_s: [f64; 2]) -> Vec<(usize, Option<u64>)> {
         let dt_s = 1.0 / self.rate_hz;
         let pending = std::mem::take(&mut self.pending);
         let n = pending.len();
@@ -278,8 +278,8 @@ impl Assembler {
             e.samples_lost = Loss::Exact(take);
             if take > 0 {
                 let part = [
-                    gap[0] + off as f64 * dt_s,
-                    gap[0] + (off + take - 1) as f64 * dt_s,
+                    gap_s[0] + off as f64 * dt_s,
+                    gap_s[0] + (off + take - 1) as f64 * dt_s,
                 ];
                 // a stamp that was wrong says nothing of where its samples
                 // were: the gap they leave does

@@ -842,10 +842,10 @@ impl ReadState {
 
     /// The samples that may be lost after the last one read, up to the end
     /// of a chunk's span: a bound when nothing follows.
-    fn bound_after(&mut self, span: Option<[f64; 2]>) -> Loss {
+    fn bound_after(&mut self, span_s: Option<[f64; 2]>) -> Loss {
         let rate = self.rate();
         let last = self.asm.as_ref().and_then(Assembler::last_t_s);
-        match (span, last) {
+        match (span_s, last) {
             (Some([_, b]), Some(l)) if rate.is_finite() && b >= l => {
                 Loss::AtMost(((b - l) * rate).ceil() as u64 + MAX_BLOCK as u64)
             }

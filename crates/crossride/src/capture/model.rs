@@ -65,20 +65,20 @@ impl Sensor {
 }
 
 impl Sensor {
-    /// Acceleration in g of a sample in volts.
-    pub fn to_g(&self, v: f64) -> f64 {
-        (v - self.zero_g_v) / (self.sensitivity_mv_per_g / 1000.0)
+    /// Acceleration in g of a sample `sample_v` in volts.
+    pub fn to_g(&self, sample_v: f64) -> f64 {
+        (sample_v - self.zero_g_v) / (self.sensitivity_mv_per_g / 1000.0)
     }
 
-    /// Acceleration in m/s² of a sample in volts (gravity included: a sensor
+    /// Acceleration in m/s² of a sample `sample_v` in volts (gravity included: a sensor
     /// at rest reads +9.81).
-    pub fn to_mps2(&self, v: f64) -> f64 {
-        self.to_g(v) * G_MPS2
+    pub fn to_mps2(&self, sample_v: f64) -> f64 {
+        self.to_g(sample_v) * G_MPS2
     }
 
-    /// Whether a sample in volts is clipped (|a_g| >= range_g).
-    pub fn is_clipped(&self, v: f64) -> bool {
-        self.to_g(v).abs() >= self.range_g
+    /// Whether a sample `sample_v` in volts is clipped (|a_g| >= range_g).
+    pub fn is_clipped(&self, sample_v: f64) -> bool {
+        self.to_g(sample_v).abs() >= self.range_g
     }
 }
 
