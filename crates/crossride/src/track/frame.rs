@@ -53,11 +53,11 @@ impl LocalFrame {
 
 /// Great-circle distance on a sphere of the WGS84 mean radius, m (for
 /// gating, where metres of error do not matter).
-pub fn haversine_m(lat1: f64, lon1: f64, lat2: f64, lon2: f64) -> f64 {
-    let r = 6_371_008.8;
-    let (p1, p2) = (lat1.to_radians(), lat2.to_radians());
+pub fn haversine_m(lat1_deg: f64, lon1_deg: f64, lat2_deg: f64, lon2_deg: f64) -> f64 {
+    let r_m = 6_371_008.8;
+    let (p1, p2) = (lat1_deg.to_radians(), lat2_deg.to_radians());
     let dp = p2 - p1;
-    let dl = (lon2 - lon1).to_radians();
+    let dl = (lon2_deg - lon1_deg).to_radians();
     let h = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
-    2.0 * r * h.sqrt().min(1.0).asin()
+    2.0 * r_m * h.sqrt().min(1.0).asin()
 }

@@ -1,7 +1,7 @@
 use super::*;
 use chrono::{Duration, TimeZone};
 
-/// Metres per degree of longitude and latitude on WGS84 at `lat` (textbook
+/// Metres per degree of longitude and latitude on WGS84 at `lat_deg` (textbook
 /// formulas, independent of the ECEF frame code).
 fn m_per_deg(lat_deg: f64) -> (f64, f64) {
     let (a, e2) = (6_378_137.0_f64, 6.694_379_990_14e-3_f64);
@@ -18,19 +18,24 @@ fn t0() -> DateTime<Utc> {
     Utc.with_ymd_and_hms(2021, 6, 14, 9, 30, 0).unwrap()
 }
 
-/// Fixes of a drive given east position and speed as functions of time,
-/// stamped `offset` s after their UTC second.
-fn drive(n: usize, offset: f64, e: impl Fn(f64) -> f64, v: impl Fn(f64) -> f64) -> Vec<GpsFix> {
+/// Fixes of a drive given east position `e_m` and speed `v_mps` as functions
+/// of time, stamped `offset_s` after their UTC second.
+fn drive(
+    n: usize,
+    offset_s: f64,
+    e_m: impl Fn(f64) -> f64,
+    v_mps: impl Fn(f64) -> f64,
+) -> Vec<GpsFix> {
     let (mx, _) = m_per_deg(37.0);
     (0..n)
         .map(|i| {
             let t = i as f64;
-            let vi = v(t);
+            let vi = v_mps(t);
             GpsFix::new(
                 t0() + Duration::seconds(i as i64),
-                Some(t + offset),
+                Some(t + offset_s),
                 37.0,
-                30.0 + e(t) / mx,
+                30.0 + e_m(t) / mx,
                 Some(vi.abs()),
                 Some(if vi >= 0.0 { 90.0 } else { 270.0 }),
             )
@@ -74,8 +79,8 @@ fn constant_acceleration_is_followed_between_fixes_not_chorded() {
 #[test]
 fn u_turn_keeps_distance_growing_while_position_returns() {
     // East at 10 m/s for 10 s, braking through zero at t = 10, back west.
-    let e = |t: f64| 100.0 - (t - 10.0).powi(2);
-    let fixes = drive(21, 0.5, e, |t| -2.0 * (t - 10.0));
+    let e_m = |t_s: f64| 100.0 - (t_s - 10.0).powi(2);
+    let fixes = drive(21, 0.5, e_m, |t| -2.0 * (t - 10.0));
     let tr = Track::build(&fixes, &GateConfig::default(), None).unwrap();
     assert_eq!(tr.fixes.len(), 21);
     assert!(tr.fixes.windows(2).all(|w| w[1].s_m >= w[0].s_m));
