@@ -96,16 +96,16 @@ pub fn welch(heights_m: &[f64], dx_m: f64, nperseg: usize) -> Result<Psd, RoadEr
     })
 }
 
-/// Fit ISO 8608's straight line to `psd` over `[n_lo, n_hi]` cycles/m.
+/// Fit ISO 8608's straight line to `psd` over `[n_lo_cpm, n_hi_cpm]` cycles/m.
 ///
 /// # Errors
 /// [`RoadError::TooShort`] when fewer than 3 positive PSD bins fall in the band.
-pub fn fit_class(psd: &Psd, n_lo: f64, n_hi: f64) -> Result<ClassFit, RoadError> {
+pub fn fit_class(psd: &Psd, n_lo_cpm: f64, n_hi_cpm: f64) -> Result<ClassFit, RoadError> {
     let pts: Vec<(f64, f64)> = psd
         .n_cpm
         .iter()
         .zip(&psd.gd_m3)
-        .filter(|(n, g)| **n >= n_lo && **n <= n_hi && **g > 0.0)
+        .filter(|(n, g)| **n >= n_lo_cpm && **n <= n_hi_cpm && **g > 0.0)
         .map(|(n, g)| ((n / N0_CPM).ln(), g.ln()))
         .collect();
     if pts.len() < 3 {
@@ -129,7 +129,7 @@ pub fn fit_class(psd: &Psd, n_lo: f64, n_hi: f64) -> Result<ClassFit, RoadError>
         gd_n0_w2_m3,
         k: k_from_gd_n0(gd_n0_w2_m3),
         class: IsoClass::of_gd_n0(gd_n0_w2_m3),
-        band_cpm: (n_lo, n_hi),
+        band_cpm: (n_lo_cpm, n_hi_cpm),
     })
 }
 
