@@ -67,14 +67,14 @@ impl Outputs {
         p: &QuarterCarParams,
         c: (&Vec6, &Vec6),
         x: &Vec6,
-        u: f64,
+        z_r_m: f64,
     ) {
         self.seat_acc_mps2.push(c.0.dot(x));
         self.floor_acc_mps2.push(c.1.dot(x));
         self.tire_force_n
-            .push(p.static_tire_load_n() + p.k2_n_per_m * (u - x[2]));
+            .push(p.static_tire_load_n() + p.k2_n_per_m * (z_r_m - x[2]));
         self.suspension_defl_m.push(x[1] - x[2]);
-        self.tire_defl_m.push(u - x[2]);
+        self.tire_defl_m.push(z_r_m - x[2]);
     }
 }
 

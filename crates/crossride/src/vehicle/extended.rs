@@ -242,7 +242,7 @@ impl AsymmetricDamper {
         }
     }
 
-    fn derivative_with(&self, x: &[f64], tire_n: f64, dx: &mut [f64]) {
+    fn derivative_with(&self, x: &[f64], tire_force_dyn_n: f64, dx: &mut [f64]) {
         let p = &self.params;
         let rel_v = x[4] - x[5];
         let c = if rel_v > 0.0 {
@@ -257,35 +257,43 @@ impl AsymmetricDamper {
         dx[2] = x[5];
         dx[3] = -seat / p.m_se_kg;
         dx[4] = (seat - susp) / p.m1_kg;
-        dx[5] = (susp + tire_n) / p.m2_kg;
+        dx[5] = (susp + tire_force_dyn_n) / p.m2_kg;
     }
 }
 
-fn push(p: &QuarterCarParams, d: &[f64; 6], x: &[f64], u: f64, f_dyn: f64, out: &mut Outputs) {
+fn push(
+    p: &QuarterCarParams,
+    d: &[f64; 6],
+    x: &[f64],
+    z_r_m: f64,
+    tire_force_dyn_n: f64,
+    out: &mut Outputs,
+) {
     out.seat_acc_mps2.push(d[3]);
     out.floor_acc_mps2.push(d[4]);
-    out.tire_force_n.push(p.static_tire_load_n() + f_dyn);
+    out.tire_force_n
+        .push(p.static_tire_load_n() + tire_force_dyn_n);
     out.suspension_defl_m.push(x[1] - x[2]);
-    out.tire_defl_m.push(u - x[2]);
+    out.tire_defl_m.push(z_r_m - x[2]);
 }
 
 impl VehicleModel for AsymmetricDamper {
     fn states(&self) -> usize {
         6
     }
-    fn settled(&self, z: f64) -> Vec<f64> {
-        vec![z, z, z, 0.0, 0.0, 0.0]
+    fn settled(&self, z_r_m: f64) -> Vec<f64> {
+        vec![z_r_m, z_r_m, z_r_m, 0.0, 0.0, 0.0]
     }
     fn derivative(&self, t_s: f64, x: &[f64], road: &RoadInput, dx: &mut [f64]) {
         let f = self.params.k2_n_per_m * (road.height_at(t_s) - x[2]);
         self.derivative_with(x, f, dx);
     }
     fn push_outputs(&self, t_s: f64, x: &[f64], road: &RoadInput, out: &mut Outputs) {
-        let u = road.height_at(t_s);
-        let f = self.params.k2_n_per_m * (u - x[2]);
+        let z_r_m = road.height_at(t_s);
+        let f = self.params.k2_n_per_m * (z_r_m - x[2]);
         let mut d = [0.0; 6];
         self.derivative_with(x, f, &mut d);
-        push(&self.params, &d, x, u, f, out);
+        push(&self.params, &d, x, z_r_m, f, out);
     }
 }
 
@@ -299,9 +307,9 @@ pub struct UnilateralTire {
 }
 
 impl UnilateralTire {
-    fn force_dyn(&self, u: f64, z2: f64) -> f64 {
+    fn force_dyn(&self, z_r_m: f64, z2_m: f64) -> f64 {
         let k2 = self.params.k2_n_per_m;
-        (k2 * (u - z2)).max(-k2 * self.static_deflection_m)
+        (k2 * (z_r_m - z2_m)).max(-k2 * self.static_deflection_m)
     }
     fn linear(&self) -> AsymmetricDamper {
         AsymmetricDamper::new(self.params.clone(), 1.0)
@@ -312,19 +320,19 @@ impl VehicleModel for UnilateralTire {
     fn states(&self) -> usize {
         6
     }
-    fn settled(&self, z: f64) -> Vec<f64> {
-        vec![z, z, z, 0.0, 0.0, 0.0]
+    fn settled(&self, z_r_m: f64) -> Vec<f64> {
+        vec![z_r_m, z_r_m, z_r_m, 0.0, 0.0, 0.0]
     }
     fn derivative(&self, t_s: f64, x: &[f64], road: &RoadInput, dx: &mut [f64]) {
         let f = self.force_dyn(road.height_at(t_s), x[2]);
         self.linear().derivative_with(x, f, dx);
     }
     fn push_outputs(&self, t_s: f64, x: &[f64], road: &RoadInput, out: &mut Outputs) {
-        let u = road.height_at(t_s);
-        let f = self.force_dyn(u, x[2]);
+        let z_r_m = road.height_at(t_s);
+        let f = self.force_dyn(z_r_m, x[2]);
         let mut d = [0.0; 6];
         self.linear().derivative_with(x, f, &mut d);
-        push(&self.params, &d, x, u, f, out);
+        push(&self.params, &d, x, z_r_m, f, out);
     }
 }
 

@@ -62,30 +62,37 @@ fn quarter_car_derivative(p: &QuarterCarParams, x: &[f64], tire_force_dyn_n: f64
     dx[5] = (susp + tire_force_dyn_n) / p.m2_kg;
 }
 
-fn push_quarter_car(p: &QuarterCarParams, x: &[f64], u: f64, f_dyn: f64, out: &mut Outputs) {
+fn push_quarter_car(
+    p: &QuarterCarParams,
+    x: &[f64],
+    z_r_m: f64,
+    tire_force_dyn_n: f64,
+    out: &mut Outputs,
+) {
     let mut d = [0.0; 6];
-    quarter_car_derivative(p, x, f_dyn, &mut d);
+    quarter_car_derivative(p, x, tire_force_dyn_n, &mut d);
     out.seat_acc_mps2.push(d[3]);
     out.floor_acc_mps2.push(d[4]);
-    out.tire_force_n.push(p.static_tire_load_n() + f_dyn);
+    out.tire_force_n
+        .push(p.static_tire_load_n() + tire_force_dyn_n);
     out.suspension_defl_m.push(x[1] - x[2]);
-    out.tire_defl_m.push(u - x[2]);
+    out.tire_defl_m.push(z_r_m - x[2]);
 }
 
 impl VehicleModel for QuarterCarParams {
     fn states(&self) -> usize {
         6
     }
-    fn settled(&self, z: f64) -> Vec<f64> {
-        vec![z, z, z, 0.0, 0.0, 0.0]
+    fn settled(&self, z_r_m: f64) -> Vec<f64> {
+        vec![z_r_m, z_r_m, z_r_m, 0.0, 0.0, 0.0]
     }
     fn derivative(&self, t_s: f64, x: &[f64], road: &RoadInput, dx: &mut [f64]) {
         let f = self.k2_n_per_m * (road.height_at(t_s) - x[2]);
         quarter_car_derivative(self, x, f, dx);
     }
     fn push_outputs(&self, t_s: f64, x: &[f64], road: &RoadInput, out: &mut Outputs) {
-        let u = road.height_at(t_s);
-        push_quarter_car(self, x, u, self.k2_n_per_m * (u - x[2]), out);
+        let z_r_m = road.height_at(t_s);
+        push_quarter_car(self, x, z_r_m, self.k2_n_per_m * (z_r_m - x[2]), out);
     }
 }
 
@@ -98,9 +105,9 @@ pub struct LiftOffQuarterCar {
 }
 
 impl LiftOffQuarterCar {
-    fn tire_force_dyn_n(&self, u: f64, z2: f64) -> f64 {
+    fn tire_force_dyn_n(&self, z_r_m: f64, z2_m: f64) -> f64 {
         let p = &self.params;
-        (p.k2_n_per_m * (u - z2)).max(-p.static_tire_load_n())
+        (p.k2_n_per_m * (z_r_m - z2_m)).max(-p.static_tire_load_n())
     }
 }
 
@@ -108,16 +115,22 @@ impl VehicleModel for LiftOffQuarterCar {
     fn states(&self) -> usize {
         6
     }
-    fn settled(&self, z: f64) -> Vec<f64> {
-        self.params.settled(z)
+    fn settled(&self, z_r_m: f64) -> Vec<f64> {
+        self.params.settled(z_r_m)
     }
     fn derivative(&self, t_s: f64, x: &[f64], road: &RoadInput, dx: &mut [f64]) {
         let f = self.tire_force_dyn_n(road.height_at(t_s), x[2]);
         quarter_car_derivative(&self.params, x, f, dx);
     }
     fn push_outputs(&self, t_s: f64, x: &[f64], road: &RoadInput, out: &mut Outputs) {
-        let u = road.height_at(t_s);
-        push_quarter_car(&self.params, x, u, self.tire_force_dyn_n(u, x[2]), out);
+        let z_r_m = road.height_at(t_s);
+        push_quarter_car(
+            &self.params,
+            x,
+            z_r_m,
+            self.tire_force_dyn_n(z_r_m, x[2]),
+            out,
+        );
     }
 }
 
@@ -154,20 +167,20 @@ pub fn simulate_rk4<M: VehicleModel + ?Sized>(
         vec![0.0; n],
     );
     let sub = substeps.max(1);
-    let h = dt_s / sub as f64;
+    let h_s = dt_s / sub as f64;
     model.push_outputs(0.0, &x, &road, &mut out);
     for step in 1..road_heights_m.len() {
         for s in 0..sub {
-            let t = (step - 1) as f64 * dt_s + s as f64 * h;
-            model.derivative(t, &x, &road, &mut k1);
-            axpy(&x, &k1, h / 2.0, &mut tmp);
-            model.derivative(t + h / 2.0, &tmp, &road, &mut k2);
-            axpy(&x, &k2, h / 2.0, &mut tmp);
-            model.derivative(t + h / 2.0, &tmp, &road, &mut k3);
-            axpy(&x, &k3, h, &mut tmp);
-            model.derivative(t + h, &tmp, &road, &mut k4);
+            let t_s = (step - 1) as f64 * dt_s + s as f64 * h_s;
+            model.derivative(t_s, &x, &road, &mut k1);
+            axpy(&x, &k1, h_s / 2.0, &mut tmp);
+            model.derivative(t_s + h_s / 2.0, &tmp, &road, &mut k2);
+            axpy(&x, &k2, h_s / 2.0, &mut tmp);
+            model.derivative(t_s + h_s / 2.0, &tmp, &road, &mut k3);
+            axpy(&x, &k3, h_s, &mut tmp);
+            model.derivative(t_s + h_s, &tmp, &road, &mut k4);
             for i in 0..n {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                x[i] += h_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
         }
         model.push_outputs(step as f64 * dt_s, &x, &road, &mut out);
@@ -175,9 +188,9 @@ pub fn simulate_rk4<M: VehicleModel + ?Sized>(
     Ok(out)
 }
 
-fn axpy(x: &[f64], d: &[f64], h: f64, out: &mut [f64]) {
+fn axpy(x: &[f64], d: &[f64], h_s: f64, out: &mut [f64]) {
     for ((o, a), b) in out.iter_mut().zip(x).zip(d) {
-        *o = a + h * b;
+        *o = a + h_s * b;
     }
 }
 
