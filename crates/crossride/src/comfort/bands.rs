@@ -55,7 +55,8 @@ pub struct BandLevel {
     #[serde(flatten)]
     pub band: Band,
     /// Unweighted band r.m.s. a_i, m/s².
-    pub rms: f64,
+    #[serde(rename = "rms")]
+    pub rms_mps2: f64,
 }
 
 /// The bands of `w` usable at `fs_hz`.
@@ -127,31 +128,43 @@ pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) 
         let n = seg.len().max(1) as f64;
         let re = (seg.iter().map(|c| c.re * c.re).sum::<f64>() / n).sqrt();
         let im = (seg.iter().map(|c| c.im * c.im).sum::<f64>() / n).sqrt();
-        levels.push(BandLevel { band: b0, rms: re });
+        levels.push(BandLevel {
+            band: b0,
+            rms_mps2: re,
+        });
         if let Some(b) = b1 {
-            levels.push(BandLevel { band: b, rms: im });
+            levels.push(BandLevel {
+                band: b,
+                rms_mps2: im,
+            });
         }
     }
     levels
 }
 
-/// Multiply a spectrum by band filter `c0` for the real part of the output and
-/// `c1` for the imaginary part: `H0 + jH1` at positive bins, `conj H0 + j conj H1`
-/// at the mirrored ones, and by 1/len.
-fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0: f64, c1: Option<f64>) {
+/// Multiply a spectrum by the band filter centred at `c0_hz` for the real part
+/// of the output and the one at `c1_hz` for the imaginary part: `H0 + jH1` at
+/// positive bins, `conj H0 + j conj H1` at the mirrored ones, and by 1/len.
+fn apply_pair(spec: &mut [Complex64], fs_hz: f64, c0_hz: f64, c1_hz: Option<f64>) {
     let len = spec.len();
     let scale = NOISE_BANDWIDTH_SCALE / len as f64;
-    let df = fs_hz / len as f64;
+    let df_hz = fs_hz / len as f64;
     let zero = Complex64::new(0.0, 0.0);
     spec[0] = zero;
     // Outside [fc/16, 16·fc] a band's |B| < 3·10⁻⁶: those bins are zeroed
     // rather than evaluated.
-    let near = |c: f64, f: f64| f > c / 16.0 && f < c * 16.0;
-    let filt = |c: f64, f: f64| if near(c, f) { band_filter(c, f) } else { zero };
+    let near = |c_hz: f64, f_hz: f64| f_hz > c_hz / 16.0 && f_hz < c_hz * 16.0;
+    let filt = |c_hz: f64, f_hz: f64| {
+        if near(c_hz, f_hz) {
+            band_filter(c_hz, f_hz)
+        } else {
+            zero
+        }
+    };
     for k in 1..=len / 2 {
-        let f = k as f64 * df;
-        let h = filt(c0, f) * scale;
-        let g = c1.map_or(zero, |c| filt(c, f)) * scale;
+        let f_hz = k as f64 * df_hz;
+        let h = filt(c0_hz, f_hz) * scale;
+        let g = c1_hz.map_or(zero, |c_hz| filt(c_hz, f_hz)) * scale;
         if 2 * k == len {
             spec[k] *= h.re + Complex64::i() * g.re;
         } else {
@@ -191,7 +204,7 @@ fn band_padding(bands: &[Band], fs_hz: f64) -> usize {
 pub fn a_w_from_levels(levels: &[BandLevel]) -> f64 {
     levels
         .iter()
-        .map(|l| (l.band.factor * l.rms).powi(2))
+        .map(|l| (l.band.factor * l.rms_mps2).powi(2))
         .sum::<f64>()
         .sqrt()
 }

@@ -32,21 +32,21 @@ pub const PAPER_CLASSES: [(f64, &str); 6] = [
     (f64::INFINITY, "extremely uncomfortable"),
 ];
 
-/// Every ISO 2631-1 reaction range that holds `a_w` (one or two names, in
+/// Every ISO 2631-1 reaction range that holds `a_w_mps2` (one or two names, in
 /// increasing order); empty for a negative or NaN reading.
-pub fn iso_reactions(a_w: f64) -> Vec<&'static str> {
+pub fn iso_reactions(a_w_mps2: f64) -> Vec<&'static str> {
     ISO_RANGES
         .iter()
-        .filter(|(lo, hi, _)| *lo <= a_w && a_w < *hi)
+        .filter(|(lo, hi, _)| *lo <= a_w_mps2 && a_w_mps2 < *hi)
         .map(|r| r.2)
         .collect()
 }
 
-/// The paper's crisp class of `a_w`; `"unknown"` for a NaN reading.
-pub fn paper_class(a_w: f64) -> &'static str {
+/// The paper's crisp class of `a_w_mps2`; `"unknown"` for a NaN reading.
+pub fn paper_class(a_w_mps2: f64) -> &'static str {
     PAPER_CLASSES
         .iter()
-        .find(|(hi, _)| a_w < *hi)
+        .find(|(hi, _)| a_w_mps2 < *hi)
         .map_or("unknown", |c| c.1)
 }
 
@@ -73,15 +73,15 @@ impl Severity {
 }
 
 /// The paper's rule for double-track crossings driven at 30–40 km/h:
-/// a_wz < 0.8 Low, 0.8–1.25 Medium (both bounds inclusive), > 1.25 High.
+/// `a_wz_mps2` < 0.8 Low, 0.8–1.25 Medium (both bounds inclusive), > 1.25 High.
 /// `None` outside that speed range or for a NaN reading.
-pub fn severity_double_track(a_wz: f64, speed_kmh: f64) -> Option<Severity> {
-    if !(30.0..=40.0).contains(&speed_kmh) || a_wz.is_nan() {
+pub fn severity_double_track(a_wz_mps2: f64, speed_kmh: f64) -> Option<Severity> {
+    if !(30.0..=40.0).contains(&speed_kmh) || a_wz_mps2.is_nan() {
         return None;
     }
-    Some(if a_wz < 0.8 {
+    Some(if a_wz_mps2 < 0.8 {
         Severity::Low
-    } else if a_wz <= 1.25 {
+    } else if a_wz_mps2 <= 1.25 {
         Severity::Medium
     } else {
         Severity::High

@@ -220,7 +220,7 @@ pub fn window_range(
     to_s: f64,
 ) -> Result<Range<usize>, ComfortError> {
     // Tolerate float noise in `t·fs` (e.g. 0.9 · 1000 = 899.9999...).
-    let idx = |t: f64| ((t * fs_hz - 1e-6).ceil().max(0.0) as usize).min(n);
+    let idx = |t_s: f64| ((t_s * fs_hz - 1e-6).ceil().max(0.0) as usize).min(n);
     let r = idx(from_s)..idx(to_s);
     if r.is_empty() || from_s.is_nan() || to_s.is_nan() {
         return Err(ComfortError::EmptyWindow {
@@ -278,17 +278,18 @@ pub fn a_w_window(
     Ok(metrics::rms(&weigh(x, fs_hz, w, method)?[r]))
 }
 
-/// Every metric of the window `[from_s, to_s)` (the whole record if `None`).
+/// Every metric of the window `window_s = (from_s, to_s)`, half open (the
+/// whole record if `None`).
 pub fn evaluate(
     x: &[f64],
     fs_hz: f64,
     w: &Weighting,
     method: Method,
-    window: Option<(f64, f64)>,
+    window_s: Option<(f64, f64)>,
 ) -> Result<Evaluation, ComfortError> {
     check(x, fs_hz, w)?;
     let duration_s = x.len() as f64 / fs_hz;
-    let (from_s, to_s) = window.unwrap_or((0.0, duration_s));
+    let (from_s, to_s) = window_s.unwrap_or((0.0, duration_s));
     let r = window_range(x.len(), fs_hz, from_s, to_s)?;
     let y = weigh(x, fs_hz, w, method)?;
     let mut m = Metrics::of_window(&y, fs_hz, r.clone());

@@ -142,13 +142,13 @@ pub fn parse_signal(text: &str, source: &str) -> Result<Signal, ComfortError> {
     })
 }
 
-fn median_rate(t: &[f64]) -> Option<f64> {
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    if dt.is_empty() {
+fn median_rate(t_s: &[f64]) -> Option<f64> {
+    let mut dt_s: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt_s.is_empty() {
         return None;
     }
-    dt.sort_by(f64::total_cmp);
-    Some(1.0 / dt[dt.len() / 2])
+    dt_s.sort_by(f64::total_cmp);
+    Some(1.0 / dt_s[dt_s.len() / 2])
 }
 
 #[cfg(test)]

@@ -456,14 +456,14 @@ fn tune_prewarps(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
     let mut best = worst(&trial);
     for _round in 0..3 {
         for &k in &tunable {
-            let c = corner_hz(&analog[k]);
-            let hi = (0.49 * fs_hz).min(5.0 * c);
-            if hi <= c {
+            let c_hz = corner_hz(&analog[k]);
+            let hi_hz = (0.49 * fs_hz).min(5.0 * c_hz);
+            if hi_hz <= c_hz {
                 continue;
             }
             let mut keep = trial.sections[k];
-            for f_w in log_grid(c, hi, 120) {
-                trial.sections[k] = bilinear(&analog[k], fs_hz, Some(f_w));
+            for warp_hz in log_grid(c_hz, hi_hz, 120) {
+                trial.sections[k] = bilinear(&analog[k], fs_hz, Some(warp_hz));
                 let e = worst(&trial);
                 if e < best {
                     best = e;
@@ -476,10 +476,10 @@ fn tune_prewarps(w: &Weighting, fs_hz: f64, sections: &mut [Section]) {
     sections.copy_from_slice(&trial.sections);
 }
 
-fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    let r = (hi / lo).ln();
+fn log_grid(lo_hz: f64, hi_hz: f64, n: usize) -> Vec<f64> {
+    let r = (hi_hz / lo_hz).ln();
     (0..n)
-        .map(|i| lo * (r * i as f64 / (n - 1) as f64).exp())
+        .map(|i| lo_hz * (r * i as f64 / (n - 1) as f64).exp())
         .collect()
 }
 

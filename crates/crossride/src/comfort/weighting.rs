@@ -19,7 +19,7 @@ pub struct Transition {
     pub f3_hz: Option<f64>,
     /// f4 in Hz.
     pub f4_hz: f64,
-    /// Q4.
+    /// Q4 (quality factor, dimensionless).
     pub q4: f64,
 }
 
@@ -28,11 +28,11 @@ pub struct Transition {
 pub struct UpwardStep {
     /// f5 in Hz.
     pub f5_hz: f64,
-    /// Q5.
+    /// Q5 (quality factor, dimensionless).
     pub q5: f64,
     /// f6 in Hz.
     pub f6_hz: f64,
-    /// Q6.
+    /// Q6 (quality factor, dimensionless).
     pub q6: f64,
 }
 
