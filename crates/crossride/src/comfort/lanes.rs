@@ -7,31 +7,32 @@
 //! filter's free response from that state, which is added to the segment's
 //! first [`Sos::settle_samples`] outputs. That free response decays below
 //! 10⁻¹⁷ of the state within those samples, so the result equals the
-//! sequential filter to rounding (the tests compare them). [`filter_lanes`] is
-//! the entry point.
+//! sequential filter to rounding (the tests compare them). [`filter_lanes`] and
+//! [`sum_squares_lanes`] compute what the planner ([`super::plan`]) gives them.
 use super::sos::{Section, Sos, SosState};
 
-/// Filter each record in place from its state, leaving its final state in it.
-/// One record is cut into four segments, two records into two each, four run
-/// whole. Records too short for segments of `4 · settle_samples` fall back to
-/// the sequential filter.
-pub(crate) fn filter_lanes(sos: &Sos, records: &mut [(&mut [f64], &mut SosState)]) {
-    let per = match records.len() {
-        1 => 4,
-        2 => 2,
-        4 => 1,
-        _ => 0,
-    };
+/// How records run in the four lanes: `per` segments of `seg` samples each
+/// (the rest of a record, after `per · seg`, runs sequentially). The planner
+/// ([`super::plan::lane_split`]) decides it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct LaneSplit {
+    /// Segments per record: 4 (one record), 2 (two) or 1 (four).
+    pub per: usize,
+    /// Samples per segment.
+    pub seg: usize,
+}
+
+/// Filter each record in place from its state, leaving its final state in
+/// it, as `split` cuts them.
+pub(crate) fn filter_lanes(
+    sos: &Sos,
+    records: &mut [(&mut [f64], &mut SosState)],
+    split: LaneSplit,
+) {
+    let LaneSplit { per, seg } = split;
+    debug_assert_eq!(records.len() * per, 4);
     let m = sos.settle_samples();
-    let n_min = records.iter().map(|(x, _)| x.len()).min().unwrap_or(0);
-    let seg = n_min.checked_div(per).unwrap_or(0);
     let n = sos.sections.len();
-    if per == 0 || n == 0 || n > 4 || (per > 1 && seg < 4 * m.max(1)) || seg == 0 {
-        for (x, st) in records.iter_mut() {
-            sos.process_sequential(st, x);
-        }
-        return;
-    }
     // Lane l = record l / per, segment l % per; first segments start from the
     // record's state, the others from zero.
     let mut z = [[[0.0f64; 4]; 2]; 4];
@@ -206,22 +207,18 @@ fn run_lanes_sumsq_avx2<const N: usize>(
 /// Σ y² of each record filtered from its state (records of 1, 2 or 4), without
 /// writing the filtered signal: the lanes run read-only except over each
 /// segment's first `settle_samples`, which go to scratch so the free-response
-/// correction can be added before squaring. `None` when the records are too
-/// short for segments (the caller then filters and sums itself).
-pub(crate) fn sum_squares_lanes(sos: &Sos, records: &[(&[f64], SosState)]) -> Option<Vec<f64>> {
-    let per = match records.len() {
-        1 => 4,
-        2 => 2,
-        4 => 1,
-        _ => return None,
-    };
+/// correction can be added before squaring; `split` must give segments of
+/// at least `settle_samples` ([`super::plan::lane_split`] sees to it).
+pub(crate) fn sum_squares_lanes(
+    sos: &Sos,
+    records: &[(&[f64], SosState)],
+    split: LaneSplit,
+) -> Vec<f64> {
+    let LaneSplit { per, seg } = split;
+    debug_assert_eq!(records.len() * per, 4);
     let n = sos.sections.len();
     let m = sos.settle_samples();
-    let n_min = records.iter().map(|(x, _)| x.len()).min()?;
-    let seg = n_min / per;
-    if n == 0 || n > 4 || seg < 4 * m.max(1) {
-        return None;
-    }
+    debug_assert!(seg >= m);
     let mut c = [[0.0; 5]; 4];
     c[..n].copy_from_slice(&sos.sections);
     let mut z = [[[0.0f64; 4]; 2]; 4];
@@ -281,7 +278,7 @@ pub(crate) fn sum_squares_lanes(sos: &Sos, records: &[(&[f64], SosState)]) -> Op
         total += tail.iter().map(|v| v * v).sum::<f64>();
         out.push(total);
     }
-    Some(out)
+    out
 }
 
 #[cfg(test)]
@@ -299,22 +296,32 @@ mod tests {
     fn lanes_equal_the_sequential_recursion() {
         for (w, fs) in [(Weighting::wk(), 1000.0), (Weighting::wd(), 250.0)] {
             let sos = Sos::design(&w, fs);
-            let n = 8 * sos.settle_samples() + 12_345;
+            // Long enough for one record in four lanes (the old test's 8·m
+            // left one record on the sequential path and tested only pairs).
+            let n = 16 * sos.settle_samples() + 12_345;
             let x = signal(n, 1);
             let mut want = x.clone();
             let mut st_want = SosState::settled(&sos, x[0]);
             sos.process_sequential(&mut st_want, &mut want);
             let mut got = x.clone();
             let mut st = SosState::settled(&sos, x[0]);
-            filter_lanes(&sos, &mut [(&mut got, &mut st)]);
+            let split = super::super::plan::lane_split(&sos, &[got.len()], 1)
+                .expect("one record long enough for four lanes");
+            filter_lanes(&sos, &mut [(&mut got, &mut st)], split);
             let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let err = want
                 .iter()
                 .zip(&got)
                 .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             assert!(err < 1e-10 * scale, "{}: {err}", w.name);
+            // The final state to the same rounding as the output (the lanes
+            // sum in another order; the state is of the signal's size).
             for (a, b) in st.z.iter().zip(&st_want.z) {
-                assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
+                assert!(
+                    (a[0] - b[0]).abs() < 1e-10 * scale && (a[1] - b[1]).abs() < 1e-10 * scale,
+                    "{}: state {a:?} vs {b:?}",
+                    w.name
+                );
             }
             // Two records at once, and the read-only sum of squares.
             let y = signal(n, 2);

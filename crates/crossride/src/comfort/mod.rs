@@ -33,6 +33,7 @@ pub mod classes;
 pub mod fft;
 mod lanes;
 pub mod metrics;
+mod plan;
 pub mod signal;
 pub mod sos;
 pub mod weighting;

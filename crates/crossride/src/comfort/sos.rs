@@ -1,6 +1,8 @@
 //! Digital second-order sections realising a [`Weighting`] at a sample rate:
-//! [`Sos`] (the design and the `sosfilt`-style filters) and [`SosState`] (the
-//! state of a streaming filter).
+//! [`Sos`] (the design, its response, and the plain sample-by-sample
+//! recursion) and [`SosState`] (the state of a streaming filter). The
+//! `sosfilt`-style entry points, which choose between that recursion and the
+//! four-lane fast path, are in [`super::plan`].
 //!
 //! The default design ([`Design::Tuned`]) is the bilinear transform with each
 //! section prewarped at its own corner frequency, except the band-limiting
@@ -120,49 +122,6 @@ impl Sos {
         })
     }
 
-    /// Filter from zero initial state (scipy `sosfilt`).
-    pub fn sosfilt(&self, x: &[f64]) -> Vec<f64> {
-        let mut y = x.to_vec();
-        self.filter_in_place(&mut y);
-        y
-    }
-
-    /// Filter from the steady state of a constant input `x[0]` (scipy
-    /// `sosfilt(sos, x, zi=sosfilt_zi(sos) * x[0])`): a constant offset such as
-    /// gravity produces no start-up transient.
-    pub fn sosfilt_settled(&self, x: &[f64]) -> Vec<f64> {
-        let mut y = x.to_vec();
-        let mut st = SosState::settled(self, x.first().copied().unwrap_or(0.0));
-        self.process(&mut st, &mut y);
-        y
-    }
-
-    /// Filter in place from zero initial state, without allocating (beyond the
-    /// few bytes of state on the stack for up to four sections).
-    pub fn filter_in_place(&self, x: &mut [f64]) {
-        let mut st = SosState::zero(self);
-        self.process(&mut st, x);
-    }
-
-    /// Filter `x` in place, continuing from `state` and leaving the state
-    /// after the last sample in it (block-by-block streaming gives the same
-    /// output as one call over the concatenation).
-    ///
-    /// Long blocks take the four-lane path ([`super::lanes`]): equal to the
-    /// sequential recursion to rounding (below 10⁻¹⁰ of the signal: f64 rounding
-    /// amplified by the 0.4 Hz high-pass poles near z = 1), not bit for bit.
-    ///
-    /// # Panics
-    /// If `state` was made for an `Sos` with a different number of sections.
-    pub fn process(&self, state: &mut SosState, x: &mut [f64]) {
-        assert_eq!(
-            state.z.len(),
-            self.sections.len(),
-            "SosState belongs to a different Sos"
-        );
-        super::lanes::filter_lanes(self, &mut [(x, state)]);
-    }
-
     /// The plain sample-by-sample recursion (what [`Sos::process`] does for
     /// short blocks), bit-reproducible whatever the block size.
     pub fn process_sequential(&self, state: &mut SosState, x: &mut [f64]) {
@@ -175,68 +134,6 @@ impl Sos {
             4 => run_fixed::<4>(&self.sections, &mut state.z, x),
             _ => run_any(&self.sections, &mut state.z, x),
         }
-    }
-
-    /// Filter two channels at once in place (from the steady state of each
-    /// channel's first sample): the two independent recursions interleave, which
-    /// roughly doubles throughput on one core.
-    pub fn filter_pair_settled(&self, a: &mut [f64], b: &mut [f64]) {
-        let mut sa = SosState::settled(self, a.first().copied().unwrap_or(0.0));
-        let mut sb = SosState::settled(self, b.first().copied().unwrap_or(0.0));
-        if a.len().min(b.len()) >= 8 * self.settle_samples() {
-            super::lanes::filter_lanes(self, &mut [(a, &mut sa), (b, &mut sb)]);
-            return;
-        }
-        let m = a.len().min(b.len());
-        if self.sections.len() == 4 {
-            run_pair4(
-                &self.sections,
-                &mut sa.z,
-                &mut sb.z,
-                &mut a[..m],
-                &mut b[..m],
-            );
-        } else {
-            self.process(&mut sa, &mut a[..m]);
-            self.process(&mut sb, &mut b[..m]);
-        }
-        self.process(&mut sa, &mut a[m..]);
-        self.process(&mut sb, &mut b[m..]);
-    }
-
-    /// Mean square of the settled-start output (a_w² for a weighting), without
-    /// storing the filtered signal.
-    pub fn mean_square_settled(&self, x: &[f64]) -> f64 {
-        self.mean_squares_settled(&[x])[0]
-    }
-
-    /// [`Sos::mean_square_settled`] of several records at once (two channels of
-    /// a capture ride in the vector lanes together).
-    pub fn mean_squares_settled(&self, xs: &[&[f64]]) -> Vec<f64> {
-        let recs: Vec<(&[f64], SosState)> = xs
-            .iter()
-            .map(|x| {
-                (
-                    *x,
-                    SosState::settled(self, x.first().copied().unwrap_or(0.0)),
-                )
-            })
-            .collect();
-        let sums = super::lanes::sum_squares_lanes(self, &recs).unwrap_or_else(|| {
-            xs.iter()
-                .map(|x| self.sosfilt_settled(x).iter().map(|v| v * v).sum())
-                .collect()
-        });
-        sums.iter()
-            .zip(xs)
-            .map(|(s, x)| {
-                if x.is_empty() {
-                    0.0
-                } else {
-                    s / x.len() as f64
-                }
-            })
-            .collect()
     }
 
     /// Samples after which the free response of the filter has decayed below
@@ -320,7 +217,7 @@ fn run_any(secs: &[Section], state: &mut [[f64; 2]], x: &mut [f64]) {
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-fn run_pair4(
+pub(super) fn run_pair4(
     secs: &[Section],
     sa: &mut [[f64; 2]],
     sb: &mut [[f64; 2]],
@@ -346,7 +243,7 @@ fn run_pair4(
 /// The two channels ride in the two lanes of one SSE2 register (SSE2 is part
 /// of the x86-64 baseline), so both recursions cost the instructions of one.
 #[cfg(target_arch = "x86_64")]
-fn run_pair4(
+pub(super) fn run_pair4(
     secs: &[Section],
     sa: &mut [[f64; 2]],
     sb: &mut [[f64; 2]],
