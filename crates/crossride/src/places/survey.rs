@@ -80,7 +80,10 @@ pub struct PassRecord {
     pub comfort: Option<&'static str>,
     /// `ok` or `rejected`.
     pub status: PassStatus,
-    /// Why rejected (null when ok).
+    /// Why rejected (null when ok): `u_turn_in_window`, `stopped_in_window`,
+    /// `window_outside_gps_track`, `window_outside_record`,
+    /// `dropout_in_window`, `gps_gap_and_no_alignment`, `window_too_short`,
+    /// `bad_sample_rate`, `metric_not_finite` (docs/passes.md).
     pub reason: Option<String>,
     /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`,
     /// `speed_uncertain`, `awz_uncertain`, `damaged_input` (the window, or
@@ -767,6 +770,9 @@ fn record(
                 w.flags.push(PassFlag::SpeedUncertain);
             }
         }
+        if r.reason.is_none() && !usable_rate(cap) {
+            r.reason = Some("bad_sample_rate".into());
+        }
         if r.reason.is_none() {
             measure(cap, &mut r, w, sig, rate, t0, t1);
         }
@@ -788,6 +794,15 @@ fn record(
     }
     r.flags = std::mem::take(&mut w.flags);
     r
+}
+
+/// Whether the capture's own sample rate can carry comfort figures: finite,
+/// positive (not the stand-in [`Capture::rate_hz`] puts in place of a bad
+/// one), and one Wk can be realised at. Otherwise every pass that would be
+/// measured is rejected as `bad_sample_rate`.
+fn usable_rate(cap: &Capture) -> bool {
+    let own = cap.meta.sample_rate_hz;
+    own.is_finite() && own > 0.0 && Sos::try_design(&Weighting::wk(), own).is_ok()
 }
 
 /// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.
@@ -835,11 +850,24 @@ fn measure(
     }
     let seat = &s.seat_w[i0..i1];
     let awz = metrics::rms(seat);
+    let aw_floor = metrics::rms(&s.floor_w[i0..i1]);
+    let (vdv, mtvv) = (metrics::vdv(seat, rate), metrics::mtvv(seat, rate));
+    let crest = metrics::crest_factor(seat);
+    // A NaN or infinite sample makes the r.m.s. NaN, while MTVV and the
+    // crest factor (maxima, ratios) may hide it: no figure of the pass is
+    // kept if any is not finite.
+    if ![awz, aw_floor, vdv, mtvv, crest]
+        .iter()
+        .all(|v| v.is_finite())
+    {
+        r.reason = Some("metric_not_finite".into());
+        return;
+    }
     r.awz_seat = Some(awz);
-    r.aw_floor = Some(metrics::rms(&s.floor_w[i0..i1]));
-    r.vdv_seat = Some(metrics::vdv(seat, rate));
-    r.mtvv_seat = Some(metrics::mtvv(seat, rate));
-    r.crest_seat = Some(metrics::crest_factor(seat));
+    r.aw_floor = Some(aw_floor);
+    r.vdv_seat = Some(vdv);
+    r.mtvv_seat = Some(mtvv);
+    r.crest_seat = Some(crest);
     r.comfort = Some(comfort_class(awz));
     if let (Some((_, s0, s1)), Some((v, _))) = (w.uncertainty, w.speed) {
         let rel = awz_edge_sd(&s.seat_w, rate, i0, i1, s0 / v, s1 / v);

@@ -494,3 +494,76 @@ fn severity_keys_keep_the_name_order_and_lookup() {
     assert_eq!(back.keys().map(|s| s.as_str()).collect::<String>(), "HL");
     assert_eq!(Severity::from_name("X"), None);
 }
+
+/// The bundled 4-minute field day and its catalogue.
+fn fieldday_4min() -> (crate::capture::Capture, Catalog) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+    let cap = crate::capture::read(dir.join("fieldday-4min").to_str().unwrap()).unwrap();
+    let cat = Catalog::read(dir.join("fieldday-4min.catalog.geojson").to_str().unwrap()).unwrap();
+    (cap, cat)
+}
+
+fn metrics_of(p: &PassRecord) -> [Option<f64>; 5] {
+    [
+        p.awz_seat,
+        p.aw_floor,
+        p.vdv_seat,
+        p.mtvv_seat,
+        p.crest_seat,
+    ]
+}
+
+#[test]
+fn a_bad_sample_rate_rejects_every_pass_it_would_measure() {
+    let (cap, cat) = fieldday_4min();
+    let (good, _) = analyze(&cap, &cat, &PassConfig::default());
+    let measured: Vec<&PassRecord> = good.iter().filter(|p| p.status == PassStatus::Ok).collect();
+    assert!(!measured.is_empty(), "the fixture has measured passes");
+    // Infinite, NaN, zero, negative, or too slow for Wk (Nyquist below 2·f1).
+    for bad in [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        0.0,
+        -1000.0,
+        0.5,
+    ] {
+        let mut cap = cap.clone();
+        cap.meta.sample_rate_hz = bad;
+        let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+        assert_eq!(passes.len(), good.len(), "rate {bad}");
+        for (p, g) in passes.iter().zip(&good) {
+            assert_ne!(p.status, PassStatus::Ok, "rate {bad}: {p:?}");
+            assert!(
+                metrics_of(p).iter().all(Option::is_none),
+                "rate {bad}: {p:?}"
+            );
+            // A pass rejected for its own reason keeps it; every other one
+            // says the rate is the cause.
+            let want = g.reason.as_deref().unwrap_or("bad_sample_rate");
+            assert_eq!(p.reason.as_deref(), Some(want), "rate {bad}");
+        }
+    }
+}
+
+#[test]
+fn a_metric_that_is_not_finite_rejects_the_pass() {
+    let (mut cap, cat) = fieldday_4min();
+    let (good, _) = analyze(&cap, &cat, &PassConfig::default());
+    let measured = good.iter().filter(|p| p.status == PassStatus::Ok).count();
+    assert!(measured > 0, "the fixture has measured passes");
+    // A seat sensitivity of 0 mV/g turns every seat sample into ±∞ m/s²:
+    // the rate is fine, the seat figures are not.
+    cap.seat.as_mut().unwrap().sensitivity_mv_per_g = 0.0;
+    let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+    assert!(!passes.is_empty());
+    let mut rejected = 0;
+    for p in &passes {
+        assert_ne!(p.status, PassStatus::Ok, "{p:?}");
+        assert!(metrics_of(p).iter().all(Option::is_none), "{p:?}");
+        if p.reason.as_deref() == Some("metric_not_finite") {
+            rejected += 1;
+        }
+    }
+    assert_eq!(rejected, measured, "{passes:?}");
+}
