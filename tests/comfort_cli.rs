@@ -283,3 +283,56 @@ fn channel_with_signal_or_rate_with_a_capture_exits_2() {
         "{err}"
     );
 }
+
+#[test]
+fn a_window_ending_at_the_last_sample_period_is_taken_to_half_a_period() {
+    let dir = tempfile::tempdir().unwrap();
+    // 60 s at 1000 Hz whose t_s column starts half a millisecond in: the
+    // data span 0.0005–60.0005 s. The same ends rounded to milliseconds lie
+    // half a period out, which rounding allows; a whole period does not.
+    let p = dir.path().join("half.csv");
+    let mut text = String::from("t_s,a\n");
+    for i in 0..60_000 {
+        text += &format!("{:.4},{}\n", 0.0005 + i as f64 / 1000.0, sine(i));
+    }
+    std::fs::write(&p, text).unwrap();
+    let p = p.to_str().unwrap();
+    for (from, to) in [
+        ("0.000", "60.001"),
+        ("0.0005", "60.0005"),
+        ("0.001", "60.000"),
+    ] {
+        let (code, _, err) = awz(&["--signal", p, "--from-s", from, "--to-s", to]);
+        assert_eq!(code, 0, "{from}–{to}: {err}");
+    }
+    let (code, _, err) = awz(&["--signal", p, "--from-s", "30", "--to-s", "60.002"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("which span 0.0005–60.0005 s"), "{err}");
+
+    // 241 713 samples at 2000 Hz end at 120.8565 s. The message shows that
+    // end, not 120.856 (the last sample); the end itself is taken, while
+    // 120.857 is a whole period (0.5 ms) past it.
+    let p2 = dir.path().join("fast.txt");
+    let text: String = (0..241_713)
+        .map(|i| format!("{:.6}\n", sine(i / 2)))
+        .collect();
+    std::fs::write(&p2, text).unwrap();
+    let p2 = p2.to_str().unwrap();
+    let run = |to: &str| {
+        awz(&[
+            "--signal",
+            p2,
+            "--rate-hz",
+            "2000",
+            "--from-s",
+            "60.428",
+            "--to-s",
+            to,
+        ])
+    };
+    let (code, _, err) = run("120.8565");
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run("120.857");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("which span 0.000–120.8565 s"), "{err}");
+}

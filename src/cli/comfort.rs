@@ -103,7 +103,8 @@ struct Record {
     source: String,
     channel: Option<&'static str>,
     a_mps2: Vec<f64>,
-    /// Sample times (captures only; empty for a plain signal).
+    /// Sample times: a capture's, or a signal's `t_s` column (empty for a
+    /// one-column signal, whose samples are `t0_s + i / fs_hz`).
     t_s: Vec<f64>,
     fs_hz: f64,
     t0_s: f64,
@@ -135,7 +136,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
         source: path.to_string(),
         channel: None,
         a_mps2: s.a_mps2,
-        t_s: Vec::new(),
+        t_s: s.t_s,
         fs_hz,
         t0_s: s.t0_s,
     })
@@ -169,6 +170,48 @@ fn read_capture(path: &str, channel: ChannelArg) -> Result<Record, CliError> {
     })
 }
 
+/// The span samples `t_s[r]` cover at `fs_hz`: from the first sample to one
+/// period past the last.
+fn stretch_span(t_s: &[f64], r: &std::ops::Range<usize>, fs_hz: f64) -> (f64, f64) {
+    (t_s[r.start], t_s[r.end - 1] + 1.0 / fs_hz)
+}
+
+/// The span a record covers: its first sample to one period past its last.
+fn record_span(rec: &Record) -> (f64, f64) {
+    if rec.t_s.is_empty() {
+        (rec.t0_s, rec.t0_s + rec.a_mps2.len() as f64 / rec.fs_hz)
+    } else {
+        stretch_span(&rec.t_s, &(0..rec.t_s.len()), rec.fs_hz)
+    }
+}
+
+/// Whether the window `[a, b)` lies inside the span `[lo, hi)` sampled at
+/// `fs_hz`, give or take half a sample period: a window end that close to
+/// the data's end picks the same samples as the data's end itself (the
+/// sample boundary nearest to it is the data's), so a time rounded to that
+/// precision is taken. Anything further out would shrink the window. The
+/// 10⁻⁶ of a period covers float noise at exactly half a period (an end
+/// rounded to whole milliseconds at 1000 Hz from half-millisecond data).
+fn covers(lo: f64, hi: f64, fs_hz: f64, a: f64, b: f64) -> bool {
+    let slack = (0.5 + 1e-6) / fs_hz;
+    !(a < lo - slack || b > hi + slack)
+}
+
+/// A time for a message: three decimals, or as many more (up to nine) as
+/// it takes to show it to a thousandth of a sample period, so that a span
+/// end of half-millisecond data, or at rates above 1 kHz, is printed as it
+/// is and not rounded to a value the coverage check would refuse.
+fn fmt_time(t: f64, fs_hz: f64) -> String {
+    let tol = 1e-3 / fs_hz;
+    for d in 3..9 {
+        let text = format!("{t:.d$}");
+        if text.parse::<f64>().is_ok_and(|v| (v - t).abs() <= tol) {
+            return text;
+        }
+    }
+    format!("{t:.9}")
+}
+
 /// Keep the continuous stretch of a capture that holds the window: a window
 /// is never weighted across a dropout, and a dropout is never filled in.
 fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> CliResult {
@@ -176,8 +219,7 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
         return Ok(());
     }
     let stretches = crossride::comfort::signal::continuous_stretches(&rec.t_s, rec.fs_hz);
-    let span =
-        |r: &std::ops::Range<usize>| (rec.t_s[r.start], rec.t_s[r.end - 1] + 1.0 / rec.fs_hz);
+    let span = |r: &std::ops::Range<usize>| stretch_span(&rec.t_s, r, rec.fs_hz);
     let pick = if stretches.len() == 1 {
         Some(stretches[0].clone())
     } else {
@@ -189,7 +231,7 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
             .iter()
             .find(|r| {
                 let (lo, hi) = span(r);
-                a >= lo - 0.5 / rec.fs_hz && b <= hi + 0.5 / rec.fs_hz
+                covers(lo, hi, rec.fs_hz, a, b)
             })
             .cloned()
     };
@@ -198,7 +240,7 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
             .iter()
             .map(|r| {
                 let (lo, hi) = span(r);
-                format!("{lo:.3}–{hi:.3} s")
+                format!("{}–{} s", fmt_time(lo, rec.fs_hz), fmt_time(hi, rec.fs_hz))
             })
             .collect();
         return Err(CliError::input(format!(
@@ -214,21 +256,21 @@ fn select_stretch(rec: &mut Record, from_s: Option<f64>, to_s: Option<f64>) -> C
     Ok(())
 }
 
-/// A window must lie inside the data (half a sample period of slack for
-/// rounding): one that runs past either end is refused, not shrunk.
-fn check_covered(
-    rec: &Record,
-    duration_s: f64,
-    from_s: Option<f64>,
-    to_s: Option<f64>,
-) -> CliResult {
-    let (lo, hi) = (rec.t0_s, rec.t0_s + duration_s);
-    let slack = 0.5 / rec.fs_hz;
+/// A window must lie inside the data, from the first sample to one period
+/// past the last (half a sample period of slack for rounding, see
+/// [`covers`]): one that runs past either end is refused, not shrunk.
+fn check_covered(rec: &Record, from_s: Option<f64>, to_s: Option<f64>) -> CliResult {
+    let (lo, hi) = record_span(rec);
     let (a, b) = (from_s.unwrap_or(lo), to_s.unwrap_or(hi));
-    if a < lo - slack || b > hi + slack {
+    if !covers(lo, hi, rec.fs_hz, a, b) {
+        let t = |v: f64| fmt_time(v, rec.fs_hz);
         return Err(CliError::input(format!(
-            "{}: the window {a:.3}–{b:.3} s is not covered by the data, which span {lo:.3}–{hi:.3} s",
-            rec.source
+            "{}: the window {}–{} s is not covered by the data, which span {}–{} s",
+            rec.source,
+            t(a),
+            t(b),
+            t(lo),
+            t(hi)
         )));
     }
     Ok(())
@@ -247,7 +289,7 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
         (None, None) => return Err(CliError::input("awz: give a CAPTURE or --signal FILE")),
     };
     let duration_s = rec.a_mps2.len() as f64 / rec.fs_hz;
-    check_covered(&rec, duration_s, cfg.from_s, cfg.to_s)?;
+    check_covered(&rec, cfg.from_s, cfg.to_s)?;
     let window = match (cfg.from_s, cfg.to_s) {
         (None, None) => None,
         (f, t) => Some((
