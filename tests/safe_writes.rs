@@ -155,7 +155,8 @@ fn a_full_disk_leaves_the_earlier_output_and_no_partial_file() {
         std::fs::write(&target, b"the earlier output").unwrap();
         let out = disk.at.join(out);
         let (code, _, err) = crossride(&["convert", s(&stem), s(&out), "--force"]);
-        assert_eq!(code, 2, "{err}");
+        // a failed write is not the input's fault: exit 1, not 2
+        assert_eq!(code, 1, "{err}");
         assert!(
             err.contains(s(&target)),
             "error does not name the output: {err}"
@@ -171,6 +172,46 @@ fn a_full_disk_leaves_the_earlier_output_and_no_partial_file() {
             temporaries(&disk.at)
         );
     }
+}
+
+#[test]
+fn an_output_that_cannot_be_written_exits_1_and_unusable_input_exits_2() {
+    // The outputs' folder is a regular file: creating anything under it
+    // fails (ENOTDIR) whoever runs the test, root included.
+    let d = tempfile::tempdir().unwrap();
+    let plain = d.path().join("plain");
+    std::fs::write(&plain, b"not a folder").unwrap();
+    let stem = copy_pair(d.path(), "s");
+    for out in ["o.mcap", "o"] {
+        let out = plain.join(out);
+        let (code, _, err) = crossride(&["convert", s(&stem), s(&out)]);
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains(s(&plain)),
+            "error does not name the output: {err}"
+        );
+    }
+    let (code, err) = survey(
+        &fixture("fieldday-4min.catalog.geojson"),
+        s(&plain.join("report")),
+        &[],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(s(&plain)),
+        "error does not name the output: {err}"
+    );
+    // The input's fault stays exit 2: no such capture, a file that is not
+    // one, an unreadable catalogue.
+    let out = d.path().join("o.mcap");
+    let missing = d.path().join("missing.mcap");
+    for input in [&missing, &plain] {
+        let (code, _, err) = crossride(&["convert", s(input), s(&out)]);
+        assert_eq!(code, 2, "{err}");
+    }
+    let (code, err) = survey(&plain, s(&d.path().join("report")), &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!out.exists() && !d.path().join("report").exists());
 }
 
 /// Run the survey on the fixture with `extra` arguments.

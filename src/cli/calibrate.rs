@@ -93,20 +93,20 @@ impl CalibrateArgs {
 /// [`CliError`] for unreadable input or nothing to calibrate.
 pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     let cfg = a.config()?;
-    let catalog = Catalog::read(&a.catalog)?;
+    let catalog = Catalog::read(&a.catalog).map_err(CliError::bad_input)?;
     let mut caps = Vec::new();
     let given = match &a.passes {
         Some(f) => {
             let text = crossride::safe_io::read_text(f)
                 .map_err(|e| CliError::input(format!("{f}: {e}")))?;
-            Some(passes_from_json(&text, f)?)
+            Some(passes_from_json(&text, f).map_err(CliError::bad_input)?)
         }
         None => None,
     };
     for path in &a.captures {
         caps.push(match &given {
             Some(all) => (
-                crossride::capture::read(path)?,
+                crossride::capture::read(path).map_err(CliError::bad_input)?,
                 all.iter()
                     .filter(|p| a.captures.len() == 1 || p.capture == *path)
                     .cloned()
@@ -116,7 +116,20 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
         });
     }
     let data = CaptureData::pairs(&caps);
-    Ok(calibrate(&data, &catalog, &cfg)?)
+    calibrate(&data, &catalog, &cfg).map_err(calibrate_error)
+}
+
+/// Exit 2 when the passes cannot carry a calibration (none usable, too few
+/// for the vehicle fit, a pass the simulation cannot plan for: its speed,
+/// the catalogue's geometry); exit 1 when the fitted vehicle itself cannot
+/// be simulated, which is the fit's failure, not the input's.
+fn calibrate_error(e: crossride::calibrate::calibration::CalibrateError) -> CliError {
+    use crossride::calibrate::calibration::CalibrateError;
+    use crossride::calibrate::montecarlo::McError;
+    match e {
+        CalibrateError::Mc(McError::Vehicle(_)) => CliError::failed(e),
+        _ => CliError::bad_input(e),
+    }
 }
 
 fn opt(x: Option<f64>) -> String {
@@ -197,9 +210,12 @@ pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
         )));
     }
     let c = calibration(&a)?;
-    c.save(&a.out)?;
+    c.save(&a.out).map_err(CliError::failed)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&c).map_err(CliError::failed)?
+        );
     } else {
         print_human(&c, &a.out);
     }

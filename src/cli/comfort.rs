@@ -117,7 +117,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
                 .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
         })
         .map_err(|e| CliError::input(format!("{path}: {e}")))?;
-    let s = signal::parse_signal(&text, path)?;
+    let s = signal::parse_signal(&text, path).map_err(CliError::bad_input)?;
     let fs_hz = match (rate_hz, s.rate_hz) {
         (Some(r), Some(t)) if ((r - t) / r).abs() > 0.01 => {
             return Err(CliError::input(format!(
@@ -131,7 +131,8 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
             )))
         }
     };
-    s.check_continuous(fs_hz, path)?;
+    s.check_continuous(fs_hz, path)
+        .map_err(CliError::bad_input)?;
     Ok(Record {
         source: path.to_string(),
         channel: None,
@@ -143,7 +144,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
 }
 
 fn read_capture(path: &str, channel: ChannelArg) -> Result<Record, CliError> {
-    let cap = capture::read(path)?;
+    let cap = capture::read(path).map_err(CliError::bad_input)?;
     let ch = match channel {
         ChannelArg::Seat => ChannelName::Seat,
         ChannelArg::Floor => ChannelName::Floor,
@@ -308,7 +309,7 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
 }
 
 fn print_json(rec: &Record, ev: &Evaluation) -> CliResult {
-    let mut v = serde_json::to_value(ev)?;
+    let mut v = serde_json::to_value(ev).map_err(CliError::failed)?;
     if let Some(o) = v.as_object_mut() {
         o.insert("source".into(), rec.source.clone().into());
         o.insert("channel".into(), rec.channel.into());
@@ -316,14 +317,14 @@ fn print_json(rec: &Record, ev: &Evaluation) -> CliResult {
         o.insert("from_s".into(), (ev.from_s + rec.t0_s).into());
         o.insert("to_s".into(), (ev.to_s + rec.t0_s).into());
     }
-    emit(&(serde_json::to_string_pretty(&v)? + "\n"))
+    emit(&(serde_json::to_string_pretty(&v).map_err(CliError::failed)? + "\n"))
 }
 
 /// Write to stdout; a closed pipe (`| head`) is not an error.
 fn emit(text: &str) -> CliResult {
     use std::io::Write;
     match std::io::stdout().lock().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::from(e)),
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::failed(e)),
         _ => Ok(()),
     }
 }

@@ -34,9 +34,9 @@ pub struct DiagnoseArgs {
 /// # Errors
 /// [`CliError`] (exit 2) for unreadable input or too few usable passes.
 pub fn diagnosis(a: &DiagnoseArgs) -> Result<Diagnosis, CliError> {
-    let catalog = Catalog::read(&a.catalog)?;
+    let catalog = Catalog::read(&a.catalog).map_err(CliError::bad_input)?;
     let cal = match &a.calibration {
-        Some(f) => Some(Calibration::load(f)?),
+        Some(f) => Some(Calibration::load(f).map_err(CliError::bad_input)?),
         None => None,
     };
     let caps = a
@@ -105,15 +105,18 @@ fn print_human(d: &Diagnosis) {
 pub fn run_diagnose(a: DiagnoseArgs) -> CliResult {
     let d = diagnosis(&a)?;
     if let Some(dir) = &a.svg {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("{dir}: {e}")))?;
+        std::fs::create_dir_all(dir).map_err(|e| CliError::failure(format!("{dir}: {e}")))?;
         for f in &d.figures {
             let path = std::path::Path::new(dir).join(format!("{}.svg", f.id));
             crossride::safe_io::atomic_write(&path, f.to_svg(720.0, 420.0).as_bytes())
-                .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+                .map_err(|e| CliError::failure(format!("{}: {e}", path.display())))?;
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&d)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&d).map_err(CliError::failed)?
+        );
     } else {
         print_human(&d);
     }

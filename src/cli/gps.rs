@@ -67,7 +67,7 @@ fn load(src: &Source) -> Result<NmeaReport, CliError> {
             Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }
         Source::Capture(path) => {
-            let cap = crossride::capture::read(path)?;
+            let cap = crossride::capture::read(path).map_err(CliError::bad_input)?;
             // the GPS of a damaged capture is incomplete: say so
             for w in crossride::capture::damage_warnings(&cap) {
                 eprintln!("warning: {w}");
@@ -82,8 +82,12 @@ pub fn run_gps(a: GpsArgs) -> CliResult {
     let src = resolve(&a.file);
     let report = load(&src)?;
     let out = match (a.json, a.dropped) {
-        (true, false) => serde_json::to_string_pretty(&report.fixes)? + "\n",
-        (true, true) => serde_json::to_string_pretty(&report.dropped)? + "\n",
+        (true, false) => {
+            serde_json::to_string_pretty(&report.fixes).map_err(CliError::failed)? + "\n"
+        }
+        (true, true) => {
+            serde_json::to_string_pretty(&report.dropped).map_err(CliError::failed)? + "\n"
+        }
         (false, false) => table(&report.fixes),
         (false, true) => dropped_table(&report),
     };
@@ -101,7 +105,7 @@ fn emit(text: &str) -> CliResult {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::input(format!("writing output: {e}")))
+            Err(CliError::failure(format!("writing output: {e}")))
         }
         _ => Ok(()),
     }

@@ -26,7 +26,7 @@ pub struct InfoArgs {
 #[command(
     after_help = "Exit codes: 0 converted; 2 unusable input or output (no such \
 input, output directory missing, output is the input or a link to it, output exists without \
---force); 3 partial: the input was damaged (truncated, corrupt chunks skipped), the output holds \
+--force); 1 the output could not be written (an I/O error); 3 partial: the input was damaged (truncated, corrupt chunks skipped), the output holds \
 only what was readable and the damage is listed on stderr (and under \"warnings\" with --json). \
 Outputs are written to a temporary beside them and renamed into place: a failed write leaves \
 no partial file."
@@ -49,10 +49,11 @@ pub struct ConvertArgs {
 
 /// `crossride info`.
 pub fn run_info(a: InfoArgs) -> CliResult {
-    let cap = capture::read(&a.capture)?;
+    let cap = capture::read(&a.capture).map_err(CliError::bad_input)?;
     let info = capture::info(&cap);
     if a.json {
-        emit(&format!("{}\n", serde_json::to_string_pretty(&info)?));
+        let text = serde_json::to_string_pretty(&info).map_err(CliError::failed)?;
+        emit(&format!("{text}\n"));
     } else {
         emit(&human_info(&info));
     }
@@ -250,20 +251,21 @@ fn damage_and_dropouts(cap: &capture::Capture) -> (Vec<String>, Vec<String>) {
 /// `crossride convert`.
 ///
 /// # Errors
-/// Exit 2 for unusable input or output, exit 3 (after writing) when the
-/// input was damaged and data was lost.
+/// Exit 2 for unusable input or an output refused before reading (see
+/// [`check_output`]), 1 when writing the output fails, exit 3 (after
+/// writing) when the input was damaged and data was lost.
 pub fn run_convert(a: ConvertArgs) -> CliResult {
     let plan = convert_plan(&a)?;
-    let input = capture::resolve(&plan.input)?;
+    let input = capture::resolve(&plan.input).map_err(CliError::bad_input)?;
     check_output(&input, &plan.output, a.force)?;
-    let cap = capture::read(&plan.input)?;
+    let cap = capture::read(&plan.input).map_err(CliError::bad_input)?;
     let written = match &plan.output {
         CapturePath::Mcap(p) => {
-            capture::write_mcap(&cap, p.as_ref(), &plan.mcap)?;
+            capture::write_mcap(&cap, p.as_ref(), &plan.mcap).map_err(CliError::failed)?;
             vec![p.clone()]
         }
         CapturePath::CsvStem(s) => {
-            let (x, y) = capture::write_csv(&cap, s.as_ref())?;
+            let (x, y) = capture::write_csv(&cap, s.as_ref()).map_err(CliError::failed)?;
             vec![x, y]
         }
     };

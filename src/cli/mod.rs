@@ -4,7 +4,8 @@
 //! struct lives in the file of its area), then each area's `run` validates the
 //! arguments into the library's own configuration types and calls the library.
 //! `Args` never reach the library modules. [`run`] maps the outcome to the exit
-//! code: 0 success, 2 unusable input, 3 partial result.
+//! code: 0 success, 2 unusable input, 3 partial result, 1 anything else (see
+//! [`CliError`]).
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -80,6 +81,23 @@ pub fn input_files(captures: &[String], extra: &[&String]) -> Vec<std::path::Pat
 }
 
 /// A failure the user must see: the message names the file and the place.
+///
+/// The exit code says whose fault it is, and every error is given its code
+/// where it arises (there is no blanket conversion from library errors):
+///
+/// - **2**, unusable input ([`CliError::input`], [`CliError::bad_input`]):
+///   a capture, catalogue, signal, profile, passes or calibration file that
+///   cannot be read or makes no sense; a bad argument or combination of
+///   them, an output path refused before anything is done (it is an input,
+///   its folder is missing, it exists without `--force`); a computation
+///   refused because of what it was given (nothing usable to calibrate on,
+///   a simulation the arguments or the calibration file cannot plan).
+/// - **3**, partial result ([`CliError::partial`]): the work was done, but
+///   damaged input lost data on the way.
+/// - **1**, anything else ([`CliError::failure`]): writing an output failed
+///   (an I/O error creating, writing or renaming a report, calibration or
+///   converted capture, or stdout), serialising our own results failed, or
+///   an internal computation failed on input that was accepted.
 #[derive(Debug)]
 pub struct CliError {
     /// Exit code: 2 unusable input, 3 partial result, 1 anything else.
@@ -105,11 +123,25 @@ impl CliError {
             message: message.into(),
         }
     }
-}
 
-impl<E: std::fmt::Display> From<E> for CliError {
-    fn from(e: E) -> Self {
+    /// A failure that is not the input's (exit code 1): an output could not
+    /// be written, or an internal step failed.
+    pub fn failure(message: impl Into<String>) -> Self {
+        CliError {
+            code: 1,
+            message: message.into(),
+        }
+    }
+
+    /// A library error caused by the input (exit code 2), for `map_err`.
+    pub fn bad_input(e: impl std::fmt::Display) -> Self {
         CliError::input(e.to_string())
+    }
+
+    /// A library error that is not the input's (exit code 1), for
+    /// `map_err`: writing an output, serialising a result.
+    pub fn failed(e: impl std::fmt::Display) -> Self {
+        CliError::failure(e.to_string())
     }
 }
 
@@ -132,7 +164,7 @@ pub fn read_with_passes(
     ),
     CliError,
 > {
-    let cap = crossride::capture::read(path)?;
+    let cap = crossride::capture::read(path).map_err(CliError::bad_input)?;
     let (passes, summary) =
         crossride::places::analyze(&cap, catalog, &crossride::places::PassConfig::default());
     if let Some(e) = summary.error {

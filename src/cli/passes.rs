@@ -57,7 +57,7 @@ fn failed(capture: &str, error: String) -> CaptureSummary {
 /// the others go on.
 pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
     let cfg = args.config()?;
-    let catalog = Catalog::read(&args.catalog)?;
+    let catalog = Catalog::read(&args.catalog).map_err(CliError::bad_input)?;
     let mut rep = PassReport::default();
     for path in &args.captures {
         match crossride::capture::read(path) {
@@ -181,7 +181,10 @@ fn far_hint(rep: &PassReport) -> Option<String> {
 pub fn run_passes(a: PassesArgs) -> CliResult {
     let rep = report(&a)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rep)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&rep).map_err(CliError::failed)?
+        );
     } else if a.csv {
         println!("{}", crossride::places::table::CSV_HEADER);
         for p in &rep.passes {

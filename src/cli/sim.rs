@@ -276,16 +276,21 @@ pub fn run_simulate(a: SimulateArgs) -> CliResult {
         )));
     }
     let cfg: PassConfig = opts.config(a.tracks, k, a.speed_kmh);
-    let s = summarize(&model_values(&cfg, &ext, opts.runs, opts.seed)?);
+    // The plan comes from the arguments and the calibration file alone.
+    let s =
+        summarize(&model_values(&cfg, &ext, opts.runs, opts.seed).map_err(CliError::bad_input)?);
     let window_m = cfg.section.window_m;
     if a.json {
         let mut v = summary_json(&s, window_m);
-        v["model"] = serde_json::to_value(&ext)?;
+        v["model"] = serde_json::to_value(&ext).map_err(CliError::failed)?;
         if let Some(path) = &a.calibration {
             let ks = json!({ "severity": a.severity.map(|s| s.name()), "k": k });
             v["calibration"] = calibration_json(path, ks);
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(CliError::failed)?
+        );
     } else {
         if let Some(path) = &a.calibration {
             let from = a
@@ -325,7 +330,8 @@ fn run_table(
     ext: &Extension,
 ) -> CliResult {
     let ks = table_ks(cal);
-    let cells = grid_ext(opts, ks.map(|k| k.0), ext)?;
+    // The plan comes from the arguments and the calibration file alone.
+    let cells = grid_ext(opts, ks.map(|k| k.0), ext).map_err(CliError::bad_input)?;
     if a.json {
         let mut v = json!({ "cells": cells_json(&cells), "model": ext });
         if let Some(path) = &a.calibration {
@@ -338,7 +344,10 @@ fn run_table(
                 .collect();
             v["calibration"] = calibration_json(path, per.into());
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(CliError::failed)?
+        );
         return Ok(());
     }
     if let Some(path) = &a.calibration {
@@ -416,7 +425,7 @@ fn print_cells(cells: &[Cell], runs: usize) {
 
 /// `crossride profile`.
 pub fn run_profile(a: ProfileArgs) -> CliResult {
-    let spec = ProfileSpec::new(a.k, a.length_m, a.dx_m)?;
+    let spec = ProfileSpec::new(a.k, a.length_m, a.dx_m).map_err(CliError::bad_input)?;
     if a.method == Method::Eq6 && spec.samples as f64 * spec.harmonics() as f64 > 1e9 {
         return Err(CliError::input(format!(
             "--method eq6 with {} samples would sum {} harmonics each: use --method fft",
@@ -434,7 +443,7 @@ pub fn run_profile(a: ProfileArgs) -> CliResult {
         let out = json!({ "k": a.k, "dx_m": p.dx_m, "length_m": p.length_m(),
             "harmonics": spec.harmonics(), "n_max_cpm": spec.harmonics() as f64 * spec.dn_cpm(),
             "fit": fit, "h_m": p.heights_m });
-        println!("{}", serde_json::to_string(&out)?);
+        println!("{}", serde_json::to_string(&out).map_err(CliError::failed)?);
     } else {
         print!("{}", profile_to_csv(&p));
     }
@@ -445,13 +454,16 @@ pub fn run_profile(a: ProfileArgs) -> CliResult {
 pub fn run_iri(a: IriArgs) -> CliResult {
     let text = crossride::safe_io::read_text(&a.profile)
         .map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
-    let p = profile_from_csv(&text, &a.profile)?;
+    let p = profile_from_csv(&text, &a.profile).map_err(CliError::bad_input)?;
     let iri = iri_m_per_km(&p).map_err(|e| CliError::input(format!("{}: {e}", a.profile)))?;
     let fit = fit_profile(&p).ok();
     if a.json {
         let out = json!({ "file": a.profile, "iri_m_per_km": iri, "length_m": p.length_m(),
             "dx_m": p.dx_m, "fit": fit });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&out).map_err(CliError::failed)?
+        );
     } else {
         println!(
             "{}: IRI {:.3} m/km over {:.1} m (spacing {} m)",
@@ -476,12 +488,17 @@ pub fn run_iri(a: IriArgs) -> CliResult {
 /// `crossride replicate-paper`.
 pub fn run_replicate(a: ReplicateArgs) -> CliResult {
     let opts = grid_options(a.runs, a.seed, a.groove_depth_m, 20.0)?;
-    let cells = grid(&opts, SEVERITIES.map(|s| s.1))?;
-    let fits = best_k(&opts)?;
+    // The paper's fixed plan with checked --runs/--groove-depth-m: a
+    // failure to simulate it is ours, not the input's.
+    let cells = grid(&opts, SEVERITIES.map(|s| s.1)).map_err(CliError::failed)?;
+    let fits = best_k(&opts).map_err(CliError::failed)?;
     if a.json {
         let out = json!({ "runs": opts.runs, "seed": opts.seed, "groove_depth_m": opts.groove_depth_m,
             "cells": cells_json(&cells), "best_k": fits });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&out).map_err(CliError::failed)?
+        );
         return Ok(());
     }
     print_cells(&cells, opts.runs);

@@ -483,9 +483,9 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     let cfg = a.config()?;
     check_out(a)?;
     let bars = Bars { on: cfg.progress };
-    let catalog = Catalog::read(&a.catalog)?;
+    let catalog = Catalog::read(&a.catalog).map_err(CliError::bad_input)?;
     let given = match &a.calibration {
-        Some(f) => Some(Calibration::load(f)?),
+        Some(f) => Some(Calibration::load(f).map_err(CliError::bad_input)?),
         None => None,
     };
     let mut clock = Clock::default();
@@ -541,7 +541,7 @@ pub fn survey(a: &SurveyArgs) -> Result<(SurveyReport, Vec<PathBuf>), CliError> 
     clock.lap("assembly");
     r.timings_s = clock.laps.clone();
     let sp = bars.spinner("writing");
-    let files = write_all(std::path::Path::new(&a.out), &r)?;
+    let files = write_all(std::path::Path::new(&a.out), &r).map_err(CliError::failed)?;
     sp.finish_and_clear();
     Ok((r, files))
 }
@@ -679,7 +679,7 @@ pub fn run_survey(a: SurveyArgs) -> CliResult {
     if a.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json_summary(&r, &files))?
+            serde_json::to_string_pretty(&json_summary(&r, &files)).map_err(CliError::failed)?
         );
     } else {
         print!("{}", human(&r, &a.out));
