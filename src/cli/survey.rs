@@ -6,7 +6,8 @@
 //! Exit 0 when complete, 3 when partial (a capture unreadable or damaged, a
 //! place never driven, a severity without passes, no calibration, a real
 //! diagnosis failure: the report says what and why), 2 for unusable
-//! arguments.
+//! arguments or input (catalogue, calibration file), 1 when the report
+//! files cannot be written.
 use super::{CliError, CliResult};
 use clap::Args;
 use crossride::calibrate::calibration::CalibrateConfig;
@@ -264,9 +265,9 @@ pub fn check_out(a: &SurveyArgs) -> CliResult {
 /// Run the whole survey and write the files; the report and the files written.
 ///
 /// # Errors
-/// [`CliError`] (exit 2) for an unusable catalogue, calibration file,
-/// `--runs`, or an output folder that cannot or must not be written
-/// ([`check_out`]).
+/// [`CliError`]: exit 2 for an unusable catalogue, calibration file,
+/// `--runs`, or an output folder that must not be written ([`check_out`]);
+/// exit 1 when the files cannot be written.
 pub fn survey(a: &SurveyArgs) -> Result<(Survey, Vec<PathBuf>), CliError> {
     let planned = a.config()?;
     check_out(a)?;
@@ -274,9 +275,9 @@ pub fn survey(a: &SurveyArgs) -> Result<(Survey, Vec<PathBuf>), CliError> {
         on: planned.progress,
         bar: None,
     };
-    let r = crossride::survey::run(&planned.survey, &mut bars)?;
+    let r = crossride::survey::run(&planned.survey, &mut bars).map_err(CliError::bad_input)?;
     bars.spinner("writing", "report files");
-    let files = write_all(std::path::Path::new(&a.out), &r)?;
+    let files = write_all(std::path::Path::new(&a.out), &r).map_err(CliError::failed)?;
     bars.finish();
     Ok((r, files))
 }
@@ -414,7 +415,7 @@ pub fn run_survey(a: SurveyArgs) -> CliResult {
     if a.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&json_summary(&r, &files))?
+            serde_json::to_string_pretty(&json_summary(&r, &files)).map_err(CliError::failed)?
         );
     } else {
         print!("{}", human(&r, &a.out));
