@@ -81,10 +81,10 @@ mod tests {
     use crate::road::geometry::Crossing;
     use crate::vehicle::QuarterCarParams;
 
-    fn cfg(kmh: f64) -> PassConfig {
+    fn cfg(speed_kmh: f64) -> PassConfig {
         PassConfig {
             section: section(&Crossing::paper(2), 6.0),
-            speed_mps: kmh / 3.6,
+            speed_mps: speed_kmh / 3.6,
             fs_hz: 1000.0,
             params: QuarterCarParams::default(),
         }

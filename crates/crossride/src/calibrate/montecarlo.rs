@@ -501,12 +501,12 @@ mod tests {
     use super::*;
     use crate::road::geometry::Crossing;
 
-    fn cfg(kmh: f64, depth: f64) -> PassConfig {
+    fn cfg(speed_kmh: f64, depth_m: f64) -> PassConfig {
         let mut c = Crossing::paper(2);
-        c.groove_depth_m = depth;
+        c.groove_depth_m = depth_m;
         PassConfig {
             section: Section::crossing(c, 5.0, 20.0),
-            speed_mps: kmh / 3.6,
+            speed_mps: speed_kmh / 3.6,
             fs_hz: 1000.0,
             params: QuarterCarParams::default(),
         }

@@ -587,8 +587,8 @@ fn summarise(
     nf: usize,
     iterations: usize,
     converged: bool,
-    sd: f64,
-    tau: f64,
+    sd_mps2: f64,
+    tau_samples: f64,
 ) -> VehicleFit {
     let params = prob.params_of(&x[..nf]);
     let estimates = ALL_PARAMS
@@ -638,8 +638,8 @@ fn summarise(
         shifts_s: x[nf..].to_vec(),
         iterations,
         converged,
-        residual_sd_mps2: sd,
-        autocorr_samples: tau,
+        residual_sd_mps2: sd_mps2,
+        autocorr_samples: tau_samples,
         ssr: 0.0,
     }
 }
@@ -681,15 +681,15 @@ fn rms(x: &[f64]) -> f64 {
 }
 
 /// Measured and predicted a_wz of a pass (Wk over the whole segment, RMS
-/// over the window), plus the mean square `rough_ms` of the road's random
-/// part added to the prediction.
+/// over the window), plus the mean square `rough_ms_m2ps4` ((m/s²)²) of the
+/// road's random part added to the prediction.
 pub fn pass_awz(
     params: &QuarterCarParams,
     pass: &BumpPass,
     shift_s: f64,
-    rough_ms: f64,
+    rough_ms_m2ps4: f64,
 ) -> (f64, f64) {
-    pass_awz_ext(params, &Extension::None, pass, shift_s, rough_ms)
+    pass_awz_ext(params, &Extension::None, pass, shift_s, rough_ms_m2ps4)
 }
 
 /// [`pass_awz`] with the base model extended by `ext`.
@@ -698,7 +698,7 @@ pub fn pass_awz_ext(
     ext: &Extension,
     pass: &BumpPass,
     shift_s: f64,
-    rough_ms: f64,
+    rough_ms_m2ps4: f64,
 ) -> (f64, f64) {
     let Some(d) = Runner::new(params, ext, pass.fs_hz) else {
         return (f64::NAN, f64::NAN);
@@ -711,7 +711,7 @@ pub fn pass_awz_ext(
     let meas = sos.sosfilt_settled(&pass.seat_mps2);
     let pred = sos.sosfilt(&sim);
     let pm = rms(&pred[w.clone()]);
-    (rms(&meas[w.clone()]), (pm * pm + rough_ms).sqrt())
+    (rms(&meas[w.clone()]), (pm * pm + rough_ms_m2ps4).sqrt())
 }
 
 /// R² of `pred` against `meas` (1 − SSE/SST).
@@ -722,15 +722,16 @@ pub fn r_squared(meas: &[f64], pred: &[f64]) -> f64 {
     1.0 - sse / sst
 }
 
-/// Validate `params` on `passes` with their `shifts_s`; `rough_ms` per pass
-/// is the mean square a_wz of the road's random part at that pass.
+/// Validate `params` on `passes` with their `shifts_s`; `rough_ms_m2ps4` per
+/// pass is the mean square a_wz ((m/s²)²) of the road's random part at that
+/// pass.
 pub fn validate(
     params: &QuarterCarParams,
     passes: &[BumpPass],
     shifts_s: &[f64],
-    rough_ms: &[f64],
+    rough_ms_m2ps4: &[f64],
 ) -> Validation {
-    validate_ext(params, &Extension::None, passes, shifts_s, rough_ms)
+    validate_ext(params, &Extension::None, passes, shifts_s, rough_ms_m2ps4)
 }
 
 /// [`validate`] with the base model extended by `ext`.
@@ -739,7 +740,7 @@ pub fn validate_ext(
     ext: &Extension,
     passes: &[BumpPass],
     shifts_s: &[f64],
-    rough_ms: &[f64],
+    rough_ms_m2ps4: &[f64],
 ) -> Validation {
     let mut v = Validation::default();
     let (mut es, mut ys, mut ef, mut yf) = (0.0, 0.0, 0.0, 0.0);
@@ -748,7 +749,7 @@ pub fn validate_ext(
         return v;
     };
     for (i, p) in passes.iter().enumerate() {
-        let (m, pr) = pass_awz_ext(params, ext, p, shifts_s[i], rough_ms[i]);
+        let (m, pr) = pass_awz_ext(params, ext, p, shifts_s[i], rough_ms_m2ps4[i]);
         v.awz_measured.push(m);
         v.awz_predicted.push(pr);
         let r = p.fit_range();
@@ -779,19 +780,24 @@ pub fn validate_ext(
 mod tests {
     use super::*;
 
-    fn synthetic(params: &QuarterCarParams, kmh: f64, shift: f64) -> BumpPass {
-        synthetic_ext(params, &Extension::None, kmh, shift)
+    fn synthetic(params: &QuarterCarParams, speed_kmh: f64, shift_s: f64) -> BumpPass {
+        synthetic_ext(params, &Extension::None, speed_kmh, shift_s)
     }
 
-    fn synthetic_ext(params: &QuarterCarParams, ext: &Extension, kmh: f64, shift: f64) -> BumpPass {
+    fn synthetic_ext(
+        params: &QuarterCarParams,
+        ext: &Extension,
+        speed_kmh: f64,
+        shift_s: f64,
+    ) -> BumpPass {
         let bump = Bump {
             chord_m: 3.6,
             height_m: 0.075,
             lead_m: 5.0,
         };
-        let v = kmh / 3.6;
+        let v = speed_kmh / 3.6;
         let mut p = BumpPass {
-            label: format!("{kmh}"),
+            label: format!("{speed_kmh}"),
             bump,
             speed_mps: v,
             t_start_s: 10.0,
@@ -803,7 +809,7 @@ mod tests {
         let n = ((SEGMENT_PRE_S + p.window_s() + SEGMENT_POST_S) * 1000.0) as usize;
         p.seat_mps2 = vec![0.0; n];
         let d = Runner::new(params, ext, 1000.0).unwrap();
-        let (s, f) = simulate_pass(&d, &p, shift);
+        let (s, f) = simulate_pass(&d, &p, shift_s);
         p.seat_mps2 = s;
         p.floor_mps2 = f;
         p
