@@ -163,7 +163,8 @@ pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<
         .collect()
 }
 
-/// A grid from `lo` to `hi` in steps of `step`.
+/// A grid from `lo` to `hi` in steps of `step`, all three in the unit of
+/// the parameter gridded (m, s or dimensionless).
 fn grid(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     let n = ((hi - lo) / step).round() as usize;
     (0..=n).map(|k| lo + k as f64 * step).collect()
@@ -655,10 +656,10 @@ mod tests {
         }
     }
 
-    /// A pass over `place` at `kmh` with 4 s of record before the window
-    /// and 1.2 s after, and that record's length in samples.
-    fn raw_at(place: &Place, kmh: f64) -> (Raw<'_>, usize) {
-        let v = kmh / 3.6;
+    /// A pass over `place` at `speed_kmh` with 4 s of record before the
+    /// window and 1.2 s after, and that record's length in samples.
+    fn raw_at(place: &Place, speed_kmh: f64) -> (Raw<'_>, usize) {
+        let v = speed_kmh / 3.6;
         let n = ((4.0 + place.window_m() / v + 1.2) * 1000.0) as usize;
         let raw = Raw {
             place,

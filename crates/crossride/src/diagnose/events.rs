@@ -179,7 +179,7 @@ pub fn collect(data: &[CaptureData], catalog: &Catalog) -> (Vec<Event>, Vec<Stri
             };
             match Event::new(&raw, std::mem::take(&mut seat), std::mem::take(&mut floor)) {
                 Some(mut e) => {
-                    let s = |t: f64| track.as_ref()?.at(t).map(|p| p.s_m);
+                    let s = |t_s: f64| track.as_ref()?.at(t_s).map(|p| p.s_m);
                     if let (Some(a), Some(b)) = (s(e.t0_s), s(e.t_window_s)) {
                         let v = (b - a).abs() / (e.t_window_s - e.t0_s);
                         if v.is_finite() && v > 0.5 {
@@ -232,7 +232,7 @@ impl Event {
             PlaceKind::Bump(_) => (true, None),
             PlaceKind::Crossing(c) => (false, c.severity),
         };
-        let idx = |t: f64| (((t - ts) * fs).round().max(0.0) as usize).min(seat.len());
+        let idx = |t_s: f64| (((t_s - ts) * fs).round().max(0.0) as usize).min(seat.len());
         let range = match &place.kind {
             PlaceKind::Bump(b) => {
                 idx(t0 + b.lead_m / v - 0.3)..idx(t0 + (b.lead_m + b.chord_m) / v + 1.0)
@@ -506,8 +506,8 @@ pub struct Score {
 }
 
 impl Score {
-    /// A score of `primary` alone (a cause judged on something other than
-    /// the seat and floor residual).
+    /// A score of `primary` (dimensionless) alone (a cause judged on
+    /// something other than the seat and floor residual).
     pub fn nan(primary: f64) -> Score {
         Score {
             primary,

@@ -108,7 +108,8 @@ pub fn refit_selected(
     out
 }
 
-/// `ext` with its reported parameter set to `v` (other parameters kept).
+/// `ext` with its reported parameter set to `v`, in that parameter's own unit
+/// (m, s or dimensionless; other parameters kept).
 fn with_value(ext: &Extension, v: f64) -> Extension {
     match ext.clone() {
         Extension::Wheelbase { rear_share, .. } => Extension::Wheelbase {

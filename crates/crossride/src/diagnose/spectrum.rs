@@ -253,11 +253,16 @@ mod tests {
     }
 
     /// Footprint estimated on one simulated approach: class-k road under a
-    /// `contact_m` moving average, the base car at `kmh`, 0.003 g noise.
-    fn estimate_on_simulated_road(contact_m: f64, kmh: f64, k: f64, seed: u64) -> Option<f64> {
+    /// `contact_m` moving average, the base car at `speed_kmh`, 0.003 g noise.
+    fn estimate_on_simulated_road(
+        contact_m: f64,
+        speed_kmh: f64,
+        k: f64,
+        seed: u64,
+    ) -> Option<f64> {
         use crate::rng::Stream;
         use crate::road::geometry::Section;
-        let (fs, v, dx) = (1000.0, kmh / 3.6, 0.005);
+        let (fs, v, dx) = (1000.0, speed_kmh / 3.6, 0.005);
         let p = QuarterCarParams::default();
         let road = Section::plain(80.0, k, 0.0)
             .sample(dx, &mut Stream::new(seed, 3))
