@@ -86,25 +86,31 @@ pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
         .collect()
 }
 
-/// The highest speed up to which `awz` (at `speeds`, increasing) stays
-/// below `bound`, linearly interpolated; `None` when `awz[0] >= bound`.
-pub fn advisory_speed(speeds: &[f64], awz: &[f64], bound: f64) -> Option<f64> {
+/// The highest speed up to which `awz` (m/s², at `speeds`, increasing, in
+/// the unit the result is in) stays below `bound_mps2`, linearly
+/// interpolated; `None` when `awz[0] >= bound_mps2`.
+pub fn advisory_speed(speeds: &[f64], awz: &[f64], bound_mps2: f64) -> Option<f64> {
     // NaN counts as above the bound.
-    let below = |x: f64| x < bound;
+    let below = |a_mps2: f64| a_mps2 < bound_mps2;
     if !below(*awz.first()?) {
         return None;
     }
     for i in 0..awz.len().saturating_sub(1) {
         let (a, b) = (awz[i], awz[i + 1]);
         if !below(b) {
-            let f = if b > a { (bound - a) / (b - a) } else { 0.0 };
+            let f = if b > a {
+                (bound_mps2 - a) / (b - a)
+            } else {
+                0.0
+            };
             return Some(speeds[i] + f * (speeds[i + 1] - speeds[i]));
         }
     }
     speeds.last().copied()
 }
 
-/// The model of crossing `c` at `k` (and mean a_wz at the ends of `ci`).
+/// The model of crossing `c` at roughness `k` (dimensionless; and mean a_wz
+/// at the ends of `ci`).
 ///
 /// # Errors
 /// [`McError`] when the section cannot be simulated.
@@ -291,10 +297,10 @@ pub fn crossing_reports(
         .collect()
 }
 
-fn awz_at(c: &CrossingReport, v: f64) -> Option<f64> {
+fn awz_at(c: &CrossingReport, speed_kmh: f64) -> Option<f64> {
     c.model
         .iter()
-        .find(|m| m.speed_kmh == v)
+        .find(|m| m.speed_kmh == speed_kmh)
         .map(|m| m.awz_advisory)
 }
 

@@ -108,8 +108,8 @@ pub trait Progress {
     /// The current stage is at `what`; `done` says whether that item is
     /// finished (a counted stage advances) or just started.
     fn item(&mut self, _what: &str, _done: bool) {}
-    /// `stage` ended after `seconds` of wall clock.
-    fn end(&mut self, _stage: Stage, _seconds: f64) {}
+    /// `stage` ended after `elapsed_s` seconds of wall clock.
+    fn end(&mut self, _stage: Stage, _elapsed_s: f64) {}
 }
 
 /// Shows nothing.
