@@ -154,11 +154,11 @@ pub fn crossings_geojson(r: &Survey) -> Value {
         .crossings
         .iter()
         .map(|c| {
-            let at = |v: f64| {
+            let at = |speed_kmh: f64| {
                 num(c
                     .model
                     .iter()
-                    .find(|m| m.speed_kmh == v)
+                    .find(|m| m.speed_kmh == speed_kmh)
                     .map(|m| m.awz_mean))
             };
             json!({

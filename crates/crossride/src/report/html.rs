@@ -234,8 +234,8 @@ pub fn map_svg(r: &Survey, width_px: f64, height_px: f64) -> String {
         .max((n1 - n0) / (height_px - 2.0 * margin))
         .max(1e-3);
     let (ec, nc) = (0.5 * (e0 + e1), 0.5 * (n0 + n1));
-    let px = |e: f64| width_px / 2.0 + (e - ec) / span;
-    let py = |nn: f64| height_px / 2.0 - (nn - nc) / span;
+    let px = |e_m: f64| width_px / 2.0 + (e_m - ec) / span;
+    let py = |n_m: f64| height_px / 2.0 - (n_m - nc) / span;
     for (c, (e, nn)) in pts.iter().zip(&en) {
         let sev = c
             .estimated_severity
