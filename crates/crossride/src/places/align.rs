@@ -140,14 +140,15 @@ fn interp(x: &[f64], t: f64) -> Option<f64> {
     Some(x[i] + f * (x.get(i + 1).copied().unwrap_or(x[i]) - x[i]))
 }
 
-/// Fractional index where the non-decreasing `d` first reaches `target`.
-fn inverse(d: &[f64], target: f64) -> Option<f64> {
-    let k = d.partition_point(|&x| x < target);
+/// Fractional index where the non-decreasing distance `d` (m) first reaches
+/// `target_m`.
+fn inverse(d: &[f64], target_m: f64) -> Option<f64> {
+    let k = d.partition_point(|&x| x < target_m);
     if k == 0 || k >= d.len() {
         return None;
     }
     let (a, b) = (d[k - 1], d[k]);
-    Some(k as f64 - 1.0 + if b > a { (target - a) / (b - a) } else { 0.0 })
+    Some(k as f64 - 1.0 + if b > a { (target_m - a) / (b - a) } else { 0.0 })
 }
 
 /// Flangeway grooves of a crossing: `(entry, exit)` metres from the
@@ -208,24 +209,32 @@ impl Stretch {
     /// The detector for a tire of footprint `contact_m` (0: a point). A
     /// groove of width `w` averaged over `L` has its down and up ramps
     /// `max(L, w)` apart, each `min(L, w)` long, about the groove's centre:
-    /// `g` is smoothed over a ramp and the doublet spans `max(L, w)`.
-    fn new(x: &[f64], d: Vec<f64>, place: &Place, v: f64, rate: f64, contact_m: f64) -> Stretch {
+    /// `g` is smoothed over a ramp and the doublet spans `max(L, w)`. The
+    /// stretch is driven at about `v_mps`, sampled at `rate_hz`.
+    fn new(
+        x: &[f64],
+        d: Vec<f64>,
+        place: &Place,
+        v_mps: f64,
+        rate_hz: f64,
+        contact_m: f64,
+    ) -> Stretch {
         let gr = grooves(place);
         let w = gr.first().map_or(0.1, |(a, b)| b - a);
         let span_m = w.max(contact_m);
-        let ramp = (0.5 * w.min(contact_m) / v * rate).round() as usize;
+        let ramp = (0.5 * w.min(contact_m) / v_mps * rate_hz).round() as usize;
         let g = if ramp == 0 {
             whiten(x)
         } else {
             highpass(&smooth(&second_difference(x), ramp), HP_HALF.max(2 * ramp))
         };
-        let m = ((span_m / v * rate).round() as usize).max(1);
+        let m = ((span_m / v_mps * rate_hz).round() as usize).max(1);
         let n = g.len();
         let dbl: Vec<f64> = (0..n)
             .map(|i| if i + m < n { g[i + m] - g[i] } else { 0.0 })
             .collect();
         // ±0.1 m of play, at least 2 samples.
-        let tol = ((0.1 / v * rate).round() as usize).max(2);
+        let tol = ((0.1 / v_mps * rate_hz).round() as usize).max(2);
         Stretch {
             pooled: sliding_max(&dbl, tol),
             dbl,
@@ -277,7 +286,7 @@ fn median(mut x: Vec<f64>) -> f64 {
 pub type DistanceFn<'a> = &'a dyn Fn(f64) -> Option<f64>;
 
 /// Refine a window: search starts in `[lo_s, hi_s]` (logger time) about
-/// GPS speed `v_gps`, with the shape of the speed inside the window from
+/// GPS speed `v_gps_mps`, with the shape of the speed inside the window from
 /// `distance` when it covers the search (else constant speed). None when
 /// the floor record does not cover the search.
 ///
@@ -288,22 +297,22 @@ pub type DistanceFn<'a> = &'a dyn Fn(f64) -> Option<f64>;
 pub fn align(
     floor: &Series,
     place: &Place,
-    v_gps: f64,
+    v_gps_mps: f64,
     distance: Option<DistanceFn>,
     lo_s: f64,
     hi_s: f64,
     cfg: &AlignConfig,
 ) -> Option<Alignment> {
-    if v_gps.is_nan() || v_gps <= 0.5 || hi_s.is_nan() || hi_s <= lo_s {
+    if v_gps_mps.is_nan() || v_gps_mps <= 0.5 || hi_s.is_nan() || hi_s <= lo_s {
         return None;
     }
     if matches!(place.kind, PlaceKind::Bump(_)) {
-        return align_bump(floor, place, v_gps, lo_s, hi_s, cfg);
+        return align_bump(floor, place, v_gps_mps, lo_s, hi_s, cfg);
     }
     let search = CrossingSearch {
         floor,
         place,
-        v_gps,
+        v_gps_mps,
         distance,
         lo_s,
         hi_s,
@@ -327,7 +336,7 @@ pub fn align(
 struct CrossingSearch<'a> {
     floor: &'a Series<'a>,
     place: &'a Place,
-    v_gps: f64,
+    v_gps_mps: f64,
     distance: Option<DistanceFn<'a>>,
     lo_s: f64,
     hi_s: f64,
@@ -340,7 +349,7 @@ fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> 
     let CrossingSearch {
         floor,
         place,
-        v_gps,
+        v_gps_mps,
         distance,
         lo_s,
         hi_s,
@@ -348,26 +357,32 @@ fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> 
     } = *search;
     let rate = floor.rate_hz;
     let a_s = (lo_s - 0.05).max(floor.t0_s);
-    let b_s = (hi_s + place.window_m() / (0.7 * v_gps) + 0.3).min(floor.end_s());
-    if b_s - a_s < place.window_m() / v_gps {
+    let b_s = (hi_s + place.window_m() / (0.7 * v_gps_mps) + 0.3).min(floor.end_s());
+    if b_s - a_s < place.window_m() / v_gps_mps {
         return None;
     }
     let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
     let i1 = (((b_s - floor.t0_s) * rate).ceil() as usize + 1).min(floor.x.len());
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
-    let d = distances(distance, seg_t0, rate, i1 - i0, v_gps);
-    let st = Stretch::new(&floor.x[i0..i1], d, place, v_gps, rate, contact_m);
+    let d = distances(distance, seg_t0, rate, i1 - i0, v_gps_mps);
+    let st = Stretch::new(&floor.x[i0..i1], d, place, v_gps_mps, rate, contact_m);
     let l_lo = ((lo_s - seg_t0) * rate).floor().max(0.0) as usize;
     let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
     let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
     let smax = curve[lag - l_lo];
-    let best = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps)?;
-    let early = front_axle(&curve, l_lo, lag, rate / v_gps, cfg.earliest_ratio * smax);
+    let best = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps_mps)?;
+    let early = front_axle(
+        &curve,
+        l_lo,
+        lag,
+        rate / v_gps_mps,
+        cfg.earliest_ratio * smax,
+    );
     // An earlier peak is the front axle only if its grooves stand out as
     // well as the best peak's: a rear axle repeats every groove, a chance
     // peak of the roughness does not.
     let (lag, (t0, t1, found, fit_sd_m)) =
-        match refine(&st, early as f64, eps0, place.window_m(), rate / v_gps) {
+        match refine(&st, early as f64, eps0, place.window_m(), rate / v_gps_mps) {
             Some(e) if early != lag && e.2 >= best.2 => (early, e),
             _ => (lag, best),
         };
@@ -376,7 +391,7 @@ fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> 
     let mad = median(valid.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
     let z = (curve[lag - l_lo] - med) / (1.4826 * mad);
     let rho = found as f64 / st.x.len() as f64;
-    let amb = ambiguity(&st, t0, eps0, rate / v_gps);
+    let amb = ambiguity(&st, t0, eps0, rate / v_gps_mps);
     Some(Alignment {
         t_start_s: seg_t0 + t0 / rate,
         t_end_s: seg_t0 + t1 / rate,
@@ -504,7 +519,7 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<R
         .sum();
     let fit_sd = if hits.len() > 2 && sxx > 0.0 {
         let s2 = rss / (hits.len() - 2) as f64;
-        let at = |x: f64| (s2 * (1.0 / n + (x - mx).powi(2) / sxx)).sqrt();
+        let at = |x_m: f64| (s2 * (1.0 / n + (x_m - mx).powi(2) / sxx)).sqrt();
         [at(0.0), at(len_m)]
     } else {
         [0.0, 0.0]
@@ -513,19 +528,29 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<R
 }
 
 /// Distance on the stretch's samples: the track's when it is finite and
-/// moving throughout, else constant speed.
-fn distances(distance: Option<DistanceFn>, t0: f64, rate: f64, n: usize, v: f64) -> Vec<f64> {
-    let times = (0..n).map(|i| t0 + i as f64 / rate);
+/// moving throughout, else constant speed `v_mps`; `n` samples at `rate_hz`
+/// from logger time `t0_s`.
+fn distances(
+    distance: Option<DistanceFn>,
+    t0_s: f64,
+    rate_hz: f64,
+    n: usize,
+    v_mps: f64,
+) -> Vec<f64> {
+    let times = (0..n).map(|i| t0_s + i as f64 / rate_hz);
     if let Some(f) = distance {
-        let d: Vec<f64> = times.clone().map(|t| f(t).unwrap_or(f64::NAN)).collect();
+        let d: Vec<f64> = times
+            .clone()
+            .map(|t_s| f(t_s).unwrap_or(f64::NAN))
+            .collect();
         let ok = d.iter().all(|x| x.is_finite())
             && d.windows(2).all(|w| w[1] >= w[0])
-            && d[n - 1] - d[0] > 0.3 * v * (n as f64 / rate);
+            && d[n - 1] - d[0] > 0.3 * v_mps * (n as f64 / rate_hz);
         if ok {
             return d;
         }
     }
-    times.map(|t| v * (t - t0)).collect()
+    times.map(|t_s| v_mps * (t_s - t0_s)).collect()
 }
 
 /// Best speed scale and lag over the grid, with that scale's score curve.
@@ -561,7 +586,8 @@ fn coarse(
 }
 
 /// A rear axle repeats the signature one wheelbase (2.0–3.2 m) later: a
-/// peak reaching `floor` that far before the best one is the front axle.
+/// peak reaching `floor` (a comb score, dimensionless) that far before the
+/// best one is the front axle.
 fn front_axle(curve: &[f64], l_lo: usize, lag: usize, per_m: f64, floor: f64) -> usize {
     let r0 = (lag as f64 - 3.2 * per_m).max(l_lo as f64) as usize;
     let r1 = (lag as f64 - 2.0 * per_m).max(0.0) as usize;
@@ -577,12 +603,12 @@ fn front_axle(curve: &[f64], l_lo: usize, lag: usize, per_m: f64, floor: f64) ->
 }
 
 /// Floor acceleration of the paper's quarter car with seat (Table 2) at
-/// speed `v` over the place's surface alone, sampled at `rate_hz`; sample
+/// speed `v_mps` over the place's surface alone, sampled at `rate_hz`; sample
 /// `pre` is the window start, `n` samples in all. RK4, 4 steps a sample.
-pub fn bump_template(place: &Place, v: f64, rate_hz: f64, pre: usize, n: usize) -> Vec<f64> {
+pub fn bump_template(place: &Place, v_mps: f64, rate_hz: f64, pre: usize, n: usize) -> Vec<f64> {
     let (mse, m1, m2) = (110.0, 274.0, 41.1);
     let (kse, k1, k2, cse, c1) = (8000.0, 17_344.2, 178_922.0, 3000.0, 1644.0);
-    let f = |s: &[f64; 6], zr: f64| -> [f64; 6] {
+    let f = |s: &[f64; 6], zr_m: f64| -> [f64; 6] {
         let fse = kse * (s[0] - s[1]) + cse * (s[3] - s[4]);
         let f1 = k1 * (s[1] - s[2]) + c1 * (s[4] - s[5]);
         [
@@ -591,15 +617,15 @@ pub fn bump_template(place: &Place, v: f64, rate_hz: f64, pre: usize, n: usize) 
             s[5],
             -fse / mse,
             (fse - f1) / m1,
-            (f1 - k2 * (s[2] - zr)) / m2,
+            (f1 - k2 * (s[2] - zr_m)) / m2,
         ]
     };
     let sub = 4;
     let h = 1.0 / (rate_hz * f64::from(sub));
-    let road = |t: f64| place.surface_m(v * t);
-    let step = |s: &[f64; 6], a: &[f64; 6], c: f64| {
+    let road = |t_s: f64| place.surface_m(v_mps * t_s);
+    let step = |s: &[f64; 6], a: &[f64; 6], dt_s: f64| {
         let mut r = *s;
-        r.iter_mut().zip(a).for_each(|(x, y)| *x += c * y);
+        r.iter_mut().zip(a).for_each(|(x, y)| *x += dt_s * y);
         r
     };
     let mut s = [0.0; 6];
@@ -643,14 +669,14 @@ fn unit(mut w: Vec<f64>) -> Vec<f64> {
 fn align_bump(
     floor: &Series,
     place: &Place,
-    v_gps: f64,
+    v_gps_mps: f64,
     lo_s: f64,
     hi_s: f64,
     cfg: &AlignConfig,
 ) -> Option<Alignment> {
     let rate = floor.rate_hz;
     let pre = (0.2 * rate) as usize;
-    let n_t = pre + ((place.window_m() / (v_gps * 0.9) + 1.0) * rate) as usize;
+    let n_t = pre + ((place.window_m() / (v_gps_mps * 0.9) + 1.0) * rate) as usize;
     let a_s = (lo_s - pre as f64 / rate - 1.0).max(floor.t0_s);
     let b_s = (hi_s + n_t as f64 / rate + 1.0).min(floor.end_s());
     let i0 = ((a_s - floor.t0_s) * rate).floor() as usize;
@@ -661,7 +687,7 @@ fn align_bump(
     let half = (0.25 * rate) as usize;
     let y = highpass(&floor.x[i0..i1], half);
     let seg_t0 = floor.t0_s + i0 as f64 / rate;
-    let lag_of = |t: f64| ((t - seg_t0) * rate - pre as f64).round();
+    let lag_of = |t_s: f64| ((t_s - seg_t0) * rate - pre as f64).round();
     let (l_lo, l_hi) = (
         lag_of(lo_s).max(0.0) as usize,
         lag_of(hi_s).max(0.0) as usize,
@@ -670,13 +696,13 @@ fn align_bump(
     if l_hi <= l_lo {
         return None;
     }
-    let tmpl = |v: f64| unit(highpass(&bump_template(place, v, rate, pre, n_t), half));
+    let tmpl = |v_mps: f64| unit(highpass(&bump_template(place, v_mps, rate, pre, n_t), half));
     let dec = 5;
     let yd: Vec<f64> = y
         .chunks(dec)
         .map(|c| c.iter().sum::<f64>() / c.len() as f64)
         .collect();
-    let w = tmpl(v_gps);
+    let w = tmpl(v_gps_mps);
     let wd = unit(w.chunks(dec).map(|c| c.iter().sum::<f64>()).collect());
     let curve: Vec<f64> = (l_lo / dec..=l_hi / dec)
         .map(|l| dense_score(&yd, &wd, l).0)
@@ -689,9 +715,9 @@ fn align_bump(
     let coarse = (l_lo / dec + li) * dec;
     // Fine: speeds ±2 % (the pass keeps the GPS speed; this only keeps a
     // slightly wrong speed from pulling the start), lags ±2 coarse steps.
-    let mut best = (f64::NEG_INFINITY, coarse, v_gps, 0.0);
+    let mut best = (f64::NEG_INFINITY, coarse, v_gps_mps, 0.0);
     for k in -2..=2 {
-        let v = v_gps * (1.0 + 0.01 * f64::from(k));
+        let v = v_gps_mps * (1.0 + 0.01 * f64::from(k));
         let w = tmpl(v);
         for l in coarse.saturating_sub(2 * dec)..=(coarse + 2 * dec).min(l_hi) {
             let (s, rho) = dense_score(&y, &w, l);

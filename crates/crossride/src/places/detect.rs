@@ -190,19 +190,20 @@ pub fn detect(
 }
 
 /// Locate the window centre on the drive distance from every nearby fix
-/// (`s − σu` for a straight road), so that position noise averages out.
+/// (`s − σu` for a straight road), so that position noise averages out;
+/// the window reaches `half_m` either side of it.
 fn locate(
     track: &Track,
     uw: &[(f64, f64)],
     g: &[Event],
     dir: Direction,
-    half: f64,
+    half_m: f64,
     cfg: &DetectConfig,
 ) -> Candidate {
     let fx: &[TrackFix] = &track.fixes;
     let (k0, k1) = (g[0].k, g[g.len() - 1].k + 1);
     let sigma = dir.sign();
-    let reach = half + cfg.fit_range_m;
+    let reach = half_m + cfg.fit_range_m;
     let mut idx: Vec<usize> = vec![k0, k1];
     let mut j = k0;
     while j > 0 && uw[j - 1].0.abs() <= reach {
@@ -220,8 +221,8 @@ fn locate(
         .map(|&i| fx[i].s_m - sigma * uw[i].0)
         .collect();
     let s_center_m = pts.iter().sum::<f64>() / pts.len().max(1) as f64;
-    let t_start_s = track.time_at_distance(s_center_m - half);
-    let t_end_s = track.time_at_distance(s_center_m + half);
+    let t_start_s = track.time_at_distance(s_center_m - half_m);
+    let t_end_s = track.time_at_distance(s_center_m + half_m);
     let mut c = Candidate {
         place: 0,
         direction: dir,
@@ -239,7 +240,7 @@ fn locate(
         return c;
     };
     c.gps_gap = track.gap_over(a - 1.0, b + 1.0);
-    c.speed_mps = Some(2.0 * half / (b - a).max(1e-9));
+    c.speed_mps = Some(2.0 * half_m / (b - a).max(1e-9));
     let speeds: Vec<f64> = (0..=20)
         .filter_map(|i| track.at(a + (b - a) * f64::from(i) / 20.0))
         .map(|p| p.speed_mps)

@@ -75,10 +75,12 @@ pub fn t975(dof: usize) -> f64 {
 }
 
 struct Ols {
-    slope: f64,
+    /// Shift per speed: the latency, s.
+    slope_s: f64,
     intercepts: Vec<(usize, f64)>,
     resid: Vec<f64>,
-    sxx: f64,
+    /// Sum of squared speed deviations, (m/s)².
+    sxx_m2ps2: f64,
     dof: usize,
 }
 
@@ -121,10 +123,10 @@ fn ols(obs: &[ShiftObs], grouped: bool) -> Option<Ols> {
         })
         .collect();
     Some(Ols {
-        slope,
+        slope_s: slope,
         intercepts,
         resid,
-        sxx,
+        sxx_m2ps2: sxx,
         dof,
     })
 }
@@ -139,16 +141,21 @@ fn fit_once(obs: &[ShiftObs]) -> Option<(Ols, bool)> {
 
 /// One generalised least-squares fit.
 struct Gls {
-    slope: f64,
-    se: f64,
+    /// The latency, s.
+    slope_s: f64,
+    /// Its standard error, s.
+    se_s: f64,
     ints: Vec<(usize, f64)>,
     dof: usize,
+    /// Log likelihood (dimensionless).
     ll: f64,
-    sd: f64,
+    /// Residual standard deviation of the shifts, m.
+    sd_m: f64,
 }
 
 /// Generalised least squares of shift on `[speed, group constants]` with
-/// the exponential covariance.
+/// the exponential covariance: time constant `tau_s`, correlation `rho`
+/// (dimensionless) at zero lag.
 fn gls(obs: &[ShiftObs], groups: &[usize], tau_s: f64, rho: f64) -> Option<Gls> {
     use nalgebra::{DMatrix, DVector};
     let n = obs.len();
@@ -189,12 +196,12 @@ fn gls(obs: &[ShiftObs], groups: &[usize], tau_s: f64, rho: f64) -> Option<Gls> 
         .map(|(k, &g)| (g, beta[k + 1]))
         .collect();
     Some(Gls {
-        slope: beta[0],
-        se,
+        slope_s: beta[0],
+        se_s: se,
         ints,
         dof,
         ll,
-        sd: s2.sqrt(),
+        sd_m: s2.sqrt(),
     })
 }
 
@@ -247,11 +254,11 @@ pub fn fit_latency(obs: &[ShiftObs]) -> Option<LatencyFit> {
         }
     }
     let (slope, se, ints, dof, sd) = match best {
-        Some(g) => (g.slope, g.se, g.ints, g.dof, g.sd),
+        Some(g) => (g.slope_s, g.se_s, g.ints, g.dof, g.sd_m),
         None => {
             let rss: f64 = f.resid.iter().map(|r| r * r).sum();
             let sd = (rss / f.dof as f64).sqrt();
-            (f.slope, sd / f.sxx.sqrt(), f.intercepts, f.dof, sd)
+            (f.slope_s, sd / f.sxx_m2ps2.sqrt(), f.intercepts, f.dof, sd)
         }
     };
     let h = t975(dof) * se;
@@ -315,17 +322,17 @@ pub fn latency_from_pairs(obs: &[PairObs]) -> Option<(f64, [f64; 2], f64, usize)
     }
     let rss: f64 = f.resid.iter().map(|r| r * r).sum();
     let sd = (rss / f.dof as f64).sqrt();
-    let h = t975(f.dof) * sd / f.sxx.sqrt();
-    Some((f.slope, [f.slope - h, f.slope + h], sd, kept.len()))
+    let h = t975(f.dof) * sd / f.sxx_m2ps2.sqrt();
+    Some((f.slope_s, [f.slope_s - h, f.slope_s + h], sd, kept.len()))
 }
 
-/// Refit the per-group constants of `fit` with the latency fixed at `tau`
-/// (from [`latency_from_pairs`]), keeping the pairs' interval.
-pub fn with_latency(fit: &LatencyFit, obs: &[ShiftObs], tau: f64, ci95: [f64; 2]) -> LatencyFit {
+/// Refit the per-group constants of `fit` with the latency fixed at `tau_s`
+/// (from [`latency_from_pairs`]), keeping the pairs' interval `ci95` (s).
+pub fn with_latency(fit: &LatencyFit, obs: &[ShiftObs], tau_s: f64, ci95: [f64; 2]) -> LatencyFit {
     let mut groups: Vec<usize> = obs.iter().map(|o| o.group).collect();
     groups.sort_unstable();
     groups.dedup();
-    let resid_of = |o: &ShiftObs| o.shift_m - tau * o.speed_mps;
+    let resid_of = |o: &ShiftObs| o.shift_m - tau_s * o.speed_mps;
     let mean = |g: Option<usize>| {
         let v: Vec<f64> = obs
             .iter()
@@ -345,7 +352,7 @@ pub fn with_latency(fit: &LatencyFit, obs: &[ShiftObs], tau: f64, ci95: [f64; 2]
     let rss: f64 = obs.iter().map(|o| (resid_of(o) - pred(o)).powi(2)).sum();
     let dof = obs.len().saturating_sub(ints.len().max(1)).max(1);
     LatencyFit {
-        latency_s: tau,
+        latency_s: tau_s,
         ci95_s: ci95,
         constant_m: if grouped {
             ints.iter().map(|x| x.1).sum::<f64>() / ints.len().max(1) as f64

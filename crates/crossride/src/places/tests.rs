@@ -260,8 +260,14 @@ fn u_turn_inside_the_window_is_rejected_with_reason() {
 fn stop_on_the_crossing_is_rejected_with_reason() {
     let cat = crossing_at(100.0);
     // 10 m/s to e = 100 at t = 10, stand 10 s, go on.
-    let e = |t: f64| (10.0 * t).min(100.0) + (10.0 * (t - 20.0)).max(0.0);
-    let v = |t: f64| if (10.0..20.0).contains(&t) { 0.0 } else { 10.0 };
+    let e = |t_s: f64| (10.0 * t_s).min(100.0) + (10.0 * (t_s - 20.0)).max(0.0);
+    let v = |t_s: f64| {
+        if (10.0..20.0).contains(&t_s) {
+            0.0
+        } else {
+            10.0
+        }
+    };
     let tr = drive(40, e, v);
     let c = detect(&tr, 0, &cat.places[0], &DetectConfig::default());
     assert_eq!(c.len(), 1, "{c:?}");
@@ -293,12 +299,19 @@ fn a_parallel_road_is_not_a_pass() {
 
 /// Floor acceleration of the paper's quarter car with seat (Table 2) over
 /// `road(x)` at constant speed, RK4 at 20 kHz, sampled at 1 kHz, plus
-/// sensor noise. Window start at `t_start` s, record from 0.
-fn floor_record(road: &dyn Fn(f64) -> f64, v: f64, t_start: f64, n: usize, noise: f64) -> Vec<f64> {
+/// sensor noise of s.d. `noise_mps2`. Window start at `t_start_s`, record
+/// from 0.
+fn floor_record(
+    road: &dyn Fn(f64) -> f64,
+    v_mps: f64,
+    t_start_s: f64,
+    n: usize,
+    noise_mps2: f64,
+) -> Vec<f64> {
     let (mse, m1, m2, kse, k1, k2, cse, c1) = (
         110.0, 274.0, 41.1, 8000.0, 17344.2, 178_922.0, 3000.0, 1644.0,
     );
-    let f = |s: &[f64; 6], zr: f64| -> [f64; 6] {
+    let f = |s: &[f64; 6], zr_m: f64| -> [f64; 6] {
         let [zs, z1, z2, vs, v1, v2] = *s;
         let fse = kse * (zs - z1) + cse * (vs - v1);
         let f1 = k1 * (z1 - z2) + c1 * (v1 - v2);
@@ -308,10 +321,10 @@ fn floor_record(road: &dyn Fn(f64) -> f64, v: f64, t_start: f64, n: usize, noise
             v2,
             -fse / mse,
             (fse - f1) / m1,
-            (f1 - k2 * (z2 - zr)) / m2,
+            (f1 - k2 * (z2 - zr_m)) / m2,
         ]
     };
-    let acc1 = |s: &[f64; 6], zr: f64| f(s, zr)[4];
+    let acc1 = |s: &[f64; 6], zr_m: f64| f(s, zr_m)[4];
     let sub = 20;
     let h = 1e-3 / f64::from(sub);
     let mut s = [0.0; 6];
@@ -319,15 +332,15 @@ fn floor_record(road: &dyn Fn(f64) -> f64, v: f64, t_start: f64, n: usize, noise
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let t = i as f64 * 1e-3;
-        out.push(acc1(&s, road(v * (t - t_start))) + 9.80665 + noise * rng.normal());
+        out.push(acc1(&s, road(v_mps * (t - t_start_s))) + 9.80665 + noise_mps2 * rng.normal());
         for j in 0..sub {
             let tt = t + f64::from(j) * h;
-            let zr0 = road(v * (tt - t_start));
-            let zrm = road(v * (tt + h / 2.0 - t_start));
-            let zr1 = road(v * (tt + h - t_start));
-            let add = |a: &[f64; 6], b: &[f64; 6], c: f64| {
+            let zr0 = road(v_mps * (tt - t_start_s));
+            let zrm = road(v_mps * (tt + h / 2.0 - t_start_s));
+            let zr1 = road(v_mps * (tt + h - t_start_s));
+            let add = |a: &[f64; 6], b: &[f64; 6], dt_s: f64| {
                 let mut r = *a;
-                r.iter_mut().zip(b).for_each(|(x, y)| *x += c * y);
+                r.iter_mut().zip(b).for_each(|(x, y)| *x += dt_s * y);
                 r
             };
             let k1v = f(&s, zr0);
@@ -355,16 +368,16 @@ fn brownian(seed: u64, sd_per_m: f64, len_m: f64) -> Vec<f64> {
     h
 }
 
-fn check_alignment(cat: &Catalog, v: f64, sd_per_m: f64, tol_m: f64, speed_tol: f64) {
+fn check_alignment(cat: &Catalog, v_mps: f64, sd_per_m: f64, tol_m: f64, speed_tol: f64) {
     let place = &cat.places[0];
     let t_true = 3.2137;
     let rough = brownian(3, sd_per_m, 200.0);
-    let road = |x: f64| {
-        let i = ((x + 40.0) / 0.005).clamp(0.0, (rough.len() - 1) as f64) as usize;
-        rough[i] + place.surface_m(x)
+    let road = |x_m: f64| {
+        let i = ((x_m + 40.0) / 0.005).clamp(0.0, (rough.len() - 1) as f64) as usize;
+        rough[i] + place.surface_m(x_m)
     };
-    let n = (t_true * 1000.0) as usize + (place.window_m() / v * 1000.0) as usize + 3000;
-    let x = floor_record(&road, v, t_true, n, 0.01);
+    let n = (t_true * 1000.0) as usize + (place.window_m() / v_mps * 1000.0) as usize + 3000;
+    let x = floor_record(&road, v_mps, t_true, n, 0.01);
     let s = Series {
         t0_s: 0.0,
         rate_hz: 1000.0,
@@ -375,21 +388,21 @@ fn check_alignment(cat: &Catalog, v: f64, sd_per_m: f64, tol_m: f64, speed_tol: 
     let a = align(
         &s,
         place,
-        v * 0.98,
+        v_mps * 0.98,
         None,
         tg - 2.5,
         tg + 1.0,
         &AlignConfig::default(),
     )
     .unwrap();
-    let err_m = (a.t_start_s - t_true) * v;
+    let err_m = (a.t_start_s - t_true) * v_mps;
     assert!(
         err_m.abs() < tol_m,
-        "start off by {err_m} m at {v} m/s: {a:?}"
+        "start off by {err_m} m at {v_mps} m/s: {a:?}"
     );
     assert!(
-        (a.speed_mps / v - 1.0).abs() < speed_tol,
-        "speed {} vs {v}: {a:?}",
+        (a.speed_mps / v_mps - 1.0).abs() < speed_tol,
+        "speed {} vs {v_mps}: {a:?}",
         a.speed_mps
     );
     assert!(!a.weak, "{a:?}");
