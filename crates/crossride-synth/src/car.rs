@@ -125,32 +125,43 @@ impl Car {
     }
 
     /// Suspension force (on the body, downward positive) and dynamic tire force
-    /// (on the wheel, upward) of one axle.
+    /// (on the wheel, upward) of one axle, N: body and wheel heights `z1_m`,
+    /// `z2_m` and speeds `v1_mps`, `v2_mps`, road height `zr_m`, static tire
+    /// load `f_static_n`.
     #[inline]
-    fn axle(&self, z1: f64, v1: f64, z2: f64, v2: f64, zr: f64, f_static: f64) -> (f64, f64) {
-        let dv = v1 - v2;
+    fn axle(
+        &self,
+        z1_m: f64,
+        v1_mps: f64,
+        z2_m: f64,
+        v2_mps: f64,
+        zr_m: f64,
+        f_static_n: f64,
+    ) -> (f64, f64) {
+        let dv = v1_mps - v2_mps;
         let c = if dv > 0.0 {
             self.c_rebound
         } else {
             self.c_compression
         };
-        let fs = self.p.k1_n_per_m * (z1 - z2) + c * dv;
-        let mut ft = self.p.k2_n_per_m * (zr - z2);
+        let fs = self.p.k1_n_per_m * (z1_m - z2_m) + c * dv;
+        let mut ft = self.p.k2_n_per_m * (zr_m - z2_m);
         if self.liftoff {
-            ft = ft.max(-f_static);
+            ft = ft.max(-f_static_n);
         }
         (fs, ft)
     }
 
-    /// Time derivative of the state and the dynamic tire forces (front, rear).
+    /// Time derivative of the state and the dynamic tire forces (front, rear)
+    /// over road heights `zr_front_m` and `zr_rear_m`.
     #[inline]
-    fn deriv(&self, s: &State, zr_front: f64, zr_rear: f64) -> (State, f64, f64) {
+    fn deriv(&self, s: &State, zr_front_m: f64, zr_rear_m: f64) -> (State, f64, f64) {
         let p = &self.p;
         let lam = self.lambda;
         let z_floor = (1.0 - lam) * s[2] + lam * s[6];
         let v_floor = (1.0 - lam) * s[3] + lam * s[7];
         let fse = p.kse_n_per_m * (s[0] - z_floor) + p.cse_ns_per_m * (s[1] - v_floor);
-        let (fsf, ftf) = self.axle(s[2], s[3], s[4], s[5], zr_front, self.static_front_n);
+        let (fsf, ftf) = self.axle(s[2], s[3], s[4], s[5], zr_front_m, self.static_front_n);
         let mut d = [0.0; 10];
         d[0] = s[1];
         d[1] = -fse / p.mse_kg;
@@ -160,7 +171,7 @@ impl Car {
         d[5] = (fsf + ftf) / p.m2_kg;
         let mut ftr = 0.0;
         if self.wheelbase_m.is_some() {
-            let (fsr, f) = self.axle(s[6], s[7], s[8], s[9], zr_rear, self.static_rear_n);
+            let (fsr, f) = self.axle(s[6], s[7], s[8], s[9], zr_rear_m, self.static_rear_n);
             ftr = f;
             d[6] = s[7];
             d[7] = (lam * fse - fsr) / p.m1_kg;
@@ -246,25 +257,25 @@ impl Car {
     fn rk4(
         &self,
         s: &State,
-        h: f64,
+        h_s: f64,
         r0: (f64, f64),
         rm: (f64, f64),
         r1: (f64, f64),
     ) -> (State, f64, f64) {
-        let add = |a: &State, k: &State, f: f64| -> State {
+        let add = |a: &State, k: &State, dt_s: f64| -> State {
             let mut o = *a;
             for j in 0..10 {
-                o[j] += f * k[j];
+                o[j] += dt_s * k[j];
             }
             o
         };
         let (k1, f1, g1) = self.deriv(s, r0.0, r0.1);
-        let (k2, f2, g2) = self.deriv(&add(s, &k1, h / 2.0), rm.0, rm.1);
-        let (k3, f3, g3) = self.deriv(&add(s, &k2, h / 2.0), rm.0, rm.1);
-        let (k4, f4, g4) = self.deriv(&add(s, &k3, h), r1.0, r1.1);
+        let (k2, f2, g2) = self.deriv(&add(s, &k1, h_s / 2.0), rm.0, rm.1);
+        let (k3, f3, g3) = self.deriv(&add(s, &k2, h_s / 2.0), rm.0, rm.1);
+        let (k4, f4, g4) = self.deriv(&add(s, &k3, h_s), r1.0, r1.1);
         let mut o = *s;
         for j in 0..10 {
-            o[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            o[j] += h_s / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         (o, f1.min(f2).min(f3).min(f4), g1.min(g2).min(g3).min(g4))
     }

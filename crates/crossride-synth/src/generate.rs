@@ -43,10 +43,11 @@ impl Clock {
         }
     }
 
-    /// RFC 3339 text of a time of day on the survey date, `decimals` digits.
-    pub fn utc_text(s: f64, decimals: usize) -> String {
+    /// RFC 3339 text of a time of day `t_s` on the survey date, `decimals`
+    /// digits.
+    pub fn utc_text(t_s: f64, decimals: usize) -> String {
         let scale = 10f64.powi(decimals as i32);
-        let total = (s * scale).round() as i64;
+        let total = (t_s * scale).round() as i64;
         let (whole, frac) = (
             total.div_euclid(scale as i64),
             total.rem_euclid(scale as i64),

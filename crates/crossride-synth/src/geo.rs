@@ -113,8 +113,8 @@ pub fn radii(lat_deg: f64) -> (f64, f64) {
     (m, n)
 }
 
-fn heading_deg(h0: f64, bends: &[Bend], x_m: f64) -> f64 {
-    let mut h = h0;
+fn heading_deg(h0_deg: f64, bends: &[Bend], x_m: f64) -> f64 {
+    let mut h = h0_deg;
     for b in bends {
         let f = ((x_m - (b.x_m - b.length_m / 2.0)) / b.length_m).clamp(0.0, 1.0);
         h += f * b.turn_deg;

@@ -97,8 +97,8 @@ pub struct Receiver<'a> {
     pub first_fix_s: f64,
 }
 
-fn dm(deg: f64, deg_digits: usize) -> String {
-    let a = deg.abs();
+fn dm(angle_deg: f64, deg_digits: usize) -> String {
+    let a = angle_deg.abs();
     let d = a.floor();
     let mut m = (a - d) * 60.0;
     let mut d = d as i64;
@@ -235,8 +235,8 @@ impl Receiver<'_> {
     }
 }
 
-fn in_spans(spans: &[Span], t: f64) -> bool {
-    spans.iter().any(|s| t >= s.t_s && t < s.t_s + s.dur_s)
+fn in_spans(spans: &[Span], t_s: f64) -> bool {
+    spans.iter().any(|s| t_s >= s.t_s && t_s < s.t_s + s.dur_s)
 }
 
 /// Damage a fraction of the lines: half get a flipped character (bad

@@ -113,9 +113,9 @@ impl Traverse {
         }
     }
 
-    /// Planned speed after `s` m of the traverse, m/s.
-    pub fn planned_mps(&self, s: f64) -> f64 {
-        let u = (s / DS_M).clamp(0.0, (self.v_plan.len() - 1) as f64);
+    /// Planned speed after `s_m` of the traverse, m/s.
+    pub fn planned_mps(&self, s_m: f64) -> f64 {
+        let u = (s_m / DS_M).clamp(0.0, (self.v_plan.len() - 1) as f64);
         let i = (u as usize).min(self.v_plan.len() - 2);
         let f = u - i as f64;
         self.v_plan[i] + f * (self.v_plan[i + 1] - self.v_plan[i])
@@ -322,29 +322,29 @@ impl Trajectory {
         self.x_m[i] + f * (self.x_m[i + 1] - self.x_m[i])
     }
 
-    /// First time in samples [start, end) at which x reaches `target` going in
-    /// direction `dir`, linearly interpolated, s.
-    fn reach_time(&self, start: usize, end: usize, dir: i8, target: f64) -> Option<f64> {
+    /// First time in samples [start, end) at which x reaches `target_m` going
+    /// in direction `dir`, linearly interpolated, s.
+    fn reach_time(&self, start: usize, end: usize, dir: i8, target_m: f64) -> Option<f64> {
         let d = dir as f64;
         let seg = &self.x_m[start..end];
-        // x is monotonic along a drive leg: binary search on d*(x - target).
-        let k = seg.partition_point(|&x| d * (x - target) < 0.0);
+        // x is monotonic along a drive leg: binary search on d*(x - target_m).
+        let k = seg.partition_point(|&x| d * (x - target_m) < 0.0);
         if k == 0 || k >= seg.len() {
             return None;
         }
         let (x0, x1) = (seg[k - 1], seg[k]);
-        let f = (target - x0) / (x1 - x0);
+        let f = (target_m - x0) / (x1 - x0);
         Some((start + k - 1) as f64 / self.rate_hz + f / self.rate_hz)
     }
 
-    /// The time at which the front axle reaches `x` on the traverse under way
+    /// The time at which the front axle reaches `x_m` on the traverse under way
     /// at `t_after_s` (or later on it), s.
-    pub fn time_at_x(&self, t_after_s: f64, x: f64) -> Option<f64> {
+    pub fn time_at_x(&self, t_after_s: f64, x_m: f64) -> Option<f64> {
         let i = (t_after_s * self.rate_hz) as usize;
         (0..self.traverses.len()).find_map(|j| {
             let (start, end) = self.traverse_range(j)?;
             (i >= start && i < end)
-                .then(|| self.reach_time(start, end, self.traverses[j].dir, x))?
+                .then(|| self.reach_time(start, end, self.traverses[j].dir, x_m))?
         })
     }
 
@@ -404,9 +404,9 @@ impl Trajectory {
         (out, partial)
     }
 
-    fn speed_range(&self, t0: f64, t1: f64) -> (f64, f64) {
-        let i0 = (t0 * self.rate_hz).floor() as usize;
-        let i1 = ((t1 * self.rate_hz).ceil() as usize).min(self.x_m.len() - 1);
+    fn speed_range(&self, t0_s: f64, t1_s: f64) -> (f64, f64) {
+        let i0 = (t0_s * self.rate_hz).floor() as usize;
+        let i1 = ((t1_s * self.rate_hz).ceil() as usize).min(self.x_m.len() - 1);
         let mut lo = f64::INFINITY;
         let mut hi = 0.0f64;
         for w in self.x_m[i0..=i1].windows(2) {

@@ -109,9 +109,10 @@ impl LaneRoad {
     }
 }
 
-/// Amplitude of term i of Eq. 6 for k = 0 with frequency step `dn`.
-fn eq6_amplitude(i: usize, dn: f64) -> f64 {
-    dn.sqrt() * 1e-3 * N0 / (i as f64 * dn)
+/// Amplitude of term i of Eq. 6 for k = 0 with frequency step `dn_cpm`
+/// (cycles/m).
+fn eq6_amplitude(i: usize, dn_cpm: f64) -> f64 {
+    dn_cpm.sqrt() * 1e-3 * N0 / (i as f64 * dn_cpm)
 }
 
 /// An Eq. 6 profile (k = 0) of `n` points at spacing `DX_M`, period n·DX_M, by a
@@ -246,25 +247,25 @@ fn build_lane(sc: &Scenario, seed: u64, lane: usize) -> LaneRoad {
     }
 }
 
-/// Ramp from 0 at `a` to 1 at `a + len`.
-fn ramp(x: f64, a: f64, len: f64) -> f64 {
-    ((x - a) / len).clamp(0.0, 1.0)
+/// Ramp from 0 at `a_m` to 1 at `a_m + len_m`.
+fn ramp(x_m: f64, a_m: f64, len_m: f64) -> f64 {
+    ((x_m - a_m) / len_m).clamp(0.0, 1.0)
 }
 
-/// The plain road's amplitude factor 2^k at `x` (0 at the flat turning areas).
-fn plain_scale(sc: &Scenario, x: f64) -> f64 {
-    let gap = sc.places.iter().take_while(|p| p.x_m < x).count();
+/// The plain road's amplitude factor 2^k at `x_m` (0 at the flat turning areas).
+fn plain_scale(sc: &Scenario, x_m: f64) -> f64 {
+    let gap = sc.places.iter().take_while(|p| p.x_m < x_m).count();
     let mut s = 2f64.powf(sc.plain_k[gap]);
     for p in &sc.places {
         if let PlaceKind::Bump { .. } = p.kind {
             let (lo, hi) = p.window_m();
             let (a, b) = (lo - BUMP_ROAD_EXTRA_M, hi + BUMP_ROAD_EXTRA_M);
-            let w = ramp(x, a - CLASS_FADE_M, CLASS_FADE_M).min(1.0 - ramp(x, b, CLASS_FADE_M));
+            let w = ramp(x_m, a - CLASS_FADE_M, CLASS_FADE_M).min(1.0 - ramp(x_m, b, CLASS_FADE_M));
             s = (1.0 - w) * s + w * 2f64.powf(BUMP_ROAD_K);
         }
     }
     let l = sc.street.length_m;
-    let flat = ramp(x, FLAT_END_M, 20.0).min(1.0 - ramp(x, l - FLAT_END_M - 20.0, 20.0));
+    let flat = ramp(x_m, FLAT_END_M, 20.0).min(1.0 - ramp(x_m, l - FLAT_END_M - 20.0, 20.0));
     s * flat
 }
 

@@ -121,17 +121,17 @@ impl Place {
         (self.x_m - h, self.x_m + h)
     }
 
-    /// Height of the place's geometric feature at window coordinate `u` m
+    /// Height of the place's geometric feature at window coordinate `u_m`
     /// (0 at the low-x end; the layout is symmetric, so either direction).
-    pub fn feature_height_m(&self, u: f64) -> f64 {
+    pub fn feature_height_m(&self, u_m: f64) -> f64 {
         match &self.kind {
             PlaceKind::Bump {
                 chord_m,
                 height_m,
                 lead_m,
-            } => arc_height(u - lead_m - chord_m / 2.0, *chord_m, *height_m),
+            } => arc_height(u_m - lead_m - chord_m / 2.0, *chord_m, *height_m),
             PlaceKind::Crossing(c) => {
-                let inside = c.grooves_m().iter().any(|&(a, b)| u >= a && u < b);
+                let inside = c.grooves_m().iter().any(|&(a, b)| u_m >= a && u_m < b);
                 if inside {
                     -c.groove_depth_m
                 } else {
@@ -142,14 +142,14 @@ impl Place {
     }
 }
 
-/// Height of a circular-segment bump of chord `c` and height `h` at `u` from its
-/// centre, m (0 outside).
-pub fn arc_height(u: f64, c: f64, h: f64) -> f64 {
-    if u.abs() >= c / 2.0 {
+/// Height of a circular-segment bump of chord `chord_m` and height
+/// `height_m` at `u_m` from its centre, m (0 outside).
+pub fn arc_height(u_m: f64, chord_m: f64, height_m: f64) -> f64 {
+    if u_m.abs() >= chord_m / 2.0 {
         return 0.0;
     }
-    let r = (c * c / 4.0 + h * h) / (2.0 * h);
-    ((r * r - u * u).sqrt() - (r - h)).max(0.0)
+    let r = (chord_m * chord_m / 4.0 + height_m * height_m) / (2.0 * height_m);
+    ((r * r - u_m * u_m).sqrt() - (r - height_m)).max(0.0)
 }
 
 /// The whole scenario.
