@@ -317,7 +317,7 @@ fn window_starting_before_logging_is_rejected_with_reason() {
     assert!(missed.is_empty() && false_passes == 0);
     let (_, p) = pairs[0];
     assert_eq!(p.status, "rejected", "{p:?}");
-    assert_eq!(p.reason.as_deref(), Some("window_outside_record"));
+    assert_eq!(p.reason.map(|r| r.as_str()), Some("window_outside_record"));
     // The rest are measured.
     assert!(pairs[1..].iter().all(|(_, p)| p.status == "ok"));
 }

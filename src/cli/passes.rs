@@ -134,7 +134,7 @@ fn human(rep: &PassReport) -> String {
             fixed_or_empty(p.aw_floor, 3),
             fixed_or_empty(p.vdv_seat, 3),
             fixed_or_empty(p.alignment_shift_m, 2),
-            p.comfort.unwrap_or("-"),
+            p.comfort.map_or("-", |c| c.as_str()),
         );
     }
     for u in &rep.unreached {

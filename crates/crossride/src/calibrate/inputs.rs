@@ -7,8 +7,8 @@ use super::roughness::{CrossingPass, Segment};
 use super::vehicle_fit::{BumpPass, SEGMENT_POST_S, SEGMENT_PRE_S};
 use crate::capture::Capture;
 use crate::places::{
-    Catalog, Direction, PassFlag, PassRecord, PassStatus, PlaceKind, PlaceType, Severity,
-    SpeedSource,
+    Catalog, Direction, PassFlag, PassRecord, PassStatus, PlaceKind, PlaceType, RejectReason,
+    Severity, SpeedSource,
 };
 use crate::road::geometry::{Bump, Crossing};
 use serde::Deserialize;
@@ -155,7 +155,7 @@ struct PassIn {
     #[serde(default)]
     status: Option<PassStatus>,
     #[serde(default)]
-    reason: Option<String>,
+    reason: Option<RejectReason>,
     #[serde(default)]
     flags: Vec<PassFlag>,
     #[serde(default)]
@@ -201,7 +201,7 @@ impl From<PassIn> for PassRecord {
 /// (required), `kind` (default `crossing`), `direction` (default
 /// `forward`), `t_start_s`, `t_end_s`, `speed_kmh`, `awz_seat`, `status`
 /// (default `rejected`), `reason`, `flags`, `speed_sd_pct`, `awz_sd_pct`;
-/// a value outside its closed set (an unknown status or flag) is an error.
+/// a value outside its closed set (an unknown status, reason or flag) is an error.
 /// The speed source of a pass read back is `file`.
 ///
 /// # Errors

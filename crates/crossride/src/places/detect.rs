@@ -2,6 +2,7 @@
 //! ([`detect`], [`Candidate`], [`Direction`]).
 
 use super::catalog::Place;
+use super::record::RejectReason;
 use crate::track::{Track, TrackFix};
 use serde::{Deserialize, Serialize};
 
@@ -71,7 +72,7 @@ pub struct Candidate {
     /// A GPS gap overlaps the window.
     pub gps_gap: bool,
     /// Why the pass cannot be measured, if so.
-    pub problem: Option<String>,
+    pub problem: Option<RejectReason>,
 }
 
 /// Along-axis and across-axis coordinates of each fix about the place.
@@ -177,7 +178,7 @@ pub fn detect(
             // In and out on the same side: turned inside the window.
             let mut c = locate(track, &uw, &g, first.dir, half, cfg);
             c.place = place_index;
-            c.problem = Some("u_turn_in_window".into());
+            c.problem = Some(RejectReason::UTurnInWindow);
             out.push(c);
             continue;
         }
@@ -236,7 +237,7 @@ fn locate(
         problem: None,
     };
     let (Some(a), Some(b)) = (t_start_s, t_end_s) else {
-        c.problem = Some("window_outside_gps_track".into());
+        c.problem = Some(RejectReason::WindowOutsideGpsTrack);
         return c;
     };
     c.gps_gap = track.gap_over(a - 1.0, b + 1.0);
@@ -249,7 +250,7 @@ fn locate(
     let hi = speeds.iter().copied().fold(0.0, f64::max);
     c.speed_range_mps = Some((lo, hi));
     if lo < cfg.stopped_mps {
-        c.problem = Some("stopped_in_window".into());
+        c.problem = Some(RejectReason::StoppedInWindow);
     }
     c
 }

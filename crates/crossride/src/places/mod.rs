@@ -28,10 +28,10 @@ pub use align::{align, AlignConfig, Alignment, Series};
 pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Severity};
 pub use detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 pub use latency::{fit_latency, LatencyFit, ShiftObs};
-pub use record::{join_flags, PassFlag, PassStatus, PlaceType, SpeedSource};
+pub use record::{join_flags, PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
 pub use survey::{
-    analyze, comfort_class, track_of, unreached, CaptureSummary, Estimate, PassConfig, PassRecord,
-    PassReport, SpeedNoise, Unreached,
+    analyze, track_of, unreached, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
+    SpeedNoise, Unreached,
 };
 
 #[cfg(test)]

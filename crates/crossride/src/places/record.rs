@@ -1,5 +1,5 @@
 //! The closed sets of a pass record ([`super::PassRecord`]): status, place
-//! type, speed source and flags, as enums that serialise to the names the
+//! type, speed source, flags and reject reasons, as enums that serialise to the names the
 //! JSON and CSV outputs have always used (`docs/passes.md`).
 
 use serde::{Deserialize, Serialize};
@@ -45,6 +45,43 @@ macro_rules! named {
         }
     };
 }
+
+/// Why a pass was not measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RejectReason {
+    /// The car turned back inside the window.
+    UTurnInWindow,
+    /// The car stood still inside the window.
+    StoppedInWindow,
+    /// The window runs past the GPS track's ends.
+    WindowOutsideGpsTrack,
+    /// The window runs past the accelerometer record's ends.
+    WindowOutsideRecord,
+    /// Samples are missing inside the window.
+    DropoutInWindow,
+    /// A GPS gap at the window and no rail hit to place it.
+    GpsGapAndNoAlignment,
+    /// Too few samples in the window to weight.
+    WindowTooShort,
+    /// The capture's sample rate is not finite, not positive, or too low
+    /// for the Wk weighting.
+    BadSampleRate,
+    /// A comfort figure came out NaN or infinite.
+    MetricNotFinite,
+}
+
+named!(RejectReason {
+    UTurnInWindow => "u_turn_in_window",
+    StoppedInWindow => "stopped_in_window",
+    WindowOutsideGpsTrack => "window_outside_gps_track",
+    WindowOutsideRecord => "window_outside_record",
+    DropoutInWindow => "dropout_in_window",
+    GpsGapAndNoAlignment => "gps_gap_and_no_alignment",
+    WindowTooShort => "window_too_short",
+    BadSampleRate => "bad_sample_rate",
+    MetricNotFinite => "metric_not_finite",
+});
 
 /// Whether a pass was measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -15,9 +15,10 @@ use super::detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 use super::latency::{
     fit_latency, latency_from_pairs, with_latency, LatencyFit, PairObs, ShiftObs,
 };
-use super::record::{PassFlag, PassStatus, PlaceType, SpeedSource};
+use super::record::{PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
 use crate::capture::damage::{totals, DamageEntry, DamageTotals};
 use crate::capture::{nmea, Capture};
+use crate::comfort::classes::ComfortClass;
 use crate::comfort::{metrics, Sos, Weighting};
 use crate::track::{GateConfig, GpsFix, Track};
 use rayon::prelude::*;
@@ -77,14 +78,14 @@ pub struct PassRecord {
     /// Seat crest factor.
     pub crest_seat: Option<f64>,
     /// ISO 2631-1 reaction class of `awz_seat` (the paper's crisp bounds).
-    pub comfort: Option<&'static str>,
+    pub comfort: Option<ComfortClass>,
     /// `ok` or `rejected`.
     pub status: PassStatus,
     /// Why rejected (null when ok): `u_turn_in_window`, `stopped_in_window`,
     /// `window_outside_gps_track`, `window_outside_record`,
     /// `dropout_in_window`, `gps_gap_and_no_alignment`, `window_too_short`,
     /// `bad_sample_rate`, `metric_not_finite` (docs/passes.md).
-    pub reason: Option<String>,
+    pub reason: Option<RejectReason>,
     /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`,
     /// `speed_uncertain`, `awz_uncertain`, `damaged_input` (the window, or
     /// the GPS-only window when there is no other, overlaps the logger time
@@ -327,18 +328,6 @@ pub fn unreached(
         .collect()
 }
 
-/// The paper's crisp ISO 2631-1 reaction classes (midpoints of overlaps).
-pub fn comfort_class(awz: f64) -> &'static str {
-    match awz {
-        a if a < 0.315 => "not_uncomfortable",
-        a if a < 0.565 => "a_little_uncomfortable",
-        a if a < 0.9 => "fairly_uncomfortable",
-        a if a < 1.425 => "uncomfortable",
-        a if a < 2.25 => "very_uncomfortable",
-        _ => "extremely_uncomfortable",
-    }
-}
-
 /// A block weighted (the record's own samples stay in the capture).
 struct Signals<'a> {
     t0_s: f64,
@@ -391,7 +380,7 @@ struct Work {
     t_end: Option<f64>,
     speed: Option<(f64, SpeedSource)>,
     flags: Vec<PassFlag>,
-    problem: Option<String>,
+    problem: Option<RejectReason>,
     is_bump: bool,
     dir_en: (f64, f64),
     /// Relative standard uncertainty of the speed, and of the window start
@@ -466,7 +455,7 @@ pub fn analyze(
                     (sg * b.sin(), sg * b.cos())
                 },
                 v_gps: cand.speed_mps,
-                problem: cand.problem.clone(),
+                problem: cand.problem,
                 cand,
                 first: None,
                 final_al: None,
@@ -743,7 +732,7 @@ fn record(
         crest_seat: None,
         comfort: None,
         status: PassStatus::Ok,
-        reason: w.problem.clone(),
+        reason: w.problem,
         flags: Vec::new(),
         alignment_shift_m: w.shift_m,
         alignment_rho: w.final_al.or(w.first).map(|a| a.rho),
@@ -771,7 +760,7 @@ fn record(
             }
         }
         if r.reason.is_none() && !usable_rate(cap) {
-            r.reason = Some("bad_sample_rate".into());
+            r.reason = Some(RejectReason::BadSampleRate);
         }
         if r.reason.is_none() {
             measure(cap, &mut r, w, sig, rate, t0, t1);
@@ -820,23 +809,23 @@ fn measure(
         (Some(a), Some(b)) if a == b => a,
         (Some(_), Some(_)) => {
             w.flags.push(PassFlag::Dropout);
-            r.reason = Some("dropout_in_window".into());
+            r.reason = Some(RejectReason::DropoutInWindow);
             return;
         }
         _ => {
-            r.reason = Some("window_outside_record".into());
+            r.reason = Some(RejectReason::WindowOutsideRecord);
             return;
         }
     };
     if w.cand.gps_gap && w.final_al.is_none() {
-        r.reason = Some("gps_gap_and_no_alignment".into());
+        r.reason = Some(RejectReason::GpsGapAndNoAlignment);
         return;
     }
     let s = &sig[b];
     let i0 = ((t0 - s.t0_s) * rate).round() as usize;
     let i1 = (((t1 - s.t0_s) * rate).round() as usize).min(s.seat_w.len());
     if i1 <= i0 + 1 {
-        r.reason = Some("window_too_short".into());
+        r.reason = Some(RejectReason::WindowTooShort);
         return;
     }
     let (blk, seat, floor) = (s.block, &cap.seat, &cap.floor);
@@ -860,7 +849,7 @@ fn measure(
         .iter()
         .all(|v| v.is_finite())
     {
-        r.reason = Some("metric_not_finite".into());
+        r.reason = Some(RejectReason::MetricNotFinite);
         return;
     }
     r.awz_seat = Some(awz);
@@ -868,7 +857,7 @@ fn measure(
     r.vdv_seat = Some(vdv);
     r.mtvv_seat = Some(mtvv);
     r.crest_seat = Some(crest);
-    r.comfort = Some(comfort_class(awz));
+    r.comfort = ComfortClass::of(awz);
     if let (Some((_, s0, s1)), Some((v, _))) = (w.uncertainty, w.speed) {
         let rel = awz_edge_sd(&s.seat_w, rate, i0, i1, s0 / v, s1 / v);
         r.awz_sd_pct = Some(100.0 * rel);

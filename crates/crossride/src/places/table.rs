@@ -1,6 +1,6 @@
 //! The pass table as CSV: one row per pass, the columns of
 //! `crossride passes --csv` and the survey's `passes.csv`.
-use crate::places::PassRecord;
+use crate::places::{PassRecord, RejectReason};
 
 /// `x` with `digits` decimals, or the empty field when there is none.
 pub fn fixed_or_empty(x: Option<f64>, digits: usize) -> String {
@@ -39,9 +39,9 @@ pub fn csv_row(p: &PassRecord) -> String {
         fixed_or_empty(p.vdv_seat, 4),
         fixed_or_empty(p.mtvv_seat, 4),
         fixed_or_empty(p.crest_seat, 2),
-        p.comfort.unwrap_or("").into(),
+        p.comfort.map_or("", |c| c.as_str()).into(),
         p.status.as_str().into(),
-        csv_field(p.reason.as_deref().unwrap_or("")),
+        p.reason.map_or("", RejectReason::as_str).into(),
         crate::places::join_flags(&p.flags, ";"),
         fixed_or_empty(p.alignment_shift_m, 3),
     ]
@@ -72,7 +72,7 @@ mod tests {
             crest_seat: None,
             comfort: None,
             status: crate::places::PassStatus::Rejected,
-            reason: Some("dropout_in_window".into()),
+            reason: Some(crate::places::RejectReason::DropoutInWindow),
             flags: vec![
                 crate::places::PassFlag::Dropout,
                 crate::places::PassFlag::Clipped,

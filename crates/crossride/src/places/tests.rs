@@ -253,7 +253,7 @@ fn u_turn_inside_the_window_is_rejected_with_reason() {
     let tr = drive(41, |t| 200.0 - (t - 20.0).powi(2) / 2.0, |t| -(t - 20.0));
     let c = detect(&tr, 0, &cat.places[0], &DetectConfig::default());
     assert_eq!(c.len(), 1, "{c:?}");
-    assert_eq!(c[0].problem.as_deref(), Some("u_turn_in_window"));
+    assert_eq!(c[0].problem.map(|r| r.as_str()), Some("u_turn_in_window"));
 }
 
 #[test]
@@ -271,7 +271,7 @@ fn stop_on_the_crossing_is_rejected_with_reason() {
     let tr = drive(40, e, v);
     let c = detect(&tr, 0, &cat.places[0], &DetectConfig::default());
     assert_eq!(c.len(), 1, "{c:?}");
-    assert_eq!(c[0].problem.as_deref(), Some("stopped_in_window"));
+    assert_eq!(c[0].problem.map(|r| r.as_str()), Some("stopped_in_window"));
 }
 
 #[test]
@@ -553,8 +553,8 @@ fn a_bad_sample_rate_rejects_every_pass_it_would_measure() {
             );
             // A pass rejected for its own reason keeps it; every other one
             // says the rate is the cause.
-            let want = g.reason.as_deref().unwrap_or("bad_sample_rate");
-            assert_eq!(p.reason.as_deref(), Some(want), "rate {bad}");
+            let want = g.reason.map(|r| r.as_str()).unwrap_or("bad_sample_rate");
+            assert_eq!(p.reason.map(|r| r.as_str()), Some(want), "rate {bad}");
         }
     }
 }
@@ -574,7 +574,7 @@ fn a_metric_that_is_not_finite_rejects_the_pass() {
     for p in &passes {
         assert_ne!(p.status, PassStatus::Ok, "{p:?}");
         assert!(metrics_of(p).iter().all(Option::is_none), "{p:?}");
-        if p.reason.as_deref() == Some("metric_not_finite") {
+        if p.reason.map(|r| r.as_str()) == Some("metric_not_finite") {
             rejected += 1;
         }
     }

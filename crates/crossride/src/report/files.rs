@@ -8,6 +8,7 @@
 //! function returning the text, so tests need no files. Errors are
 //! [`ReportError`], naming the file.
 
+use crate::comfort::classes::label_of;
 use crate::survey::{CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -122,7 +123,7 @@ fn crossing_row(c: &CrossingReport) -> String {
         let m = c.model.iter().find(|m| m.speed_kmh == v);
         f.push(opt(m.map(|m| m.awz_mean), 4));
         f.push(opt(m.map(|m| m.awz_sd), 4));
-        f.push(m.map(|m| m.comfort_class.clone()).unwrap_or_default());
+        f.push(m.map_or(String::new(), |m| label_of(m.comfort_class).to_string()));
     }
     f.push(opt(c.advisory_kmh.a_little_uncomfortable, 1));
     f.push(opt(c.advisory_kmh.fairly_uncomfortable, 1));

@@ -18,6 +18,7 @@
 //! (`data-expected`, `data-charts`, `data-rendered`, `data-errors`,
 //! `data-ok`), so a headless browser's DOM dump shows the result.
 
+use crate::comfort::classes::label_of;
 use crate::figure::{xml_escape, Figure, Series, Style, Zone};
 use crate::survey::{BumpTrace, CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use std::fmt::Write as _;
@@ -453,8 +454,8 @@ fn summary_table(r: &Survey) -> String {
                     let _ = write!(
                         s,
                         r#"<td style="background:{}40" title="{}">{:.2} ± {:.2}</td>"#,
-                        comfort_color(&m.comfort_class),
-                        esc(&m.comfort_class),
+                        comfort_color(label_of(m.comfort_class)),
+                        esc(label_of(m.comfort_class)),
                         m.awz_mean,
                         m.awz_sd
                     );
@@ -532,9 +533,9 @@ fn crossing_html(c: &CrossingReport) -> String {
             s,
             "<tr><td>{v:.0}</td><td>{}</td><td class=l>{}</td><td>{}</td><td class=l>{}</td></tr>",
             m.map_or("–".into(), |m| format!("{:.3} ± {:.3}", m.awz_mean, m.awz_sd)),
-            m.map_or("–".into(), |m| esc(&m.comfort_class)),
+            m.map_or("–".into(), |m| esc(label_of(m.comfort_class))),
             g.map_or("–".into(), |g| format!("{:.3} ({})", g.awz_mean, g.passes)),
-            g.map_or("–".into(), |g| esc(&g.comfort_class))
+            g.map_or("–".into(), |g| esc(label_of(g.comfort_class)))
         );
     }
     s += "</table></div></section>";

@@ -13,7 +13,7 @@ pub fn rejected(passes: &[PassRecord]) -> (Vec<RejectedPass>, BTreeMap<String, u
         .iter()
         .filter(|p| !p.status.is_ok())
         .map(|p| {
-            let reason = p.reason.clone().unwrap_or_else(|| "unknown".into());
+            let reason = p.reason.map_or("unknown", |r| r.as_str()).to_string();
             *by.entry(reason.clone()).or_insert(0) += 1;
             RejectedPass {
                 capture: p.capture.clone(),

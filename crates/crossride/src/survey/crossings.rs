@@ -9,7 +9,7 @@ use crate::calibrate::calibration::Calibration;
 use crate::calibrate::extended::time_domain_values;
 use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
 use crate::calibrate::roughness::section;
-use crate::comfort::classes::{iso_reactions, paper_class};
+use crate::comfort::classes::{iso_reactions, ComfortClass};
 use crate::places::{Catalog, PassRecord, Place, PlaceKind, Severity};
 use crate::road::geometry::Crossing;
 use crate::stats::summarize;
@@ -80,7 +80,7 @@ pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
                 speed_kmh: vals.iter().map(|x| x.0).collect(),
                 awz,
                 awz_mean: mean,
-                comfort_class: paper_class(mean).into(),
+                comfort_class: ComfortClass::of(mean),
             }
         })
         .collect()
@@ -169,7 +169,7 @@ pub fn model_curve(
             awz_mean_k_ci95: ends,
             awz_measured_mean: None,
             awz_advisory: s.mean,
-            comfort_class: paper_class(s.mean).into(),
+            comfort_class: ComfortClass::of(s.mean),
             iso_reactions: iso_reactions(s.mean)
                 .iter()
                 .map(|s| s.to_string())
@@ -402,7 +402,7 @@ mod tests {
                     awz_mean_k_ci95: None,
                     awz_measured_mean: None,
                     awz_advisory: a,
-                    comfort_class: String::new(),
+                    comfort_class: None,
                     iso_reactions: Vec::new(),
                 })
                 .into_iter()

@@ -4,6 +4,7 @@
 
 use super::crossings::{ADVISORY_RULE, PRIORITY_RULE};
 use crate::calibrate::calibration::Calibration;
+use crate::comfort::classes::{label_or_unknown, ComfortClass};
 use crate::diagnose::Diagnosis;
 use crate::places::{CaptureSummary, PassRecord, Severity, Unreached};
 use serde::Serialize;
@@ -95,8 +96,9 @@ pub struct SpeedGroup {
     pub awz: Vec<f64>,
     /// Their mean, m/s².
     pub awz_mean: f64,
-    /// The paper's comfort class of the mean.
-    pub comfort_class: String,
+    /// The paper's comfort class of the mean (its ISO name).
+    #[serde(with = "label_or_unknown")]
+    pub comfort_class: Option<ComfortClass>,
 }
 
 /// The calibrated model of a crossing at one speed.
@@ -115,8 +117,9 @@ pub struct ModelPoint {
     /// The a_wz the advisory uses: the higher of the model mean and the
     /// measured mean, m/s².
     pub awz_advisory: f64,
-    /// The paper's crisp comfort class of the mean.
-    pub comfort_class: String,
+    /// The paper's crisp comfort class of the mean (its ISO name).
+    #[serde(with = "label_or_unknown")]
+    pub comfort_class: Option<ComfortClass>,
     /// Every ISO 2631-1 (overlapping) reaction range holding the mean.
     pub iso_reactions: Vec<String>,
 }
