@@ -250,3 +250,33 @@ pub fn calibrate(
         model: (cfg.model != Extension::None).then(|| cfg.model.clone()),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nothing_usable_is_an_error_not_an_empty_calibration() {
+        let cat = Catalog::parse(r#"{"type":"FeatureCollection","features":[]}"#, "e").unwrap();
+        match calibrate(&[], &cat, &CalibrateConfig::default()) {
+            Err(CalibrateError::NothingUsable {
+                bumps: 0,
+                crossings: 0,
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_file_of_another_format_is_refused_naming_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("cal.json");
+        std::fs::write(&p, "{\"format\": \"something else\"}").unwrap();
+        let e = Calibration::load(p.to_str().unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cal.json"), "{e}");
+        let e = Calibration::load(dir.path().join("none.json").to_str().unwrap()).unwrap_err();
+        assert!(e.to_string().contains("none.json"), "{e}");
+    }
+}

@@ -227,3 +227,85 @@ pub fn passes_from_json(text: &str, file: &str) -> Result<Vec<PassRecord>, Calib
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::places::{analyze, PassConfig};
+
+    fn fieldday_4min() -> (Capture, Catalog) {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+        let cap = crate::capture::read(dir.join("fieldday-4min").to_str().unwrap()).unwrap();
+        let cat =
+            Catalog::read(dir.join("fieldday-4min.catalog.geojson").to_str().unwrap()).unwrap();
+        (cap, cat)
+    }
+
+    #[test]
+    fn every_pass_is_an_input_or_skipped_with_its_reason() {
+        let (cap, cat) = fieldday_4min();
+        let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+        let inp = collect_inputs(
+            &[CaptureData {
+                capture: &cap,
+                passes: &passes,
+            }],
+            &cat,
+        );
+        assert!(!inp.bumps.is_empty() && !inp.crossings.is_empty());
+        assert_eq!(
+            inp.bumps.len() + inp.crossings.len() + inp.skipped.len(),
+            passes.len()
+        );
+        assert_eq!(inp.crossings.len(), inp.segments.len());
+        let ok = passes.iter().filter(|p| p.status.is_ok()).count();
+        assert!(inp.bumps.len() + inp.crossings.len() <= ok);
+        for s in &inp.skipped {
+            assert!(
+                s.contains("status") || s.contains("record does not cover it"),
+                "{s}"
+            );
+        }
+        // A crossing's segment starts STAT_PRE_S before its window (or at
+        // the record's start) and covers the window.
+        for ((c, _), seg) in inp.crossings.iter().zip(&inp.segments) {
+            let t0 = seg.ts_s;
+            let end = t0 + seg.seat_mps2.len() as f64 / seg.fs_hz;
+            assert!(
+                t0 <= seg.window_s.0 - STAT_PRE_S + 1e-9 || t0 <= 1e-9,
+                "{}",
+                c.place_id
+            );
+            assert!(end >= seg.window_s.1, "{}", c.place_id);
+            assert!(
+                c.stat_mps2.is_nan(),
+                "the statistic is the roughness stage's"
+            );
+        }
+    }
+
+    #[test]
+    fn passes_read_back_from_json_in_both_forms() {
+        let obj = r#"{"passes":[{"place_id":"C1","status":"ok","t_start_s":1.5,"speed_kmh":30}]}"#;
+        let p = passes_from_json(obj, "p.json").unwrap();
+        assert_eq!(p.len(), 1);
+        assert_eq!(p[0].kind, PlaceType::Crossing);
+        assert_eq!(p[0].speed_source, SpeedSource::File);
+        assert_eq!(p[0].t_start_s, Some(1.5));
+        let arr = r#"[{"place_id":"B1","kind":"bump"}]"#;
+        let p = passes_from_json(arr, "p.json").unwrap();
+        assert_eq!(p[0].status, PassStatus::Rejected, "no status: not usable");
+        let bad = r#"[{"place_id":"C1"},{"place_id":"C2","reason":"no_such_reason"}]"#;
+        let e = passes_from_json(bad, "p.json").unwrap_err().to_string();
+        assert!(e.contains("p.json") && e.contains("pass 1"), "{e}");
+        let e = passes_from_json(r#"{"x":1}"#, "q.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("q.json") && e.contains("no `passes` array"),
+            "{e}"
+        );
+        let e = passes_from_json("[{", "r.json").unwrap_err().to_string();
+        assert!(e.contains("r.json") && e.contains("line 1"), "{e}");
+    }
+}

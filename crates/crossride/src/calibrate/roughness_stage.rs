@@ -217,3 +217,50 @@ pub fn refit_roughness(
     );
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn k_is_matched_with_linear_extensions_only() {
+        let tire = Extension::TireEnvelope {
+            contact_length_m: 0.2,
+        };
+        assert_eq!(k_model(&tire), &tire);
+        assert_eq!(k_model(&Extension::None), &Extension::None);
+        let damper = Extension::DamperAsymmetry {
+            rebound_to_compression: 3.0,
+        };
+        assert_eq!(k_model(&damper), &Extension::None);
+    }
+
+    #[test]
+    fn without_passes_every_class_is_unfitted_and_the_prior_kept() {
+        let prior: BTreeMap<Severity, KFit> = [(
+            Severity::M,
+            KFit {
+                k: 6.1,
+                ci95: [5.9, 6.3],
+                k_int: 6,
+                iso_class: "D".into(),
+                gd_n0_m3: 1e-5,
+                passes: 4,
+            },
+        )]
+        .into();
+        let r = roughness_stage(
+            &[],
+            &QuarterCarParams::default(),
+            &Extension::None,
+            &RefitConfig::default(),
+            &prior,
+        )
+        .unwrap();
+        assert_eq!(r.unfitted, Severity::ALL);
+        assert_eq!(r.classes, prior);
+        assert!(r.crossings.is_empty());
+        let (rated, steps) = corrected_passes(&Inputs::default(), &QuarterCarParams::default());
+        assert!(rated.is_empty() && steps.is_empty());
+    }
+}

@@ -93,3 +93,98 @@ pub fn table_stage(
     cells.sort_by_key(|c| (std::cmp::Reverse(c.tracks), rank(&c.severity)));
     Ok(TableStage { cells, grooves_m })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn catalog(crossings: &[(&str, Option<&str>, f64)]) -> Catalog {
+        let features: Vec<String> = crossings
+            .iter()
+            .map(|(id, sev, depth)| {
+                let sev = sev.map_or("null".to_string(), |s| format!("\"{s}\""));
+                format!(
+                    r#"{{"type":"Feature","geometry":{{"type":"Point","coordinates":[30.5,37.7]}},
+                    "properties":{{"id":"{id}","kind":"crossing","road_bearing_deg":78,"tracks":2,
+                    "severity":{sev},"groove_depth_m":{depth}}}}}"#
+                )
+            })
+            .collect();
+        let text = format!(
+            r#"{{"type":"FeatureCollection","features":[{}]}}"#,
+            features.join(",")
+        );
+        Catalog::parse(&text, "inline").unwrap()
+    }
+
+    #[test]
+    fn the_geometry_is_the_median_of_the_rated_crossings_else_of_all() {
+        let cat = catalog(&[
+            ("C1", Some("L"), 0.02),
+            ("C2", Some("L"), 0.05),
+            ("C3", Some("L"), 0.03),
+            ("C4", Some("M"), 0.04),
+        ]);
+        assert_eq!(table_geometry(&cat, Some(Severity::L)).groove_depth_m, 0.03);
+        assert_eq!(table_geometry(&cat, Some(Severity::M)).groove_depth_m, 0.04);
+        // No crossing rated H: all four, median of an even count.
+        assert_eq!(
+            table_geometry(&cat, Some(Severity::H)).groove_depth_m,
+            0.035
+        );
+        assert_eq!(table_geometry(&cat, None).groove_depth_m, 0.035);
+        let empty = Catalog::parse(r#"{"type":"FeatureCollection","features":[]}"#, "e").unwrap();
+        assert_eq!(
+            table_geometry(&empty, None).groove_depth_m,
+            0.03,
+            "the default"
+        );
+    }
+
+    #[test]
+    fn a_class_without_a_fitted_k_uses_the_papers() {
+        let cat = catalog(&[("C1", Some("L"), 0.02), ("C2", Some("M"), 0.03)]);
+        let fitted: BTreeMap<Severity, KFit> = [(
+            Severity::M,
+            KFit {
+                k: 6.4,
+                ci95: [6.2, 6.6],
+                k_int: 6,
+                iso_class: "D".into(),
+                gd_n0_m3: 1e-5,
+                passes: 3,
+            },
+        )]
+        .into();
+        let t = table_stage(
+            &cat,
+            &fitted,
+            &QuarterCarParams::default(),
+            &Extension::None,
+            &[30.0],
+            4,
+            1,
+        )
+        .unwrap();
+        let k = |s: &str| t.cells.iter().find(|c| c.severity == s).map(|c| c.k);
+        assert_eq!(k("L"), Some(5.0));
+        assert_eq!(k("M"), Some(6.4));
+        assert_eq!(k("H"), Some(7.0));
+        assert_eq!(t.grooves_m["L"], [0.10, 0.02]);
+        assert!(t.cells.iter().all(|c| c.mean_awz > 0.0));
+        // Double track first, then L, M, H.
+        let order: Vec<(u8, &str)> = t
+            .cells
+            .iter()
+            .map(|c| (c.tracks, c.severity.as_str()))
+            .collect();
+        let mut sorted = order.clone();
+        sorted.sort_by_key(|(tr, s)| {
+            (
+                std::cmp::Reverse(*tr),
+                ["L", "M", "H"].iter().position(|x| x == s),
+            )
+        });
+        assert_eq!(order, sorted);
+    }
+}

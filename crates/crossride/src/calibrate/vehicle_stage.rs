@@ -402,3 +402,38 @@ pub fn fit_vehicle_only(
     let inp = collect_inputs(data, catalog);
     Ok(vehicle_of(&inp, cfg, &mut Vec::new())?.params)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_other_speed_group_is_held_out() {
+        let speeds = [10.2, 30.1, 9.8, 50.0, 29.5, 50.3];
+        let (mut fit, mut held) = split_by_speed(&speeds);
+        fit.sort_unstable();
+        held.sort_unstable();
+        assert_eq!(fit, [0, 2, 3, 5], "10 and 50 km/h fitted");
+        assert_eq!(held, [1, 4], "30 km/h held out");
+        let (fit, held) = split_by_speed(&[30.0, 31.0, 29.0]);
+        assert_eq!(fit.len(), 3);
+        assert!(held.is_empty(), "one speed: nothing held out");
+    }
+
+    #[test]
+    fn without_bump_passes_the_start_vehicle_is_kept_and_said_so() {
+        let start = QuarterCarParams::default();
+        let mut notes = Vec::new();
+        let st = vehicle_stage(&[], &start, &CalibrateConfig::default(), &mut notes).unwrap();
+        assert_eq!(st.params, start);
+        assert!(st
+            .estimates
+            .values()
+            .all(|e| !e.free && e.ci95 == [e.value, e.value]));
+        assert_eq!(st.estimates.len(), ALL_PARAMS.len());
+        assert_eq!(st.figures.passes_fit, 0);
+        assert!(st.road_share.is_none());
+        assert_eq!(notes.len(), 1);
+        assert!(notes[0].contains("no usable bump pass"), "{}", notes[0]);
+    }
+}

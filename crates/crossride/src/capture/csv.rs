@@ -490,6 +490,20 @@ fn parse_rows(text: &[u8], cols: Columns, steps: &[Option<i64>; 19], bufs: Buffe
     b
 }
 
+/// The offset just past the line end at `e` (`\n`, `\r\n`, or the end of
+/// the text), or None when something else follows the last field.
+#[inline(always)]
+fn line_end(s: &[u8], mut e: usize) -> Option<usize> {
+    if s.get(e) == Some(&b'\r') {
+        e += 1;
+    }
+    match s.get(e) {
+        Some(b'\n') => Some(e + 1),
+        None => Some(e),
+        Some(_) => None,
+    }
+}
+
 /// A documented row `t_s,seat_v,floor_v` of plain numbers at the start of
 /// `s`, parsed in one pass up to and including its line end; None sends the
 /// line to the general path (which also reports what is wrong with it).
@@ -505,15 +519,7 @@ fn fast_line(s: &[u8], b: &mut Batch, steps: &[Option<i64>; 19]) -> Option<usize
         return None;
     }
     let (floor, l2) = scan_number(&s[c + 1..], false)?;
-    let mut e = c + 1 + l2;
-    if s.get(e) == Some(&b'\r') {
-        e += 1;
-    }
-    match s.get(e) {
-        Some(b'\n') => e += 1,
-        None => {}
-        Some(_) => return None,
-    }
+    let e = line_end(s, c + 1 + l2)?;
     b.lines += 1;
     push_row(b, &s[..a], t, seat, floor, steps);
     Some(e)
@@ -623,15 +629,9 @@ fn fast_run(text: &[u8], mut pos: usize, b: &mut Batch) -> usize {
         let Some((fv, l2)) = fixed_field(&s[c + 1..], fd) else {
             break;
         };
-        let mut e = c + 1 + l2;
-        if s.get(e) == Some(&b'\r') {
-            e += 1;
-        }
-        match s.get(e) {
-            Some(b'\n') => e += 1,
-            None => {}
-            Some(_) => break,
-        }
+        let Some(e) = line_end(s, c + 1 + l2) else {
+            break;
+        };
         let Some(after) = next.checked_add(r.step) else {
             break;
         };

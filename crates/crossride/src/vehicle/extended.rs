@@ -30,7 +30,7 @@
 //! contact length).
 
 use super::discrete::Outputs;
-use super::model::{simulate_rk4, RoadInput, VehicleModel};
+use super::model::{push_outputs, simulate_rk4, RoadInput, VehicleModel};
 use super::quarter_car::QuarterCarParams;
 use super::{Discrete, VehicleError};
 use serde::{Deserialize, Serialize};
@@ -261,22 +261,6 @@ impl AsymmetricDamper {
     }
 }
 
-fn push(
-    p: &QuarterCarParams,
-    d: &[f64; 6],
-    x: &[f64],
-    z_r_m: f64,
-    tire_force_dyn_n: f64,
-    out: &mut Outputs,
-) {
-    out.seat_acc_mps2.push(d[3]);
-    out.floor_acc_mps2.push(d[4]);
-    out.tire_force_n
-        .push(p.static_tire_load_n() + tire_force_dyn_n);
-    out.suspension_defl_m.push(x[1] - x[2]);
-    out.tire_defl_m.push(z_r_m - x[2]);
-}
-
 impl VehicleModel for AsymmetricDamper {
     fn states(&self) -> usize {
         6
@@ -293,7 +277,7 @@ impl VehicleModel for AsymmetricDamper {
         let f = self.params.k2_n_per_m * (z_r_m - x[2]);
         let mut d = [0.0; 6];
         self.derivative_with(x, f, &mut d);
-        push(&self.params, &d, x, z_r_m, f, out);
+        push_outputs(&self.params, &d, x, z_r_m, f, out);
     }
 }
 
@@ -332,7 +316,7 @@ impl VehicleModel for UnilateralTire {
         let f = self.force_dyn(z_r_m, x[2]);
         let mut d = [0.0; 6];
         self.linear().derivative_with(x, f, &mut d);
-        push(&self.params, &d, x, z_r_m, f, out);
+        push_outputs(&self.params, &d, x, z_r_m, f, out);
     }
 }
 

@@ -71,6 +71,19 @@ fn push_quarter_car(
 ) {
     let mut d = [0.0; 6];
     quarter_car_derivative(p, x, tire_force_dyn_n, &mut d);
+    push_outputs(p, &d, x, z_r_m, tire_force_dyn_n, out);
+}
+
+/// Append one sample of every output: the accelerations from the state
+/// derivative `d`, the tire force, the deflections from the state `x`.
+pub(crate) fn push_outputs(
+    p: &QuarterCarParams,
+    d: &[f64; 6],
+    x: &[f64],
+    z_r_m: f64,
+    tire_force_dyn_n: f64,
+    out: &mut Outputs,
+) {
     out.seat_acc_mps2.push(d[3]);
     out.floor_acc_mps2.push(d[4]);
     out.tire_force_n
