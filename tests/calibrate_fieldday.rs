@@ -3,6 +3,8 @@
 //! expected values come from the synthesizer's truth file, which only the
 //! tests read.
 
+mod common;
+
 use crossride::calibrate::calibration::{
     calibrate, collect_inputs, CalibrateConfig, CalibrateError, Calibration, CaptureData,
 };
@@ -20,7 +22,7 @@ struct Day {
 }
 
 fn fixture(name: &str) -> String {
-    format!("{}/fixtures/{name}", env!("CARGO_MANIFEST_DIR"))
+    common::fixture(name).display().to_string()
 }
 
 fn day() -> &'static Day {

@@ -229,20 +229,12 @@ fn written_files_read_back_from_disk() {
     ));
 }
 
-fn validator(name: &str) -> jsonschema::Validator {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("schemas")
-        .join(name);
-    let schema: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
-    jsonschema::validator_for(&schema).unwrap()
-}
-
 #[test]
 fn messages_validate_against_the_schemas() {
-    let accel = validator("crossride.AccelBlock.json");
-    let nmea = validator("crossride.NmeaSentence.json");
-    let meta = validator("crossride.capture-metadata.json");
-    let fix = validator("foxglove.LocationFix.json");
+    let accel = common::schema_validator("crossride.AccelBlock.json");
+    let nmea = common::schema_validator("crossride.NmeaSentence.json");
+    let meta = common::schema_validator("crossride.capture-metadata.json");
+    let fix = common::schema_validator("foxglove.LocationFix.json");
     let ours = write_mcap_bytes(&sample_csv(), &McapWriteOptions::default()).unwrap();
     let theirs = shared_bytes("samples/sample-30kmh.mcap");
     for bytes in [&ours, &theirs] {

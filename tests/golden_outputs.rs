@@ -13,15 +13,15 @@
 //!
 //! To rewrite the golden files (only when an output is meant to change):
 //! `CROSSRIDE_BLESS=1 cargo test --test golden_outputs`.
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const CAPTURE: &str = "fixtures/fieldday.mcap";
 const CATALOG: &str = "fixtures/fieldday.catalog.geojson";
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::root;
 
 fn golden(rel: &str) -> PathBuf {
     root().join("tests/golden/fieldday").join(rel)

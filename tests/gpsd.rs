@@ -19,9 +19,7 @@ use std::path::PathBuf;
 
 mod common;
 
-fn gpsd_dir() -> PathBuf {
-    common::shared("realdata/gpsd")
-}
+use common::gpsd_dir;
 
 fn logs() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(gpsd_dir())

@@ -6,13 +6,10 @@
 //! altitude are the crate's on one side and the hand parser's on the other.)
 
 use crossride::capture::nmea::sentence::{self, crate_decode, hand_decode, Sentence};
-use std::path::PathBuf;
 
 mod common;
 
-fn gpsd_dir() -> PathBuf {
-    common::shared("realdata/gpsd")
-}
+use common::gpsd_dir;
 
 fn close(a: Option<f64>, b: Option<f64>) -> bool {
     match (a, b) {

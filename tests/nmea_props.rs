@@ -7,15 +7,12 @@
 use crossride::capture::nmea::{decode, parse_log, sentence, DropReason};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use std::path::PathBuf;
 
 use std::sync::OnceLock;
 
 mod common;
 
-fn gpsd_dir() -> PathBuf {
-    common::shared("realdata/gpsd")
-}
+use common::gpsd_dir;
 
 /// Valid position sentences of real receivers.
 fn corpus() -> &'static [String] {

@@ -2,32 +2,14 @@
 //! what one accepts the other accepts, on the sample, the fixtures and a
 //! set of broken features.
 
+mod common;
+
+use common::{root, shared_dir};
 use crossride::places::Catalog;
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn shared_dir() -> PathBuf {
-    if let Ok(d) = std::env::var("CROSSRIDE_SHARED") {
-        return d.into();
-    }
-    let p = root().join("../shared");
-    if p.exists() {
-        p
-    } else {
-        "/work/shared".into()
-    }
-}
 
 fn validator() -> jsonschema::Validator {
-    let s: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("schemas/catalog.schema.json")).unwrap(),
-    )
-    .unwrap();
-    jsonschema::validator_for(&s).unwrap()
+    common::schema_validator("catalog.schema.json")
 }
 
 #[test]

@@ -5,17 +5,13 @@
 //! partial (exit 3). A catalogue place far from the drive is listed as
 //! unreached with the closest the drive came to it.
 mod common;
-use common::crossride;
+use common::{crossride, root};
 use crossride::capture::damage::DamageEntry;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn fixture(ext: &str) -> PathBuf {
-    root().join(format!("fixtures/fieldday-4min.{ext}"))
+    common::fixture(&format!("fieldday-4min.{ext}"))
 }
 
 fn catalog_path() -> String {

@@ -2,21 +2,11 @@
 //! tool) and its catalogue: every crossing and bump found once in each
 //! direction, in both file forms, and the two forms agree.
 
+mod common;
+
+use common::shared_dir;
 use crossride::capture;
 use crossride::places::{analyze, Catalog, Direction, PassConfig, PassFlag, PassRecord};
-use std::path::PathBuf;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(d) = std::env::var("CROSSRIDE_SHARED") {
-        return d.into();
-    }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if p.exists() {
-        p
-    } else {
-        "/work/shared".into()
-    }
-}
 
 fn passes(form: &str) -> Vec<PassRecord> {
     let dir = shared_dir().join("samples");

@@ -6,13 +6,7 @@ use common::crossride;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    root().join("fixtures").join(name)
-}
+use common::fixture;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

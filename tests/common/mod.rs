@@ -37,6 +37,30 @@ pub fn find_shared(env: Option<&str>) -> Result<PathBuf, String> {
     }
 }
 
+/// The repository (the `crossride-cli` package's folder).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A file of the bundled `fixtures/`.
+pub fn fixture(name: &str) -> PathBuf {
+    root().join("fixtures").join(name)
+}
+
+/// gpsd's receiver logs with its own decodings (`realdata/gpsd`).
+pub fn gpsd_dir() -> PathBuf {
+    shared("realdata/gpsd")
+}
+
+/// A validator of one of the project's JSON Schemas (`schemas/NAME`).
+pub fn schema_validator(name: &str) -> jsonschema::Validator {
+    let p = root().join("schemas").join(name);
+    let text = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let schema: serde_json::Value =
+        serde_json::from_slice(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    jsonschema::validator_for(&schema).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
 /// A file under the shared folder.
 pub fn shared(rel: &str) -> PathBuf {
     shared_dir().join(rel)
