@@ -15,162 +15,20 @@
 
 pub use super::error::CalibrateError;
 pub use super::inputs::{collect_inputs, passes_from_json, CaptureData, Inputs};
+pub use super::record::{CalibrateConfig, Calibration, GeometryNotes, FORMAT};
 pub use super::roughness_stage::{CrossingFit, RefitConfig};
 pub use super::vehicle_stage::{
     fit_vehicle_only, split_by_speed, BumpPassFigure, FitFigures, NotIdentifiable,
     IDENTIFIABLE_HALF_WIDTH, PROFILE_FACTORS, PROFILE_MAX_PASSES,
 };
 
-use super::roughness::KFit;
 use super::roughness_stage::{corrected_passes, k_model, roughness_stage, RoughStage};
-use super::table::TableCell;
 use super::table_stage::{table_geometry, table_stage};
-use super::vehicle_fit::{FitConfig, ParamEstimate};
 use super::vehicle_stage::vehicle_of;
-use crate::places::{Catalog, Severity};
+use crate::places::Catalog;
 use crate::stats::{finite, median};
 use crate::vehicle::extended::Extension;
-use crate::vehicle::QuarterCarParams;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// Format tag of `calibration.json`.
-pub const FORMAT: &str = "crossride calibration v1";
-
-/// How to calibrate.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CalibrateConfig {
-    /// The vehicle fit (free set and start; the start's M_se is replaced by
-    /// seat + the capture's driver mass).
-    pub fit: FitConfig,
-    /// Seat mass without the driver, kg (Table 2: 110 − 80).
-    pub seat_mass_kg: f64,
-    /// Monte Carlo runs per crossing pass for the roughness fit.
-    pub mc_runs: usize,
-    /// Bootstrap resamples for the k intervals.
-    pub bootstrap: usize,
-    /// Monte Carlo runs per table cell.
-    pub table_runs: usize,
-    /// Table speeds, km/h.
-    pub table_speeds_kmh: Vec<f64>,
-    /// Seed of every random choice.
-    pub seed: u64,
-    /// The extension of the base model (from `diagnose` or `--model`): the
-    /// vehicle fit, the roughness fit (linear extensions) and the tables
-    /// use it.
-    pub model: Extension,
-}
-
-impl Default for CalibrateConfig {
-    fn default() -> Self {
-        CalibrateConfig {
-            fit: FitConfig::default(),
-            seat_mass_kg: 30.0,
-            mc_runs: 40,
-            bootstrap: 200,
-            table_runs: 50,
-            table_speeds_kmh: vec![10.0, 20.0, 30.0, 40.0, 50.0],
-            seed: 2021,
-            model: Extension::None,
-        }
-    }
-}
-
-/// What the catalogue leaves out, and what was done about it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GeometryNotes {
-    /// Flangeway width of the table (median of the catalogue), m.
-    pub groove_width_m: f64,
-    /// Flangeway depth of the table (median of the catalogue), m.
-    pub groove_depth_m: f64,
-    /// The roughness of the road around a bump (class A: k = 3 as the paper).
-    pub bump_road_k: f64,
-    /// Its share of the predicted bump a_wz², mean over passes.
-    pub bump_road_share: Option<f64>,
-    /// Median |approach level step| fitted over the crossing passes, m.
-    pub approach_step_median_m: Option<f64>,
-    /// How the crossing's approach road is modelled.
-    pub approach: String,
-    /// Flangeway `[width, depth]` (m) the table uses per severity: the
-    /// median over the catalogue's crossings of that rating.
-    #[serde(default)]
-    pub table_grooves_m: BTreeMap<String, [f64; 2]>,
-}
-
-/// `calibration.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Calibration {
-    /// [`FORMAT`].
-    pub format: String,
-    /// Per parameter name (`Kse`, `cse`, `K1`, `c1`, `K2`, `Mse`, `M1`, `M2`).
-    pub vehicle: BTreeMap<String, ParamEstimate>,
-    /// The calibrated vehicle as the simulator takes it.
-    pub vehicle_params: QuarterCarParams,
-    /// Vehicle fit figures.
-    pub fit: FitFigures,
-    /// k per severity class (`L`, `M`, `H`) that had passes.
-    pub roughness: BTreeMap<Severity, KFit>,
-    /// k per crossing id.
-    pub crossings: BTreeMap<String, CrossingFit>,
-    /// Tables 3 and 4 with the calibrated model.
-    pub table: Vec<TableCell>,
-    /// Geometry taken from the catalogue and what it leaves out.
-    pub geometry: GeometryNotes,
-    /// What could not be fitted, and why.
-    pub not_fitted: Vec<String>,
-    /// The model extension the roughness fit and the tables used (absent:
-    /// the paper's model).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model: Option<Extension>,
-}
-
-impl Calibration {
-    /// Read a `calibration.json`.
-    ///
-    /// # Errors
-    /// [`CalibrateError::File`] naming the file.
-    pub fn load(path: &str) -> Result<Calibration, CalibrateError> {
-        let file_err = |message: String| CalibrateError::File {
-            path: path.to_string(),
-            message,
-        };
-        let text = crate::safe_io::read_text(path).map_err(|e| file_err(e.to_string()))?;
-        let cal: Calibration = serde_json::from_str(&text)
-            .map_err(|e| file_err(format!("line {} column {}: {e}", e.line(), e.column())))?;
-        if cal.format != FORMAT {
-            return Err(file_err(format!(
-                "format {:?}, expected {FORMAT:?}",
-                cal.format
-            )));
-        }
-        if !cal.vehicle_params.is_valid() {
-            return Err(file_err("vehicle_params not finite and positive".into()));
-        }
-        Ok(cal)
-    }
-
-    /// Write as pretty JSON.
-    ///
-    /// # Errors
-    /// [`CalibrateError::File`] naming the file.
-    pub fn save(&self, path: &str) -> Result<(), CalibrateError> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| CalibrateError::File {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
-        crate::safe_io::atomic_write(path, (text + "\n").as_bytes()).map_err(|e| {
-            CalibrateError::File {
-                path: path.into(),
-                message: e.to_string(),
-            }
-        })
-    }
-
-    /// The fitted k of a severity, if fitted.
-    pub fn k_of(&self, severity: &str) -> Option<f64> {
-        self.roughness.get(severity).map(|k| k.k)
-    }
-}
 
 /// Calibrate from the captures' passes against the catalogue.
 ///

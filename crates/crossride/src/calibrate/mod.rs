@@ -3,6 +3,7 @@
 //! | item | what |
 //! | --- | --- |
 //! | [`calibration`] | [`calibration::calibrate`]: the stages in order, and `calibration.json` |
+//! | [`record`] | [`record::CalibrateConfig`] and [`record::Calibration`] (`calibration.json`) |
 //! | [`inputs`] | the usable passes cut into record segments; passes read back from JSON |
 //! | [`vehicle_stage`] | the vehicle fitted to the bump passes, validated, its identifiability |
 //! | [`roughness_stage`] | k per severity and per crossing; the same with a given vehicle |
@@ -17,6 +18,7 @@ pub mod extended;
 pub mod inputs;
 pub mod montecarlo;
 pub mod paper;
+pub mod record;
 pub mod roughness;
 pub mod roughness_stage;
 pub mod table;

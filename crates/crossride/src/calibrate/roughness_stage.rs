@@ -6,40 +6,21 @@
 //! ([`corrected_passes`]), window moments simulated per pass, k matched by
 //! likelihood over the passes with a bootstrap interval.
 
-use super::calibration::{CalibrateConfig, Calibration};
 use super::extended::is_linear;
 use super::inputs::{collect_inputs, CaptureData, Inputs};
 use super::montecarlo::McError;
+pub use super::record::CrossingFit;
+use super::record::{CalibrateConfig, Calibration};
 use super::roughness::{
     corrected_stat, fit_k, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
 };
 use crate::places::{Catalog, Severity};
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A crossing pass with its crossing's rating.
 pub type Rated = (CrossingPass, Option<Severity>);
-
-/// k of one crossing.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CrossingFit {
-    /// Maximum-likelihood k.
-    pub k: f64,
-    /// 95 % bootstrap interval.
-    pub ci95: [f64; 2],
-    /// ISO 8608 class.
-    pub iso_class: String,
-    /// Estimated severity (nearest fitted class k).
-    pub severity: Severity,
-    /// The catalogue's rating, if rated.
-    pub severity_catalog: Option<Severity>,
-    /// Does the estimate agree with the rating?
-    pub agrees: Option<bool>,
-    /// Passes used.
-    pub passes: usize,
-}
 
 /// The crossing passes of `inp` whose statistic could be corrected for the
 /// approach level step with `params` (the others are left out), each with

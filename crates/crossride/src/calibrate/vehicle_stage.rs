@@ -2,10 +2,14 @@
 //! at some speeds and validated at the others, with its fit figures and
 //! what the passes cannot identify.
 
-use super::calibration::CalibrateConfig;
 use super::error::CalibrateError;
 use super::inputs::{collect_inputs, CaptureData, Inputs};
 use super::montecarlo::{monte_carlo_values, PassConfig};
+use super::record::CalibrateConfig;
+pub use super::record::{
+    BumpPassFigure, FitFigures, NotIdentifiable, IDENTIFIABLE_HALF_WIDTH, PROFILE_FACTORS,
+    PROFILE_MAX_PASSES,
+};
 use super::vehicle_fit::{
     align_pass_ext, fit_vehicle, validate_ext, BumpPass, ParamEstimate, Validation, ALL_PARAMS,
 };
@@ -13,82 +17,7 @@ use crate::places::Catalog;
 use crate::road::geometry::Section;
 use crate::stats::{finite, groups_by_gap};
 use crate::vehicle::QuarterCarParams;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// Figures of the vehicle fit.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
-pub struct FitFigures {
-    /// R² of a_wz, measured vs predicted, over all bump passes.
-    pub r2_awz: Option<f64>,
-    /// R² of a_wz over the held-out passes.
-    pub r2_awz_heldout: Option<f64>,
-    /// NRMSE of the seat signal (held-out passes; fit passes if none).
-    pub nrmse_seat: Option<f64>,
-    /// NRMSE of the floor signal (held-out passes; fit passes if none).
-    pub nrmse_floor: Option<f64>,
-    /// NRMSE of the seat signal on the fit passes.
-    pub nrmse_seat_fit: Option<f64>,
-    /// NRMSE of the floor signal on the fit passes.
-    pub nrmse_floor_fit: Option<f64>,
-    /// Passes fitted.
-    pub passes_fit: usize,
-    /// Passes held out.
-    pub passes_heldout: usize,
-    /// Speed groups fitted, km/h.
-    pub speeds_fit_kmh: Vec<f64>,
-    /// Speed groups held out, km/h.
-    pub speeds_heldout_kmh: Vec<f64>,
-    /// Free parameters, in the order of `correlation`.
-    pub free: Vec<String>,
-    /// Correlation matrix of the free (log) parameters.
-    pub correlation: Vec<Vec<f64>>,
-    /// Pairs the data cannot separate (|corr| > 0.95).
-    pub unseparable: Vec<[String; 2]>,
-    /// Free parameters the passes pin down: 95 % half-width within
-    /// [`IDENTIFIABLE_HALF_WIDTH`] and in no unseparable pair.
-    #[serde(default)]
-    pub identifiable: Vec<String>,
-    /// Free parameters they do not pin down, with the numbers.
-    #[serde(default)]
-    pub not_identifiable: Vec<NotIdentifiable>,
-    /// LM iterations.
-    pub iterations: usize,
-    /// Did LM converge?
-    pub converged: bool,
-    /// Per bump pass: label, measured and predicted a_wz, held out?
-    pub bump_passes: Vec<BumpPassFigure>,
-}
-
-/// Largest relative 95 % half-width of an identifiable parameter: the
-/// issue's 5 % (a parameter known only to ±22 % cannot be promised within
-/// 5 %).
-pub const IDENTIFIABLE_HALF_WIDTH: f64 = 0.05;
-
-/// Factors of the estimate at which a non-identifiable parameter's profile
-/// likelihood is evaluated.
-pub const PROFILE_FACTORS: [f64; 2] = [0.9, 1.1];
-
-/// Most fitted bump passes for which the profile likelihood is computed.
-pub const PROFILE_MAX_PASSES: usize = 40;
-
-/// A free parameter the passes do not pin down.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NotIdentifiable {
-    /// Parameter name.
-    pub name: String,
-    /// Relative 95 % half-width, `(ln hi − ln lo)/2`.
-    pub ci_half_width: f64,
-    /// Largest |correlation| with another free parameter.
-    pub max_abs_correlation: f64,
-    /// Why: `wide_interval` (little sensitivity) or `unseparable`.
-    pub reason: String,
-    /// Profile likelihood: `[factor, Δχ²]` with the parameter fixed at
-    /// factor × its estimate and the others refitted (Δχ² < 3.84: inside
-    /// the 95 % profile interval).
-    #[serde(default)]
-    pub profile: Vec<[f64; 2]>,
-}
 
 /// Split the free parameters into identifiable ones and the others.
 fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<NotIdentifiable>) {
@@ -124,23 +53,6 @@ fn identifiability(vf: &super::vehicle_fit::VehicleFit) -> (Vec<String>, Vec<Not
         }
     }
     (yes, no)
-}
-
-/// One bump pass's a_wz, measured and predicted.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct BumpPassFigure {
-    /// Place id and window start.
-    pub label: String,
-    /// Speed, km/h.
-    pub speed_kmh: f64,
-    /// Measured a_wz, m/s².
-    pub awz_measured: f64,
-    /// Predicted a_wz, m/s².
-    pub awz_predicted: f64,
-    /// Time shift refined on this pass, s.
-    pub shift_s: f64,
-    /// Held out of the fit?
-    pub heldout: bool,
 }
 
 /// Split passes into (fit, held-out) by speed group: every other group from
