@@ -186,31 +186,31 @@ fn record_span(rec: &Record) -> (f64, f64) {
     }
 }
 
-/// Whether the window `[a, b)` lies inside the span `[lo, hi)` sampled at
+/// Whether the window `[a_s, b_s)` lies inside the span `[lo_s, hi_s)` sampled at
 /// `fs_hz`, give or take half a sample period: a window end that close to
 /// the data's end picks the same samples as the data's end itself (the
 /// sample boundary nearest to it is the data's), so a time rounded to that
 /// precision is taken. Anything further out would shrink the window. The
 /// 10⁻⁶ of a period covers float noise at exactly half a period (an end
 /// rounded to whole milliseconds at 1000 Hz from half-millisecond data).
-fn covers(lo: f64, hi: f64, fs_hz: f64, a: f64, b: f64) -> bool {
-    let slack = (0.5 + 1e-6) / fs_hz;
-    !(a < lo - slack || b > hi + slack)
+fn covers(lo_s: f64, hi_s: f64, fs_hz: f64, a_s: f64, b_s: f64) -> bool {
+    let slack_s = (0.5 + 1e-6) / fs_hz;
+    !(a_s < lo_s - slack_s || b_s > hi_s + slack_s)
 }
 
 /// A time for a message: three decimals, or as many more (up to nine) as
 /// it takes to show it to a thousandth of a sample period, so that a span
 /// end of half-millisecond data, or at rates above 1 kHz, is printed as it
 /// is and not rounded to a value the coverage check would refuse.
-fn fmt_time(t: f64, fs_hz: f64) -> String {
-    let tol = 1e-3 / fs_hz;
+fn fmt_time(t_s: f64, fs_hz: f64) -> String {
+    let tol_s = 1e-3 / fs_hz;
     for d in 3..9 {
-        let text = format!("{t:.d$}");
-        if text.parse::<f64>().is_ok_and(|v| (v - t).abs() <= tol) {
+        let text = format!("{t_s:.d$}");
+        if text.parse::<f64>().is_ok_and(|v| (v - t_s).abs() <= tol_s) {
             return text;
         }
     }
-    format!("{t:.9}")
+    format!("{t_s:.9}")
 }
 
 /// Keep the continuous stretch of a capture that holds the window: a window

@@ -154,15 +154,20 @@ pub struct ReplicateArgs {
     pub json: bool,
 }
 
-fn grid_options(runs: usize, seed: u64, depth: f64, lead_m: f64) -> Result<GridOptions, CliError> {
+fn grid_options(
+    runs: usize,
+    seed: u64,
+    depth_m: f64,
+    lead_m: f64,
+) -> Result<GridOptions, CliError> {
     if !(2..=10_000_000).contains(&runs) {
         return Err(CliError::input(format!(
             "--runs {runs}: need 2 to 10000000"
         )));
     }
-    if !(depth.is_finite() && (0.0..=0.5).contains(&depth)) {
+    if !(depth_m.is_finite() && (0.0..=0.5).contains(&depth_m)) {
         return Err(CliError::input(format!(
-            "--groove-depth-m {depth}: need 0 to 0.5 m"
+            "--groove-depth-m {depth_m}: need 0 to 0.5 m"
         )));
     }
     if !(lead_m.is_finite() && (0.0..=10_000.0).contains(&lead_m)) {
@@ -173,7 +178,7 @@ fn grid_options(runs: usize, seed: u64, depth: f64, lead_m: f64) -> Result<GridO
     Ok(GridOptions {
         runs,
         seed,
-        groove_depth_m: depth,
+        groove_depth_m: depth_m,
         lead_m,
         ..GridOptions::default()
     })

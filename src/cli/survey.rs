@@ -179,7 +179,7 @@ impl Progress for Bars {
         }
     }
 
-    fn end(&mut self, _stage: Stage, _seconds: f64) {
+    fn end(&mut self, _stage: Stage, _elapsed_s: f64) {
         self.finish();
     }
 }

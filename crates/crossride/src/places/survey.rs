@@ -336,11 +336,11 @@ struct Signals<'a> {
     floor_w: Vec<f64>,
 }
 
-fn signals(cap: &Capture, rate: f64) -> Vec<Signals<'_>> {
+fn signals(cap: &Capture, rate_hz: f64) -> Vec<Signals<'_>> {
     let (Some(seat), Some(floor)) = (&cap.seat, &cap.floor) else {
         return Vec::new();
     };
-    let sos = Sos::try_design(&Weighting::wk(), rate).ok();
+    let sos = Sos::try_design(&Weighting::wk(), rate_hz).ok();
     cap.blocks
         .iter()
         .map(|b| {
@@ -364,9 +364,9 @@ fn signals(cap: &Capture, rate: f64) -> Vec<Signals<'_>> {
 }
 
 /// The block holding logger time `t_s`.
-fn block_at(sig: &[Signals], t_s: f64, rate: f64) -> Option<usize> {
+fn block_at(sig: &[Signals], t_s: f64, rate_hz: f64) -> Option<usize> {
     sig.iter()
-        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.seat_w.len() as f64 - 1.0) / rate)
+        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.seat_w.len() as f64 - 1.0) / rate_hz)
 }
 
 /// Working state of one pass.
@@ -572,20 +572,20 @@ pub fn analyze(
 fn align_in(
     floor: &crate::capture::Sensor,
     sig: &[Signals],
-    rate: f64,
+    rate_hz: f64,
     place: &super::catalog::Place,
-    v: f64,
+    v_mps: f64,
     distance: DistanceFn,
-    lo: f64,
-    hi: f64,
+    lo_s: f64,
+    hi_s: f64,
     cfg: &AlignConfig,
 ) -> Option<Alignment> {
-    let b = block_at(sig, 0.5 * (lo + hi), rate).or_else(|| block_at(sig, hi, rate))?;
+    let b = block_at(sig, 0.5 * (lo_s + hi_s), rate_hz).or_else(|| block_at(sig, hi_s, rate_hz))?;
     let blk = sig[b].block;
     // Convert only the stretch the search needs: search, window, ringing.
-    let span = place.window_m() / (0.9 * v) + 2.0;
-    let i0 = ((lo - 2.0 - blk.t0_s) * rate).floor().max(0.0) as usize;
-    let i1 = (((hi + span - blk.t0_s) * rate).ceil().max(0.0) as usize).min(blk.floor_v.len());
+    let span = place.window_m() / (0.9 * v_mps) + 2.0;
+    let i0 = ((lo_s - 2.0 - blk.t0_s) * rate_hz).floor().max(0.0) as usize;
+    let i1 = (((hi_s + span - blk.t0_s) * rate_hz).ceil().max(0.0) as usize).min(blk.floor_v.len());
     if i1 <= i0 {
         return None;
     }
@@ -594,11 +594,11 @@ fn align_in(
         .map(|&u| floor.to_mps2(u))
         .collect();
     let s = Series {
-        t0_s: blk.t0_s + i0 as f64 / rate,
-        rate_hz: rate,
+        t0_s: blk.t0_s + i0 as f64 / rate_hz,
+        rate_hz,
         x: &x,
     };
-    align(&s, place, v, Some(distance), lo, hi, cfg)
+    align(&s, place, v_mps, Some(distance), lo_s, hi_s, cfg)
 }
 
 fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<LatencyFit> {
@@ -709,7 +709,7 @@ fn record(
     cap: &Capture,
     catalog: &Catalog,
     sig: &[Signals],
-    rate: f64,
+    rate_hz: f64,
     w: &mut Work,
     cfg: &PassConfig,
 ) -> PassRecord {
@@ -763,7 +763,7 @@ fn record(
             r.reason = Some(RejectReason::BadSampleRate);
         }
         if r.reason.is_none() {
-            measure(cap, &mut r, w, sig, rate, t0, t1);
+            measure(cap, &mut r, w, sig, rate_hz, t0, t1);
         }
     }
     // Flag only: a window that lost samples is already rejected where the
@@ -800,11 +800,11 @@ fn measure(
     r: &mut PassRecord,
     w: &mut Work,
     sig: &[Signals],
-    rate: f64,
-    t0: f64,
-    t1: f64,
+    rate_hz: f64,
+    t0_s: f64,
+    t1_s: f64,
 ) {
-    let (b0, b1) = (block_at(sig, t0, rate), block_at(sig, t1, rate));
+    let (b0, b1) = (block_at(sig, t0_s, rate_hz), block_at(sig, t1_s, rate_hz));
     let b = match (b0, b1) {
         (Some(a), Some(b)) if a == b => a,
         (Some(_), Some(_)) => {
@@ -822,8 +822,8 @@ fn measure(
         return;
     }
     let s = &sig[b];
-    let i0 = ((t0 - s.t0_s) * rate).round() as usize;
-    let i1 = (((t1 - s.t0_s) * rate).round() as usize).min(s.seat_w.len());
+    let i0 = ((t0_s - s.t0_s) * rate_hz).round() as usize;
+    let i1 = (((t1_s - s.t0_s) * rate_hz).round() as usize).min(s.seat_w.len());
     if i1 <= i0 + 1 {
         r.reason = Some(RejectReason::WindowTooShort);
         return;
@@ -840,7 +840,7 @@ fn measure(
     let seat = &s.seat_w[i0..i1];
     let awz = metrics::rms(seat);
     let aw_floor = metrics::rms(&s.floor_w[i0..i1]);
-    let (vdv, mtvv) = (metrics::vdv(seat, rate), metrics::mtvv(seat, rate));
+    let (vdv, mtvv) = (metrics::vdv(seat, rate_hz), metrics::mtvv(seat, rate_hz));
     let crest = metrics::crest_factor(seat);
     // A NaN or infinite sample makes the r.m.s. NaN, while MTVV and the
     // crest factor (maxima, ratios) may hide it: no figure of the pass is
@@ -859,7 +859,7 @@ fn measure(
     r.crest_seat = Some(crest);
     r.comfort = ComfortClass::of(awz);
     if let (Some((_, s0, s1)), Some((v, _))) = (w.uncertainty, w.speed) {
-        let rel = awz_edge_sd(&s.seat_w, rate, i0, i1, s0 / v, s1 / v);
+        let rel = awz_edge_sd(&s.seat_w, rate_hz, i0, i1, s0 / v, s1 / v);
         r.awz_sd_pct = Some(100.0 * rel);
         if 3.0 * rel > AWZ_TARGET {
             w.flags.push(PassFlag::AwzUncertain);
@@ -878,7 +878,7 @@ const AWZ_TARGET: f64 = 0.01;
 /// relative change of the r.m.s. when that end moves by ±σ (a finite
 /// difference, so that an end sitting where the signal happens to equal the
 /// r.m.s. is not taken as insensitive).
-fn awz_edge_sd(x: &[f64], rate: f64, i0: usize, i1: usize, sd0_s: f64, sd1_s: f64) -> f64 {
+fn awz_edge_sd(x: &[f64], rate_hz: f64, i0: usize, i1: usize, sd0_s: f64, sd1_s: f64) -> f64 {
     let r = |a: usize, b: usize| {
         let s = &x[a.min(x.len())..b.clamp(a.min(x.len()), x.len())];
         (s.iter().map(|v| v * v).sum::<f64>() / s.len().max(1) as f64).sqrt()
@@ -887,7 +887,7 @@ fn awz_edge_sd(x: &[f64], rate: f64, i0: usize, i1: usize, sd0_s: f64, sd1_s: f6
     if r0 <= 0.0 {
         return 0.0;
     }
-    let step = |sd: f64| (sd * rate).round() as usize;
+    let step = |sd: f64| (sd * rate_hz).round() as usize;
     let (h0, h1) = (step(sd0_s), step(sd1_s));
     let rel = |v: f64| (v / r0 - 1.0).abs();
     let d0 = rel(r(i0.saturating_sub(h0), i1)).max(rel(r(i0 + h0, i1)));
