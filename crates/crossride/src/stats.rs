@@ -110,20 +110,25 @@ pub fn summarize(x: &[f64]) -> Summary {
     }
 }
 
+/// `x` at the fractional index `pos` ≥ 0, linear between neighbours; the
+/// last value at or beyond the end. `x` must not be empty.
+pub fn interpolate_at(x: &[f64], pos: f64) -> f64 {
+    let k = pos.floor() as usize;
+    let f = pos - k as f64;
+    if k + 1 >= x.len() {
+        x[x.len() - 1]
+    } else {
+        x[k] + f * (x[k + 1] - x[k])
+    }
+}
+
 /// Percentile `q` (0–100) of sorted data, linear interpolation between order
 /// statistics (numpy `percentile` default).
 pub fn percentile_sorted(s: &[f64], q: f64) -> f64 {
     if s.is_empty() {
         return f64::NAN;
     }
-    let pos = q / 100.0 * (s.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let f = pos - i as f64;
-    if i + 1 >= s.len() {
-        s[s.len() - 1]
-    } else {
-        s[i] + f * (s[i + 1] - s[i])
-    }
+    interpolate_at(s, q / 100.0 * (s.len() - 1) as f64)
 }
 
 fn ks_statistic_normal(sorted: &[f64], mean: f64, sd: f64) -> f64 {

@@ -194,13 +194,8 @@ fn vehicle_stage(
         ));
     }
     let share = {
-        let pred: Vec<f64> = vfit
-            .awz_predicted
-            .iter()
-            .chain(&vheld.awz_predicted)
-            .copied()
-            .collect();
-        let r: Vec<f64> = rf.iter().chain(&rh).copied().collect();
+        let pred = [&vfit.awz_predicted[..], &vheld.awz_predicted[..]].concat();
+        let r = [&rf[..], &rh[..]].concat();
         let s: f64 = r.iter().zip(&pred).map(|(a, p)| a / (p * p)).sum::<f64>() / r.len() as f64;
         finite(s)
     };
@@ -221,18 +216,8 @@ fn figures_of(
     vheld: &Validation,
     held_shifts: &[f64],
 ) -> FitFigures {
-    let meas: Vec<f64> = vfit
-        .awz_measured
-        .iter()
-        .chain(&vheld.awz_measured)
-        .copied()
-        .collect();
-    let pred: Vec<f64> = vfit
-        .awz_predicted
-        .iter()
-        .chain(&vheld.awz_predicted)
-        .copied()
-        .collect();
+    let meas = [&vfit.awz_measured[..], &vheld.awz_measured[..]].concat();
+    let pred = [&vfit.awz_predicted[..], &vheld.awz_predicted[..]].concat();
     let has_held = !held.is_empty();
     let mut bump_passes = Vec::new();
     for (set, v, shifts, ho) in [

@@ -30,7 +30,9 @@
 //! contact length).
 
 use super::discrete::Outputs;
-use super::model::{push_outputs, simulate_rk4, RoadInput, VehicleModel};
+use super::model::{
+    push_outputs, quarter_car_derivative_damped, simulate_rk4, RoadInput, VehicleModel,
+};
 use super::quarter_car::QuarterCarParams;
 use super::{Discrete, VehicleError};
 use serde::{Deserialize, Serialize};
@@ -176,13 +178,7 @@ pub fn shifted(x: &[f64], lag: f64) -> Vec<f64> {
             if p <= 0.0 {
                 return x0;
             }
-            let k = p.floor() as usize;
-            let f = p - k as f64;
-            if k + 1 >= x.len() {
-                x[x.len() - 1]
-            } else {
-                x[k] + f * (x[k + 1] - x[k])
-            }
+            crate::stats::interpolate_at(x, p)
         })
         .collect()
 }
@@ -250,14 +246,7 @@ impl AsymmetricDamper {
         } else {
             self.c_compression_ns_per_m
         };
-        let seat = p.k_se_n_per_m * (x[0] - x[1]) + p.c_se_ns_per_m * (x[3] - x[4]);
-        let susp = p.k1_n_per_m * (x[1] - x[2]) + c * rel_v;
-        dx[0] = x[3];
-        dx[1] = x[4];
-        dx[2] = x[5];
-        dx[3] = -seat / p.m_se_kg;
-        dx[4] = (seat - susp) / p.m1_kg;
-        dx[5] = (susp + tire_force_dyn_n) / p.m2_kg;
+        quarter_car_derivative_damped(p, x, c * rel_v, tire_force_dyn_n, dx);
     }
 }
 

@@ -52,8 +52,21 @@ pub trait VehicleModel {
 }
 
 fn quarter_car_derivative(p: &QuarterCarParams, x: &[f64], tire_force_dyn_n: f64, dx: &mut [f64]) {
+    let damper_n = p.c1_ns_per_m * (x[4] - x[5]);
+    quarter_car_derivative_damped(p, x, damper_n, tire_force_dyn_n, dx);
+}
+
+/// The state derivative of the quarter car with seat, its suspension
+/// damper giving `damper_n` (linear, or asymmetric in an extension).
+pub(crate) fn quarter_car_derivative_damped(
+    p: &QuarterCarParams,
+    x: &[f64],
+    damper_n: f64,
+    tire_force_dyn_n: f64,
+    dx: &mut [f64],
+) {
     let seat = p.k_se_n_per_m * (x[0] - x[1]) + p.c_se_ns_per_m * (x[3] - x[4]);
-    let susp = p.k1_n_per_m * (x[1] - x[2]) + p.c1_ns_per_m * (x[4] - x[5]);
+    let susp = p.k1_n_per_m * (x[1] - x[2]) + damper_n;
     dx[0] = x[3];
     dx[1] = x[4];
     dx[2] = x[5];
