@@ -285,9 +285,10 @@ pub fn crossing_reports(
         .places
         .iter()
         .filter_map(|p| {
-            let r = crossing_report(p, passes, cal, cfg);
+            // Bumps have no report and are not counted.
+            let r = crossing_report(p, passes, cal, cfg)?;
             progress(&p.id);
-            r
+            Some(r)
         })
         .collect()
 }
