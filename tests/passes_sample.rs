@@ -40,7 +40,7 @@ fn sample_capture_every_place_found_once_each_way() {
         assert!((25.0..35.0).contains(&v), "{x:?}");
         let (t0, t1) = (x.t_start_s.unwrap(), x.t_end_s.unwrap());
         assert!(t1 > t0 && t0 > 0.0 && t1 < 241.0);
-        assert!(x.awz_seat.unwrap() > 0.0 && x.comfort.is_some());
+        assert!(x.awz_seat_mps2.unwrap() > 0.0 && x.comfort.is_some());
     }
     // Out first, back later: every forward pass precedes every backward one.
     let last_fwd = p
@@ -63,6 +63,6 @@ fn sample_mcap_and_csv_give_the_same_passes() {
     for (x, y) in a.iter().zip(&b) {
         assert_eq!((&x.place_id, x.direction), (&y.place_id, y.direction));
         assert_eq!(x.t_start_s, y.t_start_s);
-        assert_eq!(x.awz_seat, y.awz_seat);
+        assert_eq!(x.awz_seat_mps2, y.awz_seat_mps2);
     }
 }

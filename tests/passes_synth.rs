@@ -156,7 +156,7 @@ fn fixture_field_day_every_pass_found_and_placed() {
         }
         err.push(((p.t_start_s.unwrap() - te) * v).abs());
         let se = (p.speed_kmh.unwrap() / f(t, "speed_kmh") - 1.0).abs();
-        let ae = (p.awz_seat.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs();
+        let ae = (p.awz_seat_mps2.unwrap() / awz_over(&day.cap, te, tx) - 1.0).abs();
         spd.push(se);
         awz.push(ae);
         // The reported uncertainties describe the errors (|error| within

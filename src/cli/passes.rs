@@ -130,9 +130,9 @@ fn human(rep: &PassReport) -> String {
             fixed_or_empty(p.t_start_s, 3),
             fixed_or_empty(p.speed_kmh, 1),
             p.speed_source,
-            fixed_or_empty(p.awz_seat, 3),
-            fixed_or_empty(p.aw_floor, 3),
-            fixed_or_empty(p.vdv_seat, 3),
+            fixed_or_empty(p.awz_seat_mps2, 3),
+            fixed_or_empty(p.aw_floor_mps2, 3),
+            fixed_or_empty(p.vdv_seat_m_s175, 3),
             fixed_or_empty(p.alignment_shift_m, 2),
             p.comfort.map_or("-", |c| c.as_str()),
         );

@@ -67,17 +67,22 @@ pub struct PassRecord {
     pub speed_gps_kmh: Option<f64>,
     /// Speed from the alignment (edge spacing), km/h.
     pub speed_align_kmh: Option<f64>,
-    /// Seat a_wz (Wk r.m.s. over the window), m/s².
-    pub awz_seat: Option<f64>,
-    /// Floor a_w (Wk r.m.s.), m/s².
-    pub aw_floor: Option<f64>,
-    /// Seat VDV over the window, m/s^1.75.
-    pub vdv_seat: Option<f64>,
-    /// Seat MTVV (1 s running r.m.s.; the window's r.m.s. if shorter), m/s².
-    pub mtvv_seat: Option<f64>,
+    /// Seat a_wz (Wk r.m.s. over the window), m/s² (`_mps2`).
+    #[serde(rename = "awz_seat")]
+    pub awz_seat_mps2: Option<f64>,
+    /// Floor a_w (Wk r.m.s.), m/s² (`_mps2`).
+    #[serde(rename = "aw_floor")]
+    pub aw_floor_mps2: Option<f64>,
+    /// Seat VDV over the window, m/s^1.75 (`_m_s175`).
+    #[serde(rename = "vdv_seat")]
+    pub vdv_seat_m_s175: Option<f64>,
+    /// Seat MTVV (1 s running r.m.s.; the window's r.m.s. if shorter), m/s²
+    /// (`_mps2`).
+    #[serde(rename = "mtvv_seat")]
+    pub mtvv_seat_mps2: Option<f64>,
     /// Seat crest factor.
     pub crest_seat: Option<f64>,
-    /// ISO 2631-1 reaction class of `awz_seat` (the paper's crisp bounds).
+    /// ISO 2631-1 reaction class of `awz_seat_mps2` (the paper's crisp bounds).
     pub comfort: Option<ComfortClass>,
     /// `ok` or `rejected`.
     pub status: PassStatus,
@@ -103,7 +108,7 @@ pub struct PassRecord {
     /// Predicted standard uncertainty of `speed_kmh`, % (see
     /// [`SpeedNoise`]: the speed wanders where nothing marks the window).
     pub speed_sd_pct: Option<f64>,
-    /// Predicted standard uncertainty of `awz_seat` from the window ends'
+    /// Predicted standard uncertainty of `awz_seat_mps2` from the window ends'
     /// uncertainty, %.
     pub awz_sd_pct: Option<f64>,
 }
@@ -725,10 +730,10 @@ fn record(
         speed_source: SpeedSource::Gps,
         speed_gps_kmh: w.v_gps.map(|v| v * 3.6),
         speed_align_kmh: w.final_al.map(|a| a.speed_mps * 3.6),
-        awz_seat: None,
-        aw_floor: None,
-        vdv_seat: None,
-        mtvv_seat: None,
+        awz_seat_mps2: None,
+        aw_floor_mps2: None,
+        vdv_seat_m_s175: None,
+        mtvv_seat_mps2: None,
         crest_seat: None,
         comfort: None,
         status: PassStatus::Ok,
@@ -852,10 +857,10 @@ fn measure(
         r.reason = Some(RejectReason::MetricNotFinite);
         return;
     }
-    r.awz_seat = Some(awz);
-    r.aw_floor = Some(aw_floor);
-    r.vdv_seat = Some(vdv);
-    r.mtvv_seat = Some(mtvv);
+    r.awz_seat_mps2 = Some(awz);
+    r.aw_floor_mps2 = Some(aw_floor);
+    r.vdv_seat_m_s175 = Some(vdv);
+    r.mtvv_seat_mps2 = Some(mtvv);
     r.crest_seat = Some(crest);
     r.comfort = ComfortClass::of(awz);
     if let (Some((_, s0, s1)), Some((v, _))) = (w.uncertainty, w.speed) {

@@ -518,10 +518,10 @@ fn fieldday_4min() -> (crate::capture::Capture, Catalog) {
 
 fn metrics_of(p: &PassRecord) -> [Option<f64>; 5] {
     [
-        p.awz_seat,
-        p.aw_floor,
-        p.vdv_seat,
-        p.mtvv_seat,
+        p.awz_seat_mps2,
+        p.aw_floor_mps2,
+        p.vdv_seat_m_s175,
+        p.mtvv_seat_mps2,
         p.crest_seat,
     ]
 }

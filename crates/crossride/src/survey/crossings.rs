@@ -59,7 +59,7 @@ pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
         .iter()
         .filter(|p| p.place_id == id && p.status.is_ok())
     {
-        if let (Some(v), Some(a)) = (p.speed_kmh, p.awz_seat) {
+        if let (Some(v), Some(a)) = (p.speed_kmh, p.awz_seat_mps2) {
             if v.is_finite() && a.is_finite() {
                 by.entry(nominal_kmh(v) as i64).or_default().push((v, a));
             }
