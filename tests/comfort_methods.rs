@@ -184,29 +184,29 @@ fn sawtooth_bursts_match_the_analytic_series() {
             let tag = format!("{cycles} cycles, {method:?}");
             eprintln!(
                 "{tag}: a_w {:.5} ({:+.3} %), vdv {:.5} ({:+.3} %), mtvv {:.5} ({:+.3} %)",
-                m.a_w,
-                100.0 * (m.a_w / want.rms - 1.0),
-                m.vdv,
-                100.0 * (m.vdv / want.vdv - 1.0),
-                m.mtvv,
-                100.0 * (m.mtvv / want.mtvv - 1.0)
+                m.a_w_mps2,
+                100.0 * (m.a_w_mps2 / want.rms - 1.0),
+                m.vdv_m_s175,
+                100.0 * (m.vdv_m_s175 / want.vdv - 1.0),
+                m.mtvv_mps2,
+                100.0 * (m.mtvv_mps2 / want.mtvv - 1.0)
             );
             assert!(
-                (m.a_w / want.rms - 1.0).abs() < tol_rms,
+                (m.a_w_mps2 / want.rms - 1.0).abs() < tol_rms,
                 "{tag}: rms {} vs {}",
-                m.a_w,
+                m.a_w_mps2,
                 want.rms
             );
             assert!(
-                (m.vdv / want.vdv - 1.0).abs() < tol_t,
+                (m.vdv_m_s175 / want.vdv - 1.0).abs() < tol_t,
                 "{tag}: vdv {} vs {}",
-                m.vdv,
+                m.vdv_m_s175,
                 want.vdv
             );
             assert!(
-                (m.mtvv / want.mtvv - 1.0).abs() < tol_t,
+                (m.mtvv_mps2 / want.mtvv - 1.0).abs() < tol_t,
                 "{tag}: mtvv {} vs {}",
-                m.mtvv,
+                m.mtvv_mps2,
                 want.mtvv
             );
         }
@@ -229,8 +229,14 @@ fn window_mtvv_never_exceeds_the_window_peak() {
     for method in [Method::Iir, Method::Fft] {
         for (from, len) in [(20.0, 0.5), (30.0, 1.0), (31.3, 2.7), (45.0, 10.0)] {
             let m = window_metrics(&x, method, from, from + len);
-            assert!(m.mtvv <= m.peak * (1.0 + 1e-12), "{method:?} {from}: {m:?}");
-            assert!(m.mtvv_exp <= m.peak * 1.0006, "{method:?} {from}: {m:?}");
+            assert!(
+                m.mtvv_mps2 <= m.peak_mps2 * (1.0 + 1e-12),
+                "{method:?} {from}: {m:?}"
+            );
+            assert!(
+                m.mtvv_exp_mps2 <= m.peak_mps2 * 1.0006,
+                "{method:?} {from}: {m:?}"
+            );
         }
     }
 }
@@ -253,24 +259,24 @@ fn big_event_just_before_a_quiet_window_does_not_raise_its_mtvv() {
         let q = window_metrics(&quiet, method, 30.0, 32.0);
         let l = window_metrics(&loud, method, 30.0, 32.0);
         assert!(
-            l.mtvv <= q.mtvv * 1.05,
+            l.mtvv_mps2 <= q.mtvv_mps2 * 1.05,
             "{method:?}: {} vs {}",
-            l.mtvv,
-            q.mtvv
+            l.mtvv_mps2,
+            q.mtvv_mps2
         );
         assert!(
-            l.mtvv_exp <= q.mtvv_exp * 1.05,
+            l.mtvv_exp_mps2 <= q.mtvv_exp_mps2 * 1.05,
             "{method:?}: {} vs {}",
-            l.mtvv_exp,
-            q.mtvv_exp
+            l.mtvv_exp_mps2,
+            q.mtvv_exp_mps2
         );
         // The burst itself is far louder: the window before it sees it.
         let b = window_metrics(&loud, method, 29.0, 30.0);
         assert!(
-            b.mtvv > 50.0 * q.mtvv,
+            b.mtvv_mps2 > 50.0 * q.mtvv_mps2,
             "{method:?}: {} vs {}",
-            b.mtvv,
-            q.mtvv
+            b.mtvv_mps2,
+            q.mtvv_mps2
         );
     }
 }

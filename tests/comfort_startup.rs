@@ -92,12 +92,12 @@ fn band_method_mid_bump_start_with_its_long_lead_in() {
     let i = (20.1 * fs) as usize;
     let got = evaluate(&x[i..], fs, &wk, Method::Bands, Some((299.9, 308.9))).unwrap();
     assert!(got.settled && want.settled);
-    let r = got.metrics.a_w / want.metrics.a_w - 1.0;
+    let r = got.metrics.a_w_mps2 / want.metrics.a_w_mps2 - 1.0;
     assert!(
         r.abs() < 1e-4,
         "{} vs {}",
-        got.metrics.a_w,
-        want.metrics.a_w
+        got.metrics.a_w_mps2,
+        want.metrics.a_w_mps2
     );
 }
 
@@ -118,11 +118,11 @@ fn a_0_9_s_window_inside_a_long_record() {
             assert!((ev.metrics.duration_s - 0.9).abs() < 1e-12);
             // The IIR realisation itself differs from the exact FFT by < 0.03 dB.
             let tol = if m == Method::Fft { 1e-6 } else { 2e-3 };
-            let r = ev.metrics.a_w / reference - 1.0;
+            let r = ev.metrics.a_w_mps2 / reference - 1.0;
             assert!(
                 r.abs() < tol,
                 "{m:?} lead {lead_s}: {} vs {reference}",
-                ev.metrics.a_w
+                ev.metrics.a_w_mps2
             );
         }
     }
@@ -133,9 +133,9 @@ fn a_0_9_s_window_inside_a_long_record() {
     assert!(!ev.settled);
     eprintln!(
         "bands on the 0.9 s window: {} vs {reference}",
-        ev.metrics.a_w
+        ev.metrics.a_w_mps2
     );
-    assert!(ev.metrics.a_w < 0.8 * reference);
+    assert!(ev.metrics.a_w_mps2 < 0.8 * reference);
     // The pitfall, shown: weighting the window alone from zero state is far off.
     let i0 = (from * FS) as usize;
     let alone = Sos::design(&wk, FS).sosfilt(&x[i0..i0 + 900]);

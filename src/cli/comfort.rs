@@ -350,14 +350,14 @@ fn print_human(rec: &Record, ev: &Evaluation) -> CliResult {
             ", SHORT: start-up may still ring"
         }
     );
-    let _ = writeln!(o, "  a_w           {:.4} m/s²", m.a_w);
-    let _ = writeln!(o, "  VDV           {:.4} m/s^1.75", m.vdv);
+    let _ = writeln!(o, "  a_w           {:.4} m/s²", m.a_w_mps2);
+    let _ = writeln!(o, "  VDV           {:.4} m/s^1.75", m.vdv_m_s175);
     let _ = writeln!(
         o,
         "  MTVV          {:.4} m/s² (1 s linear; exponential {:.4})",
-        m.mtvv, m.mtvv_exp
+        m.mtvv_mps2, m.mtvv_exp_mps2
     );
-    let _ = writeln!(o, "  peak          {:.4} m/s²", m.peak);
+    let _ = writeln!(o, "  peak          {:.4} m/s²", m.peak_mps2);
     let _ = writeln!(
         o,
         "  crest factor  {:.2}{}",

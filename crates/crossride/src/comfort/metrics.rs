@@ -117,16 +117,21 @@ pub fn crest_factor(x: &[f64]) -> f64 {
 /// All metrics of one weighted signal.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Metrics {
-    /// r.m.s., m/s².
-    pub a_w: f64,
-    /// VDV, m/s^1.75.
-    pub vdv: f64,
-    /// MTVV (linear, 1 s), m/s².
-    pub mtvv: f64,
-    /// MTVV (exponential, τ = 1 s), m/s².
-    pub mtvv_exp: f64,
-    /// Largest |a_w|, m/s².
-    pub peak: f64,
+    /// r.m.s., m/s² (`_mps2`).
+    #[serde(rename = "a_w")]
+    pub a_w_mps2: f64,
+    /// VDV, m/s^1.75 (`_m_s175`).
+    #[serde(rename = "vdv")]
+    pub vdv_m_s175: f64,
+    /// MTVV (linear, 1 s), m/s² (`_mps2`).
+    #[serde(rename = "mtvv")]
+    pub mtvv_mps2: f64,
+    /// MTVV (exponential, τ = 1 s), m/s² (`_mps2`).
+    #[serde(rename = "mtvv_exp")]
+    pub mtvv_exp_mps2: f64,
+    /// Largest |a_w|, m/s² (`_mps2`).
+    #[serde(rename = "peak")]
+    pub peak_mps2: f64,
     /// Peak / r.m.s.
     pub crest_factor: f64,
     /// Length of the evaluated signal, s.
@@ -146,11 +151,11 @@ impl Metrics {
     pub fn of_window(y: &[f64], fs_hz: f64, window: Range<usize>) -> Metrics {
         let x = &y[window.clone()];
         Metrics {
-            a_w: rms(x),
-            vdv: vdv(x, fs_hz),
-            mtvv: mtvv_in(y, fs_hz, window.clone()),
-            mtvv_exp: mtvv_exp_in(y, fs_hz, 1.0, window),
-            peak: peak(x),
+            a_w_mps2: rms(x),
+            vdv_m_s175: vdv(x, fs_hz),
+            mtvv_mps2: mtvv_in(y, fs_hz, window.clone()),
+            mtvv_exp_mps2: mtvv_exp_in(y, fs_hz, 1.0, window),
+            peak_mps2: peak(x),
             crest_factor: crest_factor(x),
             duration_s: x.len() as f64 / fs_hz,
         }

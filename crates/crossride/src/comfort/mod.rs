@@ -301,13 +301,17 @@ pub fn evaluate(
         let b = bands::bands_for(w, fs_hz);
         tau_s = tau_s.max(bands::slowest_time_constant_s(&b));
         let levels = bands::band_levels(x, fs_hz, &b, r.clone());
-        m.a_w = bands::a_w_from_levels(&levels);
-        m.crest_factor = if m.a_w > 0.0 { m.peak / m.a_w } else { 0.0 };
+        m.a_w_mps2 = bands::a_w_from_levels(&levels);
+        m.crest_factor = if m.a_w_mps2 > 0.0 {
+            m.peak_mps2 / m.a_w_mps2
+        } else {
+            0.0
+        };
         band_levels = Some(levels);
     }
     Ok(Evaluation {
-        comfort: classes::paper_class(m.a_w),
-        comfort_iso: classes::iso_reactions(m.a_w),
+        comfort: classes::paper_class(m.a_w_mps2),
+        comfort_iso: classes::iso_reactions(m.a_w_mps2),
         metrics: m,
         method,
         weighting: w.name,
