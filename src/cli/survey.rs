@@ -340,11 +340,11 @@ fn human(r: &Survey, out: &str) -> String {
             .model
             .iter()
             .find(|m| m.speed_kmh == 30.0)
-            .map(|m| m.awz_advisory);
+            .map(|m| m.awz_advisory_mps2);
         let model_adv = format!(
             "{}/{}",
-            opt(c.advisory_model_kmh.fairly_uncomfortable, 0),
-            opt(c.advisory_model_kmh.a_little_uncomfortable, 0)
+            opt(c.advisory_model_kmh.fairly_uncomfortable_kmh, 0),
+            opt(c.advisory_model_kmh.a_little_uncomfortable_kmh, 0)
         );
         s += &format!(
             "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>11} {:>4}\n",
@@ -356,8 +356,8 @@ fn human(r: &Survey, out: &str) -> String {
             c.passes_used,
             c.passes_rejected,
             opt(a30, 3),
-            opt(c.advisory_kmh.fairly_uncomfortable, 1),
-            opt(c.advisory_kmh.a_little_uncomfortable, 1),
+            opt(c.advisory_kmh.fairly_uncomfortable_kmh, 1),
+            opt(c.advisory_kmh.a_little_uncomfortable_kmh, 1),
             model_adv,
             c.priority_rank
         );

@@ -121,14 +121,14 @@ fn crossing_row(c: &CrossingReport) -> String {
     ];
     for v in MODEL_SPEEDS_KMH {
         let m = c.model.iter().find(|m| m.speed_kmh == v);
-        f.push(opt(m.map(|m| m.awz_mean), 4));
-        f.push(opt(m.map(|m| m.awz_sd), 4));
+        f.push(opt(m.map(|m| m.awz_mean_mps2), 4));
+        f.push(opt(m.map(|m| m.awz_sd_mps2), 4));
         f.push(m.map_or(String::new(), |m| label_of(m.comfort_class).to_string()));
     }
-    f.push(opt(c.advisory_kmh.a_little_uncomfortable, 1));
-    f.push(opt(c.advisory_kmh.fairly_uncomfortable, 1));
-    f.push(opt(c.advisory_model_kmh.a_little_uncomfortable, 1));
-    f.push(opt(c.advisory_model_kmh.fairly_uncomfortable, 1));
+    f.push(opt(c.advisory_kmh.a_little_uncomfortable_kmh, 1));
+    f.push(opt(c.advisory_kmh.fairly_uncomfortable_kmh, 1));
+    f.push(opt(c.advisory_model_kmh.a_little_uncomfortable_kmh, 1));
+    f.push(opt(c.advisory_model_kmh.fairly_uncomfortable_kmh, 1));
     f.push(c.priority_rank.to_string());
     f.join(",")
 }
@@ -160,7 +160,7 @@ pub fn crossings_geojson(r: &Survey) -> Value {
                     .model
                     .iter()
                     .find(|m| m.speed_kmh == speed_kmh)
-                    .map(|m| m.awz_mean))
+                    .map(|m| m.awz_mean_mps2))
             };
             json!({
                 "type": "Feature",
@@ -176,10 +176,10 @@ pub fn crossings_geojson(r: &Survey) -> Value {
                     "k": num(c.k),
                     "k_ci95_lo": num(c.k_ci95.map(|x| x[0])),
                     "k_ci95_hi": num(c.k_ci95.map(|x| x[1])),
-                    "advisory_a_little_kmh": num(c.advisory_kmh.a_little_uncomfortable),
-                    "advisory_fairly_kmh": num(c.advisory_kmh.fairly_uncomfortable),
-                    "advisory_model_a_little_kmh": num(c.advisory_model_kmh.a_little_uncomfortable),
-                    "advisory_model_fairly_kmh": num(c.advisory_model_kmh.fairly_uncomfortable),
+                    "advisory_a_little_kmh": num(c.advisory_kmh.a_little_uncomfortable_kmh),
+                    "advisory_fairly_kmh": num(c.advisory_kmh.fairly_uncomfortable_kmh),
+                    "advisory_model_a_little_kmh": num(c.advisory_model_kmh.a_little_uncomfortable_kmh),
+                    "advisory_model_fairly_kmh": num(c.advisory_model_kmh.fairly_uncomfortable_kmh),
                     "awz_30_kmh": at(30.0),
                     "passes_used": c.passes_used,
                     "priority_rank": c.priority_rank,

@@ -78,19 +78,26 @@ pub fn crossing_figure(c: &CrossingReport) -> Figure {
             "model mean ± SD",
             Style::Band,
             xs.clone(),
-            c.model.iter().map(|m| m.awz_mean + m.awz_sd).collect(),
+            c.model
+                .iter()
+                .map(|m| m.awz_mean_mps2 + m.awz_sd_mps2)
+                .collect(),
             "#1f77b4",
         );
-        band.y_lo = c.model.iter().map(|m| m.awz_mean - m.awz_sd).collect();
+        band.y_lo = c
+            .model
+            .iter()
+            .map(|m| m.awz_mean_mps2 - m.awz_sd_mps2)
+            .collect();
         series.push(band);
         series.push(Series::new(
             &format!("model mean (k {:.2})", c.k.unwrap_or(f64::NAN)),
             Style::Line,
             xs.clone(),
-            c.model.iter().map(|m| m.awz_mean).collect(),
+            c.model.iter().map(|m| m.awz_mean_mps2).collect(),
             "#1f77b4",
         ));
-        if c.model.iter().all(|m| m.awz_mean_k_ci95.is_some()) {
+        if c.model.iter().all(|m| m.awz_mean_k_ci95_mps2.is_some()) {
             for (i, name) in [(0, "mean at k 95 % low"), (1, "mean at k 95 % high")] {
                 series.push(Series::new(
                     name,
@@ -98,7 +105,7 @@ pub fn crossing_figure(c: &CrossingReport) -> Figure {
                     xs.clone(),
                     c.model
                         .iter()
-                        .map(|m| m.awz_mean_k_ci95.map_or(f64::NAN, |v| v[i]))
+                        .map(|m| m.awz_mean_k_ci95_mps2.map_or(f64::NAN, |v| v[i]))
                         .collect(),
                     "#9ecae1",
                 ));
@@ -108,7 +115,7 @@ pub fn crossing_figure(c: &CrossingReport) -> Figure {
     let (mx, my): (Vec<f64>, Vec<f64>) = c
         .awz_by_speed
         .iter()
-        .flat_map(|g| g.speed_kmh.iter().copied().zip(g.awz.iter().copied()))
+        .flat_map(|g| g.speed_kmh.iter().copied().zip(g.awz_mps2.iter().copied()))
         .unzip();
     series.push(Series::new(
         "measured passes",
@@ -456,8 +463,8 @@ fn summary_table(r: &Survey) -> String {
                         r#"<td style="background:{}40" title="{}">{:.2} ± {:.2}</td>"#,
                         comfort_color(label_of(m.comfort_class)),
                         esc(label_of(m.comfort_class)),
-                        m.awz_mean,
-                        m.awz_sd
+                        m.awz_mean_mps2,
+                        m.awz_sd_mps2
                     );
                 }
                 None => s += "<td>–</td>",
@@ -466,10 +473,10 @@ fn summary_table(r: &Survey) -> String {
         let _ = write!(
             s,
             "<td><b>{}</b></td><td><b>{}</b></td><td>{} / {}</td><td>{}</td></tr>",
-            o(c.advisory_kmh.fairly_uncomfortable, 0),
-            o(c.advisory_kmh.a_little_uncomfortable, 0),
-            o(c.advisory_model_kmh.fairly_uncomfortable, 0),
-            o(c.advisory_model_kmh.a_little_uncomfortable, 0),
+            o(c.advisory_kmh.fairly_uncomfortable_kmh, 0),
+            o(c.advisory_kmh.a_little_uncomfortable_kmh, 0),
+            o(c.advisory_model_kmh.fairly_uncomfortable_kmh, 0),
+            o(c.advisory_model_kmh.a_little_uncomfortable_kmh, 0),
             c.priority_rank
         );
     }
@@ -486,7 +493,7 @@ fn priority_html(r: &Survey) -> String {
             esc(&p.id),
             o(p.advisory_fairly_kmh, 0),
             o(p.advisory_a_little_kmh, 0),
-            o(p.awz_30_kmh, 3)
+            o(p.awz_30_kmh_mps2, 3)
         );
     }
     let _ = write!(
@@ -513,11 +520,11 @@ fn crossing_html(c: &CrossingReport) -> String {
         c.iso_class.as_deref().unwrap_or("–"),
         c.passes_used,
         c.passes_rejected,
-        o(c.advisory_kmh.fairly_uncomfortable, 1),
-        o(c.advisory_kmh.a_little_uncomfortable, 1),
+        o(c.advisory_kmh.fairly_uncomfortable_kmh, 1),
+        o(c.advisory_kmh.a_little_uncomfortable_kmh, 1),
         c.priority_rank,
-        o(c.advisory_model_kmh.fairly_uncomfortable, 1),
-        o(c.advisory_model_kmh.a_little_uncomfortable, 1),
+        o(c.advisory_model_kmh.fairly_uncomfortable_kmh, 1),
+        o(c.advisory_model_kmh.a_little_uncomfortable_kmh, 1),
     );
     for n in &c.notes {
         let _ = write!(s, "<p class=note>{}</p>", esc(n));
@@ -532,9 +539,9 @@ fn crossing_html(c: &CrossingReport) -> String {
             write!(
             s,
             "<tr><td>{v:.0}</td><td>{}</td><td class=l>{}</td><td>{}</td><td class=l>{}</td></tr>",
-            m.map_or("–".into(), |m| format!("{:.3} ± {:.3}", m.awz_mean, m.awz_sd)),
+            m.map_or("–".into(), |m| format!("{:.3} ± {:.3}", m.awz_mean_mps2, m.awz_sd_mps2)),
             m.map_or("–".into(), |m| esc(label_of(m.comfort_class))),
-            g.map_or("–".into(), |g| format!("{:.3} ({})", g.awz_mean, g.passes)),
+            g.map_or("–".into(), |g| format!("{:.3} ({})", g.awz_mean_mps2, g.passes)),
             g.map_or("–".into(), |g| esc(label_of(g.comfort_class)))
         );
     }

@@ -73,8 +73,8 @@ pub fn speed_groups(passes: &[PassRecord], id: &str) -> Vec<SpeedGroup> {
                 nominal_kmh: n as f64,
                 passes: vals.len(),
                 speed_kmh: vals.iter().map(|x| x.0).collect(),
-                awz,
-                awz_mean: mean,
+                awz_mps2: awz,
+                awz_mean_mps2: mean,
                 comfort_class: ComfortClass::of(mean),
             }
         })
@@ -159,11 +159,11 @@ pub fn model_curve(
         };
         out.push(ModelPoint {
             speed_kmh: v,
-            awz_mean: s.mean,
-            awz_sd: s.sd,
-            awz_mean_k_ci95: ends,
-            awz_measured_mean: None,
-            awz_advisory: s.mean,
+            awz_mean_mps2: s.mean,
+            awz_sd_mps2: s.sd,
+            awz_mean_k_ci95_mps2: ends,
+            awz_measured_mean_mps2: None,
+            awz_advisory_mps2: s.mean,
             comfort_class: ComfortClass::of(s.mean),
             iso_reactions: iso_reactions(s.mean)
                 .iter()
@@ -228,18 +228,18 @@ pub fn crossing_report(
         }
     };
     for m in &mut model {
-        m.awz_measured_mean = groups
+        m.awz_measured_mean_mps2 = groups
             .iter()
             .find(|g| g.nominal_kmh == m.speed_kmh)
-            .map(|g| g.awz_mean);
-        m.awz_advisory = m.awz_mean.max(m.awz_measured_mean.unwrap_or(0.0));
+            .map(|g| g.awz_mean_mps2);
+        m.awz_advisory_mps2 = m.awz_mean_mps2.max(m.awz_measured_mean_mps2.unwrap_or(0.0));
     }
     let speeds: Vec<f64> = model.iter().map(|m| m.speed_kmh).collect();
-    let means: Vec<f64> = model.iter().map(|m| m.awz_mean).collect();
-    let design: Vec<f64> = model.iter().map(|m| m.awz_advisory).collect();
+    let means: Vec<f64> = model.iter().map(|m| m.awz_mean_mps2).collect();
+    let design: Vec<f64> = model.iter().map(|m| m.awz_advisory_mps2).collect();
     let advisory = |curve: &[f64]| Advisory {
-        a_little_uncomfortable: advisory_speed(&speeds, curve, A_LITTLE_MAX),
-        fairly_uncomfortable: advisory_speed(&speeds, curve, FAIRLY_MAX),
+        a_little_uncomfortable_kmh: advisory_speed(&speeds, curve, A_LITTLE_MAX),
+        fairly_uncomfortable_kmh: advisory_speed(&speeds, curve, FAIRLY_MAX),
     };
     Some(CrossingReport {
         id: place.id.clone(),
@@ -297,13 +297,13 @@ fn awz_at(c: &CrossingReport, speed_kmh: f64) -> Option<f64> {
     c.model
         .iter()
         .find(|m| m.speed_kmh == speed_kmh)
-        .map(|m| m.awz_advisory)
+        .map(|m| m.awz_advisory_mps2)
 }
 
 fn max_measured(c: &CrossingReport) -> f64 {
     c.awz_by_speed
         .iter()
-        .flat_map(|g| g.awz.iter().copied())
+        .flat_map(|g| g.awz_mps2.iter().copied())
         .fold(0.0, f64::max)
 }
 
@@ -314,8 +314,8 @@ pub fn rank(crossings: &mut [CrossingReport]) -> Vec<PriorityEntry> {
         let a = &c.advisory_kmh;
         (
             !has,
-            a.fairly_uncomfortable.unwrap_or(0.0),
-            a.a_little_uncomfortable.unwrap_or(0.0),
+            a.fairly_uncomfortable_kmh.unwrap_or(0.0),
+            a.a_little_uncomfortable_kmh.unwrap_or(0.0),
             -awz_at(c, 30.0).unwrap_or_else(|| max_measured(c)),
         )
     };
@@ -337,9 +337,9 @@ pub fn rank(crossings: &mut [CrossingReport]) -> Vec<PriorityEntry> {
             PriorityEntry {
                 rank: r + 1,
                 id: c.id.clone(),
-                advisory_fairly_kmh: c.advisory_kmh.fairly_uncomfortable,
-                advisory_a_little_kmh: c.advisory_kmh.a_little_uncomfortable,
-                awz_30_kmh: awz_at(c, 30.0),
+                advisory_fairly_kmh: c.advisory_kmh.fairly_uncomfortable_kmh,
+                advisory_a_little_kmh: c.advisory_kmh.a_little_uncomfortable_kmh,
+                awz_30_kmh_mps2: awz_at(c, 30.0),
             }
         })
         .collect()
@@ -393,23 +393,23 @@ mod tests {
             model: a30
                 .map(|a| ModelPoint {
                     speed_kmh: 30.0,
-                    awz_mean: a,
-                    awz_sd: 0.0,
-                    awz_mean_k_ci95: None,
-                    awz_measured_mean: None,
-                    awz_advisory: a,
+                    awz_mean_mps2: a,
+                    awz_sd_mps2: 0.0,
+                    awz_mean_k_ci95_mps2: None,
+                    awz_measured_mean_mps2: None,
+                    awz_advisory_mps2: a,
                     comfort_class: None,
                     iso_reactions: Vec::new(),
                 })
                 .into_iter()
                 .collect(),
             advisory_kmh: Advisory {
-                a_little_uncomfortable: little,
-                fairly_uncomfortable: fairly,
+                a_little_uncomfortable_kmh: little,
+                fairly_uncomfortable_kmh: fairly,
             },
             advisory_model_kmh: Advisory {
-                a_little_uncomfortable: None,
-                fairly_uncomfortable: None,
+                a_little_uncomfortable_kmh: None,
+                fairly_uncomfortable_kmh: None,
             },
             priority_rank: 0,
             notes: Vec::new(),

@@ -97,10 +97,12 @@ pub struct SpeedGroup {
     pub passes: usize,
     /// Pass speeds, km/h.
     pub speed_kmh: Vec<f64>,
-    /// Seat a_wz of each pass, m/s².
-    pub awz: Vec<f64>,
-    /// Their mean, m/s².
-    pub awz_mean: f64,
+    /// Seat a_wz of each pass, m/s² (`_mps2`).
+    #[serde(rename = "awz")]
+    pub awz_mps2: Vec<f64>,
+    /// Their mean, m/s² (`_mps2`).
+    #[serde(rename = "awz_mean")]
+    pub awz_mean_mps2: f64,
     /// The paper's comfort class of the mean (its ISO name).
     #[serde(with = "label_or_unknown")]
     pub comfort_class: Option<ComfortClass>,
@@ -111,17 +113,26 @@ pub struct SpeedGroup {
 pub struct ModelPoint {
     /// Speed, km/h.
     pub speed_kmh: f64,
-    /// Mean a_wz over the Monte Carlo runs at the crossing's k, m/s².
-    pub awz_mean: f64,
-    /// SD of a_wz over the runs (the spread of random roads), m/s².
-    pub awz_sd: f64,
-    /// Mean a_wz at the lower and upper end of k's 95 % interval, m/s².
-    pub awz_mean_k_ci95: Option<[f64; 2]>,
-    /// Mean a_wz of the measured passes at this nominal speed, m/s².
-    pub awz_measured_mean: Option<f64>,
+    /// Mean a_wz over the Monte Carlo runs at the crossing's k, m/s²
+    /// (`_mps2`).
+    #[serde(rename = "awz_mean")]
+    pub awz_mean_mps2: f64,
+    /// SD of a_wz over the runs (the spread of random roads), m/s²
+    /// (`_mps2`).
+    #[serde(rename = "awz_sd")]
+    pub awz_sd_mps2: f64,
+    /// Mean a_wz at the lower and upper end of k's 95 % interval, m/s²
+    /// (`_mps2`).
+    #[serde(rename = "awz_mean_k_ci95")]
+    pub awz_mean_k_ci95_mps2: Option<[f64; 2]>,
+    /// Mean a_wz of the measured passes at this nominal speed, m/s²
+    /// (`_mps2`).
+    #[serde(rename = "awz_measured_mean")]
+    pub awz_measured_mean_mps2: Option<f64>,
     /// The a_wz the advisory uses: the higher of the model mean and the
-    /// measured mean, m/s².
-    pub awz_advisory: f64,
+    /// measured mean, m/s² (`_mps2`).
+    #[serde(rename = "awz_advisory")]
+    pub awz_advisory_mps2: f64,
     /// The paper's crisp comfort class of the mean (its ISO name).
     #[serde(with = "label_or_unknown")]
     pub comfort_class: Option<ComfortClass>,
@@ -132,10 +143,13 @@ pub struct ModelPoint {
 /// Speed advisory of a crossing, km/h (see [`ADVISORY_RULE`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Advisory {
-    /// Highest speed keeping a pass "a little uncomfortable" or better.
-    pub a_little_uncomfortable: Option<f64>,
-    /// Highest speed keeping a pass "fairly uncomfortable" or better.
-    pub fairly_uncomfortable: Option<f64>,
+    /// Highest speed keeping a pass "a little uncomfortable" or better,
+    /// km/h.
+    #[serde(rename = "a_little_uncomfortable")]
+    pub a_little_uncomfortable_kmh: Option<f64>,
+    /// Highest speed keeping a pass "fairly uncomfortable" or better, km/h.
+    #[serde(rename = "fairly_uncomfortable")]
+    pub fairly_uncomfortable_kmh: Option<f64>,
 }
 
 /// Where a crossing's k comes from.
@@ -218,8 +232,9 @@ pub struct PriorityEntry {
     /// Its "a little uncomfortable" advisory, km/h.
     pub advisory_a_little_kmh: Option<f64>,
     /// a_wz at 30 km/h as the advisory sees it (the higher of model mean
-    /// and measured mean), m/s².
-    pub awz_30_kmh: Option<f64>,
+    /// and measured mean), m/s² (`_mps2`; `30_kmh` is the speed).
+    #[serde(rename = "awz_30_kmh")]
+    pub awz_30_kmh_mps2: Option<f64>,
 }
 
 /// A bump pass's seat acceleration, measured and simulated with the
@@ -238,10 +253,13 @@ pub struct BumpTrace {
     pub measured_mps2: Vec<f64>,
     /// Simulated seat acceleration (demeaned over the trace), m/s².
     pub simulated_mps2: Vec<f64>,
-    /// a_wz measured / predicted (the calibration's figures), m/s².
-    pub awz_measured: f64,
-    /// Predicted a_wz, m/s².
-    pub awz_predicted: f64,
+    /// a_wz measured / predicted (the calibration's figures), m/s²
+    /// (`_mps2`).
+    #[serde(rename = "awz_measured")]
+    pub awz_measured_mps2: f64,
+    /// Predicted a_wz, m/s² (`_mps2`).
+    #[serde(rename = "awz_predicted")]
+    pub awz_predicted_mps2: f64,
 }
 
 /// What kind of thing is missing.

@@ -78,8 +78,8 @@ pub fn bump_traces(
                     .collect(),
                 measured_mps2: idx.iter().map(|&i| meas[i]).collect(),
                 simulated_mps2: idx.iter().map(|&i| simd[i]).collect(),
-                awz_measured: meas_awz,
-                awz_predicted: pred_awz,
+                awz_measured_mps2: meas_awz,
+                awz_predicted_mps2: pred_awz,
             })
         })
         .collect()
