@@ -364,9 +364,9 @@ fn table_uses_each_severitys_own_grooves_and_rises_with_speed() {
                 .filter(|c| c.tracks == tracks && c.severity == sev)
                 .collect();
             assert_eq!(cells.len(), 5);
-            let row: Vec<f64> = cells.iter().map(|c| c.mean_awz).collect();
+            let row: Vec<f64> = cells.iter().map(|c| c.mean_awz_mps2).collect();
             // Standard error of the 10 km/h cell's mean (50 runs).
-            let se = cells[0].sd_awz / 50f64.sqrt();
+            let se = cells[0].sd_awz_mps2 / 50f64.sqrt();
             // 10 km/h no higher than 20 km/h beyond Monte Carlo noise, and
             // rising from 20 to 50 km/h (the L row at 10 km/h used to exceed
             // 20 km/h by 19 standard errors with one 32.5 mm groove for all).

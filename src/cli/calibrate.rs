@@ -182,7 +182,7 @@ fn print_human(c: &Calibration, out: &str) {
     for t in &c.table {
         println!(
             "  {:>2} km/h {} track {}: {:.4} ± {:.4}",
-            t.speed_kmh, t.tracks, t.severity, t.mean_awz, t.sd_awz
+            t.speed_kmh, t.tracks, t.severity, t.mean_awz_mps2, t.sd_awz_mps2
         );
     }
     for n in &c.not_fitted {

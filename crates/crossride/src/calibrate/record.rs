@@ -232,10 +232,12 @@ pub struct BumpPassFigure {
     pub label: String,
     /// Speed, km/h.
     pub speed_kmh: f64,
-    /// Measured a_wz, m/s².
-    pub awz_measured: f64,
-    /// Predicted a_wz, m/s².
-    pub awz_predicted: f64,
+    /// Measured a_wz, m/s² (`_mps2`).
+    #[serde(rename = "awz_measured")]
+    pub awz_measured_mps2: f64,
+    /// Predicted a_wz, m/s² (`_mps2`).
+    #[serde(rename = "awz_predicted")]
+    pub awz_predicted_mps2: f64,
     /// Time shift refined on this pass, s.
     pub shift_s: f64,
     /// Held out of the fit?

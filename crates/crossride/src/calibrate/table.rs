@@ -42,10 +42,12 @@ pub struct TableCell {
     pub severity: String,
     /// The k simulated.
     pub k: f64,
-    /// Mean a_wz (Table 4), m/s².
-    pub mean_awz: f64,
-    /// SD of a_wz (Table 3), m/s².
-    pub sd_awz: f64,
+    /// Mean a_wz (Table 4), m/s² (`_mps2`).
+    #[serde(rename = "mean_awz")]
+    pub mean_awz_mps2: f64,
+    /// SD of a_wz (Table 3), m/s² (`_mps2`).
+    #[serde(rename = "sd_awz")]
+    pub sd_awz_mps2: f64,
 }
 
 /// Run the plan with vehicle `params`.
@@ -87,8 +89,8 @@ pub fn discomfort_table_ext(
                     tracks,
                     severity: sev.clone(),
                     k: *k,
-                    mean_awz: s.mean,
-                    sd_awz: s.sd,
+                    mean_awz_mps2: s.mean,
+                    sd_awz_mps2: s.sd,
                 });
             }
         }

@@ -171,7 +171,7 @@ mod tests {
         assert_eq!(k("M"), Some(6.4));
         assert_eq!(k("H"), Some(7.0));
         assert_eq!(t.grooves_m["L"], [0.10, 0.02]);
-        assert!(t.cells.iter().all(|c| c.mean_awz > 0.0));
+        assert!(t.cells.iter().all(|c| c.mean_awz_mps2 > 0.0));
         // Double track first, then L, M, H.
         let order: Vec<(u8, &str)> = t
             .cells

@@ -254,10 +254,12 @@ pub struct VehicleFit {
 /// a_wz measured and predicted and residual energies of a set of passes.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Validation {
-    /// Per pass: measured a_wz, m/s².
-    pub awz_measured: Vec<f64>,
-    /// Per pass: predicted a_wz, m/s².
-    pub awz_predicted: Vec<f64>,
+    /// Per pass: measured a_wz, m/s² (`_mps2`).
+    #[serde(rename = "awz_measured")]
+    pub awz_measured_mps2: Vec<f64>,
+    /// Per pass: predicted a_wz, m/s² (`_mps2`).
+    #[serde(rename = "awz_predicted")]
+    pub awz_predicted_mps2: Vec<f64>,
     /// R² of a_wz, predicted vs measured.
     pub r2_awz: f64,
     /// NRMSE of the seat signal: √(Σr²/Σy²) over the fit segments.
@@ -750,8 +752,8 @@ pub fn validate_ext(
     };
     for (i, p) in passes.iter().enumerate() {
         let (m, pr) = pass_awz_ext(params, ext, p, shifts_s[i], rough_ms_m2ps4[i]);
-        v.awz_measured.push(m);
-        v.awz_predicted.push(pr);
+        v.awz_measured_mps2.push(m);
+        v.awz_predicted_mps2.push(pr);
         let r = p.fit_range();
         let (s, f) = simulate_pass(&d, p, shifts_s[i]);
         for (meas, sim, e, y) in [
@@ -770,7 +772,7 @@ pub fn validate_ext(
             *y += ssr(&yy);
         }
     }
-    v.r2_awz = r_squared(&v.awz_measured, &v.awz_predicted);
+    v.r2_awz = r_squared(&v.awz_measured_mps2, &v.awz_predicted_mps2);
     v.nrmse_seat = (es / ys).sqrt();
     v.nrmse_floor = (ef / yf).sqrt();
     v

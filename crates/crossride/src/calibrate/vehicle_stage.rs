@@ -194,7 +194,7 @@ fn vehicle_stage(
         ));
     }
     let share = {
-        let pred = [&vfit.awz_predicted[..], &vheld.awz_predicted[..]].concat();
+        let pred = [&vfit.awz_predicted_mps2[..], &vheld.awz_predicted_mps2[..]].concat();
         let r = [&rf[..], &rh[..]].concat();
         let s: f64 = r.iter().zip(&pred).map(|(a, p)| a / (p * p)).sum::<f64>() / r.len() as f64;
         finite(s)
@@ -216,8 +216,8 @@ fn figures_of(
     vheld: &Validation,
     held_shifts: &[f64],
 ) -> FitFigures {
-    let meas = [&vfit.awz_measured[..], &vheld.awz_measured[..]].concat();
-    let pred = [&vfit.awz_predicted[..], &vheld.awz_predicted[..]].concat();
+    let meas = [&vfit.awz_measured_mps2[..], &vheld.awz_measured_mps2[..]].concat();
+    let pred = [&vfit.awz_predicted_mps2[..], &vheld.awz_predicted_mps2[..]].concat();
     let has_held = !held.is_empty();
     let mut bump_passes = Vec::new();
     for (set, v, shifts, ho) in [
@@ -228,8 +228,8 @@ fn figures_of(
             bump_passes.push(BumpPassFigure {
                 label: p.label.clone(),
                 speed_kmh: p.speed_mps * 3.6,
-                awz_measured: v.awz_measured[i],
-                awz_predicted: v.awz_predicted[i],
+                awz_measured_mps2: v.awz_measured_mps2[i],
+                awz_predicted_mps2: v.awz_predicted_mps2[i],
                 shift_s: shifts[i],
                 heldout: ho,
             });

@@ -144,12 +144,14 @@ pub fn bump_scatter(r: &Survey) -> Option<Figure> {
     let pick = |held: bool| -> (Vec<f64>, Vec<f64>) {
         b.iter()
             .filter(|p| p.heldout == held)
-            .map(|p| (p.awz_measured, p.awz_predicted))
+            .map(|p| (p.awz_measured_mps2, p.awz_predicted_mps2))
             .unzip()
     };
     let (fx, fy) = pick(false);
     let (hx, hy) = pick(true);
-    let all = b.iter().flat_map(|p| [p.awz_measured, p.awz_predicted]);
+    let all = b
+        .iter()
+        .flat_map(|p| [p.awz_measured_mps2, p.awz_predicted_mps2]);
     let (lo, hi) = all.fold((f64::INFINITY, 0.0f64), |(a, z), v| (a.min(v), z.max(v)));
     Some(Figure {
         id: "survey-bump-awz".into(),

@@ -44,7 +44,12 @@ pub fn bump_traces(
         .filter_map(|p| {
             let fig = cal.fit.bump_passes.iter().find(|f| f.label == p.label);
             let (shift, meas_awz, pred_awz, held) = match fig {
-                Some(f) => (f.shift_s, f.awz_measured, f.awz_predicted, f.heldout),
+                Some(f) => (
+                    f.shift_s,
+                    f.awz_measured_mps2,
+                    f.awz_predicted_mps2,
+                    f.heldout,
+                ),
                 None => {
                     let sh = align_pass(params, p, 0.15);
                     let (m, pr) = pass_awz(params, p, sh, 0.0);
