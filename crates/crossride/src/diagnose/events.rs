@@ -69,8 +69,9 @@ pub struct Event {
     pub floor: Vec<f64>,
     /// Analysis range, samples.
     pub range: std::ops::Range<usize>,
-    /// Measured seat a_wz over the range (Wk of the preprocessed signal), m/s².
-    pub awz_measured: f64,
+    /// Measured seat a_wz over the range (Wk of the preprocessed signal),
+    /// m/s² (`_mps2`).
+    pub awz_measured_mps2: f64,
     /// The catalogue relief under the front wheel at every sample, m.
     pub relief: Vec<f64>,
     /// First sample where the relief departs from zero (the model is at
@@ -295,7 +296,7 @@ impl Event {
             seat,
             floor,
             range,
-            awz_measured: awz,
+            awz_measured_mps2: awz,
         })
     }
 
@@ -408,7 +409,7 @@ impl Event {
             primary: a * w.0 + b * w.1,
             seat_ssr: a,
             seat_ssy: 1.0 / w.0,
-            awz_sim: awz,
+            awz_sim_mps2: awz,
         }
     }
 
@@ -501,8 +502,8 @@ pub struct Score {
     pub seat_ssr: f64,
     /// Seat measured energy.
     pub seat_ssy: f64,
-    /// Simulated seat a_wz over the range, if computed.
-    pub awz_sim: Option<f64>,
+    /// Simulated seat a_wz over the range, if computed, m/s² (`_mps2`).
+    pub awz_sim_mps2: Option<f64>,
 }
 
 impl Score {
@@ -513,7 +514,7 @@ impl Score {
             primary,
             seat_ssr: f64::NAN,
             seat_ssy: f64::NAN,
-            awz_sim: None,
+            awz_sim_mps2: None,
         }
     }
 }

@@ -37,7 +37,7 @@ pub fn gains(ctx: &Context, t: &CauseTable, j: &Judgement, model: &ModelSpec) ->
             let s = e.simulate(&spec)?;
             let sh = e.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let es = e.score(&s, sh, true);
-            let m = e.awz_measured;
+            let m = e.awz_measured_mps2;
             let relief = [
                 e.relief_score(ctx.base.sims[i].as_ref()?, ctx.base.shifts[i]),
                 e.relief_score(&s, sh),
@@ -47,7 +47,10 @@ pub fn gains(ctx: &Context, t: &CauseTable, j: &Judgement, model: &ModelSpec) ->
                 bump: e.is_bump,
                 ssr: [bs.seat_ssr, es.seat_ssr],
                 ssy: bs.seat_ssy,
-                awz: [(bs.awz_sim? - m).abs() / m, (es.awz_sim? - m).abs() / m],
+                awz: [
+                    (bs.awz_sim_mps2? - m).abs() / m,
+                    (es.awz_sim_mps2? - m).abs() / m,
+                ],
                 primary: [bs.primary, es.primary],
             })
         })

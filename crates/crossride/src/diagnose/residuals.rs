@@ -160,7 +160,7 @@ pub fn analyse(events: &[Event], base: &Base) -> (ResidualReport, Vec<Figure>) {
                 primary: f64::NAN,
                 seat_ssr: f64::NAN,
                 seat_ssy: f64::NAN,
-                awz_sim: None,
+                awz_sim_mps2: None,
             });
             EventRow {
                 label: e.label.clone(),
@@ -168,7 +168,7 @@ pub fn analyse(events: &[Event], base: &Base) -> (ResidualReport, Vec<Figure>) {
                 speed_kmh: e.kmh(),
                 direction: format!("{:?}", e.direction).to_lowercase(),
                 seat_nrmse: (sc.seat_ssr / sc.seat_ssy).sqrt(),
-                awz_rel_error: sc.awz_sim.unwrap_or(f64::NAN) / e.awz_measured - 1.0,
+                awz_rel_error: sc.awz_sim_mps2.unwrap_or(f64::NAN) / e.awz_measured_mps2 - 1.0,
             }
         })
         .collect();
