@@ -222,27 +222,27 @@ impl Cause for WheelbaseCause {
                 let lag = wheelbase_m / e.speed_mps * e.fs_hz;
                 cache = Some((
                     wheelbase_m,
-                    shifted(&base.seat, lag),
-                    shifted(&base.floor, lag),
+                    shifted(&base.seat_mps2, lag),
+                    shifted(&base.floor_mps2, lag),
                 ));
             }
             let (_, rs, rf) = cache.as_ref()?;
             let mut s = Sim {
-                seat: base.seat.clone(),
-                floor: base.floor.clone(),
+                seat_mps2: base.seat_mps2.clone(),
+                floor_mps2: base.floor_mps2.clone(),
                 tire_force_n: Vec::new(),
                 susp_defl_m: Vec::new(),
             };
-            for (a, b) in s.seat.iter_mut().zip(rs) {
+            for (a, b) in s.seat_mps2.iter_mut().zip(rs) {
                 *a = (1.0 - rear_share) * *a + rear_share * b;
             }
-            for (a, b) in s.floor.iter_mut().zip(rf) {
+            for (a, b) in s.floor_mps2.iter_mut().zip(rf) {
                 *a = (1.0 - rear_share) * *a + rear_share * b;
             }
             if e.is_bump {
                 // Demeaning does not commute with the delay: redo it.
-                e.preprocess(&mut s.seat);
-                e.preprocess(&mut s.floor);
+                e.preprocess(&mut s.seat_mps2);
+                e.preprocess(&mut s.floor_mps2);
             }
             let b = e.best_shift(&s, sh, 2);
             out.push(wheelbase_score(e, &s, b));
@@ -328,7 +328,8 @@ impl Cause for TireEnvelopeCause {
                 let end = e
                     .lead
                     .saturating_sub((APPROACH_MARGIN_S * e.fs_hz) as usize);
-                let sp = ApproachSpectrum::new(&e.floor[..end], e.fs_hz, e.approach_speed_mps)?;
+                let sp =
+                    ApproachSpectrum::new(&e.floor_mps2[..end], e.fs_hz, e.approach_speed_mps)?;
                 let log_h2: Vec<f64> = floor_gain2(vehicle, &sp.f_hz)
                     .iter()
                     .map(|h| h.max(1e-300).ln())
@@ -677,7 +678,7 @@ mod tests {
     /// `truth`'s noise-free response over the pass `raw`.
     fn measured(truth: &ModelSpec, raw: &Raw, n: usize) -> crate::vehicle::discrete::Outputs {
         let zero = Event::new(raw, vec![0.0; n], vec![0.0; n]).unwrap();
-        truth.simulate(&zero.relief, 1e-3, raw.speed_mps).unwrap()
+        truth.simulate(&zero.relief_m, 1e-3, raw.speed_mps).unwrap()
     }
 
     /// Noise-free passes simulated with `truth`: events whose measurement is
@@ -781,7 +782,7 @@ mod tests {
             Event::new(&raw, out.seat_acc_mps2.clone(), out.floor_acc_mps2.clone()).unwrap();
         let sim = clean.simulate(&spec).unwrap();
         assert!(clean.relief_score(&sim, 0) < 1e-20);
-        let last = clean.relief.iter().rposition(|h| *h != 0.0).unwrap();
+        let last = clean.relief_m.iter().rposition(|h| *h != 0.0).unwrap();
         let at = last + 200;
         assert!(at + 50 < clean.range.end, "{at} {:?}", clean.range);
         let mut floor = out.floor_acc_mps2;

@@ -63,17 +63,17 @@ pub struct Event {
     /// Did the passes stage align the window on the accelerometer (not
     /// `weak_alignment`)? If not, its window is the latency model's guess.
     pub aligned: bool,
-    /// Measured seat, preprocessed, m/s².
-    pub seat: Vec<f64>,
-    /// Measured floor, preprocessed, m/s².
-    pub floor: Vec<f64>,
+    /// Measured seat, preprocessed, m/s² (`_mps2`).
+    pub seat_mps2: Vec<f64>,
+    /// Measured floor, preprocessed, m/s² (`_mps2`).
+    pub floor_mps2: Vec<f64>,
     /// Analysis range, samples.
     pub range: std::ops::Range<usize>,
     /// Measured seat a_wz over the range (Wk of the preprocessed signal),
     /// m/s² (`_mps2`).
     pub awz_measured_mps2: f64,
     /// The catalogue relief under the front wheel at every sample, m.
-    pub relief: Vec<f64>,
+    pub relief_m: Vec<f64>,
     /// First sample where the relief departs from zero (the model is at
     /// rest before it).
     pub lead: usize,
@@ -276,7 +276,7 @@ impl Event {
         });
         Some(Event {
             relief_hp,
-            relief,
+            relief_m: relief,
             lead,
             weights,
             hp,
@@ -293,8 +293,8 @@ impl Event {
             t_window_s: t0,
             t_gps_s: raw.t_gps_s,
             aligned: raw.aligned,
-            seat,
-            floor,
+            seat_mps2: seat,
+            floor_mps2: floor,
             range,
             awz_measured_mps2: awz,
         })
@@ -305,7 +305,11 @@ impl Event {
     /// the samples from there on are simulated.
     pub fn simulate(&self, spec: &ModelSpec) -> Option<Sim> {
         let out = spec
-            .simulate(&self.relief[self.lead..], 1.0 / self.fs_hz, self.speed_mps)
+            .simulate(
+                &self.relief_m[self.lead..],
+                1.0 / self.fs_hz,
+                self.speed_mps,
+            )
             .ok()?;
         Some(self.sim_of(self.pad(out, spec.vehicle.static_tire_load_n())))
     }
@@ -334,8 +338,8 @@ impl Event {
         self.preprocess(&mut seat);
         self.preprocess(&mut floor);
         Sim {
-            seat,
-            floor,
+            seat_mps2: seat,
+            floor_mps2: floor,
             tire_force_n: out.tire_force_n,
             susp_defl_m: out.suspension_defl_m,
         }
@@ -351,11 +355,11 @@ impl Event {
     fn ssr_at(&self, sim: &Sim, shift: i64) -> (f64, f64) {
         let mut a = 0.0;
         let mut b = 0.0;
-        let n = sim.seat.len() as i64;
+        let n = sim.seat_mps2.len() as i64;
         for i in self.range.clone() {
             let j = (i as i64 - shift).clamp(0, n - 1) as usize;
-            a += (self.seat[i] - sim.seat[j]).powi(2);
-            b += (self.floor[i] - sim.floor[j]).powi(2);
+            a += (self.seat_mps2[i] - sim.seat_mps2[j]).powi(2);
+            b += (self.floor_mps2[i] - sim.floor_mps2[j]).powi(2);
         }
         (a, b)
     }
@@ -402,7 +406,7 @@ impl Event {
         let (a, b) = self.ssr_at(sim, shift);
         let w = self.weights();
         let awz = with_awz.then(|| {
-            let s = crate::vehicle::extended::shifted(&sim.seat, shift as f64);
+            let s = crate::vehicle::extended::shifted(&sim.seat_mps2, shift as f64);
             wk_awz(&s, self.fs_hz, self.range.clone())
         });
         Score {
@@ -423,7 +427,7 @@ impl Event {
         let Some((hp, measured, energy)) = &self.relief_hp else {
             return f64::NAN;
         };
-        let simulated = hp.sosfilt(&sim.floor);
+        let simulated = hp.sosfilt(&sim.floor_mps2);
         let (before, after) = (
             (RELIEF_BEFORE_S * self.fs_hz).round() as i64,
             (RELIEF_AFTER_S * self.fs_hz).round() as i64,
@@ -431,13 +435,13 @@ impl Event {
         // Sample j of the simulation is near a feature when one lies in
         // [j − after, j + before]: a running count of relief samples.
         let prefix: Option<Vec<i64>> = near_relief.then(|| {
-            let mut c = vec![0i64; self.relief.len() + 1];
-            for (k, h) in self.relief.iter().enumerate() {
+            let mut c = vec![0i64; self.relief_m.len() + 1];
+            for (k, h) in self.relief_m.iter().enumerate() {
                 c[k + 1] = c[k] + i64::from(*h != 0.0);
             }
             c
         });
-        let len = self.relief.len() as i64;
+        let len = self.relief_m.len() as i64;
         let near = |j: i64| {
             prefix.as_ref().is_none_or(|c| {
                 let a = (j - after).clamp(0, len) as usize;
@@ -482,10 +486,10 @@ impl Event {
 /// A simulation over an event, preprocessed.
 #[derive(Clone, Debug)]
 pub struct Sim {
-    /// Seat, m/s².
-    pub seat: Vec<f64>,
-    /// Floor, m/s².
-    pub floor: Vec<f64>,
+    /// Seat, m/s² (`_mps2`).
+    pub seat_mps2: Vec<f64>,
+    /// Floor, m/s² (`_mps2`).
+    pub floor_mps2: Vec<f64>,
     /// Tire force, static load included, N.
     pub tire_force_n: Vec<f64>,
     /// Suspension deflection, m.

@@ -137,11 +137,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Correlation of the residual with the model's response delayed by each
 /// lag (samples), floor channel.
 fn lag_corr(e: &Event, sim: &Sim, shift: i64, lags: &[i64]) -> Vec<f64> {
-    let r = residual(e, &sim.floor, &e.floor, shift);
+    let r = residual(e, &sim.floor_mps2, &e.floor_mps2, shift);
     let rr = dot(&r, &r).max(1e-30);
     lags.iter()
         .map(|&l| {
-            let s = sim_in_range(e, &sim.floor, shift, l);
+            let s = sim_in_range(e, &sim.floor_mps2, shift, l);
             dot(&r, &s) / (rr * dot(&s, &s).max(1e-30)).sqrt()
         })
         .collect()
@@ -294,8 +294,8 @@ fn energy_and_shape(events: &[Event], base: &Base, ok: &[usize], rep: &mut Resid
             continue;
         };
         let sh = base.shifts[i];
-        let sim = sim_in_range(e, &s.floor, sh, 0);
-        let meas: Vec<f64> = e.range.clone().map(|k| e.floor[k]).collect();
+        let sim = sim_in_range(e, &s.floor_mps2, sh, 0);
+        let meas: Vec<f64> = e.range.clone().map(|k| e.floor_mps2[k]).collect();
         let peak = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if e.is_bump {
             peaks.push((peak(&sim), peak(&meas)));
@@ -324,13 +324,13 @@ fn energy_and_shape(events: &[Event], base: &Base, ok: &[usize], rep: &mut Resid
             };
             let (mut em, mut es, mut nh, mut bg, mut nb) = (0.0, 0.0, 0.0, 0.0, 0.0);
             for k in e.range.clone() {
-                let j = (k as i64 - sh).clamp(0, s.floor.len() as i64 - 1) as usize;
+                let j = (k as i64 - sh).clamp(0, s.floor_mps2.len() as i64 - 1) as usize;
                 if near(k) {
-                    em += e.floor[k] * e.floor[k];
-                    es += s.floor[j] * s.floor[j];
+                    em += e.floor_mps2[k] * e.floor_mps2[k];
+                    es += s.floor_mps2[j] * s.floor_mps2[j];
                     nh += 1.0;
                 } else {
-                    bg += e.floor[k] * e.floor[k];
+                    bg += e.floor_mps2[k] * e.floor_mps2[k];
                     nb += 1.0;
                 }
             }
