@@ -495,7 +495,7 @@ fn priority_html(r: &Survey) -> String {
             esc(&p.id),
             o(p.advisory_fairly_kmh, 0),
             o(p.advisory_a_little_kmh, 0),
-            o(p.awz_30_kmh_mps2, 3)
+            o(p.awz_at_30_kmh_mps2, 3)
         );
     }
     let _ = write!(

@@ -339,7 +339,7 @@ pub fn rank(crossings: &mut [CrossingReport]) -> Vec<PriorityEntry> {
                 id: c.id.clone(),
                 advisory_fairly_kmh: c.advisory_kmh.fairly_uncomfortable_kmh,
                 advisory_a_little_kmh: c.advisory_kmh.a_little_uncomfortable_kmh,
-                awz_30_kmh_mps2: awz_at(c, 30.0),
+                awz_at_30_kmh_mps2: awz_at(c, 30.0),
             }
         })
         .collect()

@@ -234,7 +234,7 @@ pub struct PriorityEntry {
     /// a_wz at 30 km/h as the advisory sees it (the higher of model mean
     /// and measured mean), m/s² (`_mps2`; `30_kmh` is the speed).
     #[serde(rename = "awz_30_kmh")]
-    pub awz_30_kmh_mps2: Option<f64>,
+    pub awz_at_30_kmh_mps2: Option<f64>,
 }
 
 /// A bump pass's seat acceleration, measured and simulated with the
