@@ -232,7 +232,7 @@ pub struct PriorityEntry {
     /// Its "a little uncomfortable" advisory, km/h.
     pub advisory_a_little_kmh: Option<f64>,
     /// a_wz at 30 km/h as the advisory sees it (the higher of model mean
-    /// and measured mean), m/s² (`_mps2`; `30_kmh` is the speed).
+    /// and measured mean), m/s².
     #[serde(rename = "awz_30_kmh")]
     pub awz_at_30_kmh_mps2: Option<f64>,
 }
