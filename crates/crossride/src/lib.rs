@@ -14,10 +14,16 @@
 //! | [`vehicle`] | the quarter car with seat and its extensions, state-space simulation |
 //! | [`calibrate`] | vehicle fit, roughness k per severity, Monte Carlo tables |
 //! | [`diagnose`] | residuals, candidate causes, model selection, gain |
-//! | [`report`] | JSON, CSV, GeoJSON, HTML reports |
+//! | [`survey`] | the main job as one call ([`survey::run`]): every stage above, and completeness |
+//! | [`report`] | a survey turned into JSON, CSV, GeoJSON and HTML files |
 //!
-//! Shared helpers: [`rng`] (seeded, portable random streams), [`safe_io`]
-//! (atomic writes, same-file checks, regular-file-only bounded reads).
+//! Shared helpers: [`stats`] (medians, RMS, Monte Carlo summaries),
+//! [`figure`] (charts as data, drawn as SVG), [`rng`] (seeded, portable
+//! random streams), [`safe_io`] (atomic writes, same-file checks,
+//! regular-file-only bounded reads).
+//!
+//! The command line is the `crossride` binary (package `crossride-cli`);
+//! this library has no argument parsing, progress bars or printing.
 #![deny(missing_docs)]
 
 pub mod calibrate;
