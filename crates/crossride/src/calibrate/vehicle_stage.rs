@@ -286,7 +286,7 @@ pub(super) fn vehicle_of(
     vehicle_stage(&inp.bumps, &start, cfg, notes)
 }
 
-/// Only the vehicle [`calibrate`] would fit (with `cfg.model` in the
+/// Only the vehicle [`super::calibration::calibrate`] would fit (with `cfg.model` in the
 /// model), without the roughness and table stages.
 ///
 /// # Errors

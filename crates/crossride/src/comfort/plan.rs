@@ -60,8 +60,8 @@ impl Sos {
     /// after the last sample in it (block-by-block streaming gives the same
     /// output as one call over the concatenation).
     ///
-    /// Long blocks take the four-lane path ([`super::lanes`], chosen by
-    /// [`lane_split`]): equal to the
+    /// Long blocks take the four-lane path (`comfort::lanes`, chosen by
+    /// `lane_split`): equal to the
     /// sequential recursion to rounding (below 10⁻¹⁰ of the signal: f64 rounding
     /// amplified by the 0.4 Hz high-pass poles near z = 1), not bit for bit.
     ///

@@ -2,7 +2,7 @@
 //! [`Sos`] (the design, its response, and the plain sample-by-sample
 //! recursion) and [`SosState`] (the state of a streaming filter). The
 //! `sosfilt`-style entry points, which choose between that recursion and the
-//! four-lane fast path, are in [`super::plan`].
+//! four-lane fast path, are in `comfort::plan`.
 //!
 //! The default design ([`Design::Tuned`]) is the bilinear transform with each
 //! section prewarped at its own corner frequency, except the band-limiting

@@ -4,7 +4,7 @@
 //! judge on the opposite cell: other places and other speeds),
 //! [`judge`] (per fold, the column fitted on the training cell scored on the
 //! held-out cell, paired with the base model), [`wilcoxon_greater`] (the
-//! one-sided signed-rank test), [`fit_all`] (the parameter on all events,
+//! one-sided signed-rank test), `fit_all` (the parameter on all events,
 //! with a bootstrap 95 % interval) and [`Judgement`].
 //!
 //! The rule (see `docs/diagnose.md`): a cause is *present* when, over the

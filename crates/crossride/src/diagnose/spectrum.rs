@@ -45,7 +45,7 @@ pub struct ApproachSpectrum {
 impl ApproachSpectrum {
     /// The spectrum of `floor_mps2` (the approach road only), sampled at
     /// `fs_hz`; None when too short or too close to the noise (fewer than
-    /// 12 bins of the band [`SNR_MIN`] times above it).
+    /// 12 bins of the band `SNR_MIN` times above it).
     pub fn new(floor_mps2: &[f64], fs_hz: f64, speed_mps: f64) -> Option<ApproachSpectrum> {
         let psd = welch(floor_mps2, 1.0 / fs_hz, NPERSEG).ok()?;
         if psd.segments < 4 {

@@ -2,8 +2,8 @@
 //! figures ([`analyze`], [`PassRecord`], [`CaptureSummary`], [`PassConfig`]).
 //!
 //! Steps: decode and gate the fixes ([`crate::track`]); detect passes
-//! ([`super::detect`]); align each window on the floor accelerometer over a
-//! wide search ([`super::align`]); fit latency and constant shift over the
+//! ([`super::detect()`]); align each window on the floor accelerometer over a
+//! wide search ([`super::align()`]); fit latency and constant shift over the
 //! capture ([`super::latency`]); align again in a narrow search about the
 //! prediction; apply the model to passes that did not align; weight the
 //! whole record (ISO 2631-1 Wk, [`crate::comfort`]) and take the metrics

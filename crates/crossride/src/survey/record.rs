@@ -208,7 +208,7 @@ pub struct CrossingReport {
     pub passes_rejected: usize,
     /// Measured a_wz grouped by nominal speed.
     pub awz_by_speed: Vec<SpeedGroup>,
-    /// The model at [`MODEL_SPEEDS_KMH`] (empty without k).
+    /// The model at [`super::MODEL_SPEEDS_KMH`] (empty without k).
     pub model: Vec<ModelPoint>,
     /// Speed advisory (model and measured passes, see [`ADVISORY_RULE`]).
     pub advisory_kmh: Advisory,
