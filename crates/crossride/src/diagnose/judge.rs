@@ -62,11 +62,7 @@ pub fn candidates(
     cfg: &DiagnoseConfig,
     events: usize,
 ) -> (Vec<CandidateResult>, Vec<(f64, usize)>) {
-    let k = judged
-        .iter()
-        .filter(|x| x.judgement.is_some())
-        .count()
-        .max(1);
+    let k = in_play(judged);
     let all: Vec<usize> = (0..events).collect();
     let mut out = Vec::new();
     let mut present = Vec::new();

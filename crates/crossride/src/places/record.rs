@@ -46,6 +46,9 @@ macro_rules! named {
     };
 }
 
+// The survey's own closed sets (survey::record) use it too.
+pub(crate) use named;
+
 /// Why a pass was not measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

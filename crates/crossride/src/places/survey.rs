@@ -795,8 +795,8 @@ fn record(
 /// one), and one Wk can be realised at. Otherwise every pass that would be
 /// measured is rejected as `bad_sample_rate`.
 fn usable_rate(cap: &Capture) -> bool {
-    let own = cap.meta.sample_rate_hz;
-    own.is_finite() && own > 0.0 && Sos::try_design(&Weighting::wk(), own).is_ok()
+    // The design refuses a rate that is not finite or not above 2·f1 of Wk.
+    Sos::try_design(&Weighting::wk(), cap.meta.sample_rate_hz).is_ok()
 }
 
 /// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.

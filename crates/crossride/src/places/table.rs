@@ -10,7 +10,9 @@ pub fn fixed_or_empty(x: Option<f64>, digits: usize) -> String {
 /// CSV columns, in order.
 pub const CSV_HEADER: &str = "capture,place_id,kind,direction,t_start_s,t_end_s,speed_kmh,speed_source,speed_gps_kmh,awz_seat,aw_floor,vdv_seat,mtvv_seat,crest_seat,comfort,status,reason,flags,alignment_shift_m";
 
-fn csv_field(s: &str) -> String {
+/// `s` as one CSV field: quoted, inner quotes doubled, when it holds a
+/// comma, a quote or a line break.
+pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

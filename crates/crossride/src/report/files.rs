@@ -9,6 +9,7 @@
 //! [`ReportError`], naming the file.
 
 use crate::comfort::classes::label_of;
+use crate::places::table::csv_field;
 use crate::survey::{CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -38,14 +39,6 @@ pub const FILES: [&str; 5] = [
 fn opt(x: Option<f64>, digits: usize) -> String {
     x.filter(|v| v.is_finite())
         .map_or(String::new(), |v| format!("{v:.digits$}"))
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 /// `report.json`.

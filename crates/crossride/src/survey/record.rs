@@ -5,9 +5,11 @@
 use crate::calibrate::calibration::Calibration;
 use crate::comfort::classes::{label_or_unknown, ComfortClass};
 use crate::diagnose::Diagnosis;
+use crate::places::record::named;
 use crate::places::{CaptureSummary, PassRecord, Severity, Unreached};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::fmt;
 
 /// Format tag of `report.json`.
 pub const FORMAT: &str = "crossride survey report v1";
@@ -74,6 +76,12 @@ pub enum CalibrationOrigin {
     /// None could be fitted.
     None,
 }
+
+named!(CalibrationOrigin {
+    Fitted => "fitted",
+    File => "file",
+    None => "none",
+});
 
 /// The diagnosis, or why there is none.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -164,16 +172,11 @@ pub enum KSource {
     None,
 }
 
-impl KSource {
-    /// The name as the report writes it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            KSource::Crossing => "crossing",
-            KSource::SeverityClass => "severity_class",
-            KSource::None => "none",
-        }
-    }
-}
+named!(KSource {
+    Crossing => "crossing",
+    SeverityClass => "severity_class",
+    None => "none",
+});
 
 /// Everything about one crossing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -282,26 +285,15 @@ pub enum MissingKind {
     Model,
 }
 
-impl MissingKind {
-    /// The name as the report writes it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MissingKind::Capture => "capture",
-            MissingKind::Damage => "damage",
-            MissingKind::Place => "place",
-            MissingKind::Severity => "severity",
-            MissingKind::Calibration => "calibration",
-            MissingKind::Diagnosis => "diagnosis",
-            MissingKind::Model => "model",
-        }
-    }
-}
-
-impl std::fmt::Display for MissingKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(self.as_str())
-    }
-}
+named!(MissingKind {
+    Capture => "capture",
+    Damage => "damage",
+    Place => "place",
+    Severity => "severity",
+    Calibration => "calibration",
+    Diagnosis => "diagnosis",
+    Model => "model",
+});
 
 /// Something the survey could not do, and why.
 #[derive(Clone, Debug, PartialEq, Serialize)]
