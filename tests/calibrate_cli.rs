@@ -60,6 +60,7 @@ fn calibration() -> Calibration {
         },
         not_fitted: vec!["H: no passes".into()],
         model: None,
+        gps: Vec::new(),
     }
 }
 

@@ -57,6 +57,7 @@ fn run(passes: &[PassRecord], cfg: &CalibrateConfig) -> Result<Calibration, Cali
     let data = [CaptureData {
         capture: &d.cap,
         passes,
+        latency: None,
     }];
     calibrate(&data, &d.catalog, cfg)
 }
@@ -196,6 +197,7 @@ fn perturbed_starting_points_converge_to_the_same_vehicle() {
         &[CaptureData {
             capture: &d.cap,
             passes: &d.passes,
+            latency: None,
         }],
         &d.catalog,
     );

@@ -7,7 +7,7 @@
 //! Only this test compares the answer with the truth.
 mod common;
 use crossride::calibrate::calibration::CaptureData;
-use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
+use crossride::diagnose::{diagnose, CauseName, DiagnoseConfig, Diagnosis};
 use crossride::places::{analyze, Catalog, PassConfig};
 use crossride::rng::Stream;
 
@@ -25,12 +25,24 @@ fn run(seed: u64, effect: Option<&str>) -> Diagnosis {
     common::synth(args);
     let cap = crossride::capture::read(&dir.path().join("d.mcap").display().to_string()).unwrap();
     let cat = Catalog::read(&dir.path().join("d.catalog.geojson").display().to_string()).unwrap();
-    let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
     let data = [CaptureData {
         capture: &cap,
         passes: &passes,
+        latency: summary.latency_fit.as_ref(),
     }];
-    diagnose(&data, &cat, None, &DiagnoseConfig::default()).unwrap()
+    let d = diagnose(&data, &cat, None, &DiagnoseConfig::default()).unwrap();
+    // One estimator: the diagnosis's gps_latency is the passes stage's,
+    // value and interval, on every day.
+    let c = d
+        .candidates
+        .iter()
+        .find(|c| c.cause == CauseName::GpsLatency)
+        .expect("gps_latency is a candidate");
+    let p = c.parameter.as_ref().expect("a latency estimate");
+    assert_eq!(Some(p.value), summary.gps_latency_s.value);
+    assert_eq!(Some(p.ci95), summary.gps_latency_s.ci95);
+    d
 }
 
 fn draw(seed: u64, lo: f64, hi: f64) -> f64 {

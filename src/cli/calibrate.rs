@@ -105,17 +105,20 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
     };
     for path in &a.captures {
         caps.push(match &given {
+            // Passes read from a file come without their capture's
+            // latency model: the calibration lists none for it.
             Some(all) => (
                 crossride::capture::read(path).map_err(CliError::bad_input)?,
                 all.iter()
                     .filter(|p| a.captures.len() == 1 || p.capture == *path)
                     .cloned()
                     .collect(),
+                crossride::places::CaptureSummary::empty(path),
             ),
             None => super::read_with_passes(path, &catalog)?,
         });
     }
-    let data = CaptureData::pairs(&caps);
+    let data = CaptureData::analysed(&caps);
     calibrate(&data, &catalog, &cfg).map_err(calibrate_error)
 }
 

@@ -47,7 +47,7 @@ pub fn diagnosis(a: &DiagnoseArgs) -> Result<Diagnosis, CliError> {
         .iter()
         .map(|path| super::read_with_passes(path, &catalog))
         .collect::<Result<Vec<_>, _>>()?;
-    let data = CaptureData::pairs(&caps);
+    let data = CaptureData::analysed(&caps);
     let cfg = DiagnoseConfig {
         seed: a.seed,
         ..DiagnoseConfig::default()

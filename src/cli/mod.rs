@@ -161,16 +161,17 @@ pub fn read_with_passes(
     (
         crossride::capture::Capture,
         Vec<crossride::places::PassRecord>,
+        crossride::places::CaptureSummary,
     ),
     CliError,
 > {
     let cap = crossride::capture::read(path).map_err(CliError::bad_input)?;
     let (passes, summary) =
         crossride::places::analyze(&cap, catalog, &crossride::places::PassConfig::default());
-    if let Some(e) = summary.error {
+    if let Some(e) = &summary.error {
         eprintln!("crossride: {path}: {e}");
     }
-    Ok((cap, passes))
+    Ok((cap, passes, summary))
 }
 
 /// Run a parsed command line and return the process exit code.

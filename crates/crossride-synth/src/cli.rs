@@ -61,6 +61,14 @@ pub struct Args {
     /// The first traverse ends with a U-turn at the centre of place ID.
     #[arg(long, value_name = "ID")]
     uturn_in: Option<String>,
+    /// The receiver's position error: Gauss–Markov per axis, SD_M standard
+    /// deviation, TAU_S time constant.
+    #[arg(long, default_value = "1.5:30", value_name = "SD_M:TAU_S")]
+    gps_wander: String,
+    /// Speed order: `mixed` (each traverse mixes speeds) or `one-speed`
+    /// (every place at one speed both ways, then the next speed).
+    #[arg(long, default_value = "mixed", value_name = "mixed|one-speed")]
+    drive_order: String,
 }
 
 fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::ConfigError> {
@@ -127,6 +135,8 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     };
     cfg.stop_on = place(&a.stop_on, "--stop-on")?;
     cfg.uturn_in = place(&a.uturn_in, "--uturn-in")?;
+    cfg.wander = config::Wander::parse(&a.gps_wander)?;
+    cfg.drive_order = config::DriveOrder::parse(&a.drive_order)?;
     Ok((cfg, config::Format::parse(&a.format)?))
 }
 

@@ -160,6 +160,75 @@ pub struct Config {
     pub stop_on: Option<usize>,
     /// Place index where the first traverse ends with a U-turn.
     pub uturn_in: Option<usize>,
+    /// The receiver's position error.
+    pub wander: Wander,
+    /// In which order the driver takes the speeds.
+    pub drive_order: DriveOrder,
+}
+
+/// The receiver's position error: a first-order Gauss–Markov process per
+/// horizontal axis (altitude twice the size).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wander {
+    /// Standard deviation per axis, m.
+    pub sd_m: f64,
+    /// Time constant, s.
+    pub tau_s: f64,
+}
+
+impl Wander {
+    /// A consumer receiver's: 1.5 m, 30 s.
+    pub const DEFAULT: Wander = Wander {
+        sd_m: 1.5,
+        tau_s: 30.0,
+    };
+
+    /// Parse `SD_M:TAU_S`.
+    pub fn parse(s: &str) -> Result<Wander, ConfigError> {
+        let bad = || {
+            ConfigError(format!("--gps-wander {s:?}: expected SD_M:TAU_S with 0 <= SD_M <= 20 and 0.5 <= TAU_S <= 3600, e.g. 1.5:30"))
+        };
+        let (a, b) = s.split_once(':').ok_or_else(bad)?;
+        let sd_m: f64 = a.parse().map_err(|_| bad())?;
+        let tau_s: f64 = b.parse().map_err(|_| bad())?;
+        if !((0.0..=20.0).contains(&sd_m) && (0.5..=3600.0).contains(&tau_s)) {
+            return Err(bad());
+        }
+        Ok(Wander { sd_m, tau_s })
+    }
+}
+
+/// The order in which the driver takes the target speeds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DriveOrder {
+    /// Each traverse mixes speeds: every place gets every speed over the day,
+    /// the places of one traverse at different ones.
+    Mixed,
+    /// One speed at a time, as a survey crew often drives: every place at
+    /// one speed along the street, the next speed on the way back, and so on
+    /// through the speeds.
+    OneSpeed,
+}
+
+impl DriveOrder {
+    /// Parse `mixed` or `one-speed`.
+    pub fn parse(s: &str) -> Result<DriveOrder, ConfigError> {
+        match s {
+            "mixed" => Ok(DriveOrder::Mixed),
+            "one-speed" => Ok(DriveOrder::OneSpeed),
+            _ => Err(ConfigError(format!(
+                "--drive-order {s:?}: expected mixed or one-speed"
+            ))),
+        }
+    }
+
+    /// The name `parse` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            DriveOrder::Mixed => "mixed",
+            DriveOrder::OneSpeed => "one-speed",
+        }
+    }
 }
 
 impl Config {
@@ -179,6 +248,8 @@ impl Config {
             late_start_s: 0.0,
             stop_on: None,
             uturn_in: None,
+            wander: Wander::DEFAULT,
+            drive_order: DriveOrder::Mixed,
         }
     }
 
@@ -203,5 +274,19 @@ mod tests {
         assert!(e.add("wheelbase:x").is_err());
         assert!(e.add("warp:1").is_err());
         assert!(Span::parse("10:-1").is_err());
+        assert_eq!(
+            Wander::parse("0.3:60").unwrap(),
+            Wander {
+                sd_m: 0.3,
+                tau_s: 60.0
+            }
+        );
+        assert!(Wander::parse("1:0").is_err());
+        assert!(Wander::parse("-1:30").is_err());
+        assert_eq!(
+            DriveOrder::parse("one-speed").unwrap(),
+            DriveOrder::OneSpeed
+        );
+        assert!(DriveOrder::parse("fast").is_err());
     }
 }

@@ -106,6 +106,7 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
         &scenario,
         cfg.seed,
         cfg.samples() + off,
+        cfg.drive_order,
         cfg.stop_on,
         cfg.uturn_in,
     );

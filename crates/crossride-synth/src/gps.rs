@@ -4,7 +4,8 @@
 //!
 //! [`Receiver`] reports the antenna (on the roof, [`ANTENNA_BEHIND_FRONT_M`]
 //! behind the front axle, in the lane centre) with a first-order Gauss–Markov
-//! position error (σ 1.5 m per axis, τ 30 s) and white speed noise (σ 0.05 m/s).
+//! position error (by default σ 1.5 m per axis, τ 30 s: [`Config::wander`])
+//! and white speed noise (σ 0.05 m/s).
 //! The RMC stamp is the fix instant plus the output latency (± 2 ms jitter); GGA
 //! and VTG follow at the serial line's pace (9600 baud, 10 bits per byte).
 //! Before the first fix (3–6 s) and during outages the receiver emits its
@@ -19,8 +20,6 @@ use crossride::rng::Stream;
 
 const STREAM_GPS: u64 = 23;
 const STREAM_DAMAGE: u64 = 24;
-const POS_SD_M: f64 = 1.5;
-const POS_TAU_S: f64 = 30.0;
 const SPEED_SD_MPS: f64 = 0.05;
 const BAUD: f64 = 9600.0;
 const JITTER_S: f64 = 0.002;
@@ -119,13 +118,11 @@ impl Receiver<'_> {
     pub fn fixes(&self, cfg: &Config) -> Vec<Fix> {
         let mut rng = Stream::new(cfg.seed, STREAM_GPS);
         let dur_s = self.traj.x_m.len() as f64 / self.traj.rate_hz;
-        let phi = (-1.0 / POS_TAU_S).exp();
-        let kn = POS_SD_M * (1.0 - phi * phi).sqrt();
-        let (mut ee, mut en, mut ea) = (
-            rng.normal_with(0.0, POS_SD_M),
-            rng.normal_with(0.0, POS_SD_M),
-            0.0,
-        );
+        let (sd_m, tau_s) = (cfg.wander.sd_m, cfg.wander.tau_s);
+        let phi = (-1.0 / tau_s).exp();
+        let kn = sd_m * (1.0 - phi * phi).sqrt();
+        let (mut ee, mut en, mut ea) =
+            (rng.normal_with(0.0, sd_m), rng.normal_with(0.0, sd_m), 0.0);
         let alt0 = 800.0 + 400.0 * rng.uniform();
         let mut hdop = 0.9;
         let mut course = self.street.heading_at(self.traj.x_m[0]);

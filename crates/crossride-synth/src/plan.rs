@@ -4,7 +4,8 @@
 //! The car drives the street end to end ([`Traverse`]), turns round at each end
 //! (a stop and a U-turn) and drives back. On every traverse each place has a
 //! target speed (crossings 10–50 km/h, bumps 20–50 km/h, cycling so that every
-//! place gets every speed in both directions); the driver reaches the target
+//! place gets every speed in both directions, the places of one traverse
+//! mixed or all at one speed: [`DriveOrder`]); the driver reaches the target
 //! 30 m before the window and holds it until 5 m after, accelerating
 //! (1.0 m/s²) and braking (1.3 m/s²) in between, never above 50 km/h. Speed
 //! keeping is imperfect: an Ornstein–Uhlenbeck error (σ 0.15 m/s, τ 3 s, i.e.
@@ -12,6 +13,7 @@
 //! 1 kHz sample clock ([`Trajectory`]) and the passes with their true times
 //! ([`Pass`]).
 
+use super::config::DriveOrder;
 use super::scenario::{PlaceKind, Scenario};
 use crossride::rng::Stream;
 
@@ -59,7 +61,13 @@ pub struct Traverse {
 impl Traverse {
     /// Traverse number `j` from `from_m` to `to_m`, optionally stopping with
     /// the front axle at `stop_x_m` on the way.
-    fn new(sc: &Scenario, j: usize, from_m: f64, to_m: f64, stop_x_m: Option<f64>) -> Traverse {
+    fn new(
+        sc: &Scenario,
+        j: usize,
+        order: DriveOrder,
+        (from_m, to_m): (f64, f64),
+        stop_x_m: Option<f64>,
+    ) -> Traverse {
         let dir: i8 = if to_m >= from_m { 1 } else { -1 };
         let length_m = (to_m - from_m).abs();
         let target_mps: Vec<f64> = sc
@@ -71,7 +79,15 @@ impl Traverse {
                     PlaceKind::Bump { .. } => &BUMP_KMH,
                     PlaceKind::Crossing(_) => &CROSSING_KMH,
                 };
-                list[(j / 2 + p) % list.len()] / 3.6
+                match order {
+                    DriveOrder::Mixed => list[(j / 2 + p) % list.len()] / 3.6,
+                    // The traverse's crossing speed; bumps are not driven
+                    // below their lowest.
+                    DriveOrder::OneSpeed => {
+                        let v = CROSSING_KMH[j % CROSSING_KMH.len()];
+                        v.max(list[0]) / 3.6
+                    }
+                }
             })
             .collect();
         let n = (length_m / DS_M).ceil() as usize + 1;
@@ -164,13 +180,15 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Drive `n` samples of the plan. `stop_on` makes the driver stop with the
-    /// front axle at that place's centre on the first traverse; `uturn_in`
-    /// makes the first traverse end (and the car turn round) there.
+    /// Drive `n` samples of the plan, taking the speeds in `order`.
+    /// `stop_on` makes the driver stop with the front axle at that place's
+    /// centre on the first traverse; `uturn_in` makes the first traverse end
+    /// (and the car turn round) there.
     pub fn drive(
         sc: &Scenario,
         seed: u64,
         n: usize,
+        order: DriveOrder,
         stop_on: Option<usize>,
         uturn_in: Option<usize>,
     ) -> Trajectory {
@@ -240,7 +258,7 @@ impl Trajectory {
             } else {
                 None
             };
-            let tr = Traverse::new(sc, j, x, to, stop);
+            let tr = Traverse::new(sc, j, order, (x, to), stop);
             debug_assert_eq!(tr.dir, dir);
             let mut start = i;
             let mut s = 0.0;
@@ -465,7 +483,7 @@ mod tests {
     #[test]
     fn driver_holds_the_target_in_every_window() {
         let sc = Scenario::new(11, 0.0);
-        let tr = Trajectory::drive(&sc, 11, 15 * 60_000, None, None);
+        let tr = Trajectory::drive(&sc, 11, 15 * 60_000, DriveOrder::Mixed, None, None);
         let (passes, _) = tr.passes(&sc);
         assert!(passes.len() >= 30, "{}", passes.len());
         for p in &passes {

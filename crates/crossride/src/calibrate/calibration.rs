@@ -15,7 +15,7 @@
 
 pub use super::error::CalibrateError;
 pub use super::inputs::{collect_inputs, passes_from_json, CaptureData, Inputs};
-pub use super::record::{CalibrateConfig, Calibration, GeometryNotes, FORMAT};
+pub use super::record::{CalibrateConfig, Calibration, CaptureGps, GeometryNotes, FORMAT};
 pub use super::roughness_stage::{CrossingFit, RefitConfig};
 pub use super::vehicle_stage::{
     fit_vehicle_only, split_by_speed, BumpPassFigure, FitFigures, NotIdentifiable,
@@ -106,6 +106,19 @@ pub fn calibrate(
         },
         not_fitted: notes,
         model: (cfg.model != Extension::None).then(|| cfg.model.clone()),
+        gps: data
+            .iter()
+            .filter_map(|d| {
+                let m = d.latency?;
+                Some(CaptureGps {
+                    capture: d.capture.source.clone(),
+                    latency_s: m.latency_s,
+                    latency_ci95_s: m.ci95_s,
+                    wander_sd_m: m.wander.sd_m,
+                    wander_tau_s: m.wander.tau_s,
+                })
+            })
+            .collect(),
     })
 }
 

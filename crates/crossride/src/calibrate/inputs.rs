@@ -7,8 +7,8 @@ use super::roughness::{CrossingPass, Segment};
 use super::vehicle_fit::{BumpPass, SEGMENT_POST_S, SEGMENT_PRE_S};
 use crate::capture::Capture;
 use crate::places::{
-    Catalog, Direction, PassFlag, PassRecord, PassStatus, PlaceKind, PlaceType, RejectReason,
-    Severity, SpeedSource,
+    CaptureSummary, Catalog, Direction, LatencyModel, PassFlag, PassRecord, PassStatus, PlaceKind,
+    PlaceType, RejectReason, Severity, SpeedSource,
 };
 use crate::road::geometry::{Bump, Crossing};
 use serde::Deserialize;
@@ -23,15 +23,34 @@ pub struct CaptureData<'a> {
     pub capture: &'a Capture,
     /// Its passes (from [`crate::places::analyze`]).
     pub passes: &'a [PassRecord],
+    /// Its GPS latency model, when the passes were found here (not read
+    /// from a file).
+    pub latency: Option<&'a LatencyModel>,
 }
 
 impl<'a> CaptureData<'a> {
-    /// One entry per (capture, its passes) pair, borrowed.
+    /// One entry per (capture, its passes) pair, borrowed: passes read
+    /// from a file, without their capture's latency model.
     pub fn pairs(caps: &'a [(Capture, Vec<PassRecord>)]) -> Vec<CaptureData<'a>> {
         caps.iter()
             .map(|(c, p)| CaptureData {
                 capture: c,
                 passes: p,
+                latency: None,
+            })
+            .collect()
+    }
+
+    /// One entry per analysed capture (as [`crate::places::analyze`]
+    /// returns it), borrowed.
+    pub fn analysed(
+        caps: &'a [(Capture, Vec<PassRecord>, CaptureSummary)],
+    ) -> Vec<CaptureData<'a>> {
+        caps.iter()
+            .map(|(c, p, s)| CaptureData {
+                capture: c,
+                passes: p,
+                latency: s.latency_fit.as_ref(),
             })
             .collect()
     }
@@ -249,6 +268,7 @@ mod tests {
             &[CaptureData {
                 capture: &cap,
                 passes: &passes,
+                latency: None,
             }],
             &cat,
         );

@@ -101,6 +101,26 @@ pub struct Calibration {
     /// the paper's model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<Extension>,
+    /// Each capture's GPS latency and wander, as the passes stage
+    /// estimated them (the windows the fit used rest on them); none for
+    /// passes read from a file.
+    #[serde(default)]
+    pub gps: Vec<CaptureGps>,
+}
+
+/// One capture's GPS timing, as the passes stage estimated it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaptureGps {
+    /// Capture source.
+    pub capture: String,
+    /// Output latency, s.
+    pub latency_s: f64,
+    /// Its 95 % interval, s.
+    pub latency_ci95_s: [f64; 2],
+    /// Position wander per axis, m.
+    pub wander_sd_m: f64,
+    /// Its time constant, s.
+    pub wander_tau_s: f64,
 }
 
 impl Calibration {

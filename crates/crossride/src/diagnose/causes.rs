@@ -22,7 +22,6 @@ use super::selection::{bootstrap_ci, lanes, profile_value};
 use super::spectrum::{floor_gain2, ApproachSpectrum};
 pub use super::table::{CauseName, CauseTable, Column};
 use super::Parameter;
-use crate::places::{fit_latency, Direction, ShiftObs};
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
 use rayon::prelude::*;
 
@@ -37,6 +36,9 @@ pub struct Context<'a> {
     pub events: &'a [Event],
     /// The base model on them.
     pub base: &'a Base,
+    /// The captures' GPS latency as the passes stage estimated it (pooled
+    /// over the captures): `(τ s, 95 % interval)`.
+    pub latency: Option<(f64, [f64; 2])>,
 }
 
 /// A candidate cause.
@@ -535,44 +537,15 @@ impl Cause for GpsLatencyCause {
             .collect();
         (c, 0)
     }
-    /// The passes stage's GLS fit (GPS position error correlated over
-    /// tens of seconds), one constant per place and direction.
-    /// The interval is the union of the GLS interval and a bootstrap over
-    /// passes (the GLS one can come out implausibly narrow on short days).
-    fn parameter(
-        &self,
-        ctx: &Context,
-        t: &CauseTable,
-        reps: usize,
-        seed: u64,
-    ) -> Option<Parameter> {
-        let mut ids: Vec<&str> = ctx.events.iter().map(|e| e.place_id.as_str()).collect();
-        ids.sort_unstable();
-        ids.dedup();
-        let obs: Vec<ShiftObs> = ctx
-            .events
-            .iter()
-            .filter_map(|e| {
-                let shift_m = gps_obs(e)?;
-                let back = e.direction == Direction::Backward;
-                let sg = if back { -1.0 } else { 1.0 };
-                let b = e.place.road_bearing_deg.to_radians();
-                Some(ShiftObs {
-                    speed_mps: e.speed_mps,
-                    shift_m,
-                    group: 2 * ids.iter().position(|i| *i == e.place_id)? + usize::from(back),
-                    t_s: e.t_gps_s?,
-                    dir_en: (sg * b.sin(), sg * b.cos()),
-                })
-            })
-            .collect();
-        let f = fit_latency(&obs)?;
-        let all: Vec<usize> = (0..t.scores.len()).collect();
-        let b = bootstrap_ci(t, &all, &lanes(ctx.events), reps, seed)?;
+    /// The passes stage's estimate ([`crate::places::latency`]), the same
+    /// value and interval `passes` reports for the capture (pooled over
+    /// several captures): one estimator, not a second opinion.
+    fn parameter(&self, ctx: &Context, _: &CauseTable, _: usize, _: u64) -> Option<Parameter> {
+        let (value, ci95) = ctx.latency?;
         Some(Parameter {
             name: self.param_name().into(),
-            value: f.latency_s,
-            ci95: [f.ci95_s[0].min(b[0]), f.ci95_s[1].max(b[1])],
+            value,
+            ci95,
         })
     }
     fn material(&self, p: &Parameter) -> Result<(), String> {
@@ -725,6 +698,7 @@ mod tests {
         let ctx = Context {
             events: &ev,
             base: &base,
+            latency: None,
         };
         let t = cause.table(&ctx);
         let all: Vec<usize> = (0..ev.len()).collect();

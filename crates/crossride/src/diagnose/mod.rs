@@ -279,9 +279,14 @@ pub fn diagnose_timed(
     let base = residuals::Base::run(&events, &ModelSpec::base(vehicle));
     let (resid, mut figures) = residuals::analyse(&events, &base);
     laps.lap("base_and_residuals");
+    let latencies: Vec<(f64, [f64; 2])> = data
+        .iter()
+        .filter_map(|d| d.latency.map(|m| (m.latency_s, m.ci95_s)))
+        .collect();
     let ctx = causes::Context {
         events: &events,
         base: &base,
+        latency: crate::places::latency::pool(&latencies),
     };
     let folds = selection::folds(&selection::cells(&events));
     let causes = causes::all_causes();

@@ -82,6 +82,7 @@ pub fn refit_selected(
         let ctx2 = Context {
             events: input.events,
             base: &base,
+            latency: ctx.latency,
         };
         let t2 = cause.table(&ctx2);
         if let Some(p2) = cause.parameter(&ctx2, &t2, cfg.bootstrap, cfg.seed + ci as u64) {

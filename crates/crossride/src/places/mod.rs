@@ -4,7 +4,7 @@
 //! Main types: [`Catalog`] / [`Place`] (the GeoJSON inventory, checked
 //! against `schemas/catalog.schema.json`), [`Candidate`] (a pass found by
 //! GPS), [`Alignment`] (the window refined on the floor accelerometer),
-//! [`LatencyFit`] (GPS latency and constant shift over a capture) and
+//! [`LatencyModel`] (the GPS latency of a capture, with its wander) and
 //! [`PassRecord`] / [`PassReport`] (what `crossride passes` prints).
 //!
 //! ```
@@ -27,7 +27,7 @@ pub mod table;
 pub use align::{align, AlignConfig, Alignment, Series};
 pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Severity};
 pub use detect::{closest_m, detect, Candidate, DetectConfig, Direction};
-pub use latency::{fit_latency, LatencyFit, ShiftObs};
+pub use latency::{estimate as estimate_latency, LatencyModel, PassObs, PlaceGeom, Wander};
 pub use record::{join_flags, PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
 pub use survey::{
     analyze, track_of, unreached, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,

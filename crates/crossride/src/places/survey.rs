@@ -12,9 +12,7 @@
 use super::align::{align, AlignConfig, Alignment, DistanceFn, Series};
 use super::catalog::{Catalog, PlaceKind};
 use super::detect::{closest_m, detect, Candidate, DetectConfig, Direction};
-use super::latency::{
-    fit_latency, latency_from_pairs, with_latency, LatencyFit, PairObs, ShiftObs,
-};
+use super::latency::{estimate, LatencyModel, PassObs, PlaceGeom, Prediction, Query, Wander};
 use super::record::{PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
 use crate::capture::damage::{totals, DamageEntry, DamageTotals};
 use crate::capture::{nmea, Capture};
@@ -122,8 +120,11 @@ pub struct CaptureSummary {
     pub gps_latency_s: Estimate,
     /// Speed-independent shift (antenna position + catalogue), m.
     pub constant_shift_m: Option<f64>,
-    /// The latency fit (null when too few passes aligned).
-    pub latency_fit: Option<LatencyFit>,
+    /// The receiver's position wander as the passes show it (null when too
+    /// few passes aligned).
+    pub gps_wander: Option<Wander>,
+    /// The latency model (null when too few passes aligned).
+    pub latency_fit: Option<LatencyModel>,
     /// Accepted / refused fixes.
     pub fixes_accepted: usize,
     /// Refused fixes.
@@ -264,6 +265,7 @@ impl CaptureSummary {
                 ci95: None,
             },
             constant_shift_m: None,
+            gps_wander: None,
             latency_fit: None,
             fixes_accepted: 0,
             fixes_rejected: 0,
@@ -393,10 +395,6 @@ struct Work {
     uncertainty: Option<(f64, f64, f64)>,
 }
 
-fn group_of(c: &Candidate) -> usize {
-    c.place * 2 + usize::from(c.direction == Direction::Backward)
-}
-
 /// The capture's GPS track: its NMEA decoded, gated and put on the logger
 /// clock.
 ///
@@ -498,56 +496,6 @@ pub fn analyze(
                 &cfg.align,
             );
         });
-    let fit = fit_from(&work, |w| w.first);
-    // Narrow search about the model's prediction.
-    if let Some(f) = &fit {
-        work.par_iter_mut()
-            .filter(|w| w.problem.is_none())
-            .for_each(|w| {
-                let (Some(tg), Some(v)) = (w.cand.t_start_s, w.v_gps) else {
-                    return;
-                };
-                let place = &catalog.places[w.cand.place];
-                let t_pred = tg - f.predict_m(v, group_of(&w.cand)) / v;
-                let d = 0.15 + 2.0 * f.residual_sd_m.max(0.5) / v;
-                w.final_al = align_in(
-                    floor,
-                    &sig,
-                    rate,
-                    place,
-                    v,
-                    &|t| track.at(t + f.latency_s).map(|p| p.s_m),
-                    t_pred - d,
-                    t_pred + d,
-                    &cfg.align,
-                )
-                .filter(|a| !a.weak)
-                .or(w
-                    .first
-                    .filter(|a| !a.weak && (a.t_start_s - t_pred).abs() <= d));
-            });
-    } else {
-        work.iter_mut()
-            .for_each(|w| w.final_al = w.first.filter(|a| !a.weak));
-    }
-    let fit = fit_from(&work, |w| w.final_al).or(fit);
-    // The GPS distance between consecutive passes measures the latency far
-    // better than the window shifts, which carry the metres of GPS position
-    // error.
-    let pairs = latency_from_pairs(&pair_obs(&work, &track));
-    let fit = match (fit, pairs) {
-        (Some(f), Some((tau, ci, _, _))) => {
-            Some(with_latency(&f, &shift_obs(&work, |w| w.final_al), tau, ci))
-        }
-        (f, _) => f,
-    };
-    if let Some(f) = &fit {
-        summary.gps_latency_s = Estimate {
-            value: Some(f.latency_s),
-            ci95: Some(f.ci95_s),
-        };
-        summary.constant_shift_m = Some(f.constant_m);
-    }
     let zones: Vec<(f64, f64)> = work
         .iter()
         .filter_map(|w| {
@@ -556,15 +504,91 @@ pub fn analyze(
         })
         .collect();
     let noise = speed_noise(&track, &zones);
+    let geom = geometry(catalog, &track);
+    let first = estimate(
+        &obs_of(&work, &track, |w| w.first),
+        &geom,
+        noise.gps_var_m2ps2,
+    );
+    // Narrow search about the model's prediction (the pass's own wide
+    // alignment left out of it).
+    if let Some(m) = &first {
+        work.par_iter_mut()
+            .enumerate()
+            .filter(|(_, w)| w.problem.is_none())
+            .for_each(|(i, w)| {
+                let (Some(pred), Some(v)) = (predict(m, i, w, &track, &geom), w.v_gps) else {
+                    return;
+                };
+                let place = &catalog.places[w.cand.place];
+                let d = (NARROW_FLOOR_M + 3.0 * pred.sd_m.max(0.1)) / v;
+                let t_pred = pred.t_s;
+                let distance = |t: f64| track.at(t + m.latency_s).map(|p| p.s_m);
+                let near = |a: &Alignment| !a.weak && (a.t_start_s - t_pred).abs() <= d;
+                w.final_al = align_in(
+                    floor,
+                    &sig,
+                    rate,
+                    place,
+                    v,
+                    &distance,
+                    t_pred - d,
+                    t_pred + d,
+                    &cfg.align,
+                )
+                .filter(|a| !a.weak)
+                .or_else(|| {
+                    // A narrow search has little background to stand out
+                    // of: when it calls the peak weak, the wide search
+                    // decides again, now on the latency-corrected drive
+                    // distance (the speed's shape through the window).
+                    let tg = w.cand.t_start_s?;
+                    align_in(
+                        floor,
+                        &sig,
+                        rate,
+                        place,
+                        v,
+                        &distance,
+                        tg - 2.5 - 12.0 / v,
+                        tg + 12.0 / v,
+                        &cfg.align,
+                    )
+                    .filter(near)
+                })
+                .or(w.first.filter(near));
+            });
+    } else {
+        work.iter_mut()
+            .for_each(|w| w.final_al = w.first.filter(|a| !a.weak));
+    }
+    let model = estimate(
+        &obs_of(&work, &track, |w| w.final_al),
+        &geom,
+        noise.gps_var_m2ps2,
+    )
+    .or(first);
+    if let Some(m) = &model {
+        summary.gps_latency_s = Estimate {
+            value: Some(m.latency_s),
+            ci95: Some(m.ci95_s),
+        };
+        summary.constant_shift_m = Some(m.constant_m);
+        summary.gps_wander = Some(m.wander);
+    }
     summary.speed_noise = Some(noise);
     let mut out = Vec::with_capacity(work.len());
-    for mut w in work {
+    for (i, mut w) in work.into_iter().enumerate() {
         let place = &catalog.places[w.cand.place];
-        place_window(&mut w, &place.kind, fit.as_ref());
-        w.uncertainty = uncertainty(&w, place, &noise, fit.as_ref());
+        let pred = match (&model, &w.final_al) {
+            (Some(m), None) => predict(m, i, &w, &track, &geom),
+            _ => None,
+        };
+        place_window(&mut w, &place.kind, pred);
+        w.uncertainty = uncertainty(&w, place, &noise, pred);
         out.push(record(cap, catalog, &sig, rate, &mut w, cfg));
     }
-    summary.latency_fit = fit;
+    summary.latency_fit = model;
     summary.passes = out.len();
     summary.passes_damaged_input = out
         .iter()
@@ -606,57 +630,78 @@ fn align_in(
     align(&s, place, v_mps, Some(distance), lo_s, hi_s, cfg)
 }
 
-fn fit_from(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Option<LatencyFit> {
-    fit_latency(&shift_obs(work, get))
-}
+/// Half-width of the narrow search beyond three standard errors of the
+/// prediction, m: about a groove spacing, so the search still sees which
+/// groove is which.
+const NARROW_FLOOR_M: f64 = 0.3;
 
-fn shift_obs(work: &[Work], get: impl Fn(&Work) -> Option<Alignment>) -> Vec<ShiftObs> {
-    work.iter()
-        .filter_map(|w| {
-            let a = get(w).filter(|a| !a.weak)?;
-            let tg = w.cand.t_start_s?;
-            let v = if w.is_bump { w.v_gps? } else { a.speed_mps };
-            Some(ShiftObs {
-                speed_mps: v,
-                shift_m: v * (tg - a.t_start_s),
-                group: group_of(&w.cand),
-                t_s: tg,
-                dir_en: w.dir_en,
-            })
-        })
-        .collect()
-}
-
-/// Consecutive strongly aligned passes with no GPS gap between them, as
-/// [`PairObs`] (the GPS distance between their true window starts).
-fn pair_obs(work: &[Work], track: &Track) -> Vec<PairObs> {
-    let pts: Vec<(f64, f64, usize)> = work
+/// Each place's centre, bearing and window in the track's frame.
+fn geometry(catalog: &Catalog, track: &Track) -> Vec<PlaceGeom> {
+    catalog
+        .places
         .iter()
-        .filter_map(|w| {
-            let a = w.final_al.filter(|a| !a.weak)?;
-            let v = if w.is_bump { w.v_gps? } else { a.speed_mps };
-            Some((a.t_start_s, v, group_of(&w.cand)))
+        .map(|p| PlaceGeom {
+            centre_en: track.frame.to_en(p.lat_deg, p.lon_deg),
+            bearing_deg: p.road_bearing_deg,
+            window_m: p.window_m(),
         })
-        .collect();
-    pts.windows(2)
-        .filter_map(|p| {
-            let ((t0, v0, g0), (t1, v1, g1)) = (p[0], p[1]);
-            if t1 <= t0 || track.gap_over(t0, t1) {
-                return None;
-            }
-            Some(PairObs {
-                gps_distance_m: track.at(t1)?.s_m - track.at(t0)?.s_m,
-                v_first_mps: v0,
-                v_second_mps: v1,
-                group: g0 * 4096 + g1,
+        .collect()
+}
+
+/// The stretch of the track (between GPS gaps) a logger time falls in.
+fn segment(track: &Track, t_s: f64) -> usize {
+    track.gaps.iter().filter(|g| g.to_s <= t_s).count()
+}
+
+/// The strongly aligned passes as the latency model's observations.
+fn obs_of(work: &[Work], track: &Track, get: impl Fn(&Work) -> Option<Alignment>) -> Vec<PassObs> {
+    work.iter()
+        .enumerate()
+        .filter_map(|(id, w)| {
+            let a = get(w).filter(|a| !a.weak)?;
+            let v = if w.is_bump { w.v_gps? } else { a.speed_mps };
+            Some(PassObs {
+                id,
+                t_s: a.t_start_s,
+                t_gps_s: w.cand.t_start_s?,
+                speed_mps: v,
+                place: w.cand.place,
+                forward: w.cand.direction == Direction::Forward,
+                u_en: w.dir_en,
+                odometer_m: track.at(a.t_start_s)?.s_m,
+                segment: segment(track, a.t_start_s),
             })
         })
         .collect()
+}
+
+/// Where the model puts pass `id`'s window start.
+fn predict(
+    m: &LatencyModel,
+    id: usize,
+    w: &Work,
+    track: &Track,
+    geom: &[PlaceGeom],
+) -> Option<Prediction> {
+    let t_gps_s = w.cand.t_start_s?;
+    m.predict_start(
+        &Query {
+            id,
+            place: w.cand.place,
+            forward: w.cand.direction == Direction::Forward,
+            u_en: w.dir_en,
+            t_gps_s,
+            speed_mps: w.v_gps?,
+            segment: segment(track, t_gps_s),
+        },
+        track,
+        geom,
+    )
 }
 
 /// Final window start and speed: the alignment when strong, else the
 /// latency model's prediction, else GPS alone.
-fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
+fn place_window(w: &mut Work, kind: &PlaceKind, pred: Option<Prediction>) {
     let (Some(tg), Some(vg)) = (w.cand.t_start_s, w.v_gps) else {
         return;
     };
@@ -673,7 +718,7 @@ fn place_window(w: &mut Work, kind: &PlaceKind, fit: Option<&LatencyFit>) {
         return;
     }
     w.flags.push(PassFlag::WeakAlignment);
-    let shift = fit.map_or(0.0, |f| f.predict_m(vg, group_of(&w.cand)));
+    let shift = pred.map_or(0.0, |p| vg * (tg - p.t_s));
     w.t_start = Some(tg - shift / vg);
     w.t_end = w.cand.t_end_s.map(|t| t - shift / vg);
     w.speed = Some((vg, SpeedSource::Gps));
@@ -689,13 +734,13 @@ fn uncertainty(
     w: &Work,
     place: &super::catalog::Place,
     noise: &SpeedNoise,
-    fit: Option<&LatencyFit>,
+    pred: Option<Prediction>,
 ) -> Option<(f64, f64, f64)> {
     let (v, src) = w.speed?;
     let len = place.window_m();
     let gps_rel = noise.gps_mean_sd_mps(len / v) / v;
     if w.final_al.is_none() {
-        let sd = fit.map_or(3.0, |f| f.residual_sd_m.max(EDGE_FLOOR_M));
+        let sd = pred.map_or(3.0, |p| p.sd_m.max(EDGE_FLOOR_M));
         return Some((gps_rel, sd, (sd * sd + (len * gps_rel).powi(2)).sqrt()));
     }
     if src == SpeedSource::Rails {

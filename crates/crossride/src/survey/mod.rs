@@ -157,11 +157,14 @@ fn duration_s(c: &Capture) -> Option<f64> {
 
 /// Read every capture and find its passes; an unreadable one is an entry
 /// with its error.
+/// A capture read, with its passes and summary.
+type Analysed = (Capture, Vec<PassRecord>, CaptureSummary);
+
 fn read_all(
     paths: &[String],
     catalog: &Catalog,
     stages: &mut Stages,
-) -> (Vec<(Capture, Vec<PassRecord>)>, Vec<CaptureEntry>) {
+) -> (Vec<Analysed>, Vec<CaptureEntry>) {
     let mut caps = Vec::new();
     let mut entries = Vec::new();
     for path in paths {
@@ -175,9 +178,9 @@ fn read_all(
                     read: true,
                     error: summary.error.clone(),
                     duration_s: duration_s(&cap),
-                    summary: Some(summary),
+                    summary: Some(summary.clone()),
                 });
-                caps.push((cap, passes));
+                caps.push((cap, passes, summary));
             }
             Err(e) => entries.push(CaptureEntry {
                 path: path.clone(),
@@ -273,8 +276,11 @@ pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, Su
     };
     stages.begin(Stage::ReadAndPasses, Some(cfg.captures.len()), "captures");
     let (caps, captures) = read_all(&cfg.captures, &catalog, &mut stages);
-    let data = CaptureData::pairs(&caps);
-    let passes: Vec<PassRecord> = caps.iter().flat_map(|(_, p)| p.iter().cloned()).collect();
+    let data = CaptureData::analysed(&caps);
+    let passes: Vec<PassRecord> = caps
+        .iter()
+        .flat_map(|(_, p, _)| p.iter().cloned())
+        .collect();
     let what = match given {
         Some(_) => "k per crossing with the given vehicle",
         None => "vehicle fit on the bump passes, k per crossing",

@@ -84,10 +84,11 @@ fn main() {
                 .expect("read capture");
             let cat = Catalog::read(&out.join("d.catalog.geojson").display().to_string())
                 .expect("read catalogue");
-            let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+            let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
             let data = [CaptureData {
                 capture: &cap,
                 passes: &passes,
+                latency: summary.latency_fit.as_ref(),
             }];
             let answer = match diagnose(&data, &cat, None, &DiagnoseConfig::default()) {
                 Ok(d) => d,
