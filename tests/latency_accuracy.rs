@@ -94,7 +94,7 @@ fn day(i: u64) -> Day {
     let ci95_s = summary.gps_latency_s.ci95.unwrap();
     let w = summary.gps_wander.unwrap();
     let line = format!(
-        "day {i} {order:9} delay {truth_s:.3} s wander {sd} m {tau} s: {value_s:.3} s [{:.3}, {:.3}] (half {:.3}), wander seen {:.2} m {:.0} s",
+        "day {i} {order:9} delay {truth_s:.3} s wander {sd} m {tau} s: {value_s:.4} s [{:.4}, {:.4}] (half {:.3}), wander seen {:.2} m {:.0} s",
         ci95_s[0],
         ci95_s[1],
         0.5 * (ci95_s[1] - ci95_s[0]),

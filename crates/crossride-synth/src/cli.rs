@@ -69,6 +69,10 @@ pub struct Args {
     /// (every place at one speed both ways, then the next speed).
     #[arg(long, default_value = "mixed", value_name = "mixed|one-speed")]
     drive_order: String,
+    /// The receiver's speeds: `doppler` (true speed with white noise) or
+    /// `positions` (the chord between consecutive reported positions).
+    #[arg(long, default_value = "doppler", value_name = "doppler|positions")]
+    gps_speed: String,
 }
 
 fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::ConfigError> {
@@ -137,6 +141,7 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     cfg.uturn_in = place(&a.uturn_in, "--uturn-in")?;
     cfg.wander = config::Wander::parse(&a.gps_wander)?;
     cfg.drive_order = config::DriveOrder::parse(&a.drive_order)?;
+    cfg.gps_speed = config::GpsSpeed::parse(&a.gps_speed)?;
     Ok((cfg, config::Format::parse(&a.format)?))
 }
 

@@ -164,6 +164,32 @@ pub struct Config {
     pub wander: Wander,
     /// In which order the driver takes the speeds.
     pub drive_order: DriveOrder,
+    /// Where the receiver's speeds come from.
+    pub gps_speed: GpsSpeed,
+}
+
+/// Where the receiver's reported speed over ground comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpsSpeed {
+    /// Doppler: the true speed with white noise (σ 0.05 m/s), free of the
+    /// position wander.
+    Doppler,
+    /// The chord from the previous reported position over 1 s: the
+    /// position wander is in the speeds.
+    Positions,
+}
+
+impl GpsSpeed {
+    /// Parse `doppler` or `positions`.
+    pub fn parse(s: &str) -> Result<GpsSpeed, ConfigError> {
+        match s {
+            "doppler" => Ok(GpsSpeed::Doppler),
+            "positions" => Ok(GpsSpeed::Positions),
+            _ => Err(ConfigError(format!(
+                "--gps-speed {s:?}: expected doppler or positions"
+            ))),
+        }
+    }
 }
 
 /// The receiver's position error: a first-order Gauss–Markov process per
@@ -250,6 +276,7 @@ impl Config {
             uturn_in: None,
             wander: Wander::DEFAULT,
             drive_order: DriveOrder::Mixed,
+            gps_speed: GpsSpeed::Doppler,
         }
     }
 

@@ -11,7 +11,7 @@
 //! Before the first fix (3–6 s) and during outages the receiver emits its
 //! no-fix sentences. Damaged lines (a flipped character or a cut) are an option.
 
-use super::config::{Config, Span};
+use super::config::{Config, GpsSpeed, Span};
 use super::geo::Street;
 use super::plan::Trajectory;
 use super::scenario::{ANTENNA_BEHIND_FRONT_M, LANE_OFFSET_M};
@@ -126,6 +126,7 @@ impl Receiver<'_> {
         let alt0 = 800.0 + 400.0 * rng.uniform();
         let mut hdop = 0.9;
         let mut course = self.street.heading_at(self.traj.x_m[0]);
+        let mut last_reported: Option<(f64, f64)> = None;
         let mut out = Vec::new();
         let mut utc = (self.utc0_s).ceil() as i64;
         loop {
@@ -149,6 +150,23 @@ impl Receiver<'_> {
             }
             let (e, n) = antenna_en(self.street, self.traj, t);
             let (lat, lon) = self.street.latlon(e + ee, n + en);
+            // A receiver without Doppler speeds reports the chord from its
+            // previous reported position: the wander is in its speeds too.
+            let reported = (e + ee, n + en);
+            let (speed, course) = match (cfg.gps_speed, last_reported) {
+                (GpsSpeed::Positions, Some((pe, pn))) => {
+                    let (de, dn): (f64, f64) = (reported.0 - pe, reported.1 - pn);
+                    let v = de.hypot(dn);
+                    let c = if v > 0.5 {
+                        de.atan2(dn).to_degrees().rem_euclid(360.0)
+                    } else {
+                        course
+                    };
+                    (v, c)
+                }
+                _ => (speed, course),
+            };
+            last_reported = Some(reported);
             let out_of_fix =
                 t < self.first_fix_s || in_spans(&cfg.gps_outages, t - self.t_offset_s);
             out.push(Fix {

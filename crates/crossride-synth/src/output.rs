@@ -313,6 +313,7 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "position_error": format!("Gauss-Markov per axis, sd {} m, tau {} s", cfg.wander.sd_m, cfg.wander.tau_s),
             "wander_sd_m": cfg.wander.sd_m, "wander_tau_s": cfg.wander.tau_s,
             "drive_order": cfg.drive_order.name(),
+            "speed_source": match cfg.gps_speed { crate::config::GpsSpeed::Doppler => "doppler", crate::config::GpsSpeed::Positions => "positions" },
             "speed_sd_mps": 0.05,
             "antenna_behind_front_axle_m": ANTENNA_BEHIND_FRONT_M,
             "lane_offset_right_m": LANE_OFFSET_M,

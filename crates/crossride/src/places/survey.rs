@@ -523,7 +523,7 @@ pub fn analyze(
                 let place = &catalog.places[w.cand.place];
                 let d = (NARROW_FLOOR_M + 3.0 * pred.sd_m.max(0.1)) / v;
                 let t_pred = pred.t_s;
-                let distance = |t: f64| track.at(t + m.latency_s).map(|p| p.s_m);
+                let distance = |t: f64| track.at(t + m.odometer_lag()).map(|p| p.s_m);
                 let near = |a: &Alignment| !a.weak && (a.t_start_s - t_pred).abs() <= d;
                 w.final_al = align_in(
                     floor,

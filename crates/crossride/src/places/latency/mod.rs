@@ -141,8 +141,12 @@ pub struct LatencyModel {
     pub odometer: OdometerFit,
     /// τ from the positions alone.
     pub from_positions: Option<SourceEstimate>,
-    /// τ from the odometer alone.
+    /// τ from the odometer alone (its own lag when `odometer_lag_s` is set).
     pub from_odometer: Option<SourceEstimate>,
+    /// The odometer's own lag, s, when the two kinds of evidence disagreed
+    /// beyond three standard errors and the odometer was fitted apart
+    /// (null: one lag for both).
+    pub odometer_lag_s: Option<f64>,
     /// Disagreement of the two in standard errors (the interval is widened
     /// by it when above 1).
     pub disagreement: Option<f64>,
@@ -217,6 +221,9 @@ const OUTLIER_Z: f64 = 4.5;
 
 struct Design {
     p: usize,
+    /// Column of the odometer's own lag, when it is fitted apart from the
+    /// positions' (a receiver whose speeds lag differently).
+    lag: Option<usize>,
     col: Vec<Option<usize>>,
     /// Road length beyond the catalogue's arc between two places (sorted
     /// indices): column, prior mean and standard deviation, m.
@@ -255,6 +262,7 @@ impl Design {
         if pooled {
             return Design {
                 p,
+                lag: None,
                 col,
                 bends: Vec::new(),
             };
@@ -274,7 +282,12 @@ impl Design {
                 p += 1;
             }
         }
-        Design { p, col, bends }
+        Design {
+            p,
+            lag: None,
+            col,
+            bends,
+        }
     }
 
     fn position_row(&self, o: &PassObs) -> Vec<f64> {
@@ -289,7 +302,7 @@ impl Design {
 
     fn odometer_row(&self, a: &PassObs, b: &PassObs, turn_rad: f64) -> Vec<f64> {
         let mut x = vec![0.0; self.p];
-        x[0] = -(b.speed_mps - a.speed_mps);
+        x[self.lag.unwrap_or(0)] = -(b.speed_mps - a.speed_mps);
         x[2] = -turn_rad;
         if let Some(c) = self.col[a.place] {
             x[c] += a.sign();
@@ -304,11 +317,12 @@ impl Design {
         x
     }
 
-    /// Prior `(column, mean, sd)` of everything but τ.
+    /// Prior `(column, mean, sd)` of every parameter: weak (10 s, 10 m)
+    /// but for the bends; it keeps a fit of one kind of rows alone defined.
     fn prior(&self) -> Vec<(usize, f64, f64)> {
-        let mut v: Vec<(usize, f64, f64)> = (1..self.p).map(|j| (j, 0.0, PRIOR_SD_M)).collect();
+        let mut v: Vec<(usize, f64, f64)> = (0..self.p).map(|j| (j, 0.0, PRIOR_SD_M)).collect();
         for b in &self.bends {
-            v[b.1 - 1] = (b.1, b.2, b.3);
+            v[b.1] = (b.1, b.2, b.3);
         }
         v
     }
@@ -340,6 +354,8 @@ struct Fit {
     disagreement: Option<f64>,
     misfit: f64,
     ci95_s: [f64; 2],
+    /// The odometer's own lag, s, when fitted apart.
+    odometer_lag_s: Option<f64>,
 }
 
 fn source(value: f64, se: f64, dof: usize, n: usize) -> Option<SourceEstimate> {
@@ -358,6 +374,7 @@ fn fit_once(
     geom: &[PlaceGeom],
     bad: &[(usize, usize)],
     shape: OdometerNoise,
+    own_lag: bool,
 ) -> Option<Fit> {
     let pairs: Vec<Pair> = pairs(obs, geom, keep)
         .into_iter()
@@ -365,11 +382,15 @@ fn fit_once(
         .collect();
     let full = Design::new(obs, keep, geom, &pairs, false);
     let n_kept = keep.iter().filter(|k| **k).count();
-    let design = if n_kept >= full.p + 3 {
+    let mut design = if n_kept >= full.p + 3 {
         full
     } else {
         Design::new(obs, keep, geom, &pairs, true)
     };
+    if own_lag {
+        design.lag = Some(design.p);
+        design.p += 1;
+    }
     let p = design.p;
     let kept: Vec<usize> = (0..obs.len()).filter(|&i| keep[i]).collect();
     let rows: Vec<Row> = kept
@@ -427,7 +448,8 @@ fn fit_once(
         }
         let dof = n_b.saturating_sub(p.min(n_b)).max(1);
         let chi = (s.resid[..n_b].iter().map(|e| e * e).sum::<f64>() / dof as f64).max(1.0);
-        source(s.beta[0], (s.cov[(0, 0)] * chi).sqrt(), dof, n_b)
+        let c = design.lag.unwrap_or(0);
+        source(s.beta[c], (s.cov[(c, c)] * chi).sqrt(), dof, n_b)
     });
     // Both together.
     let (wa, _) = whiten(&rows, p, w.tau_s, r);
@@ -457,7 +479,10 @@ fn fit_once(
     // Two kinds of evidence more than three standard errors apart (chance
     // gives that one capture in 370) say a model is wrong for this
     // capture: the interval takes the disagreement in.
-    let widen = misfit.max(1.0) * disagreement.filter(|d| *d > DISAGREEMENT_Z).unwrap_or(1.0);
+    let widen = misfit.max(1.0)
+        * disagreement
+            .filter(|d| *d > DISAGREEMENT_Z && !own_lag)
+            .unwrap_or(1.0);
     // The drives along the street as clusters: whatever the models leave
     // correlated within one drive (odometer errors at the speed changes,
     // a wander slower than it looked) shows in the cluster-robust
@@ -494,6 +519,7 @@ fn fit_once(
         })
         .collect();
     let scale = (se / s.cov[(0, 0)].sqrt()).powi(2);
+    let odometer_lag_s = design.lag.map(|c| s.beta[c]);
     Some(Fit {
         cov: s.cov.iter().map(|c| c * scale).collect(),
         beta: s.beta,
@@ -509,6 +535,7 @@ fn fit_once(
         disagreement,
         misfit,
         ci95_s: [tau - h, tau + h],
+        odometer_lag_s,
     })
 }
 
@@ -702,11 +729,11 @@ pub fn estimate(obs: &[PassObs], geom: &[PlaceGeom], speed_var_m2ps2: f64) -> Op
     let mut keep = vec![true; obs.len()];
     let mut bad: Vec<(usize, usize)> = Vec::new();
     let max_aside = obs.len() / 4;
-    let mut f = fit_once(&obs, &keep, geom, &bad, shape)?;
+    let mut f = fit_once(&obs, &keep, geom, &bad, shape, false)?;
     for _ in 0..4 {
         let (mut out, bp) = contradictions(&obs, &f);
         resolve_both_ways(&obs, &keep, &mut out, &|k| {
-            fit_once(&obs, k, geom, &bad, shape)
+            fit_once(&obs, k, geom, &bad, shape, false)
         });
         let aside = keep.iter().filter(|k| !**k).count();
         if (out.is_empty() && bp.iter().all(|b| bad.contains(b))) || aside + out.len() > max_aside {
@@ -718,9 +745,19 @@ pub fn estimate(obs: &[PassObs], geom: &[PlaceGeom], speed_var_m2ps2: f64) -> Op
         bad.extend(bp);
         bad.sort_unstable();
         bad.dedup();
-        match fit_once(&obs, &keep, geom, &bad, shape) {
+        match fit_once(&obs, &keep, geom, &bad, shape, false) {
             Some(next) => f = next,
             None => break,
+        }
+    }
+    // Positions and odometer more than three standard errors apart: the
+    // receiver's speeds lag differently from its positions (a speed from
+    // the chord to the previous fix lags half a second more; a filtered
+    // one, more still). The stamp delay is the positions'; the odometer
+    // keeps its own lag, reported beside it.
+    if f.disagreement.is_some_and(|d| d > DISAGREEMENT_Z) {
+        if let Some(apart) = fit_once(&obs, &keep, geom, &bad, shape, true) {
+            f = apart;
         }
     }
     let p = f.design.p;
@@ -752,6 +789,7 @@ pub fn estimate(obs: &[PassObs], geom: &[PlaceGeom], speed_var_m2ps2: f64) -> Op
         },
         from_positions: f.from_positions,
         from_odometer: f.from_odometer,
+        odometer_lag_s: f.odometer_lag_s,
         disagreement: f.disagreement,
         misfit: f.misfit,
         used: used.len(),
@@ -782,6 +820,12 @@ impl LatencyModel {
             .find(|o| o.place == place)
             .map_or(0.0, |o| o.offset_m);
         self.latency_s * speed_mps + self.constant_m + if forward { d } else { -d }
+    }
+
+    /// The lag of the GPS odometer (the speeds' integral), s: the
+    /// latency, unless the odometer was fitted with its own.
+    pub fn odometer_lag(&self) -> f64 {
+        self.odometer_lag_s.unwrap_or(self.latency_s)
     }
 
     /// Whether the pass with this id was set aside as contradicting the rest.
@@ -877,7 +921,10 @@ impl LatencyModel {
 
     /// Variance of the model's shift for a pass (its parameters), m².
     fn param_var(&self, v: f64, place: usize, forward: bool) -> f64 {
-        let p = self.inner.col.iter().flatten().count() + 3 + self.inner.bends.len();
+        let p = self.inner.col.iter().flatten().count()
+            + 3
+            + self.inner.bends.len()
+            + usize::from(self.odometer_lag_s.is_some());
         if self.inner.cov.len() != p * p {
             return 0.0;
         }
