@@ -362,18 +362,24 @@ fn status_html(r: &Survey) -> String {
 }
 
 fn captures_html(r: &Survey) -> String {
-    let mut s = String::from("<h2>Captures and passes</h2><table><tr><th class=l>capture</th><th>read</th><th>duration, s</th><th>passes</th><th>GPS latency, s (95 %)</th><th class=l>error</th></tr>");
+    let mut s = String::from("<h2>Captures and passes</h2><table><tr><th class=l>capture</th><th>read</th><th>duration, s</th><th>passes</th><th>GPS latency, s (95 %)</th><th>GPS wander σ, m / τ, s</th><th class=l>error</th></tr>");
     for c in &r.captures {
-        let (n, lat) = c.summary.as_ref().map_or((0, "–".to_string()), |m| {
-            let l = match (m.gps_latency_s.value, m.gps_latency_s.ci95) {
-                (Some(v), Some([a, b])) => format!("{v:.3} [{a:.3}, {b:.3}]"),
-                _ => "–".into(),
-            };
-            (m.passes, l)
-        });
+        let (n, lat, wander) =
+            c.summary
+                .as_ref()
+                .map_or((0, "–".to_string(), "–".to_string()), |m| {
+                    let l = match (m.gps_latency_s.value, m.gps_latency_s.ci95) {
+                        (Some(v), Some([a, b])) => format!("{v:.3} [{a:.3}, {b:.3}]"),
+                        _ => "–".into(),
+                    };
+                    let w = m
+                        .gps_wander
+                        .map_or("–".into(), |w| format!("{:.2} / {:.0}", w.sd_m, w.tau_s));
+                    (m.passes, l, w)
+                });
         let _ = write!(
             s,
-            "<tr><td class=l>{}</td><td>{}</td><td>{}</td><td>{n}</td><td>{lat}</td><td class=l>{}</td></tr>",
+            "<tr><td class=l>{}</td><td>{}</td><td>{}</td><td>{n}</td><td>{lat}</td><td>{wander}</td><td class=l>{}</td></tr>",
             esc(&c.path),
             if c.read { "yes" } else { "<b>no</b>" },
             o(c.duration_s, 1),

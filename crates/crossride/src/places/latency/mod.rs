@@ -27,14 +27,16 @@
 //! say where any pass's window starts, aligned or not.
 
 pub mod odometer;
+mod outliers;
+mod predict;
 pub mod solve;
 pub mod wander;
 
 use self::odometer::{catalogue_distance_m, pairs, OdometerNoise, Pair};
+use self::outliers::{contradictions, resolve_both_ways, robust_sd};
 use self::solve::{solve, t975, Rows};
 pub use self::wander::Wander;
 use self::wander::{whiten, Row};
-use crate::track::Track;
 use serde::Serialize;
 
 /// One aligned pass, as the estimate sees it.
@@ -327,6 +329,19 @@ impl Design {
         v
     }
 
+    /// The pairs' rows, each over its standard deviation under `noise`.
+    fn push_pairs(&self, rows: &mut Rows, obs: &[PassObs], pairs: &[Pair], noise: OdometerNoise) {
+        for q in pairs {
+            let sd = noise.var_m2(q.dt_s).sqrt();
+            let x: Vec<f64> = self
+                .odometer_row(&obs[q.first], &obs[q.second], q.turn_rad)
+                .iter()
+                .map(|v| v / sd)
+                .collect();
+            rows.push(&x, q.excess_m / sd);
+        }
+    }
+
     fn push_prior(&self, rows: &mut Rows) {
         for (j, mean, sd) in self.prior() {
             let mut x = vec![0.0; self.p];
@@ -413,7 +428,6 @@ fn fit_once(
         n_a - p,
         n_a,
     );
-    // The odometer alone, its noise refitted to its own residuals.
     // The odometer alone: the noise's shape from the receiver's speed
     // noise, its scale from the pairs' residuals (robustly: a wrong
     // alignment must not hide by inflating it).
@@ -421,15 +435,7 @@ fn fit_once(
     let mut odo = None;
     for _ in 0..3 {
         let mut rows_b = Rows::new(p);
-        for q in &pairs {
-            let sd = noise.var_m2(q.dt_s).sqrt();
-            let x: Vec<f64> = design
-                .odometer_row(&obs[q.first], &obs[q.second], q.turn_rad)
-                .iter()
-                .map(|v| v / sd)
-                .collect();
-            rows_b.push(&x, q.excess_m / sd);
-        }
+        design.push_pairs(&mut rows_b, obs, &pairs, noise);
         design.push_prior(&mut rows_b);
         let Some(s) = solve(&rows_b) else { break };
         let k2 =
@@ -458,15 +464,7 @@ fn fit_once(
         let xs: Vec<f64> = x.iter().map(|v| v / w.sd_m).collect();
         joint.push(&xs, y / w.sd_m);
     }
-    for q in &pairs {
-        let sd = noise.var_m2(q.dt_s).sqrt();
-        let x: Vec<f64> = design
-            .odometer_row(&obs[q.first], &obs[q.second], q.turn_rad)
-            .iter()
-            .map(|v| v / sd)
-            .collect();
-        joint.push(&x, q.excess_m / sd);
-    }
+    design.push_pairs(&mut joint, obs, &pairs, noise);
     design.push_prior(&mut joint);
     let s = solve(&joint)?;
     let n = n_a + n_b;
@@ -581,143 +579,6 @@ fn sandwich_var(rows: &Rows, s: &solve::Solution, cluster: &[usize], g: usize, n
     v * g as f64 / (g - 1) as f64
 }
 
-/// 1.4826 × median |x| (the normal's σ for clean data), at least 1e-9.
-fn robust_sd(x: &[f64]) -> f64 {
-    let mut a: Vec<f64> = x.iter().map(|v| v.abs()).collect();
-    if a.is_empty() {
-        return 1.0;
-    }
-    a.sort_by(f64::total_cmp);
-    (1.4826 * a[a.len() / 2]).max(1e-9)
-}
-
-/// Passes (by index) at places where the odometer sees a different
-/// catalogue offset driving one way than the other: a catalogue offset
-/// lengthens or shortens the drive to a place alike both ways, a wrong
-/// alignment peak in one direction does not.
-fn direction_splits(obs: &[PassObs], f: &Fit) -> Vec<usize> {
-    let mut out = Vec::new();
-    for (place, col) in f.design.col.iter().enumerate() {
-        let Some(c) = *col else { continue };
-        // Weighted mean residual offset per direction: Σ c·r·w, Σ c²·w.
-        let mut acc = [(0.0, 0.0); 2];
-        for (q, z) in f.pairs.iter().zip(&f.z_pair) {
-            let (a, b) = (&obs[q.first], &obs[q.second]);
-            let x = f.design.odometer_row(a, b, q.turn_rad)[c];
-            if x == 0.0 {
-                continue;
-            }
-            let sd = f.noise.var_m2(q.dt_s).sqrt();
-            let fwd = if a.place == place {
-                a.forward
-            } else {
-                b.forward
-            };
-            let k = usize::from(!fwd);
-            acc[k].0 += x * z / sd;
-            acc[k].1 += x * x / (sd * sd);
-        }
-        if acc.iter().any(|a| a.1 <= 0.0) {
-            continue;
-        }
-        let (d_f, d_b) = (acc[0].0 / acc[0].1, acc[1].0 / acc[1].1);
-        let z = (d_f - d_b) / (1.0 / acc[0].1 + 1.0 / acc[1].1).sqrt();
-        if z.abs() > OUTLIER_Z {
-            out.extend(
-                (0..obs.len())
-                    .filter(|&i| obs[i].place == place && f.z_pos.iter().any(|x| x.0 == i)),
-            );
-        }
-    }
-    out
-}
-
-/// The passes (by index) and pairs that contradict the rest.
-fn contradictions(obs: &[PassObs], f: &Fit) -> (Vec<usize>, Vec<(usize, usize)>) {
-    let sa = robust_sd(&f.z_pos.iter().map(|x| x.1).collect::<Vec<_>>());
-    let sb = robust_sd(&f.z_pair);
-    let z_of = |i: usize| f.z_pos.iter().find(|x| x.0 == i).map_or(0.0, |x| x.1 / sa);
-    let mut out: Vec<usize> = f
-        .z_pos
-        .iter()
-        .filter(|(_, z)| z.abs() > OUTLIER_Z * sa)
-        .map(|x| x.0)
-        .collect();
-    let bad: Vec<&Pair> = f
-        .pairs
-        .iter()
-        .zip(&f.z_pair)
-        .filter(|(_, z)| z.abs() > OUTLIER_Z * sb)
-        .map(|(q, _)| q)
-        .collect();
-    let mut bad_pairs = Vec::new();
-    for q in &bad {
-        for (me, other) in [(q.first, q.second), (q.second, q.first)] {
-            let mine: Vec<&Pair> = f
-                .pairs
-                .iter()
-                .filter(|p| p.first == me || p.second == me)
-                .collect();
-            let all_bad = mine.iter().all(|p| bad.contains(p));
-            // Both its links contradict it, or its one link does and its
-            // position is the odder of the two.
-            if all_bad && (mine.len() >= 2 || z_of(me).abs() > z_of(other).abs().max(2.5)) {
-                out.push(me);
-            }
-        }
-        bad_pairs.push((obs[q.first].id, obs[q.second].id));
-    }
-    out.extend(direction_splits(obs, f));
-    out.sort_unstable();
-    out.dedup();
-    (out, bad_pairs)
-}
-
-/// The catalogue offset a fit gives a place, m (0 when not fitted).
-fn offset_in(f: &Fit, place: usize) -> f64 {
-    f.design.col[place].map_or(0.0, |c| f.beta[c].abs())
-}
-
-/// Where every pass of a place in both directions contradicts the rest,
-/// the odometer cannot tell which direction's alignments are wrong (a
-/// catalogue offset moves both alike): keep the direction whose passes,
-/// alone, need the smaller catalogue offset, and set aside the other's.
-fn resolve_both_ways(
-    obs: &[PassObs],
-    keep: &[bool],
-    out: &mut Vec<usize>,
-    fit: &dyn Fn(&[bool]) -> Option<Fit>,
-) {
-    let mut places: Vec<usize> = out.iter().map(|&i| obs[i].place).collect();
-    places.sort_unstable();
-    places.dedup();
-    for place in places {
-        let of_dir = |fwd: bool| -> Vec<usize> {
-            out.iter()
-                .copied()
-                .filter(|&i| obs[i].place == place && obs[i].forward == fwd)
-                .collect()
-        };
-        let (f_ids, b_ids) = (of_dir(true), of_dir(false));
-        if f_ids.is_empty() || b_ids.is_empty() {
-            continue;
-        }
-        let offset_without = |ids: &[usize]| {
-            let mut k = keep.to_vec();
-            ids.iter().for_each(|&i| k[i] = false);
-            fit(&k).map_or(f64::INFINITY, |f| offset_in(&f, place))
-        };
-        // The direction whose removal leaves the smaller offset is the
-        // wrong one; the other is kept.
-        let right = if offset_without(&f_ids) < offset_without(&b_ids) {
-            b_ids
-        } else {
-            f_ids
-        };
-        out.retain(|i| !right.contains(i));
-    }
-}
-
 /// Fit the latency model to the aligned passes of one capture (`geom`
 /// indexed by place). `speed_var_m2ps2` is the variance of the receiver's
 /// speeds (it shapes the odometer's error). None when too few passes
@@ -809,176 +670,6 @@ pub fn estimate(obs: &[PassObs], geom: &[PlaceGeom], speed_var_m2ps2: f64) -> Op
                 .collect(),
         },
     })
-}
-
-impl LatencyModel {
-    /// The shift the model predicts for a pass before the wander, m.
-    pub fn shift_m(&self, speed_mps: f64, place: usize, forward: bool) -> f64 {
-        let d = self
-            .place_offsets
-            .iter()
-            .find(|o| o.place == place)
-            .map_or(0.0, |o| o.offset_m);
-        self.latency_s * speed_mps + self.constant_m + if forward { d } else { -d }
-    }
-
-    /// The lag of the GPS odometer (the speeds' integral), s: the
-    /// latency, unless the odometer was fitted with its own.
-    pub fn odometer_lag(&self) -> f64 {
-        self.odometer_lag_s.unwrap_or(self.latency_s)
-    }
-
-    /// Whether the pass with this id was set aside as contradicting the rest.
-    pub fn set_aside_id(&self, id: usize) -> bool {
-        self.inner.set_aside.contains(&id)
-    }
-
-    fn offset(&self, place: usize) -> f64 {
-        self.place_offsets
-            .iter()
-            .find(|o| o.place == place)
-            .map_or(0.0, |o| o.offset_m)
-    }
-
-    /// Where the pass's window starts: from the position model with the
-    /// wander its neighbours in time show, and from the odometer off the
-    /// nearest aligned pass either side on the same drive, combined by
-    /// their variances. The pass's own alignment is left out.
-    pub fn predict_start(
-        &self,
-        q: &Query,
-        track: &Track,
-        geom: &[PlaceGeom],
-    ) -> Option<Prediction> {
-        let v = q.speed_mps;
-        if v.is_nan() || v <= 0.0 {
-            return None;
-        }
-        let sign = if q.forward { 1.0 } else { -1.0 };
-        let mut est: Vec<(f64, f64)> = Vec::new();
-        // Positions: kriging of the wander from the nearest passes in time.
-        let shift = self.shift_m(v, q.place, q.forward);
-        let (w_hat, w_var) = self.krige(q);
-        let par_var = self.param_var(v, q.place, q.forward);
-        est.push((q.t_gps_s - (shift + w_hat) / v, (w_var + par_var) / (v * v)));
-        // Odometer off the neighbours.
-        if let Some(noise) = self.inner.noise {
-            let before = self
-                .inner
-                .used
-                .iter()
-                .rev()
-                .find(|(o, _)| o.id != q.id && o.t_s < q.t_gps_s - shift / v);
-            let after = self
-                .inner
-                .used
-                .iter()
-                .find(|(o, _)| o.id != q.id && o.t_s > q.t_gps_s - shift / v);
-            for (o, is_before) in [(before, true), (after, false)] {
-                let Some((o, _)) = o else { continue };
-                let dot = o.u_en.0 * q.u_en.0 + o.u_en.1 * q.u_en.1;
-                let dt = (q.t_gps_s - shift / v - o.t_s).abs();
-                if o.segment != q.segment || dot < 0.7 || dt > 300.0 {
-                    continue;
-                }
-                let (ga, gb) = (geom.get(o.place)?, geom.get(q.place)?);
-                let dq = sign * self.offset(q.place);
-                let dj = o.sign() * self.offset(o.place);
-                let y = self.lane_offset_m;
-                let key = bend_key(o.place, q.place);
-                let bend = self
-                    .inner
-                    .bends
-                    .iter()
-                    .find(|b| b.0 == key)
-                    .map_or_else(|| bend_prior_m(ga, gb).0, |b| b.1);
-                let target = if is_before {
-                    let Some((d, turn)) = catalogue_distance_m(ga, gb, o.u_en) else {
-                        continue;
-                    };
-                    o.odometer_m + d + bend - y * turn - dq + dj
-                        - self.latency_s * (v - o.speed_mps)
-                } else {
-                    let Some((d, turn)) = catalogue_distance_m(gb, ga, q.u_en) else {
-                        continue;
-                    };
-                    o.odometer_m - (d + bend - y * turn) + dj - dq
-                        + self.latency_s * (o.speed_mps - v)
-                };
-                let Some(t) = track.time_at_distance(target) else {
-                    continue;
-                };
-                est.push((t, noise.var_m2(dt) / (v * v)));
-            }
-        }
-        let wsum: f64 = est.iter().map(|e| 1.0 / e.1).sum();
-        let t_s = est.iter().map(|e| e.0 / e.1).sum::<f64>() / wsum;
-        Some(Prediction {
-            t_s,
-            sd_m: v / wsum.sqrt(),
-        })
-    }
-
-    /// Variance of the model's shift for a pass (its parameters), m².
-    fn param_var(&self, v: f64, place: usize, forward: bool) -> f64 {
-        let p = self.inner.col.iter().flatten().count()
-            + 3
-            + self.inner.bends.len()
-            + usize::from(self.odometer_lag_s.is_some());
-        if self.inner.cov.len() != p * p {
-            return 0.0;
-        }
-        let mut x = vec![0.0; p];
-        x[0] = v;
-        x[1] = 1.0;
-        if let Some(Some(c)) = self.inner.col.get(place) {
-            x[*c] = if forward { 1.0 } else { -1.0 };
-        }
-        let mut s = 0.0;
-        for i in 0..p {
-            for j in 0..p {
-                s += x[i] * self.inner.cov[i * p + j] * x[j];
-            }
-        }
-        s.max(0.0)
-    }
-
-    /// The wander along `q`'s travel at its time from the position
-    /// residuals of the (up to) eight passes nearest in time: mean and
-    /// variance, m and m².
-    fn krige(&self, q: &Query) -> (f64, f64) {
-        use nalgebra::{DMatrix, DVector};
-        let w = self.wander;
-        let s2 = w.sd_m * w.sd_m;
-        let r2 = w.independent_sd_m * w.independent_sd_m;
-        let t = q.t_gps_s;
-        let mut near: Vec<&(PassObs, f64)> = self
-            .inner
-            .used
-            .iter()
-            .filter(|(o, _)| o.id != q.id)
-            .collect();
-        near.sort_by(|a, b| (a.0.t_s - t).abs().total_cmp(&(b.0.t_s - t).abs()));
-        near.truncate(8);
-        if near.is_empty() {
-            return (0.0, s2 + r2);
-        }
-        let cov = |a: f64, ua: (f64, f64), b: f64, ub: (f64, f64)| {
-            s2 * (-(a - b).abs() / w.tau_s).exp() * (ua.0 * ub.0 + ua.1 * ub.1)
-        };
-        let k = near.len();
-        let m = DMatrix::from_fn(k, k, |i, j| {
-            cov(near[i].0.t_s, near[i].0.u_en, near[j].0.t_s, near[j].0.u_en)
-                + if i == j { r2 } else { 0.0 }
-        });
-        let c = DVector::from_fn(k, |i, _| cov(t, q.u_en, near[i].0.t_s, near[i].0.u_en));
-        let e = DVector::from_fn(k, |i, _| near[i].1);
-        let Some(ch) = m.cholesky() else {
-            return (0.0, s2 + r2);
-        };
-        let a = ch.solve(&c);
-        (a.dot(&e), (s2 + r2 - a.dot(&c)).max(r2))
-    }
 }
 
 /// One latency for several captures of the same receiver: the captures'
