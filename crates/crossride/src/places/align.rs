@@ -57,6 +57,9 @@ pub struct AlignConfig {
     /// chosen score the alignment is weak: the rails cannot tell which
     /// groove is which.
     pub max_ambiguity: f64,
+    /// Beyond this relative difference between the groove fit's speed
+    /// scale and the comb's the alignment is weak.
+    pub max_scale_play: f64,
 }
 
 impl Default for AlignConfig {
@@ -68,6 +71,7 @@ impl Default for AlignConfig {
             min_rho: 0.5,
             min_z: 6.0,
             max_ambiguity: 0.95,
+            max_scale_play: 0.06,
         }
     }
 }
@@ -370,7 +374,15 @@ fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> 
     let l_hi = ((hi_s - seg_t0) * rate).ceil().max(0.0) as usize;
     let (eps0, lag, curve) = coarse(&st, l_lo, l_hi, cfg)?;
     let smax = curve[lag - l_lo];
-    let best = refine(&st, lag as f64, eps0, place.window_m(), rate / v_gps_mps)?;
+    let play = cfg.max_scale_play;
+    let best = refine(
+        &st,
+        lag as f64,
+        eps0,
+        play,
+        place.window_m(),
+        rate / v_gps_mps,
+    )?;
     let early = front_axle(
         &curve,
         l_lo,
@@ -381,11 +393,17 @@ fn align_crossing(search: &CrossingSearch, contact_m: f64) -> Option<Alignment> 
     // An earlier peak is the front axle only if its grooves stand out as
     // well as the best peak's: a rear axle repeats every groove, a chance
     // peak of the roughness does not.
-    let (lag, (t0, t1, found, fit_sd_m)) =
-        match refine(&st, early as f64, eps0, place.window_m(), rate / v_gps_mps) {
-            Some(e) if early != lag && e.2 >= best.2 => (early, e),
-            _ => (lag, best),
-        };
+    let (lag, (t0, t1, found, fit_sd_m)) = match refine(
+        &st,
+        early as f64,
+        eps0,
+        play,
+        place.window_m(),
+        rate / v_gps_mps,
+    ) {
+        Some(e) if early != lag && e.2 >= best.2 => (early, e),
+        _ => (lag, best),
+    };
     let valid: Vec<f64> = curve.iter().copied().filter(|x| x.is_finite()).collect();
     let med = median(valid.clone());
     let mad = median(valid.iter().map(|s| (s - med).abs()).collect()).max(1e-300);
@@ -454,7 +472,7 @@ fn ambiguity(st: &Stretch, t0: f64, eps: f64, per_m: f64) -> f64 {
 /// and end's standard error from the groove fit (m).
 type Refined = (f64, f64, usize, [f64; 2]);
 
-fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<Refined> {
+fn refine(st: &Stretch, lag: f64, eps0: f64, play: f64, len_m: f64, per_m: f64) -> Option<Refined> {
     let guess = st.taus(lag, eps0)?;
     // Twice the comb's play: the comb's best may sit at the edge of it.
     let tol = (0.2 * per_m).max(3.0) as isize;
@@ -506,6 +524,15 @@ fn refine(st: &Stretch, lag: f64, eps0: f64, len_m: f64, per_m: f64) -> Option<R
         slope
     } else {
         1.0 / (1.0 + eps0)
+    };
+    // The drive distance carries the speed to a few per cent (its shape
+    // latency-corrected once the latency is known): a groove fit that
+    // leaves the comb's scale by more than `play` leans on a chance peak
+    // of the roughness, and says so by counting no groove found.
+    let found = if (slope * (1.0 + eps0) - 1.0).abs() <= play {
+        found
+    } else {
+        0
     };
     let s0 = md - slope * mx;
     let t0 = inverse(&st.d, s0)?;
