@@ -257,3 +257,69 @@ fn valid_fixes_agree_with_gpsd_tpv_reports() {
         assert!(u, "exception no longer occurs: {:?}", EXCEPTIONS[i]);
     }
 }
+
+/// Standing receivers show the position error the latency estimate models:
+/// a wander correlated over tens of seconds, not white noise. The
+/// Gauss–Markov fit (`places::latency::wander`, the one `passes` uses) on
+/// the positions of two logs recorded standing still (a DGPS receiver at
+/// 1 Hz for 95 s, a Telit module at 5 Hz for 186 s): a size of decimetres
+/// to a metre and a time constant of tens of seconds, as a plain lag-one
+/// autocorrelation of the same positions also says.
+#[test]
+fn standing_receivers_wander_as_the_latency_model_assumes() {
+    use crossride::places::latency::wander::{fit, Row};
+    use crossride::track::LocalFrame;
+    for (name, rate_hz) in [("skytraq-dgps", 1.0), ("telit-he910", 5.0)] {
+        let p = gpsd_dir().join(format!("{name}.log"));
+        let fixes: Vec<Fix> = decode(&parse_log(&read_lossy(&p), name))
+            .fixes
+            .into_iter()
+            .filter(|f| f.valid)
+            .collect();
+        assert!(fixes.len() > 60, "{name}: {} fixes", fixes.len());
+        let frame = LocalFrame::new(fixes[0].lat_deg, fixes[0].lon_deg);
+        let t0 = fixes[0].utc;
+        let mut rows = Vec::new();
+        let (mut east, mut north) = (Vec::new(), Vec::new());
+        for f in &fixes {
+            let t_s = (f.utc - t0).num_milliseconds() as f64 / 1000.0;
+            let (e, n) = frame.to_en(f.lat_deg, f.lon_deg);
+            east.push(e);
+            north.push(n);
+            rows.push(Row {
+                t_s,
+                u_en: (1.0, 0.0),
+                x: vec![1.0, 0.0],
+                y: e,
+            });
+            rows.push(Row {
+                t_s,
+                u_en: (0.0, 1.0),
+                x: vec![0.0, 1.0],
+                y: n,
+            });
+        }
+        let w = fit(&rows, 2, &[]).expect("a fit").wander;
+        // Lag-one autocorrelation per axis, averaged: τ = −Δt / ln ρ.
+        let rho = |x: &[f64]| {
+            let m = x.iter().sum::<f64>() / x.len() as f64;
+            let d: Vec<f64> = x.iter().map(|v| v - m).collect();
+            let c0: f64 = d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64;
+            let c1: f64 = d.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (d.len() - 1) as f64;
+            c1 / c0
+        };
+        let r = 0.5 * (rho(&east) + rho(&north));
+        let tau_ac = -1.0 / rate_hz / r.ln();
+        eprintln!(
+            "{name}: wander {:.2} m, {:.0} s (lag-one autocorrelation {r:.3}: {tau_ac:.0} s)",
+            w.sd_m, w.tau_s
+        );
+        assert!(w.sd_m > 0.1 && w.sd_m < 3.0, "{name}: {w:?}");
+        // Correlated, not white: white noise would pick the grid's 3 s.
+        assert!(w.tau_s >= 12.0, "{name}: {w:?}");
+        // The lag-one figure is printed, not compared: over three minutes a
+        // wander of a minute or more is a few cycles, and removing the
+        // record's mean biases ρ low.
+        assert!(tau_ac >= 10.0, "{name}: lag-one ρ {r}");
+    }
+}

@@ -155,11 +155,11 @@ fn duration_s(c: &Capture) -> Option<f64> {
     (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
 }
 
-/// Read every capture and find its passes; an unreadable one is an entry
-/// with its error.
 /// A capture read, with its passes and summary.
 type Analysed = (Capture, Vec<PassRecord>, CaptureSummary);
 
+/// Read every capture and find its passes; an unreadable one is an entry
+/// with its error.
 fn read_all(
     paths: &[String],
     catalog: &Catalog,

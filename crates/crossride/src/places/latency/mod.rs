@@ -21,9 +21,11 @@
 //! Both share `τ` and the catalogue offsets and are fitted together, each
 //! row weighted by its own error model. Passes whose alignment contradicts
 //! the rest (a wrong peak, mostly) are set aside, at most a quarter of them.
-//! The 95 % interval comes from the joint fit, widened by its own misfit and
-//! by any disagreement between the two kinds of evidence (each is also
-//! reported alone). [`LatencyModel::predict_start`] uses the fitted model to
+//! The 95 % interval comes from the joint fit, widened by its own misfit,
+//! the larger of the model's and the cluster-robust variance over the
+//! drives. Where the two kinds of evidence (each also reported alone)
+//! disagree beyond three standard errors, the odometer is refitted with a
+//! lag of its own (a receiver whose speeds lag apart from its positions). [`LatencyModel::predict_start`] uses the fitted model to
 //! say where any pass's window starts, aligned or not.
 
 pub mod odometer;
@@ -149,8 +151,8 @@ pub struct LatencyModel {
     /// beyond three standard errors and the odometer was fitted apart
     /// (null: one lag for both).
     pub odometer_lag_s: Option<f64>,
-    /// Disagreement of the two in standard errors (the interval is widened
-    /// by it when above 1).
+    /// Disagreement of the two in standard errors (beyond 3 the odometer
+    /// is fitted with its own lag).
     pub disagreement: Option<f64>,
     /// Square root of the joint fit's χ² per degree of freedom (the
     /// interval is widened by it when above 1).
@@ -171,7 +173,7 @@ struct Inner {
     /// The passes used, in time order, with their residual from the
     /// position model, m.
     used: Vec<(PassObs, f64)>,
-    /// Parameter covariance (τ, a, δ…).
+    /// Parameter covariance (τ, a, lane, δ…, bends, own lag), row-major.
     cov: Vec<f64>,
     /// Column of each place's δ (index = place), if fitted.
     col: Vec<Option<usize>>,
@@ -215,7 +217,8 @@ pub struct Query {
 /// one way.
 const PRIOR_SD_M: f64 = 10.0;
 /// Disagreement between the two kinds of evidence, in standard errors,
-/// beyond which the interval is widened by it.
+/// beyond which the odometer gets a lag of its own (and, should that fit
+/// fail, the interval is widened by it).
 const DISAGREEMENT_Z: f64 = 3.0;
 /// A standardised residual beyond this many robust sigmas is a
 /// contradiction.
@@ -600,14 +603,19 @@ pub fn estimate(obs: &[PassObs], geom: &[PlaceGeom], speed_var_m2ps2: f64) -> Op
         if (out.is_empty() && bp.iter().all(|b| bad.contains(b))) || aside + out.len() > max_aside {
             break;
         }
-        for i in out {
-            keep[i] = false;
-        }
-        bad.extend(bp);
-        bad.sort_unstable();
-        bad.dedup();
-        match fit_once(&obs, &keep, geom, &bad, shape, false) {
-            Some(next) => f = next,
+        let mut next_keep = keep.clone();
+        out.iter().for_each(|&i| next_keep[i] = false);
+        let mut next_bad = bad.clone();
+        next_bad.extend(bp);
+        next_bad.sort_unstable();
+        next_bad.dedup();
+        // Commit the set-aside only with a fit that stands without it.
+        match fit_once(&obs, &next_keep, geom, &next_bad, shape, false) {
+            Some(next) => {
+                f = next;
+                keep = next_keep;
+                bad = next_bad;
+            }
             None => break,
         }
     }
@@ -685,7 +693,11 @@ pub fn pool(estimates: &[(f64, [f64; 2])]) -> Option<(f64, [f64; 2])> {
         .collect();
     match ok.len() {
         0 => None,
-        1 => estimates.iter().find(|(v, _)| v.is_finite()).copied(),
+        1 => {
+            let (v, se) = ok[0];
+            let h = 1.959_964 * se;
+            Some((v, [v - h, v + h]))
+        }
         n => {
             let w: f64 = ok.iter().map(|(_, se)| 1.0 / (se * se)).sum();
             let m = ok.iter().map(|(v, se)| v / (se * se)).sum::<f64>() / w;

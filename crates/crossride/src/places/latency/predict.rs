@@ -78,7 +78,9 @@ impl LatencyModel {
                 if o.segment != q.segment || dot < 0.7 || dt > 300.0 {
                     continue;
                 }
-                let (ga, gb) = (geom.get(o.place)?, geom.get(q.place)?);
+                let (Some(ga), Some(gb)) = (geom.get(o.place), geom.get(q.place)) else {
+                    continue;
+                };
                 let dq = sign * self.offset(q.place);
                 let dj = o.sign() * self.offset(o.place);
                 let y = self.lane_offset_m;
@@ -94,13 +96,13 @@ impl LatencyModel {
                         continue;
                     };
                     o.odometer_m + d + bend - y * turn - dq + dj
-                        - self.latency_s * (v - o.speed_mps)
+                        - self.odometer_lag() * (v - o.speed_mps)
                 } else {
                     let Some((d, turn)) = catalogue_distance_m(gb, ga, q.u_en) else {
                         continue;
                     };
                     o.odometer_m - (d + bend - y * turn) + dj - dq
-                        + self.latency_s * (o.speed_mps - v)
+                        + self.odometer_lag() * (o.speed_mps - v)
                 };
                 let Some(t) = track.time_at_distance(target) else {
                     continue;
@@ -148,7 +150,8 @@ impl LatencyModel {
         let w = self.wander;
         let s2 = w.sd_m * w.sd_m;
         let r2 = w.independent_sd_m * w.independent_sd_m;
-        let t = q.t_gps_s;
+        // The pass's own time, not the GPS window's (that lies τ late).
+        let t = q.t_gps_s - self.shift_m(q.speed_mps, q.place, q.forward) / q.speed_mps;
         let mut near: Vec<&(PassObs, f64)> = self
             .inner
             .used
