@@ -693,11 +693,11 @@ pub fn pool(estimates: &[(f64, [f64; 2])]) -> Option<(f64, [f64; 2])> {
         .collect();
     match ok.len() {
         0 => None,
-        1 => {
-            let (v, se) = ok[0];
-            let h = 1.959_964 * se;
-            Some((v, [v - h, v + h]))
-        }
+        // One capture's own estimate, its interval exactly as reported.
+        1 => estimates
+            .iter()
+            .find(|(v, ci)| v.is_finite() && ci[1] > ci[0] && (ci[1] - ci[0]).is_finite())
+            .copied(),
         n => {
             let w: f64 = ok.iter().map(|(_, se)| 1.0 / (se * se)).sum();
             let m = ok.iter().map(|(v, se)| v / (se * se)).sum::<f64>() / w;
