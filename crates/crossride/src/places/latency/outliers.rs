@@ -7,11 +7,7 @@ use super::{Fit, Pair, PassObs, OUTLIER_Z};
 /// 1.4826 × median |x| (the normal's σ for clean data), at least 1e-9.
 pub(super) fn robust_sd(x: &[f64]) -> f64 {
     let mut a: Vec<f64> = x.iter().map(|v| v.abs()).collect();
-    if a.is_empty() {
-        return 1.0;
-    }
-    a.sort_by(f64::total_cmp);
-    (1.4826 * a[a.len() / 2]).max(1e-9)
+    crate::stats::median_high(&mut a).map_or(1.0, |m| (1.4826 * m).max(1e-9))
 }
 
 /// Passes (by index) at places where the odometer sees a different
