@@ -107,7 +107,7 @@ fn check_cut(cut: usize) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(common::seeded(48, 0x6d63_6170))]
     #[test]
     fn truncated_copies_give_a_prefix_and_a_report(frac in 0.0f64..1.0) {
         let n = small().mcap.len();
@@ -284,37 +284,62 @@ fn damage(line: &str, how: u8, at: usize, byte: u8) -> String {
     }
 }
 
+/// A damaged data row costs at most its row, never the capture; when it
+/// costs one, the ledger names its line.
+fn check_damaged_csv_line(k: usize, how: u8, at: usize, byte: u8) -> Result<(), TestCaseError> {
+    let (csv, nmea) = sample_prefix(300);
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    lines[k - 1] = damage(&lines[k - 1], how, at, byte);
+    let text = lines.join("\n") + "\n";
+    match read_csv_text(text.as_bytes(), Some(nmea.as_bytes()), "damaged") {
+        Ok(c) => {
+            prop_assert!(c.samples() == 300 || c.samples() == 299);
+            // a row cut to nothing is a blank line: a one-sample dropout,
+            // as a deleted row is (the file cannot tell them apart)
+            let lost: u64 = c.damage.iter().filter_map(|d| d.samples_lost.exact()).sum();
+            let dropped: u64 = c
+                .defects
+                .iter()
+                .map(|d| match d.kind {
+                    DefectKind::Dropout { missing, .. } => missing,
+                    _ => 0,
+                })
+                .sum();
+            prop_assert_eq!(c.samples() as u64 + lost + dropped, 300, "{:?}", c.damage);
+            if c.samples() == 299 {
+                let named = c.damage.iter().any(|d| {
+                    d.lines
+                        .is_some_and(|[a, b]| a <= k as u64 && k as u64 <= b + 1)
+                });
+                prop_assert!(named || dropped == 1, "{:?}", c.damage);
+            }
+        }
+        Err(e) => prop_assert!(false, "a damaged row must not cost the capture: {}", e),
+    }
+    Ok(())
+}
+
+/// Cases the property found once, kept as cases of their own.
+#[test]
+fn damaged_csv_lines_found_before() {
+    for (k, how, at, byte) in [
+        (10, 0, 4654621538018181862, 32),
+        (10, 85, 647357246725510684, 49),
+        // a digit put into the stamp: "0.0275" half a step after 0.026's
+        // successor; it takes one slot, and 0.028 is the next, not a
+        // repeat followed by a missing sample
+        (36, 146, 3554925114427361999, 53),
+    ] {
+        check_damaged_csv_line(k, how, at, byte).unwrap();
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(common::seeded(96, 0x6373_765f))]
     #[test]
     fn damaged_csv_line_is_read_or_named(k in 10usize..300, how in any::<u8>(),
                                          at in any::<usize>(), byte in 32u8..127) {
-        let (csv, nmea) = sample_prefix(300);
-        let mut lines: Vec<String> = csv.lines().map(String::from).collect();
-        lines[k - 1] = damage(&lines[k - 1], how, at, byte);
-        let text = lines.join("\n") + "\n";
-        // a damaged data row costs at most its row, never the capture; when
-        // it costs one, the ledger names its line
-        match read_csv_text(text.as_bytes(), Some(nmea.as_bytes()), "damaged") {
-            Ok(c) => {
-                prop_assert!(c.samples() == 300 || c.samples() == 299);
-                // a row cut to nothing is a blank line: a one-sample dropout,
-                // as a deleted row is (the file cannot tell them apart)
-                let lost: u64 = c.damage.iter().filter_map(|d| d.samples_lost.exact()).sum();
-                let dropped: u64 = c.defects.iter().map(|d| match d.kind {
-                    DefectKind::Dropout { missing, .. } => missing,
-                    _ => 0,
-                }).sum();
-                prop_assert_eq!(c.samples() as u64 + lost + dropped, 300, "{:?}", c.damage);
-                if c.samples() == 299 {
-                    let named = c.damage.iter().any(|d| {
-                        d.lines.is_some_and(|[a, b]| a <= k as u64 && k as u64 <= b + 1)
-                    });
-                    prop_assert!(named || dropped == 1, "{:?}", c.damage);
-                }
-            }
-            Err(e) => prop_assert!(false, "a damaged row must not cost the capture: {}", e),
-        }
+        check_damaged_csv_line(k, how, at, byte)?;
     }
 
     #[test]

@@ -1,5 +1,7 @@
 //! No input panics: arbitrary geometry, spacing and CSV text give values or
 //! typed errors.
+mod common;
+
 use crossride::calibrate::{PassConfig, PassPlan};
 use crossride::rng::Stream;
 use crossride::road::{iri_m_per_km, profile_from_csv, Bump, Crossing, Section};
@@ -18,7 +20,7 @@ fn any_f64() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(common::seeded(48, 0x7369_6d5f))]
 
     #[test]
     fn crossing_sections_never_panic(tracks in 0u8..4, approach in any_f64(), gauge in any_f64(),

@@ -102,3 +102,19 @@ where
 {
     crossride_synth::cli::run(args).unwrap_or_else(|e| panic!("crossride-synth: {e}"))
 }
+
+/// A property test's configuration with a fixed seed, so that CI runs the
+/// same cases each time (a failure found once stays found); set
+/// `PROPTEST_SEED` to explore other cases locally.
+pub fn seeded(cases: u32, seed: u64) -> proptest::test_runner::Config {
+    let seed = std::env::var("PROPTEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(seed);
+    proptest::test_runner::Config {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..proptest::test_runner::Config::default()
+    }
+}

@@ -48,7 +48,21 @@ struct Current {
     ticks0: Option<i64>,
     step_ticks: Option<i64>,
     stamp_fmt: NumFormat,
+    /// How far the block's stamps lie behind the slot it was given on the
+    /// timeline before it, s: a stamp half a step off (0.0275 between
+    /// 0.027 and 0.028) takes one slot, and the next run must be judged
+    /// from that slot, or a sample is both repeated and missing.
+    late_s: f64,
 }
+
+/// Steps between two stamps are judged with this slack, so that a stamp
+/// exactly half a step off is read the same way whatever its rounding.
+const TIE_STEPS: f64 = 1e-6;
+
+/// A block whose stamp lies at least this far (in steps) off its slot keeps
+/// the offset for the next judgement; smaller offsets are jitter or clock
+/// drift and must not add up from block to block.
+const LATE_STEPS: f64 = 0.4;
 
 /// The last block was opened by a jump forward in time; if the next run
 /// steps back between the jump's two sides, the jump was a bad stamp.
@@ -193,15 +207,19 @@ impl Assembler {
             self.settle_pending(None);
             return;
         };
-        let dt = run.t0_s - last;
-        if dt <= 0.5 * dt_s {
+        // the last sample's slot, where the next one is expected from
+        let late_s = self.cur.map_or(0.0, |c| c.late_s);
+        let last_slot = last - late_s;
+        let dt = run.t0_s - last_slot;
+        if dt * self.rate_hz <= 0.5 + TIE_STEPS {
             if self.retract_jump(run.t0_s) {
                 return self.push(run, at);
             }
             // The samples at or before the last one are dropped; a later
             // part of the run continues the timeline.
             // at least one sample, so the rest moves on
-            let k = (((last + 0.5 * dt_s - run.t0_s) * self.rate_hz).ceil() as usize).clamp(1, n);
+            let k = (((last_slot - run.t0_s) * self.rate_hz + 0.5 - TIE_STEPS).ceil() as usize)
+                .clamp(1, n);
             let cause = if dt.abs() < 0.5 * dt_s {
                 DamageCause::RepeatedStamp
             } else {
@@ -227,6 +245,12 @@ impl Assembler {
             return;
         }
         let steps = dt * self.rate_hz;
+        let slots = if steps > 1.5 + TIE_STEPS {
+            (steps - TIE_STEPS).round()
+        } else {
+            1.0
+        };
+        let off = steps - slots;
         let mut jump = Jump {
             before_s: Some(last),
             defect: None,
@@ -234,8 +258,8 @@ impl Assembler {
             prev: self.cur,
             place: at(),
         };
-        if steps > 1.5 {
-            let missing = (steps.round() as u64).saturating_sub(1);
+        if slots > 1.0 {
+            let missing = slots as u64 - 1;
             let gap = [last + dt_s, run.t0_s - dt_s];
             if !self.pending.is_empty() {
                 jump.entries = self.charge_gap(missing, gap);
@@ -254,6 +278,11 @@ impl Assembler {
         }
         self.settle_pending(None);
         self.start_block(run);
+        if off.abs() >= LATE_STEPS {
+            if let Some(c) = &mut self.cur {
+                c.late_s = off * dt_s;
+            }
+        }
         self.jump = Some(jump);
     }
 
@@ -388,6 +417,7 @@ impl Assembler {
             ticks0: run.t0_ticks,
             step_ticks,
             stamp_fmt,
+            late_s: 0.0,
         });
     }
 
@@ -515,6 +545,48 @@ mod tests {
         Place {
             position: "here".into(),
             ..Default::default()
+        }
+    }
+
+    /// Stamps half a step off the grid, either side and in a gap: each
+    /// sample takes one slot, so nothing is both repeated and missing.
+    #[test]
+    fn half_step_stamps_take_one_slot() {
+        let one = [1.0];
+        for stamps in [
+            &["0.025", "0.026", "0.0275", "0.028", "0.029"][..],
+            &["0.025", "0.026", "0.0265", "0.028", "0.029"][..],
+            &["0.025", "0.026", "0.0285", "0.030", "0.031"][..],
+        ] {
+            let mut a = Assembler::new("f", 1000.0);
+            for t in stamps {
+                a.push(&run(t, &one), &at);
+            }
+            let (blocks, defects, damage) = a.finish();
+            let samples: usize = blocks.iter().map(Block::len).sum();
+            let lost: u64 = damage.iter().filter_map(|d| d.samples_lost.exact()).sum();
+            let missing: u64 = defects
+                .iter()
+                .map(|d| match d.kind {
+                    DefectKind::Dropout { missing, .. } => missing,
+                    _ => 0,
+                })
+                .sum();
+            // every row is kept or charged, and the slots from the first
+            // stamp to the last hold a sample, a charged row or a dropout
+            let span_ms: f64 = stamps[stamps.len() - 1].parse::<f64>().unwrap() * 1e3
+                - stamps[0].parse::<f64>().unwrap() * 1e3;
+            let slots = span_ms.round() as u64 + 1;
+            assert_eq!(
+                samples as u64 + lost,
+                stamps.len() as u64,
+                "{stamps:?}: {damage:?}"
+            );
+            assert_eq!(
+                samples as u64 + lost + missing,
+                slots,
+                "{stamps:?}: {defects:?}"
+            );
         }
     }
 

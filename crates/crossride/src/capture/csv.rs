@@ -1158,7 +1158,12 @@ mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 64,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x6373_7672),
+            failure_persistence: None,
+            ..Default::default()
+        })]
         #[test]
         fn fast_rows_match_std_and_the_general_path(
             rows in proptest::collection::vec((0u8..40, 0u64..1_000_000, 0u8..40, 0u64..1_000_000, 0u8..20), 1..300)

@@ -361,7 +361,12 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(300))]
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 300,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x6a73_6f6e),
+            failure_persistence: None,
+            ..Default::default()
+        })]
         /// The fast path and serde_json agree on every value they both read.
         #[test]
         fn fast_path_agrees_with_serde(xs in proptest::collection::vec(-1e4f64..1e4, 1..50),

@@ -343,7 +343,12 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 2000,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x6e75_6d66),
+            failure_persistence: None,
+            ..Default::default()
+        })]
         #[test]
         fn parse_matches_std(int in 0u64..100_000, frac in 0u64..10_000_000_000, d in 0usize..11,
                              neg in any::<bool>(), e in proptest::option::of(-30i32..30)) {
