@@ -54,7 +54,6 @@ fn calibration() -> Calibration {
             groove_depth_m: 0.0,
             bump_road_k: 5.0,
             bump_road_share: None,
-            approach_step_median_m: None,
             approach: "test".into(),
             table_grooves_m: BTreeMap::new(),
         },

@@ -26,7 +26,7 @@ proptest! {
     fn crossing_sections_never_panic(tracks in 0u8..4, approach in any_f64(), gauge in any_f64(),
             width in any_f64(), depth in any_f64(), k in any_f64(), lead in any_f64(), dx in any_f64()) {
         let c = Crossing { tracks, approach_m: approach, gauge_m: gauge, between_tracks_m: 3.0,
-            groove_width_m: width, groove_depth_m: depth };
+            groove_width_m: width, groove_depth_m: depth, panel: Default::default() };
         let s = Section::crossing(c, k, lead);
         if let Ok(spec) = s.spec(dx) {
             if spec.samples < 200_000 {

@@ -20,6 +20,9 @@ pub struct Effects {
     pub damper_ratio: Option<f64>,
     /// Unilateral tire contact.
     pub wheel_liftoff: bool,
+    /// Largest panel level step at the crossings, m: some crossings' panels
+    /// sit raised or settled against the road by up to this much.
+    pub level_step_m: Option<f64>,
 }
 
 /// A bad `--effect` or option value.
@@ -60,6 +63,7 @@ impl Effects {
             "tire_envelope" => self.tire_envelope_m = Some(param(name, value, 0.01, 1.0)?),
             "gps_latency" => self.gps_latency_s = Some(param(name, value, 0.0, 5.0)?),
             "damper_asymmetry" => self.damper_ratio = Some(param(name, value, 0.1, 10.0)?),
+            "level_step" => self.level_step_m = Some(param(name, value, 0.001, 0.15)?),
             "wheel_liftoff" => {
                 if value.is_some_and(|v| !v.is_empty()) {
                     return Err(ConfigError("effect wheel_liftoff takes no parameter".into()));
@@ -68,7 +72,7 @@ impl Effects {
             }
             other => {
                 return Err(ConfigError(format!(
-                    "unknown effect {other:?} (known: wheelbase, tire_envelope, gps_latency, damper_asymmetry, wheel_liftoff)"
+                    "unknown effect {other:?} (known: wheelbase, tire_envelope, gps_latency, damper_asymmetry, wheel_liftoff, level_step)"
                 )))
             }
         }

@@ -95,7 +95,10 @@ pub struct FieldDay {
 /// Generate a field day. `record_extra` keeps tire forces and suspension
 /// velocities (tests).
 pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
-    let scenario = Scenario::new(cfg.seed, cfg.catalog_error_m);
+    let mut scenario = Scenario::new(cfg.seed, cfg.catalog_error_m);
+    if let Some(h) = cfg.effects.level_step_m {
+        scenario.set_level_steps(cfg.seed, h);
+    }
     let mut lanes = build_lanes(&scenario, cfg.seed);
     if let Some(len) = cfg.effects.tire_envelope_m {
         lanes = [lanes[0].enveloped(len), lanes[1].enveloped(len)];

@@ -94,6 +94,16 @@ fn place_json(fd: &FieldDay, i: usize) -> Value {
             o.insert("grooves_from_window_start_m".into(), json!(c.grooves_m()));
             o.insert("groove_width_m".into(), json!(c.groove_width_m));
             o.insert("groove_depth_m".into(), json!(c.groove_depth_m));
+            let (a, b) = c.panel_edges_m();
+            o.insert(
+                "panel".into(),
+                json!({
+                    "edges_from_window_start_m": [rd(a, 6), rd(b, 6)],
+                    "height_lo_x_m": c.panel_m[0],
+                    "height_hi_x_m": c.panel_m[1],
+                    "note": "level of the panel against the road at its low-x and high-x edge (vertical steps there), linear between; lane 0 meets the low-x edge first",
+                }),
+            );
         }
     }
     v
@@ -264,6 +274,7 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
         fx.gps_latency_s.map(|v| format!("gps_latency:{v}")),
         fx.damper_ratio.map(|v| format!("damper_asymmetry:{v}")),
         fx.wheel_liftoff.then(|| "wheel_liftoff".to_string()),
+        fx.level_step_m.map(|v| format!("level_step:{v}")),
     ]
     .into_iter()
     .flatten()
@@ -283,6 +294,7 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "wheelbase_m": fx.wheelbase_m, "tire_envelope_m": fx.tire_envelope_m,
             "gps_latency_s": fx.gps_latency_s, "damper_asymmetry_ratio": fx.damper_ratio,
             "wheel_liftoff": fx.wheel_liftoff,
+            "level_step_m": fx.level_step_m,
         },
         "vehicle": {
             "model": if car.wheelbase_m.is_some() { "half_car_with_seat" } else { "quarter_car_with_seat" },
@@ -327,7 +339,7 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "plain_fft_points": 1u64 << 19,
             "plain_k_by_gap": sc.plain_k,
             "bump_road_k": BUMP_ROAD_K,
-            "crossing_surface": "own Eq. 6 profile per lane, period = window length (dn = 1/window), true k, faded into the plain road over 0.5 m outside the window",
+            "crossing_surface": "own Eq. 6 profile per lane, period = window length (dn = 1/window), true k; the road on each side graded over 10 m (half-cosine) to meet its level, so the approaches are flush; a panel level step only where panel_m says",
             "lanes": "lane 0 driven with increasing street x (forward), lane 1 in reverse; rails and bumps span both",
             "street_length_m": sc.street.length_m,
         },

@@ -8,9 +8,11 @@
 //!   class B–C between places, class A (k = 3) around the bumps, flat at the
 //!   turning areas),
 //! - inside each crossing window, an independent Eq. 6 profile of the window's
-//!   length (Δn = 1/window, the paper's construction) with the crossing's true k,
-//!   faded into the plain road over 0.5 m outside the window,
-//! - the places' geometry (grooves, bump arcs), exactly as the catalogue says.
+//!   length (Δn = 1/window, the paper's construction) with the crossing's true k;
+//!   the road on each side is graded over 10 m to meet it, so the approaches
+//!   are flush,
+//! - the places' geometry (grooves, bump arcs), exactly as the catalogue says,
+//!   and a crossing panel's level step where the `level_step` effect put one.
 //!
 //! Each lane (direction of travel) has its own random surface; bumps and rails
 //! span both lanes. Everything here is independent of the library's `road`
@@ -28,8 +30,10 @@ pub const GRID_MARGIN_M: f64 = 10.0;
 pub const N0: f64 = 0.1;
 /// log2 of the plain-road FFT length: 2^19 points of 5 mm = 2621 m.
 const PLAIN_FFT_LOG2: u32 = 19;
-/// Fade length of a crossing's surface into the plain road, m.
-const CROSSING_FADE_M: f64 = 0.5;
+/// Length over which the road on each side of a crossing is graded to meet
+/// the crossing's surface, m: the approaches are flush with the window
+/// (a level step is the panel's, drawn on purpose).
+const APPROACH_GRADE_M: f64 = 10.0;
 /// Class-A road extends this far beyond a bump window, m.
 const BUMP_ROAD_EXTRA_M: f64 = 10.0;
 /// Fade between road classes, m.
@@ -221,19 +225,22 @@ fn build_lane(sc: &Scenario, seed: u64, lane: usize) -> LaneRoad {
             let m = i_hi - i_lo;
             let surf = eq6_sum(m, &mut Stream::new(seed, stream_crossing(p, lane)));
             let amp = 2f64.powf(c.k);
-            let fade = (CROSSING_FADE_M / DX_M).round() as usize;
-            let a = i_lo.saturating_sub(fade);
-            let b = (i_hi + fade + 1).min(n);
-            for (i, h) in h_m.iter_mut().enumerate().take(b).skip(a) {
-                let w = if i < i_lo {
-                    1.0 - (i_lo - i) as f64 / fade as f64
-                } else if i > i_hi {
-                    1.0 - (i - i_hi) as f64 / fade as f64
-                } else {
-                    1.0
-                };
-                let j = (i as i64 - i_lo as i64).rem_euclid(m as i64) as usize;
-                *h = (1.0 - w) * *h + w * amp * surf[j];
+            // the window's surface is periodic, so it starts and ends at
+            // the same level; the road on each side is graded to meet it
+            let edge = amp * surf[0];
+            let grade = (APPROACH_GRADE_M / DX_M).round() as usize;
+            let e_lo = edge - h_m[i_lo];
+            let e_hi = edge - h_m[i_hi.min(n - 1)];
+            let lo_from = i_lo.saturating_sub(grade);
+            for (i, h) in h_m.iter_mut().enumerate().take(i_lo).skip(lo_from) {
+                *h += e_lo * smooth_ramp(1.0 - (i_lo - i) as f64 / grade as f64);
+            }
+            let hi_to = (i_hi + grade).min(n);
+            for (i, h) in h_m.iter_mut().enumerate().take(hi_to).skip(i_hi + 1) {
+                *h += e_hi * smooth_ramp(1.0 - (i - i_hi) as f64 / grade as f64);
+            }
+            for (i, h) in h_m.iter_mut().enumerate().take(i_hi + 1).skip(i_lo) {
+                *h = amp * surf[(i - i_lo) % m];
             }
         }
         for (i, h) in h_m.iter_mut().enumerate().take(i_hi + 1).skip(i_lo) {
@@ -245,6 +252,12 @@ fn build_lane(sc: &Scenario, seed: u64, lane: usize) -> LaneRoad {
         dx_m: DX_M,
         h_m,
     }
+}
+
+/// 0 at 0 to 1 at 1 with zero slope at both ends (half a cosine): a grade
+/// that adds no kink.
+fn smooth_ramp(f: f64) -> f64 {
+    0.5 - 0.5 * (PI * f.clamp(0.0, 1.0)).cos()
 }
 
 /// Ramp from 0 at `a_m` to 1 at `a_m + len_m`.

@@ -11,6 +11,12 @@ use crossride::rng::Stream;
 
 /// Stream number of the scenario draws.
 const STREAM_SCENARIO: u64 = 1;
+/// Stream number of the panel level steps (its own, so that switching the
+/// effect on changes nothing else).
+const STREAM_PANELS: u64 = 4;
+
+/// A crossing panel's edge lies this far outside its outer rails, m.
+pub const PANEL_MARGIN_M: f64 = 0.5;
 
 /// Spacing of the places along the street, m.
 pub const PLACE_SPACING_M: f64 = 160.0;
@@ -62,9 +68,30 @@ pub struct Crossing {
     pub groove_width_m: f64,
     /// Flangeway groove depth, m.
     pub groove_depth_m: f64,
+    /// Level of the panel against the road at its low-x and its high-x
+    /// edge, m (positive: raised; 0: flush). The panel is rigid, so between
+    /// the edges its level runs linearly from one to the other.
+    pub panel_m: [f64; 2],
 }
 
 impl Crossing {
+    /// The panel's edges from the window start, m: [`PANEL_MARGIN_M`]
+    /// outside the outer rails.
+    pub fn panel_edges_m(&self) -> (f64, f64) {
+        let r = self.rails_m();
+        (r[0] - PANEL_MARGIN_M, r[r.len() - 1] + PANEL_MARGIN_M)
+    }
+
+    /// Height the panel's level adds at window coordinate `u_m`, m.
+    pub fn panel_height_m(&self, u_m: f64) -> f64 {
+        let (a, b) = self.panel_edges_m();
+        if !(a..b).contains(&u_m) {
+            return 0.0;
+        }
+        let f = (u_m - a) / (b - a);
+        self.panel_m[0] + f * (self.panel_m[1] - self.panel_m[0])
+    }
+
     /// Positions of the rails along the window from its start, m.
     pub fn rails_m(&self) -> Vec<f64> {
         let mut r = vec![self.approach_m, self.approach_m + self.gauge_m];
@@ -132,11 +159,8 @@ impl Place {
             } => arc_height(u_m - lead_m - chord_m / 2.0, *chord_m, *height_m),
             PlaceKind::Crossing(c) => {
                 let inside = c.grooves_m().iter().any(|&(a, b)| u_m >= a && u_m < b);
-                if inside {
-                    -c.groove_depth_m
-                } else {
-                    0.0
-                }
+                let groove = if inside { -c.groove_depth_m } else { 0.0 };
+                groove + c.panel_height_m(u_m)
             }
         }
     }
@@ -256,6 +280,33 @@ impl Scenario {
         }
     }
 
+    /// Raise or settle the panels of some crossings by up to `max_m`: each
+    /// crossing's panel is off level with probability 1/2 (at least one
+    /// is), raised or settled as a whole (one sign), by between a third of
+    /// `max_m` and `max_m` at each edge, to the millimetre.
+    pub fn set_level_steps(&mut self, seed: u64, max_m: f64) {
+        let mut rng = Stream::new(seed, STREAM_PANELS);
+        let crossings: Vec<usize> = (0..self.places.len())
+            .filter(|&i| matches!(self.places[i].kind, PlaceKind::Crossing(_)))
+            .collect();
+        let mut on: Vec<bool> = crossings.iter().map(|_| rng.uniform() < 0.5).collect();
+        if !on.iter().any(|&b| b) {
+            let n = on.len();
+            let i = (rng.uniform() * n as f64).floor() as usize;
+            on[i.min(n - 1)] = true;
+        }
+        for (&i, &step) in crossings.iter().zip(&on) {
+            let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+            let mut h = [0.0; 2];
+            for v in &mut h {
+                *v = sign * round_to(rng.uniform_in(max_m / 3.0, max_m), 0.001);
+            }
+            if let (PlaceKind::Crossing(c), true) = (&mut self.places[i].kind, step) {
+                c.panel_m = h;
+            }
+        }
+    }
+
     /// Where the car turns round: (low x, high x), m.
     pub fn turn_points_m(&self) -> (f64, f64) {
         (TURN_M, self.street.length_m - TURN_M)
@@ -299,6 +350,7 @@ fn draw_crossing(rng: &mut Stream, mark: char, tracks: u32) -> PlaceKind {
         between_tracks_m: 3.0,
         groove_width_m: round_to(rng.uniform_in(0.07, 0.10), 0.01),
         groove_depth_m: round_to(rng.uniform_in(0.02, 0.04), 0.005),
+        panel_m: [0.0, 0.0],
     })
 }
 

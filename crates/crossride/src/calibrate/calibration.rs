@@ -22,11 +22,10 @@ pub use super::vehicle_stage::{
     IDENTIFIABLE_HALF_WIDTH, PROFILE_FACTORS, PROFILE_MAX_PASSES,
 };
 
-use super::roughness_stage::{corrected_passes, k_model, roughness_stage, RoughStage};
+use super::roughness_stage::{k_model, modelled_passes, roughness_stage, RoughStage};
 use super::table_stage::{table_geometry, table_stage};
 use super::vehicle_stage::vehicle_of;
 use crate::places::Catalog;
-use crate::stats::{finite, median};
 use crate::vehicle::extended::Extension;
 use std::collections::BTreeMap;
 
@@ -49,7 +48,7 @@ pub fn calibrate(
     }
     let mut notes = Vec::new();
     let veh = vehicle_of(&inp, cfg, &mut notes)?;
-    let (crossings, mut steps_m) = corrected_passes(&inp, &veh.params);
+    let (crossings, panels) = modelled_passes(&inp, &veh.params, cfg.seed);
     let rough = if crossings.is_empty() {
         notes.push("roughness: no usable crossing pass; no k fitted".into());
         RoughStage::default()
@@ -77,6 +76,10 @@ pub fn calibrate(
         }
         rough
     };
+    let mut rough = rough;
+    for (id, f) in rough.crossings.iter_mut() {
+        f.panel = panels.get(id).cloned();
+    }
     let geom = table_geometry(catalog, None);
     let table = table_stage(
         catalog,
@@ -100,9 +103,8 @@ pub fn calibrate(
             groove_depth_m: geom.groove_depth_m,
             bump_road_k: 3.0,
             bump_road_share: veh.road_share,
-            approach_step_median_m: median(&mut steps_m).and_then(finite),
             table_grooves_m: table.grooves_m,
-            approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves; the level step between approach road and crossing surface (not in the catalogue) is fitted per pass and removed; k is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
+            approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves plus the crossing's panel: its level against the road at each edge and where its edges are (not in the catalogue) are fitted per crossing from the passes at 25 km/h and faster in both directions, and go into the model; k (the roughness alone) is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),
         },
         not_fitted: notes,
         model: (cfg.model != Extension::None).then(|| cfg.model.clone()),

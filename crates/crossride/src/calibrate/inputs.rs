@@ -15,6 +15,9 @@ use serde::Deserialize;
 
 /// Seconds of record filtered before a crossing window (Wk settling).
 const STAT_PRE_S: f64 = 5.0;
+/// Seconds of record kept after a crossing window: the panel fit sees the
+/// response to the exit step decay.
+const STAT_POST_S: f64 = 0.5;
 
 /// A capture and the passes found in it.
 #[derive(Clone, Copy, Debug)]
@@ -119,7 +122,11 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                 }
                 PlaceKind::Crossing(c) => {
                     let t1 = p.t_end_s.unwrap_or(f64::NAN);
-                    let seg = d.capture.segment_mps2(t0 - STAT_PRE_S, t1 + 0.01);
+                    // a capture that ends just after the window still gives it
+                    let seg = d
+                        .capture
+                        .segment_mps2(t0 - STAT_PRE_S, t1 + STAT_POST_S)
+                        .or_else(|| d.capture.segment_mps2(t0 - STAT_PRE_S, t1 + 0.01));
                     match (seg, t1.is_finite()) {
                         (Some((ts, seat, floor)), true) => {
                             inp.crossings.push((
@@ -127,6 +134,7 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                                     place_id: p.place_id.clone(),
                                     crossing: Crossing::from(c),
                                     speed_mps: v,
+                                    direction: p.direction,
                                     awz_mps2: p.awz_seat_mps2.unwrap_or(f64::NAN),
                                     stat_mps2: f64::NAN,
                                 },

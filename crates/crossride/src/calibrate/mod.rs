@@ -17,6 +17,7 @@ mod error;
 pub mod extended;
 pub mod inputs;
 pub mod montecarlo;
+pub mod panel_fit;
 pub mod paper;
 pub mod record;
 pub mod roughness;

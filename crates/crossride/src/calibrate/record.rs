@@ -66,8 +66,6 @@ pub struct GeometryNotes {
     pub bump_road_k: f64,
     /// Its share of the predicted bump a_wz², mean over passes.
     pub bump_road_share: Option<f64>,
-    /// Median |approach level step| fitted over the crossing passes, m.
-    pub approach_step_median_m: Option<f64>,
     /// How the crossing's approach road is modelled.
     pub approach: String,
     /// Flangeway `[width, depth]` (m) the table uses per severity: the
@@ -281,4 +279,8 @@ pub struct CrossingFit {
     pub agrees: Option<bool>,
     /// Passes used.
     pub passes: usize,
+    /// The panel's level steps, fitted from the passes (None: not enough
+    /// passes at 25 km/h or faster).
+    #[serde(default)]
+    pub panel: Option<super::panel_fit::PanelFit>,
 }

@@ -17,14 +17,12 @@
 //! ([`pass_moments`]; the test checks it against a time-domain run).
 //!
 //! **The matching statistic.** The car enters the window with whatever the
-//! approach road gave it, and the crossing surface may sit higher or lower
-//! than the approach (not in the catalogue). [`corrected_stat`] fits that
-//! level step per pass (least squares on seat and floor with the calibrated
-//! vehicle) and removes its response; then both the measurement and the
-//! model are Wk-weighted and high-passed at [`HP_HZ`] (twice), which takes
-//! out the slow body and seat free response brought into the window. On the
-//! fixture field day this moves k of the Low class from 6.2 to 4.9 (truth
-//! 4.85).
+//! approach road gave it; both the measurement and the model are
+//! Wk-weighted and high-passed at [`HP_HZ`] (twice), which takes out the
+//! slow body and seat free response brought into the window. A crossing
+//! panel that sits above or below the road is not roughness: its steps are
+//! fitted per crossing ([`super::panel_fit`]) and are part of the model's
+//! deterministic relief `D`, so k is the surface's alone.
 //!
 //! **Likelihood.** Each pass's a_wz is taken as normal with the Monte Carlo
 //! mean and SD at its own measured speed; k maximises the summed log
@@ -35,7 +33,7 @@
 
 use super::montecarlo::{McError, PassConfig};
 use crate::comfort::{Sos, Weighting};
-use crate::places::Severity;
+use crate::places::{Direction, Severity};
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
@@ -59,6 +57,8 @@ pub struct CrossingPass {
     pub crossing: Crossing,
     /// Pass speed, m/s.
     pub speed_mps: f64,
+    /// Direction of travel against the crossing's road bearing.
+    pub direction: Direction,
     /// Measured a_wz over the window, m/s² (the passes stage's).
     pub awz_mps2: f64,
     /// Measured matching statistic ([`measured_stat`]), m/s².
@@ -147,70 +147,6 @@ pub struct Segment {
     pub floor_mps2: Vec<f64>,
     /// Sample rate, Hz.
     pub fs_hz: f64,
-}
-
-/// Length of the approach over which a level step is fitted, m.
-pub const STEP_RAMP_M: f64 = 0.5;
-
-/// The measured statistic of a crossing pass after removing a fitted
-/// approach level step: the crossing's surface may sit higher or lower than
-/// the road before it (settlement, a raised panel), which the catalogue
-/// does not record. With vehicle `params`, the response to a unit step
-/// ramped over the last [`STEP_RAMP_M`] before the window and the response
-/// to the grooves are simulated; the step height Δ is the least-squares
-/// coefficient of the step response in (measured − grooves) over seat and
-/// floor, and Δ·(step response) is taken off the seat before the
-/// statistic. Returns (statistic, Δ in m).
-pub fn corrected_stat(
-    params: &QuarterCarParams,
-    crossing: &Crossing,
-    speed_mps: f64,
-    seg: &Segment,
-) -> Option<(f64, f64)> {
-    let d = Discrete::new(params, 1.0 / seg.fs_hz).ok()?;
-    let n = seg.seat_mps2.len();
-    let (t0, t1) = seg.window_s;
-    let x_of = |i: usize| speed_mps * (seg.ts_s + i as f64 / seg.fs_hz - t0);
-    let step: Vec<f64> = (0..n)
-        .map(|i| ((x_of(i) + STEP_RAMP_M) / STEP_RAMP_M).clamp(0.0, 1.0))
-        .collect();
-    let grooves: Vec<f64> = (0..n)
-        .map(|i| {
-            let x = x_of(i);
-            if (0.0..crossing.window_m()).contains(&x) {
-                crossing.height_m(x)
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let us = d.run(&step);
-    let ds = d.run(&grooves);
-    let idx = |t: f64| (((t - seg.ts_s) * seg.fs_hz).round().max(0.0) as usize).min(n);
-    let fit = idx(t0 - STEP_RAMP_M / speed_mps - 0.05)..idx(t1);
-    let (mut num, mut den) = (0.0, 0.0);
-    for i in fit {
-        for (y, dd, u) in [
-            (seg.seat_mps2[i], ds.seat_acc_mps2[i], us.seat_acc_mps2[i]),
-            (
-                seg.floor_mps2[i],
-                ds.floor_acc_mps2[i],
-                us.floor_acc_mps2[i],
-            ),
-        ] {
-            num += (y - dd) * u;
-            den += u * u;
-        }
-    }
-    let delta = if den > 0.0 { num / den } else { 0.0 };
-    let seat: Vec<f64> = seg
-        .seat_mps2
-        .iter()
-        .zip(&us.seat_acc_mps2)
-        .map(|(y, u)| y - delta * u)
-        .collect();
-    let stat = measured_stat(&seat, seg.fs_hz, idx(t0)..idx(t1))?;
-    Some((stat, delta))
 }
 
 /// Window moments of `runs` runs of `pass` with vehicle `params`, for the
@@ -415,6 +351,7 @@ mod tests {
             place_id: "X".into(),
             crossing: c.clone(),
             speed_mps: v,
+            direction: Direction::Forward,
             awz_mps2: 1.0,
             stat_mps2: 1.0,
         };

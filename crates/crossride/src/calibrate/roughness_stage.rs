@@ -2,17 +2,20 @@
 //! crossing passes, with the vehicle the vehicle stage fitted
 //! ([`roughness_stage`], inside [`super::calibration::calibrate`]) or with a
 //! given calibration's vehicle on another day's passes ([`refit_roughness`]).
-//! Both run the same steps: the approach level step removed from each pass
-//! ([`corrected_passes`]), window moments simulated per pass, k matched by
-//! likelihood over the passes with a bootstrap interval.
+//! Both run the same steps: each crossing's panel (its level steps) fitted
+//! and put into the crossing's model ([`modelled_passes`]), window moments
+//! simulated per pass with it, k matched by likelihood over the passes with
+//! a bootstrap interval. k is the roughness alone: the steps are the
+//! panel's.
 
 use super::extended::is_linear;
 use super::inputs::{collect_inputs, CaptureData, Inputs};
 use super::montecarlo::McError;
+use super::panel_fit::{fit_panel, PanelFit};
 pub use super::record::CrossingFit;
 use super::record::{CalibrateConfig, Calibration};
 use super::roughness::{
-    corrected_stat, fit_k, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
+    fit_k, measured_stat, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
 };
 use crate::places::{Catalog, Severity};
 use crate::vehicle::extended::Extension;
@@ -22,21 +25,67 @@ use std::collections::BTreeMap;
 /// A crossing pass with its crossing's rating.
 pub type Rated = (CrossingPass, Option<Severity>);
 
-/// The crossing passes of `inp` whose statistic could be corrected for the
-/// approach level step with `params` (the others are left out), each with
-/// the |step| fitted, m.
-pub fn corrected_passes(inp: &Inputs, params: &QuarterCarParams) -> (Vec<Rated>, Vec<f64>) {
+/// The crossing passes of `inp` with each crossing's panel fitted
+/// ([`fit_panels`]) and put into its model, and the matching statistic
+/// measured over the window (the passes whose window the record does not
+/// hold are left out), with the panels by crossing id.
+pub fn modelled_passes(
+    inp: &Inputs,
+    params: &QuarterCarParams,
+    seed: u64,
+) -> (Vec<Rated>, BTreeMap<String, PanelFit>) {
+    let panels = fit_panels(inp, params, seed);
     let mut rated = Vec::new();
-    let mut steps_m = Vec::new();
     for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {
-        if let Some((stat, step_m)) = corrected_stat(params, &c.crossing, c.speed_mps, seg) {
+        let idx = |t: f64| ((t - seg.ts_s) * seg.fs_hz).round().max(0.0) as usize;
+        let window = idx(seg.window_s.0)..idx(seg.window_s.1).min(seg.seat_mps2.len());
+        if let Some(stat) = measured_stat(&seg.seat_mps2, seg.fs_hz, window) {
             let mut c = c.clone();
+            if let Some(f) = panels.get(&c.place_id) {
+                c.crossing = c.crossing.with_panel(f.facing(c.direction));
+            }
             c.stat_mps2 = stat;
             rated.push((c, *sev));
-            steps_m.push(step_m.abs());
         }
     }
-    (rated, steps_m)
+    (rated, panels)
+}
+
+/// The panel of every crossing with passes in `inp`, fitted with the
+/// vehicle `params` ([`fit_panel`]); the weights take the nominal k of the
+/// crossing's rating (6 when unrated), which the fit is not sensitive to.
+pub fn fit_panels(
+    inp: &Inputs,
+    params: &QuarterCarParams,
+    seed: u64,
+) -> BTreeMap<String, PanelFit> {
+    use rayon::prelude::*;
+    let mut ids: Vec<&str> = inp
+        .crossings
+        .iter()
+        .map(|c| c.0.place_id.as_str())
+        .collect();
+    ids.sort_unstable();
+    ids.dedup();
+    ids.par_iter()
+        .enumerate()
+        .filter_map(|(i, id)| {
+            let passes: Vec<_> = inp
+                .crossings
+                .iter()
+                .zip(&inp.segments)
+                .filter(|((c, _), _)| c.place_id == *id)
+                .map(|((c, _), s)| (c, s))
+                .collect();
+            let k = match inp.crossings.iter().find(|c| c.0.place_id == *id)?.1 {
+                Some(Severity::L) => 5.0,
+                Some(Severity::M) | None => 6.0,
+                Some(Severity::H) => 7.0,
+            };
+            let f = fit_panel(&passes, params, k, seed + i as u64)?;
+            Some((id.to_string(), f))
+        })
+        .collect()
 }
 
 /// The model k is matched with: the extension when it is linear (k then
@@ -153,6 +202,7 @@ pub fn roughness_stage(
                     severity: sev,
                     severity_catalog: rated,
                     passes: f.passes,
+                    panel: None,
                 },
             );
         }
@@ -176,9 +226,12 @@ pub fn refit_roughness(
 ) -> Result<Calibration, McError> {
     let inp = collect_inputs(data, catalog);
     let params = &cal.vehicle_params;
-    let (obs, _) = corrected_passes(&inp, params);
+    let (obs, panels) = modelled_passes(&inp, params, cfg.seed);
     let ext = cal.model.clone().unwrap_or(Extension::None);
-    let rough = roughness_stage(&obs, params, k_model(&ext), cfg, &cal.roughness)?;
+    let mut rough = roughness_stage(&obs, params, k_model(&ext), cfg, &cal.roughness)?;
+    for (id, f) in rough.crossings.iter_mut() {
+        f.panel = panels.get(id).cloned();
+    }
     let mut out = cal.clone();
     for s in &rough.unfitted {
         out.not_fitted.push(format!(
@@ -241,7 +294,7 @@ mod tests {
         assert_eq!(r.unfitted, Severity::ALL);
         assert_eq!(r.classes, prior);
         assert!(r.crossings.is_empty());
-        let (rated, steps) = corrected_passes(&Inputs::default(), &QuarterCarParams::default());
-        assert!(rated.is_empty() && steps.is_empty());
+        let (rated, panels) = modelled_passes(&Inputs::default(), &QuarterCarParams::default(), 1);
+        assert!(rated.is_empty() && panels.is_empty());
     }
 }

@@ -44,6 +44,8 @@ pub fn table_geometry(catalog: &Catalog, severity: Option<Severity>) -> Crossing
         between_tracks_m: m(&|c| c.between_tracks_m, 3.0),
         groove_width_m: m(&|c| c.groove_width_m, 0.10),
         groove_depth_m: m(&|c| c.groove_depth_m, 0.03),
+        // the severity table is of the surface: k means roughness only
+        panel: crate::road::geometry::Panel::FLUSH,
     }
 }
 

@@ -42,6 +42,49 @@ pub struct Crossing {
     pub groove_width_m: f64,
     /// Groove depth below the road, m (the paper gives none; 0 leaves them out).
     pub groove_depth_m: f64,
+    /// The panel's level against the road, in the direction of travel
+    /// (flush unless fitted: the catalogue does not record it).
+    #[serde(default)]
+    pub panel: Panel,
+}
+
+/// A crossing panel's level against the road on each side, as the car
+/// meets it: the panel (the rails and the surface around them) ends
+/// `edge_m` outside the outer rails, where it sits `entry_m` above the road
+/// it is entered from and `exit_m` above the road it is left onto
+/// (negative: settled). A rigid panel, so its level runs linearly between
+/// the two edges. All zero: flush.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Panel {
+    /// Distance of the panel's edges outside the outer rails, m.
+    pub edge_m: f64,
+    /// Level at the edge met first, m.
+    pub entry_m: f64,
+    /// Level at the edge met last, m.
+    pub exit_m: f64,
+}
+
+impl Panel {
+    /// Flush: no step.
+    pub const FLUSH: Panel = Panel {
+        edge_m: 0.0,
+        entry_m: 0.0,
+        exit_m: 0.0,
+    };
+
+    /// The same panel driven the other way.
+    pub fn reversed(self) -> Panel {
+        Panel {
+            edge_m: self.edge_m,
+            entry_m: self.exit_m,
+            exit_m: self.entry_m,
+        }
+    }
+
+    /// Whether it has any step.
+    pub fn is_flush(&self) -> bool {
+        self.entry_m == 0.0 && self.exit_m == 0.0
+    }
 }
 
 /// The catalogue's description of a crossing as the road model takes it.
@@ -54,6 +97,7 @@ impl From<&crate::places::Crossing> for Crossing {
             between_tracks_m: c.between_tracks_m,
             groove_width_m: c.groove_width_m,
             groove_depth_m: c.groove_depth_m,
+            panel: Panel::FLUSH,
         }
     }
 }
@@ -69,6 +113,15 @@ impl Crossing {
             between_tracks_m: 3.0,
             groove_width_m: 0.10,
             groove_depth_m: 0.0,
+            panel: Panel::FLUSH,
+        }
+    }
+
+    /// This crossing with panel `panel`.
+    pub fn with_panel(&self, panel: Panel) -> Crossing {
+        Crossing {
+            panel,
+            ..self.clone()
         }
     }
 
@@ -94,6 +147,15 @@ impl Crossing {
         }
         if 2.0 * self.groove_width_m > self.gauge_m {
             return Err(bad("groove_width_m", self.groove_width_m));
+        }
+        let p = &self.panel;
+        if !(p.edge_m.is_finite() && (0.0..=self.approach_m).contains(&p.edge_m)) {
+            return Err(bad("panel.edge_m", p.edge_m));
+        }
+        for (field, v) in [("panel.entry_m", p.entry_m), ("panel.exit_m", p.exit_m)] {
+            if !(v.is_finite() && v.abs() <= 1.0) {
+                return Err(bad(field, v));
+            }
         }
         Ok(())
     }
@@ -125,15 +187,31 @@ impl Crossing {
             .collect()
     }
 
-    /// Height the crossing adds at `x_m` from the window start (−depth in a
-    /// groove, 0 elsewhere: rails flush with the road).
+    /// The panel's edges from the window start, m.
+    pub fn panel_edges_m(&self) -> (f64, f64) {
+        let r = self.rails_m();
+        (r[0] - self.panel.edge_m, r[r.len() - 1] + self.panel.edge_m)
+    }
+
+    /// Height the crossing adds at `x_m` from the window start: −depth in
+    /// a groove, plus the panel's level on the panel (0 on a flush one).
     pub fn height_m(&self, x_m: f64) -> f64 {
         let inside = self.grooves_m().iter().any(|&(a, b)| x_m >= a && x_m < b);
-        if inside {
-            -self.groove_depth_m
-        } else {
-            0.0
+        let groove = if inside { -self.groove_depth_m } else { 0.0 };
+        groove + self.panel_height_m(x_m)
+    }
+
+    /// The panel's level at `x_m` from the window start, m (0 off the panel).
+    pub fn panel_height_m(&self, x_m: f64) -> f64 {
+        let p = &self.panel;
+        if p.is_flush() {
+            return 0.0;
         }
+        let (a, b) = self.panel_edges_m();
+        if !(a..b).contains(&x_m) {
+            return 0.0;
+        }
+        p.entry_m + (x_m - a) / (b - a) * (p.exit_m - p.entry_m)
     }
 }
 

@@ -11,8 +11,8 @@ use crate::calibrate::extended::time_domain_values;
 use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
 use crate::calibrate::roughness::section;
 use crate::comfort::classes::{iso_reactions, ComfortClass};
-use crate::places::{Catalog, PassRecord, Place, PlaceKind, Severity};
-use crate::road::geometry::Crossing;
+use crate::places::{Catalog, Direction, PassRecord, Place, PlaceKind, Severity};
+use crate::road::geometry::{Crossing, Panel};
 use crate::stats::summarize;
 use crate::vehicle::extended::Extension;
 use std::collections::BTreeMap;
@@ -105,73 +105,103 @@ pub fn advisory_speed(speeds: &[f64], awz: &[f64], bound_mps2: f64) -> Option<f6
 }
 
 /// The model of crossing `c` at roughness `k` (dimensionless; and mean a_wz
-/// at the ends of `ci`).
+/// at the ends of `ci`), driven with each of `panels` (the panel as each
+/// direction meets it; none: flush) and averaged over them.
 ///
 /// # Errors
 /// [`McError`] when the section cannot be simulated.
 pub fn model_curve(
     c: &Crossing,
+    panels: &[Panel],
     k: f64,
     ci: Option<[f64; 2]>,
     cal: &Calibration,
     cfg: &ModelConfig,
 ) -> Result<Vec<ModelPoint>, McError> {
-    let ext = cal.model.clone().unwrap_or(Extension::None);
+    let flush = [Panel::FLUSH];
+    let panels = if panels.is_empty() {
+        &flush[..]
+    } else {
+        panels
+    };
     let mut out = Vec::new();
     for (i, &v) in MODEL_SPEEDS_KMH.iter().enumerate() {
-        let pc = PassConfig {
-            section: section(c, k),
-            speed_mps: v / 3.6,
-            fs_hz: 1000.0,
-            params: cal.vehicle_params.clone(),
-        };
-        let seed = cfg.seed + i as u64;
-        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
-        // Linear models: one plan, k rescaled; nonlinear: the time route per k.
-        let (s, ends) = match PassPlan::with_extension(&pc, &ext) {
-            Ok(plan) => {
-                let at = |kk: f64| mean(&plan_values(&plan.with_k(kk), cfg.runs, seed));
-                (
-                    summarize(&plan_values(&plan, cfg.runs, seed)),
-                    ci.map(|[lo, hi]| [at(lo), at(hi)]),
-                )
+        let n = panels.len() as f64;
+        let (mut mean, mut sd, mut ends) = (0.0, 0.0, ci.map(|_| [0.0; 2]));
+        for p in panels {
+            let (m, s, e) =
+                model_point(&c.with_panel(*p), k, ci, v, cfg.seed + i as u64, cal, cfg)?;
+            mean += m / n;
+            sd += s / n;
+            if let (Some(acc), Some(e)) = (ends.as_mut(), e) {
+                acc[0] += e[0] / n;
+                acc[1] += e[1] / n;
             }
-            Err(McError::Nonlinear { .. }) => {
-                // The time route costs ~100× the fast path: fewer runs.
-                let runs = cfg.runs.min(NONLINEAR_RUNS);
-                let at = |kk: f64| -> Result<f64, McError> {
-                    let p = PassConfig {
-                        section: section(c, kk),
-                        ..pc.clone()
-                    };
-                    Ok(mean(&time_domain_values(&p, &ext, runs, seed)?))
-                };
-                let ends = match ci {
-                    Some([lo, hi]) => Some([at(lo)?, at(hi)?]),
-                    None => None,
-                };
-                (
-                    summarize(&time_domain_values(&pc, &ext, cfg.runs, seed)?),
-                    ends,
-                )
-            }
-            Err(e) => return Err(e),
-        };
+        }
         out.push(ModelPoint {
             speed_kmh: v,
-            awz_mean_mps2: s.mean,
-            awz_sd_mps2: s.sd,
+            awz_mean_mps2: mean,
+            awz_sd_mps2: sd,
             awz_mean_k_ci95_mps2: ends,
             awz_measured_mean_mps2: None,
-            awz_advisory_mps2: s.mean,
-            comfort_class: ComfortClass::of(s.mean),
-            iso_reactions: iso_reactions(s.mean)
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            awz_advisory_mps2: mean,
+            comfort_class: ComfortClass::of(mean),
+            iso_reactions: iso_reactions(mean).iter().map(|s| s.to_string()).collect(),
         });
     }
     Ok(out)
+}
+
+/// Mean and SD of the model's a_wz over crossing `c` at `v_kmh`, and the
+/// mean at the ends of `ci`.
+fn model_point(
+    c: &Crossing,
+    k: f64,
+    ci: Option<[f64; 2]>,
+    v_kmh: f64,
+    seed: u64,
+    cal: &Calibration,
+    cfg: &ModelConfig,
+) -> Result<(f64, f64, Option<[f64; 2]>), McError> {
+    let ext = cal.model.clone().unwrap_or(Extension::None);
+    let pc = PassConfig {
+        section: section(c, k),
+        speed_mps: v_kmh / 3.6,
+        fs_hz: 1000.0,
+        params: cal.vehicle_params.clone(),
+    };
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
+    // Linear models: one plan, k rescaled; nonlinear: the time route per k.
+    let (s, ends) = match PassPlan::with_extension(&pc, &ext) {
+        Ok(plan) => {
+            let at = |kk: f64| mean(&plan_values(&plan.with_k(kk), cfg.runs, seed));
+            (
+                summarize(&plan_values(&plan, cfg.runs, seed)),
+                ci.map(|[lo, hi]| [at(lo), at(hi)]),
+            )
+        }
+        Err(McError::Nonlinear { .. }) => {
+            // The time route costs ~100× the fast path: fewer runs.
+            let runs = cfg.runs.min(NONLINEAR_RUNS);
+            let at = |kk: f64| -> Result<f64, McError> {
+                let p = PassConfig {
+                    section: section(c, kk),
+                    ..pc.clone()
+                };
+                Ok(mean(&time_domain_values(&p, &ext, runs, seed)?))
+            };
+            let ends = match ci {
+                Some([lo, hi]) => Some([at(lo)?, at(hi)?]),
+                None => None,
+            };
+            (
+                summarize(&time_domain_values(&pc, &ext, cfg.runs, seed)?),
+                ends,
+            )
+        }
+        Err(e) => return Err(e),
+    };
+    Ok((s.mean, s.sd, ends))
 }
 
 /// The k of a crossing: its own fit, else its rated class's, else none.
@@ -214,9 +244,28 @@ pub fn crossing_report(
             rated.map_or("?", Severity::as_str)
         ));
     }
+    let panel = fit.and_then(|f| f.panel.clone());
+    let panels: Vec<Panel> = panel
+        .iter()
+        .flat_map(|f| [f.facing(Direction::Forward), f.facing(Direction::Backward)])
+        .collect();
+    let geom = Crossing::from(c);
+    let mut step_share = None;
     let mut model = match (k, cal) {
-        (Some(k), Some(cal)) => match model_curve(&Crossing::from(c), k, k_ci, cal, cfg) {
-            Ok(m) => m,
+        (Some(k), Some(cal)) => match model_curve(&geom, &panels, k, k_ci, cal, cfg) {
+            Ok(m) => {
+                // the maintenance reading: the model at 30 km/h without the
+                // steps against with them
+                let at30 = MODEL_SPEEDS_KMH.iter().position(|&v| v == 30.0);
+                if let (Some(i), false) = (at30, panels.is_empty()) {
+                    let seed = cfg.seed + i as u64;
+                    if let Ok((flush, _, _)) = model_point(&geom, k, None, 30.0, seed, cal, cfg) {
+                        let with = m[i].awz_mean_mps2;
+                        step_share = (with > 0.0).then(|| (1.0 - flush / with).max(0.0));
+                    }
+                }
+                m
+            }
             Err(e) => {
                 notes.push(format!("model not simulated: {e}"));
                 Vec::new()
@@ -227,12 +276,13 @@ pub fn crossing_report(
             Vec::new()
         }
     };
+    // the measured passes are shown against the model, not mixed into it
     for m in &mut model {
         m.awz_measured_mean_mps2 = groups
             .iter()
             .find(|g| g.nominal_kmh == m.speed_kmh)
             .map(|g| g.awz_mean_mps2);
-        m.awz_advisory_mps2 = m.awz_mean_mps2.max(m.awz_measured_mean_mps2.unwrap_or(0.0));
+        m.awz_advisory_mps2 = m.awz_mean_mps2;
     }
     let speeds: Vec<f64> = model.iter().map(|m| m.speed_kmh).collect();
     let means: Vec<f64> = model.iter().map(|m| m.awz_mean_mps2).collect();
@@ -268,6 +318,8 @@ pub fn crossing_report(
         advisory_model_kmh: advisory(&means),
         model,
         priority_rank: 0,
+        panel,
+        step_share_30_kmh: step_share,
         notes,
     })
 }
@@ -412,6 +464,8 @@ mod tests {
                 fairly_uncomfortable_kmh: None,
             },
             priority_rank: 0,
+            panel: None,
+            step_share_30_kmh: None,
             notes: Vec::new(),
         }
     }

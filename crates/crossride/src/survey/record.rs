@@ -15,10 +15,10 @@ use std::fmt;
 pub const FORMAT: &str = "crossride survey report v1";
 
 /// How the speed advisory is computed.
-pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that a_wz stays below the class bound at every speed from 10 km/h up to v, a_wz interpolated linearly between 10, 20, 30, 40 and 50 km/h; at each of these speeds a_wz is the higher of the model's mean and the mean of the measured passes at that nominal speed (the model alone leaves out what the roughness k does not describe, such as a level step at the approach, which the passes feel); bounds: 'a little uncomfortable or better' a_wz < 0.565 m/s², 'fairly uncomfortable or better' a_wz < 0.9 m/s² (the paper's crisp ISO 2631-1 classes). 50 means at least 50 (the top of the simulated range); null means above the bound already at 10 km/h. advisory_model_kmh applies the same rule to the model's mean alone (the paper's method)";
+pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that a_wz stays below the class bound at every speed from 10 km/h up to v, a_wz the calibrated model's mean (roughness k and the crossing's fitted panel steps, both directions averaged), interpolated linearly between 10, 20, 30, 40 and 50 km/h; the measured passes are shown against the model, not mixed into it; bounds: 'a little uncomfortable or better' a_wz < 0.565 m/s², 'fairly uncomfortable or better' a_wz < 0.9 m/s² (the paper's crisp ISO 2631-1 classes). 50 means at least 50 (the top of the simulated range); null means above the bound already at 10 km/h. advisory_model_kmh is the same (kept for readers of the earlier report, where advisory_kmh also took the measured mean)";
 
 /// How the maintenance priority is ranked.
-pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed (advisory_kmh), lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by a_wz at 30 km/h (the higher of the model's mean and the measured mean), highest first; crossings without a model come last, by their highest measured a_wz";
+pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed (advisory_kmh), lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by the model's a_wz at 30 km/h, highest first; crossings without a model come last, by their highest measured a_wz";
 
 /// One capture as the survey saw it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -219,6 +219,13 @@ pub struct CrossingReport {
     pub advisory_model_kmh: Advisory,
     /// Maintenance priority rank (1 = most urgent).
     pub priority_rank: usize,
+    /// The panel's level steps fitted to this crossing's passes (None: not
+    /// fitted).
+    pub panel: Option<crate::calibrate::panel_fit::PanelFit>,
+    /// The maintenance reading: the share of the model's a_wz at 30 km/h
+    /// that the panel's steps cause, 1 − a_wz(flush)/a_wz(with the steps);
+    /// the rest is the surface's.
+    pub step_share_30_kmh: Option<f64>,
     /// What is missing or to know about this crossing.
     pub notes: Vec<String>,
 }

@@ -151,6 +151,12 @@ impl Discrete {
     /// Transfer function road height → seat acceleration of the recursion at
     /// z = e^{jθ}: H(z) = c (zI − Φ)⁻¹ (Γ0 + z Γ1), (m/s²)/m.
     pub fn seat_response(&self, theta_rad: f64) -> Complex64 {
+        self.responses(theta_rad)[0]
+    }
+
+    /// Transfer functions road height → seat and → floor acceleration of
+    /// the recursion at z = e^{jθ}, (m/s²)/m.
+    pub fn responses(&self, theta_rad: f64) -> [Complex64; 2] {
         let z = Complex64::from_polar(1.0, theta_rad);
         let mut m =
             SMatrix::<Complex64, 6, 6>::from_fn(|i, j| Complex64::new(-self.phi[(i, j)], 0.0));
@@ -161,8 +167,11 @@ impl Discrete {
             Complex64::new(self.gamma0[i], 0.0) + z * self.gamma1[i]
         });
         match m.lu().solve(&rhs) {
-            Some(x) => (0..6).map(|i| x[i] * self.c_seat[i]).sum(),
-            None => Complex64::new(f64::NAN, f64::NAN),
+            Some(x) => [
+                (0..6).map(|i| x[i] * self.c_seat[i]).sum(),
+                (0..6).map(|i| x[i] * self.c_floor[i]).sum(),
+            ],
+            None => [Complex64::new(f64::NAN, f64::NAN); 2],
         }
     }
 }
