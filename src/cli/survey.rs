@@ -329,7 +329,7 @@ fn human(r: &Survey, out: &str) -> String {
         "awz@30",
         "fairly<",
         "little<",
-        "model f/l",
+        "step mm",
         "rank"
     );
     for c in &r.crossings {
@@ -341,11 +341,9 @@ fn human(r: &Survey, out: &str) -> String {
             .iter()
             .find(|m| m.speed_kmh == 30.0)
             .map(|m| m.awz_advisory_mps2);
-        let model_adv = format!(
-            "{}/{}",
-            opt(c.advisory_model_kmh.fairly_uncomfortable_kmh, 0),
-            opt(c.advisory_model_kmh.a_little_uncomfortable_kmh, 0)
-        );
+        let step = c.panel.as_ref().map_or("-".into(), |p| {
+            format!("{:+.0}/{:+.0}", p.start_m * 1e3, p.end_m * 1e3)
+        });
         s += &format!(
             "{:<6} {:<5} {:<4} {:>7} {:>17} {:>4} {:>4} {:>8} {:>8} {:>8} {:>11} {:>4}\n",
             c.id,
@@ -358,11 +356,11 @@ fn human(r: &Survey, out: &str) -> String {
             opt(a30, 3),
             opt(c.advisory_kmh.fairly_uncomfortable_kmh, 1),
             opt(c.advisory_kmh.a_little_uncomfortable_kmh, 1),
-            model_adv,
+            step,
             c.priority_rank
         );
     }
-    s += "(awz@30 and advisory: the higher of the model's mean and the measured mean at each speed; advisory = highest km/h at which it stays below 0.9 (fairly) / 0.565 (a little) m/s², 50 = at least 50, - = not even at 10; model f/l: the model's mean alone)\n";
+    s += "(awz@30 and advisory: the calibrated model's mean (k and the panel's steps); advisory = highest km/h at which it stays below 0.9 (fairly) / 0.565 (a little) m/s², 50 = at least 50, - = not even at 10; step mm: the panel's level against the road at the edge met first along the road bearing / at the other, fitted)\n";
     match &r.diagnosis.result {
         Some(d) => s += &format!("diagnosis: cause {}\n", d.cause_name()),
         None => s += &format!("{}\n", r.diagnosis.reason.as_deref().unwrap_or("")),

@@ -286,6 +286,48 @@ fn plain_scale(sc: &Scenario, x_m: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The road meets each crossing's surface level (flush approaches),
+    /// and a panel's level step shows as a jump at its edges in both lanes.
+    #[test]
+    fn approaches_are_flush_and_panels_step_at_their_edges() {
+        let mut sc = Scenario::new(7, 0.0);
+        sc.set_level_steps(7, 0.04);
+        let lanes = build_lanes(&sc, 7);
+        let mut stepped = 0;
+        for p in &sc.places {
+            let PlaceKind::Crossing(c) = &p.kind else {
+                continue;
+            };
+            let (lo, hi) = p.window_m();
+            let (a, b) = c.panel_edges_m();
+            for lane in &lanes {
+                let h = |x: f64| lane.h_m[((x - lane.x0_m) / lane.dx_m).round() as usize];
+                // one grid step across each window edge: no level step
+                for x in [lo, hi] {
+                    assert!((h(x + DX_M) - h(x - DX_M)).abs() < 0.012, "{} at {x}", p.id);
+                }
+                // across the panel's edges: its level, plus what the
+                // roughness moves in 1 cm
+                let up = h(lo + a + DX_M) - h(lo + a - DX_M);
+                let down = h(lo + b - DX_M) - h(lo + b + DX_M);
+                assert!(
+                    (up - c.panel_m[0]).abs() < 0.012,
+                    "{}: {up} {:?}",
+                    p.id,
+                    c.panel_m
+                );
+                assert!(
+                    (down - c.panel_m[1]).abs() < 0.012,
+                    "{}: {down} {:?}",
+                    p.id,
+                    c.panel_m
+                );
+            }
+            stepped += usize::from(c.panel_m[0] != 0.0);
+        }
+        assert!(stepped >= 1);
+    }
+
     #[test]
     fn fft_matches_the_cosine_sum() {
         let n = 256;

@@ -366,6 +366,37 @@ mod tests {
     }
 
     #[test]
+    fn level_steps_are_off_by_default_and_bounded_when_on() {
+        let flush = Scenario::new(5, 0.0);
+        let panels = |s: &Scenario| -> Vec<[f64; 2]> {
+            s.places
+                .iter()
+                .filter_map(|p| match &p.kind {
+                    PlaceKind::Crossing(c) => Some(c.panel_m),
+                    _ => None,
+                })
+                .collect()
+        };
+        assert!(panels(&flush).iter().all(|p| *p == [0.0, 0.0]));
+        for seed in 1..20 {
+            let mut s = Scenario::new(seed, 0.0);
+            s.set_level_steps(seed, 0.06);
+            let p = panels(&s);
+            assert!(p.iter().any(|h| h[0] != 0.0), "seed {seed}: none stepped");
+            for h in p.iter().filter(|h| h[0] != 0.0) {
+                // one sign per panel, a third of the largest to the largest
+                assert!(h[0] * h[1] > 0.0, "{h:?}");
+                assert!(h
+                    .iter()
+                    .all(|v| (0.02 - 1e-9..=0.06 + 1e-9).contains(&v.abs())));
+            }
+            // nothing else drawn differently
+            let plain = Scenario::new(seed, 0.0);
+            assert_eq!(s.plain_k, plain.plain_k);
+        }
+    }
+
+    #[test]
     fn windows_follow_the_format() {
         let s = Scenario::new(3, 0.0);
         let len: Vec<f64> = s.places.iter().map(|p| p.window_len_m()).collect();

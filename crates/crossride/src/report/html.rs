@@ -441,20 +441,36 @@ fn damage_html(r: &Survey) -> String {
 }
 
 fn summary_table(r: &Survey) -> String {
-    let mut s = String::from("<h2>Crossings</h2><table><tr><th class=l>id</th><th class=l>name</th><th>tracks</th><th>rated</th><th>estimated</th><th>k [95 %]</th><th>passes used / rejected</th>");
+    let mut s = String::from("<h2>Crossings</h2><table><tr><th class=l>id</th><th class=l>name</th><th>tracks</th><th>rated</th><th>estimated</th><th>k [95 %]</th><th>panel step, mm: start / end [95 %]</th><th>step's share of a_wz at 30 km/h</th><th>passes used / rejected</th>");
     for v in MODEL_SPEEDS_KMH {
         let _ = write!(s, "<th>a_wz {v:.0} km/h</th>");
     }
-    s += "<th>advisory km/h: fairly unc.</th><th>a little unc.</th><th>model alone</th><th>priority</th></tr>";
+    s += "<th>advisory km/h: fairly unc.</th><th>a little unc.</th><th>priority</th></tr>";
     for c in &r.crossings {
         let k = match (c.k, c.k_ci95) {
             (Some(k), Some([a, b])) => format!("{k:.2} [{a:.2}, {b:.2}]"),
             (Some(k), None) => format!("{k:.2}"),
             _ => "–".into(),
         };
+        let step = c.panel.as_ref().map_or("–".into(), |p| {
+            let mm = |v: f64| format!("{:+.0}", v * 1e3);
+            format!(
+                "{} [{}, {}] / {} [{}, {}] (edges {:.2} m out)",
+                mm(p.start_m),
+                mm(p.start_ci95_m[0]),
+                mm(p.start_ci95_m[1]),
+                mm(p.end_m),
+                mm(p.end_ci95_m[0]),
+                mm(p.end_ci95_m[1]),
+                p.edge_m
+            )
+        });
+        let share = c
+            .step_share_30_kmh
+            .map_or("–".into(), |v| format!("{:.0} %", v * 100.0));
         let _ = write!(
             s,
-            "<tr><td class=l><a href=\"#crossing-{0}\">{0}</a></td><td class=l>{1}</td><td>{2}</td>{3}{4}<td>{k}</td><td>{5} / {6}</td>",
+            "<tr><td class=l><a href=\"#crossing-{0}\">{0}</a></td><td class=l>{1}</td><td>{2}</td>{3}{4}<td>{k}</td><td>{step}</td><td>{share}</td><td>{5} / {6}</td>",
             esc(&c.id),
             esc(&c.name),
             c.tracks,
@@ -480,15 +496,13 @@ fn summary_table(r: &Survey) -> String {
         }
         let _ = write!(
             s,
-            "<td><b>{}</b></td><td><b>{}</b></td><td>{} / {}</td><td>{}</td></tr>",
+            "<td><b>{}</b></td><td><b>{}</b></td><td>{}</td></tr>",
             o(c.advisory_kmh.fairly_uncomfortable_kmh, 0),
             o(c.advisory_kmh.a_little_uncomfortable_kmh, 0),
-            o(c.advisory_model_kmh.fairly_uncomfortable_kmh, 0),
-            o(c.advisory_model_kmh.a_little_uncomfortable_kmh, 0),
             c.priority_rank
         );
     }
-    s += "</table><p class=note>a_wz: the calibrated model's mean ± SD (m/s²), cell colour its comfort class. Advisory: the highest speed keeping a pass 'fairly uncomfortable' (a_wz < 0.9) or 'a little uncomfortable' (< 0.565 m/s²) or better, from the higher of model and measured passes at each speed; 'model alone': fairly / a little from the model's mean only; – : not even at 10 km/h; 50: at least 50 (rules at the end).</p>";
+    s += "</table><p class=note>a_wz: the calibrated model's mean ± SD (m/s²), cell colour its comfort class. Advisory: the highest speed keeping a pass 'fairly uncomfortable' (a_wz < 0.9) or 'a little uncomfortable' (< 0.565 m/s²) or better, from the calibrated model's mean (k and the panel's steps; the measured passes are shown against it in the charts below); – : not even at 10 km/h; 50: at least 50. Panel step: the panel's level against the road at the edge met first along the road bearing (start) and at the other (end), + raised, − settled, with its 95 % interval and where the panel's edges lie outside the outer rails; share: 1 − a_wz(flush) / a_wz(with the steps) at 30 km/h, the rest is the surface's (rules at the end).</p>";
     s
 }
 
@@ -514,7 +528,7 @@ fn priority_html(r: &Survey) -> String {
 
 fn crossing_html(c: &CrossingReport) -> String {
     let mut s = format!(
-        "<section class=crossing id=\"crossing-{0}\"><h3>{0}: {1}</h3><p>{2} track(s); rated {3}, estimated {4}; k {5} ({6}); ISO 8608 class {7}; {8} passes used, {9} rejected; advisory {10} km/h (fairly unc. or better), {11} km/h (a little unc. or better); model alone {13} / {14} km/h; priority {12}.</p>",
+        "<section class=crossing id=\"crossing-{0}\"><h3>{0}: {1}</h3><p>{2} track(s); rated {3}, estimated {4}; k {5} ({6}); ISO 8608 class {7}; {8} passes used, {9} rejected; advisory {10} km/h (fairly unc. or better), {11} km/h (a little unc. or better); panel {13}; priority {12}.</p>",
         esc(&c.id),
         esc(&c.name),
         c.tracks,
@@ -531,8 +545,20 @@ fn crossing_html(c: &CrossingReport) -> String {
         o(c.advisory_kmh.fairly_uncomfortable_kmh, 1),
         o(c.advisory_kmh.a_little_uncomfortable_kmh, 1),
         c.priority_rank,
-        o(c.advisory_model_kmh.fairly_uncomfortable_kmh, 1),
-        o(c.advisory_model_kmh.a_little_uncomfortable_kmh, 1),
+        match (&c.panel, c.step_share_30_kmh) {
+            (Some(p), share) => format!(
+                "{:+.1} mm [{:+.1}, {:+.1}] at the edge met first along the road bearing, {:+.1} mm [{:+.1}, {:+.1}] at the other, edges {:.2} m outside the outer rails; the steps cause {} of the model's a_wz at 30 km/h",
+                p.start_m * 1e3,
+                p.start_ci95_m[0] * 1e3,
+                p.start_ci95_m[1] * 1e3,
+                p.end_m * 1e3,
+                p.end_ci95_m[0] * 1e3,
+                p.end_ci95_m[1] * 1e3,
+                p.edge_m,
+                share.map_or("–".into(), |v| format!("{:.0} %", v * 100.0))
+            ),
+            (None, _) => "not fitted".into(),
+        },
     );
     for n in &c.notes {
         let _ = write!(s, "<p class=note>{}</p>", esc(n));

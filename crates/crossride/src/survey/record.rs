@@ -137,8 +137,8 @@ pub struct ModelPoint {
     /// (`_mps2`).
     #[serde(rename = "awz_measured_mean")]
     pub awz_measured_mean_mps2: Option<f64>,
-    /// The a_wz the advisory uses: the higher of the model mean and the
-    /// measured mean, m/s² (`_mps2`).
+    /// The a_wz the advisory uses: the model's mean (the measured passes
+    /// are shown against it, not mixed into it), m/s² (`_mps2`).
     #[serde(rename = "awz_advisory")]
     pub awz_advisory_mps2: f64,
     /// The paper's crisp comfort class of the mean (its ISO name).
