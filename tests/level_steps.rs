@@ -41,8 +41,11 @@ fn day(seed: u64, effect: Option<&str>) -> Day {
     Day { truth, cal }
 }
 
-/// (id, truth k, truth level at the low-x and high-x edge, fitted panel).
-fn crossings(d: &Day) -> Vec<(String, f64, [f64; 2], [f64; 2], f64)> {
+/// One crossing: id, truth k, truth level at the low-x and high-x edge,
+/// the fitted levels (along the bearing) and the fitted k.
+type Row = (String, f64, [f64; 2], [f64; 2], f64);
+
+fn crossings(d: &Day) -> Vec<Row> {
     d.truth["places"]
         .as_array()
         .unwrap()
