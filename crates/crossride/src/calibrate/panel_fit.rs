@@ -7,19 +7,27 @@
 //! panel's level (linear in the two edge heights, for a given edge
 //! position) plus the response to the random surface, which is not known
 //! but whose spectrum is: ISO 8608 with the crossing's k, through the
-//! vehicle's two transfer functions, plus white sensor noise. The heights
-//! are therefore a generalised least-squares fit in the frequency domain:
-//! each DFT bin of the two channels is weighted by the inverse of its 2×2
-//! covariance `q·H·Hᴴ + σ²·I`. A step and the roughness have the same
-//! `1/f²` height spectrum, so the weighting spreads the fit evenly over the
-//! bins instead of leaving it to the few lowest, where the body's response
-//! to the surface swamps the step's (ordinary least squares does that, and
-//! is several times less precise).
+//! vehicle's transfer function to each channel, plus white sensor noise.
+//! The heights are therefore a generalised least-squares fit in the
+//! frequency domain: each DFT bin of each channel is weighted by the
+//! inverse of its variance `q·|H|² + σ²` (the channels apart: see
+//! `Prepared::inner`), the records twice differenced before the taper so
+//! that its leakage does not carry the body's large low-frequency response
+//! up, and the bins below `F_LOW_HZ` (2 Hz) left out. A step and the roughness
+//! have the same `1/f²` height spectrum, so the weighting spreads the fit
+//! evenly over the bins instead of leaving it to the few lowest, where the
+//! body's response to the surface swamps the step's (ordinary least
+//! squares does that, and is several times less precise).
 //!
 //! **The edge.** The catalogue does not say where a panel ends; each edge
-//! position from the outer rails out to the window's edge is tried on a
-//! grid, and the one that explains most (largest drop in the weighted sum
-//! of squares) is kept.
+//! position from [`EDGE_MIN_M`] outside the outer rails out to the window's
+//! edge is tried on a grid, and the one that explains most (largest drop in
+//! the weighted sum of squares) is kept.
+//!
+//! **The wheel's position.** Each pass's time-to-position map is re-fitted
+//! to its flangeways (`PositionMap`), with the panel found so far in the
+//! model, in `PANEL_ROUNDS` (2) rounds; passes slower than
+//! [`PANEL_MIN_SPEED_MPS`] are left out.
 //!
 //! **The interval.** Passes in one direction run over one lane's surface,
 //! so their roughness responses are not independent and the GLS covariance
