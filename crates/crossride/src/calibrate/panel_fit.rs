@@ -100,21 +100,6 @@ impl PanelFit {
             Direction::Backward => along.reversed(),
         }
     }
-
-    /// The larger of the two levels in size, m (signed).
-    pub fn largest_m(&self) -> f64 {
-        if self.start_m.abs() >= self.end_m.abs() {
-            self.start_m
-        } else {
-            self.end_m
-        }
-    }
-
-    /// Whether either interval excludes zero.
-    pub fn is_material(&self) -> bool {
-        let off = |ci: [f64; 2]| ci[0] > 0.0 || ci[1] < 0.0;
-        off(self.start_ci95_m) || off(self.end_ci95_m)
-    }
 }
 
 /// One pass prepared for the fit: its record around the window and
@@ -190,6 +175,16 @@ fn dft(x: &[f64], taper: &[f64], planner: &mut FftPlanner<f64>) -> Vec<Complex64
     b
 }
 
+/// [`dft`] of both channels (seat, floor) over `span`.
+fn spectra(
+    channels: [&[f64]; 2],
+    span: &std::ops::Range<usize>,
+    taper: &[f64],
+    planner: &mut FftPlanner<f64>,
+) -> [Vec<Complex64>; 2] {
+    channels.map(|x| dft(&x[span.clone()], taper, planner))
+}
+
 /// `h` at fractional index `u`, linear between samples (0 outside).
 fn lerp(h: &[f64], u: f64) -> f64 {
     if u.is_nan() || u < 0.0 || h.is_empty() {
@@ -204,29 +199,21 @@ fn lerp(h: &[f64], u: f64) -> f64 {
 }
 
 /// Where the front wheel is at each sample of a pass: the window start at
-/// fractional sample `t0`, the pass speed, and a slow correction
-/// `δ0 + δ1·τ + δ2·τ²` (τ: time from the window start over the window's
-/// duration). A driver does not hold the speed to the percent at 10 km/h,
-/// and a constant-speed map then misplaces a step by a decimetre, which
-/// the fit would read as no step at all.
+/// fractional sample `t0`, the pass speed, and an offset `delta_m` fitted
+/// to the flangeways. The window the passes stage placed can be a
+/// decimetre off, which the fit would read as no step at all. (A slope and
+/// a curvature of the correction were tried as well: the flangeways of one
+/// track span 1.5 m of the window and could not hold them.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct PositionMap {
     t0: f64,
     dx_m: f64,
-    window_samples: f64,
-    delta_m: [f64; 3],
+    delta_m: f64,
 }
 
 impl PositionMap {
     fn x_m(&self, i: usize) -> f64 {
-        let s = i as f64 - self.t0;
-        let tau = s / self.window_samples;
-        let d = &self.delta_m;
-        s * self.dx_m + d[0] + d[1] * tau + d[2] * tau * tau
-    }
-
-    fn tau(&self, i: usize) -> f64 {
-        (i as f64 - self.t0) / self.window_samples
+        (i as f64 - self.t0) * self.dx_m + self.delta_m
     }
 }
 
@@ -238,11 +225,8 @@ fn road_of(n: usize, map: &PositionMap, f: impl Fn(f64) -> f64) -> Vec<f64> {
 
 /// Largest correction of the position map, m.
 const MAX_SHIFT_M: f64 = 0.3;
-/// Prior standard deviations of the map's three corrections, m: the
-/// flangeways of one track span 1.5 m of the window, which leaves the
-/// slope and the curvature of the correction to the prior where they say
-/// little.
-const MAP_PRIOR_SD_M: [f64; 3] = [0.02, 0.0, 0.0];
+/// Prior standard deviation of the offset about the grid's answer, m.
+const MAP_PRIOR_SD_M: f64 = 0.02;
 /// Spacing of the offsets tried before the position map is refined, m.
 const OFFSET_STEP_M: f64 = 0.01;
 /// Rounds of position maps and panel fit, each map fitted with the panel
@@ -275,11 +259,10 @@ impl Prepared {
         }
         let c = pass.crossing.with_panel(Panel::FLUSH);
         let w = c.window_m();
-        let mut map = PositionMap {
+        let map = PositionMap {
             t0,
             dx_m: v / fs,
-            window_samples: (t1 - t0).max(1.0),
-            delta_m: [0.0; 3],
+            delta_m: 0.0,
         };
         let m = b - a;
         let taper = tukey(m);
@@ -306,12 +289,13 @@ impl Prepared {
                     .collect(),
             ]
         };
+        let span = a..b;
+        let spectra_of = |r: &[Vec<f64>; 2], planner: &mut FftPlanner<f64>| {
+            spectra([&r[0], &r[1]], &span, &taper, planner)
+        };
         let g0 = grooves_at(&map);
         let r0 = resid_of(&g0);
-        let y0 = [
-            dft(&r0[0][a..b], &taper, planner),
-            dft(&r0[1][a..b], &taper, planner),
-        ];
+        let y0 = spectra_of(&r0, planner);
         // sensor noise from the bins above 0.3 fs, where the car's response
         // to any road is far below it (a median: robust to a few lines),
         // the differences' gain divided out bin by bin
@@ -347,9 +331,9 @@ impl Prepared {
             direction: pass.direction,
             fs_hz: fs,
             map,
-            span: a..b,
+            span: span.clone(),
             resid: r0,
-            taper,
+            taper: taper.clone(),
             bins,
             inv_s2: 1.0 / s2,
             first_bin: ((F_LOW_HZ * m as f64 / fs).ceil() as usize).max(1),
@@ -360,122 +344,74 @@ impl Prepared {
         // gives: first the offset on a grid (the window the passes stage
         // placed can be a decimetre off, beyond any linearisation at
         // 10 km/h, where a groove passes in 30 ms), then Gauss–Newton on
-        // the slow correction, the grooves' response moved by dx/dt·δ(t)
+        // it, the grooves' response moved by dx/dt·δ
         let mut g = g0;
         let mut best = (p.inner(&p.y, &p.y), 0.0);
         let steps = (MAX_SHIFT_M / OFFSET_STEP_M).round() as i64;
-        for j in -steps..=steps {
+        for j in (-steps..=steps).filter(|&j| j != 0) {
             let d0 = j as f64 * OFFSET_STEP_M;
-            if j == 0 {
-                continue;
-            }
-            let m1 = PositionMap {
-                delta_m: [d0, 0.0, 0.0],
-                ..map
+            let m1 = PositionMap { delta_m: d0, ..map };
+            let e = {
+                let y = spectra_of(&resid_of(&grooves_at(&m1)), planner);
+                p.inner(&y, &y)
             };
-            let r = resid_of(&grooves_at(&m1));
-            let y = [
-                dft(&r[0][a..b], &p.taper, planner),
-                dft(&r[1][a..b], &p.taper, planner),
-            ];
-            let e = p.inner(&y, &y);
             if e < best.0 {
                 best = (e, d0);
             }
         }
-        if best.1 != 0.0 {
-            map.delta_m = [best.1, 0.0, 0.0];
-            g = grooves_at(&map);
+        // move the pass to offset `d`: its grooves' response, returned
+        let set_offset = |p: &mut Prepared, d: f64, planner: &mut FftPlanner<f64>| {
+            p.map.delta_m = d;
+            let g = grooves_at(&p.map);
             p.resid = resid_of(&g);
-            p.y = [
-                dft(&p.resid[0][a..b], &p.taper, planner),
-                dft(&p.resid[1][a..b], &p.taper, planner),
-            ];
-            p.map = map;
+            p.y = spectra_of(&p.resid, planner);
+            g
+        };
+        if best.1 != 0.0 {
+            g = set_offset(&mut p, best.1, planner);
         }
         for _ in 0..MAP_ROUNDS {
-            let cols: Vec<[Vec<Complex64>; 2]> = (0..3)
-                .map(|j| {
-                    let col = |out: &[f64]| -> Vec<f64> {
-                        (0..n)
-                            .map(|i| {
-                                let lo = i.saturating_sub(1);
-                                let hi = (i + 1).min(n - 1);
-                                let rate = (out[hi] - out[lo]) / ((hi - lo).max(1) as f64);
-                                // a wheel δ further along meets each
-                                // feature δ/dx samples earlier
-                                rate / map.dx_m * map.tau(i).powi(j)
-                            })
-                            .collect()
-                    };
-                    let cs = col(&g.seat_acc_mps2);
-                    let cf = col(&g.floor_acc_mps2);
-                    [
-                        dft(&cs[a..b], &p.taper, planner),
-                        dft(&cf[a..b], &p.taper, planner),
-                    ]
-                })
-                .collect();
-            let mut mat = nalgebra::Matrix3::<f64>::zeros();
-            let mut rhs = nalgebra::Vector3::<f64>::zeros();
-            for u in 0..3 {
-                rhs[u] = p.inner(&cols[u], &p.y);
-                for w in 0..3 {
-                    mat[(u, w)] = p.inner(&cols[u], &cols[w]);
-                }
-            }
-            // the offset's prior is about the grid's answer, the others
-            // about zero
-            // (a zero prior SD holds a correction at zero)
-            for j in 0..3 {
-                let sd = MAP_PRIOR_SD_M[j];
-                let centre = if j == 0 { best.1 } else { 0.0 };
-                if sd > 0.0 {
-                    mat[(j, j)] += sd.powi(-2);
-                    rhs[j] -= sd.powi(-2) * (map.delta_m[j] - centre);
-                } else {
-                    for w in 0..3 {
-                        mat[(j, w)] = 0.0;
-                        mat[(w, j)] = 0.0;
-                    }
-                    mat[(j, j)] = 1.0;
-                    rhs[j] = 0.0;
-                }
-            }
-            let Some(mut step) = mat.lu().solve(&rhs) else {
-                break;
+            // a wheel δ further along meets each feature δ/dx samples
+            // earlier: the response's rate of change per metre
+            let col = |out: &[f64]| -> Vec<f64> {
+                (0..n)
+                    .map(|i| {
+                        let lo = i.saturating_sub(1);
+                        let hi = (i + 1).min(n - 1);
+                        (out[hi] - out[lo]) / ((hi - lo).max(1) as f64) / p.map.dx_m
+                    })
+                    .collect()
             };
+            let cols = spectra_of(&[col(&g.seat_acc_mps2), col(&g.floor_acc_mps2)], planner);
+            // the prior holds the offset near the grid's answer
+            let prior = MAP_PRIOR_SD_M.powi(-2);
+            let info = p.inner(&cols, &cols) + prior;
+            let at = p.map.delta_m;
+            let mut step = (p.inner(&cols, &p.y) - prior * (at - best.1)) / info;
+            if !step.is_finite() {
+                break;
+            }
             // halve a step that leaves the plausible range
-            let mut d = map.delta_m;
+            let mut d = at + step;
             for _ in 0..6 {
-                d = std::array::from_fn(|j| map.delta_m[j] + step[j]);
-                if d.iter().all(|v| v.is_finite() && v.abs() <= MAX_SHIFT_M) {
+                d = at + step;
+                if d.abs() <= MAX_SHIFT_M {
                     break;
                 }
                 step *= 0.5;
             }
-            if !d.iter().all(|v| v.is_finite() && v.abs() <= MAX_SHIFT_M) {
+            if d.abs() > MAX_SHIFT_M {
                 break;
             }
-            map.delta_m = d;
-            g = grooves_at(&map);
-            p.resid = resid_of(&g);
-            p.y = [
-                dft(&p.resid[0][a..b], &p.taper, planner),
-                dft(&p.resid[1][a..b], &p.taper, planner),
-            ];
-            p.map = map;
-            if step.iter().all(|s| s.abs() < 1e-4) {
+            g = set_offset(&mut p, d, planner);
+            if step.abs() < 1e-4 {
                 break;
             }
         }
         // what the panel is fitted to: the record less the grooves alone
         if !known.is_flush() {
             p.resid = resid_of(&relief_at(&p.map, &c));
-            p.y = [
-                dft(&p.resid[0][a..b], &p.taper, planner),
-                dft(&p.resid[1][a..b], &p.taper, planner),
-            ];
+            p.y = spectra_of(&p.resid, planner);
         }
         Some(p)
     }
@@ -501,10 +437,12 @@ impl Prepared {
             });
             let road = road_of(n, &self.map, |x| p.panel_height_m(x));
             let r = veh.run(&road);
-            out[j] = [
-                dft(&r.seat_acc_mps2[self.span.clone()], &self.taper, planner),
-                dft(&r.floor_acc_mps2[self.span.clone()], &self.taper, planner),
-            ];
+            out[j] = spectra(
+                [&r.seat_acc_mps2, &r.floor_acc_mps2],
+                &self.span,
+                &self.taper,
+                planner,
+            );
         }
         out
     }
@@ -531,7 +469,7 @@ impl Prepared {
 fn normal_equations(
     prepared: &[Prepared],
     bases: &[[[Vec<Complex64>; 2]; 2]],
-    y_of: &dyn Fn(usize) -> [Vec<Complex64>; 2],
+    ys: &[&[Vec<Complex64>; 2]],
 ) -> ([[f64; 2]; 2], [f64; 2]) {
     let mut a = [[0.0; 2]; 2];
     let mut b = [0.0; 2];
@@ -541,9 +479,9 @@ fn normal_equations(
             Direction::Forward => [0, 1],
             Direction::Backward => [1, 0],
         };
-        let y = y_of(i);
+        let y = ys[i];
         for u in 0..2 {
-            b[col[u]] += p.inner(&s[u], &y);
+            b[col[u]] += p.inner(&s[u], y);
             for w in 0..2 {
                 a[col[u]][col[w]] += p.inner(&s[u], &s[w]);
             }
@@ -567,9 +505,9 @@ fn solve2(a: [[f64; 2]; 2], b: [f64; 2]) -> Option<[f64; 2]> {
 fn fit_at(
     prepared: &[Prepared],
     bases: &[[[Vec<Complex64>; 2]; 2]],
-    y_of: &dyn Fn(usize) -> [Vec<Complex64>; 2],
+    ys: &[&[Vec<Complex64>; 2]],
 ) -> Option<([f64; 2], f64)> {
-    let (a, b) = normal_equations(prepared, bases, y_of);
+    let (a, b) = normal_equations(prepared, bases, ys);
     // a direction without passes leaves its level to the other's: the
     // matrix is still regular (each pass sees both edges)
     let h = solve2(a, b)?;
@@ -592,8 +530,8 @@ pub fn fit_panel(
     let fs = passes[0].1.fs_hz;
     let veh = Discrete::new(params, 1.0 / fs).ok()?;
     let mut planner = FftPlanner::new();
-    let first = (EDGE_MIN_M / EDGE_STEP_M).round() as usize;
-    let all_edges: Vec<f64> = (first..=((c.approach_m / EDGE_STEP_M).floor() as usize))
+    let nearest = (EDGE_MIN_M / EDGE_STEP_M).round() as usize;
+    let all_edges: Vec<f64> = (nearest..=((c.approach_m / EDGE_STEP_M).floor() as usize))
         .map(|i| i as f64 * EDGE_STEP_M)
         .collect();
     // in rounds: each fits the position maps with the panel the round
@@ -621,7 +559,7 @@ pub fn fit_panel(
                 .collect(),
             None => all_edges.clone(),
         };
-        let y_meas = |i: usize| prepared[i].y.clone();
+        let y_meas: Vec<&[Vec<Complex64>; 2]> = prepared.iter().map(|p| &p.y).collect();
         let mut best: Option<(f64, [f64; 2], f64, Bases)> = None;
         for &e in &edges {
             let bases: Vec<_> = prepared
@@ -742,13 +680,11 @@ fn bootstrap(
                     .iter()
                     .map(|v| v + sd * noise.normal())
                     .collect();
-                [
-                    dft(&seat[p.span.clone()], &p.taper, planner),
-                    dft(&floor[p.span.clone()], &p.taper, planner),
-                ]
+                spectra([&seat, &floor], &p.span, &p.taper, planner)
             })
             .collect();
-        let (hr, _) = fit_at(prepared, bases, &|i| ys[i].clone())?;
+        let ys: Vec<&[Vec<Complex64>; 2]> = ys.iter().collect();
+        let (hr, _) = fit_at(prepared, bases, &ys)?;
         draws[0].push(hr[0]);
         draws[1].push(hr[1]);
     }
