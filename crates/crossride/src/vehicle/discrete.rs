@@ -134,6 +134,36 @@ impl Discrete {
         out
     }
 
+    /// [`Discrete::run`], the level road (height 0) before the first
+    /// nonzero height not recursed: the car rests on it, the state stays
+    /// zero, and the outputs there are the rest outputs. The same outputs
+    /// as the whole run (up to the sign of a zero); a record that begins
+    /// seconds ahead of a crossing costs what the crossing does.
+    pub fn run_from_rest(&self, road_m: &[f64]) -> Outputs {
+        let start = road_m
+            .iter()
+            .position(|h| *h != 0.0)
+            .unwrap_or(road_m.len())
+            .saturating_sub(1);
+        if start == 0 {
+            return self.run(road_m);
+        }
+        let rest = self.run(&[0.0]);
+        let tail = self.run(&road_m[start..]);
+        let join = |r: &[f64], t: Vec<f64>| {
+            let mut v = vec![r[0]; start];
+            v.extend(t);
+            v
+        };
+        Outputs {
+            seat_acc_mps2: join(&rest.seat_acc_mps2, tail.seat_acc_mps2),
+            floor_acc_mps2: join(&rest.floor_acc_mps2, tail.floor_acc_mps2),
+            tire_force_n: join(&rest.tire_force_n, tail.tire_force_n),
+            suspension_defl_m: join(&rest.suspension_defl_m, tail.suspension_defl_m),
+            tire_defl_m: join(&rest.tire_defl_m, tail.tire_defl_m),
+        }
+    }
+
     /// Seat acceleration only, into `out` (no allocation beyond `out`).
     pub fn run_seat(&self, road_m: &[f64], out: &mut Vec<f64>) {
         out.clear();
@@ -226,6 +256,37 @@ mod tests {
         assert!(out.seat_acc_mps2.last().unwrap().abs() < 1e-9);
         // Acceleration transfer at DC is zero.
         assert!(d.seat_response(0.0).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_from_rest_is_the_whole_run() {
+        // level road, then a bump and a step: the fast path skips the level
+        // stretch, the slow one recurses through it
+        let mut road = vec![0.0; 6000];
+        for (i, h) in road.iter_mut().enumerate().skip(4000) {
+            *h = if i < 4300 {
+                0.02 * ((i - 4000) as f64 / 300.0)
+            } else {
+                -0.015
+            };
+        }
+        let d = Discrete::new(&QuarterCarParams::default(), 1e-3).unwrap();
+        let (fast, slow) = (d.run_from_rest(&road), d.run(&road));
+        for (a, b) in [
+            (&fast.seat_acc_mps2, &slow.seat_acc_mps2),
+            (&fast.floor_acc_mps2, &slow.floor_acc_mps2),
+            (&fast.tire_force_n, &slow.tire_force_n),
+            (&fast.suspension_defl_m, &slow.suspension_defl_m),
+            (&fast.tire_defl_m, &slow.tire_defl_m),
+        ] {
+            assert_eq!(a.len(), b.len());
+            // equal as numbers (a zero may differ in sign)
+            assert!(a.iter().zip(b).all(|(x, y)| x == y), "outputs differ");
+        }
+        assert!(
+            slow.seat_acc_mps2[4100].abs() > 0.01,
+            "the road moves the car"
+        );
     }
 
     #[test]
