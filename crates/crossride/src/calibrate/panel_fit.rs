@@ -276,7 +276,7 @@ impl Prepared {
                     0.0
                 }
             });
-            veh.run(&road)
+            veh.run_from_rest(&road)
         };
         let grooves_at = |map: &PositionMap| relief_at(map, &with_known);
         let resid_of = |g: &crate::vehicle::Outputs| {
@@ -436,7 +436,7 @@ impl Prepared {
                 exit_m: panel.1,
             });
             let road = road_of(n, &self.map, |x| p.panel_height_m(x));
-            let r = veh.run(&road);
+            let r = veh.run_from_rest(&road);
             out[j] = spectra(
                 [&r.seat_acc_mps2, &r.floor_acc_mps2],
                 &self.span,
@@ -516,13 +516,27 @@ fn fit_at(
 
 /// Fit the panel of one crossing from its passes (`passes` with their
 /// records), with the calibrated vehicle `params` and the crossing's
-/// roughness `k` (for the weights and the bootstrap's surfaces). None when
-/// no pass can be used.
+/// roughness `k` (for the weights and the bootstrap's surfaces), its
+/// interval from [`PANEL_BOOTSTRAP`] resamples. None when no pass can be
+/// used.
 pub fn fit_panel(
     passes: &[(&CrossingPass, &Segment)],
     params: &QuarterCarParams,
     k: f64,
     seed: u64,
+) -> Option<PanelFit> {
+    fit_panel_reps(passes, params, k, seed, PANEL_BOOTSTRAP)
+}
+
+/// [`fit_panel`] with `reps` bootstrap resamples; with none the levels
+/// come without an interval (NaN bounds), for a caller that needs the
+/// estimate alone (the diagnosis's held-out fits).
+pub fn fit_panel_reps(
+    passes: &[(&CrossingPass, &Segment)],
+    params: &QuarterCarParams,
+    k: f64,
+    seed: u64,
+    reps: usize,
 ) -> Option<PanelFit> {
     type Bases = Vec<[[Vec<Complex64>; 2]; 2]>;
     let (first, _) = passes.first()?;
@@ -586,6 +600,11 @@ pub fn fit_panel(
         known = Some(fit);
     }
     let (mut fit, prepared, bases) = out?;
+    if reps == 0 {
+        fit.start_ci95_m = [f64::NAN; 2];
+        fit.end_ci95_m = [f64::NAN; 2];
+        return Some(fit);
+    }
     let h = [fit.start_m, fit.end_m];
     let ci = bootstrap(
         &prepared,
@@ -596,6 +615,7 @@ pub fn fit_panel(
         params,
         k,
         seed,
+        reps,
         &mut planner,
     )?;
     fit.start_ci95_m = ci[0];
@@ -619,6 +639,7 @@ fn bootstrap(
     params: &QuarterCarParams,
     k: f64,
     seed: u64,
+    reps: usize,
     planner: &mut FftPlanner<f64>,
 ) -> Option<[[f64; 2]; 2]> {
     let veh = Discrete::new(params, 1.0 / prepared[0].fs_hz).ok()?;
@@ -641,7 +662,7 @@ fn bootstrap(
         + pre_m
         + 1.0;
     let mut draws: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    for r in 0..PANEL_BOOTSTRAP as u64 {
+    for r in 0..reps as u64 {
         let mut rng = Stream::new(seed ^ 0x70616e656c, r);
         let mut surfaces = Vec::with_capacity(2);
         for _ in 0..2 {

@@ -77,15 +77,21 @@ pub fn fit_panels(
                 .filter(|((c, _), _)| c.place_id == *id)
                 .map(|((c, _), s)| (c, s))
                 .collect();
-            let k = match inp.crossings.iter().find(|c| c.0.place_id == *id)?.1 {
-                Some(Severity::L) => 5.0,
-                Some(Severity::M) | None => 6.0,
-                Some(Severity::H) => 7.0,
-            };
+            let k = nominal_k(inp.crossings.iter().find(|c| c.0.place_id == *id)?.1);
             let f = fit_panel(&passes, params, k, seed + i as u64)?;
             Some((id.to_string(), f))
         })
         .collect()
+}
+
+/// The k a panel fit weights its bins with: the middle of the crossing's
+/// rating class (6 when unrated); the fit is not sensitive to it.
+pub fn nominal_k(rating: Option<Severity>) -> f64 {
+    match rating {
+        Some(Severity::L) => 5.0,
+        Some(Severity::M) | None => 6.0,
+        Some(Severity::H) => 7.0,
+    }
 }
 
 /// The model k is matched with: the extension when it is linear (k then
