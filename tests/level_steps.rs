@@ -9,15 +9,29 @@
 mod common;
 use crossride::calibrate::calibration::{calibrate, CaptureData};
 use crossride::calibrate::record::CalibrateConfig;
+use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
 use crossride::places::{analyze, Catalog, PassConfig};
 use serde_json::Value;
 
 struct Day {
     truth: Value,
     cal: crossride::calibrate::calibration::Calibration,
+    diagnosis: Diagnosis,
+}
+
+/// What the day's captures give.
+enum Run {
+    /// The calibration (full settings), then the diagnosis with it.
+    Calibrate,
+    /// The diagnosis alone, which calibrates with its own settings.
+    DiagnoseOnly,
 }
 
 fn day(seed: u64, effect: Option<&str>) -> Day {
+    day_run(seed, effect, Run::Calibrate)
+}
+
+fn day_run(seed: u64, effect: Option<&str>, run: Run) -> Day {
     let dir = tempfile::tempdir().unwrap();
     let seed = seed.to_string();
     let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
@@ -37,8 +51,47 @@ fn day(seed: u64, effect: Option<&str>) -> Day {
         passes: &passes,
         latency: summary.latency_fit.as_ref(),
     }];
-    let cal = calibrate(&data, &cat, &CalibrateConfig::default()).unwrap();
-    Day { truth, cal }
+    let (cal, diagnosis) = match run {
+        Run::Calibrate => {
+            let cal = calibrate(&data, &cat, &CalibrateConfig::default()).unwrap();
+            let d = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
+            (cal, d)
+        }
+        Run::DiagnoseOnly => {
+            let cfg = CalibrateConfig {
+                mc_runs: 4,
+                bootstrap: 4,
+                table_runs: 2,
+                table_speeds_kmh: vec![30.0],
+                ..CalibrateConfig::default()
+            };
+            let cal = calibrate(&data, &cat, &cfg).unwrap();
+            let d = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
+            (cal, d)
+        }
+    };
+    Day {
+        truth,
+        cal,
+        diagnosis,
+    }
+}
+
+/// The truth's level at the edge `start` (the low-x edge, met first along
+/// the road bearing) or the other, of crossing `id`.
+fn truth_level(d: &Day, id: &str, start: bool) -> f64 {
+    let p = d.truth["places"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == id)
+        .unwrap();
+    let k = if start {
+        "height_lo_x_m"
+    } else {
+        "height_hi_x_m"
+    };
+    p["panel"][k].as_f64().unwrap()
 }
 
 /// One crossing: id, truth k, truth level at the low-x and high-x edge,
@@ -78,6 +131,23 @@ fn flush_and_stepped_panels_are_told_apart() {
         let flush = s.spawn(|| day(2024, None));
         let stepped = day(7, Some("level_step:0.04"));
         let flush = flush.join().unwrap();
+        assert_eq!(
+            flush.diagnosis.cause_name(),
+            "none",
+            "{:?}",
+            flush.diagnosis.candidates
+        );
+        assert_eq!(stepped.diagnosis.cause_name(), "level_step");
+        for (id, t, h, ci) in steps_against_truth(&stepped) {
+            // the named steps are the truth's, within their interval
+            if t != 0.0 {
+                assert!(h * t > 0.0, "{id}: truth {t}, fitted {h}");
+                assert!(
+                    (ci[0] - 0.005..=ci[1] + 0.005).contains(&t),
+                    "{id}: truth {t}, fitted {h} {ci:?}"
+                );
+            }
+        }
         for (id, _, t, f, _) in crossings(&flush) {
             assert_eq!(t, [0.0, 0.0]);
             // measured: 11 mm at worst (C6, k 7.0)
@@ -102,4 +172,69 @@ fn flush_and_stepped_panels_are_told_apart() {
         }
         assert!(stepped_seen >= 1);
     });
+}
+
+/// The diagnosis on one day: its level_step candidate's steps against the
+/// truth, each as (id, truth at the fitted step's edge, fitted, interval).
+fn steps_against_truth(d: &Day) -> Vec<(String, f64, f64, [f64; 2])> {
+    let ls = d
+        .diagnosis
+        .candidates
+        .iter()
+        .find(|c| c.cause == "level_step")
+        .expect("a level_step candidate");
+    ls.per_place
+        .iter()
+        .map(|p| {
+            let start = p.height_m == p.panel.start_m;
+            (
+                p.id.clone(),
+                truth_level(d, &p.id, start),
+                p.height_m,
+                p.ci95,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn diagnose_names_level_steps_on_step_days() {
+    // steps of 1 to 3 cm and of 2 to 6 cm, either sign, at about half the
+    // crossings (the synthesizer draws them; only this test reads them)
+    let runs: Vec<(u64, &str)> = vec![
+        (61, "level_step:0.03"),
+        (62, "level_step:0.06"),
+        (63, "level_step:0.03"),
+        (64, "level_step:0.06"),
+        (65, "level_step:0.03"),
+        (66, "level_step:0.06"),
+    ];
+    let mut named = 0;
+    let (mut held, mut stepped) = (0, 0);
+    for (seed, effect) in &runs {
+        let d = day_run(*seed, Some(effect), Run::DiagnoseOnly);
+        let cause = d.diagnosis.cause_name();
+        eprintln!("seed {seed} {effect}: {cause}");
+        if cause == "level_step" {
+            named += 1;
+        }
+        for (id, t, h, ci) in steps_against_truth(&d) {
+            eprintln!(
+                "  {id}: truth {t:+.4} fitted {h:+.4} [{:+.4}, {:+.4}]",
+                ci[0], ci[1]
+            );
+            if t != 0.0 {
+                stepped += 1;
+                if (ci[0] - 0.005..=ci[1] + 0.005).contains(&t) {
+                    held += 1;
+                }
+            }
+        }
+    }
+    eprintln!("named on {named}/6; steps held {held}/{stepped}");
+    assert!(named >= 5, "level_step named on {named} of 6 step days");
+    assert!(
+        held * 10 >= stepped * 8,
+        "{held} of {stepped} stepped crossings held"
+    );
 }

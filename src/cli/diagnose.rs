@@ -111,6 +111,24 @@ fn print_human(d: &Diagnosis) {
             if c.selected { "  <- selected" } else { "" }
         );
     }
+    if let Some(c) = d.candidates.iter().find(|c| !c.per_place.is_empty()) {
+        println!("{} per place (m, 95 %; * material):", c.cause);
+        for s in &c.per_place {
+            println!(
+                "  {:<8} {:+.4} [{:+.4}, {:+.4}] edge {:.2}  lanes alone {:+.4} edge {:.2}, {:+.4} edge {:.2}{}",
+                s.id,
+                s.height_m,
+                s.ci95[0],
+                s.ci95[1],
+                s.panel.edge_m,
+                s.lanes_m[0],
+                s.lane_edges_m[0],
+                s.lanes_m[1],
+                s.lane_edges_m[1],
+                if s.material { " *" } else { "" }
+            );
+        }
+    }
     println!("evidence:");
     for e in &d.evidence {
         println!("  - {e}");

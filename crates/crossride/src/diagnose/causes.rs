@@ -15,14 +15,17 @@
 //! | [`GpsLatencyCause`] | `latency_s` | all with a GPS-only window |
 //! | [`DamperAsymmetryCause`] | `rebound_to_compression` | all |
 //! | [`WheelLiftoffCause`] | `static_deflection_m` | where the linear tire pulls |
+//! | [`LevelStepCause`] | `level_step_m` (per crossing: its panel) | crossings |
 
 use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
+pub use super::level_step::LevelStepCause;
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, lanes, profile_value};
 use super::spectrum::{floor_gain2, ApproachSpectrum};
 pub use super::table::{CauseName, CauseTable, Column};
-use super::Parameter;
+use super::{Parameter, PlaceStep};
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
+use crate::vehicle::QuarterCarParams;
 use rayon::prelude::*;
 
 /// A receiver's nominal output latency, s: NMEA receivers emit the fix's
@@ -86,6 +89,22 @@ pub trait Cause: Sync {
     fn evidence(&self, _t: &CauseTable) -> Vec<String> {
         Vec::new()
     }
+    /// Event `i` simulated with column `col` on `vehicle`, preprocessed.
+    /// Default: the column's extension over the catalogue's relief.
+    fn simulate_column(
+        &self,
+        ctx: &Context,
+        i: usize,
+        col: &Column,
+        vehicle: &QuarterCarParams,
+    ) -> Option<Sim> {
+        ctx.events[i].simulate(&col.spec(vehicle))
+    }
+    /// The parameter place by place, for a cause whose parameter is a
+    /// place's own (default: none).
+    fn per_place(&self) -> Vec<PlaceStep> {
+        Vec::new()
+    }
     /// Is the fitted parameter far enough from the base model to matter?
     /// Default: yes (the held-out gain decides).
     fn material(&self, _p: &Parameter) -> Result<(), String> {
@@ -120,14 +139,17 @@ pub trait Cause: Sync {
     }
 }
 
-/// Every cause the library knows, in the order of [`super::CAUSES`].
-pub fn all_causes() -> Vec<Box<dyn Cause>> {
+/// Every cause the library knows, in the order of [`super::CAUSES`]; the
+/// level step comes fitted to the day's crossings
+/// ([`LevelStepCause::fit`]).
+pub fn all_causes(level_step: LevelStepCause) -> Vec<Box<dyn Cause>> {
     vec![
         Box::new(WheelbaseCause),
         Box::new(TireEnvelopeCause),
         Box::new(GpsLatencyCause),
         Box::new(DamperAsymmetryCause),
         Box::new(WheelLiftoffCause),
+        Box::new(level_step),
     ]
 }
 
@@ -606,7 +628,10 @@ mod tests {
 
     #[test]
     fn cause_names_are_the_serde_names_in_the_order_tried() {
-        let names: Vec<&str> = all_causes().iter().map(|c| c.name().as_str()).collect();
+        let names: Vec<&str> = all_causes(LevelStepCause::default())
+            .iter()
+            .map(|c| c.name().as_str())
+            .collect();
         assert_eq!(names, super::super::CAUSES);
         for c in CauseName::ALL {
             assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{c}\""));

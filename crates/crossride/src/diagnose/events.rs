@@ -304,31 +304,28 @@ impl Event {
     /// The model is at rest on level road until the relief begins, so only
     /// the samples from there on are simulated.
     pub fn simulate(&self, spec: &ModelSpec) -> Option<Sim> {
-        let out = spec
-            .simulate(
-                &self.relief_m[self.lead..],
-                1.0 / self.fs_hz,
-                self.speed_mps,
-            )
-            .ok()?;
-        Some(self.sim_of(self.pad(out, spec.vehicle.static_tire_load_n())))
+        self.simulate_relief(spec, &self.relief_m)
     }
 
-    /// Outputs from `lead` on, padded with the state at rest before it.
-    fn pad(&self, out: Outputs, static_n: f64) -> Outputs {
-        let n = self.lead;
-        let pre = |v: Vec<f64>, x: f64| {
-            let mut p = vec![x; n];
-            p.extend(v);
-            p
-        };
-        Outputs {
-            seat_acc_mps2: pre(out.seat_acc_mps2, 0.0),
-            floor_acc_mps2: pre(out.floor_acc_mps2, 0.0),
-            tire_force_n: pre(out.tire_force_n, static_n),
-            suspension_defl_m: pre(out.suspension_defl_m, 0.0),
-            tire_defl_m: pre(out.tire_defl_m, 0.0),
-        }
+    /// Simulate `spec` over `relief_m` (one height per sample of the
+    /// record, m) instead of the catalogue's relief, preprocessed like the
+    /// measurement; at rest on level road until the relief begins.
+    pub fn simulate_relief(&self, spec: &ModelSpec, relief_m: &[f64]) -> Option<Sim> {
+        let lead = relief_m
+            .iter()
+            .position(|h| *h != 0.0)
+            .unwrap_or(0)
+            .saturating_sub(1);
+        let out = spec
+            .simulate(&relief_m[lead..], 1.0 / self.fs_hz, self.speed_mps)
+            .ok()?;
+        Some(self.sim_of(pad(out, lead, spec.vehicle.static_tire_load_n())))
+    }
+
+    /// Distance of the front wheel from the window start at sample `i`, m
+    /// (as the window was placed).
+    pub fn x_m(&self, i: usize) -> f64 {
+        self.speed_mps * (self.t0_s + i as f64 / self.fs_hz - self.t_window_s)
     }
 
     /// Preprocess a simulation's outputs.
@@ -480,6 +477,22 @@ impl Event {
     /// Speed, km/h.
     pub fn kmh(&self) -> f64 {
         self.speed_mps * 3.6
+    }
+}
+
+/// Outputs from sample `n` on, padded with the state at rest before it.
+fn pad(out: Outputs, n: usize, static_n: f64) -> Outputs {
+    let pre = |v: Vec<f64>, x: f64| {
+        let mut p = vec![x; n];
+        p.extend(v);
+        p
+    };
+    Outputs {
+        seat_acc_mps2: pre(out.seat_acc_mps2, 0.0),
+        floor_acc_mps2: pre(out.floor_acc_mps2, 0.0),
+        tire_force_n: pre(out.tire_force_n, static_n),
+        suspension_defl_m: pre(out.suspension_defl_m, 0.0),
+        tire_defl_m: pre(out.tire_defl_m, 0.0),
     }
 }
 

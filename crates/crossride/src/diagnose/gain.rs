@@ -3,7 +3,7 @@
 //! the relief residual; the window placement error for gps_latency), and its
 //! figure.
 
-use super::causes::{CauseName, CauseTable, Context};
+use super::causes::{Cause, CauseName, CauseTable, Context};
 use super::events;
 use super::selection::Judgement;
 use super::Gain;
@@ -12,7 +12,13 @@ use crate::vehicle::extended::ModelSpec;
 
 /// Held-out gains of the selected cause: seat NRMSE and a_wz relative error
 /// (model causes), window placement error (gps_latency).
-pub fn gains(ctx: &Context, t: &CauseTable, j: &Judgement, model: &ModelSpec) -> Vec<Gain> {
+pub fn gains(
+    ctx: &Context,
+    cause: &dyn Cause,
+    t: &CauseTable,
+    j: &Judgement,
+    model: &ModelSpec,
+) -> Vec<Gain> {
     let mk = |metric: &str, base: f64, ext: f64| Gain {
         metric: metric.into(),
         base,
@@ -33,8 +39,7 @@ pub fn gains(ctx: &Context, t: &CauseTable, j: &Judgement, model: &ModelSpec) ->
         .filter_map(|(&i, &c)| {
             let e = &ctx.events[i];
             let bs = ctx.base.scores[i]?;
-            let spec = t.columns[c].spec(&model.vehicle);
-            let s = e.simulate(&spec)?;
+            let s = cause.simulate_column(ctx, i, &t.columns[c], &model.vehicle)?;
             let sh = e.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let es = e.score(&s, sh, true);
             let m = e.awz_measured_mps2;

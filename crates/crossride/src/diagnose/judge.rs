@@ -20,6 +20,8 @@ pub struct Judged {
     pub material: Option<Result<(), String>>,
     /// What the cause's table shows beyond the test.
     pub evidence: Vec<String>,
+    /// The parameter place by place, for a place's own parameter.
+    pub per_place: Vec<super::PlaceStep>,
 }
 
 /// Build, judge and fit every cause; `lap` hears each table's seconds.
@@ -50,6 +52,7 @@ pub fn judge_all(
                 parameter,
                 material,
                 evidence,
+                per_place: cause.per_place(),
             }
         })
         .collect()
@@ -98,6 +101,7 @@ pub fn candidates(
             selected: false,
             parameter: jd.parameter.clone(),
             note,
+            per_place: jd.per_place.clone(),
         });
     }
     (out, present)

@@ -12,6 +12,7 @@
 //! | [`residuals`] | the base model on every event and its residual structure (numbers, figures) |
 //! | [`table`] | [`CauseName`], a cause's grid of extensions and their scores on every event |
 //! | [`causes`] | the [`causes::Cause`] trait and one type per candidate cause |
+//! | [`level_step`] | the level step cause: each crossing's panel, judged at held-out speeds |
 //! | [`selection`] | folds (other places and speeds), fit, bootstrap interval, Wilcoxon test |
 //! | [`spectrum`] | the floor's spectrum on the approach road, where a footprint shows |
 //!
@@ -25,6 +26,7 @@ pub mod causes;
 pub mod events;
 mod gain;
 mod judge;
+pub mod level_step;
 mod rank;
 mod refit;
 pub mod residuals;
@@ -33,6 +35,7 @@ pub mod spectrum;
 pub mod table;
 
 use crate::calibrate::calibration::{calibrate, CalibrateConfig, Calibration, CaptureData};
+use crate::calibrate::panel_fit::PanelFit;
 use crate::figure::Figure;
 use crate::places::Catalog;
 use crate::vehicle::extended::ModelSpec;
@@ -40,12 +43,13 @@ use serde::{Deserialize, Serialize};
 pub use table::CauseName;
 
 /// The causes the library knows, in the order they are tried.
-pub const CAUSES: [&str; 5] = [
+pub const CAUSES: [&str; 6] = [
     CauseName::Wheelbase.as_str(),
     CauseName::TireEnvelope.as_str(),
     CauseName::GpsLatency.as_str(),
     CauseName::DamperAsymmetry.as_str(),
     CauseName::WheelLiftoff.as_str(),
+    CauseName::LevelStep.as_str(),
 ];
 
 /// A fitted parameter with its 95 % interval.
@@ -57,6 +61,29 @@ pub struct Parameter {
     pub value: f64,
     /// `[lo, hi]`.
     pub ci95: [f64; 2],
+}
+
+/// A cause's parameter at one place (the level step of one crossing).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlaceStep {
+    /// Catalogue id.
+    pub id: String,
+    /// The larger of the panel's two steps against the road, m (positive:
+    /// the panel raised).
+    pub height_m: f64,
+    /// Its 95 % interval, m.
+    pub ci95: [f64; 2],
+    /// The same edge's level fitted on each lane's passes alone (along
+    /// and against the road bearing), m.
+    pub lanes_m: [f64; 2],
+    /// The panel's edge each lane's passes alone find, m outside the
+    /// outer rails.
+    pub lane_edges_m: [f64; 2],
+    /// At least the material step, clear of a flush panel, and found by
+    /// both lanes' passes alone, at its edge?
+    pub material: bool,
+    /// The whole panel fit: edge, both levels with intervals, passes.
+    pub panel: PanelFit,
 }
 
 /// One candidate cause, fitted and judged on held-out passes.
@@ -74,6 +101,10 @@ pub struct CandidateResult {
     pub parameter: Option<Parameter>,
     /// Why it could not be fitted or judged, if so.
     pub note: Option<String>,
+    /// Its parameter place by place, for a cause whose parameter is a
+    /// place's own (`level_step`: every crossing's step).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_place: Vec<PlaceStep>,
 }
 
 /// The gain of the selected extension on held-out passes.
@@ -97,6 +128,10 @@ pub struct Diagnosis {
     pub cause: Option<CauseName>,
     /// The selected cause's parameter (null for `none`).
     pub parameter: Option<Parameter>,
+    /// The selected cause's parameter place by place, when it is a
+    /// place's own (`level_step`); empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_place: Vec<PlaceStep>,
     /// The evidence, as sentences with figures.
     pub evidence: Vec<String>,
     /// Every candidate tried.
@@ -227,7 +262,8 @@ pub fn diagnose(
 
 /// [`diagnose`], telling `lap` the wall-clock seconds of each step as it
 /// ends: `prepare` (events, and the vehicle fit when no calibration is
-/// given), `base_and_residuals`, `table CAUSE` per cause, `judge`, `rank`,
+/// given), `base_and_residuals`, `panels` (the crossings' panel fits of
+/// the level step), `table CAUSE` per cause, `judge`, `rank`,
 /// `refit` (`crossride diagnose --timings` prints them).
 ///
 /// # Errors
@@ -265,16 +301,28 @@ pub fn diagnose_timed(
         seed: cfg.seed,
         ..CalibrateConfig::default()
     };
-    let vehicle = match calibration {
-        Some(c) => c.vehicle_params.clone(),
+    let fitted;
+    let calibration = match calibration {
+        Some(c) => Some(c),
         None => match calibrate(data, catalog, &cc) {
-            Ok(c) => c.vehicle_params,
+            Ok(c) => {
+                fitted = c;
+                Some(&fitted)
+            }
             Err(e) => {
                 notes.push(format!("calibration failed ({e}); Table 2 vehicle used"));
-                crate::vehicle::QuarterCarParams::default()
+                None
             }
         },
     };
+    let vehicle = calibration.map_or_else(Default::default, |c| c.vehicle_params.clone());
+    // the calibration's panels, fitted on all of a crossing's passes with
+    // this vehicle, are the level step's own full fits
+    let panels: std::collections::BTreeMap<String, PanelFit> = calibration
+        .iter()
+        .flat_map(|c| &c.crossings)
+        .filter_map(|(id, f)| Some((id.clone(), f.panel.clone()?)))
+        .collect();
     laps.lap("prepare");
     let base = residuals::Base::run(&events, &ModelSpec::base(vehicle));
     let (resid, mut figures) = residuals::analyse(&events, &base);
@@ -288,18 +336,33 @@ pub fn diagnose_timed(
         base: &base,
         latency: crate::places::latency::pool(&latencies),
     };
-    let folds = selection::folds(&selection::cells(&events));
-    let causes = causes::all_causes();
+    let cells = selection::cells(&events);
+    let folds = selection::folds(&cells);
+    let level_step = causes::LevelStepCause::fit(
+        data,
+        catalog,
+        &events,
+        &cells,
+        &base.spec.vehicle,
+        &panels,
+        cfg.seed,
+    );
+    laps.lap("panels");
+    let causes = causes::all_causes(level_step);
     let judged = judge::judge_all(&ctx, &causes, &folds, cfg, &mut *laps.hook);
     laps.restart();
     let (mut candidates, present) = judge::candidates(&judged, cfg, events.len());
     laps.lap("judge");
-    let present = rank::rank(&ctx, &judged, &mut candidates, present, &folds);
+    let present = rank::rank(&ctx, &causes, &judged, &mut candidates, present, &folds);
     let ranking: Vec<CauseName> = present.iter().map(|(_, i)| candidates[*i].cause).collect();
     laps.lap("rank");
     let mut evidence = resid.evidence.clone();
     evidence.extend(judged.iter().flat_map(|j| j.evidence.iter().cloned()));
     let k = judge::in_play(&judged);
+    let per_place = present
+        .first()
+        .map(|&(_, ci)| candidates[ci].per_place.clone())
+        .unwrap_or_default();
     let (cause, parameter, model, gain, heldout_passes) = match present.first() {
         Some(&(_, ci)) => {
             candidates[ci].selected = true;
@@ -325,7 +388,7 @@ pub fn diagnose_timed(
             candidates[ci].parameter = r.parameter.clone();
             evidence.extend(r.evidence);
             notes.extend(r.notes);
-            let gain = gain::gains(&ctx, &jd.table, j, &r.model);
+            let gain = gain::gains(&ctx, causes[ci].as_ref(), &jd.table, j, &r.model);
             evidence.push(format!(
                 "{}: held-out error {:.1} % lower over {} passes at other places and speeds than the fit (Wilcoxon one-sided p = {:.2e} after Bonferroni ×{k})",
                 jd.table.cause,
@@ -361,6 +424,7 @@ pub fn diagnose_timed(
     Ok(Diagnosis {
         cause,
         parameter,
+        per_place,
         evidence,
         candidates,
         gain,

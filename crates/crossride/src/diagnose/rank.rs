@@ -6,7 +6,7 @@
 //! outranked the true cause on wheelbase and tire-envelope days; ranked
 //! near the front wheel's grooves only, on a wheelbase day.
 
-use super::causes::{CauseName, CauseTable, Context};
+use super::causes::{Cause, CauseName, Context};
 use super::events;
 use super::judge::Judged;
 use super::selection;
@@ -16,6 +16,7 @@ use super::CandidateResult;
 /// notes say what each was ranked on.
 pub fn rank(
     ctx: &Context,
+    causes: &[Box<dyn Cause>],
     judged: &[Judged],
     candidates: &mut [CandidateResult],
     mut present: Vec<(f64, usize)>,
@@ -25,7 +26,7 @@ pub fn rank(
         for (g, ci) in present.iter_mut() {
             let t = &judged[*ci].table;
             if t.cause != CauseName::GpsLatency {
-                *g = hp_gain(ctx, t, folds);
+                *g = hp_gain(ctx, causes[*ci].as_ref(), &judged[*ci], folds);
                 candidates[*ci].note = Some(format!(
                     "{}; ranked on the held-out floor residual above 20 Hz: {:.1} % lower",
                     candidates[*ci].note.clone().unwrap_or_default(),
@@ -38,10 +39,16 @@ pub fn rank(
     present
 }
 
-/// Held-out gain in [`events::Event::hp_score`] of the
-/// cause of table `t`: each fold's column fitted on its training cell, on
-/// every event of its test cell.
-fn hp_gain(ctx: &Context, t: &CauseTable, folds: &[(Vec<usize>, Vec<usize>)]) -> f64 {
+/// Held-out gain in [`events::Event::hp_score`] of `cause` (judged as
+/// `jd`): each fold's column fitted on its training cell, on every event of
+/// its test cell.
+fn hp_gain(
+    ctx: &Context,
+    cause: &dyn Cause,
+    jd: &Judged,
+    folds: &[(Vec<usize>, Vec<usize>)],
+) -> f64 {
+    let t = &jd.table;
     use rayon::prelude::*;
     let jobs: Vec<(usize, usize)> = folds
         .iter()
@@ -54,7 +61,7 @@ fn hp_gain(ctx: &Context, t: &CauseTable, folds: &[(Vec<usize>, Vec<usize>)]) ->
             let ev = &ctx.events[i];
             let base = ctx.base.sims[i].as_ref()?;
             let b = ev.hp_score(base, ctx.base.shifts[i]);
-            let s = ev.simulate(&t.columns[c].spec(&ctx.base.spec.vehicle))?;
+            let s = cause.simulate_column(ctx, i, &t.columns[c], &ctx.base.spec.vehicle)?;
             let sh = ev.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let e = ev.hp_score(&s, sh);
             (b.is_finite() && e.is_finite()).then_some((b, e))

@@ -64,8 +64,10 @@ pub fn refit_selected(
         evidence: Vec::new(),
         notes: Vec::new(),
     };
-    // A latency leaves the vehicle alone: nothing to refit.
-    if t.cause == CauseName::GpsLatency {
+    // A latency leaves the vehicle alone, and a panel's step is met on
+    // the crossings only while the vehicle is fitted on the bumps: nothing
+    // to refit.
+    if matches!(t.cause, CauseName::GpsLatency | CauseName::LevelStep) {
         return out;
     }
     let refit = |ext: &Extension| {

@@ -21,16 +21,19 @@ pub enum CauseName {
     DamperAsymmetry,
     /// The wheel leaving the road.
     WheelLiftoff,
+    /// A crossing panel above or below the road.
+    LevelStep,
 }
 
 impl CauseName {
     /// Every cause, in the order they are tried.
-    pub const ALL: [CauseName; 5] = [
+    pub const ALL: [CauseName; 6] = [
         CauseName::Wheelbase,
         CauseName::TireEnvelope,
         CauseName::GpsLatency,
         CauseName::DamperAsymmetry,
         CauseName::WheelLiftoff,
+        CauseName::LevelStep,
     ];
 
     /// The name (`gps_latency`).
@@ -41,6 +44,7 @@ impl CauseName {
             CauseName::GpsLatency => "gps_latency",
             CauseName::DamperAsymmetry => "damper_asymmetry",
             CauseName::WheelLiftoff => "wheel_liftoff",
+            CauseName::LevelStep => "level_step",
         }
     }
 }

@@ -38,8 +38,55 @@ fn effect(c: usize, rng: &mut Stream) -> (Option<String>, Option<f64>) {
             (Some(format!("damper_asymmetry:{r:.3}")), Some(r))
         }
         5 => (Some("wheel_liftoff".into()), None),
+        6 => {
+            // the truth is read from the day's truth file once the answer
+            // says which crossing it names
+            let h = rng.uniform_in(0.02, 0.06);
+            (Some(format!("level_step:{h:.3}")), None)
+        }
         _ => (None, None),
     }
+}
+
+/// The truth file of the day in `dir`.
+fn truth_of(dir: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("d.truth.json")).expect("read the truth file");
+    serde_json::from_str(&text).expect("a JSON truth file")
+}
+
+/// The true level of crossing `id`'s panel at its low-x edge (met first
+/// along the road bearing) when `start`, else at its high-x edge, m.
+fn step_at(dir: &std::path::Path, id: &str, start: bool) -> f64 {
+    let truth = truth_of(dir);
+    let k = if start {
+        "height_lo_x_m"
+    } else {
+        "height_hi_x_m"
+    };
+    truth["places"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .find(|p| p["id"] == id)
+        .and_then(|p| p["panel"][k].as_f64())
+        .unwrap_or(0.0)
+}
+
+/// The largest panel step of the day in `dir` (signed, m), from its truth
+/// file.
+fn largest_step(dir: &std::path::Path) -> f64 {
+    let truth = truth_of(dir);
+    let mut best = 0.0f64;
+    for p in truth["places"].as_array().into_iter().flatten() {
+        for k in ["height_lo_x_m", "height_hi_x_m"] {
+            if let Some(h) = p["panel"][k].as_f64() {
+                if h.abs() > best.abs() {
+                    best = h;
+                }
+            }
+        }
+    }
+    best
 }
 
 fn main() {
@@ -99,6 +146,20 @@ fn main() {
                 }
             };
             let secs = t0.elapsed().as_secs_f64();
+            // a level step's truth is the step of the crossing and edge the
+            // answer names (the largest of the day when it names none)
+            let truth = truth.or_else(|| {
+                (*class == "level_step").then(|| {
+                    let named = answer
+                        .parameter
+                        .as_ref()
+                        .and_then(|p| answer.per_place.iter().find(|s| s.height_m == p.value));
+                    match named {
+                        Some(s) => step_at(&out, &s.id, s.height_m == s.panel.start_m),
+                        None => largest_step(&out),
+                    }
+                })
+            });
             let col = classes
                 .iter()
                 .position(|x| *x == answer.cause_name())
