@@ -81,6 +81,20 @@ pub struct Inputs {
     pub skipped: Vec<String>,
 }
 
+impl Inputs {
+    /// The ids of the crossings with passes, sorted, each once.
+    pub fn crossing_ids(&self) -> Vec<&str> {
+        let mut ids: Vec<&str> = self
+            .crossings
+            .iter()
+            .map(|c| c.0.place_id.as_str())
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+}
+
 /// Collect the usable passes of `data` against `catalog`.
 pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
     let mut inp = Inputs::default();

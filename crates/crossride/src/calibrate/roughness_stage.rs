@@ -60,13 +60,7 @@ pub fn fit_panels(
     seed: u64,
 ) -> BTreeMap<String, PanelFit> {
     use rayon::prelude::*;
-    let mut ids: Vec<&str> = inp
-        .crossings
-        .iter()
-        .map(|c| c.0.place_id.as_str())
-        .collect();
-    ids.sort_unstable();
-    ids.dedup();
+    let ids = inp.crossing_ids();
     ids.par_iter()
         .enumerate()
         .filter_map(|(i, id)| {

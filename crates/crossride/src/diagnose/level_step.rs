@@ -116,13 +116,7 @@ impl LevelStepCause {
                     .map(|i| cells[i] % 2)
             })
             .collect();
-        let mut ids: Vec<&str> = inp
-            .crossings
-            .iter()
-            .map(|c| c.0.place_id.as_str())
-            .collect();
-        ids.sort_unstable();
-        ids.dedup();
+        let ids = inp.crossing_ids();
         let jobs: Vec<(usize, Subset)> = (0..ids.len())
             .flat_map(|k| Subset::ALL.map(|s| (k, s)))
             .filter(|(k, s)| *s != Subset::All || !known.contains_key(ids[*k]))
