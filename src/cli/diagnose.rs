@@ -114,17 +114,19 @@ fn print_human(d: &Diagnosis) {
     if let Some(c) = d.candidates.iter().find(|c| !c.per_place.is_empty()) {
         println!("{} per place (m, 95 %; * material):", c.cause);
         for s in &c.per_place {
+            let lane = |j: usize| match (s.lanes_m[j], s.lane_edges_m[j]) {
+                (Some(h), Some(e)) => format!("{h:+.4} edge {e:.2}"),
+                _ => "no passes".to_string(),
+            };
             println!(
-                "  {:<8} {:+.4} [{:+.4}, {:+.4}] edge {:.2}  lanes alone {:+.4} edge {:.2}, {:+.4} edge {:.2}{}",
+                "  {:<8} {:+.4} [{:+.4}, {:+.4}] edge {:.2}  lanes alone {}, {}{}",
                 s.id,
                 s.height_m,
                 s.ci95[0],
                 s.ci95[1],
                 s.panel.edge_m,
-                s.lanes_m[0],
-                s.lane_edges_m[0],
-                s.lanes_m[1],
-                s.lane_edges_m[1],
+                lane(0),
+                lane(1),
                 if s.material { " *" } else { "" }
             );
         }

@@ -53,8 +53,9 @@ pub struct LevelStepCause {
     /// no pass to fit it on).
     heldout: Vec<Option<Panel>>,
     /// Per crossing id: the panel fitted on all its passes, with its
-    /// interval, and on each lane's passes alone.
-    full: BTreeMap<String, (PanelFit, [PanelFit; 2])>,
+    /// interval, and on each lane's passes alone (None: no pass down that
+    /// lane to fit it on).
+    full: BTreeMap<String, (PanelFit, [Option<PanelFit>; 2])>,
 }
 
 /// The passes of one crossing a panel is fitted on.
@@ -165,8 +166,8 @@ impl LevelStepCause {
             .iter()
             .filter_map(|id| {
                 let lanes = [
-                    fit_of(id, Subset::Lane(Direction::Forward))?,
-                    fit_of(id, Subset::Lane(Direction::Backward))?,
+                    fit_of(id, Subset::Lane(Direction::Forward)),
+                    fit_of(id, Subset::Lane(Direction::Backward)),
                 ];
                 Some((id.to_string(), (fit_of(id, Subset::All)?, lanes)))
             })
@@ -202,21 +203,26 @@ impl LevelStepCause {
     }
 
     /// Crossing `id`'s step: the larger of its panel's two (fitted on all
-    /// its passes), with its interval and the same edge's level fitted on
-    /// each lane's passes alone.
-    fn step_of(id: &str, all: &PanelFit, lanes: &[PanelFit; 2]) -> PlaceStep {
+    /// its passes), with its interval and the same edge's level and the
+    /// edge fitted on each lane's passes alone (None for a lane without
+    /// passes: a step one lane cannot confirm is not material).
+    fn step_of(id: &str, all: &PanelFit, lanes: &[Option<PanelFit>; 2]) -> PlaceStep {
         let start = all.start_m.abs() >= all.end_m.abs();
-        let at = |f: &PanelFit| if start { f.start_m } else { f.end_m };
         let (h, ci) = if start {
             (all.start_m, all.start_ci95_m)
         } else {
             (all.end_m, all.end_ci95_m)
         };
-        let lanes_m = [at(&lanes[0]), at(&lanes[1])];
-        let lane_edges_m = [lanes[0].edge_m, lanes[1].edge_m];
-        let lanes_agree = lanes_m.iter().zip(lane_edges_m).all(|(l, e)| {
-            l * h > 0.0 && l.abs() >= MATERIAL_STEP_M && (e - all.edge_m).abs() <= EDGE_AGREE_M
-        });
+        let at = |f: &PanelFit| if start { f.start_m } else { f.end_m };
+        let lanes_m = [0, 1].map(|j| lanes[j].as_ref().map(at));
+        let lane_edges_m = [0, 1].map(|j| lanes[j].as_ref().map(|f| f.edge_m));
+        let lanes_agree = lanes.iter().flatten().count() == 2
+            && lanes.iter().flatten().all(|f| {
+                let l = at(f);
+                l * h > 0.0
+                    && l.abs() >= MATERIAL_STEP_M
+                    && (f.edge_m - all.edge_m).abs() <= EDGE_AGREE_M
+            });
         PlaceStep {
             id: id.to_string(),
             height_m: h,
@@ -494,18 +500,27 @@ mod tests {
     #[test]
     fn both_lanes_must_find_the_step_at_its_edge() {
         let all = fit(0.5, -0.02, -0.012);
-        let s = |lanes: [PanelFit; 2]| LevelStepCause::step_of("C1", &all, &lanes).material;
-        assert!(s([fit(0.5, -0.018, -0.01), fit(0.6, -0.023, -0.015)]));
+        let s = |a: PanelFit, b: PanelFit| {
+            LevelStepCause::step_of("C1", &all, &[Some(a), Some(b)]).material
+        };
+        assert!(s(fit(0.5, -0.018, -0.01), fit(0.6, -0.023, -0.015)));
         // one lane's surface, not the panel: the other lane finds no step,
         // the opposite one, or one elsewhere
-        assert!(!s([fit(0.5, -0.018, -0.01), fit(0.5, -0.002, -0.01)]));
-        assert!(!s([fit(0.5, -0.018, -0.01), fit(0.5, 0.01, -0.01)]));
-        assert!(!s([fit(0.5, -0.018, -0.01), fit(1.95, -0.02, -0.01)]));
-        let step = LevelStepCause::step_of(
-            "C1",
-            &all,
-            &[fit(0.5, -0.018, -0.01), fit(0.6, -0.023, -0.015)],
+        assert!(!s(fit(0.5, -0.018, -0.01), fit(0.5, -0.002, -0.01)));
+        assert!(!s(fit(0.5, -0.018, -0.01), fit(0.5, 0.01, -0.01)));
+        assert!(!s(fit(0.5, -0.018, -0.01), fit(1.95, -0.02, -0.01)));
+        let both = [
+            Some(fit(0.5, -0.018, -0.01)),
+            Some(fit(0.6, -0.023, -0.015)),
+        ];
+        let step = LevelStepCause::step_of("C1", &all, &both);
+        assert_eq!(
+            (step.height_m, step.lanes_m),
+            (-0.02, [Some(-0.018), Some(-0.023)])
         );
-        assert_eq!((step.height_m, step.lanes_m), (-0.02, [-0.018, -0.023]));
+        // a crossing driven one way only is listed, but not material
+        let one_way = LevelStepCause::step_of("C1", &all, &[Some(fit(0.5, -0.02, -0.01)), None]);
+        assert!(!one_way.material && one_way.lanes_m[1].is_none());
+        assert_eq!(one_way.height_m, -0.02);
     }
 }

@@ -74,11 +74,11 @@ pub struct PlaceStep {
     /// Its 95 % interval, m.
     pub ci95: [f64; 2],
     /// The same edge's level fitted on each lane's passes alone (along
-    /// and against the road bearing), m.
-    pub lanes_m: [f64; 2],
+    /// and against the road bearing), m (null: no pass down that lane).
+    pub lanes_m: [Option<f64>; 2],
     /// The panel's edge each lane's passes alone find, m outside the
     /// outer rails.
-    pub lane_edges_m: [f64; 2],
+    pub lane_edges_m: [Option<f64>; 2],
     /// At least the material step, clear of a flush panel, and found by
     /// both lanes' passes alone, at its edge?
     pub material: bool,
