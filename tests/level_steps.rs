@@ -19,12 +19,14 @@ struct Day {
     diagnosis: Diagnosis,
 }
 
-/// What the day's captures give.
+/// How the day is calibrated before the diagnosis runs with it.
 enum Run {
-    /// The calibration (full settings), then the diagnosis with it.
+    /// With the calibration's full settings.
     Calibrate,
-    /// The diagnosis alone, which calibrates with its own settings.
-    DiagnoseOnly,
+    /// With few Monte Carlo runs and resamples (the vehicle and the panels
+    /// are fitted alike, only the k intervals and the tables are cruder),
+    /// for a test that runs many days.
+    Light,
 }
 
 fn day(seed: u64, effect: Option<&str>) -> Day {
@@ -51,25 +53,18 @@ fn day_run(seed: u64, effect: Option<&str>, run: Run) -> Day {
         passes: &passes,
         latency: summary.latency_fit.as_ref(),
     }];
-    let (cal, diagnosis) = match run {
-        Run::Calibrate => {
-            let cal = calibrate(&data, &cat, &CalibrateConfig::default()).unwrap();
-            let d = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
-            (cal, d)
-        }
-        Run::DiagnoseOnly => {
-            let cfg = CalibrateConfig {
-                mc_runs: 4,
-                bootstrap: 4,
-                table_runs: 2,
-                table_speeds_kmh: vec![30.0],
-                ..CalibrateConfig::default()
-            };
-            let cal = calibrate(&data, &cat, &cfg).unwrap();
-            let d = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
-            (cal, d)
-        }
+    let cfg = match run {
+        Run::Calibrate => CalibrateConfig::default(),
+        Run::Light => CalibrateConfig {
+            mc_runs: 4,
+            bootstrap: 4,
+            table_runs: 2,
+            table_speeds_kmh: vec![30.0],
+            ..CalibrateConfig::default()
+        },
     };
+    let cal = calibrate(&data, &cat, &cfg).unwrap();
+    let diagnosis = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
     Day {
         truth,
         cal,
@@ -212,7 +207,7 @@ fn diagnose_names_level_steps_on_step_days() {
     let mut named = 0;
     let (mut held, mut stepped) = (0, 0);
     for (seed, effect) in &runs {
-        let d = day_run(*seed, Some(effect), Run::DiagnoseOnly);
+        let d = day_run(*seed, Some(effect), Run::Light);
         let cause = d.diagnosis.cause_name();
         eprintln!("seed {seed} {effect}: {cause}");
         if cause == "level_step" {

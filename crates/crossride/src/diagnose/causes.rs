@@ -17,7 +17,7 @@
 //! | [`WheelLiftoffCause`] | `static_deflection_m` | where the linear tire pulls |
 //! | [`LevelStepCause`] | `level_step_m` (per crossing: its panel) | crossings |
 
-use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
+use super::events::{Event, Score, Sim, SHIFT_LOCAL};
 pub use super::level_step::LevelStepCause;
 use super::residuals::Base;
 use super::selection::{bootstrap_ci, lanes, profile_value};
@@ -173,16 +173,10 @@ impl Column {
 pub fn simulate_columns(ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
     let e = &ctx.events[i];
     let sh = ctx.base.shifts[i];
-    let wide = (WIDE_SEARCH_S * e.fs_hz) as i64;
     cols.iter()
         .map(|c| {
             let s = e.simulate(&spec_with(ctx, c))?;
-            let b = if e.aligned {
-                e.best_shift(&s, sh, SHIFT_LOCAL)
-            } else {
-                e.best_shift_coarse(&s, wide, 8)
-            };
-            Some(e.score(&s, b, false))
+            Some(e.score(&s, e.column_shift(&s, sh), false))
         })
         .collect()
 }
@@ -619,7 +613,7 @@ impl Cause for GpsLatencyCause {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::diagnose::events::Raw;
     use crate::diagnose::selection::profile_value;
@@ -692,7 +686,8 @@ mod tests {
             .collect()
     }
 
-    fn crossing() -> Place {
+    /// A double-track crossing (the catalogue's defaults, 30 mm grooves).
+    pub(in crate::diagnose) fn crossing() -> Place {
         Place {
             id: "C1".into(),
             kind: PlaceKind::Crossing(crate::places::Crossing {

@@ -14,6 +14,7 @@ use crate::calibrate::calibration::CaptureData;
 use crate::calibrate::roughness::stat_filters;
 use crate::comfort::{Sos, Weighting};
 use crate::places::{Catalog, Direction, PassFlag, Place, PlaceKind, Severity};
+use crate::vehicle::discrete::level_lead;
 use crate::vehicle::extended::ModelSpec;
 use crate::vehicle::Outputs;
 
@@ -264,11 +265,7 @@ impl Event {
                 }
             })
             .collect();
-        let lead = relief
-            .iter()
-            .position(|h| *h != 0.0)
-            .unwrap_or(0)
-            .saturating_sub(1);
+        let lead = level_lead(&relief);
         let relief_hp = relief_highpass(fs).map(|f| {
             let m = f.sosfilt(&floor);
             let e: f64 = range.clone().map(|k| m[k] * m[k]).sum();
@@ -311,15 +308,12 @@ impl Event {
     /// record, m) instead of the catalogue's relief, preprocessed like the
     /// measurement; at rest on level road until the relief begins.
     pub fn simulate_relief(&self, spec: &ModelSpec, relief_m: &[f64]) -> Option<Sim> {
-        let lead = relief_m
-            .iter()
-            .position(|h| *h != 0.0)
-            .unwrap_or(0)
-            .saturating_sub(1);
+        let lead = level_lead(relief_m);
         let out = spec
             .simulate(&relief_m[lead..], 1.0 / self.fs_hz, self.speed_mps)
             .ok()?;
-        Some(self.sim_of(pad(out, lead, spec.vehicle.static_tire_load_n())))
+        let rest = Outputs::at_rest(spec.vehicle.static_tire_load_n());
+        Some(self.sim_of(out.after_rest(lead, &rest)))
     }
 
     /// Distance of the front wheel from the window start at sample `i`, m
@@ -391,6 +385,18 @@ impl Event {
             s += step;
         }
         self.best_shift(sim, best.1, step)
+    }
+
+    /// An extension's shift (samples): refined within ±[`SHIFT_LOCAL`]
+    /// about the base model's `base_shift` when the passes stage aligned
+    /// the pass, else searched again over ±[`WIDE_SEARCH_S`] with `sim`'s
+    /// own response.
+    pub fn column_shift(&self, sim: &Sim, base_shift: i64) -> i64 {
+        if self.aligned {
+            self.best_shift(sim, base_shift, SHIFT_LOCAL)
+        } else {
+            self.best_shift_coarse(sim, (WIDE_SEARCH_S * self.fs_hz) as i64, 8)
+        }
     }
 
     /// 1 / (measured energy) of seat and floor over the range.
@@ -477,22 +483,6 @@ impl Event {
     /// Speed, km/h.
     pub fn kmh(&self) -> f64 {
         self.speed_mps * 3.6
-    }
-}
-
-/// Outputs from sample `n` on, padded with the state at rest before it.
-fn pad(out: Outputs, n: usize, static_n: f64) -> Outputs {
-    let pre = |v: Vec<f64>, x: f64| {
-        let mut p = vec![x; n];
-        p.extend(v);
-        p
-    };
-    Outputs {
-        seat_acc_mps2: pre(out.seat_acc_mps2, 0.0),
-        floor_acc_mps2: pre(out.floor_acc_mps2, 0.0),
-        tire_force_n: pre(out.tire_force_n, static_n),
-        suspension_defl_m: pre(out.suspension_defl_m, 0.0),
-        tire_defl_m: pre(out.tire_defl_m, 0.0),
     }
 }
 

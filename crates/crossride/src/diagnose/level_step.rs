@@ -18,7 +18,7 @@
 //! interval), and [`LevelStepCause::per_place`] lists every crossing's.
 
 use super::causes::{Cause, CauseTable, Column, Context};
-use super::events::{Event, Score, Sim, SHIFT_LOCAL, WIDE_SEARCH_S};
+use super::events::{Event, Score, Sim};
 use super::{Parameter, PlaceStep};
 use crate::calibrate::calibration::CaptureData;
 use crate::calibrate::inputs::collect_inputs;
@@ -52,10 +52,9 @@ pub struct LevelStepCause {
     /// speed parity, as the event's direction meets it (None: a bump, or
     /// no pass to fit it on).
     heldout: Vec<Option<Panel>>,
-    /// Per crossing id: the panel fitted on all its passes, with its
-    /// interval, and on each lane's passes alone (None: no pass down that
-    /// lane to fit it on).
-    full: BTreeMap<String, (PanelFit, [Option<PanelFit>; 2])>,
+    /// Per crossing, in id order: its step from the panel fitted on all
+    /// its passes, with each lane's passes alone beside it.
+    steps: Vec<PlaceStep>,
 }
 
 /// The passes of one crossing a panel is fitted on.
@@ -162,17 +161,17 @@ impl LevelStepCause {
                 Some(fit_of(&e.place_id, other)?.facing(e.direction))
             })
             .collect();
-        let full = ids
+        let steps = ids
             .iter()
             .filter_map(|id| {
                 let lanes = [
                     fit_of(id, Subset::Lane(Direction::Forward)),
                     fit_of(id, Subset::Lane(Direction::Backward)),
                 ];
-                Some((id.to_string(), (fit_of(id, Subset::All)?, lanes)))
+                Some(Self::step_of(id, &fit_of(id, Subset::All)?, &lanes))
             })
             .collect();
-        LevelStepCause { heldout, full }
+        LevelStepCause { heldout, steps }
     }
 
     /// Event `i`'s held-out panel scaled by `scale`, as a height per sample
@@ -287,20 +286,14 @@ impl Cause for LevelStepCause {
             &self.panel_relief(e, i, 1.0)?,
         )?;
         let sh = ctx.base.shifts[i];
-        let wide = (WIDE_SEARCH_S * e.fs_hz) as i64;
-        let out: Vec<Score> = cols
-            .iter()
-            .map(|c| {
-                let s = superposed(base, &panel, c.value);
-                let b = if e.aligned {
-                    e.best_shift(&s, sh, SHIFT_LOCAL)
-                } else {
-                    e.best_shift_coarse(&s, wide, 8)
-                };
-                e.score(&s, b, false)
-            })
-            .collect();
-        Some(out)
+        Some(
+            cols.iter()
+                .map(|c| {
+                    let s = superposed(base, &panel, c.value);
+                    e.score(&s, e.column_shift(&s, sh), false)
+                })
+                .collect(),
+        )
     }
     fn simulate_column(
         &self,
@@ -319,7 +312,7 @@ impl Cause for LevelStepCause {
     /// The largest material step over the crossings (the largest of all
     /// when none is material), each fitted on all its passes.
     fn parameter(&self, _: &Context, _: &CauseTable, _: usize, _: u64) -> Option<Parameter> {
-        let steps = self.per_place();
+        let steps = &self.steps;
         let pool: Vec<&PlaceStep> = if steps.iter().any(|s| s.material) {
             steps.iter().filter(|s| s.material).collect()
         } else {
@@ -336,7 +329,7 @@ impl Cause for LevelStepCause {
     }
     fn material(&self, p: &Parameter) -> Result<(), String> {
         if self
-            .per_place()
+            .steps
             .iter()
             .any(|s| s.material && s.height_m == p.value)
         {
@@ -352,10 +345,7 @@ impl Cause for LevelStepCause {
         }
     }
     fn per_place(&self) -> Vec<PlaceStep> {
-        self.full
-            .iter()
-            .map(|(id, (all, lanes))| Self::step_of(id, all, lanes))
-            .collect()
+        self.steps.clone()
     }
     fn evidence(&self, t: &CauseTable) -> Vec<String> {
         let all: Vec<usize> = (0..t.scores.len()).collect();
@@ -363,7 +353,7 @@ impl Cause for LevelStepCause {
             return Vec::new();
         };
         let listed: Vec<String> = self
-            .per_place()
+            .steps
             .iter()
             .filter(|p| p.material)
             .map(|p| {
@@ -394,33 +384,13 @@ mod tests {
     use super::*;
     use crate::diagnose::events::Raw;
     use crate::diagnose::residuals::Base;
-    use crate::places::{Direction, Place};
-
-    fn crossing_place() -> Place {
-        Place {
-            index: 0,
-            id: "C1".into(),
-            name: String::new(),
-            lon_deg: 0.0,
-            lat_deg: 0.0,
-            road_bearing_deg: 0.0,
-            kind: PlaceKind::Crossing(crate::places::Crossing {
-                tracks: 2,
-                severity: None,
-                approach_m: 3.5,
-                gauge_m: 1.5,
-                between_tracks_m: 3.0,
-                groove_width_m: 0.1,
-                groove_depth_m: 0.03,
-            }),
-        }
-    }
+    use crate::places::Direction;
 
     /// The fast path (base run plus a scaled panel-only run) against the
     /// whole run over grooves and the scaled panel together.
     #[test]
     fn superposition_is_the_whole_run() {
-        let place = crossing_place();
+        let place = crate::diagnose::causes::tests::crossing();
         let fs = 1000.0;
         let v = 30.0 / 3.6;
         let n = ((4.0 + place.window_m() / v + 1.2) * fs) as usize;
@@ -446,7 +416,7 @@ mod tests {
                 entry_m: -0.03,
                 exit_m: 0.02,
             })],
-            full: BTreeMap::new(),
+            steps: Vec::new(),
         };
         let ctx = Context {
             events: &events,

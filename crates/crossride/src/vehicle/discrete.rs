@@ -61,6 +61,36 @@ impl Outputs {
         }
     }
 
+    /// One sample of the car at rest on level road (height 0), whose
+    /// static tire load is `static_tire_load_n`.
+    pub fn at_rest(static_tire_load_n: f64) -> Outputs {
+        Outputs {
+            seat_acc_mps2: vec![0.0],
+            floor_acc_mps2: vec![0.0],
+            tire_force_n: vec![static_tire_load_n],
+            suspension_defl_m: vec![0.0],
+            tire_defl_m: vec![0.0],
+        }
+    }
+
+    /// These outputs behind `n` samples of `rest`'s first sample: a run
+    /// that began where the road left level, put back on the record's
+    /// clock.
+    pub fn after_rest(self, n: usize, rest: &Outputs) -> Outputs {
+        let pre = |r: &[f64], v: Vec<f64>| {
+            let mut p = vec![r[0]; n];
+            p.extend(v);
+            p
+        };
+        Outputs {
+            seat_acc_mps2: pre(&rest.seat_acc_mps2, self.seat_acc_mps2),
+            floor_acc_mps2: pre(&rest.floor_acc_mps2, self.floor_acc_mps2),
+            tire_force_n: pre(&rest.tire_force_n, self.tire_force_n),
+            suspension_defl_m: pre(&rest.suspension_defl_m, self.suspension_defl_m),
+            tire_defl_m: pre(&rest.tire_defl_m, self.tire_defl_m),
+        }
+    }
+
     /// Append one sample from the linear model's state and road height.
     pub(crate) fn push_linear(
         &mut self,
@@ -140,28 +170,12 @@ impl Discrete {
     /// as the whole run (up to the sign of a zero); a record that begins
     /// seconds ahead of a crossing costs what the crossing does.
     pub fn run_from_rest(&self, road_m: &[f64]) -> Outputs {
-        let start = road_m
-            .iter()
-            .position(|h| *h != 0.0)
-            .unwrap_or(road_m.len())
-            .saturating_sub(1);
+        let start = level_lead(road_m);
         if start == 0 {
             return self.run(road_m);
         }
-        let rest = self.run(&[0.0]);
-        let tail = self.run(&road_m[start..]);
-        let join = |r: &[f64], t: Vec<f64>| {
-            let mut v = vec![r[0]; start];
-            v.extend(t);
-            v
-        };
-        Outputs {
-            seat_acc_mps2: join(&rest.seat_acc_mps2, tail.seat_acc_mps2),
-            floor_acc_mps2: join(&rest.floor_acc_mps2, tail.floor_acc_mps2),
-            tire_force_n: join(&rest.tire_force_n, tail.tire_force_n),
-            suspension_defl_m: join(&rest.suspension_defl_m, tail.suspension_defl_m),
-            tire_defl_m: join(&rest.tire_defl_m, tail.tire_defl_m),
-        }
+        self.run(&road_m[start..])
+            .after_rest(start, &self.run(&[0.0]))
     }
 
     /// Seat acceleration only, into `out` (no allocation beyond `out`).
@@ -219,6 +233,17 @@ pub fn simulate(
 ) -> Result<Outputs, VehicleError> {
     check_road(road_heights_m)?;
     Ok(Discrete::new(params, dt_s)?.run(road_heights_m))
+}
+
+/// How many samples of level road (height 0) lead up to the first that is
+/// not, less one (the car is at rest until there): 0 when the road starts
+/// off level or never leaves it.
+pub fn level_lead(road_m: &[f64]) -> usize {
+    road_m
+        .iter()
+        .position(|h| *h != 0.0)
+        .unwrap_or(0)
+        .saturating_sub(1)
 }
 
 pub(crate) fn check_road(road_m: &[f64]) -> Result<(), VehicleError> {
