@@ -214,8 +214,9 @@ fn fixture_day_report_files_hold_what_the_issue_asks() {
             // the advisory's a_wz is the model's (k and the panel's
             // steps); the measured passes are shown against it, and the
             // model holds them: issue #18 asks 0.85–1.15 of the measured
-            // mean in every cell, measured 0.79–1.06 on this day (C4 at
-            // 50 km/h the low one)
+            // mean in every cell, measured 0.76–1.02 on this day (C4 at
+            // 50 km/h the low one, then C5 at 50 km/h 0.87; over 16 other
+            // days 634 of 640 cells within 0.85–1.15, docs/calibrate.md)
             let model = p["awz_mean"].as_f64().unwrap();
             let got = p["awz_advisory"].as_f64().unwrap();
             assert_eq!(got, model, "{id} at {v}");

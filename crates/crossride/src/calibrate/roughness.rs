@@ -11,10 +11,10 @@
 //! response to the random part at a reference k0, `s = 2^(k−k0)` and `D` the
 //! (deterministic) response to the rails and flangeways. Hence
 //! `a_wz² = s²·⟨R²⟩ + 2s·⟨RD⟩ + ⟨D²⟩` per run: not a pure `4^k` law (the
-//! grooves and the cross term see to that). The window is one period of the
-//! Eq. 6 profile (Δn = 1/window), so in the settled response ⟨R²⟩ and ⟨D²⟩
-//! follow from Parseval exactly and only ⟨RD⟩ varies from run to run
-//! ([`pass_moments`]; the test checks it against a time-domain run).
+//! grooves and the cross term see to that). The window's surface is one
+//! period of the Eq. 6 profile (Δn = 1/window), met from a level approach
+//! ([`pass_moments`]: FFT responses per run; the test checks them against
+//! a time-domain run from rest).
 //!
 //! **The matching statistic.** The car enters the window with whatever the
 //! approach road gave it; both the measurement and the model are
@@ -37,6 +37,7 @@ use crate::places::{Direction, Severity};
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
+use crate::road::profile::random_profile;
 use crate::vehicle::ext_response::input_response;
 use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
@@ -97,6 +98,11 @@ pub fn section(c: &Crossing, k: f64) -> Section {
     Section::crossing(c.clone(), k, 0.0)
 }
 
+/// Seconds of level approach ahead of the window in the moment runs: the
+/// circular response's wrap decays over it (the high-pass's and the body's
+/// slowest poles, 2 Hz and about 1 Hz damped, fall by e⁻⁵ and more).
+pub const APPROACH_S: f64 = 3.0;
+
 /// Corner of the matching statistic's extra high-pass, Hz (applied twice).
 pub const HP_HZ: f64 = 2.0;
 
@@ -150,10 +156,25 @@ pub struct Segment {
 }
 
 /// Window moments of `runs` runs of `pass` with vehicle `params`, for the
-/// matching statistic, exactly: the settled (periodic) response of the
-/// discrete recursion line by line, Parseval for ⟨R²⟩ and ⟨D²⟩, and per run
-/// ⟨RD⟩ = (1/N) Σ_m A_m |G_m|² |F_m| cos(arg F_m − φ_m) with F the DFT of the
-/// relief and φ_m the run's phases (`Stream::new(seed, run)`).
+/// matching statistic: the car comes off a level approach that meets the
+/// crossing flush, at rest relative to it, and drives the window's surface
+/// (one period of Eq. 6 over the window, Δn = 1/window, shifted to start at
+/// the approach's level) and relief. Each run's and the relief's responses
+/// are exact responses of the discrete recursion, Wk and the high-pass,
+/// computed by FFT over the window behind [`APPROACH_S`] of level road (the
+/// circular wrap's tail decays over it); the moments are their window means.
+///
+/// Why not the window's settled periodic response (Parseval over its lines,
+/// as before 2026-12-22): that puts the crossing's own surface on the
+/// approach, and a rough crossing's surface before the window carries more
+/// into it than the real approach does, so the model's a_wz per k was too
+/// high and k came out low: by 0.078 on average over the 120 crossings of
+/// 15 synthesized days, 20 of them by more than 0.15 (off a level
+/// approach: 0.011 over 128 crossings of 16 days, 11 by more than 0.15, all
+/// but one of them L crossings, where the grooves dominate a_wz). The
+/// approach's own roughness, measured from the record before the window
+/// and put on the lead, moved a_wz at 50 km/h by 2 % and k by 0.01: not
+/// kept.
 ///
 /// # Errors
 /// [`McError`] for unusable geometry, speed or vehicle.
@@ -180,57 +201,131 @@ pub fn pass_moments_ext(
     seed: u64,
     fs_hz: f64,
 ) -> Result<PassMoments, McError> {
-    let cfg = PassConfig {
-        section: section(&pass.crossing, K0),
+    let run = Drive {
+        crossing: &pass.crossing,
         speed_mps: pass.speed_mps,
+        params,
+        ext,
+        fs_hz,
+    };
+    window_moments(&run, Statistic::Matching, runs, seed)
+}
+
+/// What a crossing is driven with in [`window_moments`].
+#[derive(Clone, Copy, Debug)]
+pub struct Drive<'a> {
+    /// The crossing with its relief and panel as this direction meets it.
+    pub crossing: &'a Crossing,
+    /// Speed, m/s.
+    pub speed_mps: f64,
+    /// The vehicle.
+    pub params: &'a QuarterCarParams,
+    /// A linear extension of the vehicle ([`Extension::None`]: the base).
+    pub ext: &'a Extension,
+    /// Sample rate, Hz.
+    pub fs_hz: f64,
+}
+
+/// The statistic [`window_moments`] are of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Statistic {
+    /// The roughness fit's: Wk and the extra high-pass twice ([`measured_stat`]).
+    Matching,
+    /// a_wz as the passes stage measures it: Wk alone, RMS over the window.
+    Awz,
+}
+
+/// Per run, the window moments of `stat` of `drive` off a level approach
+/// (see [`pass_moments`], whose moments are these with
+/// [`Statistic::Matching`]).
+///
+/// # Errors
+/// As [`pass_moments`].
+pub fn window_moments(
+    drive: &Drive,
+    stat: Statistic,
+    runs: usize,
+    seed: u64,
+) -> Result<PassMoments, McError> {
+    let (params, ext, fs_hz) = (drive.params, drive.ext, drive.fs_hz);
+    let cfg = PassConfig {
+        section: section(drive.crossing, K0),
+        speed_mps: drive.speed_mps,
         fs_hz,
         params: params.clone(),
     };
     let dx = cfg.dx_m();
-    if !(0.1..=100.0).contains(&pass.speed_mps) {
+    if !(0.1..=100.0).contains(&drive.speed_mps) {
         return Err(McError::BadSpeed {
-            speed_mps: pass.speed_mps,
+            speed_mps: drive.speed_mps,
             fs_hz,
         });
     }
     let spec = cfg.section.spec(dx)?;
-    let n = spec.samples;
+    let n_w = spec.samples;
+    let lead = (APPROACH_S * fs_hz).round() as usize;
+    let n = lead + n_w;
     let veh = Discrete::new(params, 1.0 / fs_hz)?;
     let (wk, hp) = stat_filters(fs_hz)?;
-    let mut relief: Vec<Complex64> = (0..n)
-        .map(|j| Complex64::new(pass.crossing.height_m(j as f64 * dx), 0.0))
-        .collect();
-    FftPlanner::<f64>::new()
-        .plan_fft_forward(n)
-        .process(&mut relief);
-    let lines = spec.harmonics().min(n.saturating_sub(1) / 2);
-    let (mut p_r, mut p_d) = (0.0, 0.0);
-    let mut cross = Vec::with_capacity(lines);
-    for (m, fm) in relief.iter().enumerate().take(lines + 1).skip(1) {
+    // The chain's transfer function at every bin of the padded record.
+    let mut g = vec![Complex64::new(0.0, 0.0); n / 2 + 1];
+    for (m, gm) in g.iter_mut().enumerate().skip(1) {
         let f = m as f64 * fs_hz / n as f64;
-        let h = hp.response(f);
         let theta = std::f64::consts::TAU * m as f64 / n as f64;
         let e = input_response(ext, theta, dx).ok_or(McError::Nonlinear {
             extension: ext.name(),
         })?;
-        let g = e * veh.seat_response(theta) * wk.response(f) * h * h;
-        let a = spec.amplitude_m(m);
-        let g2 = g.norm_sqr();
-        p_r += 0.5 * g2 * a * a;
-        p_d += 2.0 * g2 * fm.norm_sqr() / (n * n) as f64;
-        cross.push((a * g2 * fm.norm() / n as f64, fm.arg()));
+        let h = match stat {
+            Statistic::Matching => hp.response(f),
+            Statistic::Awz => Complex64::new(1.0, 0.0),
+        };
+        *gm = e * veh.seat_response(theta) * wk.response(f) * h * h;
     }
-    let runs = (0..runs as u64)
-        .map(|r| {
-            let mut s = Stream::new(seed, r);
-            let x: f64 = cross
-                .iter()
-                .map(|(c, psi)| c * (psi - std::f64::consts::TAU * s.uniform()).cos())
-                .sum();
-            [p_r, x, p_d]
-        })
+    let mut planner = FftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let inv = planner.plan_fft_inverse(n);
+    // Two real records per complex FFT (the chain is real: its transfer
+    // function is Hermitian), window samples of the responses back.
+    let respond = |a: &[f64], b: &[f64]| -> (Vec<f64>, Vec<f64>) {
+        let mut buf = vec![Complex64::new(0.0, 0.0); n];
+        for (j, (x, y)) in a.iter().zip(b).enumerate() {
+            buf[lead + j] = Complex64::new(*x, *y);
+        }
+        fwd.process(&mut buf);
+        buf[0] = Complex64::new(0.0, 0.0);
+        for m in 1..=n / 2 {
+            buf[m] *= g[m];
+            if n - m != m {
+                buf[n - m] *= g[m].conj();
+            }
+        }
+        inv.process(&mut buf);
+        let s = 1.0 / n as f64;
+        (
+            buf[lead..].iter().map(|z| z.re * s).collect(),
+            buf[lead..].iter().map(|z| z.im * s).collect(),
+        )
+    };
+    let relief: Vec<f64> = (0..n_w)
+        .map(|j| drive.crossing.height_m(j as f64 * dx))
         .collect();
-    Ok(PassMoments { runs })
+    let (d, _) = respond(&relief, &vec![0.0; n_w]);
+    let mean = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>() / n_w as f64;
+    let surface = |r: u64| -> Vec<f64> {
+        let h = random_profile(&spec, &mut Stream::new(seed, r)).heights_m;
+        let h0 = h[0];
+        h.into_iter().map(|v| v - h0).collect()
+    };
+    let dd = mean(&d, &d);
+    let mut out = Vec::with_capacity(runs);
+    for pair in 0..runs.div_ceil(2) as u64 {
+        let (a, b) = (surface(2 * pair), surface(2 * pair + 1));
+        let (ra, rb) = respond(&a, &b);
+        for r in [ra, rb].iter().take(runs - 2 * pair as usize) {
+            out.push([mean(r, r), mean(r, &d), dd]);
+        }
+    }
+    Ok(PassMoments { runs: out })
 }
 
 /// Summed normal log likelihood of the measured a_wz at `k`.
@@ -343,55 +438,50 @@ mod tests {
     use crate::road::profile::ProfileSpec;
 
     #[test]
-    fn moments_match_a_time_domain_run_on_the_periodic_road() {
-        let mut c = Crossing::paper(2);
-        c.groove_depth_m = 0.03;
-        let v = 30.0 / 3.6;
-        let pass = CrossingPass {
-            place_id: "X".into(),
-            crossing: c.clone(),
-            speed_mps: v,
-            direction: Direction::Forward,
-            awz_mps2: 1.0,
-            stat_mps2: 1.0,
-        };
-        let p = QuarterCarParams::default();
-        let m = pass_moments(&pass, &p, 3, 9, 1000.0).unwrap();
-        // Independent: the cosine sum of the same phases plus the grooves,
-        // driven for eight periods in the time domain; the last period's
-        // statistic at k = 6.4.
-        let k = 6.4;
-        let dx = v / 1000.0;
-        let spec = ProfileSpec::new(k, c.window_m(), dx).unwrap();
-        let n = spec.samples;
-        let lines = spec.harmonics().min((n - 1) / 2);
-        for (run, a_fast) in m.awz_at(k).enumerate() {
-            let mut s = Stream::new(9, run as u64);
-            let ph: Vec<f64> = (0..lines)
-                .map(|_| std::f64::consts::TAU * s.uniform())
-                .collect();
-            let period: Vec<f64> = (0..n)
-                .map(|j| {
+    fn moments_match_a_time_domain_run_off_a_level_approach() {
+        for (v_kmh, tracks, groove_m) in [(30.0, 2, 0.03), (50.0, 1, 0.025)] {
+            let mut c = Crossing::paper(tracks);
+            c.groove_depth_m = groove_m;
+            let v = v_kmh / 3.6;
+            let pass = CrossingPass {
+                place_id: "X".into(),
+                crossing: c.clone(),
+                speed_mps: v,
+                direction: Direction::Forward,
+                awz_mps2: 1.0,
+                stat_mps2: 1.0,
+            };
+            let p = QuarterCarParams::default();
+            let m = pass_moments(&pass, &p, 3, 9, 1000.0).unwrap();
+            // Independent: the term-by-term cosine sum of the same phases
+            // over the window plus the grooves, behind 6 s of level road
+            // at the surface's starting level, driven in the time domain
+            // from rest; the statistic over the window at k = 6.4.
+            let k = 6.4;
+            let dx = v / 1000.0;
+            let spec = ProfileSpec::new(k, c.window_m(), dx).unwrap();
+            let n = spec.samples;
+            let lead = 6000;
+            for (run, a_fast) in m.awz_at(k).enumerate() {
+                let ph = crate::road::profile::random_phases(
+                    &mut Stream::new(9, run as u64),
+                    spec.harmonics(),
+                );
+                let h0 = crate::road::profile::eq6_at(&spec, &ph, 0.0);
+                let mut road = vec![0.0; lead];
+                road.extend((0..n).map(|j| {
                     let x = j as f64 * dx;
-                    let r: f64 = (1..=lines)
-                        .map(|i| {
-                            spec.amplitude_m(i)
-                                * (std::f64::consts::TAU * (i * j) as f64 / n as f64 + ph[i - 1])
-                                    .cos()
-                        })
-                        .sum();
-                    r + c.height_m(x)
-                })
-                .collect();
-            let road: Vec<f64> = (0..8 * n).map(|j| period[j % n]).collect();
-            let seat = crate::vehicle::simulate(&p, &road, 1e-3)
-                .unwrap()
-                .seat_acc_mps2;
-            let slow = measured_stat(&seat, 1000.0, 7 * n..8 * n).unwrap();
-            assert!(
-                (a_fast / slow - 1.0).abs() < 2e-3,
-                "run {run}: {a_fast} vs {slow}"
-            );
+                    crate::road::profile::eq6_at(&spec, &ph, x) - h0 + c.height_m(x)
+                }));
+                let seat = crate::vehicle::simulate(&p, &road, 1e-3)
+                    .unwrap()
+                    .seat_acc_mps2;
+                let slow = measured_stat(&seat, 1000.0, lead..lead + n).unwrap();
+                assert!(
+                    (a_fast / slow - 1.0).abs() < 2e-3,
+                    "{v_kmh} km/h run {run}: {a_fast} vs {slow}"
+                );
+            }
         }
     }
 

@@ -8,8 +8,8 @@ use super::record::{Advisory, CrossingReport, KSource, ModelPoint, PriorityEntry
 pub use super::record::{ADVISORY_RULE, PRIORITY_RULE};
 use crate::calibrate::calibration::Calibration;
 use crate::calibrate::extended::time_domain_values;
-use crate::calibrate::montecarlo::{plan_values, McError, PassConfig, PassPlan};
-use crate::calibrate::roughness::section;
+use crate::calibrate::montecarlo::{McError, PassConfig};
+use crate::calibrate::roughness::{section, window_moments, Drive, Statistic};
 use crate::comfort::classes::{iso_reactions, ComfortClass};
 use crate::places::{Catalog, Direction, PassRecord, Place, PlaceKind, Severity};
 use crate::road::geometry::{Crossing, Panel};
@@ -171,15 +171,21 @@ fn model_point(
         params: cal.vehicle_params.clone(),
     };
     let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
-    // Linear models: one plan, k rescaled; nonlinear: the time route per k.
-    let (s, ends) = match PassPlan::with_extension(&pc, &ext) {
-        Ok(plan) => {
-            let at = |kk: f64| mean(&plan_values(&plan.with_k(kk), cfg.runs, seed));
-            (
-                summarize(&plan_values(&plan, cfg.runs, seed)),
-                ci.map(|[lo, hi]| [at(lo), at(hi)]),
-            )
-        }
+    // Linear models: the roughness fit's runs (the window off a level
+    // approach, k rescaled), of a_wz instead of its matching statistic;
+    // nonlinear: the time route per k.
+    let drive = Drive {
+        crossing: c,
+        speed_mps: pc.speed_mps,
+        params: &pc.params,
+        ext: &ext,
+        fs_hz: pc.fs_hz,
+    };
+    let (s, ends) = match window_moments(&drive, Statistic::Awz, cfg.runs, seed) {
+        Ok(m) => (
+            summarize(&m.awz_at(k).collect::<Vec<_>>()),
+            ci.map(|[lo, hi]| [m.mean_sd(lo).0, m.mean_sd(hi).0]),
+        ),
         Err(McError::Nonlinear { .. }) => {
             // The time route costs ~100× the fast path: fewer runs.
             let runs = cfg.runs.min(NONLINEAR_RUNS);
