@@ -201,7 +201,7 @@ fn perturbed_starting_points_converge_to_the_same_vehicle() {
         }],
         &d.catalog,
     );
-    let fit_with = |scale: [f64; 5]| {
+    let fit_with = |scale: [f64; 6]| {
         let mut cfg = FitConfig::default();
         for (p, s) in DEFAULT_FREE.iter().zip(scale) {
             let v = p.get(&cfg.start);
@@ -209,8 +209,8 @@ fn perturbed_starting_points_converge_to_the_same_vehicle() {
         }
         fit_vehicle(&inp.bumps, &cfg).unwrap()
     };
-    let a = fit_with([1.3, 0.7, 1.25, 0.75, 1.2]);
-    let b = fit_with([0.75, 1.4, 0.8, 1.3, 0.85]);
+    let a = fit_with([1.3, 0.7, 1.25, 0.75, 1.2, 1.2]);
+    let b = fit_with([0.75, 1.4, 0.8, 1.3, 0.85, 0.8]);
     assert!(a.converged && b.converged);
     for p in DEFAULT_FREE {
         let (x, y) = (p.get(&a.params), p.get(&b.params));

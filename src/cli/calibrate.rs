@@ -21,9 +21,14 @@ pub struct CalibrateArgs {
     /// Where to write the calibration.
     #[arg(long, default_value = "calibration.json")]
     pub out: String,
-    /// Free vehicle parameters, comma separated (Kse,cse,K1,c1,K2,Mse,M1,M2).
-    #[arg(long, default_value = "Kse,cse,K1,c1,K2")]
+    /// Free vehicle parameters, comma separated (Kse,cse,K1,c1,K2,Mse,M1,M2);
+    /// M1 is the scale and stays fixed unless asked for.
+    #[arg(long, default_value = "Kse,cse,K1,c1,K2,M2")]
     pub free: String,
+    /// The car's quarter body M1, kg (from its curb weight): the scale the
+    /// masses, springs and dampers are reported in [default: Table 2's 274].
+    #[arg(long, value_name = "KG")]
+    pub quarter_body_kg: Option<f64>,
     /// Monte Carlo runs per crossing pass.
     #[arg(long, default_value_t = 40)]
     pub runs: usize,
@@ -69,6 +74,19 @@ impl CalibrateArgs {
         }
         if free.is_empty() {
             return Err(CliError::input("--free: at least one parameter"));
+        }
+        if free.len() == 8 {
+            return Err(CliError::input(
+                "--free: not all eight: scaling every mass, spring and damper by one factor changes no output, so one (M1, the quarter body) has to stay fixed",
+            ));
+        }
+        if let Some(q) = self.quarter_body_kg {
+            if !(q.is_finite() && (50.0..=2000.0).contains(&q)) {
+                return Err(CliError::input(format!(
+                    "--quarter-body-kg {q}: expected 50–2000 kg"
+                )));
+            }
+            cfg.quarter_body_kg = Some(q);
         }
         if self.runs < 4 {
             return Err(CliError::input(format!(

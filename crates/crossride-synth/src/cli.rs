@@ -73,6 +73,11 @@ pub struct Args {
     /// `positions` (the chord between consecutive reported positions).
     #[arg(long, default_value = "doppler", value_name = "doppler|positions")]
     gps_speed: String,
+    /// The car's masses, kg: seat and driver, quarter body, wheel (default
+    /// the paper's Table 2, 110:274:41.1; the capture's metadata still
+    /// names an 80 kg driver, as a survey crew's logger would).
+    #[arg(long, value_name = "MSE:M1:M2")]
+    masses: Option<String>,
 }
 
 fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::ConfigError> {
@@ -142,6 +147,9 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     cfg.wander = config::Wander::parse(&a.gps_wander)?;
     cfg.drive_order = config::DriveOrder::parse(&a.drive_order)?;
     cfg.gps_speed = config::GpsSpeed::parse(&a.gps_speed)?;
+    if let Some(m) = &a.masses {
+        cfg.masses = config::Masses::parse(m)?;
+    }
     Ok((cfg, config::Format::parse(&a.format)?))
 }
 

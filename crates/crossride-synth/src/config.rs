@@ -170,6 +170,55 @@ pub struct Config {
     pub drive_order: DriveOrder,
     /// Where the receiver's speeds come from.
     pub gps_speed: GpsSpeed,
+    /// The car's masses.
+    pub masses: Masses,
+}
+
+/// The truth car's three masses, kg.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Masses {
+    /// Seat and driver.
+    pub mse_kg: f64,
+    /// Quarter body (sprung).
+    pub m1_kg: f64,
+    /// Wheel (unsprung).
+    pub m2_kg: f64,
+}
+
+impl Masses {
+    /// The paper's Table 2.
+    pub const TABLE2: Masses = Masses {
+        mse_kg: 110.0,
+        m1_kg: 274.0,
+        m2_kg: 41.1,
+    };
+
+    /// Parse `MSE:M1:M2` (kg, each within 0.5–2× Table 2's).
+    pub fn parse(s: &str) -> Result<Masses, ConfigError> {
+        let bad = || {
+            ConfigError(format!(
+                "--masses {s:?}: expected MSE:M1:M2 in kg, each within half to twice the paper's 110:274:41.1"
+            ))
+        };
+        let v: Vec<f64> = s
+            .split(':')
+            .map(|x| x.trim().parse::<f64>().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?;
+        let [mse_kg, m1_kg, m2_kg] = v[..] else {
+            return Err(bad());
+        };
+        let t = Masses::TABLE2;
+        for (m, r) in [(mse_kg, t.mse_kg), (m1_kg, t.m1_kg), (m2_kg, t.m2_kg)] {
+            if !(m.is_finite() && (0.5 * r..=2.0 * r).contains(&m)) {
+                return Err(bad());
+            }
+        }
+        Ok(Masses {
+            mse_kg,
+            m1_kg,
+            m2_kg,
+        })
+    }
 }
 
 /// Where the receiver's reported speed over ground comes from.
@@ -281,6 +330,7 @@ impl Config {
             wander: Wander::DEFAULT,
             drive_order: DriveOrder::Mixed,
             gps_speed: GpsSpeed::Doppler,
+            masses: Masses::TABLE2,
         }
     }
 

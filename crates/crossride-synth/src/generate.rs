@@ -2,7 +2,7 @@
 //! GPS. [`generate`] returns a [`FieldDay`]: the capture in memory and all the
 //! truth that made it.
 
-use super::car::{Car, Response, TABLE2};
+use super::car::{Car, CarParams, Response, TABLE2};
 use super::config::Config;
 use super::gps::Receiver;
 use super::plan::{Partial, Pass, Trajectory};
@@ -114,7 +114,14 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
         cfg.uturn_in,
     );
     let (passes, partial) = traj.passes(&scenario);
-    let car = Car::new(TABLE2, &cfg.effects);
+    let m = cfg.masses;
+    let p = CarParams {
+        mse_kg: m.mse_kg,
+        m1_kg: m.m1_kg,
+        m2_kg: m.m2_kg,
+        ..TABLE2
+    };
+    let car = Car::new(p, &cfg.effects);
     let response = car.simulate(&traj, &lanes, cfg.substeps, record_extra);
     let sensors = SensorSet::draw(cfg.seed, cfg.sensor_noise_g);
     let clock = Clock::draw(cfg.seed);

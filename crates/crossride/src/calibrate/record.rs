@@ -24,6 +24,9 @@ pub struct CalibrateConfig {
     pub fit: FitConfig,
     /// Seat mass without the driver, kg (Table 2: 110 − 80).
     pub seat_mass_kg: f64,
+    /// The quarter body M1, kg: the fit's scale (None: Table 2's 274; see
+    /// `vehicle_fit::DEFAULT_FREE`).
+    pub quarter_body_kg: Option<f64>,
     /// Monte Carlo runs per crossing pass for the roughness fit.
     pub mc_runs: usize,
     /// Bootstrap resamples for the k intervals.
@@ -45,6 +48,7 @@ impl Default for CalibrateConfig {
         CalibrateConfig {
             fit: FitConfig::default(),
             seat_mass_kg: 30.0,
+            quarter_body_kg: None,
             mc_runs: 40,
             bootstrap: 200,
             table_runs: 50,

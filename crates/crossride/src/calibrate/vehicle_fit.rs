@@ -59,8 +59,21 @@ pub const ALL_PARAMS: [Param; 8] = [
     Param::M2,
 ];
 
-/// The default free set (issue #7): Kse, cse, K1, c1, K2.
-pub const DEFAULT_FREE: [Param; 5] = [Param::Kse, Param::Cse, Param::K1, Param::C1, Param::K2];
+/// The default free set: Kse, cse, K1, c1, K2 (issue #7) and the wheel
+/// mass M2 (issue #23). The quarter body M1 is the scale: with road height
+/// in and accelerations out, every mass, spring and damper scaled by one
+/// factor gives the same outputs, so M1 stays fixed and M2 is fitted as
+/// its ratio to it. M_se (seat and driver) is left at the capture's driver
+/// mass: on synthesized days with other masses the bump passes could not
+/// separate it from cse, K1 and c1 (docs/calibrate.md); `--free` can free it.
+pub const DEFAULT_FREE: [Param; 6] = [
+    Param::Kse,
+    Param::Cse,
+    Param::K1,
+    Param::C1,
+    Param::K2,
+    Param::M2,
+];
 
 impl Param {
     /// The paper's name (`Kse`, `cse`, `K1`, `c1`, `K2`, `Mse`, `M1`, `M2`).
@@ -75,6 +88,11 @@ impl Param {
             Param::M1 => "M1",
             Param::M2 => "M2",
         }
+    }
+
+    /// Is it a mass?
+    pub fn is_mass(self) -> bool {
+        matches!(self, Param::Mse | Param::M1 | Param::M2)
     }
 
     /// Parse a paper name (case-insensitive).

@@ -11,7 +11,8 @@ pub use super::record::{
     PROFILE_MAX_PASSES,
 };
 use super::vehicle_fit::{
-    align_pass_ext, fit_vehicle, validate_ext, BumpPass, ParamEstimate, Validation, ALL_PARAMS,
+    align_pass_ext, fit_vehicle, validate_ext, BumpPass, Param, ParamEstimate, Validation,
+    ALL_PARAMS,
 };
 use crate::places::Catalog;
 use crate::road::geometry::Section;
@@ -145,7 +146,45 @@ fn vehicle_stage(
     let mut fc = cfg.fit.clone();
     fc.start = start.clone();
     fc.extension = cfg.model.clone();
-    let vf = fit_vehicle(&fit_passes, &fc)?;
+    let mut vf = fit_vehicle(&fit_passes, &fc)?;
+    // A mass the passes cannot tell from its start (Table 2's ratio to the
+    // quarter body, or the capture's driver mass) is held there and the
+    // rest refitted: one they cannot separate from the springs and dampers,
+    // or whose interval holds the start. One whose interval is wider than
+    // the 5 % target but excludes the start stays fitted (and is reported
+    // not identifiable): the passes do tell it is not Table 2's.
+    let (_, unknown) = identifiability(&vf);
+    let held_masses: Vec<&NotIdentifiable> = unknown
+        .iter()
+        .filter(|n| {
+            let Some(p) = Param::by_name(&n.name).filter(|p| p.is_mass()) else {
+                return false;
+            };
+            let start = p.get(&fc.start);
+            let holds = vf
+                .estimates
+                .iter()
+                .find(|(name, _)| *name == n.name)
+                .is_none_or(|(_, e)| e.ci95[0] <= start && start <= e.ci95[1]);
+            n.reason == "unseparable" || holds
+        })
+        .collect();
+    if !held_masses.is_empty() {
+        for n in &held_masses {
+            let p = Param::by_name(&n.name).expect("a mass");
+            notes.push(format!(
+                "vehicle: {} not told from its start by these bump passes ({}: 95 % interval ±{:.1} %, largest |correlation| {:.2}); held at {:.1} kg (the start) and the rest refitted",
+                n.name,
+                n.reason,
+                100.0 * n.ci_half_width,
+                n.max_abs_correlation,
+                p.get(&fc.start)
+            ));
+        }
+        fc.free
+            .retain(|p| !held_masses.iter().any(|n| n.name == p.name()));
+        vf = fit_vehicle(&fit_passes, &fc)?;
+    }
     let held_shifts: Vec<f64> = held
         .iter()
         .map(|p| align_pass_ext(&vf.params, &fc.extension, p, fc.max_shift_s))
@@ -276,6 +315,19 @@ pub(super) fn vehicle_of(
     notes: &mut Vec<String>,
 ) -> Result<VehicleStage, CalibrateError> {
     let mut start = cfg.fit.start.clone();
+    // The scale: a given quarter body scales the whole start (its masses,
+    // springs and dampers), which changes no output, only the units the
+    // fit reports in.
+    if let Some(q) = cfg.quarter_body_kg.filter(|q| q.is_finite() && *q > 0.0) {
+        let f = q / start.m1_kg;
+        start.m1_kg = q;
+        start.m2_kg *= f;
+        start.k_se_n_per_m *= f;
+        start.c_se_ns_per_m *= f;
+        start.k1_n_per_m *= f;
+        start.c1_ns_per_m *= f;
+        start.k2_n_per_m *= f;
+    }
     match inp.driver_mass_kg {
         Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
         _ => notes.push(format!(

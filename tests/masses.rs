@@ -1,0 +1,137 @@
+//! Cars whose masses are not the paper's (issue #23): synthesized field days
+//! with the seat-and-driver, quarter-body and wheel masses drawn within
+//! ±25 % of Table 2 (`crossride-synth --masses`). The calibration never
+//! sees the truth file; only this test compares.
+//!
+//! The quarter body is the scale (every mass, spring and damper scaled by
+//! one factor gives the same accelerations), so the wheel mass is judged as
+//! its ratio to the quarter body, and the k that follows against the truth.
+mod common;
+use crossride::calibrate::calibration::{calibrate, Calibration, CaptureData};
+use crossride::calibrate::record::CalibrateConfig;
+use crossride::calibrate::vehicle_fit::{FitConfig, Param};
+use crossride::places::{analyze, Catalog, PassConfig};
+use serde_json::Value;
+
+/// Seat and driver, quarter body, wheel, kg: the issue's car, then two more
+/// within ±25 % of Table 2 (110, 274, 41.1).
+const CARS: [[f64; 3]; 3] = [
+    [95.0, 330.0, 36.0],
+    [130.0, 230.0, 49.0],
+    [88.0, 300.0, 47.0],
+];
+
+struct Day {
+    truth: Value,
+    cal: Calibration,
+}
+
+/// The calibration's settings with fewer resamples and table cells (k and
+/// the vehicle are fitted as by default; only intervals and tables are
+/// cruder), and the given free set.
+fn config(free: &[Param]) -> CalibrateConfig {
+    CalibrateConfig {
+        bootstrap: 20,
+        table_runs: 2,
+        table_speeds_kmh: vec![30.0],
+        fit: FitConfig {
+            free: free.to_vec(),
+            ..FitConfig::default()
+        },
+        ..CalibrateConfig::default()
+    }
+}
+
+fn days(seed: u64, car: [f64; 3], frees: &[&[Param]]) -> Vec<Day> {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = seed.to_string();
+    let masses = format!("{}:{}:{}", car[0], car[1], car[2]);
+    let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
+    args.extend(["--masses", &masses]);
+    args.extend(["--name", "d", "--out", dir.path().to_str().unwrap()]);
+    common::synth(args);
+    let path = |f: &str| dir.path().join(f).display().to_string();
+    let cap = crossride::capture::read(&path("d.mcap")).unwrap();
+    let cat = Catalog::read(&path("d.catalog.geojson")).unwrap();
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(path("d.truth.json")).unwrap()).unwrap();
+    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
+    let data = [CaptureData {
+        capture: &cap,
+        passes: &passes,
+        latency: summary.latency_fit.as_ref(),
+    }];
+    frees
+        .iter()
+        .map(|free| Day {
+            truth: truth.clone(),
+            cal: calibrate(&data, &cat, &config(free)).unwrap(),
+        })
+        .collect()
+}
+
+/// Largest |k − truth| over the crossings, and whether every estimated
+/// severity is the true one.
+fn k_errors(d: &Day) -> (f64, bool) {
+    let places = d.truth["places"].as_array().unwrap();
+    let (mut worst, mut right) = (0.0f64, true);
+    for (id, f) in &d.cal.crossings {
+        let t = places.iter().find(|p| p["id"] == id.as_str()).unwrap();
+        let err = f.k - t["k"].as_f64().unwrap();
+        eprintln!(
+            "  {id}: k {:.3} truth {} ({err:+.3}) {:?}",
+            f.k, t["k"], f.severity
+        );
+        worst = worst.max(err.abs());
+        right &= t["severity_true"].as_str() == Some(f.severity.as_str());
+    }
+    (worst, right)
+}
+
+#[test]
+fn the_wheel_mass_is_fitted_as_its_ratio_to_the_quarter_body_and_k_follows() {
+    use crossride::calibrate::vehicle_fit::DEFAULT_FREE;
+    let table2 = &DEFAULT_FREE[..5];
+    for (i, car) in CARS.into_iter().enumerate() {
+        // the issue's car also with the masses held at Table 2's, as before
+        let frees: Vec<&[Param]> = if i == 0 {
+            vec![&DEFAULT_FREE[..], table2]
+        } else {
+            vec![&DEFAULT_FREE[..]]
+        };
+        let got = days(4100 + i as u64, car, &frees);
+        let d = &got[0];
+        let v = &d.cal.vehicle;
+        let ratio = v["M2"].value / v["M1"].value;
+        let truth = car[2] / car[1];
+        eprintln!(
+            "car {car:?}: M2/M1 {ratio:.4} (truth {truth:.4}, {:+.1} %), identifiable {:?}",
+            100.0 * (ratio / truth - 1.0),
+            d.cal.fit.identifiable
+        );
+        // fitted, not held at Table 2's: the passes tell it apart
+        assert!(v["M2"].free && !v["M1"].free && !v["Mse"].free, "{car:?}");
+        let ci = v["M2"].ci95.map(|m| m / v["M1"].value);
+        assert!(ci[0] < truth && truth < ci[1], "{car:?}: {ci:?} vs {truth}");
+        if d.cal.fit.identifiable.iter().any(|n| n == "M2") {
+            assert!(
+                (ratio / truth - 1.0).abs() < 0.05,
+                "{car:?}: M2/M1 {ratio} vs {truth}"
+            );
+        }
+        let (worst, right) = k_errors(d);
+        assert!(right, "{car:?}: a severity wrong");
+        // Issue #23 asks ±0.15 at every crossing; L crossings, where the
+        // grooves make most of a_wz, miss it on Table 2 days too
+        // (docs/calibrate.md: 117 of 128 within 0.15 on 16 days).
+        assert!(worst < 0.3, "{car:?}: worst k error {worst}");
+        if let Some(old) = got.get(1) {
+            eprintln!("  with Table 2's masses:");
+            let (worst_old, _) = k_errors(old);
+            assert!(
+                worst < worst_old - 0.1,
+                "{car:?}: worst k error {worst} with M2 fitted, {worst_old} with Table 2's"
+            );
+        }
+    }
+}
