@@ -7,10 +7,9 @@
 //! #18 asks for ±5 mm and ±0.15 in k, which it does not reach at every
 //! crossing; docs/calibrate.md gives the figures).
 mod common;
-use crossride::calibrate::calibration::{calibrate, CaptureData};
+use crossride::calibrate::calibration::calibrate;
 use crossride::calibrate::record::CalibrateConfig;
 use crossride::diagnose::{diagnose, DiagnoseConfig, Diagnosis};
-use crossride::places::{analyze, Catalog, PassConfig};
 use serde_json::Value;
 
 struct Day {
@@ -34,25 +33,9 @@ fn day(seed: u64, effect: Option<&str>) -> Day {
 }
 
 fn day_run(seed: u64, effect: Option<&str>, run: Run) -> Day {
-    let dir = tempfile::tempdir().unwrap();
-    let seed = seed.to_string();
-    let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
-    args.extend(["--name", "d", "--out", dir.path().to_str().unwrap()]);
-    if let Some(e) = effect {
-        args.extend(["--effect", e]);
-    }
-    common::synth(args);
-    let path = |f: &str| dir.path().join(f).display().to_string();
-    let cap = crossride::capture::read(&path("d.mcap")).unwrap();
-    let cat = Catalog::read(&path("d.catalog.geojson")).unwrap();
-    let truth: Value =
-        serde_json::from_str(&std::fs::read_to_string(path("d.truth.json")).unwrap()).unwrap();
-    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
-    let data = [CaptureData {
-        capture: &cap,
-        passes: &passes,
-        latency: summary.latency_fit.as_ref(),
-    }];
+    let extra: Vec<&str> = effect.map_or(Vec::new(), |e| vec!["--effect", e]);
+    let day = common::synth_day(seed, &extra);
+    let data = day.data();
     let cfg = match run {
         Run::Calibrate => CalibrateConfig::default(),
         Run::Light => CalibrateConfig {
@@ -63,10 +46,10 @@ fn day_run(seed: u64, effect: Option<&str>, run: Run) -> Day {
             ..CalibrateConfig::default()
         },
     };
-    let cal = calibrate(&data, &cat, &cfg).unwrap();
-    let diagnosis = diagnose(&data, &cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
+    let cal = calibrate(&data, &day.cat, &cfg).unwrap();
+    let diagnosis = diagnose(&data, &day.cat, Some(&cal), &DiagnoseConfig::default()).unwrap();
     Day {
-        truth,
+        truth: day.truth.clone(),
         cal,
         diagnosis,
     }

@@ -7,10 +7,9 @@
 //! one factor gives the same accelerations), so the wheel mass is judged as
 //! its ratio to the quarter body, and the k that follows against the truth.
 mod common;
-use crossride::calibrate::calibration::{calibrate, Calibration, CaptureData};
+use crossride::calibrate::calibration::{calibrate, Calibration};
 use crossride::calibrate::record::CalibrateConfig;
 use crossride::calibrate::vehicle_fit::{FitConfig, Param};
-use crossride::places::{analyze, Catalog, PassConfig};
 use serde_json::Value;
 
 /// Seat and driver, quarter body, wheel, kg: the car, then two more
@@ -43,29 +42,14 @@ fn config(free: &[Param]) -> CalibrateConfig {
 }
 
 fn days(seed: u64, car: [f64; 3], frees: &[&[Param]]) -> Vec<Day> {
-    let dir = tempfile::tempdir().unwrap();
-    let seed = seed.to_string();
     let masses = format!("{}:{}:{}", car[0], car[1], car[2]);
-    let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
-    args.extend(["--masses", &masses]);
-    args.extend(["--name", "d", "--out", dir.path().to_str().unwrap()]);
-    common::synth(args);
-    let path = |f: &str| dir.path().join(f).display().to_string();
-    let cap = crossride::capture::read(&path("d.mcap")).unwrap();
-    let cat = Catalog::read(&path("d.catalog.geojson")).unwrap();
-    let truth: Value =
-        serde_json::from_str(&std::fs::read_to_string(path("d.truth.json")).unwrap()).unwrap();
-    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
-    let data = [CaptureData {
-        capture: &cap,
-        passes: &passes,
-        latency: summary.latency_fit.as_ref(),
-    }];
+    let day = common::synth_day(seed, &["--masses", &masses]);
+    let data = day.data();
     frees
         .iter()
         .map(|free| Day {
-            truth: truth.clone(),
-            cal: calibrate(&data, &cat, &config(free)).unwrap(),
+            truth: day.truth.clone(),
+            cal: calibrate(&data, &day.cat, &config(free)).unwrap(),
         })
         .collect()
 }

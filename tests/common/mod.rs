@@ -118,3 +118,49 @@ pub fn seeded(cases: u32, seed: u64) -> proptest::test_runner::Config {
         ..proptest::test_runner::Config::default()
     }
 }
+
+/// A synthesized 35-minute day read back: the capture, its catalogue, its
+/// truth and the passes stage's output.
+pub struct SynthDay {
+    pub cap: crossride::capture::Capture,
+    pub cat: crossride::places::Catalog,
+    pub truth: serde_json::Value,
+    pub passes: Vec<crossride::places::PassRecord>,
+    pub summary: crossride::places::CaptureSummary,
+}
+
+impl SynthDay {
+    /// The day as the calibration and the diagnosis take it.
+    pub fn data(&self) -> [crossride::calibrate::calibration::CaptureData<'_>; 1] {
+        [crossride::calibrate::calibration::CaptureData {
+            capture: &self.cap,
+            passes: &self.passes,
+            latency: self.summary.latency_fit.as_ref(),
+        }]
+    }
+}
+
+/// Synthesize 35 minutes of seed `seed` with the `extra` arguments (as
+/// MCAP, in a temporary folder) and read the day back, passes found.
+pub fn synth_day(seed: u64, extra: &[&str]) -> SynthDay {
+    use crossride::places::{analyze, Catalog, PassConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let seed = seed.to_string();
+    let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
+    args.extend(["--name", "d", "--out", dir.path().to_str().unwrap()]);
+    args.extend(extra);
+    synth(args);
+    let path = |f: &str| dir.path().join(f).display().to_string();
+    let cap = crossride::capture::read(&path("d.mcap")).unwrap();
+    let cat = Catalog::read(&path("d.catalog.geojson")).unwrap();
+    let truth =
+        serde_json::from_str(&std::fs::read_to_string(path("d.truth.json")).unwrap()).unwrap();
+    let (passes, summary) = analyze(&cap, &cat, &PassConfig::default());
+    SynthDay {
+        cap,
+        cat,
+        truth,
+        passes,
+        summary,
+    }
+}
