@@ -73,6 +73,29 @@ fn print_human(d: &Diagnosis) {
         ),
         None => println!("cause: {}", d.cause_name()),
     }
+    if d.causes.len() > 1 || !d.dropped.is_empty() {
+        println!("causes, in the order added (each against the model before it):");
+        for (n, c) in d.causes.iter().enumerate() {
+            let par = c.parameter.as_ref().map_or(String::new(), |p| {
+                format!(
+                    "  {} = {:.4} [{:.4}, {:.4}]",
+                    p.name, p.value, p.ci95[0], p.ci95[1]
+                )
+            });
+            println!(
+                "  {}. {:<17} gain {:+.1} % p {:.2e} (×{} in play, {} passes){par}",
+                n + 1,
+                c.cause.as_str(),
+                100.0 * c.heldout_gain,
+                c.significance,
+                c.in_play,
+                c.heldout_passes
+            );
+        }
+        for c in &d.dropped {
+            println!("  dropped {}: {}", c.cause.as_str(), c.reason);
+        }
+    }
     if d.ranking.len() > 1 {
         println!(
             "present, strongest first: {}",

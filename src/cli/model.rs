@@ -4,7 +4,9 @@
 //! SPEC is one of
 //! - `none`, `tire_envelope:LEN_M`, `gps_latency:S`, `damper_asymmetry:R`,
 //!   `wheel_liftoff[:STATIC_DEFLECTION_M]` (default: the vehicle's own),
-//!   `wheelbase:L_M:REAR_SHARE`;
+//!   `wheelbase:L_M:REAR_SHARE`, or several of these joined by `+`
+//!   (`wheelbase:2.62:0.45+tire_envelope:0.16`: one of each kind, as a
+//!   diagnosis with several causes writes them);
 //! - inline JSON of an extension (`{"extension":"wheelbase","wheelbase_m":2.65,"rear_share":0.45}`);
 //! - a JSON file holding one: a `crossride diagnose --json` output or a
 //!   `calibration.json` (their `model`), or a model spec itself.
@@ -22,6 +24,25 @@ fn num(name: &str, text: Option<&str>) -> Result<f64, CliError> {
 }
 
 fn shorthand(spec: &str, vehicle: &QuarterCarParams) -> Result<Extension, CliError> {
+    if spec.contains('+') {
+        let parts = spec
+            .split('+')
+            .map(|p| one(p.trim(), vehicle))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut names: Vec<&str> = parts.iter().map(Extension::name).collect();
+        names.sort_unstable();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(CliError::input(format!(
+                "--model {spec:?}: {} twice (one of each kind)",
+                w[0]
+            )));
+        }
+        return Ok(Extension::combine(parts));
+    }
+    one(spec, vehicle)
+}
+
+fn one(spec: &str, vehicle: &QuarterCarParams) -> Result<Extension, CliError> {
     let parts: Vec<&str> = spec.split(':').collect();
     let name = parts[0];
     let (a, b) = (parts.get(1).copied(), parts.get(2).copied());
@@ -135,6 +156,34 @@ mod tests {
     }
 
     #[test]
+    fn plus_joins_extensions_as_a_diagnosis_writes_them() {
+        let p = QuarterCarParams::default();
+        let got = parse_model("wheelbase:2.62:0.45 + tire_envelope:0.16", &p).unwrap();
+        let want = Extension::combine([
+            Extension::Wheelbase {
+                wheelbase_m: 2.62,
+                rear_share: 0.45,
+            },
+            Extension::TireEnvelope {
+                contact_length_m: 0.16,
+            },
+        ]);
+        assert_eq!(got, want);
+        assert_eq!(got.parts().len(), 2);
+        // the JSON a diagnosis writes reads back to the same model
+        let json = serde_json::to_string(&ModelSpec {
+            vehicle: p.clone(),
+            extension: got.clone(),
+        })
+        .unwrap();
+        assert_eq!(parse_model(&json, &p).unwrap(), got);
+        assert_eq!(
+            parse_model("none+gps_latency:0.5", &p).unwrap(),
+            Extension::GpsLatency { latency_s: 0.5 }
+        );
+    }
+
+    #[test]
     fn bad_specs_are_refused_with_the_reason() {
         let p = QuarterCarParams::default();
         for (s, needle) in [
@@ -143,6 +192,8 @@ mod tests {
             ("tire_envelope:-1", "positive"),
             ("gravity:3", "unknown"),
             ("gps_latency:0.5:1", "too many"),
+            ("tire_envelope:0.2+tire_envelope:0.1", "twice"),
+            ("wheelbase:2.6:0.4+warp:1", "unknown"),
             ("{\"extension\":\"warp\"}", "not a model"),
         ] {
             let e = parse_model(s, &p).unwrap_err();

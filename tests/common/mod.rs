@@ -143,10 +143,15 @@ impl SynthDay {
 /// Synthesize 35 minutes of seed `seed` with the `extra` arguments (as
 /// MCAP, in a temporary folder) and read the day back, passes found.
 pub fn synth_day(seed: u64, extra: &[&str]) -> SynthDay {
+    synth_day_of(seed, "35", extra)
+}
+
+/// [`synth_day`] of `minutes` minutes.
+pub fn synth_day_of(seed: u64, minutes: &str, extra: &[&str]) -> SynthDay {
     use crossride::places::{analyze, Catalog, PassConfig};
     let dir = tempfile::tempdir().unwrap();
     let seed = seed.to_string();
-    let mut args = vec!["--seed", &seed, "--minutes", "35", "--format", "mcap"];
+    let mut args = vec!["--seed", &seed, "--minutes", minutes, "--format", "mcap"];
     args.extend(["--name", "d", "--out", dir.path().to_str().unwrap()]);
     args.extend(extra);
     synth(args);

@@ -55,16 +55,24 @@ pub fn calibrate(
     } else {
         // A nonlinear extension has no exact k scaling: k is matched with the
         // base model then, and the note says so.
-        if k_model(&cfg.model) != &cfg.model {
+        let matched = k_model(&cfg.model);
+        if matched != cfg.model {
+            let left: Vec<&str> = cfg
+                .model
+                .parts()
+                .iter()
+                .filter(|x| !matched.parts().contains(x))
+                .map(Extension::name)
+                .collect();
             notes.push(format!(
-                "roughness: k matched with the base model (the {} extension is nonlinear); the table uses the extension",
-                cfg.model.name()
+                "roughness: k matched without the nonlinear {} (no exact k scaling); the table uses the whole model",
+                left.join(" and ")
             ));
         }
         let rough = roughness_stage(
             &crossings,
             &veh.params,
-            k_model(&cfg.model),
+            &matched,
             &RefitConfig::from(cfg),
             &BTreeMap::new(),
         )?;

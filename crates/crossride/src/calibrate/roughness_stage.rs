@@ -88,13 +88,14 @@ pub fn nominal_k(rating: Option<Severity>) -> f64 {
     }
 }
 
-/// The model k is matched with: the extension when it is linear (k then
-/// scales the response exactly), else the base model.
-pub fn k_model(ext: &Extension) -> &Extension {
+/// The model k is matched with: the extension's linear parts (k then
+/// scales the response exactly; a nonlinear part has no such scaling and
+/// is left out, the base model when there is nothing else).
+pub fn k_model(ext: &Extension) -> Extension {
     if is_linear(ext) {
-        ext
+        ext.clone()
     } else {
-        &Extension::None
+        ext.linear_part()
     }
 }
 
@@ -228,7 +229,7 @@ pub fn refit_roughness(
     let params = &cal.vehicle_params;
     let (obs, panels) = modelled_passes(&inp, params, cfg.seed);
     let ext = cal.model.clone().unwrap_or(Extension::None);
-    let mut rough = roughness_stage(&obs, params, k_model(&ext), cfg, &cal.roughness)?;
+    let mut rough = roughness_stage(&obs, params, &k_model(&ext), cfg, &cal.roughness)?;
     for (id, f) in rough.crossings.iter_mut() {
         f.panel = panels.get(id).cloned();
     }
@@ -261,12 +262,13 @@ mod tests {
         let tire = Extension::TireEnvelope {
             contact_length_m: 0.2,
         };
-        assert_eq!(k_model(&tire), &tire);
-        assert_eq!(k_model(&Extension::None), &Extension::None);
+        assert_eq!(k_model(&tire), tire);
+        assert_eq!(k_model(&Extension::None), Extension::None);
         let damper = Extension::DamperAsymmetry {
             rebound_to_compression: 3.0,
         };
-        assert_eq!(k_model(&damper), &Extension::None);
+        assert_eq!(k_model(&damper), Extension::None);
+        assert_eq!(k_model(&damper.with(&tire)), tire);
     }
 
     #[test]

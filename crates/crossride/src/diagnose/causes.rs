@@ -24,8 +24,8 @@ use super::selection::{bootstrap_ci, lanes, profile_value};
 use super::spectrum::{floor_gain2, ApproachSpectrum};
 pub use super::table::{CauseName, CauseTable, Column};
 use super::{Parameter, PlaceStep};
+use crate::vehicle::ext_response::input_response;
 use crate::vehicle::extended::{shifted, Extension, ModelSpec};
-use crate::vehicle::QuarterCarParams;
 use rayon::prelude::*;
 
 /// A receiver's nominal output latency, s: NMEA receivers emit the fix's
@@ -89,16 +89,17 @@ pub trait Cause: Sync {
     fn evidence(&self, _t: &CauseTable) -> Vec<String> {
         Vec::new()
     }
-    /// Event `i` simulated with column `col` on `vehicle`, preprocessed.
-    /// Default: the column's extension over the catalogue's relief.
+    /// Event `i` simulated with column `col` added to the model `on`,
+    /// preprocessed. Default: the column's extension over the catalogue's
+    /// relief.
     fn simulate_column(
         &self,
         ctx: &Context,
         i: usize,
         col: &Column,
-        vehicle: &QuarterCarParams,
+        on: &ModelSpec,
     ) -> Option<Sim> {
-        ctx.events[i].simulate(&col.spec(vehicle))
+        ctx.events[i].simulate(&col.spec_on(on))
     }
     /// The parameter place by place, for a cause whose parameter is a
     /// place's own (default: none).
@@ -107,7 +108,7 @@ pub trait Cause: Sync {
     }
     /// Is the fitted parameter far enough from the base model to matter?
     /// Default: yes (the held-out gain decides).
-    fn material(&self, _p: &Parameter) -> Result<(), String> {
+    fn material(&self, _ctx: &Context, _p: &Parameter) -> Result<(), String> {
         Ok(())
     }
     /// The table (events scored in parallel).
@@ -154,15 +155,16 @@ pub fn all_causes(level_step: LevelStepCause) -> Vec<Box<dyn Cause>> {
 }
 
 fn spec_with(ctx: &Context, col: &Column) -> ModelSpec {
-    col.spec(&ctx.base.spec.vehicle)
+    col.spec_on(&ctx.base.spec)
 }
 
 impl Column {
-    /// The column's model on top of the base `vehicle`.
-    pub fn spec(&self, vehicle: &crate::vehicle::QuarterCarParams) -> ModelSpec {
+    /// The column's extension added to the model `on` (the base model, or
+    /// the extended model a forward selection has built so far).
+    pub fn spec_on(&self, on: &ModelSpec) -> ModelSpec {
         ModelSpec {
-            vehicle: vehicle.clone(),
-            extension: self.extension.clone(),
+            vehicle: on.vehicle.clone(),
+            extension: on.extension.with(&self.extension),
         }
     }
 }
@@ -348,9 +350,18 @@ impl Cause for TireEnvelopeCause {
                     .saturating_sub((APPROACH_MARGIN_S * e.fs_hz) as usize);
                 let sp =
                     ApproachSpectrum::new(&e.floor_mps2[..end], e.fs_hz, e.approach_speed_mps)?;
+                // the model built so far filters the road too (a rear
+                // axle's comb): its linear parts at the approach speed
+                let on = ctx.base.spec.extension.linear_part();
+                let dx_m = e.approach_speed_mps / e.fs_hz;
                 let log_h2: Vec<f64> = floor_gain2(vehicle, &sp.f_hz)
                     .iter()
-                    .map(|h| h.max(1e-300).ln())
+                    .zip(&sp.f_hz)
+                    .map(|(h, f)| {
+                        let theta = std::f64::consts::TAU * f / e.fs_hz;
+                        let g = input_response(&on, theta, dx_m).map_or(1.0, |g| g.norm_sqr());
+                        (h * g).max(1e-300).ln()
+                    })
                     .collect();
                 Some(
                     columns
@@ -421,7 +432,7 @@ impl Cause for DamperAsymmetryCause {
         self.fit_on(ctx, t, &used, reps, seed)
     }
     /// An asymmetry only when its interval excludes a symmetric damper.
-    fn material(&self, p: &Parameter) -> Result<(), String> {
+    fn material(&self, _ctx: &Context, p: &Parameter) -> Result<(), String> {
         if p.ci95[0] > 1.0 || p.ci95[1] < 1.0 {
             Ok(())
         } else {
@@ -439,6 +450,10 @@ impl Cause for DamperAsymmetryCause {
 pub struct WheelLiftoffCause;
 
 const LIFTOFF_MIN_M: f64 = 0.008;
+
+/// How far a fitted static deflection may lie from the vehicle's own
+/// (either way) for the lift-off to be material.
+const LIFTOFF_OWN_FACTOR: f64 = 1.25;
 
 impl Cause for WheelLiftoffCause {
     fn name(&self) -> CauseName {
@@ -485,6 +500,31 @@ impl Cause for WheelLiftoffCause {
         let full = self.table_of(t.columns.clone(), t.neutral, scores);
         let all: Vec<usize> = (0..full.scores.len()).collect();
         self.fit_on(ctx, &full, &all, reps, seed)
+    }
+    /// The wheel leaves the road where its dynamic deflection exceeds its
+    /// static one, and the static deflection is the vehicle's own (its
+    /// load over K2): a fitted value whose interval stays far from it
+    /// contradicts the calibrated car, and the lift-off is standing in
+    /// for something else. Beside a rear axle, on a day with no lift-off
+    /// hidden (seed 5600), the fit gave 16 mm [13, 18] against the
+    /// vehicle's 23 mm (11 mm once the vehicle was refitted with it), with
+    /// a 64 % lower groove residual and an a_wz error twice as large; on
+    /// two lift-off days (seeds 351, 352) it gave 38 mm [23, 38] and
+    /// 22 mm [20, 26].
+    fn material(&self, ctx: &Context, p: &Parameter) -> Result<(), String> {
+        let own = ctx.base.spec.vehicle.static_tire_deflection_m();
+        let (lo, hi) = (own / LIFTOFF_OWN_FACTOR, own * LIFTOFF_OWN_FACTOR);
+        if p.ci95[1] >= lo && p.ci95[0] <= hi {
+            Ok(())
+        } else {
+            Err(format!(
+                "static deflection {:.1} mm [{:.1}, {:.1}] is not within a factor {LIFTOFF_OWN_FACTOR} of the vehicle's own {:.1} mm",
+                1e3 * p.value,
+                1e3 * p.ci95[0],
+                1e3 * p.ci95[1],
+                1e3 * own
+            ))
+        }
     }
     fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
         let base = ctx.base.sims[i].as_ref()?;
@@ -564,7 +604,7 @@ impl Cause for GpsLatencyCause {
             ci95,
         })
     }
-    fn material(&self, p: &Parameter) -> Result<(), String> {
+    fn material(&self, _ctx: &Context, p: &Parameter) -> Result<(), String> {
         let estimable = p.ci95[1] > p.ci95[0];
         if estimable
             && p.ci95[0] > NOMINAL_LATENCY_S
@@ -585,23 +625,47 @@ impl Cause for GpsLatencyCause {
             .iter()
             .map(|e| gps_obs(e).map(|s| (e.speed_mps, s)))
             .collect();
-        let valid: Vec<(f64, f64)> = obs.iter().flatten().copied().collect();
-        let consts: Vec<f64> = columns
+        // The lead is τ·v plus an offset of the place and direction (the
+        // antenna's place on the car, and the catalogue's error along the
+        // road, which changes sign with the direction: the passes stage's
+        // model, `crate::places::latency`), so each (place, direction)
+        // group has its own constant and the slope is met within groups.
+        let group: Vec<(String, bool)> = ctx
+            .events
+            .iter()
+            .map(|e| {
+                (
+                    e.place_id.clone(),
+                    e.direction == crate::places::Direction::Forward,
+                )
+            })
+            .collect();
+        let consts: Vec<std::collections::BTreeMap<&(String, bool), f64>> = columns
             .iter()
             .map(|c| {
-                valid.iter().map(|(v, s)| s - c.value * v).sum::<f64>() / valid.len().max(1) as f64
+                let mut sums: std::collections::BTreeMap<&(String, bool), (f64, f64)> =
+                    std::collections::BTreeMap::new();
+                for (g, o) in group.iter().zip(&obs) {
+                    if let Some((v, s)) = o {
+                        let e = sums.entry(g).or_default();
+                        e.0 += s - c.value * v;
+                        e.1 += 1.0;
+                    }
+                }
+                sums.into_iter().map(|(g, (a, n))| (g, a / n)).collect()
             })
             .collect();
         let scores = obs
             .iter()
-            .map(|o| {
+            .zip(&group)
+            .map(|(o, g)| {
                 let (v, s) = (*o)?;
                 Some(
                     columns
                         .iter()
                         .zip(&consts)
                         .map(|(c, k)| {
-                            let r = s - c.value * v - k;
+                            let r = s - c.value * v - k[g];
                             Score::nan(r * r)
                         })
                         .collect(),
@@ -723,6 +787,41 @@ pub(super) mod tests {
         let t = cause.table(&ctx);
         let all: Vec<usize> = (0..ev.len()).collect();
         profile_value(&t, &all, None).unwrap()
+    }
+
+    #[test]
+    fn a_liftoff_far_from_the_vehicles_own_static_deflection_is_not_material() {
+        let p = QuarterCarParams::default();
+        let own = p.static_tire_deflection_m();
+        let ev = events(&ModelSpec::base(p.clone()), &bump());
+        let base = Base::run(&ev, &ModelSpec::base(p));
+        let ctx = Context {
+            events: &ev,
+            base: &base,
+            latency: None,
+        };
+        let par = |v: f64, lo: f64, hi: f64| Parameter {
+            name: "static_deflection_m".into(),
+            value: v,
+            ci95: [lo, hi],
+        };
+        let c = WheelLiftoffCause;
+        // the interval holds the vehicle's own, or reaches within the factor
+        assert!(c.material(&ctx, &par(own, 0.9 * own, 1.1 * own)).is_ok());
+        assert!(c
+            .material(&ctx, &par(0.7 * own, 0.6 * own, 0.85 * own))
+            .is_ok());
+        assert!(c
+            .material(&ctx, &par(1.4 * own, 1.2 * own, 1.6 * own))
+            .is_ok());
+        // half of it, as beside a rear axle on a day without a lift-off
+        let e = c
+            .material(&ctx, &par(0.5 * own, 0.35 * own, 0.6 * own))
+            .unwrap_err();
+        assert!(e.contains("vehicle's own"), "{e}");
+        assert!(c
+            .material(&ctx, &par(2.0 * own, 1.8 * own, 2.2 * own))
+            .is_err());
     }
 
     #[test]

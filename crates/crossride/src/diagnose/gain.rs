@@ -4,42 +4,67 @@
 //! figure.
 
 use super::causes::{Cause, CauseName, CauseTable, Context};
-use super::events;
+use super::events::{self, Sim};
 use super::selection::Judgement;
 use super::Gain;
 use crate::figure::Figure;
 use crate::vehicle::extended::ModelSpec;
 
-/// Held-out gains of the selected cause: seat NRMSE and a_wz relative error
-/// (model causes), window placement error (gps_latency).
+fn mk(metric: &str, base: f64, ext: f64) -> Gain {
+    Gain {
+        metric: metric.into(),
+        base,
+        extended: ext,
+        relative: (base - ext) / base,
+    }
+}
+
+/// The window placement error of a latency's judgement, base and extended.
+pub fn latency_gain(j: &Judgement) -> Gain {
+    let n = j.pairs.len().max(1) as f64;
+    let b = (j.pairs.iter().map(|p| p.0).sum::<f64>() / n).sqrt();
+    let e = (j.pairs.iter().map(|p| p.1).sum::<f64>() / n).sqrt();
+    mk("window_start_rms_m", b, e)
+}
+
+/// Held-out gains of the selected cause against the model of `ctx`: seat
+/// NRMSE and a_wz relative error (model causes), window placement error
+/// (gps_latency). The cause's column fitted on each fold's training cell is
+/// added to `on` (the model before it, on its refitted vehicle).
 pub fn gains(
     ctx: &Context,
     cause: &dyn Cause,
     t: &CauseTable,
     j: &Judgement,
-    model: &ModelSpec,
+    on: &ModelSpec,
 ) -> Vec<Gain> {
-    let mk = |metric: &str, base: f64, ext: f64| Gain {
-        metric: metric.into(),
-        base,
-        extended: ext,
-        relative: (base - ext) / base,
-    };
     if t.cause == CauseName::GpsLatency {
-        let n = j.pairs.len().max(1) as f64;
-        let b = (j.pairs.iter().map(|p| p.0).sum::<f64>() / n).sqrt();
-        let e = (j.pairs.iter().map(|p| p.1).sum::<f64>() / n).sqrt();
-        return vec![mk("window_start_rms_m", b, e)];
+        return vec![latency_gain(j)];
     }
-    use rayon::prelude::*;
-    let rows: Vec<GainRow> = j
+    let cols: Vec<(usize, usize)> = j
         .heldout
+        .iter()
+        .copied()
+        .zip(j.columns.iter().copied())
+        .collect();
+    let sim = |i: usize, c: usize| cause.simulate_column(ctx, i, &t.columns[c], on);
+    model_gains(ctx, &cols, &sim)
+}
+
+/// Gains of the model `sim(i, column)` simulates against the model of
+/// `ctx`, over the held-out `(event, column)` pairs.
+pub fn model_gains(
+    ctx: &Context,
+    heldout: &[(usize, usize)],
+    sim: &(dyn Fn(usize, usize) -> Option<Sim> + Sync),
+) -> Vec<Gain> {
+    use rayon::prelude::*;
+    let rows: Vec<GainRow> = heldout
         .par_iter()
-        .zip(&j.columns)
-        .filter_map(|(&i, &c)| {
+        .filter_map(|&(i, c)| {
             let e = &ctx.events[i];
             let bs = ctx.base.scores[i]?;
-            let s = cause.simulate_column(ctx, i, &t.columns[c], &model.vehicle)?;
+            let s = sim(i, c)?;
             let sh = e.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let es = e.score(&s, sh, true);
             let m = e.awz_measured_mps2;

@@ -4,7 +4,7 @@
 //! A cause is *present* when its gain is material and significant, its best
 //! column is not the base model's, and its parameter is material.
 
-use super::causes::{Cause, CauseTable, Context};
+use super::causes::{Cause, CauseName, CauseTable, Context};
 use super::selection::{self, Judgement};
 use super::{CandidateResult, DiagnoseConfig, Parameter};
 
@@ -27,15 +27,14 @@ pub struct Judged {
 /// Build, judge and fit every cause; `lap` hears each table's seconds.
 pub fn judge_all(
     ctx: &Context,
-    causes: &[Box<dyn Cause>],
+    causes: &[&dyn Cause],
     folds: &[(Vec<usize>, Vec<usize>)],
     cfg: &DiagnoseConfig,
     lap: &mut dyn FnMut(&str, f64),
 ) -> Vec<Judged> {
     causes
         .iter()
-        .enumerate()
-        .map(|(ci, cause)| {
+        .map(|cause| {
             let t0 = std::time::Instant::now();
             let table = cause.table(ctx);
             lap(
@@ -43,8 +42,13 @@ pub fn judge_all(
                 t0.elapsed().as_secs_f64(),
             );
             let judgement = selection::judge(&table, folds);
-            let parameter = cause.parameter(ctx, &table, cfg.bootstrap, cfg.seed + ci as u64);
-            let material = parameter.as_ref().map(|p| cause.material(p));
+            let parameter = cause.parameter(
+                ctx,
+                &table,
+                cfg.bootstrap,
+                cfg.seed + seed_offset(cause.name()),
+            );
+            let material = parameter.as_ref().map(|p| cause.material(ctx, p));
             let evidence = cause.evidence(&table);
             Judged {
                 table,
@@ -56,6 +60,12 @@ pub fn judge_all(
             }
         })
         .collect()
+}
+
+/// A cause's own seed offset: its place in [`CauseName::ALL`], whichever
+/// causes are still in play.
+pub fn seed_offset(c: CauseName) -> u64 {
+    CauseName::ALL.iter().position(|x| *x == c).unwrap_or(0) as u64
 }
 
 /// The candidates as the output lists them, and the present ones as (gain,

@@ -201,6 +201,26 @@ impl LevelStepCause {
         )
     }
 
+    /// `events` with each crossing pass's held-out panel added to its
+    /// relief: the model a forward selection builds on once the level step
+    /// is in (a pass without a panel is kept as it is).
+    pub fn with_panels(&self, events: &[Event]) -> Vec<Event> {
+        events
+            .iter()
+            .enumerate()
+            .map(|(i, e)| {
+                let mut e = e.clone();
+                if let Some(p) = self.panel_relief(&e, i, 1.0) {
+                    for (r, h) in e.relief_m.iter_mut().zip(p) {
+                        *r += h;
+                    }
+                    e.lead = crate::vehicle::discrete::level_lead(&e.relief_m);
+                }
+                e
+            })
+            .collect()
+    }
+
     /// Crossing `id`'s step: the larger of its panel's two (fitted on all
     /// its passes), with its interval and the same edge's level and the
     /// edge fitted on each lane's passes alone (None for a lane without
@@ -281,10 +301,13 @@ impl Cause for LevelStepCause {
     fn score_event(&self, ctx: &Context, i: usize, cols: &[Column]) -> Option<Vec<Score>> {
         let e = &ctx.events[i];
         let base = ctx.base.sims[i].as_ref()?;
-        let panel = e.simulate_relief(
-            &ModelSpec::base(ctx.base.spec.vehicle.clone()),
-            &self.panel_relief(e, i, 1.0)?,
-        )?;
+        // the panel's response on the model built so far, its linear
+        // parts (superposition needs them; a nonlinear part is left out)
+        let linear = ModelSpec {
+            vehicle: ctx.base.spec.vehicle.clone(),
+            extension: ctx.base.spec.extension.linear_part(),
+        };
+        let panel = e.simulate_relief(&linear, &self.panel_relief(e, i, 1.0)?)?;
         let sh = ctx.base.shifts[i];
         Some(
             cols.iter()
@@ -300,14 +323,14 @@ impl Cause for LevelStepCause {
         ctx: &Context,
         i: usize,
         col: &Column,
-        vehicle: &QuarterCarParams,
+        on: &ModelSpec,
     ) -> Option<Sim> {
         let e = &ctx.events[i];
         let mut relief = self.panel_relief(e, i, col.value)?;
         for (r, g) in relief.iter_mut().zip(&e.relief_m) {
             *r += g;
         }
-        e.simulate_relief(&col.spec(vehicle), &relief)
+        e.simulate_relief(&col.spec_on(on), &relief)
     }
     /// The largest material step over the crossings (the largest of all
     /// when none is material), each fitted on all its passes.
@@ -327,7 +350,7 @@ impl Cause for LevelStepCause {
             ci95: s.ci95,
         })
     }
-    fn material(&self, p: &Parameter) -> Result<(), String> {
+    fn material(&self, _ctx: &Context, p: &Parameter) -> Result<(), String> {
         if self
             .steps
             .iter()
@@ -435,7 +458,9 @@ mod tests {
             extension: Extension::None,
         };
         let fast = superposed(base.sims[0].as_ref().unwrap(), &panel, col.value);
-        let slow = cause.simulate_column(&ctx, 0, &col, &vehicle).unwrap();
+        let slow = cause
+            .simulate_column(&ctx, 0, &col, &ModelSpec::base(vehicle.clone()))
+            .unwrap();
         let peak = slow.seat_mps2.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(peak > 0.1, "the step moves the seat: {peak}");
         for (a, b) in fast

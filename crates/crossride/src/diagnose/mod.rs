@@ -120,10 +120,60 @@ pub struct Gain {
     pub relative: f64,
 }
 
+/// One step of the forward selection: a cause added to the model before it
+/// (the base model, then the base with the causes of the earlier steps).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CauseStep {
+    /// The cause.
+    pub cause: CauseName,
+    /// Its parameter, fitted on the vehicle refitted with it.
+    pub parameter: Option<Parameter>,
+    /// Relative fall of the held-out error against the model before it, on
+    /// the cause's own metric (0.1 = 10 % lower).
+    pub heldout_gain: f64,
+    /// One-sided p-value of that gain, Bonferroni-corrected over the
+    /// candidates in play at its step.
+    pub significance: f64,
+    /// Candidates in play at its step (the correction's factor).
+    pub in_play: usize,
+    /// Held-out passes it was judged on.
+    pub heldout_passes: usize,
+    /// Its gains against the model before it, in the metrics of [`Gain`].
+    pub gain: Vec<Gain>,
+    /// Its parameter place by place (`level_step`), empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub per_place: Vec<PlaceStep>,
+}
+
+/// A cause the forward selection added and the backward check took out
+/// again: the causes added after it explain what it had.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DroppedCause {
+    /// The cause.
+    pub cause: CauseName,
+    /// Its parameter when it was added.
+    pub parameter: Option<Parameter>,
+    /// Its held-out gain and p against the final model without it.
+    pub reason: String,
+}
+
+/// What the first step (every cause against the base model) leaves for
+/// the output.
+#[derive(Default)]
+struct First {
+    candidates: Vec<CandidateResult>,
+    ranking: Vec<CauseName>,
+    /// The selected cause's held-out (event, fold column) pairs.
+    heldout: Vec<(usize, usize)>,
+    /// The most held-out passes any candidate was judged on.
+    most_heldout: usize,
+}
+
 /// The whole diagnosis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Diagnosis {
-    /// The selected cause (`"none"` in JSON when there is none).
+    /// The first cause the forward selection added (`"none"` in JSON when
+    /// there is none): the strongest against the base model.
     #[serde(with = "cause_or_none")]
     pub cause: Option<CauseName>,
     /// The selected cause's parameter (null for `none`).
@@ -132,21 +182,33 @@ pub struct Diagnosis {
     /// place's own (`level_step`); empty otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub per_place: Vec<PlaceStep>,
+    /// Every cause the forward selection kept, in the order added, each
+    /// with its gain against the model before it (the first is `cause`).
+    #[serde(default)]
+    pub causes: Vec<CauseStep>,
+    /// Causes added and then dropped by the backward check.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dropped: Vec<DroppedCause>,
     /// The evidence, as sentences with figures.
     pub evidence: Vec<String>,
-    /// Every candidate tried.
+    /// Every candidate tried against the base model (the first step).
     pub candidates: Vec<CandidateResult>,
-    /// Gains of the selected extension on the held-out passes (empty for `none`).
+    /// Gains on the held-out passes (empty for `none`): of the one cause
+    /// against the base model; with several, of the final model against
+    /// the base model on the first step's held-out passes (the parameters
+    /// fitted on all passes).
     pub gain: Vec<Gain>,
     /// Number of held-out passes the selection was judged on.
     pub heldout_passes: usize,
-    /// Causes judged present, strongest first (the first is `cause`).
+    /// Causes judged present against the base model, strongest first (the
+    /// first is `cause`).
     pub ranking: Vec<CauseName>,
     /// Residual plots (rendered to SVG by [`crate::figure`]).
     pub figures: Vec<Figure>,
     /// What could not be done, and why.
     pub notes: Vec<String>,
-    /// The selected model (the base model for `none`), ready to simulate.
+    /// The selected model, every kept cause's extension combined (the base
+    /// model for `none`), ready to simulate (`calibrate --model`).
     pub model: ModelSpec,
     /// The base model's residual analysis.
     pub residuals: residuals::ResidualReport,
@@ -348,62 +410,215 @@ pub fn diagnose_timed(
         cfg.seed,
     );
     laps.lap("panels");
+    let paneled = level_step.with_panels(&events);
     let causes = causes::all_causes(level_step);
-    let judged = judge::judge_all(&ctx, &causes, &folds, cfg, &mut *laps.hook);
-    laps.restart();
-    let (mut candidates, present) = judge::candidates(&judged, cfg, events.len());
-    laps.lap("judge");
-    let present = rank::rank(&ctx, &causes, &judged, &mut candidates, present, &folds);
-    let ranking: Vec<CauseName> = present.iter().map(|(_, i)| candidates[*i].cause).collect();
-    laps.lap("rank");
+    let input = |events| refit::RefitInput {
+        data,
+        catalog,
+        calibrate: &cc,
+        events,
+    };
+    // Forward selection: judge the causes in play against the model built
+    // so far, add the strongest present one (its vehicle refitted), judge
+    // the rest against that, until none earns its place.
+    let mut in_play: Vec<usize> = (0..causes.len()).collect();
+    let mut current = ModelSpec::base(base.spec.vehicle.clone());
+    let mut baked = false;
+    let mut steps: Vec<CauseStep> = Vec::new();
+    let mut first: Option<First> = None;
     let mut evidence = resid.evidence.clone();
-    evidence.extend(judged.iter().flat_map(|j| j.evidence.iter().cloned()));
-    let k = judge::in_play(&judged);
-    let per_place = present
-        .first()
-        .map(|&(_, ci)| candidates[ci].per_place.clone())
-        .unwrap_or_default();
-    let (cause, parameter, model, gain, heldout_passes) = match present.first() {
-        Some(&(_, ci)) => {
-            candidates[ci].selected = true;
-            let jd = &judged[ci];
-            let j = jd.judgement.as_ref().ok_or(DiagnoseError::Internal {
-                cause: candidates[ci].cause,
-            })?;
-            let input = refit::RefitInput {
-                data,
-                catalog,
-                calibrate: &cc,
-                events: &events,
+    let mut base_k: Option<residuals::Base> = None;
+    loop {
+        let evs: &[events::Event] = if baked { &paneled } else { &events };
+        if !steps.is_empty() {
+            base_k = Some(residuals::Base::run(evs, &current));
+            laps.lap(&format!("step {} model", steps.len() + 1));
+        }
+        let base_now = base_k.as_ref().unwrap_or(&base);
+        let ctx = causes::Context {
+            events: evs,
+            base: base_now,
+            latency: ctx.latency,
+        };
+        let active: Vec<&dyn causes::Cause> = in_play.iter().map(|&i| causes[i].as_ref()).collect();
+        let judged = judge::judge_all(&ctx, &active, &folds, cfg, &mut *laps.hook);
+        laps.restart();
+        let (cands, present) = judge::candidates(&judged, cfg, evs.len());
+        let mut cands = cands;
+        let present = rank::rank(&ctx, &active, &judged, &mut cands, present, &folds);
+        let k_in_play = judge::in_play(&judged);
+        laps.lap(if steps.is_empty() {
+            "judge"
+        } else {
+            "judge again"
+        });
+        if first.is_none() {
+            evidence.extend(judged.iter().flat_map(|j| j.evidence.iter().cloned()));
+            first = Some(First {
+                candidates: cands.clone(),
+                ranking: present.iter().map(|(_, i)| cands[*i].cause).collect(),
+                heldout: Vec::new(),
+                most_heldout: judged
+                    .iter()
+                    .filter_map(|x| x.judgement.as_ref().map(|j| j.pairs.len()))
+                    .max()
+                    .unwrap_or(0),
+            });
+        }
+        let Some(&(_, k)) = present.first() else {
+            if !steps.is_empty() {
+                evidence.push(format!(
+                    "against the model with {}: no other cause earns its place ({})",
+                    names(&steps),
+                    cands
+                        .iter()
+                        .map(|c| format!(
+                            "{} gain {} p {}",
+                            c.cause,
+                            c.heldout_gain
+                                .map_or("-".into(), |g| format!("{:.1} %", 100.0 * g)),
+                            c.significance.map_or("-".into(), |p| format!("{p:.2e}"))
+                        ))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            break;
+        };
+        let jd = &judged[k];
+        let j = jd.judgement.as_ref().ok_or(DiagnoseError::Internal {
+            cause: cands[k].cause,
+        })?;
+        let r = refit::refit_selected(
+            &input(evs),
+            &ctx,
+            active[k],
+            jd,
+            cands[k].parameter.clone(),
+            cfg,
+        );
+        evidence.extend(r.evidence);
+        notes.extend(r.notes);
+        // fitted again on the vehicle refitted with it, the parameter must
+        // still matter (a lift-off's static deflection fell from 16 to
+        // 11 mm against the vehicle's 23 beside a rear axle on a day
+        // without one), else the cause is not added and leaves play
+        if let Some(Err(why)) = r.parameter.as_ref().map(|p| active[k].material(&ctx, p)) {
+            let against = if steps.is_empty() {
+                "the base model".to_string()
+            } else {
+                format!("the model with {}", names(&steps))
             };
-            let r = refit::refit_selected(
-                &input,
-                &ctx,
-                causes[ci].as_ref(),
-                ci,
-                jd,
-                candidates[ci].parameter.clone(),
-                cfg,
-            );
-            candidates[ci].parameter = r.parameter.clone();
-            evidence.extend(r.evidence);
-            notes.extend(r.notes);
-            let gain = gain::gains(&ctx, causes[ci].as_ref(), &jd.table, j, &r.model);
             evidence.push(format!(
-                "{}: held-out error {:.1} % lower over {} passes at other places and speeds than the fit (Wilcoxon one-sided p = {:.2e} after Bonferroni ×{k})",
-                jd.table.cause,
-                100.0 * j.gain,
-                j.pairs.len(),
-                candidates[ci].significance.unwrap_or(1.0)
+                "{}: present against {against}, but on the vehicle refitted with it {why}: not added",
+                jd.table.cause
             ));
-            figures.push(gain::gain_figure(&jd.table, j));
-            laps.lap("refit");
+            in_play.remove(k);
+            if in_play.is_empty() {
+                break;
+            }
+            continue;
+        }
+        let on = ModelSpec {
+            vehicle: r.model.vehicle.clone(),
+            extension: current.extension.clone(),
+        };
+        let gain = gain::gains(&ctx, active[k], &jd.table, j, &on);
+        let against = if steps.is_empty() {
+            "the base model".to_string()
+        } else {
+            format!("the model with {}", names(&steps))
+        };
+        evidence.push(format!(
+            "{}: held-out error {:.1} % lower than {against} over {} passes at other places and speeds than the fit (Wilcoxon one-sided p = {:.2e} after Bonferroni ×{k_in_play})",
+            jd.table.cause,
+            100.0 * j.gain,
+            j.pairs.len(),
+            cands[k].significance.unwrap_or(1.0)
+        ));
+        let mut fig = gain::gain_figure(&jd.table, j);
+        if !steps.is_empty() {
+            fig.id = format!("{}_step{}", fig.id, steps.len() + 1);
+        }
+        figures.push(fig);
+        if let Some(f) = first.as_mut().filter(|_| steps.is_empty()) {
+            f.heldout = j
+                .heldout
+                .iter()
+                .copied()
+                .zip(j.columns.iter().copied())
+                .collect();
+        }
+        steps.push(CauseStep {
+            cause: jd.table.cause,
+            parameter: r.parameter,
+            heldout_gain: j.gain,
+            significance: cands[k].significance.unwrap_or(1.0),
+            in_play: k_in_play,
+            heldout_passes: j.pairs.len(),
+            gain,
+            per_place: cands[k].per_place.clone(),
+        });
+        baked |= jd.table.cause == CauseName::LevelStep;
+        current = r.model;
+        let n = steps.len() - 1;
+        refit_earlier(
+            evs,
+            &causes,
+            &mut steps[..n],
+            &mut current,
+            cfg,
+            ctx.latency,
+            &mut evidence,
+        );
+        in_play.remove(k);
+        laps.lap(&format!("step {} refit", steps.len()));
+        if in_play.is_empty() {
+            break;
+        }
+    }
+    let evs: &[events::Event] = if baked { &paneled } else { &events };
+    let dropped = backward(
+        &input(evs),
+        &causes,
+        &mut steps,
+        &mut current,
+        &folds,
+        cfg,
+        ctx.latency,
+    );
+    if !dropped.is_empty() {
+        laps.lap("backward");
+    }
+    let First {
+        mut candidates,
+        ranking,
+        heldout: first_heldout,
+        most_heldout,
+    } = first.unwrap_or_default();
+    for c in candidates.iter_mut() {
+        if let Some(s) = steps.iter().find(|s| s.cause == c.cause) {
+            c.selected = true;
+            c.parameter = s.parameter.clone();
+        }
+    }
+    for d in &dropped {
+        evidence.push(format!("{}: dropped, {}", d.cause, d.reason));
+    }
+    let (cause, parameter, per_place, model, gain, heldout_passes) = match steps.first() {
+        Some(s1) => {
+            let gain = if steps.len() == 1 && dropped.is_empty() {
+                s1.gain.clone()
+            } else {
+                total_gain(&ctx, evs, &first_heldout, &steps, &current)
+            };
             (
-                Some(jd.table.cause),
-                r.parameter,
-                r.model,
+                Some(s1.cause),
+                s1.parameter.clone(),
+                s1.per_place.clone(),
+                current.clone(),
                 gain,
-                j.pairs.len(),
+                s1.heldout_passes,
             )
         }
         None => {
@@ -412,19 +627,16 @@ pub fn diagnose_timed(
                 cfg.alpha,
                 100.0 * cfg.min_gain
             ));
-            let heldout = judged
-                .iter()
-                .filter_map(|x| x.judgement.as_ref().map(|j| j.pairs.len()))
-                .max()
-                .unwrap_or(0);
             let model = ModelSpec::base(base.spec.vehicle.clone());
-            (None, None, model, Vec::new(), heldout)
+            (None, None, Vec::new(), model, Vec::new(), most_heldout)
         }
     };
     Ok(Diagnosis {
         cause,
         parameter,
         per_place,
+        causes: steps,
+        dropped,
         evidence,
         candidates,
         gain,
@@ -435,4 +647,155 @@ pub fn diagnose_timed(
         model,
         residuals: resid,
     })
+}
+
+/// The steps' causes, as a reader names them (`wheelbase + tire_envelope`).
+fn names(steps: &[CauseStep]) -> String {
+    steps
+        .iter()
+        .map(|s| s.cause.as_str())
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
+/// Every earlier vehicle cause's parameter fitted again on the model with
+/// the causes added after it (the model without that cause, the vehicle as
+/// refitted): a cause fitted alone absorbs part of the ones not yet in the
+/// model (an enveloping tyre's footprint lengthens where a rear axle is
+/// left out). The vehicle is not refitted for the new values. The latency
+/// is the passes stage's and a panel's step the calibration's: neither is
+/// fitted here.
+fn refit_earlier(
+    events: &[events::Event],
+    causes: &[Box<dyn causes::Cause>],
+    steps: &mut [CauseStep],
+    current: &mut ModelSpec,
+    cfg: &DiagnoseConfig,
+    latency: Option<(f64, [f64; 2])>,
+    evidence: &mut Vec<String>,
+) {
+    for s in steps.iter_mut() {
+        if matches!(s.cause, CauseName::GpsLatency | CauseName::LevelStep) {
+            continue;
+        }
+        let (Some(cause), Some(part)) = (
+            causes.iter().find(|c| c.name() == s.cause),
+            current
+                .extension
+                .parts()
+                .iter()
+                .find(|p| p.name() == s.cause.as_str())
+                .cloned(),
+        ) else {
+            continue;
+        };
+        let without = ModelSpec {
+            vehicle: current.vehicle.clone(),
+            extension: current.extension.without(s.cause.as_str()),
+        };
+        let base = residuals::Base::run(events, &without);
+        let ctx = causes::Context {
+            events,
+            base: &base,
+            latency,
+        };
+        let t = cause.table(&ctx);
+        let seed = cfg.seed + judge::seed_offset(s.cause);
+        let Some(p) = cause.parameter(&ctx, &t, cfg.bootstrap, seed) else {
+            continue;
+        };
+        if let Some(old) = &s.parameter {
+            evidence.push(format!(
+                "{}: {} {:.3} [{:.3}, {:.3}] before the causes added after it, {:.3} [{:.3}, {:.3}] with them",
+                s.cause, p.name, old.value, old.ci95[0], old.ci95[1], p.value, p.ci95[0], p.ci95[1]
+            ));
+        }
+        current.extension = current.extension.with(&refit::with_value(&part, p.value));
+        s.parameter = Some(p);
+    }
+}
+
+/// The backward check: every vehicle cause but the last added, judged
+/// against the final model without it, held-out as in the forward steps
+/// (Bonferroni over the causes checked); one that no longer earns its
+/// place is dropped from `steps` and `current`, and the vehicle refitted.
+/// The latency's judgement does not depend on the vehicle model and a
+/// panel's step is fitted per crossing: neither is checked.
+fn backward(
+    input: &refit::RefitInput,
+    causes: &[Box<dyn causes::Cause>],
+    steps: &mut Vec<CauseStep>,
+    current: &mut ModelSpec,
+    folds: &[(Vec<usize>, Vec<usize>)],
+    cfg: &DiagnoseConfig,
+    latency: Option<(f64, [f64; 2])>,
+) -> Vec<DroppedCause> {
+    let checked: Vec<usize> = (0..steps.len().saturating_sub(1))
+        .filter(|&i| !matches!(steps[i].cause, CauseName::GpsLatency | CauseName::LevelStep))
+        .collect();
+    let mut dropped = Vec::new();
+    for &i in checked.iter().rev() {
+        let name = steps[i].cause;
+        let Some(cause) = causes.iter().find(|c| c.name() == name) else {
+            continue;
+        };
+        let without = ModelSpec {
+            vehicle: current.vehicle.clone(),
+            extension: current.extension.without(name.as_str()),
+        };
+        let base = residuals::Base::run(input.events, &without);
+        let ctx = causes::Context {
+            events: input.events,
+            base: &base,
+            latency,
+        };
+        let judged = judge::judge_all(&ctx, &[cause.as_ref()], folds, cfg, &mut |_, _| {});
+        let (c, present) = judge::candidates(&judged, cfg, input.events.len());
+        let p = c[0]
+            .significance
+            .map(|p| (p * checked.len() as f64).min(1.0));
+        let keeps = !present.is_empty() && p.is_some_and(|p| p < cfg.alpha);
+        if keeps {
+            continue;
+        }
+        dropped.push(DroppedCause {
+            cause: name,
+            parameter: steps[i].parameter.clone(),
+            reason: format!(
+                "against the final model without it its held-out gain is {} (p = {} after Bonferroni ×{}): the causes added after it explain it",
+                c[0].heldout_gain.map_or("none".into(), |g| format!("{:.1} %", 100.0 * g)),
+                p.map_or("none".into(), |p| format!("{p:.2e}")),
+                checked.len()
+            ),
+        });
+        steps.remove(i);
+        current.extension = without.extension;
+    }
+    if !dropped.is_empty() {
+        if let Some(v) = refit::refit_vehicle(input, &current.vehicle, &current.extension) {
+            current.vehicle = v;
+        }
+    }
+    dropped
+}
+
+/// The final model's gains against the base model (of `ctx`) on the first
+/// step's held-out passes, simulated over `events` (the panels in when the
+/// level step is), and the latency's window error when it is a cause.
+fn total_gain(
+    ctx: &causes::Context,
+    events: &[events::Event],
+    heldout: &[(usize, usize)],
+    steps: &[CauseStep],
+    model: &ModelSpec,
+) -> Vec<Gain> {
+    let mut out = Vec::new();
+    if steps.iter().any(|s| s.cause != CauseName::GpsLatency) {
+        let sim = |i: usize, _: usize| events[i].simulate(model);
+        out = gain::model_gains(ctx, heldout, &sim);
+    }
+    if let Some(s) = steps.iter().find(|s| s.cause == CauseName::GpsLatency) {
+        out.extend(s.gain.iter().cloned());
+    }
+    out
 }

@@ -16,7 +16,7 @@ use super::CandidateResult;
 /// notes say what each was ranked on.
 pub fn rank(
     ctx: &Context,
-    causes: &[Box<dyn Cause>],
+    causes: &[&dyn Cause],
     judged: &[Judged],
     candidates: &mut [CandidateResult],
     mut present: Vec<(f64, usize)>,
@@ -26,7 +26,7 @@ pub fn rank(
         for (g, ci) in present.iter_mut() {
             let t = &judged[*ci].table;
             if t.cause != CauseName::GpsLatency {
-                *g = hp_gain(ctx, causes[*ci].as_ref(), &judged[*ci], folds);
+                *g = hp_gain(ctx, causes[*ci], &judged[*ci], folds);
                 candidates[*ci].note = Some(format!(
                     "{}; ranked on the held-out floor residual above 20 Hz: {:.1} % lower",
                     candidates[*ci].note.clone().unwrap_or_default(),
@@ -61,7 +61,7 @@ fn hp_gain(
             let ev = &ctx.events[i];
             let base = ctx.base.sims[i].as_ref()?;
             let b = ev.hp_score(base, ctx.base.shifts[i]);
-            let s = cause.simulate_column(ctx, i, &t.columns[c], &ctx.base.spec.vehicle)?;
+            let s = cause.simulate_column(ctx, i, &t.columns[c], &ctx.base.spec)?;
             let sh = ev.best_shift(&s, ctx.base.shifts[i], events::SHIFT_LOCAL);
             let e = ev.hp_score(&s, sh);
             (b.is_finite() && e.is_finite()).then_some((b, e))

@@ -667,11 +667,37 @@ fn diagnosis_html(r: &Survey) -> String {
             p.ci95[1]
         );
     }
-    let _ = write!(
-        s,
-        "; judged on {} held-out passes.</p><ul>",
-        d.heldout_passes
-    );
+    let _ = write!(s, "; judged on {} held-out passes.</p>", d.heldout_passes);
+    if d.causes.len() > 1 || !d.dropped.is_empty() {
+        s += "<table><tr><th>step</th><th class=l>cause added</th><th>parameter</th><th>held-out gain against the model before</th><th>p</th></tr>";
+        for (n, c) in d.causes.iter().enumerate() {
+            let par = c.parameter.as_ref().map_or(String::new(), |p| {
+                format!(
+                    "{} = {:.4} [{:.4}, {:.4}]",
+                    p.name, p.value, p.ci95[0], p.ci95[1]
+                )
+            });
+            let _ = write!(
+                s,
+                "<tr><td>{}</td><td class=l>{}</td><td>{}</td><td>{:.3}</td><td>{:.2e}</td></tr>",
+                n + 1,
+                esc(c.cause.as_str()),
+                esc(&par),
+                c.heldout_gain,
+                c.significance
+            );
+        }
+        s += "</table>";
+        for c in &d.dropped {
+            let _ = write!(
+                s,
+                "<p class=note>dropped {}: {}</p>",
+                esc(c.cause.as_str()),
+                esc(&c.reason)
+            );
+        }
+    }
+    s += "<ul>";
     for e in &d.evidence {
         let _ = write!(s, "<li>{}</li>", esc(e));
     }

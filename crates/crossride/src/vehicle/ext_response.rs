@@ -44,6 +44,11 @@ pub fn input_response(ext: &Extension, theta_rad: f64, dx_m: f64) -> Option<Comp
             Some(Complex64::new((1.0 + sum + ends) / n, 0.0))
         }
         Extension::DamperAsymmetry { .. } | Extension::WheelLiftoff { .. } => None,
+        // The parts act in series on the road (footprint, then the two
+        // axles' delays): their responses multiply.
+        Extension::Combined { parts } => parts.iter().try_fold(Complex64::new(1.0, 0.0), |g, x| {
+            Some(g * input_response(x, theta_rad, dx_m)?)
+        }),
     }
 }
 
@@ -118,10 +123,31 @@ mod tests {
     }
 
     #[test]
+    fn a_rear_axle_behind_an_enveloping_tyre_matches_the_time_domain_model() {
+        let ext = Extension::combine([
+            Extension::Wheelbase {
+                wheelbase_m: 2.62,
+                rear_share: 0.4,
+            },
+            Extension::TireEnvelope {
+                contact_length_m: 0.16,
+            },
+        ]);
+        assert_eq!(ext.parts().len(), 2);
+        check(ext.clone(), 30.0 / 3.6);
+        check(ext, 47.0 / 3.6);
+    }
+
+    #[test]
     fn nonlinear_extensions_have_none() {
         let e = Extension::DamperAsymmetry {
             rebound_to_compression: 2.0,
         };
         assert!(input_response(&e, 0.1, 0.01).is_none());
+        let with_tyre = e.with(&Extension::TireEnvelope {
+            contact_length_m: 0.2,
+        });
+        assert!(input_response(&with_tyre, 0.1, 0.01).is_none());
+        assert!(input_response(&with_tyre.linear_part(), 0.1, 0.01).is_some());
     }
 }

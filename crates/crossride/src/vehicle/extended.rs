@@ -1,4 +1,4 @@
-//! The base quarter car plus one optional extension, as data ([`ModelSpec`],
+//! The base quarter car plus optional extensions, as data ([`ModelSpec`],
 //! [`Extension`]) and as a simulator ([`ModelSpec::simulate`]).
 //!
 //! `diagnose` names the extension that fits the measured passes best; this
@@ -24,6 +24,7 @@
 //! | `gps_latency` | the vehicle is unchanged; windows placed from GPS alone are `latency_s` late | exact |
 //! | `damper_asymmetry` | suspension damping `c1·2r/(1+r)` in rebound, `c1·2/(1+r)` in compression | RK4 ([`simulate_rk4`]) |
 //! | `wheel_liftoff` | the tire pushes but never pulls; static deflection `static_deflection_m` | RK4 |
+//! | `combined` | several of the above at once (`parts`, one of each kind) | the tire's footprint on the road, then the car (RK4 with both nonlinearities when either is in, else exact), then the rear axle's run on the delayed road superposed |
 //!
 //! The road is given in time (one height per `dt_s` under the front wheel)
 //! and the speed is needed where the extension is spatial (wheelbase,
@@ -77,9 +78,72 @@ pub enum Extension {
         /// dynamic deflection exceeds it).
         static_deflection_m: f64,
     },
+    /// Several extensions at once, one of each kind (a real car has a rear
+    /// axle, an enveloping tyre and a late receiver together). Built by
+    /// [`Extension::combine`], which never nests one and never keeps `none`.
+    Combined {
+        /// The parts, in the order they were added.
+        parts: Vec<Extension>,
+    },
 }
 
 impl Extension {
+    /// The extensions of `items` together: `none`s dropped, combinations
+    /// flattened, a later part replacing an earlier one of the same kind
+    /// (at the earlier's place); `none` for nothing, the part itself for
+    /// one.
+    pub fn combine(items: impl IntoIterator<Item = Extension>) -> Extension {
+        let mut parts: Vec<Extension> = Vec::new();
+        for e in items {
+            let flat = match e {
+                Extension::None => Vec::new(),
+                Extension::Combined { parts } => parts,
+                other => vec![other],
+            };
+            for x in flat {
+                match parts.iter_mut().find(|p| p.name() == x.name()) {
+                    Some(p) => *p = x,
+                    None => parts.push(x),
+                }
+            }
+        }
+        match parts.len() {
+            0 => Extension::None,
+            1 => parts.pop().unwrap_or(Extension::None),
+            _ => Extension::Combined { parts },
+        }
+    }
+
+    /// The single extensions this one is made of (empty for `none`).
+    pub fn parts(&self) -> &[Extension] {
+        match self {
+            Extension::None => &[],
+            Extension::Combined { parts } => parts,
+            other => std::slice::from_ref(other),
+        }
+    }
+
+    /// This extension with `other` added ([`Extension::combine`]).
+    pub fn with(&self, other: &Extension) -> Extension {
+        Extension::combine([self.clone(), other.clone()])
+    }
+
+    /// This extension without its parts of kind `name`.
+    pub fn without(&self, name: &str) -> Extension {
+        Extension::combine(self.parts().iter().filter(|p| p.name() != name).cloned())
+    }
+
+    /// Its linear parts alone (those with a transfer function): the model
+    /// a linear fast path can run.
+    pub fn linear_part(&self) -> Extension {
+        Extension::combine(
+            self.parts()
+                .iter()
+                .filter(|p| super::ext_response::input_response(p, 0.0, 1.0).is_some())
+                .cloned(),
+        )
+    }
+
     /// Its name as `diagnose` reports it (`none`, `wheelbase`, ...).
     pub fn name(&self) -> &'static str {
         match self {
@@ -89,6 +153,7 @@ impl Extension {
             Extension::GpsLatency { .. } => "gps_latency",
             Extension::DamperAsymmetry { .. } => "damper_asymmetry",
             Extension::WheelLiftoff { .. } => "wheel_liftoff",
+            Extension::Combined { .. } => "combined",
         }
     }
 }
@@ -163,6 +228,69 @@ impl ModelSpec {
                 };
                 simulate_rk4(&m, road_m, dt_s, RK4_SUBSTEPS)
             }
+            Extension::Combined { parts } => self.simulate_parts(parts, road_m, dt_s, speed_mps),
+        }
+    }
+
+    /// The combined route: the road under the tire's footprint, the car
+    /// (nonlinear where a part makes it so), the rear axle on the delayed
+    /// road. Each part alone takes the same steps as its own route above
+    /// (tested in `combined_parts_alone_are_their_own_routes`).
+    fn simulate_parts(
+        &self,
+        parts: &[Extension],
+        road_m: &[f64],
+        dt_s: f64,
+        speed_mps: f64,
+    ) -> Result<Outputs, VehicleError> {
+        let p = &self.vehicle;
+        let v = speed_mps.max(1e-3);
+        let (mut ratio, mut deflection, mut footprint, mut axle) = (None, None, None, None);
+        for x in parts {
+            match x {
+                Extension::DamperAsymmetry {
+                    rebound_to_compression,
+                } => ratio = Some(*rebound_to_compression),
+                Extension::WheelLiftoff {
+                    static_deflection_m,
+                } => deflection = Some(*static_deflection_m),
+                Extension::TireEnvelope { contact_length_m } => footprint = Some(*contact_length_m),
+                Extension::Wheelbase {
+                    wheelbase_m,
+                    rear_share,
+                } => axle = Some((*wheelbase_m, *rear_share)),
+                Extension::None | Extension::GpsLatency { .. } | Extension::Combined { .. } => {}
+            }
+        }
+        let road: Vec<f64> = match footprint {
+            Some(len) => moving_average(road_m, len / (v * dt_s)),
+            None => road_m.to_vec(),
+        };
+        let run = |road: &[f64]| -> Result<Outputs, VehicleError> {
+            match (ratio, deflection) {
+                (None, None) => Ok(Discrete::new(p, dt_s)?.run(road)),
+                (Some(r), None) => simulate_rk4(
+                    &AsymmetricDamper::new(p.clone(), r),
+                    road,
+                    dt_s,
+                    RK4_SUBSTEPS,
+                ),
+                (r, Some(s)) => {
+                    let m = LiftoffDamper {
+                        damper: AsymmetricDamper::new(p.clone(), r.unwrap_or(1.0)),
+                        static_deflection_m: s,
+                    };
+                    simulate_rk4(&m, road, dt_s, RK4_SUBSTEPS)
+                }
+            }
+        };
+        let front = run(&road)?;
+        match axle {
+            Some((l, w)) => {
+                let rear = run(&shifted(&road, l / v / dt_s))?;
+                Ok(superpose(front, &rear, w))
+            }
+            None => Ok(front),
         }
     }
 }
@@ -309,6 +437,44 @@ impl VehicleModel for UnilateralTire {
     }
 }
 
+/// Quarter car whose tire cannot pull and whose damper is asymmetric: the
+/// two nonlinear extensions at once (with a symmetric damper it is
+/// [`UnilateralTire`] step for step).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiftoffDamper {
+    /// The damper (its params are the car's).
+    pub damper: AsymmetricDamper,
+    /// Static tire deflection, m.
+    pub static_deflection_m: f64,
+}
+
+impl LiftoffDamper {
+    fn force_dyn(&self, z_r_m: f64, z2_m: f64) -> f64 {
+        let k2 = self.damper.params.k2_n_per_m;
+        (k2 * (z_r_m - z2_m)).max(-k2 * self.static_deflection_m)
+    }
+}
+
+impl VehicleModel for LiftoffDamper {
+    fn states(&self) -> usize {
+        6
+    }
+    fn settled(&self, z_r_m: f64) -> Vec<f64> {
+        vec![z_r_m, z_r_m, z_r_m, 0.0, 0.0, 0.0]
+    }
+    fn derivative(&self, t_s: f64, x: &[f64], road: &RoadInput, dx: &mut [f64]) {
+        let f = self.force_dyn(road.height_at(t_s), x[2]);
+        self.damper.derivative_with(x, f, dx);
+    }
+    fn push_outputs(&self, t_s: f64, x: &[f64], road: &RoadInput, out: &mut Outputs) {
+        let z_r_m = road.height_at(t_s);
+        let f = self.force_dyn(z_r_m, x[2]);
+        let mut d = [0.0; 6];
+        self.damper.derivative_with(x, f, &mut d);
+        push_outputs(&self.damper.params, &d, x, z_r_m, f, out);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -423,5 +589,115 @@ mod tests {
         assert!((a.c_rebound_ns_per_m / a.c_compression_ns_per_m - 3.0).abs() < 1e-12);
         let mean = 0.5 * (a.c_rebound_ns_per_m + a.c_compression_ns_per_m);
         assert!((mean - 1644.0).abs() < 1e-9);
+    }
+
+    fn sim(ext: &Extension, road: &[f64], speed_mps: f64) -> Outputs {
+        ModelSpec {
+            vehicle: QuarterCarParams::default(),
+            extension: ext.clone(),
+        }
+        .simulate(road, 1e-3, speed_mps)
+        .unwrap()
+    }
+
+    fn singles() -> [Extension; 5] {
+        [
+            Extension::Wheelbase {
+                wheelbase_m: 2.6,
+                rear_share: 0.4,
+            },
+            Extension::TireEnvelope {
+                contact_length_m: 0.2,
+            },
+            Extension::GpsLatency { latency_s: 0.5 },
+            Extension::DamperAsymmetry {
+                rebound_to_compression: 3.0,
+            },
+            Extension::WheelLiftoff {
+                static_deflection_m: 0.02,
+            },
+        ]
+    }
+
+    #[test]
+    fn combine_flattens_drops_none_and_keeps_one_of_each_kind() {
+        let [wb, te, gl, da, _] = singles();
+        assert_eq!(Extension::combine([]), Extension::None);
+        assert_eq!(Extension::combine([Extension::None, te.clone()]), te);
+        let two = wb.with(&te);
+        assert_eq!(two.parts(), [wb.clone(), te.clone()]);
+        let longer = Extension::TireEnvelope {
+            contact_length_m: 0.3,
+        };
+        let three = Extension::combine([two.clone(), gl.clone(), longer.clone()]);
+        assert_eq!(three.parts(), [wb.clone(), longer, gl.clone()]);
+        assert_eq!(three.without("tire_envelope").parts(), [wb.clone(), gl]);
+        assert_eq!(da.with(&te).linear_part(), te);
+        let back: Extension =
+            serde_json::from_str(&serde_json::to_string(&three).unwrap()).unwrap();
+        assert_eq!(back, three);
+    }
+
+    #[test]
+    fn combined_parts_alone_are_their_own_routes() {
+        // A combination of one, built by hand (combine() would unwrap it),
+        // takes its part's own route: bit for bit.
+        let road = bump_road(3000);
+        for x in singles() {
+            let alone = sim(&x, &road, 9.0);
+            let one = Extension::Combined {
+                parts: vec![x.clone()],
+            };
+            assert_eq!(sim(&one, &road, 9.0), alone, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn both_nonlinearities_reduce_to_each_alone() {
+        let road = bump_road(3000);
+        let damper = Extension::DamperAsymmetry {
+            rebound_to_compression: 2.5,
+        };
+        // a tire that can never leave the road (a deflection far beyond
+        // the bump) leaves the damper alone
+        let held = Extension::WheelLiftoff {
+            static_deflection_m: 10.0,
+        };
+        assert_eq!(
+            sim(&damper.with(&held), &road, 9.0),
+            sim(&damper, &road, 9.0)
+        );
+        // a symmetric damper leaves the lift-off alone
+        let lift = Extension::WheelLiftoff {
+            static_deflection_m: 0.01,
+        };
+        let sym = Extension::DamperAsymmetry {
+            rebound_to_compression: 1.0,
+        };
+        assert_eq!(sim(&sym.with(&lift), &road, 9.0), sim(&lift, &road, 9.0));
+        // and both together differ from either
+        let both = sim(&damper.with(&lift), &road, 9.0);
+        assert_ne!(both, sim(&lift, &road, 9.0));
+        assert_ne!(both, sim(&damper, &road, 9.0));
+    }
+
+    #[test]
+    fn a_rear_axle_repeats_a_nonlinear_car_l_over_v_later() {
+        let road = bump_road(4000);
+        let damper = Extension::DamperAsymmetry {
+            rebound_to_compression: 3.0,
+        };
+        let front = sim(&damper, &road, 10.0);
+        let rear = sim(
+            &damper.with(&Extension::Wheelbase {
+                wheelbase_m: 2.5,
+                rear_share: 1.0,
+            }),
+            &road,
+            10.0,
+        );
+        for i in 300..3500 {
+            assert!((rear.seat_acc_mps2[i] - front.seat_acc_mps2[i - 250]).abs() < 1e-9);
+        }
     }
 }
