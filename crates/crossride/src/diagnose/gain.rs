@@ -20,7 +20,7 @@ fn mk(metric: &str, base: f64, ext: f64) -> Gain {
 }
 
 /// The window placement error of a latency's judgement, base and extended.
-pub fn latency_gain(j: &Judgement) -> Gain {
+fn latency_gain(j: &Judgement) -> Gain {
     let n = j.pairs.len().max(1) as f64;
     let b = (j.pairs.iter().map(|p| p.0).sum::<f64>() / n).sqrt();
     let e = (j.pairs.iter().map(|p| p.1).sum::<f64>() / n).sqrt();

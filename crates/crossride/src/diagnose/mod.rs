@@ -428,9 +428,12 @@ pub fn diagnose_timed(
     let mut first: Option<First> = None;
     let mut evidence = resid.evidence.clone();
     let mut base_k: Option<residuals::Base> = None;
+    // a step added changes the model (and with a level step the events):
+    // run it again then, not after a cause refused at its refit
+    let mut model_changed = false;
     loop {
         let evs: &[events::Event] = if baked { &paneled } else { &events };
-        if !steps.is_empty() {
+        if std::mem::take(&mut model_changed) {
             base_k = Some(residuals::Base::run(evs, &current));
             laps.lap(&format!("step {} model", steps.len() + 1));
         }
@@ -561,6 +564,7 @@ pub fn diagnose_timed(
         });
         baked |= jd.table.cause == CauseName::LevelStep;
         current = r.model;
+        model_changed = true;
         let n = steps.len() - 1;
         refit_earlier(
             evs,

@@ -75,13 +75,7 @@ pub fn refit_selected(
     if matches!(t.cause, CauseName::GpsLatency | CauseName::LevelStep) {
         return out;
     }
-    let refit = |ext: &Extension| {
-        fit_vehicle_only(
-            input.data,
-            input.catalog,
-            &masses_held(input.calibrate, &on.vehicle, ext),
-        )
-    };
+    let refit = |ext: &Extension| fit_with(input, &on.vehicle, ext);
     let mut refitted = refit(&out.model.extension);
     if let Ok(v) = &refitted {
         out.model.vehicle = v.clone();
@@ -129,12 +123,21 @@ pub fn refit_vehicle(
     vehicle: &QuarterCarParams,
     ext: &Extension,
 ) -> Option<QuarterCarParams> {
+    fit_with(input, vehicle, ext).ok()
+}
+
+/// The vehicle fitted on the bump passes under `ext`, the masses held
+/// ([`masses_held`]) at `vehicle`'s scale.
+fn fit_with(
+    input: &RefitInput,
+    vehicle: &QuarterCarParams,
+    ext: &Extension,
+) -> Result<QuarterCarParams, crate::calibrate::calibration::CalibrateError> {
     fit_vehicle_only(
         input.data,
         input.catalog,
         &masses_held(input.calibrate, vehicle, ext),
     )
-    .ok()
 }
 
 /// The refit's settings: the extension `ext` in the model, the springs and
@@ -152,29 +155,16 @@ fn masses_held(
     vehicle: &QuarterCarParams,
     ext: &Extension,
 ) -> CalibrateConfig {
+    // the quarter body is the scale: the calibration's own scaling puts
+    // the start (its masses, springs and dampers) in the vehicle's units
     let mut out = CalibrateConfig {
         model: ext.clone(),
-        quarter_body_kg: None,
+        quarter_body_kg: Some(vehicle.m1_kg),
         ..cc.clone()
     };
     out.fit
         .free
         .retain(|p| !matches!(p, Param::M2 | Param::M1 | Param::Mse));
-    // the start in the vehicle's scale: every mass, spring and damper by
-    // one factor changes no output
-    let s = &mut out.fit.start;
-    let f = vehicle.m1_kg / s.m1_kg;
-    for x in [
-        &mut s.k_se_n_per_m,
-        &mut s.c_se_ns_per_m,
-        &mut s.k1_n_per_m,
-        &mut s.c1_ns_per_m,
-        &mut s.k2_n_per_m,
-        &mut s.m2_kg,
-    ] {
-        *x *= f;
-    }
-    s.m1_kg = vehicle.m1_kg;
     out
 }
 
