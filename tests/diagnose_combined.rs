@@ -70,22 +70,13 @@ fn all_found(d: &Diagnosis, hidden: &[(CauseName, f64)]) -> Result<(), String> {
 /// Run the seeds with the effects `make(seed)` draws; require every hidden
 /// cause found (and no other) on at least `need` of them.
 fn require(seeds: &[u64], need: usize, make: &dyn Fn(u64) -> Vec<(CauseName, String, f64)>) {
-    let mut report = Vec::new();
-    let mut ok = 0;
-    for &seed in seeds {
+    common::require_seeds(seeds, need, "all hidden causes", |seed| {
         let hidden = make(seed);
         let effects: Vec<String> = hidden.iter().map(|h| h.1.clone()).collect();
         let truths: Vec<(CauseName, f64)> = hidden.iter().map(|h| (h.0, h.2)).collect();
         let r = all_found(&run(seed, &effects), &truths);
-        ok += usize::from(r.is_ok());
-        report.push(format!("seed {seed} {effects:?}: {r:?}"));
-    }
-    assert!(
-        ok >= need,
-        "{ok} of {} found, need {need}:\n{}",
-        seeds.len(),
-        report.join("\n")
-    );
+        (format!("{effects:?}"), r)
+    });
 }
 
 #[test]

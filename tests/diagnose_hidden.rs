@@ -86,20 +86,11 @@ fn found(d: &Diagnosis, cause: &str, truth: Option<f64>) -> Result<(), String> {
 /// Run the seeds; require at least `need` of them found (the measured
 /// rate over more seeds is in docs/diagnose.md, from tools/diagnose_matrix.rs).
 fn require(seeds: &[u64], need: usize, effect: &dyn Fn(u64) -> (String, Option<f64>), cause: &str) {
-    let mut report = Vec::new();
-    let mut ok = 0;
-    for &seed in seeds {
+    common::require_seeds(seeds, need, cause, |seed| {
         let (e, truth) = effect(seed);
         let r = found(&run(seed, Some(&e)), cause, truth);
-        ok += usize::from(r.is_ok());
-        report.push(format!("seed {seed} {e}: {r:?}"));
-    }
-    assert!(
-        ok >= need,
-        "{cause}: {ok} of {} found, need {need}:\n{}",
-        seeds.len(),
-        report.join("\n")
-    );
+        (e, r)
+    });
 }
 
 #[test]

@@ -189,14 +189,28 @@ fn diagnose_names_level_steps_on_step_days() {
     ];
     let mut named = 0;
     let (mut held, mut stepped) = (0, 0);
-    for (seed, effect) in &runs {
-        let d = day_run(*seed, Some(effect), Run::Light);
+    // two days at a time (this machine's two cores), reported in seed order
+    let days: Vec<Day> = runs
+        .chunks(2)
+        .flat_map(|pair| {
+            std::thread::scope(|s| {
+                let hs: Vec<_> = pair
+                    .iter()
+                    .map(|(seed, e)| s.spawn(move || day_run(*seed, Some(e), Run::Light)))
+                    .collect();
+                hs.into_iter()
+                    .map(|h| h.join().unwrap())
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    for ((seed, effect), d) in runs.iter().zip(&days) {
         let cause = d.diagnosis.cause_name();
         eprintln!("seed {seed} {effect}: {cause}");
         if cause == "level_step" {
             named += 1;
         }
-        for (id, t, h, ci) in steps_against_truth(&d) {
+        for (id, t, h, ci) in steps_against_truth(d) {
             eprintln!(
                 "  {id}: truth {t:+.4} fitted {h:+.4} [{:+.4}, {:+.4}]",
                 ci[0], ci[1]

@@ -169,3 +169,34 @@ pub fn synth_day_of(seed: u64, minutes: &str, extra: &[&str]) -> SynthDay {
         summary,
     }
 }
+
+/// Run `case` on `seeds` in order and assert that at least `need` pass;
+/// `case` gives a label and its outcome. It stops as soon as the answer is
+/// settled (`need` passed, or too few seeds left to reach it): the
+/// assertion is the one over all seeds, the seeds after it are not run.
+pub fn require_seeds(
+    seeds: &[u64],
+    need: usize,
+    what: &str,
+    case: impl Fn(u64) -> (String, Result<(), String>),
+) {
+    let mut report = Vec::new();
+    let mut ok = 0;
+    for (i, &seed) in seeds.iter().enumerate() {
+        let left = seeds.len() - i;
+        if ok >= need || ok + left < need {
+            report.push(format!("{left} seeds not run: the answer was settled"));
+            break;
+        }
+        let (label, r) = case(seed);
+        ok += usize::from(r.is_ok());
+        eprintln!("{what}: seed {seed} {label}: {r:?}");
+        report.push(format!("seed {seed} {label}: {r:?}"));
+    }
+    assert!(
+        ok >= need,
+        "{what}: {ok} of {} found, need {need}:\n{}",
+        seeds.len(),
+        report.join("\n")
+    );
+}

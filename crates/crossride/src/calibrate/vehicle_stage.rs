@@ -116,24 +116,23 @@ fn fixed_estimates(p: &QuarterCarParams) -> BTreeMap<String, ParamEstimate> {
         .collect()
 }
 
-fn vehicle_stage(
+/// The vehicle fitted on the bump passes: what [`vehicle_stage`] reports
+/// on, and all that [`fit_vehicle_only`] needs (the figures, profiles and
+/// validation are left to the stage).
+struct Fitted {
+    vf: super::vehicle_fit::VehicleFit,
+    fc: super::vehicle_fit::FitConfig,
+    fit_passes: Vec<BumpPass>,
+    held: Vec<BumpPass>,
+}
+
+/// The fit of [`vehicle_stage`] on non-empty `bumps`.
+fn fit_stage(
     bumps: &[BumpPass],
     start: &QuarterCarParams,
     cfg: &CalibrateConfig,
     notes: &mut Vec<String>,
-) -> Result<VehicleStage, CalibrateError> {
-    if bumps.is_empty() {
-        notes.push(
-            "vehicle: no usable bump pass; Table 2 values (with the driver mass) kept, no R²/NRMSE"
-                .into(),
-        );
-        return Ok(VehicleStage {
-            params: start.clone(),
-            estimates: fixed_estimates(start),
-            figures: FitFigures::default(),
-            road_share: None,
-        });
-    }
+) -> Result<Fitted, CalibrateError> {
     let speeds: Vec<f64> = bumps.iter().map(|b| b.speed_mps * 3.6).collect();
     let (fit_i, held_i) = split_by_speed(&speeds);
     if held_i.is_empty() {
@@ -185,6 +184,38 @@ fn vehicle_stage(
             .retain(|p| !held_masses.iter().any(|n| n.name == p.name()));
         vf = fit_vehicle(&fit_passes, &fc)?;
     }
+    Ok(Fitted {
+        vf,
+        fc,
+        fit_passes,
+        held,
+    })
+}
+
+fn vehicle_stage(
+    bumps: &[BumpPass],
+    start: &QuarterCarParams,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> Result<VehicleStage, CalibrateError> {
+    if bumps.is_empty() {
+        notes.push(
+            "vehicle: no usable bump pass; Table 2 values (with the driver mass) kept, no R²/NRMSE"
+                .into(),
+        );
+        return Ok(VehicleStage {
+            params: start.clone(),
+            estimates: fixed_estimates(start),
+            figures: FitFigures::default(),
+            road_share: None,
+        });
+    }
+    let Fitted {
+        vf,
+        fc,
+        fit_passes,
+        held,
+    } = fit_stage(bumps, start, cfg, notes)?;
     let held_shifts: Vec<f64> = held
         .iter()
         .map(|p| align_pass_ext(&vf.params, &fc.extension, p, fc.max_shift_s))
@@ -314,6 +345,13 @@ pub(super) fn vehicle_of(
     cfg: &CalibrateConfig,
     notes: &mut Vec<String>,
 ) -> Result<VehicleStage, CalibrateError> {
+    let start = start_of(inp, cfg, notes);
+    vehicle_stage(&inp.bumps, &start, cfg, notes)
+}
+
+/// The fit's start: `cfg`'s, at the given quarter body's scale, with the
+/// captures' driver mass on the seat.
+fn start_of(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> QuarterCarParams {
     let mut start = cfg.fit.start.clone();
     // The scale: a given quarter body scales the whole start (its masses,
     // springs and dampers), which changes no output, only the units the
@@ -335,7 +373,7 @@ pub(super) fn vehicle_of(
             start.m_se_kg
         )),
     }
-    vehicle_stage(&inp.bumps, &start, cfg, notes)
+    start
 }
 
 /// Only the vehicle [`super::calibration::calibrate`] would fit (with `cfg.model` in the
@@ -349,7 +387,12 @@ pub fn fit_vehicle_only(
     cfg: &CalibrateConfig,
 ) -> Result<QuarterCarParams, CalibrateError> {
     let inp = collect_inputs(data, catalog);
-    Ok(vehicle_of(&inp, cfg, &mut Vec::new())?.params)
+    let notes = &mut Vec::new();
+    let start = start_of(&inp, cfg, notes);
+    if inp.bumps.is_empty() {
+        return Ok(start);
+    }
+    Ok(fit_stage(&inp.bumps, &start, cfg, notes)?.vf.params)
 }
 
 #[cfg(test)]
