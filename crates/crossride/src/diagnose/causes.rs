@@ -655,11 +655,26 @@ impl Cause for GpsLatencyCause {
                 sums.into_iter().map(|(g, (a, n))| (g, a / n)).collect()
             })
             .collect();
+        // A group met at one speed fixes its constant and leaves nothing
+        // for the slope (a single pass: a residual of exactly 0 at every
+        // latency, and a relative gain of 0 / 0): its passes are not scored.
+        let mut speeds: std::collections::BTreeMap<&(String, bool), Vec<f64>> =
+            std::collections::BTreeMap::new();
+        for (g, o) in group.iter().zip(&obs) {
+            if let Some((v, _)) = o {
+                speeds.entry(g).or_default().push(v * 3.6);
+            }
+        }
+        let sloped = |g: &(String, bool)| {
+            speeds
+                .get(g)
+                .is_some_and(|v| crate::stats::groups_by_gap(v, 4.0).len() >= 2)
+        };
         let scores = obs
             .iter()
             .zip(&group)
             .map(|(o, g)| {
-                let (v, s) = (*o)?;
+                let (v, s) = (*o).filter(|_| sloped(g))?;
                 Some(
                     columns
                         .iter()
@@ -787,6 +802,31 @@ pub(super) mod tests {
         let t = cause.table(&ctx);
         let all: Vec<usize> = (0..ev.len()).collect();
         profile_value(&t, &all, None).unwrap()
+    }
+
+    #[test]
+    fn the_latency_scores_only_places_met_at_two_speeds() {
+        // passes stamped 0.4 s late: at C1 at four speeds, at B1 at one
+        let p = QuarterCarParams::default();
+        let truth = ModelSpec::base(p.clone());
+        let (c1, b1) = (crossing(), bump());
+        let mut ev = events(&truth, &c1);
+        ev.extend(events(&truth, &b1).into_iter().take(1));
+        for e in &mut ev {
+            e.t_gps_s = Some(e.t_window_s + 0.4);
+        }
+        let base = Base::run(&ev, &truth);
+        let ctx = Context {
+            events: &ev,
+            base: &base,
+            latency: None,
+        };
+        let t = GpsLatencyCause.table(&ctx);
+        let scored: Vec<bool> = t.scores.iter().map(Option::is_some).collect();
+        assert_eq!(scored, [true, true, true, true, false]);
+        let all: Vec<usize> = (0..4).collect();
+        let v = profile_value(&t, &all, None).unwrap();
+        assert!((v - 0.4).abs() < 0.05, "latency {v}");
     }
 
     #[test]
