@@ -48,6 +48,7 @@ fn the_library_call_is_the_command() {
         model: Default::default(),
         calibrate: Default::default(),
         diagnose: Default::default(),
+        read: Default::default(),
     };
     cfg.model.runs = 20;
     let mut rec = Recorder::default();
@@ -113,6 +114,7 @@ fn an_unreadable_catalogue_is_an_error_and_a_missing_capture_a_partial_survey() 
         model: Default::default(),
         calibrate: Default::default(),
         diagnose: Default::default(),
+        read: Default::default(),
     };
     let e = run(&cfg, &mut crossride::survey::NoProgress).unwrap_err();
     assert!(

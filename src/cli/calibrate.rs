@@ -126,7 +126,7 @@ pub fn calibration(a: &CalibrateArgs) -> Result<Calibration, CliError> {
             // Passes read from a file come without their capture's
             // latency model: the calibration lists none for it.
             Some(all) => (
-                crossride::capture::read(path).map_err(CliError::bad_input)?,
+                super::read_capture(path)?,
                 all.iter()
                     .filter(|p| a.captures.len() == 1 || p.capture == *path)
                     .cloned()

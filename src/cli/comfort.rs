@@ -3,7 +3,7 @@
 //! [`crossride::comfort::evaluate`] does the work.
 use super::{CliError, CliResult};
 use clap::{Args, ValueEnum};
-use crossride::capture::{self, ChannelName};
+use crossride::capture::ChannelName;
 use crossride::comfort::{self, signal, Evaluation, Method, Weighting};
 
 /// Which accelerometer of a capture.
@@ -144,7 +144,7 @@ fn read_signal(path: &str, rate_hz: Option<f64>) -> Result<Record, CliError> {
 }
 
 fn read_capture(path: &str, channel: ChannelArg) -> Result<Record, CliError> {
-    let cap = capture::read(path).map_err(CliError::bad_input)?;
+    let cap = super::read_capture(path)?;
     let ch = match channel {
         ChannelArg::Seat => ChannelName::Seat,
         ChannelArg::Floor => ChannelName::Floor,

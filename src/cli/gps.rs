@@ -35,6 +35,11 @@ fn resolve(file: &str) -> Source {
     if file.ends_with(".mcap") || file.ends_with(".accel.csv") {
         return capture;
     }
+    // gpsd JSON, UBX, a phone export: read by the capture reader's
+    // foreign sources, not as NMEA text
+    if crossride::capture::foreign::files::is_foreign(file) {
+        return capture;
+    }
     if Path::new(file).is_file() {
         return if starts_with_mcap_magic(file) {
             capture
@@ -67,7 +72,7 @@ fn load(src: &Source) -> Result<NmeaReport, CliError> {
             Ok(nmea::decode(&nmea::parse_log(&text, path)))
         }
         Source::Capture(path) => {
-            let cap = crossride::capture::read(path).map_err(CliError::bad_input)?;
+            let cap = super::read_capture(path)?;
             // the GPS of a damaged capture is incomplete: say so
             for w in crossride::capture::damage_warnings(&cap) {
                 eprintln!("warning: {w}");

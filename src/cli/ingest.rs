@@ -49,7 +49,7 @@ pub struct ConvertArgs {
 
 /// `crossride info`.
 pub fn run_info(a: InfoArgs) -> CliResult {
-    let cap = capture::read(&a.capture).map_err(CliError::bad_input)?;
+    let cap = super::read_capture(&a.capture)?;
     let info = capture::info(&cap);
     if a.json {
         let text = serde_json::to_string_pretty(&info).map_err(CliError::failed)?;
@@ -114,6 +114,35 @@ pub fn human_info(i: &Info) -> String {
     }
     for [a, b] in &g.gaps {
         s.push_str(&format!("    gps gap {a} .. {b}\n"));
+    }
+    if let Some(o) = &i.origin {
+        s.push_str(&format!("  read as {}", o.format));
+        if let Some(g) = &o.gps_file {
+            s.push_str(&format!(", GPS from {g}"));
+        }
+        s.push('\n');
+        if let Some(v) = &o.vertical {
+            s.push_str(&format!(
+                "  vertical: gravity nearest {} ({:.1}° off it); {} stretch(es) of the device still in its holder, moved up to {:.1}°; the {} s specific force tilted up to {:.1}° (turns, braking: not followed)\n",
+                v.nearest_axis, v.tilt_deg, v.stretches, v.moved_deg,
+                crossride::capture::foreign::to_capture::GRAVITY_WINDOW_S,
+                v.largest_block_tilt_deg
+            ));
+        }
+        if let Some(t) = &o.timing {
+            s.push_str(&format!(
+                "  clock: {} samples, median step {:.2} ms, jitter {:.3} ms (std), largest {:.2} ms, {} gaps; put on {} Hz by linear interpolation\n",
+                t.samples,
+                1e3 * t.median_step_s,
+                1e3 * t.jitter_std_s,
+                1e3 * t.max_step_s,
+                t.gaps,
+                t.rate_hz
+            ));
+        }
+        for n in &o.notes {
+            s.push_str(&format!("  note: {n}\n"));
+        }
     }
     for w in &i.warnings {
         s.push_str(&format!("  warning: {w}\n"));
@@ -188,9 +217,10 @@ fn resolved(f: &Path) -> Option<PathBuf> {
 /// input (by path, symlinks resolved, or by device and inode, hard links
 /// included: `--force` never allows it), or that exists when `--force` was
 /// not given.
-pub fn check_output(input: &CapturePath, output: &CapturePath, force: bool) -> CliResult {
-    let inputs: Vec<(PathBuf, PathBuf)> = files_of(input)
-        .into_iter()
+pub fn check_output(input: &[PathBuf], output: &CapturePath, force: bool) -> CliResult {
+    let inputs: Vec<(PathBuf, PathBuf)> = input
+        .iter()
+        .cloned()
         .filter_map(|f| Some((f.canonicalize().ok()?, f)))
         .collect();
     for out in files_of(output) {
@@ -256,9 +286,27 @@ fn damage_and_dropouts(cap: &capture::Capture) -> (Vec<String>, Vec<String>) {
 /// writing) when the input was damaged and data was lost.
 pub fn run_convert(a: ConvertArgs) -> CliResult {
     let plan = convert_plan(&a)?;
-    let input = capture::resolve(&plan.input).map_err(CliError::bad_input)?;
+    // a source in another format (a folder, a zip, a bag) is its own path
+    let input = match capture::resolve(&plan.input) {
+        Ok(p) => files_of(&p),
+        Err(_) if capture::foreign::files::is_foreign(&plan.input) => {
+            vec![PathBuf::from(&plan.input)]
+        }
+        Err(e) => return Err(CliError::bad_input(e)),
+    };
     check_output(&input, &plan.output, a.force)?;
-    let cap = capture::read(&plan.input).map_err(CliError::bad_input)?;
+    let cap = super::read_capture(&plan.input)?;
+    if let (Some(o), true) = (&cap.origin, cap.seat.is_none() || cap.floor.is_none()) {
+        let has = match (&cap.seat, &cap.floor) {
+            (Some(_), _) => "one accelerometer (taken as the seat)",
+            (_, Some(_)) => "one accelerometer (taken as the floor)",
+            _ => "no accelerometer",
+        };
+        return Err(CliError::input(format!(
+            "{}: a {} source with {has}: the documented capture format holds both channels, and a capture without them cannot be written yet",
+            plan.input, o.format
+        )));
+    }
     let written = match &plan.output {
         CapturePath::Mcap(p) => {
             capture::write_mcap(&cap, p.as_ref(), &plan.mcap).map_err(CliError::failed)?;

@@ -27,6 +27,75 @@ pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
+    /// How a capture in another format is read (every command).
+    #[command(flatten)]
+    pub source: SourceArgs,
+}
+
+/// Options for sources that are not the measurement set's own formats
+/// (ROS 2 bags, phone exports, GPS-only logs), on every command.
+#[derive(Debug, clap::Args, Default)]
+pub struct SourceArgs {
+    /// A GPS source to pair with each capture (gpsd JSON, u-blox UBX or an
+    /// NMEA log): its fixes replace the capture's, placed by UTC time.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub gps: Option<String>,
+    /// The ROS 2 bag's `sensor_msgs/msg/Imu` topic (automatic when there is one).
+    #[arg(long, global = true, value_name = "TOPIC")]
+    pub imu_topic: Option<String>,
+    /// The ROS 2 bag's `sensor_msgs/msg/NavSatFix` topic (automatic when there is one).
+    #[arg(long, global = true, value_name = "TOPIC")]
+    pub fix_topic: Option<String>,
+    /// Where a foreign source's one accelerometer sat.
+    #[arg(long, global = true, value_enum, default_value_t = DeviceAt::Floor)]
+    pub device_at: DeviceAt,
+}
+
+/// The channel a foreign source's accelerometer becomes.
+#[derive(Debug, Clone, Copy, clap::ValueEnum, Default, PartialEq, Eq)]
+pub enum DeviceAt {
+    /// The vehicle floor (sprung mass): a phone in a holder, an IMU on the body.
+    #[default]
+    Floor,
+    /// The seat surface.
+    Seat,
+}
+
+static READ_OPTIONS: std::sync::OnceLock<crossride::capture::ReadOptions> =
+    std::sync::OnceLock::new();
+
+/// The read options of this run's [`SourceArgs`].
+pub fn read_options() -> crossride::capture::ReadOptions {
+    READ_OPTIONS.get().cloned().unwrap_or_default()
+}
+
+fn set_read_options(a: &SourceArgs) {
+    use crossride::capture::{foreign, ChannelName, ReadOptions};
+    let opts = ReadOptions {
+        gps: a.gps.clone(),
+        foreign: foreign::files::ForeignOptions {
+            topics: foreign::ros2::TopicChoice {
+                imu: a.imu_topic.clone(),
+                fix: a.fix_topic.clone(),
+            },
+        },
+        mapping: foreign::to_capture::Mapping {
+            location: match a.device_at {
+                DeviceAt::Floor => ChannelName::Floor,
+                DeviceAt::Seat => ChannelName::Seat,
+            },
+            rate_hz: None,
+        },
+    };
+    let _ = READ_OPTIONS.set(opts);
+}
+
+/// Read a capture (any format) with this run's [`SourceArgs`].
+///
+/// # Errors
+/// [`CliError`] (exit 2) when it cannot be read.
+pub fn read_capture(path: &str) -> Result<crossride::capture::Capture, CliError> {
+    crossride::capture::read_with(path, &read_options()).map_err(CliError::bad_input)
 }
 
 /// Every subcommand.
@@ -165,7 +234,7 @@ pub fn read_with_passes(
     ),
     CliError,
 > {
-    let cap = crossride::capture::read(path).map_err(CliError::bad_input)?;
+    let cap = read_capture(path)?;
     let (passes, summary) =
         crossride::places::analyze(&cap, catalog, &crossride::places::PassConfig::default());
     if let Some(e) = &summary.error {
@@ -176,6 +245,7 @@ pub fn read_with_passes(
 
 /// Run a parsed command line and return the process exit code.
 pub fn run(cli: Cli) -> ExitCode {
+    set_read_options(&cli.source);
     let result = match cli.command {
         Command::Info(a) => ingest::run_info(a),
         Command::Gps(a) => gps::run_gps(a),

@@ -60,7 +60,7 @@ pub fn report(args: &PassesArgs) -> Result<PassReport, CliError> {
     let catalog = Catalog::read(&args.catalog).map_err(CliError::bad_input)?;
     let mut rep = PassReport::default();
     for path in &args.captures {
-        match crossride::capture::read(path) {
+        match crossride::capture::read_with(path, &super::read_options()) {
             Ok(cap) => {
                 let (passes, summary) = analyze(&cap, &catalog, &cfg);
                 rep.passes.extend(passes);

@@ -110,6 +110,7 @@ impl SurveyArgs {
                     seed: self.seed,
                     ..DiagnoseConfig::default()
                 },
+                read: super::read_options(),
             },
             progress: !self.quiet && std::io::stderr().is_terminal(),
         })

@@ -819,6 +819,7 @@ pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> 
         damage,
         truncated: a.truncated,
         foreign: Vec::new(),
+        origin: None,
     };
     c.finish_read();
     c

@@ -86,6 +86,10 @@ pub struct Info {
     pub damage_totals: DamageTotals,
     /// Channels of other topics, kept by a conversion to MCAP.
     pub foreign_topics: Vec<ForeignTopic>,
+    /// How a source in another format became this capture (its format,
+    /// the vertical found, the sample clock, the bandwidth it limits).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub origin: Option<super::foreign::to_capture::Origin>,
     /// Everything a user should know about (corrupt chunks, missing GPS...).
     pub warnings: Vec<String>,
 }
@@ -229,9 +233,19 @@ pub fn info(cap: &Capture) -> Info {
         })
         .collect();
     for c in &channels {
-        if c.sensitivity_mv_per_g.is_none() {
-            warnings.push(format!("no {} sensor constants in the metadata", c.name));
+        match (&cap.origin, c.sensitivity_mv_per_g) {
+            (Some(o), None) if o.timing.is_some() => warnings.push(format!(
+                "one accelerometer, taken as the {}: no {} channel (what needs it is not computed)",
+                o.channel, c.name
+            )),
+            (_, None) => warnings.push(format!("no {} sensor constants in the metadata", c.name)),
+            _ => {}
         }
+    }
+    if let Some(hz) = cap.origin.as_ref().and_then(|o| o.bandwidth_limited_hz) {
+        warnings.push(format!(
+            "bandwidth_limited_hz {hz}: the Nyquist frequency is below Wk's 80 Hz, so an a_w from this capture misses the band above {hz} Hz"
+        ));
     }
     if cap.nmea.is_empty() {
         warnings.push(no_gps_warning(cap));
@@ -261,6 +275,7 @@ pub fn info(cap: &Capture) -> Info {
                 messages: f.messages.len(),
             })
             .collect(),
+        origin: cap.origin.clone(),
         warnings,
     }
 }

@@ -1153,6 +1153,7 @@ impl ReadState {
             damage,
             truncated,
             foreign,
+            origin: None,
         };
         cap.finish_read();
         Ok(cap)

@@ -22,6 +22,7 @@ pub mod assemble;
 pub mod csv;
 pub mod damage;
 pub mod error;
+pub mod foreign;
 pub mod info;
 pub mod json;
 pub mod mcap_raw;
@@ -101,12 +102,101 @@ pub fn resolve(path_or_stem: &str) -> CaptureResult<CapturePath> {
 }
 
 /// Read a capture from disk: an `.mcap` file, a `NAME.accel.csv` path, or
-/// the `NAME` stem (CSV pair first, then `NAME.mcap`).
+/// the `NAME` stem (CSV pair first, then `NAME.mcap`); or a source in
+/// another format ([`foreign`]: a ROS 2 bag, a phone export, a GPS-only
+/// log), found by its content.
 ///
 /// # Errors
 /// Missing files, malformed input (with file and line or byte), an MCAP file
 /// that is not a capture (with its topics).
 pub fn read(path_or_stem: &str) -> CaptureResult<Capture> {
+    read_with(path_or_stem, &ReadOptions::default())
+}
+
+/// How [`read_with`] reads what is not the measurement set's own format.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// A GPS source to pair with the capture (gpsd JSON, UBX or an NMEA
+    /// log): its fixes replace the capture's, placed on its clock by UTC.
+    pub gps: Option<String>,
+    /// The foreign readers' choices (a bag's topics).
+    pub foreign: foreign::files::ForeignOptions,
+    /// Where a foreign source's single accelerometer sat.
+    pub mapping: foreign::to_capture::Mapping,
+}
+
+/// [`read`] with options.
+///
+/// # Errors
+/// As [`read`], and for the GPS source.
+pub fn read_with(path_or_stem: &str, opts: &ReadOptions) -> CaptureResult<Capture> {
+    use foreign::files::{read_foreign, sniff_dir, sniff_file, ForeignPath};
+    let p = path_or_stem;
+    let sniffed = if Path::new(p).is_dir() {
+        sniff_dir(p)
+    } else if Path::new(p).is_file() {
+        sniff_file(p, &head_of(p)?)
+    } else {
+        None
+    };
+    let mut cap = match sniffed {
+        Some(fp) => {
+            let src = read_foreign(&fp, &opts.foreign)?;
+            foreign::to_capture::to_capture(&src, &opts.mapping)
+        }
+        None => match read_native(p) {
+            // a ROS 2 bag is an MCAP file too: asked only once the
+            // capture reader has refused it, so a capture costs nothing
+            Err(CaptureError::NotACapture { file, .. }) if foreign::files::is_ros2_file(&file) => {
+                let src = read_foreign(&ForeignPath::Ros2(vec![file]), &opts.foreign)?;
+                foreign::to_capture::to_capture(&src, &opts.mapping)
+            }
+            other => other?,
+        },
+    };
+    if let Some(g) = &opts.gps {
+        pair_gps_file(&mut cap, g)?;
+    }
+    Ok(cap)
+}
+
+/// The first 4 KiB of the file `p`.
+fn head_of(p: &str) -> CaptureResult<Vec<u8>> {
+    use std::io::Read;
+    let f = crate::safe_io::open_regular(p).map_err(|e| CaptureError::io(p, e))?;
+    let mut head = Vec::with_capacity(4096);
+    f.take(4096)
+        .read_to_end(&mut head)
+        .map_err(|e| CaptureError::io(p, e))?;
+    Ok(head)
+}
+
+/// Pair `cap` with the GPS source `g`: gpsd JSON or UBX by content, else
+/// an NMEA log (stamped or plain).
+fn pair_gps_file(cap: &mut Capture, g: &str) -> CaptureResult<()> {
+    use foreign::files::{read_foreign, sniff_file, ForeignPath};
+    if !Path::new(g).is_file() {
+        return Err(CaptureError::NoSuchFile(g.to_string()));
+    }
+    match sniff_file(g, &head_of(g)?) {
+        Some(fp @ ForeignPath::Gps(..)) => {
+            let src = read_foreign(&fp, &Default::default())?;
+            foreign::to_capture::pair_gps(cap, &src);
+        }
+        _ => {
+            let text = std::fs::read_to_string(g).map_err(|e| CaptureError::io(g, e))?;
+            cap.nmea = nmea::parse_log(&text, g);
+            let o = cap
+                .origin
+                .get_or_insert_with(foreign::to_capture::Origin::default);
+            o.gps_file = Some(g.to_string());
+        }
+    }
+    Ok(())
+}
+
+/// The measurement set's own formats.
+fn read_native(path_or_stem: &str) -> CaptureResult<Capture> {
     match resolve(path_or_stem)? {
         // a capture is as large as the day was long: no cap beyond being a
         // regular file

@@ -206,14 +206,15 @@ impl Block {
         }
     }
 
-    /// Number of samples (per channel).
+    /// Number of samples (per channel; a capture of one accelerometer
+    /// leaves the other channel's empty).
     pub fn len(&self) -> usize {
-        self.seat_v.len()
+        self.seat_v.len().max(self.floor_v.len())
     }
 
     /// Whether the block holds no sample.
     pub fn is_empty(&self) -> bool {
-        self.seat_v.is_empty()
+        self.len() == 0
     }
 }
 
@@ -248,6 +249,10 @@ pub struct Capture {
     /// Channels of an MCAP file that are not the capture's, kept as they
     /// are so that a conversion to MCAP copies them.
     pub foreign: Vec<ForeignChannel>,
+    /// How a source in another format (a ROS 2 bag, a phone export, a
+    /// GPS-only log) became this capture; `None` for the measurement set's
+    /// own formats.
+    pub origin: Option<super::foreign::to_capture::Origin>,
 }
 
 /// A channel of an MCAP file that is not one of the capture's, with its
@@ -282,6 +287,6 @@ pub struct ForeignMessage {
 impl Capture {
     /// Total number of samples per channel.
     pub fn samples(&self) -> usize {
-        self.blocks.iter().map(|b| b.seat_v.len()).sum()
+        self.blocks.iter().map(Block::len).sum()
     }
 }

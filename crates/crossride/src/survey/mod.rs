@@ -65,6 +65,9 @@ pub struct SurveyConfig {
     pub calibrate: CalibrateConfig,
     /// The diagnosis.
     pub diagnose: DiagnoseConfig,
+    /// How captures in other formats are read (a GPS source to pair, a
+    /// bag's topics, where a phone sat).
+    pub read: crate::capture::ReadOptions,
 }
 
 /// The stages of a survey, in the order they run; each is timed in
@@ -162,6 +165,7 @@ type Analysed = (Capture, Vec<PassRecord>, CaptureSummary);
 /// with its error.
 fn read_all(
     paths: &[String],
+    cfg_read: &crate::capture::ReadOptions,
     catalog: &Catalog,
     stages: &mut Stages,
 ) -> (Vec<Analysed>, Vec<CaptureEntry>) {
@@ -169,7 +173,7 @@ fn read_all(
     let mut entries = Vec::new();
     for path in paths {
         stages.progress.item(&format!("reading {path}"), false);
-        match crate::capture::read(path) {
+        match crate::capture::read_with(path, cfg_read) {
             Ok(cap) => {
                 stages.progress.item(&format!("passes in {path}"), false);
                 let (passes, summary) = analyze(&cap, catalog, &PassConfig::default());
@@ -275,7 +279,7 @@ pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, Su
         timings_s: BTreeMap::new(),
     };
     stages.begin(Stage::ReadAndPasses, Some(cfg.captures.len()), "captures");
-    let (caps, captures) = read_all(&cfg.captures, &catalog, &mut stages);
+    let (caps, captures) = read_all(&cfg.captures, &cfg.read, &catalog, &mut stages);
     let data = CaptureData::analysed(&caps);
     let passes: Vec<PassRecord> = caps
         .iter()
