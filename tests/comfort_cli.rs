@@ -228,11 +228,16 @@ fn a_rate_below_the_band_or_a_record_too_short_exits_2() {
     let text: String = (0..100).map(|i| format!("{}\n", sine(i))).collect();
     std::fs::write(&p, text).unwrap();
     let p = p.to_str().unwrap();
+    // below 2·f2 = 200 Hz Wk is applied up to Nyquist and flagged, down to
+    // a quarter of f2 (25 Hz); below that the rate is refused
     let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1"]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("200"), "{err}");
-    let (code, _, err) = awz(&["--signal", p, "--rate-hz", "199"]);
-    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("25 Hz"), "{err}");
+    let (code, out, err) = awz(&["--signal", p, "--rate-hz", "199", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["bandwidth_limited_hz"], 99.5);
+    assert_eq!(v["method"], "fft");
     let (code, _, err) = awz(&["--signal", p, "--rate-hz", "1e12"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("shorter"), "{err}");

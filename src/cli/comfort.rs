@@ -298,8 +298,11 @@ pub fn run_awz(a: AwzArgs) -> CliResult {
             t.map_or(duration_s, |v| v - rec.t0_s),
         )),
     };
-    let ev = comfort::evaluate(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)
-        .map_err(|e| CliError::input(format!("{}: {e}", rec.source)))?;
+    // a rate below twice the band limit (a phone, an IMU) is weighted up
+    // to its Nyquist frequency and flagged, not refused
+    let ev =
+        comfort::evaluate_band_limited(&rec.a_mps2, rec.fs_hz, &cfg.weighting, cfg.method, window)
+            .map_err(|e| CliError::input(format!("{}: {e}", rec.source)))?;
     if a.json {
         print_json(&rec, &ev)?;
     } else {
@@ -329,6 +332,12 @@ fn emit(text: &str) -> CliResult {
     }
 }
 
+/// The band limit f2 of the weighting `ev` was computed with.
+fn cfg_f2(ev: &Evaluation) -> f64 {
+    crossride::comfort::Weighting::by_name(&ev.weighting.to_lowercase())
+        .map_or(f64::NAN, |w| w.f2_hz)
+}
+
 fn print_human(rec: &Record, ev: &Evaluation) -> CliResult {
     use std::fmt::Write;
     let m = &ev.metrics;
@@ -350,6 +359,14 @@ fn print_human(rec: &Record, ev: &Evaluation) -> CliResult {
             ", SHORT: start-up may still ring"
         }
     );
+    if let Some(hz) = ev.bandwidth_limited_hz {
+        let _ = writeln!(
+            o,
+            "  bandwidth_limited_hz {hz}: {} applied up to the Nyquist frequency only (its band reaches {} Hz); a_w misses what lies above",
+            ev.weighting,
+            cfg_f2(ev)
+        );
+    }
     let _ = writeln!(o, "  a_w           {:.4} m/s²", m.a_w_mps2);
     let _ = writeln!(o, "  VDV           {:.4} m/s^1.75", m.vdv_m_s175);
     let _ = writeln!(

@@ -147,9 +147,29 @@ pub fn read_with(path_or_stem: &str, opts: &ReadOptions) -> CaptureResult<Captur
         None => match read_native(p) {
             // a ROS 2 bag is an MCAP file too: asked only once the
             // capture reader has refused it, so a capture costs nothing
-            Err(CaptureError::NotACapture { file, .. }) if foreign::files::is_ros2_file(&file) => {
-                let src = read_foreign(&ForeignPath::Ros2(vec![file]), &opts.foreign)?;
-                foreign::to_capture::to_capture(&src, &opts.mapping)
+            Err(CaptureError::NotACapture {
+                file,
+                has,
+                lacks,
+                note,
+            }) if foreign::files::is_ros2_file(&file) => {
+                match read_foreign(&ForeignPath::Ros2(vec![file.clone()]), &opts.foreign) {
+                    Ok(src) => foreign::to_capture::to_capture(&src, &opts.mapping),
+                    // neither reader can use it: say what each lacks
+                    Err(CaptureError::NotACapture {
+                        lacks: ros2_lacks,
+                        note: ros2_note,
+                        ..
+                    }) => {
+                        return Err(CaptureError::NotACapture {
+                            file,
+                            has,
+                            lacks: lacks.into_iter().chain(ros2_lacks).collect(),
+                            note: format!("{note}{ros2_note}"),
+                        })
+                    }
+                    Err(e) => return Err(e),
+                }
             }
             other => other?,
         },

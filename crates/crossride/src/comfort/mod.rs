@@ -108,14 +108,14 @@ pub enum ComfortError {
     /// The record has no samples.
     #[error("the record has no samples")]
     Empty,
-    /// The sample rate does not cover the weighting's band (Nyquist below f2).
-    #[error(
-        "sample rate {fs_hz} Hz does not cover {weighting}: it must be at least 2·f2 = {min_hz} Hz"
-    )]
+    /// The sample rate does not cover the weighting's band (Nyquist below
+    /// f2; for [`evaluate_band_limited`], below a quarter of f2).
+    #[error("sample rate {fs_hz} Hz does not cover {weighting}: it must be at least {min_hz} Hz")]
     RateBelowBand {
         /// The rate given.
         fs_hz: f64,
-        /// 2·f2 of the weighting, Hz.
+        /// The lowest rate accepted: 2·f2 of the weighting, or f2 / 4
+        /// weighted up to Nyquist ([`evaluate_band_limited`]), Hz.
         min_hz: f64,
         /// The weighting's name.
         weighting: &'static str,
@@ -175,6 +175,49 @@ pub struct Evaluation {
     /// The band r.m.s. values (method `bands` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bands: Option<Vec<bands::BandLevel>>,
+    /// The Nyquist frequency, Hz, when it is below the weighting's band
+    /// limit f2 ([`evaluate_band_limited`]): the weighting was applied only
+    /// up to it, and a_w misses whatever lies above.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bandwidth_limited_hz: Option<f64>,
+}
+
+/// [`evaluate`] of a record sampled below twice the weighting's band
+/// limit f2 (a phone at 100 Hz against Wk's 100 Hz): the weighting's own
+/// response, applied in the frequency domain (method `fft`), up to the
+/// Nyquist frequency, and nothing above it; `bandwidth_limited_hz` says
+/// so. No IIR design is made there: its bilinear map would fold the band
+/// above Nyquist back onto the band below. At a rate that covers the band
+/// it is [`evaluate`] itself. Below a quarter of f2 it refuses the rate.
+///
+/// # Errors
+/// As [`evaluate`], the rate's bound a quarter of f2.
+pub fn evaluate_band_limited(
+    x: &[f64],
+    fs_hz: f64,
+    w: &Weighting,
+    method: Method,
+    window_s: Option<(f64, f64)>,
+) -> Result<Evaluation, ComfortError> {
+    // below a quarter of f2 (25 Hz for Wk: Nyquist at 12.5 Hz, the top of
+    // its flat band) too little of the band is left to call it a_w
+    let floor_hz = w.f2_hz / 4.0;
+    if !(fs_hz.is_finite() && fs_hz >= floor_hz) || fs_hz >= 2.0 * w.f2_hz {
+        return evaluate(x, fs_hz, w, method, window_s).map_err(|e| match e {
+            ComfortError::RateBelowBand {
+                fs_hz, weighting, ..
+            } => ComfortError::RateBelowBand {
+                fs_hz,
+                min_hz: floor_hz,
+                weighting,
+            },
+            e => e,
+        });
+    }
+    if x.is_empty() {
+        return Err(ComfortError::Empty);
+    }
+    evaluation(x, fs_hz, w, Method::Fft, window_s, Some(fs_hz / 2.0))
 }
 
 /// Refuse what cannot be weighted meaningfully: a rate whose Nyquist
@@ -289,10 +332,26 @@ pub fn evaluate(
     window_s: Option<(f64, f64)>,
 ) -> Result<Evaluation, ComfortError> {
     check(x, fs_hz, w)?;
+    evaluation(x, fs_hz, w, method, window_s, None)
+}
+
+/// [`evaluate`]'s work once the rate is accepted; `limited` the Nyquist
+/// frequency of a record weighted only up to it (by FFT).
+fn evaluation(
+    x: &[f64],
+    fs_hz: f64,
+    w: &Weighting,
+    method: Method,
+    window_s: Option<(f64, f64)>,
+    limited: Option<f64>,
+) -> Result<Evaluation, ComfortError> {
     let duration_s = x.len() as f64 / fs_hz;
     let (from_s, to_s) = window_s.unwrap_or((0.0, duration_s));
     let r = window_range(x.len(), fs_hz, from_s, to_s)?;
-    let y = weigh(x, fs_hz, w, method)?;
+    let y = match limited {
+        Some(_) => fft::weight_fft(w, x, fs_hz),
+        None => weigh(x, fs_hz, w, method)?,
+    };
     let mut m = Metrics::of_window(&y, fs_hz, r.clone());
     let lead_in_s = r.start as f64 / fs_hz;
     let mut band_levels = None;
@@ -320,5 +379,37 @@ pub fn evaluate(
         lead_in_s,
         settled: r.start == 0 || lead_in_s >= 10.0 * tau_s,
         bands: band_levels,
+        bandwidth_limited_hz: limited,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine(f_hz: f64, fs_hz: f64, secs: f64) -> Vec<f64> {
+        (0..(secs * fs_hz) as usize)
+            .map(|i| (2.0 * std::f64::consts::PI * f_hz * i as f64 / fs_hz).sin())
+            .collect()
+    }
+
+    #[test]
+    fn below_the_band_limit_the_weighting_is_applied_up_to_nyquist() {
+        let wk = Weighting::wk();
+        // 100 Hz refuses the IIR design, and is weighted by FFT, flagged
+        assert!(evaluate(&sine(8.0, 100.0, 20.0), 100.0, &wk, Method::Iir, None).is_err());
+        for f in [2.0, 8.0, 30.0] {
+            let low = evaluate_band_limited(&sine(f, 100.0, 20.0), 100.0, &wk, Method::Iir, None)
+                .unwrap();
+            assert_eq!(low.bandwidth_limited_hz, Some(50.0));
+            assert_eq!(low.method, Method::Fft);
+            // the same tone at 1000 Hz, the band covered: the same a_w
+            let full =
+                evaluate_band_limited(&sine(f, 1000.0, 20.0), 1000.0, &wk, Method::Iir, None)
+                    .unwrap();
+            assert_eq!(full.bandwidth_limited_hz, None);
+            let (a, b) = (low.metrics.a_w_mps2, full.metrics.a_w_mps2);
+            assert!((a / b - 1.0).abs() < 0.01, "{f} Hz: {a} vs {b}");
+        }
+    }
 }

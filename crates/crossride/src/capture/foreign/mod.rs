@@ -9,6 +9,7 @@
 //!
 //! [`Capture`]: super::Capture
 
+pub mod columns;
 pub mod files;
 pub mod gpsd_json;
 pub mod phone;

@@ -144,7 +144,7 @@ pub fn to_capture(src: &Source, map: &Mapping) -> Capture {
     };
     if let Some(a) = src.accel.as_ref().filter(|a| a.t_s.len() >= 2) {
         let (vertical, up) = vertical(a);
-        let (timing, runs) = uniform(&a.t_s, &up, map.rate_hz);
+        let (timing, runs) = uniform(&a.t_s, &up, map.rate_hz, GAP_STEPS);
         let rate = timing.rate_hz;
         cap.meta.sample_rate_hz = rate;
         if rate / 2.0 < WK_TOP_HZ {
@@ -389,16 +389,21 @@ fn vertical(a: &Accel3) -> (Vertical, Vec<f64>) {
 }
 
 /// `v` at times `t_s` put on a uniform clock by linear interpolation,
-/// split at gaps: the runs (first time, samples) and the timing found.
+/// split at gaps (steps over `gap_steps` median steps): the runs (first time, samples) and the timing found.
 /// Linear interpolation is a low-pass (its gain is sinc² of f / rate:
 /// −0.9 dB at a quarter of the rate); the rate is the source's own, so
 /// nothing is invented above its Nyquist frequency.
-fn uniform(t_s: &[f64], v: &[f64], rate_hz: Option<f64>) -> (Timing, Vec<(f64, Vec<f64>)>) {
+pub(super) fn uniform(
+    t_s: &[f64],
+    v: &[f64],
+    rate_hz: Option<f64>,
+    gap_steps: f64,
+) -> (Timing, Vec<(f64, Vec<f64>)>) {
     let mut steps: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
     let mut sorted = steps.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2].max(1e-9);
-    let gap = GAP_STEPS * median;
+    let gap = gap_steps * median;
     let gaps = steps.iter().filter(|s| **s > gap).count();
     steps.retain(|s| *s <= gap && *s > 0.0);
     let mean = steps.iter().sum::<f64>() / steps.len().max(1) as f64;
@@ -579,7 +584,7 @@ mod tests {
             t.push(base + j);
         }
         let v: Vec<f64> = t.iter().map(|t| 3.0 * t).collect();
-        let (tm, runs) = uniform(&t, &v, None);
+        let (tm, runs) = uniform(&t, &v, None, GAP_STEPS);
         assert_eq!(tm.rate_hz, 100.0);
         assert_eq!(tm.gaps, 1);
         assert_eq!(runs.len(), 2);

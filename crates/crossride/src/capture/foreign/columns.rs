@@ -1,0 +1,342 @@
+//! Any CSV with a column map, for the loggers no one has written a reader
+//! for: which column is the time, the seat and the floor, and in what unit.
+//!
+//! `t_s=Time,seat=Z1,floor=Z2,unit=g` reads a logger's two vertical
+//! channels in g; `unit=V` with `mv_per_g=` and `zero_g_v=` keeps volts as
+//! they are, with those constants as the sensors'. The result is a capture
+//! like the measurement set's (two channels: every command works on it,
+//! `convert` included; one channel: as a phone's).
+
+use super::to_capture::{uniform, Origin, Timing};
+use crate::capture::damage::{DamageCause, DamageEntry, Loss};
+use crate::capture::error::{CaptureError, CaptureResult};
+use crate::capture::model::{
+    Block, Capture, ChannelName, Defect, DefectKind, Metadata, Sensor, G_MPS2,
+};
+
+/// The unit of the time column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeUnit {
+    /// Seconds.
+    S,
+    /// Milliseconds.
+    Ms,
+    /// Microseconds.
+    Us,
+    /// Nanoseconds.
+    Ns,
+}
+
+impl TimeUnit {
+    fn seconds(self) -> f64 {
+        match self {
+            TimeUnit::S => 1.0,
+            TimeUnit::Ms => 1e-3,
+            TimeUnit::Us => 1e-6,
+            TimeUnit::Ns => 1e-9,
+        }
+    }
+}
+
+/// The unit of the acceleration columns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AccelUnit {
+    /// m/s², gravity included.
+    Mps2,
+    /// g (9.80665 m/s²), gravity included.
+    G,
+    /// Volts of an accelerometer with this sensitivity and zero-g output.
+    Volts {
+        /// Sensitivity, mV/g.
+        mv_per_g: f64,
+        /// Output at 0 g, V.
+        zero_g_v: f64,
+    },
+}
+
+/// Which column is what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColumnMap {
+    /// The time column's header (`t_s=`, `t_ms=`, `t_us=` or `t_ns=`).
+    pub time: String,
+    /// Its unit.
+    pub time_unit: TimeUnit,
+    /// The seat channel's header.
+    pub seat: Option<String>,
+    /// The floor channel's header.
+    pub floor: Option<String>,
+    /// The unit of both.
+    pub unit: AccelUnit,
+}
+
+/// Parse a map: `t_s=Time,seat=Z,floor=Z2,unit=g|mps2|V,mv_per_g=500,zero_g_v=2.5`.
+///
+/// # Errors
+/// The key or value that is wrong, and what is expected.
+pub fn parse_column_map(spec: &str) -> Result<ColumnMap, String> {
+    let mut time = None;
+    let (mut seat, mut floor, mut unit, mut mv, mut zero) = (None, None, None, None, None);
+    for kv in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("{kv:?}: expected key=value"))?;
+        let num = |v: &str| {
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{k}={v:?}: not a number"))
+        };
+        match k {
+            "t_s" => time = Some((v.to_string(), TimeUnit::S)),
+            "t_ms" => time = Some((v.to_string(), TimeUnit::Ms)),
+            "t_us" => time = Some((v.to_string(), TimeUnit::Us)),
+            "t_ns" => time = Some((v.to_string(), TimeUnit::Ns)),
+            "seat" => seat = Some(v.to_string()),
+            "floor" => floor = Some(v.to_string()),
+            "unit" => unit = Some(v.to_ascii_lowercase()),
+            "mv_per_g" => mv = Some(num(v)?),
+            "zero_g_v" => zero = Some(num(v)?),
+            other => {
+                return Err(format!(
+                    "{other:?}: unknown key (t_s, t_ms, t_us, t_ns, seat, floor, unit, mv_per_g, zero_g_v)"
+                ))
+            }
+        }
+    }
+    let (time, time_unit) = time.ok_or("no time column: give t_s=NAME (or t_ms, t_us, t_ns)")?;
+    if seat.is_none() && floor.is_none() {
+        return Err("no channel: give seat=NAME and/or floor=NAME".into());
+    }
+    let unit = match unit.as_deref() {
+        None | Some("mps2") | Some("m/s2") | Some("m/s^2") => AccelUnit::Mps2,
+        Some("g") => AccelUnit::G,
+        Some("v") => AccelUnit::Volts {
+            mv_per_g: mv.ok_or("unit=V needs mv_per_g=")?,
+            zero_g_v: zero.ok_or("unit=V needs zero_g_v=")?,
+        },
+        Some(u) => return Err(format!("unit={u:?}: expected mps2, g or V")),
+    };
+    if let AccelUnit::Volts { mv_per_g, .. } = unit {
+        if mv_per_g <= 0.0 {
+            return Err(format!("mv_per_g={mv_per_g}: must be positive"));
+        }
+    }
+    Ok(ColumnMap {
+        time,
+        time_unit,
+        seat,
+        floor,
+        unit,
+    })
+}
+
+/// Read `text` (comma, semicolon or tab separated, a header row, `#`
+/// comments) with `map` as a capture.
+///
+/// # Errors
+/// [`CaptureError::Malformed`] when a mapped column is not in the header
+/// or no row reads.
+pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult<Capture> {
+    let malformed = |line: usize, detail: String| CaptureError::Malformed {
+        file: file.to_string(),
+        line,
+        detail,
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (hline, head) = lines
+        .next()
+        .ok_or_else(|| malformed(1, "no header row".into()))?;
+    let sep = [',', ';', '\t']
+        .into_iter()
+        .max_by_key(|c| head.matches(*c).count())
+        .unwrap_or(',');
+    let cols: Vec<String> = head
+        .split(sep)
+        .map(|c| c.trim().trim_matches('"').to_string())
+        .collect();
+    let find = |name: &str| {
+        cols.iter().position(|c| c == name).ok_or_else(|| {
+            malformed(
+                hline + 1,
+                format!("no column {name:?} in the header (it has {cols:?})"),
+            )
+        })
+    };
+    let it = find(&map.time)?;
+    let is = map.seat.as_deref().map(find).transpose()?;
+    let ifl = map.floor.as_deref().map(find).transpose()?;
+    let mut damage: Vec<DamageEntry> = Vec::new();
+    let (mut t, mut seat, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, line) in lines {
+        let cells: Vec<&str> = line.split(sep).collect();
+        let get = |k: usize| -> Option<f64> {
+            cells
+                .get(k)?
+                .trim()
+                .trim_matches('"')
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+        };
+        let row = (
+            get(it),
+            is.map(get).unwrap_or(Some(0.0)),
+            ifl.map(get).unwrap_or(Some(0.0)),
+        );
+        let (Some(ts), Some(s), Some(f)) = row else {
+            let n = (i + 1) as u64;
+            match damage.last_mut() {
+                Some(d) if d.lines.is_some_and(|[_, b]| b + 1 == n) => {
+                    d.lines = d.lines.map(|[a, _]| [a, n]);
+                    d.samples_lost = Loss::Exact(d.samples_lost.exact().unwrap_or(0) + 1);
+                }
+                _ => {
+                    let mut d = DamageEntry::new(DamageCause::BadValue, file, line);
+                    d.lines = Some([n, n]);
+                    d.samples_lost = Loss::Exact(1);
+                    damage.push(d);
+                }
+            }
+            continue;
+        };
+        t.push(ts * map.time_unit.seconds());
+        seat.push(s);
+        floor.push(f);
+    }
+    if t.len() < 2 {
+        return Err(malformed(
+            hline + 2,
+            "fewer than two rows read as numbers".into(),
+        ));
+    }
+    let t0 = t[0];
+    for v in &mut t {
+        *v -= t0;
+    }
+    // volts as they are, with the constants given; g and m/s² as g about
+    // 0 V at 1000 mV/g
+    let (mv, zero, to_v): (f64, f64, Box<dyn Fn(f64) -> f64>) = match map.unit {
+        AccelUnit::Volts { mv_per_g, zero_g_v } => (mv_per_g, zero_g_v, Box::new(|v| v)),
+        AccelUnit::G => (1000.0, 0.0, Box::new(|v| v)),
+        AccelUnit::Mps2 => (1000.0, 0.0, Box::new(|v| v / G_MPS2)),
+    };
+    // a logger's clock is even: a step of more than 1.5 periods is a lost
+    // sample (a dropout, as in the measurement set's CSV), never filled
+    let (timing, seat_runs) = uniform(&t, &seat, None, 1.5);
+    let (_, floor_runs) = uniform(&t, &floor, None, 1.5);
+    let rate = timing.rate_hz;
+    let mut cap = Capture {
+        source: file.to_string(),
+        format: "csv-mapped".into(),
+        meta: Metadata {
+            logger_start_utc: "2000-01-01T00:00:00.000Z".into(),
+            sample_rate_hz: rate,
+            ..Metadata::default()
+        },
+        damage,
+        ..Capture::default()
+    };
+    let sensor = |loc: &str| Sensor::new(mv, zero, f64::INFINITY, loc);
+    cap.seat = map.seat.as_ref().map(|_| sensor("seat_surface"));
+    cap.floor = map.floor.as_ref().map(|_| sensor("floor"));
+    for ((t0_s, s), (_, f)) in seat_runs.into_iter().zip(floor_runs) {
+        let conv = |x: Vec<f64>, on: bool| {
+            if on {
+                x.into_iter().map(&to_v).collect()
+            } else {
+                Vec::new()
+            }
+        };
+        if let Some(last) = cap.blocks.last() {
+            let end = last.t0_s + (last.len() as f64 - 1.0) / rate;
+            cap.defects.push(Defect {
+                file: file.to_string(),
+                position: format!("t_s {end:.3}"),
+                kind: DefectKind::Dropout {
+                    from_s: end,
+                    to_s: t0_s,
+                    missing: ((t0_s - end) * rate).round().max(1.0) as u64 - 1,
+                },
+            });
+        }
+        cap.blocks.push(Block::new(
+            t0_s,
+            conv(s, map.seat.is_some()),
+            conv(f, map.floor.is_some()),
+        ));
+    }
+    let channel = match (&map.seat, &map.floor) {
+        (Some(_), Some(_)) => "seat and floor",
+        (Some(_), None) => ChannelName::Seat.as_str(),
+        _ => ChannelName::Floor.as_str(),
+    };
+    cap.origin = Some(Origin {
+        format: "csv-mapped".into(),
+        channel: channel.into(),
+        timing: Some(Timing {
+            method: if timing.jitter_std_s > 1e-6 * timing.median_step_s {
+                timing.method.clone()
+            } else {
+                "uniform already: taken as it is".into()
+            },
+            ..timing
+        }),
+        bandwidth_limited_hz: (rate / 2.0 < super::to_capture::WK_TOP_HZ).then_some(rate / 2.0),
+        notes: vec![format!(
+            "columns: time {:?}, seat {:?}, floor {:?}, unit {:?}; no UTC start in a generic CSV: pair a GPS source with --gps",
+            map.time, map.seat, map.floor, map.unit
+        )],
+        ..Origin::default()
+    });
+    Ok(cap)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_map_parses_and_says_what_is_wrong() {
+        let m = parse_column_map("t_ms=Time,seat=Z1,floor=Z2,unit=V,mv_per_g=500,zero_g_v=2.5")
+            .unwrap();
+        assert_eq!(m.time_unit, TimeUnit::Ms);
+        assert_eq!(
+            m.unit,
+            AccelUnit::Volts {
+                mv_per_g: 500.0,
+                zero_g_v: 2.5
+            }
+        );
+        assert!(parse_column_map("seat=Z").unwrap_err().contains("no time"));
+        assert!(parse_column_map("t_s=T").unwrap_err().contains("no channel"));
+        assert!(parse_column_map("t_s=T,seat=Z,unit=V")
+            .unwrap_err()
+            .contains("mv_per_g"));
+        assert!(parse_column_map("t_s=T,sat=Z").unwrap_err().contains("unknown key"));
+    }
+
+    #[test]
+    fn two_channels_in_g_become_a_capture_with_both_and_a_bad_row_is_counted() {
+        let text = "# a logger\nTime;Z1;Z2\n0.000;1.0;1.0\n0.001;1.1;0.9\n0.002;x;1.0\n0.003;1.0;1.0\n";
+        let m = parse_column_map("t_s=Time,seat=Z1,floor=Z2,unit=g").unwrap();
+        let cap = read_mapped_csv(text, "l.csv", &m).unwrap();
+        assert_eq!(cap.meta.sample_rate_hz, 1000.0);
+        let seat = cap.channel_mps2(ChannelName::Seat);
+        // the bad row is a ledger entry and a dropout: never filled in
+        assert_eq!(cap.damage.len(), 1);
+        assert_eq!(cap.damage[0].lines, Some([5, 5]));
+        assert_eq!(cap.blocks.len(), 2);
+        assert!(matches!(
+            cap.defects[0].kind,
+            DefectKind::Dropout { missing: 1, .. }
+        ));
+        assert!((seat[1] - 1.1 * G_MPS2).abs() < 1e-9);
+        assert!((cap.channel_mps2(ChannelName::Floor)[1] - 0.9 * G_MPS2).abs() < 1e-9);
+        let e = read_mapped_csv(text, "l.csv", &parse_column_map("t_s=T,seat=Z1").unwrap())
+            .unwrap_err();
+        assert!(e.to_string().contains("no column \"T\""), "{e}");
+    }
+}
