@@ -131,13 +131,14 @@ pub fn human_info(i: &Info) -> String {
         }
         if let Some(t) = &o.timing {
             s.push_str(&format!(
-                "  clock: {} samples, median step {:.2} ms, jitter {:.3} ms (std), largest {:.2} ms, {} gaps; put on {} Hz by linear interpolation\n",
+                "  clock: {} samples, median step {:.2} ms, jitter {:.3} ms (std), largest {:.2} ms, {} gaps; {} Hz: {}\n",
                 t.samples,
                 1e3 * t.median_step_s,
                 1e3 * t.jitter_std_s,
                 1e3 * t.max_step_s,
                 t.gaps,
-                t.rate_hz
+                t.rate_hz,
+                t.method
             ));
         }
         for n in &o.notes {

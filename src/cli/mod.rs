@@ -49,6 +49,11 @@ pub struct SourceArgs {
     /// Where a foreign source's one accelerometer sat.
     #[arg(long, global = true, value_enum, default_value_t = DeviceAt::Floor)]
     pub device_at: DeviceAt,
+    /// Read each capture as a generic CSV with this column map:
+    /// `t_s=Time,seat=Z1,floor=Z2,unit=g|mps2|V[,mv_per_g=..,zero_g_v=..]`
+    /// (`t_ms`, `t_us`, `t_ns` for other time units).
+    #[arg(long, global = true, value_name = "MAP")]
+    pub columns: Option<String>,
 }
 
 /// The channel a foreign source's accelerometer becomes.
@@ -69,9 +74,16 @@ pub fn read_options() -> crossride::capture::ReadOptions {
     READ_OPTIONS.get().cloned().unwrap_or_default()
 }
 
-fn set_read_options(a: &SourceArgs) {
+fn set_read_options(a: &SourceArgs) -> Result<(), CliError> {
     use crossride::capture::{foreign, ChannelName, ReadOptions};
+    let columns = a
+        .columns
+        .as_deref()
+        .map(foreign::columns::parse_column_map)
+        .transpose()
+        .map_err(|e| CliError::input(format!("--columns: {e}")))?;
     let opts = ReadOptions {
+        columns,
         gps: a.gps.clone(),
         foreign: foreign::files::ForeignOptions {
             topics: foreign::ros2::TopicChoice {
@@ -88,6 +100,7 @@ fn set_read_options(a: &SourceArgs) {
         },
     };
     let _ = READ_OPTIONS.set(opts);
+    Ok(())
 }
 
 /// Read a capture (any format) with this run's [`SourceArgs`].
@@ -245,8 +258,7 @@ pub fn read_with_passes(
 
 /// Run a parsed command line and return the process exit code.
 pub fn run(cli: Cli) -> ExitCode {
-    set_read_options(&cli.source);
-    let result = match cli.command {
+    let result = set_read_options(&cli.source).and_then(|()| match cli.command {
         Command::Info(a) => ingest::run_info(a),
         Command::Gps(a) => gps::run_gps(a),
         Command::Convert(a) => ingest::run_convert(a),
@@ -259,7 +271,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Survey(a) => survey::run_survey(a),
         Command::Diagnose(a) => diagnose::run_diagnose(a),
-    };
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -123,6 +123,8 @@ pub struct ReadOptions {
     pub foreign: foreign::files::ForeignOptions,
     /// Where a foreign source's single accelerometer sat.
     pub mapping: foreign::to_capture::Mapping,
+    /// Read the file as a generic CSV with this column map (`--columns`).
+    pub columns: Option<foreign::columns::ColumnMap>,
 }
 
 /// [`read`] with options.
@@ -132,6 +134,15 @@ pub struct ReadOptions {
 pub fn read_with(path_or_stem: &str, opts: &ReadOptions) -> CaptureResult<Capture> {
     use foreign::files::{read_foreign, sniff_dir, sniff_file, ForeignPath};
     let p = path_or_stem;
+    if let Some(map) = &opts.columns {
+        let bytes =
+            crate::safe_io::read_regular(p, u64::MAX).map_err(|e| CaptureError::io(p, e))?;
+        let mut cap = foreign::columns::read_mapped_csv(&String::from_utf8_lossy(&bytes), p, map)?;
+        if let Some(g) = &opts.gps {
+            pair_gps_file(&mut cap, g)?;
+        }
+        return Ok(cap);
+    }
     let sniffed = if Path::new(p).is_dir() {
         sniff_dir(p)
     } else if Path::new(p).is_file() {

@@ -45,12 +45,12 @@ pub enum AccelUnit {
     Mps2,
     /// g (9.80665 m/s²), gravity included.
     G,
-    /// Volts of an accelerometer with this sensitivity and zero-g output.
+    /// Volts of accelerometers with these sensitivities and zero-g outputs.
     Volts {
-        /// Sensitivity, mV/g.
-        mv_per_g: f64,
-        /// Output at 0 g, V.
-        zero_g_v: f64,
+        /// The seat's sensitivity, mV/g, and output at 0 g, V.
+        seat: (f64, f64),
+        /// The floor's.
+        floor: (f64, f64),
     },
 }
 
@@ -67,15 +67,21 @@ pub struct ColumnMap {
     pub floor: Option<String>,
     /// The unit of both.
     pub unit: AccelUnit,
+    /// The sensors' span, ±g (`range_g=`): a sample at or beyond it is
+    /// clipped; unknown, [`super::to_capture::UNKNOWN_RANGE_G`].
+    pub range_g: Option<f64>,
 }
 
-/// Parse a map: `t_s=Time,seat=Z,floor=Z2,unit=g|mps2|V,mv_per_g=500,zero_g_v=2.5`.
+/// Parse a map: `t_s=Time,seat=Z,floor=Z2,unit=g|mps2|V,mv_per_g=500,zero_g_v=2.5`
+/// (`seat_mv_per_g=`, `floor_zero_g_v=` ... for one channel's own).
 ///
 /// # Errors
 /// The key or value that is wrong, and what is expected.
 pub fn parse_column_map(spec: &str) -> Result<ColumnMap, String> {
     let mut time = None;
-    let (mut seat, mut floor, mut unit, mut mv, mut zero) = (None, None, None, None, None);
+    let (mut seat, mut floor, mut unit, mut range_g) = (None, None, None, None);
+    // mV/g and zero-g V: both channels', then each one's own
+    let mut consts: [[Option<f64>; 2]; 3] = [[None; 2]; 3];
     for kv in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (k, v) = kv
             .split_once('=')
@@ -94,11 +100,16 @@ pub fn parse_column_map(spec: &str) -> Result<ColumnMap, String> {
             "seat" => seat = Some(v.to_string()),
             "floor" => floor = Some(v.to_string()),
             "unit" => unit = Some(v.to_ascii_lowercase()),
-            "mv_per_g" => mv = Some(num(v)?),
-            "zero_g_v" => zero = Some(num(v)?),
+            "range_g" => range_g = Some(num(v)?).filter(|r| *r > 0.0),
+            "mv_per_g" => consts[0][0] = Some(num(v)?),
+            "zero_g_v" => consts[0][1] = Some(num(v)?),
+            "seat_mv_per_g" => consts[1][0] = Some(num(v)?),
+            "seat_zero_g_v" => consts[1][1] = Some(num(v)?),
+            "floor_mv_per_g" => consts[2][0] = Some(num(v)?),
+            "floor_zero_g_v" => consts[2][1] = Some(num(v)?),
             other => {
                 return Err(format!(
-                    "{other:?}: unknown key (t_s, t_ms, t_us, t_ns, seat, floor, unit, mv_per_g, zero_g_v)"
+                    "{other:?}: unknown key (t_s, t_ms, t_us, t_ns, seat, floor, unit, range_g, [seat_|floor_]mv_per_g, [seat_|floor_]zero_g_v)"
                 ))
             }
         }
@@ -110,23 +121,41 @@ pub fn parse_column_map(spec: &str) -> Result<ColumnMap, String> {
     let unit = match unit.as_deref() {
         None | Some("mps2") | Some("m/s2") | Some("m/s^2") => AccelUnit::Mps2,
         Some("g") => AccelUnit::G,
-        Some("v") => AccelUnit::Volts {
-            mv_per_g: mv.ok_or("unit=V needs mv_per_g=")?,
-            zero_g_v: zero.ok_or("unit=V needs zero_g_v=")?,
-        },
+        Some("v") => {
+            let of = |ch: usize, name: &str| -> Result<(f64, f64), String> {
+                let mv = consts[ch][0]
+                    .or(consts[0][0])
+                    .ok_or(format!("unit=V needs mv_per_g= (or {name}_mv_per_g=)"))?;
+                let zero = consts[ch][1]
+                    .or(consts[0][1])
+                    .ok_or(format!("unit=V needs zero_g_v= (or {name}_zero_g_v=)"))?;
+                if mv <= 0.0 {
+                    return Err(format!("{name}: mv_per_g={mv}: must be positive"));
+                }
+                Ok((mv, zero))
+            };
+            AccelUnit::Volts {
+                seat: if seat.is_some() {
+                    of(1, "seat")?
+                } else {
+                    (1000.0, 0.0)
+                },
+                floor: if floor.is_some() {
+                    of(2, "floor")?
+                } else {
+                    (1000.0, 0.0)
+                },
+            }
+        }
         Some(u) => return Err(format!("unit={u:?}: expected mps2, g or V")),
     };
-    if let AccelUnit::Volts { mv_per_g, .. } = unit {
-        if mv_per_g <= 0.0 {
-            return Err(format!("mv_per_g={mv_per_g}: must be positive"));
-        }
-    }
     Ok(ColumnMap {
         time,
         time_unit,
         seat,
         floor,
         unit,
+        range_g,
     })
 }
 
@@ -218,16 +247,41 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
     }
     // volts as they are, with the constants given; g and m/s² as g about
     // 0 V at 1000 mV/g
-    let (mv, zero, to_v): (f64, f64, Box<dyn Fn(f64) -> f64>) = match map.unit {
-        AccelUnit::Volts { mv_per_g, zero_g_v } => (mv_per_g, zero_g_v, Box::new(|v| v)),
-        AccelUnit::G => (1000.0, 0.0, Box::new(|v| v)),
-        AccelUnit::Mps2 => (1000.0, 0.0, Box::new(|v| v / G_MPS2)),
+    let (sc, fc, per_v) = match map.unit {
+        AccelUnit::Volts { seat, floor } => (seat, floor, 1.0),
+        AccelUnit::G => ((1000.0, 0.0), (1000.0, 0.0), 1.0),
+        AccelUnit::Mps2 => ((1000.0, 0.0), (1000.0, 0.0), G_MPS2),
     };
+    // (volts and g as read, bit for bit; m/s² divided into g)
+    let to_v = |v: f64| if per_v == 1.0 { v } else { v / per_v };
     // a logger's clock is even: a step of more than 1.5 periods is a lost
     // sample (a dropout, as in the measurement set's CSV), never filled
-    let (timing, seat_runs) = uniform(&t, &seat, None, 1.5);
-    let (_, floor_runs) = uniform(&t, &floor, None, 1.5);
+    let (timing, mut seat_runs) = uniform(&t, &seat, None, 1.5);
+    let (_, mut floor_runs) = uniform(&t, &floor, None, 1.5);
     let rate = timing.rate_hz;
+    // an even clock (every step within a millionth of a period of it)
+    // keeps its values as read, not interpolated: a logger's volts then
+    // convert bit for bit
+    let even = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d <= 1.5 / rate)
+        .all(|d| (d * rate - 1.0).abs() < 1e-6);
+    if even {
+        let runs = |v: &[f64]| {
+            let mut out = Vec::new();
+            let mut start = 0;
+            for i in 1..=t.len() {
+                if i == t.len() || t[i] - t[i - 1] > 1.5 / rate {
+                    out.push((t[start], v[start..i].to_vec()));
+                    start = i;
+                }
+            }
+            out
+        };
+        seat_runs = runs(&seat);
+        floor_runs = runs(&floor);
+    }
     let mut cap = Capture {
         source: file.to_string(),
         format: "csv-mapped".into(),
@@ -239,13 +293,20 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
         damage,
         ..Capture::default()
     };
-    let sensor = |loc: &str| Sensor::new(mv, zero, f64::INFINITY, loc);
-    cap.seat = map.seat.as_ref().map(|_| sensor("seat_surface"));
-    cap.floor = map.floor.as_ref().map(|_| sensor("floor"));
+    let sensor = |(mv, zero): (f64, f64), loc: &str| {
+        Sensor::new(
+            mv,
+            zero,
+            map.range_g.unwrap_or(super::to_capture::UNKNOWN_RANGE_G),
+            loc,
+        )
+    };
+    cap.seat = map.seat.as_ref().map(|_| sensor(sc, "seat_surface"));
+    cap.floor = map.floor.as_ref().map(|_| sensor(fc, "floor"));
     for ((t0_s, s), (_, f)) in seat_runs.into_iter().zip(floor_runs) {
         let conv = |x: Vec<f64>, on: bool| {
             if on {
-                x.into_iter().map(&to_v).collect()
+                x.into_iter().map(to_v).collect()
             } else {
                 Vec::new()
             }
@@ -277,10 +338,10 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
         format: "csv-mapped".into(),
         channel: channel.into(),
         timing: Some(Timing {
-            method: if timing.jitter_std_s > 1e-6 * timing.median_step_s {
-                timing.method.clone()
+            method: if even {
+                "an even clock already: the values taken as read".into()
             } else {
-                "uniform already: taken as it is".into()
+                timing.method.clone()
             },
             ..timing
         }),
@@ -306,21 +367,42 @@ mod tests {
         assert_eq!(
             m.unit,
             AccelUnit::Volts {
-                mv_per_g: 500.0,
-                zero_g_v: 2.5
+                seat: (500.0, 2.5),
+                floor: (500.0, 2.5)
+            }
+        );
+        let m = parse_column_map(
+            "t_s=T,seat=A,floor=B,unit=V,mv_per_g=500,zero_g_v=2.5,floor_mv_per_g=490",
+        )
+        .unwrap();
+        assert_eq!(
+            m.unit,
+            AccelUnit::Volts {
+                seat: (500.0, 2.5),
+                floor: (490.0, 2.5)
             }
         );
         assert!(parse_column_map("seat=Z").unwrap_err().contains("no time"));
-        assert!(parse_column_map("t_s=T").unwrap_err().contains("no channel"));
+        assert!(parse_column_map("t_s=T")
+            .unwrap_err()
+            .contains("no channel"));
         assert!(parse_column_map("t_s=T,seat=Z,unit=V")
             .unwrap_err()
             .contains("mv_per_g"));
-        assert!(parse_column_map("t_s=T,sat=Z").unwrap_err().contains("unknown key"));
+        assert!(parse_column_map("t_s=T,sat=Z")
+            .unwrap_err()
+            .contains("unknown key"));
     }
 
     #[test]
     fn two_channels_in_g_become_a_capture_with_both_and_a_bad_row_is_counted() {
-        let text = "# a logger\nTime;Z1;Z2\n0.000;1.0;1.0\n0.001;1.1;0.9\n0.002;x;1.0\n0.003;1.0;1.0\n";
+        // ten rows at 1 kHz, the third (line 5) not a number
+        let mut text =
+            String::from("# a logger\nTime;Z1;Z2\n0.000;1.0;1.0\n0.001;1.1;0.9\n0.002;x;1.0\n");
+        for k in 3..10 {
+            text.push_str(&format!("0.00{k};1.0;1.0\n"));
+        }
+        let text = text.as_str();
         let m = parse_column_map("t_s=Time,seat=Z1,floor=Z2,unit=g").unwrap();
         let cap = read_mapped_csv(text, "l.csv", &m).unwrap();
         assert_eq!(cap.meta.sample_rate_hz, 1000.0);

@@ -52,6 +52,11 @@ pub const MOVED_DEG: f64 = 5.0;
 /// How long a new direction must hold to be a move, not a turn, s.
 pub const MOVED_FOR_S: f64 = 20.0;
 
+/// The span given a sensor whose span the source does not state, ±g:
+/// nothing is taken as clipped (finite, so the documented metadata can
+/// hold it).
+pub const UNKNOWN_RANGE_G: f64 = 1000.0;
+
 /// A step longer than this many median steps is a dropout, not jitter.
 pub const GAP_STEPS: f64 = 3.0;
 
@@ -153,7 +158,7 @@ pub fn to_capture(src: &Source, map: &Mapping) -> Capture {
         let sensor = Sensor {
             // the samples are stored in g: 1000 mV/g about 0 V
             axis: "vertical".into(),
-            ..Sensor::new(1000.0, 0.0, f64::INFINITY, location_name(map.location))
+            ..Sensor::new(1000.0, 0.0, UNKNOWN_RANGE_G, location_name(map.location))
         };
         match map.location {
             ChannelName::Seat => cap.seat = Some(sensor),
@@ -419,7 +424,8 @@ pub(super) fn uniform(
         if i == t_s.len() || t_s[i] - t_s[i - 1] > gap {
             let (ts, vs) = (&t_s[start..i], &v[start..i]);
             let t0 = ts[0];
-            let n = ((ts[ts.len() - 1] - t0) * rate).floor() as usize + 1;
+            // (a hair over the product: 0.007 s × 1000 Hz can come out 6.999…)
+            let n = ((ts[ts.len() - 1] - t0) * rate + 1e-6).floor() as usize + 1;
             let mut out = Vec::with_capacity(n);
             let mut j = 0;
             for k in 0..n {
