@@ -14,6 +14,7 @@ pub mod files;
 pub mod gpsd_json;
 pub mod phone;
 pub mod ros2;
+mod ros2_msgs;
 pub mod to_capture;
 pub mod ubx;
 
