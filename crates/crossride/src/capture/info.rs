@@ -232,14 +232,25 @@ pub fn info(cap: &Capture) -> Info {
             zero_g_v: cap.sensor(ch).map(|s| s.zero_g_v),
         })
         .collect();
-    for c in &channels {
-        match (&cap.origin, c.sensitivity_mv_per_g) {
-            (Some(o), None) if o.timing.is_some() => warnings.push(format!(
-                "one accelerometer, taken as the {}: no {} channel (what needs it is not computed)",
-                o.channel, c.name
-            )),
-            (_, None) => warnings.push(format!("no {} sensor constants in the metadata", c.name)),
-            _ => {}
+    match &cap.origin {
+        // a GPS-only source: one line, not one per channel
+        Some(o) if o.timing.is_none() => warnings.push(format!(
+            "a GPS-only source ({}): no accelerometer; pair it with a capture by --gps",
+            o.format
+        )),
+        _ => {
+            for c in &channels {
+                match (&cap.origin, c.sensitivity_mv_per_g) {
+                    (Some(o), None) => warnings.push(format!(
+                        "one accelerometer, taken as the {}: no {} channel (what needs it is not computed)",
+                        o.channel, c.name
+                    )),
+                    (_, None) => {
+                        warnings.push(format!("no {} sensor constants in the metadata", c.name))
+                    }
+                    _ => {}
+                }
+            }
         }
     }
     if let Some(hz) = cap.origin.as_ref().and_then(|o| o.bandwidth_limited_hz) {
