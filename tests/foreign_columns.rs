@@ -101,3 +101,35 @@ fn its_passes_are_the_capture_readers_passes() {
     assert!(native.len() > 5, "{} rows", native.len());
     assert_eq!(mapped, native);
 }
+
+#[test]
+fn a_floor_only_capture_lists_every_pass_rejected_for_its_missing_seat() {
+    let stem = common::sample_stem();
+    let accel = format!("{stem}.accel.csv");
+    let gps = format!("{stem}.gps.nmea");
+    let cat = common::shared("samples/crossings.geojson")
+        .display()
+        .to_string();
+    let floor_only = "t_s=t_s,floor=floor_v,unit=V,range_g=4,mv_per_g=487.8,zero_g_v=2.4956";
+    let passes = |args: &[&str]| -> Vec<Value> {
+        let v = json(args);
+        v["passes"].as_array().unwrap().clone()
+    };
+    let native = passes(&["passes", &stem, "--catalog", &cat, "--json"]);
+    let floor = passes(&[
+        "passes",
+        &accel,
+        "--catalog",
+        &cat,
+        "--json",
+        "--columns",
+        floor_only,
+        "--gps",
+        &gps,
+    ]);
+    assert_eq!(floor.len(), native.len());
+    for p in &floor {
+        assert_eq!(p["status"], "rejected", "{p}");
+        assert_eq!(p["reason"], "no_seat_channel", "{p}");
+    }
+}

@@ -72,6 +72,9 @@ pub enum RejectReason {
     BadSampleRate,
     /// A comfort figure came out NaN or infinite.
     MetricNotFinite,
+    /// The capture has no seat accelerometer (one device on the floor):
+    /// the seat's a_wz cannot be measured.
+    NoSeatChannel,
 }
 
 named!(RejectReason {
@@ -84,6 +87,7 @@ named!(RejectReason {
     WindowTooShort => "window_too_short",
     BadSampleRate => "bad_sample_rate",
     MetricNotFinite => "metric_not_finite",
+    NoSeatChannel => "no_seat_channel",
 });
 
 /// Whether a pass was measured.

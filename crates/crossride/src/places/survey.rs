@@ -87,7 +87,8 @@ pub struct PassRecord {
     /// Why rejected (null when ok): `u_turn_in_window`, `stopped_in_window`,
     /// `window_outside_gps_track`, `window_outside_record`,
     /// `dropout_in_window`, `gps_gap_and_no_alignment`, `window_too_short`,
-    /// `bad_sample_rate`, `metric_not_finite` (docs/passes.md).
+    /// `bad_sample_rate`, `metric_not_finite`, `no_seat_channel`
+    /// (docs/passes.md).
     pub reason: Option<RejectReason>,
     /// `clipped`, `gps_gap`, `dropout`, `unsteady_speed`, `weak_alignment`,
     /// `speed_uncertain`, `awz_uncertain`, `damaged_input` (the window, or
@@ -808,6 +809,11 @@ fn record(
             if 3.0 * rel > SPEED_TARGET {
                 w.flags.push(PassFlag::SpeedUncertain);
             }
+        }
+        if r.reason.is_none() && cap.seat.is_none() {
+            // one accelerometer (a phone, an IMU, a mapped CSV of the
+            // floor): a_wz is the seat's
+            r.reason = Some(RejectReason::NoSeatChannel);
         }
         if r.reason.is_none() && !usable_rate(cap) {
             r.reason = Some(RejectReason::BadSampleRate);
