@@ -7,12 +7,10 @@
 //! like the measurement set's (two channels: every command works on it,
 //! `convert` included; one channel: as a phone's).
 
-use super::to_capture::{uniform, Origin, Timing};
+use super::to_capture::{push_run, uniform, Origin, Timing};
 use crate::capture::damage::{DamageCause, DamageEntry, Loss};
 use crate::capture::error::{CaptureError, CaptureResult};
-use crate::capture::model::{
-    Block, Capture, ChannelName, Defect, DefectKind, Metadata, Sensor, G_MPS2,
-};
+use crate::capture::model::{Block, Capture, ChannelName, Metadata, Sensor, G_MPS2};
 
 /// The unit of the time column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -311,23 +309,12 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
                 Vec::new()
             }
         };
-        if let Some(last) = cap.blocks.last() {
-            let end = last.t0_s + (last.len() as f64 - 1.0) / rate;
-            cap.defects.push(Defect {
-                file: file.to_string(),
-                position: format!("t_s {end:.3}"),
-                kind: DefectKind::Dropout {
-                    from_s: end,
-                    to_s: t0_s,
-                    missing: ((t0_s - end) * rate).round().max(1.0) as u64 - 1,
-                },
-            });
-        }
-        cap.blocks.push(Block::new(
+        let b = Block::new(
             t0_s,
             conv(s, map.seat.is_some()),
             conv(f, map.floor.is_some()),
-        ));
+        );
+        push_run(&mut cap, file, b, rate);
     }
     let channel = match (&map.seat, &map.floor) {
         (Some(_), Some(_)) => "seat and floor",
@@ -358,6 +345,7 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::capture::model::DefectKind;
 
     #[test]
     fn a_map_parses_and_says_what_is_wrong() {

@@ -68,6 +68,7 @@ fn axis_of(cell: &str) -> Option<&'static str> {
 }
 
 /// A table: header cells and rows of numbers, with the rows that were not.
+#[derive(Default)]
 struct Table {
     cols: Vec<String>,
     rows: Vec<(usize, Vec<f64>)>,
@@ -197,10 +198,7 @@ fn phyphox<'a>(
 ) -> CaptureResult<Source> {
     let mut src = Source::new(SourceFormat::Phyphox, origin);
     let afile = format!("{origin}/{}", accel.name);
-    let t = table(&accel.text, &afile, &mut src.damage, Which::Samples).unwrap_or(Table {
-        cols: Vec::new(),
-        rows: Vec::new(),
-    });
+    let t = table(&accel.text, &afile, &mut src.damage, Which::Samples).unwrap_or_default();
     let it = col(&t, |c| c.starts_with("time")).unwrap_or(0);
     let axes: Vec<Option<usize>> = ["x", "y", "z"]
         .iter()
@@ -318,10 +316,7 @@ fn sensor_logger<'a>(
 ) -> CaptureResult<Source> {
     let mut src = Source::new(SourceFormat::SensorLogger, origin);
     let afile = format!("{origin}/{}", accel.name);
-    let t = table(&accel.text, &afile, &mut src.damage, Which::Samples).unwrap_or(Table {
-        cols: Vec::new(),
-        rows: Vec::new(),
-    });
+    let t = table(&accel.text, &afile, &mut src.damage, Which::Samples).unwrap_or_default();
     let need = |name: &str, t: &Table, file: &str| {
         col(t, |c| c == name).ok_or_else(|| CaptureError::Malformed {
             file: file.to_string(),

@@ -170,19 +170,7 @@ pub fn to_capture(src: &Source, map: &Mapping) -> Capture {
                 ChannelName::Seat => Block::new(t0, g, Vec::new()),
                 ChannelName::Floor => Block::new(t0, Vec::new(), g),
             };
-            if let Some(last) = cap.blocks.last() {
-                let end = last.t0_s + (last.len() as f64 - 1.0) / rate;
-                cap.defects.push(Defect {
-                    file: src.file.clone(),
-                    position: format!("t_s {end:.3}"),
-                    kind: DefectKind::Dropout {
-                        from_s: end,
-                        to_s: t0,
-                        missing: ((t0 - end) * rate).round().max(1.0) as u64 - 1,
-                    },
-                });
-            }
-            cap.blocks.push(b);
+            push_run(&mut cap, &src.file, b, rate);
         }
         origin.vertical = Some(vertical);
         origin.timing = Some(timing);
@@ -220,6 +208,24 @@ fn one_per_epoch(fixes: &[Fix]) -> (Vec<Fix>, usize) {
     let mut out: Vec<Fix> = by_time.into_values().collect();
     out.extend(untimed);
     (out, repeated)
+}
+
+/// Append the run `b` (at `rate_hz`) to `cap`'s blocks; the gap from the
+/// block before it is a dropout, listed as a logger's is.
+pub(super) fn push_run(cap: &mut Capture, file: &str, b: Block, rate_hz: f64) {
+    if let Some(last) = cap.blocks.last() {
+        let end = last.t0_s + (last.len() as f64 - 1.0) / rate_hz;
+        cap.defects.push(Defect {
+            file: file.to_string(),
+            position: format!("t_s {end:.3}"),
+            kind: DefectKind::Dropout {
+                from_s: end,
+                to_s: b.t0_s,
+                missing: ((b.t0_s - end) * rate_hz).round().max(1.0) as u64 - 1,
+            },
+        });
+    }
+    cap.blocks.push(b);
 }
 
 fn location_name(ch: ChannelName) -> &'static str {
