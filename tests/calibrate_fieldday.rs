@@ -200,6 +200,7 @@ fn perturbed_starting_points_converge_to_the_same_vehicle() {
             latency: None,
         }],
         &d.catalog,
+        None,
     );
     let fit_with = |scale: [f64; 6]| {
         let mut cfg = FitConfig::default();

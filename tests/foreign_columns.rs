@@ -103,33 +103,34 @@ fn its_passes_are_the_capture_readers_passes() {
 }
 
 #[test]
-fn a_floor_only_capture_lists_every_pass_rejected_for_its_missing_seat() {
+fn a_floor_only_capture_without_a_seat_model_lists_every_pass_rejected_for_its_missing_seat() {
+    // the library's default has no seat model: nothing carries the floor
+    // to the seat (the front ends give the paper's seat: tests/one_channel.rs)
+    use crossride::places::{analyze, Catalog, PassConfig};
     let stem = common::sample_stem();
-    let accel = format!("{stem}.accel.csv");
-    let gps = format!("{stem}.gps.nmea");
-    let cat = common::shared("samples/crossings.geojson")
-        .display()
-        .to_string();
-    let floor_only = "t_s=t_s,floor=floor_v,unit=V,range_g=4,mv_per_g=487.8,zero_g_v=2.4956";
-    let passes = |args: &[&str]| -> Vec<Value> {
-        let v = json(args);
-        v["passes"].as_array().unwrap().clone()
-    };
-    let native = passes(&["passes", &stem, "--catalog", &cat, "--json"]);
-    let floor = passes(&[
-        "passes",
-        &accel,
-        "--catalog",
-        &cat,
-        "--json",
-        "--columns",
-        floor_only,
-        "--gps",
-        &gps,
-    ]);
+    let mut cap = crossride::capture::read(&stem).unwrap();
+    let cat = Catalog::read(
+        common::shared("samples/crossings.geojson")
+            .to_str()
+            .unwrap(),
+    )
+    .unwrap();
+    let (native, _) = analyze(&cap, &cat, &PassConfig::default());
+    cap.seat = None;
+    for b in &mut cap.blocks {
+        b.seat_v.clear();
+    }
+    let (floor, summary) = analyze(&cap, &cat, &PassConfig::default());
+    assert_eq!(summary.seat_source, crossride::places::SeatSource::None);
     assert_eq!(floor.len(), native.len());
+    assert!(native.iter().all(|p| p.status == "ok"));
     for p in &floor {
-        assert_eq!(p["status"], "rejected", "{p}");
-        assert_eq!(p["reason"], "no_seat_channel", "{p}");
+        assert_eq!(p.status, "rejected", "{p:?}");
+        assert_eq!(
+            p.reason.map(|r| r.as_str()),
+            Some("no_seat_channel"),
+            "{p:?}"
+        );
+        assert!(p.aw_floor_mps2.is_none() && p.awz_seat_mps2.is_none());
     }
 }

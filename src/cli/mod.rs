@@ -249,7 +249,7 @@ pub fn read_with_passes(
 > {
     let cap = read_capture(path)?;
     let (passes, summary) =
-        crossride::places::analyze(&cap, catalog, &crossride::places::PassConfig::default());
+        crossride::places::analyze(&cap, catalog, &crossride::survey::pass_config());
     if let Some(e) = &summary.error {
         eprintln!("crossride: {path}: {e}");
     }

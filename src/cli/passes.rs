@@ -40,7 +40,7 @@ impl PassesArgs {
                 self.max_hdop
             )));
         }
-        let mut cfg = PassConfig::default();
+        let mut cfg = crossride::survey::pass_config();
         cfg.gate.max_hdop = self.max_hdop;
         Ok(cfg)
     }

@@ -24,7 +24,7 @@ pub use super::vehicle_stage::{
 
 use super::roughness_stage::{k_model, modelled_passes, roughness_stage, RoughStage};
 use super::table_stage::{table_geometry, table_stage};
-use super::vehicle_stage::vehicle_of;
+use super::vehicle_stage::{start_for, vehicle_of};
 use crate::places::Catalog;
 use crate::vehicle::extended::Extension;
 use std::collections::BTreeMap;
@@ -39,7 +39,7 @@ pub fn calibrate(
     catalog: &Catalog,
     cfg: &CalibrateConfig,
 ) -> Result<Calibration, CalibrateError> {
-    let inp = collect_inputs(data, catalog);
+    let inp = collect_inputs(data, catalog, Some(&start_for(data, cfg).seat_model()));
     if inp.bumps.is_empty() && inp.crossings.is_empty() {
         return Err(CalibrateError::NothingUsable {
             bumps: 0,

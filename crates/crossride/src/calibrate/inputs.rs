@@ -6,6 +6,7 @@ use super::error::CalibrateError;
 use super::roughness::{CrossingPass, Segment};
 use super::vehicle_fit::{BumpPass, SEGMENT_POST_S, SEGMENT_PRE_S};
 use crate::capture::Capture;
+use crate::comfort::SeatModel;
 use crate::places::{
     CaptureSummary, Catalog, Direction, LatencyModel, PassFlag, PassRecord, PassStatus, PlaceKind,
     PlaceType, RejectReason, Severity, SpeedSource,
@@ -79,6 +80,10 @@ pub struct Inputs {
     pub driver_mass_kg: Option<f64>,
     /// Passes not used, with the reason.
     pub skipped: Vec<String>,
+    /// Whether some pass's seat is the seat model driven by the measured
+    /// floor (a capture without a seat channel): the seat's parameters
+    /// cannot then be fitted.
+    pub seat_from_floor: bool,
 }
 
 impl Inputs {
@@ -95,11 +100,29 @@ impl Inputs {
     }
 }
 
-/// Collect the usable passes of `data` against `catalog`.
-pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
+/// Collect the usable passes of `data` against `catalog`. A capture
+/// without a seat channel gets its seat from `seat` driven by its floor
+/// ([`Inputs::seat_from_floor`]); without `seat`, or without a floor
+/// channel, its passes are skipped with the reason.
+pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog, seat: Option<&SeatModel>) -> Inputs {
     let mut inp = Inputs::default();
     for d in data {
         let fs = d.capture.rate_hz();
+        // seat and floor over a span, or why not
+        let segment = |a: f64, b: f64| -> Result<(f64, Vec<f64>, Vec<f64>), &'static str> {
+            match d.capture.segment_each_mps2(a, b) {
+                None => Err("record does not cover it"),
+                Some((ts, Some(s), Some(f))) => Ok((ts, s, f)),
+                Some((_, _, None)) => {
+                    Err("no floor channel: the vehicle and panel fits need the floor's response")
+                }
+                Some((ts, None, Some(f))) => match seat.map(|m| m.seat_from_floor(&f, fs)) {
+                    Some(Ok(s)) => Ok((ts, s, f)),
+                    _ => Err("no seat channel and no seat model to estimate it"),
+                },
+            }
+        };
+        let estimated = d.capture.seat.is_none();
         inp.driver_mass_kg = inp.driver_mass_kg.or(d.capture.meta.driver_mass_kg);
         for p in d.passes {
             let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
@@ -118,31 +141,30 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                 PlaceKind::Bump(b) => {
                     let bump = Bump::from(b);
                     let t_b = t0 + bump.window_m() / v + SEGMENT_POST_S;
-                    match d.capture.segment_mps2(t0 - SEGMENT_PRE_S, t_b) {
-                        Some((ts, seat, floor)) => inp.bumps.push(BumpPass {
-                            label: format!("{} t={t0:.3}", p.place_id),
-                            bump,
-                            speed_mps: v,
-                            t_start_s: t0,
-                            t0_s: ts,
-                            fs_hz: fs,
-                            seat_mps2: seat,
-                            floor_mps2: floor,
-                        }),
-                        None => inp
-                            .skipped
-                            .push(format!("{label}: record does not cover it")),
+                    match segment(t0 - SEGMENT_PRE_S, t_b) {
+                        Ok((ts, seat, floor)) => {
+                            inp.bumps.push(BumpPass {
+                                label: format!("{} t={t0:.3}", p.place_id),
+                                bump,
+                                speed_mps: v,
+                                t_start_s: t0,
+                                t0_s: ts,
+                                fs_hz: fs,
+                                seat_mps2: seat,
+                                floor_mps2: floor,
+                            });
+                            inp.seat_from_floor |= estimated;
+                        }
+                        Err(why) => inp.skipped.push(format!("{label}: {why}")),
                     }
                 }
                 PlaceKind::Crossing(c) => {
                     let t1 = p.t_end_s.unwrap_or(f64::NAN);
                     // a capture that ends just after the window still gives it
-                    let seg = d
-                        .capture
-                        .segment_mps2(t0 - STAT_PRE_S, t1 + STAT_POST_S)
-                        .or_else(|| d.capture.segment_mps2(t0 - STAT_PRE_S, t1 + 0.01));
+                    let seg = segment(t0 - STAT_PRE_S, t1 + STAT_POST_S)
+                        .or_else(|_| segment(t0 - STAT_PRE_S, t1 + 0.01));
                     match (seg, t1.is_finite()) {
-                        (Some((ts, seat, floor)), true) => {
+                        (Ok((ts, seat, floor)), true) => {
                             inp.crossings.push((
                                 CrossingPass {
                                     place_id: p.place_id.clone(),
@@ -161,8 +183,10 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog) -> Inputs {
                                 floor_mps2: floor,
                                 fs_hz: fs,
                             });
+                            inp.seat_from_floor |= estimated;
                         }
-                        _ => inp
+                        (Err(why), _) => inp.skipped.push(format!("{label}: {why}")),
+                        (Ok(_), false) => inp
                             .skipped
                             .push(format!("{label}: record does not cover it")),
                     }
@@ -293,6 +317,7 @@ mod tests {
                 latency: None,
             }],
             &cat,
+            None,
         );
         assert!(!inp.bumps.is_empty() && !inp.crossings.is_empty());
         assert_eq!(

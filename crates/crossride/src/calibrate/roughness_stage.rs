@@ -225,8 +225,8 @@ pub fn refit_roughness(
     cal: &Calibration,
     cfg: &RefitConfig,
 ) -> Result<Calibration, McError> {
-    let inp = collect_inputs(data, catalog);
     let params = &cal.vehicle_params;
+    let inp = collect_inputs(data, catalog, Some(&params.seat_model()));
     let (obs, panels) = modelled_passes(&inp, params, cfg.seed);
     let ext = cal.model.clone().unwrap_or(Extension::None);
     let mut rough = roughness_stage(&obs, params, &k_model(&ext), cfg, &cal.roughness)?;

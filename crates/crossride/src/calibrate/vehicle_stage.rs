@@ -345,13 +345,50 @@ pub(super) fn vehicle_of(
     cfg: &CalibrateConfig,
     notes: &mut Vec<String>,
 ) -> Result<VehicleStage, CalibrateError> {
-    let start = start_of(inp, cfg, notes);
+    let start = start_of(inp.driver_mass_kg, cfg, notes);
+    let cfg = &seat_held(inp, cfg, notes);
     vehicle_stage(&inp.bumps, &start, cfg, notes)
+}
+
+/// `cfg` with the seat's parameters held at the start when some pass's
+/// seat is the start's seat driven by the floor (no seat channel): the
+/// passes then say nothing about the seat that the model did not put in.
+fn seat_held(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> CalibrateConfig {
+    let mut cfg = cfg.clone();
+    if inp.seat_from_floor {
+        let seat = [Param::Kse, Param::Cse, Param::Mse];
+        let held: Vec<&str> = cfg
+            .fit
+            .free
+            .iter()
+            .filter(|p| seat.contains(p))
+            .map(|p| p.name())
+            .collect();
+        if !held.is_empty() {
+            notes.push(format!(
+                "vehicle: no seat channel: the seat is the start's seat driven by the measured floor, so {} are held at the start, not fitted",
+                held.join(", ")
+            ));
+        }
+        cfg.fit.free.retain(|p| !seat.contains(p));
+    }
+    cfg
+}
+
+/// The fit's start for `data` (its first driver mass), without notes: the
+/// seat that estimates a seat-less capture's seat.
+pub(super) fn start_for(data: &[CaptureData], cfg: &CalibrateConfig) -> QuarterCarParams {
+    let driver = data.iter().find_map(|d| d.capture.meta.driver_mass_kg);
+    start_of(driver, cfg, &mut Vec::new())
 }
 
 /// The fit's start: `cfg`'s, at the given quarter body's scale, with the
 /// captures' driver mass on the seat.
-fn start_of(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> QuarterCarParams {
+fn start_of(
+    driver_mass_kg: Option<f64>,
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> QuarterCarParams {
     let mut start = cfg.fit.start.clone();
     // The scale: a given quarter body scales the whole start (its masses,
     // springs and dampers), which changes no output, only the units the
@@ -366,7 +403,7 @@ fn start_of(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> Qua
         start.c1_ns_per_m *= f;
         start.k2_n_per_m *= f;
     }
-    match inp.driver_mass_kg {
+    match driver_mass_kg {
         Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
         _ => notes.push(format!(
             "vehicle: no driver mass in the captures; Mse = {} kg kept",
@@ -386,12 +423,13 @@ pub fn fit_vehicle_only(
     catalog: &Catalog,
     cfg: &CalibrateConfig,
 ) -> Result<QuarterCarParams, CalibrateError> {
-    let inp = collect_inputs(data, catalog);
+    let start = start_for(data, cfg);
+    let inp = collect_inputs(data, catalog, Some(&start.seat_model()));
     let notes = &mut Vec::new();
-    let start = start_of(&inp, cfg, notes);
     if inp.bumps.is_empty() {
         return Ok(start);
     }
+    let cfg = &seat_held(&inp, cfg, notes);
     Ok(fit_stage(&inp.bumps, &start, cfg, notes)?.vf.params)
 }
 

@@ -13,7 +13,8 @@ use std::collections::BTreeMap;
 pub const G_MPS2: f64 = 9.80665;
 
 /// Which accelerometer a series comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ChannelName {
     /// The seat-pad accelerometer (ISO 2631-1 seat surface).
     Seat,

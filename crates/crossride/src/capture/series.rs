@@ -4,6 +4,11 @@
 use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor, G_MPS2};
 use super::nmea::{self, DecodeOptions, NmeaReport};
 
+/// A stretch of both channels: the logger time of its first sample, s,
+/// and the seat's and the floor's m/s² (gravity removed), each `None`
+/// where the capture lacks the channel.
+pub type ChannelSegment = (f64, Option<Vec<f64>>, Option<Vec<f64>>);
+
 impl Capture {
     /// The sample rate, Hz: the metadata's, or the measurement set's
     /// documented 1000 Hz when the metadata gives none.
@@ -19,7 +24,23 @@ impl Capture {
     /// the logger time of the first sample; `None` without both sensors or
     /// when no single block covers the span (a dropout inside it).
     pub fn segment_mps2(&self, t_a_s: f64, t_b_s: f64) -> Option<(f64, Vec<f64>, Vec<f64>)> {
-        let (seat, floor) = (self.seat.as_ref()?, self.floor.as_ref()?);
+        match self.segment_each_mps2(t_a_s, t_b_s)? {
+            (t0, Some(s), Some(f)) => Some((t0, s, f)),
+            _ => None,
+        }
+    }
+
+    /// [`Capture::segment_mps2`] of whichever channels the capture has (a
+    /// phone, an IMU: one); `None` without any or when no single block
+    /// covers the span.
+    pub fn segment_each_mps2(
+        &self,
+        t_a_s: f64,
+        t_b_s: f64,
+    ) -> Option<ChannelSegment> {
+        if self.seat.is_none() && self.floor.is_none() {
+            return None;
+        }
         let fs = self.rate_hz();
         self.blocks.iter().find_map(|b| {
             let i0 = ((t_a_s - b.t0_s) * fs).floor();
@@ -28,11 +49,15 @@ impl Capture {
                 return None;
             }
             let r = i0 as usize..i1 as usize;
-            let s = b.seat_v[r.clone()]
-                .iter()
-                .map(|&v| seat.to_mps2(v) - G_MPS2);
-            let f = b.floor_v[r].iter().map(|&v| floor.to_mps2(v) - G_MPS2);
-            Some((b.t0_s + i0 / fs, s.collect(), f.collect()))
+            let cut = |sensor: &Option<Sensor>, v: &[f64]| {
+                let (sensor, v) = (sensor.as_ref()?, v.get(r.clone())?);
+                Some(v.iter().map(|&x| sensor.to_mps2(x) - G_MPS2).collect())
+            };
+            Some((
+                b.t0_s + i0 / fs,
+                cut(&self.seat, &b.seat_v),
+                cut(&self.floor, &b.floor_v),
+            ))
         })
     }
 

@@ -6,6 +6,8 @@
 //!   (`sosfilt`, settled start, streaming).
 //! - [`fft`]: the exact frequency-domain weighting (the reference).
 //! - [`bands`]: the paper's one-third-octave band method (its Formula 1).
+//! - [`seat`]: a seat's transmissibility, floor to seat acceleration
+//!   ([`SeatModel`]), for a seat estimate from a floor-only capture.
 //! - [`metrics`]: a_w, VDV, MTVV, peak, crest factor of a weighted signal.
 //! - [`classes`]: ISO 2631-1 reaction ranges, the paper's crisp classes and
 //!   severity rule.
@@ -34,11 +36,13 @@ pub mod fft;
 mod lanes;
 pub mod metrics;
 mod plan;
+pub mod seat;
 pub mod signal;
 pub mod sos;
 pub mod weighting;
 
 pub use metrics::Metrics;
+pub use seat::SeatModel;
 pub use sos::{Design, Sos, SosState};
 pub use weighting::Weighting;
 

@@ -112,6 +112,26 @@ impl Sos {
         Ok(Sos { sections, fs_hz })
     }
 
+    /// Analog sections (a filter that is not a weighting: a seat's
+    /// transmissibility) at `fs_hz` by the bilinear transform, each
+    /// prewarped at its own corner, gain as given.
+    ///
+    /// # Errors
+    /// A rate not finite or not above twice every section's corner.
+    pub fn from_analog(sections: &[AnalogBiquad], fs_hz: f64) -> Result<Sos, BadRate> {
+        let min_hz = 2.0 * sections.iter().map(corner_hz).fold(0.0, f64::max);
+        if !fs_hz.is_finite() || fs_hz <= min_hz {
+            return Err(BadRate { fs_hz, min_hz });
+        }
+        Ok(Sos {
+            sections: sections
+                .iter()
+                .map(|a| bilinear(a, fs_hz, Some(corner_hz(a))))
+                .collect(),
+            fs_hz,
+        })
+    }
+
     /// The realised frequency response at `f_hz` (z = e^{j2πf/fs}).
     pub fn response(&self, f_hz: f64) -> Complex64 {
         let zi = Complex64::from_polar(1.0, -2.0 * PI * f_hz / self.fs_hz);

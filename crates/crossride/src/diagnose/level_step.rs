@@ -101,7 +101,7 @@ impl LevelStepCause {
         known: &BTreeMap<String, PanelFit>,
         seed: u64,
     ) -> LevelStepCause {
-        let inp = collect_inputs(data, catalog);
+        let inp = collect_inputs(data, catalog, Some(&vehicle.seat_model()));
         // each input pass's speed parity is its event's (the same window)
         let parity: Vec<Option<usize>> = inp
             .crossings

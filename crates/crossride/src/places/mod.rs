@@ -28,7 +28,9 @@ pub use align::{align, AlignConfig, Alignment, Series};
 pub use catalog::{Bump, Catalog, CatalogError, Crossing, Place, PlaceKind, Severity};
 pub use detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 pub use latency::{estimate as estimate_latency, LatencyModel, PassObs, PlaceGeom, Wander};
-pub use record::{join_flags, PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
+pub use record::{
+    join_flags, PassFlag, PassStatus, PlaceType, RejectReason, SeatSource, SpeedSource,
+};
 pub use survey::{
     analyze, track_of, unreached, CaptureSummary, Estimate, PassConfig, PassRecord, PassReport,
     SpeedNoise, Unreached,

@@ -160,6 +160,13 @@ pub enum PassFlag {
     AwzUncertain,
     /// The window overlaps an entry of the capture's damage ledger.
     DamagedInput,
+    /// The capture has no seat accelerometer: the seat figures are the
+    /// seat model's response to the measured floor, not a measurement.
+    SeatFromFloorModel,
+    /// The capture's Nyquist frequency is below Wk's band limit: the
+    /// weighting was applied up to it only (the summary's
+    /// `bandwidth_limited_hz`).
+    BandwidthLimited,
 }
 
 named!(PassFlag {
@@ -171,7 +178,23 @@ named!(PassFlag {
     SpeedUncertain => "speed_uncertain",
     AwzUncertain => "awz_uncertain",
     DamagedInput => "damaged_input",
+    SeatFromFloorModel => "seat_from_floor_model",
+    BandwidthLimited => "bandwidth_limited",
 });
+
+/// Where a capture's seat figures come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeatSource {
+    /// The seat accelerometer.
+    Measured,
+    /// The seat model driven by the measured floor (no seat channel).
+    FloorModel,
+    /// Neither: no seat channel and no seat model given.
+    None,
+}
+
+named!(SeatSource { Measured => "measured", FloorModel => "floor_model", None => "none" });
 
 /// The flags' names joined by `sep` (`clipped;dropout`), as the CSV and
 /// the text listing write them.
@@ -211,6 +234,7 @@ mod tests {
         check(PlaceType::ALL, PlaceType::as_str);
         check(SpeedSource::ALL, SpeedSource::as_str);
         check(PassFlag::ALL, PassFlag::as_str);
+        check(SeatSource::ALL, SeatSource::as_str);
         assert_eq!(
             format!("{:?}", [PassFlag::GpsGap, PassFlag::Clipped]),
             r#"["gps_gap", "clipped"]"#

@@ -2,22 +2,25 @@
 //! figures ([`analyze`], [`PassRecord`], [`CaptureSummary`], [`PassConfig`]).
 //!
 //! Steps: decode and gate the fixes ([`crate::track`]); detect passes
-//! ([`super::detect()`]); align each window on the floor accelerometer over a
-//! wide search ([`super::align()`]); fit latency and constant shift over the
+//! ([`super::detect()`]); align each window on the floor accelerometer (the
+//! seat's when there is no floor) over a wide search ([`super::align()`]); fit latency and constant shift over the
 //! capture ([`super::latency`]); align again in a narrow search about the
 //! prediction; apply the model to passes that did not align; weight the
-//! whole record (ISO 2631-1 Wk, [`crate::comfort`]) and take the metrics
-//! over each window.
+//! whole record (ISO 2631-1 Wk, [`crate::comfort`]; below twice Wk's band
+//! limit in the frequency domain up to the Nyquist frequency) and take the
+//! metrics over each window. A capture without a seat channel gets its seat
+//! figures from [`PassConfig::seat_model`] driven by the measured floor,
+//! flagged `seat_from_floor_model`.
 
 use super::align::{align, AlignConfig, Alignment, DistanceFn, Series};
 use super::catalog::{Catalog, PlaceKind};
 use super::detect::{closest_m, detect, Candidate, DetectConfig, Direction};
 use super::latency::{estimate, LatencyModel, PassObs, PlaceGeom, Prediction, Query, Wander};
-use super::record::{PassFlag, PassStatus, PlaceType, RejectReason, SpeedSource};
+use super::record::{PassFlag, PassStatus, PlaceType, RejectReason, SeatSource, SpeedSource};
 use crate::capture::damage::{totals, DamageEntry, DamageTotals};
-use crate::capture::{nmea, Capture};
+use crate::capture::{nmea, Capture, ChannelName};
 use crate::comfort::classes::ComfortClass;
-use crate::comfort::{metrics, Sos, Weighting};
+use crate::comfort::{fft, metrics, SeatModel, Sos, Weighting};
 use crate::track::{GateConfig, GpsFix, Track};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -31,6 +34,9 @@ pub struct PassConfig {
     pub detect: DetectConfig,
     /// Alignment search.
     pub align: AlignConfig,
+    /// The seat on its cushion, for the seat figures of a capture that has
+    /// only a floor channel (None: such passes are `no_seat_channel`).
+    pub seat_model: Option<SeatModel>,
 }
 
 /// A value with its 95 % confidence interval (null when not estimable).
@@ -146,6 +152,15 @@ pub struct CaptureSummary {
     pub damage_totals: DamageTotals,
     /// Passes flagged `damaged_input`.
     pub passes_damaged_input: usize,
+    /// Where the seat figures come from: `measured`, `floor_model` (no
+    /// seat channel: the seat model driven by the floor) or `none`.
+    pub seat_source: SeatSource,
+    /// The channel the windows were aligned on (`floor`, or `seat` when
+    /// there is no floor; null without an accelerometer).
+    pub alignment_channel: Option<ChannelName>,
+    /// The Nyquist frequency, Hz, when it is below Wk's band limit (100
+    /// Hz): every figure misses what lies above it (docs/comfort.md).
+    pub bandwidth_limited_hz: Option<f64>,
     /// Closest the track came to each catalogue place, m, in catalogue
     /// order (None without a track). Not serialised: [`unreached`] turns it
     /// into the report's list of places no pass reached.
@@ -277,6 +292,9 @@ impl CaptureSummary {
             damage: Vec::new(),
             damage_totals: DamageTotals::default(),
             passes_damaged_input: 0,
+            seat_source: SeatSource::None,
+            alignment_channel: None,
+            bandwidth_limited_hz: None,
             closest_m: Vec::new(),
         }
     }
@@ -336,7 +354,8 @@ pub fn unreached(
         .collect()
 }
 
-/// A block weighted (the record's own samples stay in the capture).
+/// A block weighted (the record's own samples stay in the capture); a
+/// channel the capture lacks is empty.
 struct Signals<'a> {
     t0_s: f64,
     block: &'a crate::capture::Block,
@@ -344,21 +363,69 @@ struct Signals<'a> {
     floor_w: Vec<f64>,
 }
 
-fn signals(cap: &Capture, rate_hz: f64) -> Vec<Signals<'_>> {
-    let (Some(seat), Some(floor)) = (&cap.seat, &cap.floor) else {
-        return Vec::new();
+/// Where the seat figures come from, given the channels and the model.
+fn seat_source(cap: &Capture, model: Option<&SeatModel>) -> SeatSource {
+    match (&cap.seat, &cap.floor, model) {
+        (Some(_), _, _) => SeatSource::Measured,
+        (None, Some(_), Some(_)) => SeatSource::FloorModel,
+        _ => SeatSource::None,
+    }
+}
+
+/// The channel the windows are aligned on: the floor, whose rail hits the
+/// seat cushion has not smoothed, else the seat.
+fn alignment_channel(cap: &Capture) -> Option<(ChannelName, &crate::capture::Sensor)> {
+    match (&cap.floor, &cap.seat) {
+        (Some(f), _) => Some((ChannelName::Floor, f)),
+        (None, Some(s)) => Some((ChannelName::Seat, s)),
+        _ => None,
+    }
+}
+
+/// The Nyquist frequency when it is below Wk's band limit.
+fn band_limit_hz(rate_hz: f64) -> Option<f64> {
+    (rate_hz.is_finite() && rate_hz < 2.0 * Weighting::wk().f2_hz).then_some(rate_hz / 2.0)
+}
+
+fn signals<'a>(cap: &'a Capture, rate_hz: f64, model: Option<&SeatModel>) -> Vec<Signals<'a>> {
+    let wk = Weighting::wk();
+    let source = seat_source(cap, model);
+    // At a rate that covers Wk's band, the IIR; below it the weighting's
+    // own response up to Nyquist (an IIR's bilinear map would fold the band
+    // above Nyquist onto the band below); below a quarter of the band limit
+    // nothing (the passes are `bad_sample_rate`).
+    let sos = Sos::try_design(&wk, rate_hz).ok();
+    let by_fft = band_limit_hz(rate_hz).is_some() && rate_hz >= wk.f2_hz / 4.0;
+    let seat_filter = model.and_then(|m| m.sos(rate_hz).ok());
+    let mps2 = |s: &Option<crate::capture::Sensor>, v: &[f64]| -> Vec<f64> {
+        s.as_ref()
+            .map_or(Vec::new(), |s| v.iter().map(|&x| s.to_mps2(x)).collect())
     };
-    let sos = Sos::try_design(&Weighting::wk(), rate_hz).ok();
     cap.blocks
         .iter()
         .map(|b| {
-            let mut sw: Vec<f64> = b.seat_v.iter().map(|&v| seat.to_mps2(v)).collect();
-            let mut fw: Vec<f64> = b.floor_v.iter().map(|&v| floor.to_mps2(v)).collect();
-            match &sos {
-                Some(sos) => sos.filter_pair_settled(&mut sw, &mut fw),
-                None => {
-                    sw.fill(f64::NAN);
-                    fw.fill(f64::NAN);
+            let mut fw = mps2(&cap.floor, &b.floor_v);
+            let mut sw = match source {
+                SeatSource::Measured => mps2(&cap.seat, &b.seat_v),
+                SeatSource::FloorModel => match &seat_filter {
+                    Some(f) => f.sosfilt_settled(&fw),
+                    None => vec![f64::NAN; fw.len()],
+                },
+                SeatSource::None => Vec::new(),
+            };
+            if by_fft {
+                (sw, fw) = fft::weight_fft_pair(&wk, &sw, &fw, rate_hz);
+            } else {
+                match &sos {
+                    Some(sos) if sw.len() == fw.len() => sos.filter_pair_settled(&mut sw, &mut fw),
+                    Some(sos) => {
+                        sw = sos.sosfilt_settled(&sw);
+                        fw = sos.sosfilt_settled(&fw);
+                    }
+                    None => {
+                        sw.fill(f64::NAN);
+                        fw.fill(f64::NAN);
+                    }
                 }
             }
             Signals {
@@ -374,7 +441,7 @@ fn signals(cap: &Capture, rate_hz: f64) -> Vec<Signals<'_>> {
 /// The block holding logger time `t_s`.
 fn block_at(sig: &[Signals], t_s: f64, rate_hz: f64) -> Option<usize> {
     sig.iter()
-        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.seat_w.len() as f64 - 1.0) / rate_hz)
+        .position(|b| t_s >= b.t0_s && t_s <= b.t0_s + (b.block.len() as f64 - 1.0) / rate_hz)
 }
 
 /// Working state of one pass.
@@ -437,11 +504,15 @@ pub fn analyze(
     summary.fixes_rejected = track.rejected.len();
     summary.gps_gaps = track.gaps.len();
     let rate = cap.rate_hz();
-    let sig = signals(cap, rate);
-    let Some(floor) = cap.floor.as_ref() else {
-        summary.error = Some("the capture has no floor channel".into());
+    let model = cfg.seat_model.as_ref();
+    summary.seat_source = seat_source(cap, model);
+    summary.bandwidth_limited_hz = band_limit_hz(cap.meta.sample_rate_hz);
+    let Some(chan) = alignment_channel(cap) else {
+        summary.error = Some("the capture has no accelerometer channel".into());
         return (Vec::new(), summary);
     };
+    summary.alignment_channel = Some(chan.0);
+    let sig = signals(cap, rate, model);
     let mut work: Vec<Work> = Vec::new();
     for (i, place) in catalog.places.iter().enumerate() {
         for cand in detect(&track, i, place, &cfg.detect) {
@@ -486,7 +557,7 @@ pub fn analyze(
             };
             let place = &catalog.places[w.cand.place];
             w.first = align_in(
-                floor,
+                chan,
                 &sig,
                 rate,
                 place,
@@ -527,7 +598,7 @@ pub fn analyze(
                 let distance = |t: f64| track.at(t + m.odometer_lag()).map(|p| p.s_m);
                 let near = |a: &Alignment| !a.weak && (a.t_start_s - t_pred).abs() <= d;
                 w.final_al = align_in(
-                    floor,
+                    chan,
                     &sig,
                     rate,
                     place,
@@ -545,7 +616,7 @@ pub fn analyze(
                     // distance (the speed's shape through the window).
                     let tg = w.cand.t_start_s?;
                     align_in(
-                        floor,
+                        chan,
                         &sig,
                         rate,
                         place,
@@ -587,7 +658,15 @@ pub fn analyze(
         };
         place_window(&mut w, &place.kind, pred);
         w.uncertainty = uncertainty(&w, place, &noise, pred);
-        out.push(record(cap, catalog, &sig, rate, &mut w, cfg));
+        out.push(record(
+            cap,
+            catalog,
+            &sig,
+            rate,
+            &mut w,
+            cfg,
+            summary.seat_source,
+        ));
     }
     summary.latency_fit = model;
     summary.passes = out.len();
@@ -600,7 +679,7 @@ pub fn analyze(
 
 #[allow(clippy::too_many_arguments)]
 fn align_in(
-    floor: &crate::capture::Sensor,
+    (channel, sensor): (ChannelName, &crate::capture::Sensor),
     sig: &[Signals],
     rate_hz: f64,
     place: &super::catalog::Place,
@@ -615,14 +694,19 @@ fn align_in(
     // Convert only the stretch the search needs: search, window, ringing.
     let span = place.window_m() / (0.9 * v_mps) + 2.0;
     let i0 = ((lo_s - 2.0 - blk.t0_s) * rate_hz).floor().max(0.0) as usize;
-    let i1 = (((hi_s + span - blk.t0_s) * rate_hz).ceil().max(0.0) as usize).min(blk.floor_v.len());
+    let v = match channel {
+        ChannelName::Floor => &blk.floor_v,
+        ChannelName::Seat => &blk.seat_v,
+    };
+    let i1 = (((hi_s + span - blk.t0_s) * rate_hz).ceil().max(0.0) as usize).min(v.len());
     if i1 <= i0 {
         return None;
     }
-    let x: Vec<f64> = blk.floor_v[i0..i1]
-        .iter()
-        .map(|&u| floor.to_mps2(u))
-        .collect();
+    // The seat's own record when there is no floor: the cushion has
+    // smoothed the rail edges (its derivative, which has the floor's
+    // shape above the seat's resonance, is lost in the sensor's noise
+    // there: tried on the bundled day, every window came out weak).
+    let x: Vec<f64> = v[i0..i1].iter().map(|&u| sensor.to_mps2(u)).collect();
     let s = Series {
         t0_s: blk.t0_s + i0 as f64 / rate_hz,
         rate_hz,
@@ -763,6 +847,7 @@ fn record(
     rate_hz: f64,
     w: &mut Work,
     cfg: &PassConfig,
+    seat: SeatSource,
 ) -> PassRecord {
     let place = &catalog.places[w.cand.place];
     let mut r = PassRecord {
@@ -810,9 +895,10 @@ fn record(
                 w.flags.push(PassFlag::SpeedUncertain);
             }
         }
-        if r.reason.is_none() && cap.seat.is_none() {
+        if r.reason.is_none() && seat == SeatSource::None {
             // one accelerometer (a phone, an IMU, a mapped CSV of the
-            // floor): a_wz is the seat's
+            // floor) and no seat model to carry it to the seat: a_wz is
+            // the seat's
             r.reason = Some(RejectReason::NoSeatChannel);
         }
         if r.reason.is_none() && !usable_rate(cap) {
@@ -820,6 +906,12 @@ fn record(
         }
         if r.reason.is_none() {
             measure(cap, &mut r, w, sig, rate_hz, t0, t1);
+        }
+        if r.awz_seat_mps2.is_some() && seat == SeatSource::FloorModel {
+            w.flags.push(PassFlag::SeatFromFloorModel);
+        }
+        if r.awz_seat_mps2.is_some() && band_limit_hz(cap.meta.sample_rate_hz).is_some() {
+            w.flags.push(PassFlag::BandwidthLimited);
         }
     }
     // Flag only: a window that lost samples is already rejected where the
@@ -846,8 +938,10 @@ fn record(
 /// one), and one Wk can be realised at. Otherwise every pass that would be
 /// measured is rejected as `bad_sample_rate`.
 fn usable_rate(cap: &Capture) -> bool {
-    // The design refuses a rate that is not finite or not above 2·f1 of Wk.
-    Sos::try_design(&Weighting::wk(), cap.meta.sample_rate_hz).is_ok()
+    // The design refuses a rate that is not finite or not above 2·f1 of
+    // Wk; below a quarter of f2 too little of Wk's band is left.
+    let (fs, wk) = (cap.meta.sample_rate_hz, Weighting::wk());
+    Sos::try_design(&wk, fs).is_ok() && fs >= wk.f2_hz / 4.0
 }
 
 /// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.
@@ -879,29 +973,31 @@ fn measure(
     }
     let s = &sig[b];
     let i0 = ((t0_s - s.t0_s) * rate_hz).round() as usize;
-    let i1 = (((t1_s - s.t0_s) * rate_hz).round() as usize).min(s.seat_w.len());
+    let i1 = (((t1_s - s.t0_s) * rate_hz).round() as usize).min(s.block.len());
     if i1 <= i0 + 1 {
         r.reason = Some(RejectReason::WindowTooShort);
         return;
     }
     let (blk, seat, floor) = (s.block, &cap.seat, &cap.floor);
     let clipped = |sensor: &Option<crate::capture::Sensor>, v: &[f64]| {
-        sensor
-            .as_ref()
-            .is_some_and(|c| v.iter().any(|&x| c.is_clipped(x)))
+        sensor.as_ref().is_some_and(|c| {
+            v.get(i0..i1)
+                .is_some_and(|v| v.iter().any(|&x| c.is_clipped(x)))
+        })
     };
-    if clipped(seat, &blk.seat_v[i0..i1]) || clipped(floor, &blk.floor_v[i0..i1]) {
+    if clipped(seat, &blk.seat_v) || clipped(floor, &blk.floor_v) {
         w.flags.push(PassFlag::Clipped);
     }
     let seat = &s.seat_w[i0..i1];
     let awz = metrics::rms(seat);
-    let aw_floor = metrics::rms(&s.floor_w[i0..i1]);
+    // no floor channel: no floor figure (NaN would reject the pass)
+    let aw_floor = s.floor_w.get(i0..i1).map(metrics::rms);
     let (vdv, mtvv) = (metrics::vdv(seat, rate_hz), metrics::mtvv(seat, rate_hz));
     let crest = metrics::crest_factor(seat);
     // A NaN or infinite sample makes the r.m.s. NaN, while MTVV and the
     // crest factor (maxima, ratios) may hide it: no figure of the pass is
     // kept if any is not finite.
-    if ![awz, aw_floor, vdv, mtvv, crest]
+    if ![awz, aw_floor.unwrap_or(0.0), vdv, mtvv, crest]
         .iter()
         .all(|v| v.is_finite())
     {
@@ -909,7 +1005,7 @@ fn measure(
         return;
     }
     r.awz_seat_mps2 = Some(awz);
-    r.aw_floor_mps2 = Some(aw_floor);
+    r.aw_floor_mps2 = aw_floor;
     r.vdv_seat_m_s175 = Some(vdv);
     r.mtvv_seat_mps2 = Some(mtvv);
     r.crest_seat = Some(crest);

@@ -37,6 +37,34 @@ pub fn never_driven(catalog: &Catalog, passes: &[PassRecord]) -> Vec<String> {
         .collect()
 }
 
+/// What a capture's channels and rate left out (docs/passes.md, "One
+/// accelerometer, low rates").
+fn channel_whys(s: &crate::places::CaptureSummary) -> Vec<String> {
+    use crate::capture::ChannelName;
+    use crate::places::SeatSource;
+    let mut out = Vec::new();
+    match s.seat_source {
+        SeatSource::FloorModel => out.push(
+            "no seat accelerometer: every seat figure is the paper's seat driven by the measured floor (flagged seat_from_floor_model), and the calibration holds the seat's stiffness and damping".into(),
+        ),
+        SeatSource::None if s.alignment_channel.is_some() => {
+            out.push("no seat accelerometer and no seat model: no seat figure".into())
+        }
+        _ => {}
+    }
+    if s.alignment_channel == Some(ChannelName::Seat) {
+        out.push(
+            "no floor accelerometer: windows aligned on the seat (fewer strong), no floor a_w, and the calibration skips the passes".into(),
+        );
+    }
+    if let Some(hz) = s.bandwidth_limited_hz {
+        out.push(format!(
+            "sampled below Wk's band: weighted up to {hz} Hz only (flagged bandwidth_limited)"
+        ));
+    }
+    out
+}
+
 /// Everything the survey lacks, and why: an unreadable or damaged capture,
 /// a place never driven, a severity without a fitted k, no calibration, a
 /// crossing without a model, a diagnosis that failed. The survey is
@@ -65,6 +93,11 @@ pub fn missing(r: &Survey) -> Vec<Missing> {
             .filter(|s| s.damage.iter().any(|e| e.costs()))
         {
             out.push(m(MissingKind::Damage, &c.path, damage_why(s)));
+        }
+        if let Some(s) = &c.summary {
+            for why in channel_whys(s) {
+                out.push(m(MissingKind::Channel, &c.path, why));
+            }
         }
     }
     for id in &r.never_driven {

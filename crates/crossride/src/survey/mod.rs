@@ -154,6 +154,16 @@ impl Stages<'_> {
     }
 }
 
+/// The pass analysis every front end runs: the defaults, and the paper's
+/// seat (Table 2) for the seat figures of a floor-only capture (before any
+/// calibration: the bump fit needs the passes first).
+pub fn pass_config() -> PassConfig {
+    PassConfig {
+        seat_model: Some(crate::vehicle::QuarterCarParams::default().seat_model()),
+        ..PassConfig::default()
+    }
+}
+
 fn duration_s(c: &Capture) -> Option<f64> {
     (c.meta.sample_rate_hz > 0.0).then(|| c.samples() as f64 / c.meta.sample_rate_hz)
 }
@@ -176,7 +186,7 @@ fn read_all(
         match crate::capture::read_with(path, cfg_read) {
             Ok(cap) => {
                 stages.progress.item(&format!("passes in {path}"), false);
-                let (passes, summary) = analyze(&cap, catalog, &PassConfig::default());
+                let (passes, summary) = analyze(&cap, catalog, &pass_config());
                 entries.push(CaptureEntry {
                     path: path.clone(),
                     read: true,

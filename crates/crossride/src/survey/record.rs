@@ -280,6 +280,9 @@ pub enum MissingKind {
     Capture,
     /// A capture read with losses (its damage ledger).
     Damage,
+    /// A capture without one of the accelerometers, or sampled below
+    /// Wk's band: what its figures are instead.
+    Channel,
     /// A catalogue place never driven.
     Place,
     /// A severity class without a fitted k.
@@ -295,6 +298,7 @@ pub enum MissingKind {
 named!(MissingKind {
     Capture => "capture",
     Damage => "damage",
+    Channel => "channel",
     Place => "place",
     Severity => "severity",
     Calibration => "calibration",

@@ -28,7 +28,7 @@ pub fn bump_traces(
     step: usize,
 ) -> Vec<BumpTrace> {
     use crate::calibrate::vehicle_fit::{align_pass, pass_awz};
-    let mut bumps = collect_inputs(data, catalog).bumps;
+    let mut bumps = collect_inputs(data, catalog, Some(&cal.vehicle_params.seat_model())).bumps;
     bumps.sort_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps));
     let mut seen = Vec::new();
     bumps.retain(|b| {

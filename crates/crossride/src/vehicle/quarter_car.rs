@@ -62,6 +62,16 @@ pub struct Mode {
 }
 
 impl QuarterCarParams {
+    /// The seat on its cushion alone, floor to seat: what turns a measured
+    /// floor into a seat estimate ([`crate::comfort::SeatModel`]).
+    pub fn seat_model(&self) -> crate::comfort::SeatModel {
+        crate::comfort::SeatModel {
+            mass_kg: self.m_se_kg,
+            stiffness_n_per_m: self.k_se_n_per_m,
+            damping_ns_per_m: self.c_se_ns_per_m,
+        }
+    }
+
     /// Every parameter finite and positive?
     pub fn is_valid(&self) -> bool {
         [
