@@ -248,8 +248,14 @@ fn phyphox<'a>(
             let it = col(&t, |c| c.starts_with("time"));
             let lat = col(&t, |c| c.starts_with("latitude"));
             let lon = col(&t, |c| c.starts_with("longitude"));
-            let h = col(&t, |c| c.starts_with("height"));
-            let v = col(&t, |c| c.starts_with("velocity"));
+            // phyphox's "Location (GPS)" table has two sets of names:
+            // `Height (m)` and `Velocity (m/s)` in older versions, and
+            // `Altitude (m)` (above sea level, as NMEA's), `Altitude WGS84
+            // (m)` (the ellipsoid's) and `Speed (m/s)` in the current one
+            let h = col(&t, |c| c.starts_with("altitude ("))
+                .or_else(|| col(&t, |c| c.starts_with("height")))
+                .or_else(|| col(&t, |c| c.starts_with("altitude")));
+            let v = col(&t, |c| c.starts_with("velocity") || c.starts_with("speed"));
             let dir = col(&t, |c| c.starts_with("direction"));
             if let (Some(it), Some(lat), Some(lon)) = (it, lat, lon) {
                 for (line, r) in &t.rows {
@@ -467,6 +473,24 @@ mod tests {
             s.fixes[1].utc.unwrap().timestamp_millis(),
             1_600_000_001_500
         );
+    }
+
+    #[test]
+    fn the_current_location_headers_give_altitude_and_speed() {
+        let acc = "\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Absolute acceleration (m/s^2)\"\n0.000000000E0,0.000000000E0,0.000000000E0,9.800000000E0,9.800000000E0\n";
+        let loc = "\"Time (s)\",\"Latitude (°)\",\"Longitude (°)\",\"Altitude (m)\",\"Altitude WGS84 (m)\",\"Speed (m/s)\",\"Direction (°)\",\"Distance (km)\",\"Horizontal Accuracy (m)\",\"Vertical Accuracy (m)\",\"Satellites\"\n1.000000000E0,4.037214945E1,3.349421988E1,1.150000000E2,1.450000000E2,5.640000000E0,3.574000000E2,0.000000000E0,4.000000000E0,6.000000000E0,1.200000000E1\n";
+        let s = read_phone(
+            &[file("Accelerometer.csv", acc), file("Location.csv", loc)],
+            "e",
+        )
+        .unwrap();
+        assert!(s.damage.is_empty(), "{:?}", s.damage);
+        assert_eq!(s.accel.unwrap().xyz_mps2, [[0.0, 0.0, 9.8]]);
+        let f = &s.fixes[0];
+        assert_eq!((f.lat_deg, f.lon_deg), (40.37214945, 33.49421988));
+        assert_eq!(f.alt_m, Some(115.0), "above sea level, not the ellipsoid");
+        assert_eq!(f.speed_mps, Some(5.64));
+        assert_eq!(f.course_deg, Some(357.4));
     }
 
     #[test]
