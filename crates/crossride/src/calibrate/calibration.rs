@@ -47,6 +47,17 @@ pub fn calibrate(
         });
     }
     let mut notes = Vec::new();
+    let band_hz = 2.0 * crate::comfort::Weighting::wk().f2_hz;
+    for d in data.iter().filter(|d| d.capture.rate_hz() < band_hz) {
+        // measured on the bundled 4-minute day at 100 Hz (docs/passes.md):
+        // k per severity within 0.11 of the 1000 Hz day's, but one
+        // crossing 1.7 low and per-crossing intervals of zero width
+        notes.push(format!(
+            "{}: sampled at {} Hz, below the {band_hz} Hz Wk's band needs: Wk is realised up to Nyquist only, k per severity holds to about 0.1 but a crossing's own k and interval are not to be trusted",
+            d.capture.source,
+            d.capture.rate_hz()
+        ));
+    }
     let veh = vehicle_of(&inp, cfg, &mut notes)?;
     let (crossings, panels) = modelled_passes(&inp, &veh.params, cfg.seed);
     let rough = if crossings.is_empty() {

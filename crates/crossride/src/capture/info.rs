@@ -255,7 +255,7 @@ pub fn info(cap: &Capture) -> Info {
     }
     if let Some(hz) = cap.origin.as_ref().and_then(|o| o.bandwidth_limited_hz) {
         warnings.push(format!(
-            "bandwidth_limited_hz {hz}: the Nyquist frequency is below Wk's 80 Hz, so an a_w from this capture misses the band above {hz} Hz"
+            "bandwidth_limited_hz {hz}: the Nyquist frequency is below Wk's 100 Hz band limit, so an a_w from this capture misses the band above {hz} Hz"
         ));
     }
     if cap.nmea.is_empty() {

@@ -36,9 +36,11 @@ impl Default for Mapping {
     }
 }
 
-/// The Wk weighting's band reaches 80 Hz (ISO 2631-1): a rate whose
-/// Nyquist frequency is below it cannot give a full a_w.
-pub const WK_TOP_HZ: f64 = 80.0;
+/// The Wk weighting's band limit f2 (ISO 2631-1: 100 Hz): a rate whose
+/// Nyquist frequency is below it cannot give a full a_w, and every
+/// comfort figure from it is weighted up to Nyquist only (the same bound
+/// `awz` and `passes` use).
+pub const WK_TOP_HZ: f64 = 100.0;
 
 /// Window over which gravity's direction is estimated, s: long against
 /// the ride's vertical motion (1–20 Hz), short against the device being
@@ -73,7 +75,7 @@ pub struct Origin {
     pub vertical: Option<Vertical>,
     /// The source's sample clock before resampling.
     pub timing: Option<Timing>,
-    /// The Nyquist frequency when it is below Wk's top (80 Hz): an a_w
+    /// The Nyquist frequency when it is below Wk's band limit (100 Hz): an a_w
     /// from this capture misses the band above it.
     pub bandwidth_limited_hz: Option<f64>,
     /// Whether the start's UTC time was known (else the sentences are
