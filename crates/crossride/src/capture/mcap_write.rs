@@ -213,6 +213,15 @@ fn utc_stamp(sentence: &str, start: Option<chrono::DateTime<chrono::FixedOffset>
 }
 
 fn metadata_record(cap: &Capture) -> mcap::records::Metadata {
+    mcap::records::Metadata {
+        name: META_NAME.into(),
+        metadata: metadata_map(cap),
+    }
+}
+
+/// The `crossride.capture` metadata of `cap` as its key/value pairs (the
+/// MCAP metadata record's, and the live accelerometer stream's header).
+pub fn metadata_map(cap: &Capture) -> BTreeMap<String, String> {
     let mut m = BTreeMap::new();
     let version = cap.meta.raw.get("format_version").cloned();
     m.insert(
@@ -229,9 +238,213 @@ fn metadata_record(cap: &Capture) -> mcap::records::Metadata {
             }
         }
     }
-    mcap::records::Metadata {
-        name: META_NAME.into(),
-        metadata: m,
+    m
+}
+
+/// A capture written message by message ([`write_mcap_to`] writes a whole
+/// capture with it; the live recorder, as the data arrive): the
+/// metadata, schemas and channels first, then `/accel` blocks and
+/// `/gps/nmea` sentences with exactly the bytes [`write_mcap_to`] gives
+/// them. [`StreamWriter::cut_chunk`] ends the chunk being filled and
+/// flushes the writer, so a reader gets everything up to there whatever
+/// happens to the writer afterwards.
+pub struct StreamWriter<W: Write + Seek> {
+    wr: mcap::Writer<W>,
+    file: String,
+    start_ns: i128,
+    rate_hz: f64,
+    rate_text: String,
+    accel: u16,
+    nmea: u16,
+    fix: u16,
+    foreign: Vec<u16>,
+    seq: [u32; 3],
+    buf: Vec<u8>,
+    t0: Vec<u8>,
+}
+
+impl<W: Write + Seek> StreamWriter<W> {
+    /// Start a capture with `cap`'s metadata, sensors and foreign channels
+    /// (its samples and sentences are not written); `fix_channel` adds
+    /// `/gps/fix`.
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn begin(
+        cap: &Capture,
+        w: W,
+        opts: &McapWriteOptions,
+        fix_channel: bool,
+    ) -> CaptureResult<Self> {
+        let file = cap.source.clone();
+        let e = |x| mcap_err(&file, x);
+        let compression = match opts.compression {
+            McapCompression::Zstd => Some(mcap::Compression::Zstd),
+            McapCompression::Lz4 => Some(mcap::Compression::Lz4),
+            McapCompression::None => None,
+        };
+        let mut wr = mcap::WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(opts.chunk_size))
+            .profile("")
+            .library(concat!("crossride/", env!("CARGO_PKG_VERSION")))
+            .create(w)
+            .map_err(e)?;
+        wr.write_metadata(&metadata_record(cap)).map_err(e)?;
+        let none = BTreeMap::new();
+        let accel_schema = wr
+            .add_schema(
+                "crossride.AccelBlock",
+                "jsonschema",
+                ACCEL_SCHEMA.as_bytes(),
+            )
+            .map_err(e)?;
+        let accel = wr
+            .add_channel(accel_schema, ACCEL_TOPIC, "json", &none)
+            .map_err(e)?;
+        let nmea_schema = wr
+            .add_schema(
+                "crossride.NmeaSentence",
+                "jsonschema",
+                NMEA_SCHEMA.as_bytes(),
+            )
+            .map_err(e)?;
+        let nmea = wr
+            .add_channel(nmea_schema, NMEA_TOPIC, "json", &none)
+            .map_err(e)?;
+        let fix = if fix_channel {
+            let id = wr
+                .add_schema(
+                    "foxglove.LocationFix",
+                    "jsonschema",
+                    LOCATION_FIX_SCHEMA.as_bytes(),
+                )
+                .map_err(e)?;
+            wr.add_channel(id, FIX_TOPIC, "json", &none).map_err(e)?
+        } else {
+            0
+        };
+        let mut foreign = Vec::with_capacity(cap.foreign.len());
+        for c in &cap.foreign {
+            let schema = match &c.schema {
+                Some((name, enc, data)) => wr.add_schema(name, enc, data).map_err(e)?,
+                None => 0,
+            };
+            foreign.push(
+                wr.add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
+                    .map_err(e)?,
+            );
+        }
+        Ok(StreamWriter {
+            wr,
+            start_ns: logger_start_ns(cap),
+            rate_hz: cap.meta.sample_rate_hz,
+            rate_text: meta::rate_text(&cap.meta),
+            file,
+            accel,
+            nmea,
+            fix,
+            foreign,
+            seq: [0; 3],
+            buf: Vec::with_capacity(4096),
+            t0: Vec::with_capacity(32),
+        })
+    }
+
+    fn err(&self, x: mcap::McapError) -> CaptureError {
+        mcap_err(&self.file, x)
+    }
+
+    fn put(&mut self, k: usize, channel_id: u16, t_s: f64) -> CaptureResult<()> {
+        let t = log_time_ns(self.start_ns, t_s);
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.seq[k],
+            log_time: t,
+            publish_time: t,
+        };
+        self.seq[k] += 1;
+        let r = self.wr.write_to_known_channel(&header, &self.buf);
+        r.map_err(|x| self.err(x))
+    }
+
+    /// One `/accel` message: samples `from..to` of `block`.
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn accel(&mut self, block: &Block, from: usize, to: usize) -> CaptureResult<()> {
+        self.buf.clear();
+        self.t0.clear();
+        stamp_text(&mut self.t0, block, from, self.rate_hz);
+        let t_s = text_value(&self.t0).unwrap_or(sample_time(block.t0_s, from, self.rate_hz));
+        write_accel(
+            &mut self.buf,
+            &self.t0,
+            &self.rate_text,
+            (&block.seat_v[from..to], block.seat_fmt),
+            (&block.floor_v[from..to], block.floor_fmt),
+        );
+        self.put(0, self.accel, t_s)
+    }
+
+    /// One `/gps/nmea` message, stamped `t_text` (its value `t_s`).
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn nmea(&mut self, t_text: &str, t_s: f64, sentence: &str) -> CaptureResult<()> {
+        self.buf.clear();
+        write_nmea(&mut self.buf, t_text, sentence);
+        self.put(1, self.nmea, t_s)
+    }
+
+    /// One `/gps/fix` message (needs the channel: [`StreamWriter::begin`]).
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn fix(&mut self, f: &super::nmea::Fix) -> CaptureResult<()> {
+        self.buf.clear();
+        self.buf
+            .extend_from_slice(location_fix_json(f).to_string().as_bytes());
+        self.put(2, self.fix, f.t_s.unwrap_or(0.0))
+    }
+
+    /// A foreign channel's message, as it was: its own times and sequence.
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn foreign(
+        &mut self,
+        channel: usize,
+        m: &super::model::ForeignMessage,
+    ) -> CaptureResult<()> {
+        let header = mcap::records::MessageHeader {
+            channel_id: self.foreign[channel],
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        let r = self.wr.write_to_known_channel(&header, &m.data);
+        r.map_err(|x| self.err(x))
+    }
+
+    /// End the chunk being filled and flush the writer (a file wrapper
+    /// whose `flush` syncs makes the chunk durable).
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn cut_chunk(&mut self) -> CaptureResult<()> {
+        let r = self.wr.flush();
+        r.map_err(|x| self.err(x))
+    }
+
+    /// Write the summary and footer; the writer back.
+    ///
+    /// # Errors
+    /// [`CaptureError::Unwritable`] when the writer fails.
+    pub fn finish(mut self) -> CaptureResult<W> {
+        let r = self.wr.finish();
+        r.map_err(|x| self.err(x))?;
+        Ok(self.wr.into_inner())
     }
 }
 
@@ -241,132 +454,29 @@ pub fn write_mcap_to<W: Write + Seek>(
     w: W,
     opts: &McapWriteOptions,
 ) -> CaptureResult<W> {
-    let file = cap.source.as_str();
-    let e = |x| mcap_err(file, x);
-    let compression = match opts.compression {
-        McapCompression::Zstd => Some(mcap::Compression::Zstd),
-        McapCompression::Lz4 => Some(mcap::Compression::Lz4),
-        McapCompression::None => None,
-    };
-    let mut wr = mcap::WriteOptions::new()
-        .compression(compression)
-        .chunk_size(Some(opts.chunk_size))
-        .profile("")
-        .library(concat!("crossride/", env!("CARGO_PKG_VERSION")))
-        .create(w)
-        .map_err(e)?;
-    wr.write_metadata(&metadata_record(cap)).map_err(e)?;
-    let none = BTreeMap::new();
-    let accel_schema = wr
-        .add_schema(
-            "crossride.AccelBlock",
-            "jsonschema",
-            ACCEL_SCHEMA.as_bytes(),
-        )
-        .map_err(e)?;
-    let accel = wr
-        .add_channel(accel_schema, ACCEL_TOPIC, "json", &none)
-        .map_err(e)?;
-    let nmea_schema = wr
-        .add_schema(
-            "crossride.NmeaSentence",
-            "jsonschema",
-            NMEA_SCHEMA.as_bytes(),
-        )
-        .map_err(e)?;
-    let nmea = wr
-        .add_channel(nmea_schema, NMEA_TOPIC, "json", &none)
-        .map_err(e)?;
     let fixes = if opts.gps_fix {
         cap.gps_report().fixes
     } else {
         Vec::new()
     };
-    let fix_channel = if fixes.iter().any(|f| f.valid && f.t_s.is_some()) {
-        let id = wr
-            .add_schema(
-                "foxglove.LocationFix",
-                "jsonschema",
-                LOCATION_FIX_SCHEMA.as_bytes(),
-            )
-            .map_err(e)?;
-        wr.add_channel(id, FIX_TOPIC, "json", &none).map_err(e)?
-    } else {
-        0
-    };
-    let mut foreign_ids = Vec::with_capacity(cap.foreign.len());
-    for c in &cap.foreign {
-        let schema = match &c.schema {
-            Some((name, enc, data)) => wr.add_schema(name, enc, data).map_err(e)?,
-            None => 0,
-        };
-        foreign_ids.push(
-            wr.add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
-                .map_err(e)?,
-        );
-    }
-    let start_ns = logger_start_ns(cap);
-    let rate = cap.meta.sample_rate_hz;
-    let rate_text = meta::rate_text(&cap.meta);
-    let (mut seq_a, mut seq_n, mut seq_f) = (0u32, 0u32, 0u32);
-    let mut buf = Vec::with_capacity(4096);
-    let mut t0 = Vec::with_capacity(32);
+    let fix_channel = fixes.iter().any(|f| f.valid && f.t_s.is_some());
+    let mut sw = StreamWriter::begin(cap, w, opts, fix_channel)?;
     for (_, item) in plan(cap, &fixes, opts)? {
-        buf.clear();
-        let (channel_id, seq, t_s) = match item {
-            Out::Accel { block, from, to } => {
-                t0.clear();
-                stamp_text(&mut t0, block, from, rate);
-                let t_s = text_value(&t0).unwrap_or(sample_time(block.t0_s, from, rate));
-                write_accel(
-                    &mut buf,
-                    &t0,
-                    &rate_text,
-                    (&block.seat_v[from..to], block.seat_fmt),
-                    (&block.floor_v[from..to], block.floor_fmt),
-                );
-                seq_a += 1;
-                (accel, seq_a - 1, t_s)
-            }
+        match item {
+            Out::Accel { block, from, to } => sw.accel(block, from, to)?,
             Out::Nmea(i, t_s) => {
                 let l = &cap.nmea[i];
                 let text = match (&l.t_text, l.t_s) {
                     (Some(t), Some(_)) => t.clone(),
                     _ => format!("{t_s}"),
                 };
-                write_nmea(&mut buf, &text, &l.sentence);
-                seq_n += 1;
-                (nmea, seq_n - 1, t_s)
+                sw.nmea(&text, t_s, &l.sentence)?;
             }
-            Out::Fix(f) => {
-                buf.extend_from_slice(location_fix_json(f).to_string().as_bytes());
-                seq_f += 1;
-                (fix_channel, seq_f - 1, f.t_s.unwrap_or(0.0))
-            }
-            Out::Foreign(ci, mi) => {
-                // copied as it was: its own times and sequence
-                let m = &cap.foreign[ci].messages[mi];
-                let header = mcap::records::MessageHeader {
-                    channel_id: foreign_ids[ci],
-                    sequence: m.sequence,
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                };
-                wr.write_to_known_channel(&header, &m.data).map_err(e)?;
-                continue;
-            }
-        };
-        let t = log_time_ns(start_ns, t_s);
-        let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence: seq,
-            log_time: t,
-            publish_time: t,
-        };
-        wr.write_to_known_channel(&header, &buf).map_err(e)?;
+            Out::Fix(f) => sw.fix(f)?,
+            Out::Foreign(ci, mi) => sw.foreign(ci, &cap.foreign[ci].messages[mi])?,
+        }
     }
-    wr.finish().map_err(e)?;
-    Ok(wr.into_inner())
+    sw.finish()
 }
 
 fn text_value(t: &[u8]) -> Option<f64> {
