@@ -33,11 +33,7 @@ impl Capture {
     /// [`Capture::segment_mps2`] of whichever channels the capture has (a
     /// phone, an IMU: one); `None` without any or when no single block
     /// covers the span.
-    pub fn segment_each_mps2(
-        &self,
-        t_a_s: f64,
-        t_b_s: f64,
-    ) -> Option<ChannelSegment> {
+    pub fn segment_each_mps2(&self, t_a_s: f64, t_b_s: f64) -> Option<ChannelSegment> {
         if self.seat.is_none() && self.floor.is_none() {
             return None;
         }
