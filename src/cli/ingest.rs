@@ -128,6 +128,7 @@ pub fn human_info(i: &Info) -> String {
                 crossride::capture::foreign::to_capture::GRAVITY_WINDOW_S,
                 v.largest_block_tilt_deg
             ));
+            s.push_str(&format!("    how: {}\n", v.method));
         }
         if let Some(t) = &o.timing {
             s.push_str(&format!(

@@ -101,6 +101,7 @@ pub fn read_foreign(fp: &ForeignPath, opts: &ForeignOptions) -> CaptureResult<So
             for name in [
                 "Accelerometer.csv",
                 "Location.csv",
+                "Gyroscope.csv",
                 "TotalAcceleration.csv",
                 "meta/time.csv",
             ] {
@@ -190,6 +191,7 @@ fn join(mut parts: Vec<Source>) -> Source {
             });
             acc.t_s.extend(a.t_s.iter().map(|t| t + off));
             acc.xyz_mps2.extend(a.xyz_mps2);
+            acc.gyro_radps.extend(a.gyro_radps);
         }
         out.fixes.extend(p.fixes.into_iter().map(|mut f| {
             f.t_s += off;
@@ -197,6 +199,13 @@ fn join(mut parts: Vec<Source>) -> Source {
         }));
         out.damage.extend(p.damage);
         out.notes.extend(p.notes);
+    }
+    // a gyroscope for the whole capture or none (a part without one)
+    if let Some(a) = accel
+        .as_mut()
+        .filter(|a| a.gyro_radps.len() != a.xyz_mps2.len())
+    {
+        a.gyro_radps.clear();
     }
     out.accel = accel;
     out

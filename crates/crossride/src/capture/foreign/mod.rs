@@ -83,6 +83,10 @@ pub struct Accel3 {
     pub t_s: Vec<f64>,
     /// Samples `[x, y, z]`, m/s².
     pub xyz_mps2: Vec<[f64; 3]>,
+    /// The gyroscope's angular velocity at each sample, rad/s, same frame
+    /// (empty without one): it tells a device turned in its holder from a
+    /// long curve ([`to_capture`]'s vertical).
+    pub gyro_radps: Vec<[f64; 3]>,
     /// Where the samples came from (the topic or the file), for messages.
     pub origin: String,
 }

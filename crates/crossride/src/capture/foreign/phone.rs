@@ -67,6 +67,48 @@ fn axis_of(cell: &str) -> Option<&'static str> {
     }
 }
 
+/// The gyroscope's rows (time on the accelerometer's clock, rad/s) put
+/// onto the accelerometer's sample times by linear interpolation (the
+/// phone samples the two sensors apart); none where they do not cover the
+/// accelerometer's span.
+fn gyro_onto(a: &mut Accel3, rows: &[(f64, [f64; 3])], name: &str, notes: &mut Vec<String>) {
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        return;
+    };
+    let (Some(&t0), Some(&t1)) = (a.t_s.first(), a.t_s.last()) else {
+        return;
+    };
+    // a second either side is as far as a gyroscope that starts late or
+    // ends early is stretched
+    if first.0 > t0 + 1.0 || last.0 < t1 - 1.0 || rows.windows(2).any(|w| w[1].0 < w[0].0) {
+        notes.push(format!(
+            "{name} does not cover the accelerometer's span in order: not used"
+        ));
+        return;
+    }
+    let mut j = 0;
+    a.gyro_radps = a
+        .t_s
+        .iter()
+        .map(|&t| {
+            while j + 1 < rows.len() && rows[j + 1].0 < t {
+                j += 1;
+            }
+            match rows.get(j + 1) {
+                Some(&(tb, wb)) if tb > rows[j].0 => {
+                    let f = ((t - rows[j].0) / (tb - rows[j].0)).clamp(0.0, 1.0);
+                    std::array::from_fn(|k| rows[j].1[k] + f * (wb[k] - rows[j].1[k]))
+                }
+                _ => rows[j].1,
+            }
+        })
+        .collect();
+    notes.push(format!(
+        "{} gyroscope rows from {name}, interpolated onto the accelerometer's times",
+        rows.len()
+    ));
+}
+
 /// A table: header cells and rows of numbers, with the rows that were not.
 #[derive(Default)]
 struct Table {
@@ -212,6 +254,7 @@ fn phyphox<'a>(
         });
     };
     let mut a = Accel3 {
+        gyro_radps: Vec::new(),
         origin: accel.name.clone(),
         ..Accel3::default()
     };
@@ -224,6 +267,33 @@ fn phyphox<'a>(
         a.t_s.len(),
         accel.name
     ));
+    if let Some(g) = find("Gyroscope.csv") {
+        let gfile = format!("{origin}/{}", g.name);
+        if let Some(gt) = table(&g.text, &gfile, &mut src.damage, Which::Samples) {
+            let rad = |axis: &str| {
+                col(&gt, |c| {
+                    c.contains("(rad/s)")
+                        && c.split('(')
+                            .next()
+                            .map(|n| n.trim().trim_start_matches("gyroscope").trim())
+                            == Some(axis)
+                })
+            };
+            if let (Some(it), Some(x), Some(y), Some(z)) = (
+                col(&gt, |c| c.starts_with("time")),
+                rad("x"),
+                rad("y"),
+                rad("z"),
+            ) {
+                let rows: Vec<(f64, [f64; 3])> = gt
+                    .rows
+                    .iter()
+                    .map(|(_, r)| (r[it], [r[x], r[y], r[z]]))
+                    .collect();
+                gyro_onto(&mut a, &rows, &g.name, &mut src.notes);
+            }
+        }
+    }
     src.accel = Some(a);
     if let Some(meta) = find("time.csv") {
         src.start_utc = start_of(&meta.text);
@@ -352,6 +422,7 @@ fn sensor_logger<'a>(
     // acceleration); TotalAcceleration.csv is the one with gravity, which
     // the vertical is found from
     let mut a = Accel3 {
+        gyro_radps: Vec::new(),
         origin: accel.name.clone(),
         ..Accel3::default()
     };
@@ -388,6 +459,20 @@ fn sensor_logger<'a>(
         a.xyz_mps2.push([r[ix], r[iy], r[iz]]);
     }
     a.origin = name;
+    if let Some(g) = find("Gyroscope.csv") {
+        let gfile = format!("{origin}/{}", g.name);
+        if let Some(gt) = table(&g.text, &gfile, &mut src.damage, Which::Samples) {
+            let c = |n: &str| col(&gt, |c| c == n);
+            if let (Some(it), Some(x), Some(y), Some(z)) = (c("time"), c("x"), c("y"), c("z")) {
+                let rows: Vec<(f64, [f64; 3])> = gt
+                    .rows
+                    .iter()
+                    .map(|(_, r)| ((r[it] - t0) * 1e-9, [r[x], r[y], r[z]]))
+                    .collect();
+                gyro_onto(&mut a, &rows, &g.name, &mut src.notes);
+            }
+        }
+    }
     src.accel = Some(a);
     if let Some(loc) = find("Location.csv") {
         let lfile = format!("{origin}/{}", loc.name);
@@ -441,6 +526,7 @@ mod tests {
         assert_eq!(
             a.accel,
             Some(Accel3 {
+                gyro_radps: Vec::new(),
                 origin: "Accelerometer.csv".into(),
                 ..b.accel.clone().unwrap()
             })

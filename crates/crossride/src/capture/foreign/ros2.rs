@@ -224,7 +224,7 @@ pub fn read_ros2_bytes(bytes: &[u8], file: &str, choice: &TopicChoice) -> Captur
                         ns: m.header.stamp_ns(*log_ns),
                         index: n + 1,
                         zero_stamp: m.header.is_zero(),
-                        value: m.linear_acceleration_mps2,
+                        value: (m.linear_acceleration_mps2, m.angular_velocity_radps),
                     });
                 }
                 Err(e) => src.damage.push(bad_message(file, t, n + 1, &e, true)),
@@ -272,9 +272,16 @@ pub fn read_ros2_bytes(bytes: &[u8], file: &str, choice: &TopicChoice) -> Captur
     if let Some(t) = imu {
         let zero = imu_msgs.iter().filter(|m| m.zero_stamp).count();
         let msgs = order(imu_msgs, file, t, true, &t_of, &mut src.damage);
+        // a gyroscope only where every message has one, and one that moved:
+        // drivers that have none often write zeros with a zero covariance
+        let gyro: Option<Vec<[f64; 3]>> = msgs.iter().map(|m| m.value.1).collect();
+        let gyro = gyro
+            .filter(|g| g.iter().any(|w| *w != [0.0; 3]))
+            .unwrap_or_default();
         let acc = Accel3 {
             t_s: msgs.iter().map(|m| t_of(m.ns)).collect(),
-            xyz_mps2: msgs.iter().map(|m| m.value).collect(),
+            xyz_mps2: msgs.iter().map(|m| m.value.0).collect(),
+            gyro_radps: gyro,
             origin: t.to_string(),
         };
         src.notes.push(topic_note(

@@ -146,6 +146,9 @@ impl Header {
 pub(super) struct Imu {
     pub(super) header: Header,
     pub(super) linear_acceleration_mps2: [f64; 3],
+    /// None where the message says it has none (covariance[0] = −1, the
+    /// message's own convention).
+    pub(super) angular_velocity_radps: Option<[f64; 3]>,
 }
 
 pub(super) fn decode_imu(payload: &[u8]) -> Result<Imu, String> {
@@ -153,14 +156,16 @@ pub(super) fn decode_imu(payload: &[u8]) -> Result<Imu, String> {
     let header = Header::read(&mut c)?;
     let _orientation: [f64; 4] = c.f64s()?;
     let _orientation_covariance: [f64; 9] = c.f64s()?;
-    let _angular_velocity_radps: [f64; 3] = c.f64s()?;
-    let _angular_velocity_covariance: [f64; 9] = c.f64s()?;
+    let angular_velocity_radps: [f64; 3] = c.f64s()?;
+    let angular_velocity_covariance: [f64; 9] = c.f64s()?;
     let linear_acceleration_mps2: [f64; 3] = c.f64s()?;
     // Read so that a message cut short is refused, not half-used.
     let _linear_acceleration_covariance: [f64; 9] = c.f64s()?;
     Ok(Imu {
         header,
         linear_acceleration_mps2,
+        angular_velocity_radps: (angular_velocity_covariance[0] != -1.0)
+            .then_some(angular_velocity_radps),
     })
 }
 

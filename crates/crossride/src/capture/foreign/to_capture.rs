@@ -329,25 +329,31 @@ fn vertical(a: &Accel3) -> (Vertical, Vec<f64>) {
         }
     }
     let dirs: Vec<[f64; 3]> = blocks.iter().map(|r| unit(mean_of(r.clone()))).collect();
-    let sustain = (MOVED_FOR_S / GRAVITY_WINDOW_S).ceil() as usize;
-    // stretches: a new one where the next `sustain` blocks all sit more
-    // than MOVED_DEG from the current stretch's first direction
-    // (the new stretch's reference is where the device settled: the run's
-    // last block, not a block the move falls inside)
-    let mut cuts = vec![0usize];
-    let mut refs = vec![dirs[0]];
-    let mut b = 1;
-    while b < dirs.len() {
-        let end = (b + sustain).min(dirs.len());
-        let here = refs[refs.len() - 1];
-        if end - b == sustain && (b..end).all(|k| angle(dirs[k], here) > MOVED_DEG) {
-            cuts.push(b);
-            refs.push(dirs[end - 1]);
-            b = end;
-        } else {
-            b += 1;
+    let with_gyro = a.gyro_radps.len() == n;
+    let (mut cuts, refs) = if with_gyro {
+        gyro_cuts(a, &blocks, &dirs)
+    } else {
+        let sustain = (MOVED_FOR_S / GRAVITY_WINDOW_S).ceil() as usize;
+        // stretches: a new one where the next `sustain` blocks all sit more
+        // than MOVED_DEG from the current stretch's first direction
+        // (the new stretch's reference is where the device settled: the run's
+        // last block, not a block the move falls inside)
+        let mut cuts = vec![0usize];
+        let mut refs = vec![dirs[0]];
+        let mut b = 1;
+        while b < dirs.len() {
+            let end = (b + sustain).min(dirs.len());
+            let here = refs[refs.len() - 1];
+            if end - b == sustain && (b..end).all(|k| angle(dirs[k], here) > MOVED_DEG) {
+                cuts.push(b);
+                refs.push(dirs[end - 1]);
+                b = end;
+            } else {
+                b += 1;
+            }
         }
-    }
+        (cuts, refs)
+    };
     cuts.push(dirs.len());
     let mut up = Vec::with_capacity(n);
     let mut stretch_dirs = Vec::new();
@@ -394,11 +400,85 @@ fn vertical(a: &Accel3) -> (Vertical, Vec<f64>) {
         moved_deg: moved,
         stretches: stretch_dirs.len(),
         largest_block_tilt_deg: turned,
-        method: format!(
-            "each sample projected on the mean specific force of its stretch; a new stretch where the {GRAVITY_WINDOW_S} s direction stays over {MOVED_DEG}° off for {MOVED_FOR_S} s"
-        ),
+        method: if with_gyro {
+            format!(
+                "each sample projected on the mean specific force of its stretch; a new stretch where the gyroscope turned the device over {MOVED_DEG}° about a horizontal axis within {GRAVITY_WINDOW_S} s"
+            )
+        } else {
+            format!(
+                "each sample projected on the mean specific force of its stretch; a new stretch where the {GRAVITY_WINDOW_S} s direction stays over {MOVED_DEG}° off for {MOVED_FOR_S} s"
+            )
+        },
     };
     (vert, up)
+}
+
+/// The stretches of [`vertical`] from a gyroscope: a new one begins at the
+/// block in which (or over which and the next) the device turned by more
+/// than [`MOVED_DEG`] about a horizontal axis, its reference the first
+/// block after the turn. The rotation about "up" (a car's curve, however
+/// long) leaves "up" where it is and is not counted; the ride's shaking
+/// integrates to little over a block. Block indices of the cuts, and
+/// each stretch's reference direction.
+fn gyro_cuts(
+    a: &Accel3,
+    blocks: &[std::ops::Range<usize>],
+    dirs: &[[f64; 3]],
+) -> (Vec<usize>, Vec<[f64; 3]>) {
+    let horizontal = |w: [f64; 3], u: [f64; 3]| {
+        let along = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
+        [
+            w[0] - along * u[0],
+            w[1] - along * u[1],
+            w[2] - along * u[2],
+        ]
+    };
+    // Block b's rotation about axes horizontal for `u` (rad). `u` is the
+    // stretch's "up", not the block's specific force, which a curve's pull
+    // tilts (the yaw would then seem to have a horizontal part). No bias is
+    // taken out: the capture's mean rate holds the turns' yaw too, and a
+    // phone's bias (under 0.01 rad/s) turns less than 5° in two blocks.
+    let rot = |b: usize, u: [f64; 3]| {
+        let mut v = [0.0; 3];
+        for i in blocks[b].clone().filter(|&i| i > 0) {
+            let dt = a.t_s[i] - a.t_s[i - 1];
+            let h = horizontal(a.gyro_radps[i], u);
+            for k in 0..3 {
+                v[k] += h[k] * dt;
+            }
+        }
+        v
+    };
+    let deg = |v: [f64; 3]| {
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .sqrt()
+            .to_degrees()
+    };
+    let (mut cuts, mut refs) = (vec![0usize], vec![dirs[0]]);
+    let mut b = 0;
+    while b + 1 < dirs.len() {
+        let u = refs[refs.len() - 1];
+        let one = rot(b, u);
+        let span = if deg(one) > MOVED_DEG {
+            1
+        } else if b + 2 < dirs.len() && {
+            let two = rot(b + 1, u);
+            deg([one[0] + two[0], one[1] + two[1], one[2] + two[2]]) > MOVED_DEG
+        } {
+            2
+        } else {
+            b += 1;
+            continue;
+        };
+        if b > 0 {
+            cuts.push(b);
+            refs.push(dirs[b + span]);
+        } else {
+            refs[0] = dirs[span];
+        }
+        b += span + 1;
+    }
+    (cuts, refs)
 }
 
 /// `v` at times `t_s` put on a uniform clock by linear interpolation,
@@ -535,6 +615,66 @@ mod tests {
     use crate::capture::foreign::SourceFormat;
 
     #[test]
+    fn a_gyroscope_tells_a_long_curve_from_a_device_turned_in_its_holder() {
+        // 160 s at 100 Hz: the device tilted 20°, a 5 Hz ride along the
+        // world's vertical, a 40 s curve (3 m/s² sideways, the car yawing
+        // about the vertical) from 40 s, and the device turned 25° about
+        // its x axis (horizontal) from 100 to 101 s
+        use std::f64::consts::PI;
+        let (fs, n) = (100.0, 16_000);
+        let rot_x = |v: [f64; 3], deg: f64| {
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            [v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]]
+        };
+        let up0 = [0.0, 20f64.to_radians().sin(), 20f64.to_radians().cos()];
+        let (mut t, mut xyz, mut gyro, mut truth) = (vec![], vec![], vec![], vec![]);
+        for i in 0..n {
+            let ts = i as f64 / fs;
+            // the world's up in the device frame turns the other way
+            let turned = 25.0 * ((ts - 100.0).clamp(0.0, 1.0));
+            let up = rot_x(up0, -turned);
+            let ride = (2.0 * PI * 5.0 * ts).sin();
+            let side = if (40.0..80.0).contains(&ts) { 3.0 } else { 0.0 };
+            let yaw = if (40.0..80.0).contains(&ts) { 0.2 } else { 0.0 };
+            let turn = if (100.0..101.0).contains(&ts) {
+                25f64.to_radians()
+            } else {
+                0.0
+            };
+            t.push(ts);
+            xyz.push([
+                side + (G_MPS2 + ride) * up[0],
+                (G_MPS2 + ride) * up[1],
+                (G_MPS2 + ride) * up[2],
+            ]);
+            gyro.push([turn + yaw * up[0], yaw * up[1], yaw * up[2]]);
+            truth.push(G_MPS2 + ride);
+        }
+        let err = |up: &[f64], from_s: f64, to_s: f64| {
+            let r = (from_s * fs) as usize..(to_s * fs) as usize;
+            r.clone().map(|i| (up[i] - truth[i]).abs()).sum::<f64>() / r.len() as f64
+        };
+        let mut a = Accel3 {
+            t_s: t,
+            xyz_mps2: xyz,
+            gyro_radps: gyro,
+            origin: "a".into(),
+        };
+        let (v, up) = vertical(&a);
+        assert_eq!(v.stretches, 2, "{v:?}");
+        assert!(v.method.contains("gyroscope"), "{}", v.method);
+        // the curve's sideways pull is not "up"; the turned device is
+        // followed from the block of its turn (4 s blocks)
+        assert!(err(&up, 44.0, 80.0) < 0.01, "{}", err(&up, 44.0, 80.0));
+        assert!(err(&up, 104.0, 160.0) < 0.01, "{}", err(&up, 104.0, 160.0));
+        // without the gyroscope a 40 s curve looks like a move
+        a.gyro_radps.clear();
+        let (v, up) = vertical(&a);
+        assert!(v.stretches > 2, "{v:?}");
+        assert!(err(&up, 44.0, 80.0) > 0.2, "{}", err(&up, 44.0, 80.0));
+    }
+
+    #[test]
     fn a_tilted_device_gives_the_vertical_and_names_its_axis() {
         // gravity mostly on +y, tilted 10° towards +z; a 5 Hz vertical
         // ride signal of 1 m/s² along gravity
@@ -549,6 +689,7 @@ mod tests {
         let a = Accel3 {
             t_s: t.clone(),
             xyz_mps2: ride.iter().map(|r| g.map(|c| c * (G_MPS2 + r))).collect(),
+            gyro_radps: Vec::new(),
             origin: "a".into(),
         };
         let (v, up) = vertical(&a);
