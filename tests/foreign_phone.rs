@@ -78,7 +78,7 @@ fn its_zip_reads_as_the_folder_does() {
     let mut z = zip::ZipWriter::new(std::fs::File::create(&zip_path).unwrap());
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
-    for name in ["Accelerometer.csv", "Location.csv"] {
+    for name in ["Accelerometer.csv", "Gyroscope.csv", "Location.csv"] {
         z.start_file(name, opts).unwrap();
         z.write_all(&std::fs::read(export().join(name)).unwrap())
             .unwrap();

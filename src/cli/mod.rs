@@ -15,6 +15,7 @@ pub mod comfort;
 pub mod diagnose;
 pub mod gps;
 pub mod ingest;
+pub mod live;
 pub mod model;
 pub mod passes;
 pub mod sim;
@@ -138,6 +139,10 @@ pub enum Command {
     Survey(survey::SurveyArgs),
     /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
     Diagnose(diagnose::DiagnoseArgs),
+    /// Record the logger's and the receiver's live streams into a capture (crash-safe MCAP).
+    Record(live::RecordArgs),
+    /// Serve a capture as the logger's and the receiver's live streams (loopback tests, demos).
+    Replay(live::ReplayArgs),
 }
 
 /// The files a command reads: each capture's (the `.mcap`, or both files of
@@ -271,6 +276,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Survey(a) => survey::run_survey(a),
         Command::Diagnose(a) => diagnose::run_diagnose(a),
+        Command::Record(a) => live::run_record(a),
+        Command::Replay(a) => live::run_replay(a),
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -25,6 +25,7 @@ pub mod error;
 pub mod foreign;
 pub mod info;
 pub mod json;
+pub mod live;
 pub mod mcap_raw;
 pub mod mcap_read;
 pub mod mcap_write;

@@ -1,0 +1,408 @@
+//! A capture recorded as its lines arrive ([`Recording`]): the
+//! accelerometer stream's header opens the documented MCAP (the same
+//! metadata, schemas, channels and message bytes `convert` writes, through
+//! [`StreamWriter`]), each block is written as it comes, each sentence is
+//! stamped on the logger's clock ([`LoggerClock`]) and written, and every
+//! second of logger time the chunk is closed and the file synced
+//! ([`SyncFile`]), so a process killed at any moment leaves a file that
+//! reads up to its last closed chunk. What could not be recorded (a bad
+//! line, lines dropped for a full queue, a stream that went away) is
+//! counted in [`RecordStats`], never silent.
+use super::clock::LoggerClock;
+use super::stream::{parse_accel_line, parse_nmea_line, AccelLine};
+use crate::capture::mcap_write::{McapWriteOptions, StreamWriter};
+use crate::capture::{meta, Block, Capture, CaptureError, CaptureResult};
+use serde::Serialize;
+use std::io::{Seek, SeekFrom, Write};
+
+/// Logger time between chunk ends, s: what a crash can cost at most.
+pub const CHUNK_S: f64 = 1.0;
+
+/// Sentences kept while no block has tied the clocks yet (10 minutes of a
+/// 1 Hz receiver's RMC + GGA + GSA + GSV); beyond, the oldest are dropped
+/// and counted.
+pub const MAX_PENDING: usize = 6000;
+
+/// Which stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StreamKind {
+    /// The logger's accelerometer stream.
+    Accel,
+    /// The receiver's NMEA.
+    Gps,
+}
+
+impl StreamKind {
+    fn index(self) -> usize {
+        match self {
+            StreamKind::Accel => 0,
+            StreamKind::Gps => 1,
+        }
+    }
+}
+
+/// A file whose `flush` also syncs its data to the disk: the MCAP
+/// writer flushes at each chunk's end, which then survives a power cut.
+#[derive(Debug)]
+pub struct SyncFile(pub std::fs::File);
+
+impl Write for SyncFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()?;
+        self.0.sync_data()
+    }
+}
+
+impl Seek for SyncFile {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(pos)
+    }
+}
+
+/// A stretch a stream was away, on the logger's clock where known.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StreamGap {
+    /// The stream.
+    pub stream: StreamKind,
+    /// Logger time of the last data before it, s.
+    pub from_s: Option<f64>,
+    /// Logger time of the first data after it, s (None: it never came
+    /// back).
+    pub to_s: Option<f64>,
+    /// Why (`disconnected`, `samples_missing`, ...).
+    pub reason: String,
+}
+
+/// What a recording holds and what it could not record.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RecordStats {
+    /// Blocks written.
+    pub blocks: u64,
+    /// Samples per channel written.
+    pub samples: u64,
+    /// Sentences written.
+    pub sentences: u64,
+    /// Lines refused, per stream (accel, gps).
+    pub bad_lines: [u64; 2],
+    /// Lines dropped before the writer saw them (a full queue), per stream.
+    pub dropped_lines: [u64; 2],
+    /// Sentences dropped for want of a clock (no block ever came, or too
+    /// many before the first).
+    pub unstamped_dropped: u64,
+    /// Chunks closed and synced.
+    pub chunks: u64,
+    /// Logger time of the first and last data written, s.
+    pub span_s: Option<(f64, f64)>,
+    /// Where a stream was away or samples are missing.
+    pub gaps: Vec<StreamGap>,
+    /// The first refused lines, with their reason (at most 20).
+    pub first_bad: Vec<(StreamKind, String)>,
+}
+
+/// A recording in progress.
+pub struct Recording<W: Write + Seek> {
+    name: String,
+    opts: McapWriteOptions,
+    out: Option<W>,
+    writer: Option<StreamWriter<W>>,
+    header: Option<std::collections::BTreeMap<String, String>>,
+    rate_hz: f64,
+    clock: LoggerClock,
+    pending: std::collections::VecDeque<(f64, String)>,
+    next_t0_s: Option<f64>,
+    last_cut_s: Option<f64>,
+    last_gps_s: Option<f64>,
+    stats: RecordStats,
+}
+
+impl<W: Write + Seek> Recording<W> {
+    /// A recording into `out`, named `name` in messages. Nothing is written
+    /// before the accelerometer stream's header.
+    pub fn new(out: W, name: &str, opts: McapWriteOptions) -> Self {
+        Recording {
+            name: name.into(),
+            opts,
+            out: Some(out),
+            writer: None,
+            header: None,
+            rate_hz: 0.0,
+            clock: LoggerClock::default(),
+            pending: Default::default(),
+            next_t0_s: None,
+            last_cut_s: None,
+            last_gps_s: None,
+            stats: RecordStats::default(),
+        }
+    }
+
+    /// What has been recorded so far.
+    pub fn stats(&self) -> &RecordStats {
+        &self.stats
+    }
+
+    /// The logger time of recorder time `arrival_s`, once a block came.
+    pub fn logger_time(&self, arrival_s: f64) -> Option<f64> {
+        self.clock.logger_time(arrival_s)
+    }
+
+    fn bad(&mut self, stream: StreamKind, why: String) {
+        self.stats.bad_lines[stream.index()] += 1;
+        if self.stats.first_bad.len() < 20 {
+            self.stats.first_bad.push((stream, why));
+        }
+    }
+
+    /// `n` lines of `stream` were dropped before reaching the recording.
+    pub fn dropped(&mut self, stream: StreamKind, n: u64) {
+        self.stats.dropped_lines[stream.index()] += n;
+    }
+
+    /// `stream` went away at recorder time `from_arrival_s` and came back
+    /// at `to_arrival_s` (None: not yet).
+    pub fn stream_gap(
+        &mut self,
+        stream: StreamKind,
+        from_arrival_s: f64,
+        to_arrival_s: Option<f64>,
+        reason: &str,
+    ) {
+        let gap = StreamGap {
+            stream,
+            from_s: self.clock.logger_time(from_arrival_s),
+            to_s: to_arrival_s.and_then(|t| self.clock.logger_time(t)),
+            reason: reason.into(),
+        };
+        self.stats.gaps.push(gap);
+    }
+
+    fn span(&mut self, t_s: f64) {
+        let s = self.stats.span_s.get_or_insert((t_s, t_s));
+        s.0 = s.0.min(t_s);
+        s.1 = s.1.max(t_s);
+    }
+
+    /// Close the chunk once [`CHUNK_S`] of logger time has passed since
+    /// the last close.
+    fn maybe_cut(&mut self, t_s: f64) -> CaptureResult<()> {
+        let last = *self.last_cut_s.get_or_insert(t_s);
+        if t_s - last >= CHUNK_S {
+            if let Some(w) = &mut self.writer {
+                w.cut_chunk()?;
+                self.stats.chunks += 1;
+            }
+            self.last_cut_s = Some(t_s);
+        }
+        Ok(())
+    }
+
+    /// One line of the accelerometer stream, arrived at `arrival_s` on the
+    /// recorder's monotonic clock.
+    ///
+    /// # Errors
+    /// The header's metadata is unusable (the recording cannot start), or
+    /// the file cannot be written.
+    pub fn accel_line(&mut self, line: &[u8], arrival_s: f64) -> CaptureResult<()> {
+        match parse_accel_line(line) {
+            Err(why) => self.bad(StreamKind::Accel, why),
+            Ok(AccelLine::Header(map)) => self.header(map)?,
+            Ok(AccelLine::Block(m)) => {
+                if self.writer.is_none() {
+                    self.bad(StreamKind::Accel, "a block before the header".into());
+                    return Ok(());
+                }
+                if (m.rate_hz - self.rate_hz).abs() > 1e-9 * self.rate_hz {
+                    let why = format!(
+                        "a block at {} Hz in a {} Hz capture",
+                        m.rate_hz, self.rate_hz
+                    );
+                    self.bad(StreamKind::Accel, why);
+                    return Ok(());
+                }
+                let n = m.seat_v.len();
+                let end_s = m.t0_s + n as f64 / self.rate_hz;
+                if let Some(next) = self.next_t0_s {
+                    if m.t0_s > next + 0.5 / self.rate_hz {
+                        self.stats.gaps.push(StreamGap {
+                            stream: StreamKind::Accel,
+                            from_s: Some(next - 1.0 / self.rate_hz),
+                            to_s: Some(m.t0_s),
+                            reason: "samples_missing".into(),
+                        });
+                    }
+                }
+                let block = Block {
+                    t0_s: m.t0_s,
+                    t0_text: m.t0_text,
+                    seat_v: m.seat_v,
+                    floor_v: m.floor_v,
+                    seat_fmt: m.seat_fmt,
+                    floor_fmt: m.floor_fmt,
+                };
+                if let Some(w) = &mut self.writer {
+                    w.accel(&block, 0, n)?;
+                }
+                self.stats.blocks += 1;
+                self.stats.samples += n as u64;
+                self.next_t0_s = Some(end_s);
+                self.span(m.t0_s);
+                self.span(end_s - 1.0 / self.rate_hz);
+                self.clock.observe(arrival_s, end_s);
+                self.flush_pending()?;
+                self.maybe_cut(end_s)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn header(&mut self, map: std::collections::BTreeMap<String, String>) -> CaptureResult<()> {
+        if let Some(first) = &self.header {
+            if *first != map {
+                self.bad(
+                    StreamKind::Accel,
+                    "a header unlike the first (another logger or new sensors): ignored, its blocks are taken as this capture's".into(),
+                );
+            }
+            return Ok(());
+        }
+        let (meta, seat, floor) = meta::from_map(&self.name, &map)?;
+        let cap = Capture {
+            source: self.name.clone(),
+            format: "mcap".into(),
+            meta,
+            seat,
+            floor,
+            ..Capture::default()
+        };
+        self.rate_hz = cap.meta.sample_rate_hz;
+        let out = self.out.take().ok_or_else(|| CaptureError::Unwritable {
+            file: self.name.clone(),
+            detail: "the output is gone".into(),
+        })?;
+        self.writer = Some(StreamWriter::begin(&cap, out, &self.opts, false)?);
+        self.header = Some(map);
+        Ok(())
+    }
+
+    /// One line of the NMEA stream, arrived at `arrival_s`.
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub fn gps_line(&mut self, line: &[u8], arrival_s: f64) -> CaptureResult<()> {
+        match parse_nmea_line(line) {
+            Err(why) => {
+                self.bad(StreamKind::Gps, why);
+                Ok(())
+            }
+            Ok(s) => {
+                self.pending.push_back((arrival_s, s));
+                if self.pending.len() > MAX_PENDING {
+                    self.pending.pop_front();
+                    self.stats.unstamped_dropped += 1;
+                }
+                self.flush_pending()
+            }
+        }
+    }
+
+    /// Write the sentences waiting for a clock, once there is one.
+    fn flush_pending(&mut self) -> CaptureResult<()> {
+        if self.writer.is_none() || self.clock.is_empty() {
+            return Ok(());
+        }
+        while let Some((arrival, s)) = self.pending.pop_front() {
+            let Some(t) = self.clock.logger_time(arrival) else {
+                self.pending.push_front((arrival, s));
+                break;
+            };
+            // never before the last stamp: the fit's line moves as blocks
+            // come, and the log keeps arrival order
+            let t = self.last_gps_s.map_or(t, |l| t.max(l));
+            let text = format!("{t:.3}");
+            let t = text.parse().unwrap_or(t);
+            if let Some(w) = &mut self.writer {
+                w.nmea(&text, t, &s)?;
+            }
+            self.last_gps_s = Some(t);
+            self.stats.sentences += 1;
+            self.span(t);
+            self.maybe_cut(t)?;
+        }
+        Ok(())
+    }
+
+    /// Finish the file: the summary and footer. The writer back (None if
+    /// no header ever came: nothing was written), and the statistics.
+    ///
+    /// # Errors
+    /// The file cannot be written.
+    pub fn finish(mut self) -> CaptureResult<(Option<W>, RecordStats)> {
+        self.flush_pending()?;
+        self.stats.unstamped_dropped += self.pending.len() as u64;
+        let w = match self.writer.take() {
+            Some(w) => Some(w.finish()?),
+            None => None,
+        };
+        Ok((w, self.stats))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::live::stream::{block_line, header_line};
+
+    #[test]
+    fn lines_in_give_the_capture_out() {
+        let cap = crate::capture::read("../../fixtures/fieldday-4min").unwrap();
+        let mut rec = Recording::new(
+            std::io::Cursor::new(Vec::new()),
+            "live",
+            McapWriteOptions::default(),
+        );
+        rec.gps_line(b"$GPRMC,early*00", 0.0).unwrap();
+        rec.accel_line(header_line(&cap).as_bytes(), 0.0).unwrap();
+        rec.accel_line(b"not json", 0.0).unwrap();
+        let b = &cap.blocks[0];
+        let mut arrival = 0.0;
+        for from in (0..20_000).step_by(100) {
+            arrival += 0.1;
+            rec.accel_line(&block_line(&cap, b, from, from + 100), arrival)
+                .unwrap();
+        }
+        rec.gps_line(b"$GPGGA,late*00\r\n", arrival).unwrap();
+        assert_eq!(rec.stats().bad_lines, [1, 0]);
+        let (w, stats) = rec.finish().unwrap();
+        assert_eq!(
+            (stats.blocks, stats.samples, stats.sentences),
+            (200, 20_000, 2)
+        );
+        assert!(stats.chunks >= 19, "{}", stats.chunks);
+        let back = crate::capture::read_mcap_bytes(&w.unwrap().into_inner(), "live").unwrap();
+        assert_eq!(back.blocks[0].seat_v[..], b.seat_v[..20_000]);
+        assert_eq!(back.blocks[0].floor_v[..], b.floor_v[..20_000]);
+        // the constants as the MCAP metadata holds them (the CSV's default
+        // `axis=z` is not written there, as `convert` does not)
+        let k = |s: &Option<crate::capture::Sensor>| {
+            s.as_ref().map(|s| {
+                (
+                    s.sensitivity_mv_per_g,
+                    s.zero_g_v,
+                    s.range_g,
+                    s.location.clone(),
+                )
+            })
+        };
+        assert_eq!(
+            (k(&back.seat), k(&back.floor)),
+            (k(&cap.seat), k(&cap.floor))
+        );
+        assert_eq!(back.meta.logger_start_utc, cap.meta.logger_start_utc);
+        let s: Vec<&str> = back.nmea.iter().map(|l| l.sentence.as_str()).collect();
+        assert_eq!(s, ["$GPRMC,early*00", "$GPGGA,late*00"]);
+    }
+}

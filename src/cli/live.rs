@@ -1,0 +1,646 @@
+//! `crossride record` and `crossride replay`: the live streams on tokio.
+//!
+//! The library's [`Recording`] does the recording (lines in, the
+//! documented MCAP out); here are the sockets, the timers and the signals
+//! around it. Each source has its own task that reads lines (bounded:
+//! [`MAX_LINE`]), stamps their arrival on one monotonic clock and hands
+//! them to the writer thread through a bounded queue: a slow disk fills
+//! the queue, and what does not fit is dropped and counted, never waited
+//! for, so a socket is always read. A source that drops is reconnected
+//! with backoff and the gap recorded. `replay` serves a capture as the
+//! logger and the receiver would (docs/live.md).
+use super::{CliError, CliResult};
+use crossride::capture::live::{RecordStats, Recording, StreamKind, SyncFile, MAX_LINE};
+use crossride::capture::McapWriteOptions;
+use std::time::{Duration, Instant};
+use tokio::io::{AsyncBufReadExt, AsyncRead, AsyncWriteExt, BufReader};
+use tokio::sync::mpsc;
+
+/// `crossride record`.
+#[derive(Debug, clap::Args)]
+pub struct RecordArgs {
+    /// The logger's accelerometer stream: `tcp://HOST:PORT` or `-` (stdin).
+    #[arg(long, value_name = "URL")]
+    pub accel: String,
+    /// The receiver's NMEA: `tcp://HOST:PORT`, `gpsd://HOST:PORT` (gpsd's
+    /// raw NMEA watch) or `-` (stdin).
+    #[arg(long, value_name = "URL")]
+    pub gps: Option<String>,
+    /// The capture to write (`.mcap`); refused if it exists.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub out: String,
+    /// Stop once no line has come from any source for this long, s
+    /// (default: only SIGINT or SIGTERM stop).
+    #[arg(long, value_name = "S")]
+    pub stop_after_idle: Option<f64>,
+    /// One JSON object per event on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `crossride replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The capture to serve.
+    pub capture: String,
+    /// Where to serve the accelerometer stream (`127.0.0.1:PORT`).
+    #[arg(long, value_name = "ADDR")]
+    pub accel_listen: String,
+    /// Where to serve the NMEA (`127.0.0.1:PORT`).
+    #[arg(long, value_name = "ADDR")]
+    pub gps_listen: Option<String>,
+    /// Speed: N times real time.
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// Close a stream at logger time T_S for DUR_S (`accel:T_S:DUR_S` or
+    /// `gps:T_S:DUR_S`); what falls in between is not sent, as a real
+    /// stream's would be lost; repeatable.
+    #[arg(long, value_name = "STREAM:T_S:DUR_S")]
+    pub disconnect: Vec<String>,
+    /// Send N lines of garbage on the NMEA stream at logger time T_S
+    /// (`T_S:N`).
+    #[arg(long, value_name = "T_S:N")]
+    pub bad_nmea: Option<String>,
+}
+
+/// One line (or what became of lines) on its way to the writer.
+enum Msg {
+    Line(StreamKind, Vec<u8>, f64),
+    Gap(StreamKind, f64, f64),
+    Dropped(StreamKind, u64),
+    Stop,
+}
+
+/// Lines on the way to the writer: about 40 s of both streams at 1000 Hz
+/// in 100-sample blocks; what does not fit is dropped and counted.
+const QUEUE: usize = 4096;
+
+fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(CliError::failed)
+}
+
+/// Run `crossride record`.
+pub fn run_record(a: RecordArgs) -> CliResult {
+    let path = std::path::Path::new(&a.out);
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| CliError::input(format!("{}: cannot create it: {e}", a.out)))?;
+    let out = std::io::BufWriter::with_capacity(1 << 16, SyncFile(file));
+    let opts = McapWriteOptions {
+        // chunks end every second of data (Recording), not by size
+        chunk_size: u64::MAX,
+        gps_fix: false,
+        ..McapWriteOptions::default()
+    };
+    let rec = Recording::new(out, &a.out, opts);
+    let (tx, rx) = mpsc::channel::<Msg>(QUEUE);
+    let start = Instant::now();
+    let json = a.json;
+    let name = a.out.clone();
+    // the writer: a thread of its own, so a slow disk holds up no socket
+    let writer = std::thread::spawn(move || write_loop(rec, rx, json));
+    let rt = runtime()?;
+    rt.block_on(async {
+        let mut tasks = Vec::new();
+        let idle = std::sync::Arc::new(std::sync::Mutex::new(Instant::now()));
+        for (kind, url) in [
+            (StreamKind::Accel, Some(a.accel.clone())),
+            (StreamKind::Gps, a.gps.clone()),
+        ] {
+            let Some(url) = url else { continue };
+            let (tx, idle) = (tx.clone(), idle.clone());
+            tasks.push(tokio::spawn(read_source(kind, url, tx, start, idle, json)));
+        }
+        let stop_idle = a.stop_after_idle;
+        let watch_idle = async {
+            loop {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                if let Some(s) = stop_idle {
+                    let last = *idle.lock().expect("idle clock");
+                    if last.elapsed().as_secs_f64() > s {
+                        return "idle";
+                    }
+                }
+            }
+        };
+        let why = tokio::select! {
+            _ = tokio::signal::ctrl_c() => "SIGINT",
+            _ = sigterm() => "SIGTERM",
+            w = watch_idle => w,
+        };
+        event(
+            json,
+            "stop",
+            &serde_json::json!({ "why": why }),
+            &format!("stopping ({why})"),
+        );
+        for t in &tasks {
+            t.abort();
+        }
+        let _ = tx.send(Msg::Stop).await;
+    });
+    drop(rt);
+    let result = writer
+        .join()
+        .map_err(|_| CliError::failure("the writer thread failed"))?;
+    let stats = result.map_err(|e| CliError::failure(format!("{name}: {e}")))?;
+    summary(&name, &stats, json);
+    if stats.blocks == 0 {
+        return Err(CliError::partial(format!(
+            "{name}: no accelerometer block was recorded"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+async fn sigterm() {
+    use tokio::signal::unix::{signal, SignalKind};
+    match signal(SignalKind::terminate()) {
+        Ok(mut s) => {
+            s.recv().await;
+        }
+        Err(_) => std::future::pending::<()>().await,
+    }
+}
+
+#[cfg(not(unix))]
+async fn sigterm() {
+    std::future::pending::<()>().await
+}
+
+fn event(json: bool, kind: &str, v: &serde_json::Value, text: &str) {
+    if json {
+        let mut o = v.clone();
+        o["event"] = serde_json::json!(kind);
+        println!("{o}");
+    } else {
+        eprintln!("crossride record: {text}");
+    }
+}
+
+fn summary(name: &str, s: &RecordStats, json: bool) {
+    if json {
+        let mut v = serde_json::to_value(s).unwrap_or_default();
+        v["event"] = serde_json::json!("summary");
+        v["file"] = serde_json::json!(name);
+        println!("{v}");
+        return;
+    }
+    let span = s
+        .span_s
+        .map_or("nothing".to_string(), |(a, b)| format!("{a:.3}–{b:.3} s"));
+    println!(
+        "{name}: {} blocks ({} samples per channel), {} sentences, logger time {span}, {} chunks",
+        s.blocks, s.samples, s.sentences, s.chunks
+    );
+    println!(
+        "  refused lines: accel {}, gps {}; dropped (queue full): accel {}, gps {}; sentences without a clock: {}",
+        s.bad_lines[0], s.bad_lines[1], s.dropped_lines[0], s.dropped_lines[1], s.unstamped_dropped
+    );
+    for g in &s.gaps {
+        let f = |t: Option<f64>| t.map_or("?".into(), |t| format!("{t:.3}"));
+        println!(
+            "  gap: {:?} {} s .. {} s ({})",
+            g.stream,
+            f(g.from_s),
+            f(g.to_s),
+            g.reason
+        );
+    }
+}
+
+fn write_loop(
+    mut rec: Recording<std::io::BufWriter<SyncFile>>,
+    mut rx: mpsc::Receiver<Msg>,
+    json: bool,
+) -> Result<RecordStats, crossride::capture::CaptureError> {
+    let mut gaps_seen = 0;
+    while let Some(m) = rx.blocking_recv() {
+        match m {
+            Msg::Line(StreamKind::Accel, l, t) => rec.accel_line(&l, t)?,
+            Msg::Line(StreamKind::Gps, l, t) => rec.gps_line(&l, t)?,
+            Msg::Gap(k, from, to) => rec.stream_gap(k, from, Some(to), "disconnected"),
+            Msg::Dropped(k, n) => rec.dropped(k, n),
+            Msg::Stop => break,
+        }
+        let gaps = &rec.stats().gaps;
+        for g in &gaps[gaps_seen..] {
+            let text = format!(
+                "gap in {:?}: {:?} s .. {:?} s ({})",
+                g.stream, g.from_s, g.to_s, g.reason
+            );
+            event(
+                json,
+                "gap",
+                &serde_json::to_value(g).unwrap_or_default(),
+                &text,
+            );
+        }
+        gaps_seen = gaps.len();
+    }
+    let (w, stats) = rec.finish()?;
+    if let Some(mut w) = w {
+        use std::io::Write;
+        w.flush()
+            .map_err(|e| crossride::capture::CaptureError::Unwritable {
+                file: "the recording".into(),
+                detail: e.to_string(),
+            })?;
+    }
+    Ok(stats)
+}
+
+/// Read lines from one source for as long as the recording runs,
+/// reconnecting with backoff (0.1 s doubling to 5 s) when it drops. A
+/// connection counts once its first line comes: one hung up on at once
+/// (a stream that is down behind a listening socket) is no reconnection.
+async fn read_source(
+    kind: StreamKind,
+    url: String,
+    tx: mpsc::Sender<Msg>,
+    start: Instant,
+    idle: std::sync::Arc<std::sync::Mutex<Instant>>,
+    json: bool,
+) {
+    let mut backoff = Duration::from_millis(100);
+    // since when the stream has been away, once it had been there (not
+    // reachable yet at the start is no gap in the data)
+    let mut lost_at: Option<f64> = None;
+    let mut dropped = 0u64;
+    let mut told_unreachable = false;
+    loop {
+        match connect(&url).await {
+            Ok(r) => {
+                let mut link = Link {
+                    kind,
+                    tx: &tx,
+                    start,
+                    idle: &idle,
+                    dropped: &mut dropped,
+                    lost_at: lost_at.take(),
+                    lines: 0,
+                    json,
+                    url: &url,
+                };
+                read_lines(r, &mut link).await;
+                let got = link.lines;
+                lost_at = link.lost_at;
+                if got > 0 {
+                    backoff = Duration::from_millis(100);
+                    told_unreachable = false;
+                    event(
+                        json,
+                        "disconnected",
+                        &serde_json::json!({ "stream": kind, "url": url }),
+                        &format!("{kind:?}: {url} closed after {got} lines; reconnecting"),
+                    );
+                    lost_at = Some(start.elapsed().as_secs_f64());
+                }
+                if url == "-" {
+                    return;
+                }
+            }
+            Err(e) => {
+                if url == "-" {
+                    return;
+                }
+                if !told_unreachable {
+                    told_unreachable = true;
+                    event(
+                        json,
+                        "unreachable",
+                        &serde_json::json!({ "stream": kind, "url": url, "error": e }),
+                        &format!("{kind:?}: {url}: {e}; retrying"),
+                    );
+                }
+            }
+        }
+        tokio::time::sleep(backoff).await;
+        backoff = (backoff * 2).min(Duration::from_secs(5));
+    }
+}
+
+/// One connection's way to the writer.
+struct Link<'a> {
+    kind: StreamKind,
+    tx: &'a mpsc::Sender<Msg>,
+    start: Instant,
+    idle: &'a std::sync::Mutex<Instant>,
+    dropped: &'a mut u64,
+    /// Since when the stream was away, told with the first line.
+    lost_at: Option<f64>,
+    lines: u64,
+    json: bool,
+    url: &'a str,
+}
+
+impl Link<'_> {
+    fn send(&mut self, line: Vec<u8>) {
+        let t = self.start.elapsed().as_secs_f64();
+        *self.idle.lock().expect("idle clock") = Instant::now();
+        if self.lines == 0 {
+            event(
+                self.json,
+                "connected",
+                &serde_json::json!({ "stream": self.kind, "url": self.url }),
+                &format!("{:?}: receiving from {}", self.kind, self.url),
+            );
+            if let Some(from) = self.lost_at.take() {
+                if self.tx.try_send(Msg::Gap(self.kind, from, t)).is_err() {
+                    *self.dropped += 1;
+                }
+            }
+        }
+        self.lines += 1;
+        if *self.dropped > 0
+            && self
+                .tx
+                .try_send(Msg::Dropped(self.kind, *self.dropped))
+                .is_ok()
+        {
+            *self.dropped = 0;
+        }
+        if self.tx.try_send(Msg::Line(self.kind, line, t)).is_err() {
+            *self.dropped += 1;
+        }
+    }
+}
+
+async fn connect(url: &str) -> Result<Box<dyn AsyncRead + Unpin + Send>, String> {
+    if url == "-" {
+        return Ok(Box::new(tokio::io::stdin()));
+    }
+    if let Some(addr) = url.strip_prefix("tcp://") {
+        let s = tokio::net::TcpStream::connect(addr)
+            .await
+            .map_err(|e| e.to_string())?;
+        return Ok(Box::new(s));
+    }
+    if let Some(addr) = url.strip_prefix("gpsd://") {
+        let mut s = tokio::net::TcpStream::connect(addr)
+            .await
+            .map_err(|e| e.to_string())?;
+        // gpsd's raw NMEA watch: it then sends the receivers' sentences
+        // (and its own JSON banner lines, which are refused as not NMEA)
+        s.write_all(b"?WATCH={\"enable\":true,\"nmea\":true};\n")
+            .await
+            .map_err(|e| e.to_string())?;
+        return Ok(Box::new(s));
+    }
+    Err(format!(
+        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT or -)"
+    ))
+}
+
+/// Lines of one connection to the writer, until it ends. A line longer
+/// than [`MAX_LINE`] is cut off there and sent (the recording refuses
+/// it, counted) and the rest up to its end skipped: memory stays bounded
+/// whatever the peer sends.
+async fn read_lines(r: Box<dyn AsyncRead + Unpin + Send>, link: &mut Link<'_>) {
+    let mut r = BufReader::with_capacity(1 << 16, r);
+    let mut line = Vec::with_capacity(4096);
+    let mut skipping = false;
+    loop {
+        let buf = match r.fill_buf().await {
+            Ok([]) | Err(_) => return,
+            Ok(b) => b,
+        };
+        let (take, done) = match memchr::memchr(b'\n', buf) {
+            Some(i) => (i + 1, true),
+            None => (buf.len(), false),
+        };
+        if !skipping {
+            let room = (MAX_LINE + 1).saturating_sub(line.len());
+            line.extend_from_slice(&buf[..take.min(room)]);
+        }
+        r.consume(take);
+        if !done {
+            if line.len() > MAX_LINE && !skipping {
+                skipping = true;
+                link.send(std::mem::take(&mut line));
+            }
+            continue;
+        }
+        if skipping {
+            skipping = false;
+            line.clear();
+            continue;
+        }
+        link.send(std::mem::take(&mut line));
+    }
+}
+
+/// One line due at a logger time, on one stream.
+struct Due {
+    t_s: f64,
+    line: Vec<u8>,
+}
+
+/// Run `crossride replay`.
+pub fn run_replay(a: ReplayArgs) -> CliResult {
+    if !(a.rate.is_finite() && a.rate > 0.0) {
+        return Err(CliError::input(format!(
+            "--rate {}: must be positive",
+            a.rate
+        )));
+    }
+    let cap = super::read_capture(&a.capture)?;
+    let mut accel = Vec::new();
+    let header = crossride::capture::live::stream::header_line(&cap).into_bytes();
+    let rate = cap.meta.sample_rate_hz;
+    for b in &cap.blocks {
+        for from in (0..b.len()).step_by(100) {
+            let to = (from + 100).min(b.len());
+            let mut line = crossride::capture::live::stream::block_line(&cap, b, from, to);
+            line.push(b'\n');
+            // a block leaves the logger once its last sample is taken
+            accel.push(Due {
+                t_s: b.t0_s + to as f64 / rate,
+                line,
+            });
+        }
+    }
+    let stamps = crossride::capture::mcap_write::nmea_stamps(&cap);
+    let mut gps: Vec<Due> = cap
+        .nmea
+        .iter()
+        .zip(stamps)
+        .map(|(l, t)| Due {
+            t_s: t,
+            line: format!("{}\r\n", l.sentence).into_bytes(),
+        })
+        .collect();
+    if let Some(b) = &a.bad_nmea {
+        let (t, n) = b
+            .split_once(':')
+            .and_then(|(t, n)| Some((t.parse::<f64>().ok()?, n.parse::<usize>().ok()?)))
+            .ok_or_else(|| CliError::input(format!("--bad-nmea {b}: expected T_S:N")))?;
+        for k in 0..n {
+            gps.push(Due {
+                t_s: t,
+                line: format!("$GP{k}garbage\x01\x02,,,*ZZ\r\n").into_bytes(),
+            });
+        }
+        gps.sort_by(|x, y| x.t_s.total_cmp(&y.t_s));
+    }
+    let mut cuts: Vec<(StreamKind, f64, f64)> = Vec::new();
+    for d in &a.disconnect {
+        let p: Vec<&str> = d.split(':').collect();
+        let kind = match p.first() {
+            Some(&"accel") => StreamKind::Accel,
+            Some(&"gps") => StreamKind::Gps,
+            _ => {
+                return Err(CliError::input(format!(
+                    "--disconnect {d}: expected accel|gps:T_S:DUR_S"
+                )))
+            }
+        };
+        let (Some(Ok(t)), Some(Ok(dur))) = (
+            p.get(1).map(|x| x.parse::<f64>()),
+            p.get(2).map(|x| x.parse::<f64>()),
+        ) else {
+            return Err(CliError::input(format!(
+                "--disconnect {d}: expected accel|gps:T_S:DUR_S"
+            )));
+        };
+        cuts.push((kind, t, t + dur));
+    }
+    let t0 = accel
+        .first()
+        .map_or(0.0, |d| d.t_s - 0.1)
+        .min(gps.first().map_or(f64::INFINITY, |d| d.t_s));
+    let rt = runtime()?;
+    rt.block_on(async {
+        let al = tokio::net::TcpListener::bind(&a.accel_listen)
+            .await
+            .map_err(|e| CliError::input(format!("{}: {e}", a.accel_listen)))?;
+        let gl = match &a.gps_listen {
+            Some(g) => Some(
+                tokio::net::TcpListener::bind(g)
+                    .await
+                    .map_err(|e| CliError::input(format!("{g}: {e}")))?,
+            ),
+            None => None,
+        };
+        eprintln!(
+            "crossride replay: {} at {}× on {} (accel){}",
+            a.capture,
+            a.rate,
+            a.accel_listen,
+            a.gps_listen
+                .as_ref()
+                .map_or(String::new(), |g| format!(", {g} (gps)"))
+        );
+        // the logger's clock starts when the accelerometer's client comes
+        let (first, _) = al.accept().await.map_err(CliError::failed)?;
+        let origin = Instant::now();
+        let clock = move || t0 + origin.elapsed().as_secs_f64() * a.rate;
+        let rate = a.rate;
+        let cuts_a: Vec<(f64, f64)> = cuts
+            .iter()
+            .filter(|c| c.0 == StreamKind::Accel)
+            .map(|c| (c.1, c.2))
+            .collect();
+        let cuts_g: Vec<(f64, f64)> = cuts
+            .iter()
+            .filter(|c| c.0 == StreamKind::Gps)
+            .map(|c| (c.1, c.2))
+            .collect();
+        let serve_a = serve(
+            al,
+            Some(first),
+            Some(header),
+            accel,
+            cuts_a,
+            clock,
+            t0,
+            rate,
+        );
+        let serve_g = async {
+            if let Some(gl) = gl {
+                serve(gl, None, None, gps, cuts_g, clock, t0, rate).await;
+            }
+        };
+        tokio::join!(serve_a, serve_g);
+        Ok::<(), CliError>(())
+    })?;
+    Ok(())
+}
+
+/// Serve `lines` on `listener`, each when the logger's clock reaches it;
+/// one client at a time; closed during each cut (what falls in it is not
+/// sent) and after the last line.
+#[allow(clippy::too_many_arguments)]
+async fn serve(
+    listener: tokio::net::TcpListener,
+    mut first: Option<tokio::net::TcpStream>,
+    header: Option<Vec<u8>>,
+    lines: Vec<Due>,
+    cuts: Vec<(f64, f64)>,
+    clock: impl Fn() -> f64,
+    t0: f64,
+    rate: f64,
+) {
+    let mut next = 0;
+    let sleep_until = |t: f64| {
+        let now = clock();
+        let wait = ((t - now) / rate).max(0.0);
+        tokio::time::sleep(Duration::from_secs_f64(wait))
+    };
+    let _ = t0;
+    while next < lines.len() {
+        let mut s = match first.take() {
+            Some(s) => s,
+            None => match listener.accept().await {
+                Ok((s, _)) => s,
+                Err(_) => return,
+            },
+        };
+        let now = clock();
+        if cuts.iter().any(|&(a, b)| now >= a && now < b) {
+            // a stream that is down: the client is hung up on at once
+            drop(s);
+            continue;
+        }
+        // what came while no client was connected is lost
+        while next < lines.len() && lines[next].t_s < now - 0.5 {
+            next += 1;
+        }
+        if let Some(h) = &header {
+            if s.write_all(h).await.is_err() || s.write_all(b"\n").await.is_err() {
+                continue;
+            }
+        }
+        let mut ok = true;
+        while next < lines.len() {
+            let t = lines[next].t_s;
+            if let Some(&(at, end)) = cuts.iter().find(|&&(a, b)| t >= a && t < b) {
+                // the cut: hang up when it comes, skip what falls inside it
+                sleep_until(at).await;
+                let _ = s.shutdown().await;
+                while next < lines.len() && lines[next].t_s < end {
+                    next += 1;
+                }
+                ok = false;
+                break;
+            }
+            sleep_until(t).await;
+            if s.write_all(&lines[next].line).await.is_err() {
+                ok = false;
+                break;
+            }
+            next += 1;
+        }
+        let _ = s.shutdown().await;
+        if ok {
+            return;
+        }
+    }
+}

@@ -1,0 +1,244 @@
+//! `crossride record` fed by `crossride replay` (and by the test itself on
+//! stdin), on loopback only: the recorded capture against its source, a
+//! recorder killed mid-drive, and streams that drop.
+mod common;
+use crossride::capture::Capture;
+use rand_core::{RngCore, SeedableRng};
+use std::io::Write;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+const BIN: &str = env!("CARGO_BIN_EXE_crossride");
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn fixture() -> String {
+    common::fixture("fieldday-4min").display().to_string()
+}
+
+fn replay(extra: &[&str]) -> (Child, u16, u16) {
+    let (pa, pg) = (free_port(), free_port());
+    let child = Command::new(BIN)
+        .args(["replay", &fixture(), "--rate", "20"])
+        .args(["--accel-listen", &format!("127.0.0.1:{pa}")])
+        .args(["--gps-listen", &format!("127.0.0.1:{pg}")])
+        .args(extra)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    (child, pa, pg)
+}
+
+/// Record from a replay until it has been idle for 2 s: the file and the
+/// recorder's JSON events.
+fn record_replay(extra: &[&str], dir: &std::path::Path) -> (String, Vec<serde_json::Value>) {
+    let (mut rp, pa, pg) = replay(extra);
+    let out = dir.join("live.mcap").display().to_string();
+    let rec = Command::new(BIN)
+        .args(["record", "--json", "--stop-after-idle", "2", "--out", &out])
+        .args(["--accel", &format!("tcp://127.0.0.1:{pa}")])
+        .args(["--gps", &format!("tcp://127.0.0.1:{pg}")])
+        .output()
+        .unwrap();
+    let _ = rp.wait();
+    assert!(
+        rec.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rec.stderr)
+    );
+    let events = String::from_utf8_lossy(&rec.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (out, events)
+}
+
+fn samples(c: &Capture) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let rate = c.meta.sample_rate_hz;
+    let (mut t, mut s, mut f) = (vec![], vec![], vec![]);
+    for b in &c.blocks {
+        t.extend((0..b.len()).map(|i| b.t0_s + i as f64 / rate));
+        s.extend(&b.seat_v);
+        f.extend(&b.floor_v);
+    }
+    (t, s, f)
+}
+
+#[test]
+fn a_replay_at_20x_records_the_same_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, events) = record_replay(&[], dir.path());
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let got = crossride::capture::read(&out).unwrap();
+    assert!(!got.truncated && got.damage.is_empty(), "{:?}", got.damage);
+    assert_eq!(got.meta.logger_start_utc, src.meta.logger_start_utc);
+    let k = |s: &Option<crossride::capture::Sensor>| {
+        s.as_ref().map(|s| {
+            (
+                s.sensitivity_mv_per_g,
+                s.zero_g_v,
+                s.range_g,
+                s.location.clone(),
+            )
+        })
+    };
+    assert_eq!((k(&got.seat), k(&got.floor)), (k(&src.seat), k(&src.floor)));
+    // every voltage, bit for bit
+    let (a, b) = (samples(&src), samples(&got));
+    assert_eq!(a.1.len(), b.1.len());
+    assert!(a
+        .1
+        .iter()
+        .zip(&b.1)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(a
+        .2
+        .iter()
+        .zip(&b.2)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert_eq!(a.0, b.0);
+    // every sentence, in order, stamped on the logger's clock from its
+    // arrival: at 20× a millisecond of scheduling is 20 ms of logger time
+    assert_eq!(src.nmea.len(), got.nmea.len());
+    let mut worst: f64 = 0.0;
+    for (x, y) in src.nmea.iter().zip(&got.nmea) {
+        assert_eq!(x.sentence, y.sentence);
+        worst = worst.max((x.t_s.unwrap() - y.t_s.unwrap()).abs());
+    }
+    eprintln!(
+        "sentence stamps within {:.1} ms of the source's",
+        1e3 * worst
+    );
+    assert!(worst < 0.1, "{worst}");
+    let summary = events.iter().find(|e| e["event"] == "summary").unwrap();
+    assert_eq!(summary["samples"], a.1.len());
+    assert!(summary["gaps"].as_array().unwrap().is_empty(), "{summary}");
+    // the passes are the source's
+    let cat = common::fixture("fieldday-4min.catalog.geojson")
+        .display()
+        .to_string();
+    let passes = |c: &str| -> Vec<serde_json::Value> {
+        let (code, o, e) = common::crossride(&["passes", c, "--catalog", &cat, "--json"]);
+        assert_eq!(code, 0, "{e}");
+        let v: serde_json::Value = serde_json::from_str(&o).unwrap();
+        v["passes"].as_array().unwrap().clone()
+    };
+    let (p, q) = (passes(&fixture()), passes(&out));
+    assert_eq!(p.len(), q.len());
+    for (x, y) in p.iter().zip(&q) {
+        assert_eq!(
+            (&x["place_id"], &x["status"]),
+            (&y["place_id"], &y["status"])
+        );
+        let rel = y["awz_seat"].as_f64().unwrap() / x["awz_seat"].as_f64().unwrap() - 1.0;
+        assert!(rel.abs() < 0.01, "{rel}: {x} / {y}");
+    }
+}
+
+#[test]
+fn a_recorder_killed_mid_drive_leaves_a_file_missing_at_most_a_second() {
+    // the test is the logger, on the recorder's stdin: it knows exactly
+    // what was sent before the kill
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let b = &src.blocks[0];
+    let header = crossride::capture::live::stream::header_line(&src);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20_261_222);
+    let dir = tempfile::tempdir().unwrap();
+    for trial in 0..3 {
+        let blocks = 30 + (rng.next_u32() % 200) as usize;
+        let out = dir
+            .path()
+            .join(format!("cut{trial}.mcap"))
+            .display()
+            .to_string();
+        let mut rec = Command::new(BIN)
+            .args(["record", "--accel", "-", "--out", &out])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut stdin = rec.stdin.take().unwrap();
+        writeln!(stdin, "{header}").unwrap();
+        for k in 0..blocks {
+            let line =
+                crossride::capture::live::stream::block_line(&src, b, 100 * k, 100 * k + 100);
+            stdin.write_all(&line).unwrap();
+            stdin.write_all(b"\n").unwrap();
+        }
+        stdin.flush().unwrap();
+        // give the recorder time to take everything in, then kill it
+        let sent_s = b.t0_s + (100 * blocks) as f64 / src.meta.sample_rate_hz;
+        std::thread::sleep(Duration::from_millis(500));
+        rec.kill().unwrap();
+        let _ = rec.wait();
+        let got = crossride::capture::read(&out).unwrap();
+        assert!(
+            got.truncated,
+            "trial {trial}: a killed recorder leaves no footer"
+        );
+        let (t, s, _) = samples(&got);
+        let last = t.last().copied().unwrap_or(b.t0_s);
+        let lost = sent_s - last;
+        eprintln!("trial {trial}: {blocks} blocks sent, {lost:.3} s lost");
+        assert!(lost <= 1.0 + 1e-9, "trial {trial}: {lost} s lost");
+        // what is there is what was sent
+        assert!(s
+            .iter()
+            .zip(&b.seat_v)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+        let (code, o, _) = common::crossride(&["info", &out, "--json"]);
+        assert!(code == 0 || code == 3, "{o}");
+        let v: serde_json::Value = serde_json::from_str(&o).unwrap();
+        assert_eq!(v["truncated"], true, "{o}");
+    }
+}
+
+#[test]
+fn streams_that_drop_leave_gaps_with_their_range_and_the_rest_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, events) = record_replay(
+        &["--disconnect", "accel:60:5", "--disconnect", "gps:120:10"],
+        dir.path(),
+    );
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let got = crossride::capture::read(&out).unwrap();
+    // the accelerometer's gap: a dropout covering 60–65 s, nothing else
+    let (ts, ss, _) = samples(&src);
+    let (tg, sg, _) = samples(&got);
+    assert!(got.blocks.len() == 2, "{} blocks", got.blocks.len());
+    let end0 = got.blocks[0].t0_s + got.blocks[0].len() as f64 / got.meta.sample_rate_hz;
+    let start1 = got.blocks[1].t0_s;
+    assert!(
+        (59.0..=60.5).contains(&end0) && (64.5..=67.0).contains(&start1),
+        "{end0} {start1}"
+    );
+    // both sides intact: every recorded sample is the source's at its time
+    let rate = src.meta.sample_rate_hz;
+    for (t, v) in tg.iter().zip(&sg) {
+        let i = ((t - ts[0]) * rate).round() as usize;
+        assert_eq!(v.to_bits(), ss[i].to_bits(), "at {t}");
+    }
+    // the GPS gap: no sentence between 120 and 130 s, some either side
+    let stamps: Vec<f64> = got.nmea.iter().filter_map(|l| l.t_s).collect();
+    assert!(!stamps.iter().any(|&t| (120.5..129.5).contains(&t)));
+    assert!(stamps.iter().any(|&t| t < 120.0) && stamps.iter().any(|&t| t > 130.0));
+    // the recording says so, with each gap's range on the logger's clock
+    let summary = events.iter().find(|e| e["event"] == "summary").unwrap();
+    let gaps = summary["gaps"].as_array().unwrap();
+    let has = |stream: &str, a: f64, b: f64| {
+        gaps.iter().any(|g| {
+            g["stream"] == stream
+                && g["from_s"].as_f64().is_some_and(|f| (f - a).abs() < 3.0)
+                && g["to_s"].as_f64().is_some_and(|t| (t - b).abs() < 5.0)
+        })
+    };
+    assert!(has("accel", 60.0, 65.0), "{gaps:?}");
+    assert!(has("gps", 120.0, 130.0), "{gaps:?}");
+}
