@@ -589,10 +589,16 @@ async fn serve(
     rate: f64,
 ) {
     let mut next = 0;
+    // a line already due is sent at once: a timer, even of zero, waits for
+    // the next tick of tokio's millisecond wheel, which would cap a fast
+    // replay at a thousand lines a second
     let sleep_until = |t: f64| {
-        let now = clock();
-        let wait = ((t - now) / rate).max(0.0);
-        tokio::time::sleep(Duration::from_secs_f64(wait))
+        let wait = (t - clock()) / rate;
+        async move {
+            if wait > 0.0 {
+                tokio::time::sleep(Duration::from_secs_f64(wait)).await;
+            }
+        }
     };
     let _ = t0;
     while next < lines.len() {

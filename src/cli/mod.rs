@@ -77,12 +77,22 @@ pub fn read_options() -> crossride::capture::ReadOptions {
 
 fn set_read_options(a: &SourceArgs) -> Result<(), CliError> {
     use crossride::capture::{foreign, ChannelName, ReadOptions};
-    let columns = a
-        .columns
-        .as_deref()
-        .map(foreign::columns::parse_column_map)
-        .transpose()
-        .map_err(|e| CliError::input(format!("--columns: {e}")))?;
+    // the map inline (`t_s=Time,seat=Z,...`) or a JSON file of the same keys
+    let columns = match a.columns.as_deref() {
+        Some(m) if m.ends_with(".json") => {
+            let text = std::fs::read_to_string(m)
+                .map_err(|e| CliError::input(format!("--columns {m}: {e}")))?;
+            Some(
+                foreign::columns::column_map_from_json(&text)
+                    .map_err(|e| CliError::input(format!("--columns {m}: {e}")))?,
+            )
+        }
+        Some(m) => Some(
+            foreign::columns::parse_column_map(m)
+                .map_err(|e| CliError::input(format!("--columns: {e}")))?,
+        ),
+        None => None,
+    };
     let opts = ReadOptions {
         columns,
         gps: a.gps.clone(),

@@ -70,6 +70,30 @@ pub struct ColumnMap {
     pub range_g: Option<f64>,
 }
 
+/// The column map from a small JSON file: an object of the same keys as
+/// [`parse_column_map`]'s `key=value` pairs, values as strings or numbers
+/// (`{"t_s": "Time", "floor": "Z", "unit": "g"}`).
+///
+/// # Errors
+/// Not a JSON object of strings and numbers, or the map's own errors.
+pub fn column_map_from_json(text: &str) -> Result<ColumnMap, String> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+    let obj = v.as_object().ok_or("not a JSON object")?;
+    let mut pairs = Vec::with_capacity(obj.len());
+    for (k, v) in obj {
+        let text = match v {
+            serde_json::Value::String(s) => s.clone(),
+            serde_json::Value::Number(n) => n.to_string(),
+            _ => return Err(format!("{k}: not a string or a number")),
+        };
+        if text.contains(',') || text.contains('=') {
+            return Err(format!("{k}={text:?}: a column name with a comma or '='"));
+        }
+        pairs.push(format!("{k}={text}"));
+    }
+    parse_column_map(&pairs.join(","))
+}
+
 /// Parse a map: `t_s=Time,seat=Z,floor=Z2,unit=g|mps2|V,mv_per_g=500,zero_g_v=2.5`
 /// (`seat_mv_per_g=`, `floor_zero_g_v=` ... for one channel's own).
 ///
@@ -346,6 +370,18 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
 mod tests {
     use super::*;
     use crate::capture::model::DefectKind;
+
+    #[test]
+    fn a_json_map_file_is_the_inline_map() {
+        let inline = parse_column_map("t_ms=Time,floor=Z,unit=g,range_g=8").unwrap();
+        let file =
+            column_map_from_json(r#"{"t_ms": "Time", "floor": "Z", "unit": "g", "range_g": 8}"#)
+                .unwrap();
+        assert_eq!(inline, file);
+        assert!(column_map_from_json("[1]").is_err());
+        assert!(column_map_from_json(r#"{"floor": ["Z"]}"#).is_err());
+        assert!(column_map_from_json(r#"{"floor": "a,b"}"#).is_err());
+    }
 
     #[test]
     fn a_map_parses_and_says_what_is_wrong() {
