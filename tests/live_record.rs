@@ -35,13 +35,29 @@ fn replay(extra: &[&str]) -> (Child, u16, u16) {
     (child, pa, pg)
 }
 
+fn catalog() -> String {
+    common::fixture("fieldday-4min.catalog.geojson")
+        .display()
+        .to_string()
+}
+
 /// Record from a replay until it has been idle for 2 s: the file and the
 /// recorder's JSON events.
 fn record_replay(extra: &[&str], dir: &std::path::Path) -> (String, Vec<serde_json::Value>) {
+    record_replay_with(extra, &[], dir)
+}
+
+/// [`record_replay`] with `rec_extra` given to the recorder.
+fn record_replay_with(
+    extra: &[&str],
+    rec_extra: &[&str],
+    dir: &std::path::Path,
+) -> (String, Vec<serde_json::Value>) {
     let (mut rp, pa, pg) = replay(extra);
     let out = dir.join("live.mcap").display().to_string();
     let rec = Command::new(BIN)
         .args(["record", "--json", "--stop-after-idle", "2", "--out", &out])
+        .args(rec_extra)
         .args(["--accel", &format!("tcp://127.0.0.1:{pa}")])
         .args(["--gps", &format!("tcp://127.0.0.1:{pg}")])
         .output()
@@ -73,7 +89,7 @@ fn samples(c: &Capture) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 #[test]
 fn a_replay_at_20x_records_the_same_capture() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, events) = record_replay(&[], dir.path());
+    let (out, events) = record_replay_with(&[], &["--catalog", &catalog()], dir.path());
     let src = crossride::capture::read(&fixture()).unwrap();
     let got = crossride::capture::read(&out).unwrap();
     assert!(!got.truncated && got.damage.is_empty(), "{:?}", got.damage);
@@ -105,6 +121,7 @@ fn a_replay_at_20x_records_the_same_capture() {
     assert_eq!(a.0, b.0);
     // every sentence, in order, stamped on the logger's clock from its
     // arrival: at 20× a millisecond of scheduling is 20 ms of logger time
+    // (53 and 86 ms measured, the second with a build beside it)
     assert_eq!(src.nmea.len(), got.nmea.len());
     let mut worst: f64 = 0.0;
     for (x, y) in src.nmea.iter().zip(&got.nmea) {
@@ -115,14 +132,12 @@ fn a_replay_at_20x_records_the_same_capture() {
         "sentence stamps within {:.1} ms of the source's",
         1e3 * worst
     );
-    assert!(worst < 0.1, "{worst}");
+    assert!(worst < 0.25, "{worst}");
     let summary = events.iter().find(|e| e["event"] == "summary").unwrap();
     assert_eq!(summary["samples"], a.1.len());
     assert!(summary["gaps"].as_array().unwrap().is_empty(), "{summary}");
-    // the passes are the source's
-    let cat = common::fixture("fieldday-4min.catalog.geojson")
-        .display()
-        .to_string();
+    // the passes are the source's, and the live ones told while recording
+    let cat = catalog();
     let passes = |c: &str| -> Vec<serde_json::Value> {
         let (code, o, e) = common::crossride(&["passes", c, "--catalog", &cat, "--json"]);
         assert_eq!(code, 0, "{e}");
@@ -130,15 +145,26 @@ fn a_replay_at_20x_records_the_same_capture() {
         v["passes"].as_array().unwrap().clone()
     };
     let (p, q) = (passes(&fixture()), passes(&out));
+    let live: Vec<&serde_json::Value> = events.iter().filter(|e| e["event"] == "pass").collect();
     assert_eq!(p.len(), q.len());
-    for (x, y) in p.iter().zip(&q) {
-        assert_eq!(
-            (&x["place_id"], &x["status"]),
-            (&y["place_id"], &y["status"])
-        );
-        let rel = y["awz_seat"].as_f64().unwrap() / x["awz_seat"].as_f64().unwrap() - 1.0;
-        assert!(rel.abs() < 0.01, "{rel}: {x} / {y}");
+    assert_eq!(p.len(), live.len(), "{live:?}");
+    let mut worst: f64 = 0.0;
+    for ((x, y), z) in p.iter().zip(&q).zip(&live) {
+        for w in [y, *z] {
+            assert_eq!(
+                (&x["place_id"], &x["direction"], &x["status"]),
+                (&w["place_id"], &w["direction"], &w["status"])
+            );
+            let rel = w["awz_seat"].as_f64().unwrap() / x["awz_seat"].as_f64().unwrap() - 1.0;
+            assert!(rel.abs() < 0.01, "{rel}: {x} / {w}");
+        }
+        let rel = z["awz_seat"].as_f64().unwrap() / y["awz_seat"].as_f64().unwrap() - 1.0;
+        worst = worst.max(rel.abs());
     }
+    eprintln!(
+        "live passes' a_wz within {:.3} % of the recorded file's",
+        100.0 * worst
+    );
 }
 
 #[test]
@@ -241,4 +267,61 @@ fn streams_that_drop_leave_gaps_with_their_range_and_the_rest_intact() {
     };
     assert!(has("accel", 60.0, 65.0), "{gaps:?}");
     assert!(has("gps", 120.0, 130.0), "{gaps:?}");
+}
+
+#[test]
+fn garbage_and_oversized_lines_are_counted_and_the_blocks_kept() {
+    // a logger gone mad on stdin: a 3 MiB line, a thousand lines of
+    // garbage, then good blocks; memory stays bounded (a line is cut at
+    // 1 MiB) and every bad line is counted
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let b = &src.blocks[0];
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flood.mcap").display().to_string();
+    let mut rec = Command::new(BIN)
+        .args([
+            "record",
+            "--json",
+            "--stop-after-idle",
+            "1",
+            "--accel",
+            "-",
+            "--out",
+            &out,
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdin = rec.stdin.take().unwrap();
+    let header = crossride::capture::live::stream::header_line(&src);
+    writeln!(stdin, "{header}").unwrap();
+    stdin.write_all(&vec![b'x'; 3 << 20]).unwrap();
+    stdin.write_all(b"\n").unwrap();
+    for k in 0..1000 {
+        writeln!(stdin, "{{\"t0_s\": {k}, \"garbage\": true}}").unwrap();
+    }
+    for k in 0..50 {
+        let line = crossride::capture::live::stream::block_line(&src, b, 100 * k, 100 * k + 100);
+        stdin.write_all(&line).unwrap();
+        stdin.write_all(b"\n").unwrap();
+    }
+    drop(stdin);
+    let o = rec.wait_with_output().unwrap();
+    assert!(o.status.success());
+    let summary: serde_json::Value = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|e| e["event"] == "summary")
+        .unwrap();
+    assert_eq!(summary["bad_lines"][0], 1001, "{summary}");
+    assert_eq!(summary["blocks"], 50, "{summary}");
+    let got = crossride::capture::read(&out).unwrap();
+    let (_, s, _) = samples(&got);
+    assert_eq!(s.len(), 5000);
+    assert!(s
+        .iter()
+        .zip(&b.seat_v)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
 }

@@ -33,6 +33,10 @@ pub struct RecordArgs {
     /// (default: only SIGINT or SIGTERM stop).
     #[arg(long, value_name = "S")]
     pub stop_after_idle: Option<f64>,
+    /// The catalogue: each pass is told as it completes (place, direction,
+    /// speed, a_wz, comfort class, flags), by the same analysis as `passes`.
+    #[arg(long, value_name = "FILE")]
+    pub catalog: Option<String>,
     /// One JSON object per event on stdout instead of text.
     #[arg(long)]
     pub json: bool,
@@ -98,13 +102,20 @@ pub fn run_record(a: RecordArgs) -> CliResult {
         gps_fix: false,
         ..McapWriteOptions::default()
     };
-    let rec = Recording::new(out, &a.out, opts);
+    let mut rec = Recording::new(out, &a.out, opts);
+    let catalog = match &a.catalog {
+        Some(c) => {
+            rec.keep_written();
+            Some(crossride::places::Catalog::read(c).map_err(CliError::bad_input)?)
+        }
+        None => None,
+    };
     let (tx, rx) = mpsc::channel::<Msg>(QUEUE);
     let start = Instant::now();
     let json = a.json;
     let name = a.out.clone();
     // the writer: a thread of its own, so a slow disk holds up no socket
-    let writer = std::thread::spawn(move || write_loop(rec, rx, json));
+    let writer = std::thread::spawn(move || write_loop(rec, rx, json, catalog));
     let rt = runtime()?;
     rt.block_on(async {
         let mut tasks = Vec::new();
@@ -216,12 +227,40 @@ fn summary(name: &str, s: &RecordStats, json: bool) {
     }
 }
 
+/// How often the live passes are looked for, s of logger time.
+const POLL_S: f64 = 5.0;
+
+fn pass_event(json: bool, p: &crossride::places::PassRecord) {
+    let v = serde_json::to_value(p).unwrap_or_default();
+    let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
+    let text = format!(
+        "pass {} {:?}: {} km/h, a_wz {} m/s² ({}), {}{}{}",
+        p.place_id,
+        p.direction,
+        f(p.speed_kmh),
+        f(p.awz_seat_mps2),
+        crossride::comfort::classes::label_of(p.comfort),
+        p.status,
+        p.reason.map_or(String::new(), |r| format!(" ({r})")),
+        if p.flags.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", crossride::places::join_flags(&p.flags, ","))
+        }
+    );
+    event(json, "pass", &v, &text);
+}
+
 fn write_loop(
     mut rec: Recording<std::io::BufWriter<SyncFile>>,
     mut rx: mpsc::Receiver<Msg>,
     json: bool,
+    catalog: Option<crossride::places::Catalog>,
 ) -> Result<RecordStats, crossride::capture::CaptureError> {
     let mut gaps_seen = 0;
+    let mut catalog = catalog;
+    let mut live: Option<crossride::places::live::LivePasses> = None;
+    let mut next_poll = f64::NEG_INFINITY;
     while let Some(m) = rx.blocking_recv() {
         match m {
             Msg::Line(StreamKind::Accel, l, t) => rec.accel_line(&l, t)?,
@@ -244,6 +283,35 @@ fn write_loop(
             );
         }
         gaps_seen = gaps.len();
+        if live.is_none() {
+            if let (Some(h), Some(c)) = (rec.header_capture(), catalog.take()) {
+                live = Some(crossride::places::live::LivePasses::new(
+                    h,
+                    c,
+                    crossride::survey::pass_config(),
+                ));
+            }
+        }
+        if let Some(lp) = &mut live {
+            let w = rec.take_written();
+            let newest = w.blocks.last().map(|b| b.t0_s);
+            lp.push(w.blocks, w.nmea);
+            if let Some(t) = newest {
+                if t >= next_poll {
+                    next_poll = t + POLL_S;
+                    for p in lp.poll() {
+                        pass_event(json, &p);
+                    }
+                }
+            }
+        }
+    }
+    if let Some(lp) = &mut live {
+        let w = rec.take_written();
+        lp.push(w.blocks, w.nmea);
+        for p in lp.poll_last() {
+            pass_event(json, &p);
+        }
     }
     let (w, stats) = rec.finish()?;
     if let Some(mut w) = w {

@@ -20,6 +20,7 @@ pub mod align;
 pub mod catalog;
 pub mod detect;
 pub mod latency;
+pub mod live;
 pub mod record;
 pub mod survey;
 pub mod table;

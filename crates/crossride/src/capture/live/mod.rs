@@ -9,5 +9,5 @@ pub mod recording;
 pub mod stream;
 
 pub use clock::LoggerClock;
-pub use recording::{RecordStats, Recording, StreamKind, SyncFile};
+pub use recording::{RecordStats, Recording, StreamKind, SyncFile, Written};
 pub use stream::{parse_accel_line, parse_nmea_line, AccelLine, MAX_LINE};

@@ -118,6 +118,18 @@ pub struct Recording<W: Write + Seek> {
     last_cut_s: Option<f64>,
     last_gps_s: Option<f64>,
     stats: RecordStats,
+    /// What was written since [`Recording::take_written`], when kept.
+    written: Option<Written>,
+    header_cap: Option<Capture>,
+}
+
+/// Blocks and sentences as written, for a live view of the recording.
+#[derive(Clone, Debug, Default)]
+pub struct Written {
+    /// Blocks, in order.
+    pub blocks: Vec<Block>,
+    /// Sentences with their logger stamps, in order.
+    pub nmea: Vec<crate::capture::NmeaLine>,
 }
 
 impl<W: Write + Seek> Recording<W> {
@@ -137,7 +149,28 @@ impl<W: Write + Seek> Recording<W> {
             last_cut_s: None,
             last_gps_s: None,
             stats: RecordStats::default(),
+            written: None,
+            header_cap: None,
         }
+    }
+
+    /// Keep what is written for [`Recording::take_written`] (a live view).
+    pub fn keep_written(&mut self) {
+        self.written = Some(Written::default());
+    }
+
+    /// What was written since the last call (empty unless
+    /// [`Recording::keep_written`]).
+    pub fn take_written(&mut self) -> Written {
+        self.written
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+    }
+
+    /// The capture the header describes, without data (None before it).
+    pub fn header_capture(&self) -> Option<&Capture> {
+        self.header_cap.as_ref()
     }
 
     /// What has been recorded so far.
@@ -246,6 +279,9 @@ impl<W: Write + Seek> Recording<W> {
                 if let Some(w) = &mut self.writer {
                     w.accel(&block, 0, n)?;
                 }
+                if let Some(k) = &mut self.written {
+                    k.blocks.push(block);
+                }
                 self.stats.blocks += 1;
                 self.stats.samples += n as u64;
                 self.next_t0_s = Some(end_s);
@@ -284,6 +320,7 @@ impl<W: Write + Seek> Recording<W> {
             detail: "the output is gone".into(),
         })?;
         self.writer = Some(StreamWriter::begin(&cap, out, &self.opts, false)?);
+        self.header_cap = Some(cap);
         self.header = Some(map);
         Ok(())
     }
@@ -326,6 +363,14 @@ impl<W: Write + Seek> Recording<W> {
             let t = text.parse().unwrap_or(t);
             if let Some(w) = &mut self.writer {
                 w.nmea(&text, t, &s)?;
+            }
+            if let Some(k) = &mut self.written {
+                k.nmea.push(crate::capture::NmeaLine {
+                    t_s: Some(t),
+                    t_text: Some(text),
+                    sentence: s,
+                    line: self.stats.sentences as usize + 1,
+                });
             }
             self.last_gps_s = Some(t);
             self.stats.sentences += 1;
