@@ -89,7 +89,9 @@ fn samples(c: &Capture) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 #[test]
 fn a_replay_at_20x_records_the_same_capture() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, events) = record_replay_with(&[], &["--catalog", &catalog()], dir.path());
+    let cat = catalog();
+    let plan = ["--catalog", &cat, "--plan", "10,20,30,40,50x1"];
+    let (out, events) = record_replay_with(&[], &plan, dir.path());
     let src = crossride::capture::read(&fixture()).unwrap();
     let got = crossride::capture::read(&out).unwrap();
     assert!(!got.truncated && got.damage.is_empty(), "{:?}", got.damage);
@@ -165,6 +167,12 @@ fn a_replay_at_20x_records_the_same_capture() {
         "live passes' a_wz within {:.3} % of the recorded file's",
         100.0 * worst
     );
+    // the plan: every good pass of this day is near one of its speeds
+    let cov = events.iter().find(|e| e["event"] == "coverage").unwrap();
+    let rows = cov["rows"].as_array().unwrap();
+    let done: u64 = rows.iter().map(|r| r["done"].as_u64().unwrap()).sum();
+    let ok = p.iter().filter(|x| x["status"] == "ok").count() as u64;
+    assert_eq!(done, ok, "{cov}");
 }
 
 #[test]

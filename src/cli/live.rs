@@ -37,6 +37,11 @@ pub struct RecordArgs {
     /// speed, a_wz, comfort class, flags), by the same analysis as `passes`.
     #[arg(long, value_name = "FILE")]
     pub catalog: Option<String>,
+    /// A survey plan `SPEEDSxREPEATS` (`10,20,30,40,50x3`): good passes
+    /// wanted per place, direction and speed; each pass says how far its
+    /// cell has come, and the stop what is still to drive (needs --catalog).
+    #[arg(long, value_name = "PLAN", requires = "catalog")]
+    pub plan: Option<String>,
     /// One JSON object per event on stdout instead of text.
     #[arg(long)]
     pub json: bool,
@@ -110,12 +115,19 @@ pub fn run_record(a: RecordArgs) -> CliResult {
         }
         None => None,
     };
+    let coverage = match (&a.plan, &catalog) {
+        (Some(p), Some(c)) => Some(
+            crossride::places::live::Coverage::new(p, c)
+                .map_err(|e| CliError::input(format!("--plan: {e}")))?,
+        ),
+        _ => None,
+    };
     let (tx, rx) = mpsc::channel::<Msg>(QUEUE);
     let start = Instant::now();
     let json = a.json;
     let name = a.out.clone();
     // the writer: a thread of its own, so a slow disk holds up no socket
-    let writer = std::thread::spawn(move || write_loop(rec, rx, json, catalog));
+    let writer = std::thread::spawn(move || write_loop(rec, rx, json, catalog, coverage));
     let rt = runtime()?;
     rt.block_on(async {
         let mut tasks = Vec::new();
@@ -256,7 +268,23 @@ fn write_loop(
     mut rx: mpsc::Receiver<Msg>,
     json: bool,
     catalog: Option<crossride::places::Catalog>,
+    mut coverage: Option<crossride::places::live::Coverage>,
 ) -> Result<RecordStats, crossride::capture::CaptureError> {
+    let mut tell = |p: &crossride::places::PassRecord| {
+        pass_event(json, p);
+        if let Some(row) = coverage.as_mut().and_then(|c| c.add(p)) {
+            let text = format!(
+                "  plan: {} {:?} {} km/h: {}/{}",
+                row.place_id, row.direction, row.speed_kmh, row.done, row.wanted
+            );
+            event(
+                json,
+                "plan",
+                &serde_json::to_value(row).unwrap_or_default(),
+                &text,
+            );
+        }
+    };
     let mut gaps_seen = 0;
     let mut catalog = catalog;
     let mut live: Option<crossride::places::live::LivePasses> = None;
@@ -300,7 +328,7 @@ fn write_loop(
                 if t >= next_poll {
                     next_poll = t + POLL_S;
                     for p in lp.poll() {
-                        pass_event(json, &p);
+                        tell(&p);
                     }
                 }
             }
@@ -310,8 +338,31 @@ fn write_loop(
         let w = rec.take_written();
         lp.push(w.blocks, w.nmea);
         for p in lp.poll_last() {
-            pass_event(json, &p);
+            tell(&p);
         }
+    }
+    if let Some(c) = &coverage {
+        let left = c.to_drive();
+        let text = if left.is_empty() {
+            "plan: every place, direction and speed has its passes".to_string()
+        } else {
+            let rows: Vec<String> = left
+                .iter()
+                .map(|r| {
+                    format!(
+                        "{} {:?} {} km/h {}/{}",
+                        r.place_id, r.direction, r.speed_kmh, r.done, r.wanted
+                    )
+                })
+                .collect();
+            format!("plan: still to drive ({}): {}", left.len(), rows.join("; "))
+        };
+        event(
+            json,
+            "coverage",
+            &serde_json::to_value(c).unwrap_or_default(),
+            &text,
+        );
     }
     let (w, stats) = rec.finish()?;
     if let Some(mut w) = w {

@@ -127,3 +127,141 @@ impl LivePasses {
         out
     }
 }
+
+/// A survey plan: each place driven in each direction at each speed so
+/// many times (the paper repeated every run until three good passes
+/// existed per speed), and how far the drive has come
+/// (`record --plan 10,20,30,40,50x3`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Coverage {
+    /// Target speeds, km/h.
+    pub speeds_kmh: Vec<f64>,
+    /// Good passes wanted per place, direction and speed.
+    pub repeats: usize,
+    /// One row per place, direction and speed, in catalogue order.
+    pub rows: Vec<CoverageRow>,
+}
+
+/// Passes done against wanted at one place, direction and speed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CoverageRow {
+    /// Catalogue id.
+    pub place_id: String,
+    /// Direction.
+    pub direction: super::detect::Direction,
+    /// Target speed, km/h.
+    pub speed_kmh: f64,
+    /// Good (`ok`) passes within half a step of it.
+    pub done: usize,
+    /// Wanted.
+    pub wanted: usize,
+}
+
+impl Coverage {
+    /// A plan `SPEEDS×REPEATS` (`10,20,30x3`; `x` or `×`) over `catalog`.
+    ///
+    /// # Errors
+    /// A plan that does not read so.
+    pub fn new(plan: &str, catalog: &Catalog) -> Result<Self, String> {
+        let (speeds, repeats) = plan
+            .split_once(['x', '×'])
+            .ok_or_else(|| format!("plan {plan:?}: expected SPEEDSxREPEATS, e.g. 10,20,30x3"))?;
+        let repeats: usize = repeats
+            .trim()
+            .parse()
+            .map_err(|_| format!("plan {plan:?}: repeats {repeats:?} is not a whole number"))?;
+        let mut speeds_kmh = Vec::new();
+        for s in speeds.split(',') {
+            let v: f64 = s
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite() && *v > 0.0)
+                .ok_or_else(|| format!("plan {plan:?}: speed {s:?} is not a positive number"))?;
+            speeds_kmh.push(v);
+        }
+        use super::detect::Direction;
+        let mut rows = Vec::new();
+        for p in &catalog.places {
+            for direction in [Direction::Forward, Direction::Backward] {
+                for &speed_kmh in &speeds_kmh {
+                    rows.push(CoverageRow {
+                        place_id: p.id.clone(),
+                        direction,
+                        speed_kmh,
+                        done: 0,
+                        wanted: repeats,
+                    });
+                }
+            }
+        }
+        Ok(Coverage {
+            speeds_kmh,
+            repeats,
+            rows,
+        })
+    }
+
+    /// Count a pass: a good one at the target speed nearest its own,
+    /// within half the gap to the next target (or 5 km/h with one
+    /// target). The row it counted in, if any.
+    pub fn add(&mut self, p: &PassRecord) -> Option<&CoverageRow> {
+        if !p.status.is_ok() {
+            return None;
+        }
+        let v = p.speed_kmh?;
+        let mut sorted = self.speeds_kmh.clone();
+        sorted.sort_by(f64::total_cmp);
+        let (i, target) = sorted
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - v).abs().total_cmp(&(b.1 - v).abs()))?;
+        let gap = [
+            i.checked_sub(1).map(|j| target - sorted[j]),
+            sorted.get(i + 1).map(|n| n - target),
+        ]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min);
+        let half = if gap.is_finite() { gap / 2.0 } else { 5.0 };
+        if (v - target).abs() > half {
+            return None;
+        }
+        let row = self.rows.iter_mut().find(|r| {
+            r.place_id == p.place_id && r.direction == p.direction && r.speed_kmh == *target
+        })?;
+        row.done += 1;
+        Some(row)
+    }
+
+    /// The rows still short of their passes.
+    pub fn to_drive(&self) -> Vec<&CoverageRow> {
+        self.rows.iter().filter(|r| r.done < r.wanted).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_counts_good_passes_at_the_nearest_speed() {
+        let cat = Catalog::read("../../fixtures/fieldday-4min.catalog.geojson").unwrap();
+        let mut c = Coverage::new("10,20,30x1", &cat).unwrap();
+        assert_eq!(c.rows.len(), cat.places.len() * 2 * 3);
+        let cap = crate::capture::read("../../fixtures/fieldday-4min").unwrap();
+        let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+        let counted = passes.iter().filter(|p| c.add(p).is_some()).count();
+        // every good pass at 5–35 km/h counts once; the 40 and 50 km/h
+        // ones are beyond the plan
+        let expect = passes
+            .iter()
+            .filter(|p| p.status.is_ok() && p.speed_kmh.is_some_and(|v| v < 35.0))
+            .count();
+        assert_eq!(counted, expect);
+        assert_eq!(c.rows.iter().map(|r| r.done).sum::<usize>(), counted);
+        assert!(c.to_drive().len() < c.rows.len());
+        assert!(Coverage::new("10,20", &cat).is_err());
+        assert!(Coverage::new("10,-2x3", &cat).is_err());
+    }
+}
