@@ -672,19 +672,10 @@ pub fn run_replay(a: ReplayArgs) -> CliResult {
             .filter(|c| c.0 == StreamKind::Gps)
             .map(|c| (c.1, c.2))
             .collect();
-        let serve_a = serve(
-            al,
-            Some(first),
-            Some(header),
-            accel,
-            cuts_a,
-            clock,
-            t0,
-            rate,
-        );
+        let serve_a = serve(al, Some(first), Some(header), accel, cuts_a, clock, rate);
         let serve_g = async {
             if let Some(gl) = gl {
-                serve(gl, None, None, gps, cuts_g, clock, t0, rate).await;
+                serve(gl, None, None, gps, cuts_g, clock, rate).await;
             }
         };
         tokio::join!(serve_a, serve_g);
@@ -696,7 +687,6 @@ pub fn run_replay(a: ReplayArgs) -> CliResult {
 /// Serve `lines` on `listener`, each when the logger's clock reaches it;
 /// one client at a time; closed during each cut (what falls in it is not
 /// sent) and after the last line.
-#[allow(clippy::too_many_arguments)]
 async fn serve(
     listener: tokio::net::TcpListener,
     mut first: Option<tokio::net::TcpStream>,
@@ -704,7 +694,6 @@ async fn serve(
     lines: Vec<Due>,
     cuts: Vec<(f64, f64)>,
     clock: impl Fn() -> f64,
-    t0: f64,
     rate: f64,
 ) {
     let mut next = 0;
@@ -719,7 +708,6 @@ async fn serve(
             }
         }
     };
-    let _ = t0;
     while next < lines.len() {
         let mut s = match first.take() {
             Some(s) => s,

@@ -47,8 +47,12 @@ pub fn calibrate(
         });
     }
     let mut notes = Vec::new();
-    let band_hz = 2.0 * crate::comfort::Weighting::wk().f2_hz;
-    for d in data.iter().filter(|d| d.capture.rate_hz() < band_hz) {
+    let wk = crate::comfort::Weighting::wk();
+    let band_hz = 2.0 * wk.f2_hz;
+    for d in data
+        .iter()
+        .filter(|d| wk.band_limited_hz(d.capture.rate_hz()).is_some())
+    {
         // measured on the bundled 4-minute day at 100 Hz (docs/passes.md):
         // k per severity within 0.11 of the 1000 Hz day's, but one
         // crossing 1.7 low and per-crossing intervals of zero width

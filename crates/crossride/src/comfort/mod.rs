@@ -203,10 +203,8 @@ pub fn evaluate_band_limited(
     method: Method,
     window_s: Option<(f64, f64)>,
 ) -> Result<Evaluation, ComfortError> {
-    // below a quarter of f2 (25 Hz for Wk: Nyquist at 12.5 Hz, the top of
-    // its flat band) too little of the band is left to call it a_w
-    let floor_hz = w.f2_hz / 4.0;
-    if !(fs_hz.is_finite() && fs_hz >= floor_hz) || fs_hz >= 2.0 * w.f2_hz {
+    let floor_hz = w.least_rate_hz();
+    let Some(nyquist_hz) = w.band_limited_hz(fs_hz).filter(|_| fs_hz >= floor_hz) else {
         return evaluate(x, fs_hz, w, method, window_s).map_err(|e| match e {
             ComfortError::RateBelowBand {
                 fs_hz, weighting, ..
@@ -217,11 +215,11 @@ pub fn evaluate_band_limited(
             },
             e => e,
         });
-    }
+    };
     if x.is_empty() {
         return Err(ComfortError::Empty);
     }
-    evaluation(x, fs_hz, w, Method::Fft, window_s, Some(fs_hz / 2.0))
+    evaluation(x, fs_hz, w, Method::Fft, window_s, Some(nyquist_hz))
 }
 
 /// Refuse what cannot be weighted meaningfully: a rate whose Nyquist

@@ -99,7 +99,7 @@ impl Sos {
         // and cut the band below), so it passes everything there and the
         // design matches Wk up to Nyquist (the analog low-pass is within
         // 1.3 % of one up to 40 Hz for Wk).
-        let band_limited = fs_hz < 2.0 * w.f2_hz;
+        let band_limited = w.band_limited_hz(fs_hz).is_some();
         let mut sections: Vec<Section> = w
             .analog_sections()
             .iter()

@@ -268,6 +268,21 @@ impl Weighting {
         self.response(f_hz).norm()
     }
 
+    /// The Nyquist frequency of a rate sampled below twice the band limit
+    /// f2 (a phone at 100 Hz against Wk's 100 Hz), where the weighting can
+    /// be applied up to Nyquist only; None at a rate that covers the band
+    /// (or one that is not finite).
+    pub fn band_limited_hz(&self, fs_hz: f64) -> Option<f64> {
+        (fs_hz.is_finite() && fs_hz < 2.0 * self.f2_hz).then_some(fs_hz / 2.0)
+    }
+
+    /// The lowest rate a band-limited a_w is taken from: a quarter of f2
+    /// (25 Hz for Wk, Nyquist at 12.5 Hz, the top of its flat band); below
+    /// it too little of the band is left.
+    pub fn least_rate_hz(&self) -> f64 {
+        self.f2_hz / 4.0
+    }
+
     /// The slowest decay time constant of the impulse response in s
     /// (1 / min |Re p| over all poles): how long start-up transients ring.
     pub fn slowest_time_constant_s(&self) -> f64 {

@@ -382,20 +382,19 @@ fn alignment_channel(cap: &Capture) -> Option<(ChannelName, &crate::capture::Sen
     }
 }
 
-/// The Nyquist frequency when it is below Wk's band limit.
-fn band_limit_hz(rate_hz: f64) -> Option<f64> {
-    (rate_hz.is_finite() && rate_hz < 2.0 * Weighting::wk().f2_hz).then_some(rate_hz / 2.0)
-}
-
-fn signals<'a>(cap: &'a Capture, rate_hz: f64, model: Option<&SeatModel>) -> Vec<Signals<'a>> {
+fn signals<'a>(
+    cap: &'a Capture,
+    rate_hz: f64,
+    source: SeatSource,
+    model: Option<&SeatModel>,
+) -> Vec<Signals<'a>> {
     let wk = Weighting::wk();
-    let source = seat_source(cap, model);
     // At a rate that covers Wk's band, the IIR; below it the weighting's
     // own response up to Nyquist (an IIR's bilinear map would fold the band
     // above Nyquist onto the band below); below a quarter of the band limit
     // nothing (the passes are `bad_sample_rate`).
     let sos = Sos::try_design(&wk, rate_hz).ok();
-    let by_fft = band_limit_hz(rate_hz).is_some() && rate_hz >= wk.f2_hz / 4.0;
+    let by_fft = wk.band_limited_hz(rate_hz).is_some() && rate_hz >= wk.least_rate_hz();
     let seat_filter = model.and_then(|m| m.sos(rate_hz).ok());
     let mps2 = |s: &Option<crate::capture::Sensor>, v: &[f64]| -> Vec<f64> {
         s.as_ref()
@@ -506,13 +505,13 @@ pub fn analyze(
     let rate = cap.rate_hz();
     let model = cfg.seat_model.as_ref();
     summary.seat_source = seat_source(cap, model);
-    summary.bandwidth_limited_hz = band_limit_hz(cap.meta.sample_rate_hz);
+    summary.bandwidth_limited_hz = Weighting::wk().band_limited_hz(cap.meta.sample_rate_hz);
     let Some(chan) = alignment_channel(cap) else {
         summary.error = Some("the capture has no accelerometer channel".into());
         return (Vec::new(), summary);
     };
     summary.alignment_channel = Some(chan.0);
-    let sig = signals(cap, rate, model);
+    let sig = signals(cap, rate, summary.seat_source, model);
     let mut work: Vec<Work> = Vec::new();
     for (i, place) in catalog.places.iter().enumerate() {
         for cand in detect(&track, i, place, &cfg.detect) {
@@ -910,7 +909,11 @@ fn record(
         if r.awz_seat_mps2.is_some() && seat == SeatSource::FloorModel {
             w.flags.push(PassFlag::SeatFromFloorModel);
         }
-        if r.awz_seat_mps2.is_some() && band_limit_hz(cap.meta.sample_rate_hz).is_some() {
+        if r.awz_seat_mps2.is_some()
+            && Weighting::wk()
+                .band_limited_hz(cap.meta.sample_rate_hz)
+                .is_some()
+        {
             w.flags.push(PassFlag::BandwidthLimited);
         }
     }
@@ -941,7 +944,7 @@ fn usable_rate(cap: &Capture) -> bool {
     // The design refuses a rate that is not finite or not above 2·f1 of
     // Wk; below a quarter of f2 too little of Wk's band is left.
     let (fs, wk) = (cap.meta.sample_rate_hz, Weighting::wk());
-    Sos::try_design(&wk, fs).is_ok() && fs >= wk.f2_hz / 4.0
+    Sos::try_design(&wk, fs).is_ok() && fs >= wk.least_rate_hz()
 }
 
 /// Comfort metrics over `[t0, t1]`, or the reason they cannot be taken.

@@ -356,7 +356,7 @@ pub fn read_mapped_csv(text: &str, file: &str, map: &ColumnMap) -> CaptureResult
             },
             ..timing
         }),
-        bandwidth_limited_hz: (rate / 2.0 < super::to_capture::WK_TOP_HZ).then_some(rate / 2.0),
+        bandwidth_limited_hz: crate::comfort::Weighting::wk().band_limited_hz(rate),
         notes: vec![format!(
             "columns: time {:?}, seat {:?}, floor {:?}, unit {:?}; no UTC start in a generic CSV: pair a GPS source with --gps",
             map.time, map.seat, map.floor, map.unit

@@ -36,12 +36,6 @@ impl Default for Mapping {
     }
 }
 
-/// The Wk weighting's band limit f2 (ISO 2631-1: 100 Hz): a rate whose
-/// Nyquist frequency is below it cannot give a full a_w, and every
-/// comfort figure from it is weighted up to Nyquist only (the same bound
-/// `awz` and `passes` use).
-pub const WK_TOP_HZ: f64 = 100.0;
-
 /// Window over which gravity's direction is estimated, s: long against
 /// the ride's vertical motion (1–20 Hz), short against the device being
 /// moved or the car pitching on a slope.
@@ -154,9 +148,8 @@ pub fn to_capture(src: &Source, map: &Mapping) -> Capture {
         let (timing, runs) = uniform(&a.t_s, &up, map.rate_hz, GAP_STEPS);
         let rate = timing.rate_hz;
         cap.meta.sample_rate_hz = rate;
-        if rate / 2.0 < WK_TOP_HZ {
-            origin.bandwidth_limited_hz = Some(rate / 2.0);
-        }
+        // the bound `awz` and `passes` use: Nyquist below Wk's band limit
+        origin.bandwidth_limited_hz = crate::comfort::Weighting::wk().band_limited_hz(rate);
         let sensor = Sensor {
             // the samples are stored in g: 1000 mV/g about 0 V
             axis: "vertical".into(),

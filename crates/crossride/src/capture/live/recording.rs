@@ -178,11 +178,6 @@ impl<W: Write + Seek> Recording<W> {
         &self.stats
     }
 
-    /// The logger time of recorder time `arrival_s`, once a block came.
-    pub fn logger_time(&self, arrival_s: f64) -> Option<f64> {
-        self.clock.logger_time(arrival_s)
-    }
-
     fn bad(&mut self, stream: StreamKind, why: String) {
         self.stats.bad_lines[stream.index()] += 1;
         if self.stats.first_bad.len() < 20 {
