@@ -333,3 +333,108 @@ fn garbage_and_oversized_lines_are_counted_and_the_blocks_kept() {
         .zip(&b.seat_v)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+fn socat() -> std::path::PathBuf {
+    let found = || {
+        ["/usr/bin/socat", "/usr/local/bin/socat"]
+            .iter()
+            .map(std::path::PathBuf::from)
+            .find(|p| p.is_file())
+    };
+    found()
+        .or_else(|| common::apt_install("socat").then(found).flatten())
+        .unwrap_or_else(|| {
+            panic!("socat not found: the serial test needs it to make a pseudo-terminal (apt-get install socat)")
+        })
+}
+
+#[test]
+fn a_receiver_on_a_serial_port_is_recorded_sentence_for_sentence() {
+    // socat makes the pseudo-terminal a USB receiver would be and feeds it
+    // replay's GPS stream; the recorder opens it as a serial port
+    let socat = socat();
+    let dir = tempfile::tempdir().unwrap();
+    let (mut rp, pa, pg) = replay(&[]);
+    let tty = dir.path().join("gps");
+    let mut bridge = Command::new(socat)
+        .arg(format!("pty,raw,echo=0,link={}", tty.display()))
+        .arg(format!("TCP:127.0.0.1:{pg},retry=50,interval=0.1"))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    for _ in 0..100 {
+        if tty.exists() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(tty.exists(), "socat made no pseudo-terminal");
+    let out = dir.path().join("serial.mcap").display().to_string();
+    let rec = Command::new(BIN)
+        .args(["record", "--json", "--stop-after-idle", "2", "--out", &out])
+        .args(["--accel", &format!("tcp://127.0.0.1:{pa}")])
+        .args(["--gps", &format!("serial://{}?baud=9600", tty.display())])
+        .output()
+        .unwrap();
+    let _ = rp.wait();
+    let _ = bridge.kill();
+    let _ = bridge.wait();
+    assert!(
+        rec.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rec.stderr)
+    );
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let got = crossride::capture::read(&out).unwrap();
+    assert!(!got.truncated && got.damage.is_empty(), "{:?}", got.damage);
+    let sent: Vec<&str> = src.nmea.iter().map(|s| s.sentence.as_str()).collect();
+    let kept: Vec<&str> = got.nmea.iter().map(|s| s.sentence.as_str()).collect();
+    // replay's clock starts when the recorder's accelerometer connection
+    // comes, and the port is opened beside it: what the receiver sent
+    // before the port was open is lost, as on a real line, and opening a
+    // port flushes its input. At 20x a second of logger time is 50 ms:
+    // at most the first second's sentences (3) may be missing, and from
+    // there on every sentence, in order
+    let missing = sent.len().saturating_sub(kept.len());
+    assert!(missing <= 3, "{} sent, {} recorded", sent.len(), kept.len());
+    let first_off = sent[missing..].iter().zip(&kept).position(|(a, b)| a != b);
+    assert!(
+        first_off.is_none(),
+        "{} sentences sent, {} recorded, first different at {first_off:?}",
+        sent.len(),
+        kept.len()
+    );
+    eprintln!("{missing} of the first second's sentences before the port opened");
+    assert_eq!(samples(&src).1.len(), samples(&got).1.len());
+}
+
+#[test]
+fn a_source_that_could_never_connect_is_refused_before_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never.mcap");
+    for (accel, gps, says) in [
+        ("udp://127.0.0.1:9", "-", "not a source"),
+        ("tcp://127.0.0.1", "-", "HOST:PORT"),
+        (
+            "tcp://127.0.0.1:9",
+            "serial:///dev/ttyUSB0?baud=fast",
+            "baud=fast",
+        ),
+        (
+            "tcp://127.0.0.1:9",
+            "serial:///dev/ttyUSB0?parity=odd",
+            "only baud",
+        ),
+    ] {
+        let o = Command::new(BIN)
+            .args(["record", "--accel", accel, "--gps", gps])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{accel} {gps}: {err}");
+        assert!(err.contains(says), "{accel} {gps}: {err}");
+        assert!(!out.exists(), "{accel} {gps}: wrote {}", out.display());
+    }
+}

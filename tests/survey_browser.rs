@@ -31,26 +31,7 @@ fn chromium() -> Option<PathBuf> {
 /// Install Debian's chromium when this runs as root with apt-get (a fresh
 /// machine of this project, or CI); None where it cannot.
 fn install_chromium() -> Option<PathBuf> {
-    let root = Command::new("id").arg("-u").output().ok()?;
-    if String::from_utf8_lossy(&root.stdout).trim() != "0"
-        || !Path::new("/usr/bin/apt-get").is_file()
-    {
-        return None;
-    }
-    eprintln!("chromium not found: installing Debian's chromium with apt-get");
-    let apt = |args: &[&str]| {
-        Command::new("apt-get")
-            .args(args)
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    if !apt(&["install", "-y", "-qq", "chromium"]) {
-        // the package lists of a fresh machine are empty
-        let _ = apt(&["update", "-qq"]);
-        apt(&["install", "-y", "-qq", "chromium"]);
-    }
-    chromium()
+    common::apt_install("chromium").then(chromium).flatten()
 }
 
 fn dump_dom(browser: &Path, html: &Path) -> String {

@@ -23,7 +23,8 @@ pub struct RecordArgs {
     #[arg(long, value_name = "URL")]
     pub accel: String,
     /// The receiver's NMEA: `tcp://HOST:PORT`, `gpsd://HOST:PORT` (gpsd's
-    /// raw NMEA watch) or `-` (stdin).
+    /// raw NMEA watch), `serial:///dev/ttyUSB0?baud=9600` (a receiver on a
+    /// serial port; 9600 baud unless told) or `-` (stdin).
     #[arg(long, value_name = "URL")]
     pub gps: Option<String>,
     /// The capture to write (`.mcap`); refused if it exists.
@@ -94,6 +95,16 @@ fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
 
 /// Run `crossride record`.
 pub fn run_record(a: RecordArgs) -> CliResult {
+    for (flag, url) in [("--accel", Some(&a.accel)), ("--gps", a.gps.as_ref())] {
+        if let Some(url) = url {
+            check_source(url).map_err(|e| CliError::input(format!("{flag}: {e}")))?;
+        }
+    }
+    if a.accel == "-" && a.gps.as_deref() == Some("-") {
+        return Err(CliError::input(
+            "--accel - and --gps -: one stdin cannot carry both streams",
+        ));
+    }
     let path = std::path::Path::new(&a.out);
     let file = std::fs::OpenOptions::new()
         .write(true)
@@ -513,9 +524,72 @@ async fn connect(url: &str) -> Result<Box<dyn AsyncRead + Unpin + Send>, String>
             .map_err(|e| e.to_string())?;
         return Ok(Box::new(s));
     }
+    if let Some(rest) = url.strip_prefix("serial://") {
+        let (path, baud) = serial_url(rest)?;
+        use tokio_serial::SerialPortBuilderExt;
+        // 8N1, no flow control: what NMEA 0183 receivers speak
+        let port = tokio_serial::new(path, baud)
+            .data_bits(tokio_serial::DataBits::Eight)
+            .parity(tokio_serial::Parity::None)
+            .stop_bits(tokio_serial::StopBits::One)
+            .flow_control(tokio_serial::FlowControl::None)
+            .open_native_async()
+            .map_err(|e| format!("{path}: {e}"))?;
+        return Ok(Box::new(port));
+    }
     Err(format!(
-        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT or -)"
+        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT, serial:///dev/PORT?baud=N or -)"
     ))
+}
+
+/// Refuse a source URL that could never connect, before anything starts.
+fn check_source(url: &str) -> Result<(), String> {
+    if url == "-" {
+        return Ok(());
+    }
+    if let Some(rest) = url.strip_prefix("serial://") {
+        return serial_url(rest).map(|_| ());
+    }
+    for scheme in ["tcp://", "gpsd://"] {
+        if let Some(addr) = url.strip_prefix(scheme) {
+            return match addr.rsplit_once(':') {
+                Some((host, port)) if !host.is_empty() && port.parse::<u16>().is_ok() => Ok(()),
+                _ => Err(format!("{url}: not HOST:PORT after {scheme}")),
+            };
+        }
+    }
+    Err(format!(
+        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT, serial:///dev/PORT?baud=N or -)"
+    ))
+}
+
+/// The default line speed: NMEA 0183 says 4800 baud, but the receivers a
+/// survey car carries today (u-blox and most others) start at 9600.
+const DEFAULT_BAUD: u32 = 9600;
+
+/// `serial://` URL's rest (`/dev/ttyUSB0?baud=9600`): the device and
+/// the line speed.
+fn serial_url(rest: &str) -> Result<(&str, u32), String> {
+    let (path, query) = rest.split_once('?').unwrap_or((rest, ""));
+    if path.is_empty() {
+        return Err(format!(
+            "serial://{rest}: no device (serial:///dev/ttyUSB0?baud=9600)"
+        ));
+    }
+    let mut baud = DEFAULT_BAUD;
+    for kv in query.split('&').filter(|kv| !kv.is_empty()) {
+        match kv.split_once('=') {
+            Some(("baud", v)) => {
+                baud = v
+                    .parse()
+                    .ok()
+                    .filter(|b| *b > 0)
+                    .ok_or_else(|| format!("serial://{rest}: baud={v} is not a line speed"))?;
+            }
+            _ => return Err(format!("serial://{rest}: {kv}: only baud=N is understood")),
+        }
+    }
+    Ok((path, baud))
 }
 
 /// Lines of one connection to the writer, until it ends. A line longer
@@ -754,6 +828,45 @@ async fn serve(
         let _ = s.shutdown().await;
         if ok {
             return;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serial_urls_give_device_and_baud() {
+        assert_eq!(serial_url("/dev/ttyUSB0"), Ok(("/dev/ttyUSB0", 9600)));
+        assert_eq!(
+            serial_url("/dev/ttyACM1?baud=115200"),
+            Ok(("/dev/ttyACM1", 115_200))
+        );
+        assert!(serial_url("?baud=9600").is_err());
+        assert!(serial_url("/dev/ttyUSB0?baud=fast").is_err());
+        assert!(serial_url("/dev/ttyUSB0?baud=0").is_err());
+        assert!(serial_url("/dev/ttyUSB0?parity=even").is_err());
+    }
+
+    #[test]
+    fn sources_that_could_never_connect_are_refused() {
+        for ok in [
+            "-",
+            "tcp://127.0.0.1:7301",
+            "gpsd://localhost:2947",
+            "serial:///dev/ttyUSB0?baud=4800",
+        ] {
+            assert_eq!(check_source(ok), Ok(()), "{ok}");
+        }
+        for bad in [
+            "udp://127.0.0.1:1",
+            "tcp://127.0.0.1",
+            "tcp://:80",
+            "gpsd://host:port",
+            "/dev/ttyUSB0",
+        ] {
+            assert!(check_source(bad).is_err(), "{bad}");
         }
     }
 }

@@ -200,3 +200,27 @@ pub fn require_seeds(
         report.join("\n")
     );
 }
+
+/// Install a Debian package when the tests run as root on a machine with
+/// apt-get (a fresh machine of this project, or CI), so that `cargo test`
+/// alone sets up the tools a test drives; false where it cannot or failed.
+pub fn apt_install(package: &str) -> bool {
+    use std::process::Command;
+    let uid = Command::new("id").arg("-u").output();
+    if !uid.is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        || !std::path::Path::new("/usr/bin/apt-get").is_file()
+    {
+        return false;
+    }
+    eprintln!("{package} not found: installing Debian's {package} with apt-get");
+    let apt = |args: &[&str]| {
+        Command::new("apt-get")
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    // the package lists of a fresh machine are empty
+    apt(&["install", "-y", "-qq", package])
+        || (apt(&["update", "-qq"]) && apt(&["install", "-y", "-qq", package]))
+}
