@@ -438,3 +438,88 @@ fn a_source_that_could_never_connect_is_refused_before_recording() {
         assert!(!out.exists(), "{accel} {gps}: wrote {}", out.display());
     }
 }
+
+/// Run `script` in a mount namespace of its own (as root, or as a user
+/// mapped to root), where it can mount a small tmpfs: a disk that fills.
+fn in_mount_namespace(script: &str) -> std::process::Output {
+    for args in [&["--mount", "--map-root-user"][..], &["--mount"][..]] {
+        let o = Command::new("unshare")
+            .args(args)
+            .args(["sh", "-c", script])
+            .output()
+            .unwrap_or_else(|e| panic!("unshare: {e} (util-linux is needed)"));
+        let err = String::from_utf8_lossy(&o.stderr);
+        if !err.contains("unshare failed") && !err.contains("Operation not permitted") {
+            return o;
+        }
+    }
+    panic!("no mount namespace here (unshare --mount): the disk-full test needs one to mount a small tmpfs");
+}
+
+#[test]
+fn a_disk_that_fills_stops_the_recording_with_a_valid_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = dir.path().join("small");
+    std::fs::create_dir(&small).unwrap();
+    let out = small.join("full.mcap");
+    let (mut rp, pa, pg) = replay(&[]);
+    // the whole 4-minute recording is 1.6 MB: 600 kB fills at about 90 s,
+    // and the file stays on the tmpfs only while it is mounted, so it is
+    // copied out before the namespace ends
+    let kept = dir.path().join("kept.mcap");
+    let script = format!(
+        "mount -t tmpfs -o size=600k none '{s}' && '{BIN}' record --json --stop-after-idle 2 --out '{o}' --accel tcp://127.0.0.1:{pa} --gps tcp://127.0.0.1:{pg}; rc=$?; cp '{o}' '{k}'; exit $rc",
+        s = small.display(),
+        o = out.display(),
+        k = kept.display()
+    );
+    let o = in_mount_namespace(&script);
+    let _ = rp.kill();
+    let _ = rp.wait();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("last synced chunk"), "{err}");
+    let events: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let summary = events.iter().find(|e| e["event"] == "summary").unwrap();
+    assert_eq!(summary["stopped"], "disk_full", "{summary}");
+    let stop = events.iter().find(|e| e["event"] == "stop").unwrap();
+    assert_eq!(stop["why"], "disk_full", "{stop}");
+    // a whole MCAP: read to its footer, nothing damaged, and what it holds
+    // is what the summary says and the source's first stretch, bit for bit
+    let got = crossride::capture::read(kept.to_str().unwrap()).unwrap();
+    assert!(!got.truncated && got.damage.is_empty(), "{:?}", got.damage);
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let (a, b) = (samples(&src), samples(&got));
+    assert!(b.1.len() > 10_000 && b.1.len() < a.1.len(), "{}", b.1.len());
+    assert_eq!(summary["samples"], b.1.len(), "{summary}");
+    assert_eq!(summary["sentences"], got.nmea.len(), "{summary}");
+    assert!(a
+        .1
+        .iter()
+        .zip(&b.1)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert_eq!(a.0[..b.0.len()], b.0[..]);
+    let gaps = summary["gaps"].as_array().unwrap();
+    assert!(
+        gaps.iter().any(|g| g["reason"] == "disk_full"
+            && g["stream"] == "accel"
+            && g["to_s"].is_null()
+            && (g["from_s"].as_f64().unwrap() - b.0.last().unwrap()).abs() < 1e-6),
+        "{summary}"
+    );
+    // mcap's own reader agrees: every message, then the footer
+    let bytes = std::fs::read(&kept).unwrap();
+    let n = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .inspect(|m| assert!(m.is_ok(), "{m:?}"))
+        .count();
+    assert!(n as u64 > summary["blocks"].as_u64().unwrap(), "{n}");
+    eprintln!(
+        "disk full at {:.1} s of logger time: {} bytes kept",
+        b.0.last().unwrap(),
+        bytes.len()
+    );
+}

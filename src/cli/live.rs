@@ -111,7 +111,9 @@ pub fn run_record(a: RecordArgs) -> CliResult {
         .create_new(true)
         .open(path)
         .map_err(|e| CliError::input(format!("{}: cannot create it: {e}", a.out)))?;
-    let out = std::io::BufWriter::with_capacity(1 << 16, SyncFile(file));
+    let file = SyncFile::new(file);
+    let synced = file.state();
+    let out = std::io::BufWriter::with_capacity(1 << 16, file);
     let opts = McapWriteOptions {
         // chunks end every second of data (Recording), not by size
         chunk_size: u64::MAX,
@@ -137,10 +139,17 @@ pub fn run_record(a: RecordArgs) -> CliResult {
     let start = Instant::now();
     let json = a.json;
     let name = a.out.clone();
-    // the writer: a thread of its own, so a slow disk holds up no socket
-    let writer = std::thread::spawn(move || write_loop(rec, rx, json, catalog, coverage));
+    // the writer: a thread of its own, so a slow disk holds up no socket;
+    // it ends the recording when it can no longer write
+    let writer_done = std::sync::Arc::new(tokio::sync::Notify::new());
+    let done = writer_done.clone();
+    let writer = std::thread::spawn(move || {
+        let r = write_loop(rec, rx, json, catalog, coverage);
+        done.notify_one();
+        r
+    });
     let rt = runtime()?;
-    rt.block_on(async {
+    let why = rt.block_on(async {
         let mut tasks = Vec::new();
         let idle = std::sync::Arc::new(std::sync::Mutex::new(Instant::now()));
         for (kind, url) in [
@@ -167,6 +176,9 @@ pub fn run_record(a: RecordArgs) -> CliResult {
             _ = tokio::signal::ctrl_c() => "SIGINT",
             _ = sigterm() => "SIGTERM",
             w = watch_idle => w,
+            _ = writer_done.notified() => {
+                if synced.storage_full() { "disk_full" } else { "write_failed" }
+            }
         };
         event(
             json,
@@ -178,13 +190,20 @@ pub fn run_record(a: RecordArgs) -> CliResult {
             t.abort();
         }
         let _ = tx.send(Msg::Stop).await;
+        why
     });
     drop(rt);
     let result = writer
         .join()
         .map_err(|_| CliError::failure("the writer thread failed"))?;
-    let stats = result.map_err(|e| CliError::failure(format!("{name}: {e}")))?;
-    summary(&name, &stats, json);
+    let stats = match result {
+        Ok(stats) => stats,
+        Err(failed) => {
+            let (e, stats) = *failed;
+            return cut_short(path, &synced, stats, &e, json);
+        }
+    };
+    summary(&name, &stats, why, json);
     if stats.blocks == 0 {
         return Err(CliError::partial(format!(
             "{name}: no accelerometer block was recorded"
@@ -219,11 +238,12 @@ fn event(json: bool, kind: &str, v: &serde_json::Value, text: &str) {
     }
 }
 
-fn summary(name: &str, s: &RecordStats, json: bool) {
+fn summary(name: &str, s: &RecordStats, stopped: &str, json: bool) {
     if json {
         let mut v = serde_json::to_value(s).unwrap_or_default();
         v["event"] = serde_json::json!("summary");
         v["file"] = serde_json::json!(name);
+        v["stopped"] = serde_json::json!(stopped);
         println!("{v}");
         return;
     }
@@ -231,7 +251,7 @@ fn summary(name: &str, s: &RecordStats, json: bool) {
         .span_s
         .map_or("nothing".to_string(), |(a, b)| format!("{a:.3}–{b:.3} s"));
     println!(
-        "{name}: {} blocks ({} samples per channel), {} sentences, logger time {span}, {} chunks",
+        "{name}: {} blocks ({} samples per channel), {} sentences, logger time {span}, {} chunks; stopped: {stopped}",
         s.blocks, s.samples, s.sentences, s.chunks
     );
     println!(
@@ -280,7 +300,7 @@ fn write_loop(
     json: bool,
     catalog: Option<crossride::places::Catalog>,
     mut coverage: Option<crossride::places::live::Coverage>,
-) -> Result<RecordStats, crossride::capture::CaptureError> {
+) -> Result<RecordStats, Box<(crossride::capture::CaptureError, RecordStats)>> {
     let mut tell = |p: &crossride::places::PassRecord| {
         pass_event(json, p);
         if let Some(row) = coverage.as_mut().and_then(|c| c.add(p)) {
@@ -301,12 +321,21 @@ fn write_loop(
     let mut live: Option<crossride::places::live::LivePasses> = None;
     let mut next_poll = f64::NEG_INFINITY;
     while let Some(m) = rx.blocking_recv() {
-        match m {
-            Msg::Line(StreamKind::Accel, l, t) => rec.accel_line(&l, t)?,
-            Msg::Line(StreamKind::Gps, l, t) => rec.gps_line(&l, t)?,
-            Msg::Gap(k, from, to) => rec.stream_gap(k, from, Some(to), "disconnected"),
-            Msg::Dropped(k, n) => rec.dropped(k, n),
+        let written = match m {
+            Msg::Line(StreamKind::Accel, l, t) => rec.accel_line(&l, t),
+            Msg::Line(StreamKind::Gps, l, t) => rec.gps_line(&l, t),
+            Msg::Gap(k, from, to) => {
+                rec.stream_gap(k, from, Some(to), "disconnected");
+                Ok(())
+            }
+            Msg::Dropped(k, n) => {
+                rec.dropped(k, n);
+                Ok(())
+            }
             Msg::Stop => break,
+        };
+        if let Err(e) = written {
+            return Err(Box::new((e, rec.stats().clone())));
         }
         let gaps = &rec.stats().gaps;
         for g in &gaps[gaps_seen..] {
@@ -375,16 +404,95 @@ fn write_loop(
             &text,
         );
     }
-    let (w, stats) = rec.finish()?;
+    let before = rec.stats().clone();
+    let (w, stats) = rec.finish().map_err(|e| Box::new((e, before)))?;
     if let Some(mut w) = w {
         use std::io::Write;
-        w.flush()
-            .map_err(|e| crossride::capture::CaptureError::Unwritable {
+        if let Err(e) = w.flush() {
+            let e = crossride::capture::CaptureError::Unwritable {
                 file: "the recording".into(),
                 detail: e.to_string(),
-            })?;
+            };
+            return Err(Box::new((e, stats)));
+        }
     }
     Ok(stats)
+}
+
+/// A recording whose writes failed (the disk filled, or worse): the file
+/// cut back to its last synced chunk and closed as a valid MCAP without a
+/// summary, the summary said from what the file then holds, and a gap from
+/// its end for each stream that was recorded. A full disk leaves a valid
+/// but partial file (exit 3); any other write failure is exit 1.
+fn cut_short(
+    path: &std::path::Path,
+    synced: &crossride::capture::live::SyncState,
+    mut stats: RecordStats,
+    e: &crossride::capture::CaptureError,
+    json: bool,
+) -> CliResult {
+    let name = path.display().to_string();
+    let why = if synced.storage_full() {
+        "disk_full"
+    } else {
+        "write_failed"
+    };
+    let len = synced.synced_len();
+    let sealed = if len == 0 {
+        // not one chunk reached the disk: there is nothing to keep
+        std::fs::remove_file(path).map(|()| None)
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| crossride::capture::live::seal_at(&mut f, len))
+            .map(|()| Some(len))
+    };
+    let failed = |what: String| {
+        let m = format!("{name}: {e}; {what}");
+        if why == "disk_full" {
+            CliError::partial(m)
+        } else {
+            CliError::failure(m)
+        }
+    };
+    match sealed {
+        Ok(None) => {
+            stats = RecordStats::default();
+            summary(&name, &stats, why, json);
+            Err(failed("nothing had reached the disk, the file is removed".into()))
+        }
+        Ok(Some(len)) => {
+            // what the file holds now: the counts at its last synced chunk
+            let kept = std::mem::take(&mut stats.synced);
+            let end = kept.span_s.map(|(_, b)| b);
+            for (stream, n) in [
+                (StreamKind::Accel, stats.blocks),
+                (StreamKind::Gps, stats.sentences),
+            ] {
+                if n > 0 {
+                    stats.gaps.push(crossride::capture::live::StreamGap {
+                        stream,
+                        from_s: end,
+                        to_s: None,
+                        reason: why.into(),
+                    });
+                }
+            }
+            stats.blocks = kept.blocks;
+            stats.samples = kept.samples;
+            stats.sentences = kept.sentences;
+            stats.span_s = kept.span_s;
+            summary(&name, &stats, why, json);
+            Err(failed(format!(
+                "the recording stopped; the file is closed at its last synced chunk ({len} bytes, data to {})",
+                end.map_or("-".into(), |t| format!("{t:.3} s"))
+            )))
+        }
+        Err(se) => Err(CliError::failure(format!(
+            "{name}: {e}; closing it failed too ({se}): it reads as a truncated MCAP up to its last chunk"
+        ))),
+    }
 }
 
 /// Read lines from one source for as long as the recording runs,

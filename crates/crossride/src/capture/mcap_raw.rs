@@ -32,6 +32,22 @@ pub mod op {
     pub const LAST: u8 = 0x0F;
 }
 
+/// The end of an MCAP without a summary: a DataEnd record (data section
+/// CRC 0: not computed) and a Footer (summary and summary offsets at 0:
+/// none; CRC 0), then the magic. What a file cut short at a record
+/// boundary needs to be whole again.
+pub fn end_without_summary() -> Vec<u8> {
+    let mut t = Vec::with_capacity(50);
+    t.push(op::DATA_END);
+    t.extend(4u64.to_le_bytes());
+    t.extend(0u32.to_le_bytes());
+    t.push(op::FOOTER);
+    t.extend(20u64.to_le_bytes());
+    t.extend([0u8; 20]);
+    t.extend(MAGIC);
+    t
+}
+
 /// A bounds-checked little-endian cursor.
 pub struct Cursor<'a> {
     buf: &'a [u8],

@@ -9,5 +9,7 @@ pub mod recording;
 pub mod stream;
 
 pub use clock::LoggerClock;
-pub use recording::{RecordStats, Recording, StreamKind, SyncFile, Written};
+pub use recording::{
+    seal_at, RecordStats, Recording, StreamGap, StreamKind, SyncFile, SyncState, Synced, Written,
+};
 pub use stream::{parse_accel_line, parse_nmea_line, AccelLine, MAX_LINE};

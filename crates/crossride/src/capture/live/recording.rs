@@ -44,24 +44,103 @@ impl StreamKind {
 
 /// A file whose `flush` also syncs its data to the disk: the MCAP
 /// writer flushes at each chunk's end, which then survives a power cut.
+/// What it has synced, and whether the disk filled, are told through its
+/// [`SyncState`], which the owner keeps while the recording holds the file.
 #[derive(Debug)]
-pub struct SyncFile(pub std::fs::File);
+pub struct SyncFile {
+    file: std::fs::File,
+    state: SyncState,
+}
+
+/// What a [`SyncFile`] has made safe: the length synced at its last flush
+/// (the end of the last closed chunk), and whether a write failed for want
+/// of space.
+#[derive(Clone, Debug, Default)]
+pub struct SyncState(std::sync::Arc<SyncShared>);
+
+#[derive(Debug, Default)]
+struct SyncShared {
+    synced_len: std::sync::atomic::AtomicU64,
+    storage_full: std::sync::atomic::AtomicBool,
+}
+
+impl SyncState {
+    /// Bytes on the disk at the last sync.
+    pub fn synced_len(&self) -> u64 {
+        self.0.synced_len.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    /// Whether a write failed because the disk (or the quota) was full.
+    pub fn storage_full(&self) -> bool {
+        self.0
+            .storage_full
+            .load(std::sync::atomic::Ordering::Acquire)
+    }
+}
+
+impl SyncFile {
+    /// `file`, written from its start.
+    pub fn new(file: std::fs::File) -> Self {
+        SyncFile {
+            file,
+            state: SyncState::default(),
+        }
+    }
+
+    /// Its state, to keep while the recording holds the file.
+    pub fn state(&self) -> SyncState {
+        self.state.clone()
+    }
+
+    fn note(&self, e: &std::io::Error) {
+        if matches!(
+            e.kind(),
+            std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded
+        ) {
+            let full = &self.state.0.storage_full;
+            full.store(true, std::sync::atomic::Ordering::Release);
+        }
+    }
+}
 
 impl Write for SyncFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.write(buf)
+        self.file.write(buf).inspect_err(|e| self.note(e))
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        self.0.flush()?;
-        self.0.sync_data()
+        self.file.flush()?;
+        self.file.sync_data().inspect_err(|e| self.note(e))?;
+        // the writer flushes with the file at its end, after a whole chunk
+        // and its indexes: everything before here is complete records
+        let len = self.file.stream_position()?;
+        let synced = &self.state.0.synced_len;
+        synced.store(len, std::sync::atomic::Ordering::Release);
+        Ok(())
     }
 }
 
 impl Seek for SyncFile {
     fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        self.0.seek(pos)
+        self.file.seek(pos)
     }
+}
+
+/// Close a recording that a write failure cut short: `file` is cut back
+/// to `synced_len` (the end of its last synced chunk, from [`SyncState`])
+/// and ended as an MCAP without a summary, which every MCAP reader reads
+/// from start to end. What was being written when the disk filled is
+/// dropped: it was never whole. Truncating first frees the space the tail
+/// needs.
+///
+/// # Errors
+/// The file's own: it could not be cut or written (it then reads as a
+/// truncated MCAP up to its last chunk).
+pub fn seal_at(file: &mut std::fs::File, synced_len: u64) -> std::io::Result<()> {
+    file.set_len(synced_len)?;
+    file.seek(SeekFrom::Start(synced_len))?;
+    file.write_all(&crate::capture::mcap_raw::end_without_summary())?;
+    file.sync_data()
 }
 
 /// A stretch a stream was away, on the logger's clock where known.
@@ -102,6 +181,23 @@ pub struct RecordStats {
     pub gaps: Vec<StreamGap>,
     /// The first refused lines, with their reason (at most 20).
     pub first_bad: Vec<(StreamKind, String)>,
+    /// What the file held at its last synced chunk end: what a recording
+    /// cut short by a failed write keeps ([`seal_at`]).
+    #[serde(skip)]
+    pub synced: Synced,
+}
+
+/// Counts at a chunk end that reached the disk.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Synced {
+    /// Blocks.
+    pub blocks: u64,
+    /// Samples per channel.
+    pub samples: u64,
+    /// Sentences.
+    pub sentences: u64,
+    /// Logger time of the first and last data, s.
+    pub span_s: Option<(f64, f64)>,
 }
 
 /// A recording in progress.
@@ -222,6 +318,13 @@ impl<W: Write + Seek> Recording<W> {
             if let Some(w) = &mut self.writer {
                 w.cut_chunk()?;
                 self.stats.chunks += 1;
+                let s = &self.stats;
+                self.stats.synced = Synced {
+                    blocks: s.blocks,
+                    samples: s.samples,
+                    sentences: s.sentences,
+                    span_s: s.span_s,
+                };
             }
             self.last_cut_s = Some(t_s);
         }
@@ -444,5 +547,53 @@ mod tests {
         assert_eq!(back.meta.logger_start_utc, cap.meta.logger_start_utc);
         let s: Vec<&str> = back.nmea.iter().map(|l| l.sentence.as_str()).collect();
         assert_eq!(s, ["$GPRMC,early*00", "$GPGGA,late*00"]);
+    }
+
+    #[test]
+    fn a_file_cut_at_its_last_sync_and_sealed_holds_what_was_synced() {
+        let cap = crate::capture::read("../../fixtures/fieldday-4min").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("live.mcap");
+        let file = SyncFile::new(std::fs::File::create(&path).unwrap());
+        let state = file.state();
+        let out = std::io::BufWriter::with_capacity(1 << 16, file);
+        let opts = McapWriteOptions {
+            chunk_size: u64::MAX,
+            ..McapWriteOptions::default()
+        };
+        let mut rec = Recording::new(out, "live", opts);
+        rec.accel_line(header_line(&cap).as_bytes(), 0.0).unwrap();
+        let b = &cap.blocks[0];
+        // 3.45 s of blocks: a chunk ends each second, the rest is written
+        // but not synced
+        for (k, from) in (0..3450).step_by(50).enumerate() {
+            rec.accel_line(&block_line(&cap, b, from, from + 50), 0.05 * k as f64)
+                .unwrap();
+        }
+        assert!(!state.storage_full());
+        let synced = rec.stats().synced.clone();
+        let len = state.synced_len();
+        let n = synced.samples as usize;
+        assert!(len > 0 && (2000..3450).contains(&n), "{len} {synced:?}");
+        assert!((whole_len(&path) as u64) > len);
+        // the disk filled here: what follows the last sync is lost
+        let whole = std::fs::read(&path).unwrap();
+        let cut = dir.path().join("cut.mcap");
+        std::fs::write(&cut, &whole[..len as usize]).unwrap();
+        let mut f = std::fs::OpenOptions::new().write(true).open(&cut).unwrap();
+        seal_at(&mut f, len).unwrap();
+        let back = crate::capture::read(cut.to_str().unwrap()).unwrap();
+        assert!(
+            !back.truncated && back.damage.is_empty(),
+            "{:?}",
+            back.damage
+        );
+        assert_eq!(back.blocks[0].seat_v[..], b.seat_v[..n]);
+        assert_eq!(back.blocks.iter().map(|b| b.len()).sum::<usize>(), n);
+        drop(rec);
+    }
+
+    fn whole_len(p: &std::path::Path) -> usize {
+        std::fs::metadata(p).unwrap().len() as usize
     }
 }
