@@ -167,6 +167,41 @@ fn a_replay_at_20x_records_the_same_capture() {
         "live passes' a_wz within {:.3} % of the recorded file's",
         100.0 * worst
     );
+    // the status: one a second of logger time, the speed of the fix and,
+    // driving towards a place, a distance that shrinks by about a
+    // second's driving from one status to the next
+    let st: Vec<&serde_json::Value> = events.iter().filter(|e| e["event"] == "status").collect();
+    let span = summary["span_s"][1].as_f64().unwrap();
+    assert!(
+        st.len() as f64 > span - 5.0 && st.len() as f64 <= span + 1.0,
+        "{} status events over {span} s",
+        st.len()
+    );
+    let (mut closing, mut named) = (0, 0);
+    for w in st.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let dt = b["t_s"].as_f64().unwrap() - a["t_s"].as_f64().unwrap();
+        assert!(dt > 0.5 && dt < 1.5, "{a} {b}");
+        named += usize::from(a["next_place"].is_string());
+        let (Some(da), Some(db), Some(v)) = (
+            a["distance_m"].as_f64(),
+            b["distance_m"].as_f64(),
+            b["speed_kmh"].as_f64(),
+        ) else {
+            continue;
+        };
+        if a["next_place"] == b["next_place"] && v > 15.0 && da > 30.0 {
+            let driven = da - db;
+            let v_mps = v / 3.6;
+            assert!(
+                driven > 0.4 * v_mps * dt && driven < 1.6 * v_mps * dt + 3.0,
+                "{a} {b}"
+            );
+            closing += 1;
+        }
+    }
+    assert!(named > st.len() / 2, "{named} of {}", st.len());
+    assert!(closing > 20, "{closing}");
     // the plan: every good pass of this day is near one of its speeds
     let cov = events.iter().find(|e| e["event"] == "coverage").unwrap();
     let rows = cov["rows"].as_array().unwrap();

@@ -121,11 +121,10 @@ pub fn run_record(a: RecordArgs) -> CliResult {
         ..McapWriteOptions::default()
     };
     let mut rec = Recording::new(out, &a.out, opts);
+    // what is written feeds the status line, and the live passes
+    rec.keep_written();
     let catalog = match &a.catalog {
-        Some(c) => {
-            rec.keep_written();
-            Some(crossride::places::Catalog::read(c).map_err(CliError::bad_input)?)
-        }
+        Some(c) => Some(crossride::places::Catalog::read(c).map_err(CliError::bad_input)?),
         None => None,
     };
     let coverage = match (&a.plan, &catalog) {
@@ -234,7 +233,100 @@ fn event(json: bool, kind: &str, v: &serde_json::Value, text: &str) {
         o["event"] = serde_json::json!(kind);
         println!("{o}");
     } else {
-        eprintln!("crossride record: {text}");
+        // an event line replaces the status line; the next tick redraws it
+        let clear = if STATUS_SHOWN.swap(false, std::sync::atomic::Ordering::Relaxed) {
+            "\r\x1b[K"
+        } else {
+            ""
+        };
+        eprintln!("{clear}crossride record: {text}");
+    }
+}
+
+/// Whether the terminal's last line is the status line (drawn without a
+/// newline, so an event line must clear it first).
+static STATUS_SHOWN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Logger time between status events, s.
+const STATUS_S: f64 = 1.0;
+
+/// The live status: every [`STATUS_S`] of logger time, what has been
+/// recorded, the speed over ground and the catalogued place ahead with
+/// its distance. A `status` event with `--json`; in text, one line on
+/// stderr redrawn in place when stderr is a terminal (and nothing when it
+/// is not: a log file needs no 4 lines a second).
+#[derive(Default)]
+struct StatusLine {
+    /// The newest sentences, for the latest fix.
+    recent: std::collections::VecDeque<crossride::capture::NmeaLine>,
+    next_s: Option<f64>,
+}
+
+impl StatusLine {
+    fn sentences(&mut self, lines: &[crossride::capture::NmeaLine]) {
+        self.recent.extend(lines.iter().cloned());
+        // an epoch is a few sentences (RMC, GGA, VTG, GSA, GSV...)
+        while self.recent.len() > 24 {
+            self.recent.pop_front();
+        }
+    }
+
+    fn tick(
+        &mut self,
+        t_s: f64,
+        stats: &RecordStats,
+        catalog: Option<&crossride::places::Catalog>,
+        json: bool,
+    ) {
+        if self.next_s.is_some_and(|n| t_s < n) {
+            return;
+        }
+        self.next_s = Some(t_s + STATUS_S);
+        use std::io::IsTerminal;
+        let tty = std::io::stderr().is_terminal();
+        if !json && !tty {
+            return;
+        }
+        let fixes = crossride::capture::nmea::decode(self.recent.make_contiguous()).fixes;
+        let fix = fixes.iter().rev().find(|f| f.valid);
+        let speed_kmh = fix.and_then(|f| f.speed_mps).map(|v| v * 3.6);
+        let ahead = match (fix, catalog) {
+            (Some(f), Some(c)) => f.course_deg.and_then(|course| {
+                crossride::places::live::place_ahead(c, f.lat_deg, f.lon_deg, course)
+            }),
+            _ => None,
+        };
+        if json {
+            let v = serde_json::json!({
+                "event": "status",
+                "t_s": t_s,
+                "samples": stats.samples,
+                "sentences": stats.sentences,
+                "gaps": stats.gaps.len(),
+                "fix": fix.is_some(),
+                "speed_kmh": speed_kmh,
+                "next_place": ahead.map(|a| a.0.id.clone()),
+                "distance_m": ahead.map(|a| a.1),
+            });
+            println!("{v}");
+            return;
+        }
+        let speed = speed_kmh.map_or("no fix".to_string(), |v| format!("{v:5.1} km/h"));
+        let next = ahead.map_or(String::new(), |(p, d)| format!(", {} in {d:.0} m", p.id));
+        eprint!(
+            "\r\x1b[Kcrossride record: {t_s:8.1} s, {speed}{next}; {} samples, {} sentences, {} gaps",
+            stats.samples,
+            stats.sentences,
+            stats.gaps.len()
+        );
+        STATUS_SHOWN.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// The status line ends with the recording.
+    fn end(&self) {
+        if STATUS_SHOWN.swap(false, std::sync::atomic::Ordering::Relaxed) {
+            eprintln!();
+        }
     }
 }
 
@@ -317,9 +409,11 @@ fn write_loop(
         }
     };
     let mut gaps_seen = 0;
+    let ahead_of = catalog.clone();
     let mut catalog = catalog;
     let mut live: Option<crossride::places::live::LivePasses> = None;
     let mut next_poll = f64::NEG_INFINITY;
+    let mut status = StatusLine::default();
     while let Some(m) = rx.blocking_recv() {
         let written = match m {
             Msg::Line(StreamKind::Accel, l, t) => rec.accel_line(&l, t),
@@ -360,9 +454,13 @@ fn write_loop(
                 ));
             }
         }
+        let w = rec.take_written();
+        let newest = w.blocks.last().map(|b| b.t0_s);
+        status.sentences(&w.nmea);
+        if let Some(t) = newest {
+            status.tick(t, rec.stats(), ahead_of.as_ref(), json);
+        }
         if let Some(lp) = &mut live {
-            let w = rec.take_written();
-            let newest = w.blocks.last().map(|b| b.t0_s);
             lp.push(w.blocks, w.nmea);
             if let Some(t) = newest {
                 if t >= next_poll {
@@ -374,6 +472,7 @@ fn write_loop(
             }
         }
     }
+    status.end();
     if let Some(lp) = &mut live {
         let w = rec.take_written();
         lp.push(w.blocks, w.nmea);

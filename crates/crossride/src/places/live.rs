@@ -128,6 +128,29 @@ impl LivePasses {
     }
 }
 
+/// The catalogued place a car at `(lat_deg, lon_deg)` heading `course_deg`
+/// comes to next: the nearest whose centre lies within ±90° of the
+/// heading, with its distance, m (what a driver lining up a pass needs on
+/// the status line). None when nothing lies ahead.
+pub fn place_ahead(
+    catalog: &Catalog,
+    lat_deg: f64,
+    lon_deg: f64,
+    course_deg: f64,
+) -> Option<(&super::Place, f64)> {
+    let here = crate::track::LocalFrame::new(lat_deg, lon_deg);
+    let (se, sn) = course_deg.to_radians().sin_cos();
+    catalog
+        .places
+        .iter()
+        .filter_map(|p| {
+            let (e, n) = here.to_en(p.lat_deg, p.lon_deg);
+            // ahead: a positive component along the heading
+            (e * se + n * sn > 0.0).then(|| (p, e.hypot(n)))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
 /// A survey plan: each place driven in each direction at each speed so
 /// many times (the paper repeated every run until three good passes
 /// existed per speed), and how far the drive has come
@@ -263,5 +286,47 @@ mod tests {
         assert!(c.to_drive().len() < c.rows.len());
         assert!(Coverage::new("10,20", &cat).is_err());
         assert!(Coverage::new("10,-2x3", &cat).is_err());
+    }
+
+    #[test]
+    fn the_place_ahead_before_each_pass_is_the_place_it_crosses() {
+        // the passes are found by analyze (GPS distance and the
+        // accelerometers); the place ahead only by position and heading:
+        // two seconds before each pass's window the car must be heading for
+        // that pass's place, nearer than two seconds of driving plus half
+        // a window and a GPS error
+        let cat = Catalog::read("../../fixtures/fieldday-4min.catalog.geojson").unwrap();
+        let cap = crate::capture::read("../../fixtures/fieldday-4min").unwrap();
+        let fixes = crate::capture::nmea::decode_capture(&cap).fixes;
+        let (passes, _) = analyze(&cap, &cat, &PassConfig::default());
+        let mut checked = 0;
+        for p in passes.iter().filter(|p| p.status.is_ok()) {
+            let t = p.t_start_gps_s.unwrap() - 2.0;
+            let Some(f) = fixes
+                .iter()
+                .rev()
+                .find(|f| f.valid && f.t_s.is_some_and(|s| s <= t))
+            else {
+                continue;
+            };
+            let (Some(c), Some(v)) = (f.course_deg, f.speed_mps) else {
+                continue;
+            };
+            let (place, d_m) = place_ahead(&cat, f.lat_deg, f.lon_deg, c).unwrap();
+            assert_eq!(place.id, p.place_id, "{t} s");
+            let reach_m = v * 3.0 + 6.5 + 10.0;
+            assert!(d_m > 0.0 && d_m < reach_m, "{t} s: {d_m} m at {v} m/s");
+            checked += 1;
+        }
+        assert!(checked >= 5, "{checked}");
+        // and behind is not ahead: turned round, the same fix looks away
+        let f = fixes
+            .iter()
+            .find(|f| f.valid && f.speed_mps > Some(5.0))
+            .unwrap();
+        let c = f.course_deg.unwrap();
+        let ahead = place_ahead(&cat, f.lat_deg, f.lon_deg, c).map(|x| x.0.id.clone());
+        let behind = place_ahead(&cat, f.lat_deg, f.lon_deg, c + 180.0).map(|x| x.0.id.clone());
+        assert_ne!(ahead, behind);
     }
 }
