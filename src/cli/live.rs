@@ -391,28 +391,21 @@ fn write_loop(
     mut rx: mpsc::Receiver<Msg>,
     json: bool,
     catalog: Option<crossride::places::Catalog>,
-    mut coverage: Option<crossride::places::live::Coverage>,
+    coverage: Option<crossride::places::live::Coverage>,
 ) -> Result<RecordStats, Box<(crossride::capture::CaptureError, RecordStats)>> {
-    let mut tell = |p: &crossride::places::PassRecord| {
-        pass_event(json, p);
-        if let Some(row) = coverage.as_mut().and_then(|c| c.add(p)) {
-            let text = format!(
-                "  plan: {} {:?} {} km/h: {}/{}",
-                row.place_id, row.direction, row.speed_kmh, row.done, row.wanted
-            );
-            event(
-                json,
-                "plan",
-                &serde_json::to_value(row).unwrap_or_default(),
-                &text,
-            );
-        }
-    };
     let mut gaps_seen = 0;
     let ahead_of = catalog.clone();
-    let mut catalog = catalog;
-    let mut live: Option<crossride::places::live::LivePasses> = None;
-    let mut next_poll = f64::NEG_INFINITY;
+    // the live passes: a thread of their own, so that an analysis never
+    // holds up the writing (and the queue behind it); they take what was
+    // written, in order, and tell every pass, later if they must
+    let mut passes = catalog.map(|c| {
+        let (tx, feed) = std::sync::mpsc::channel::<PassFeed>();
+        (
+            tx,
+            std::thread::spawn(move || pass_loop(feed, c, coverage, json)),
+        )
+    });
+    let mut header_sent = false;
     let mut status = StatusLine::default();
     while let Some(m) = rx.blocking_recv() {
         let written = match m {
@@ -429,6 +422,8 @@ fn write_loop(
             Msg::Stop => break,
         };
         if let Err(e) = written {
+            status.end();
+            end_passes(passes.take());
             return Err(Box::new((e, rec.stats().clone())));
         }
         let gaps = &rec.stats().gaps;
@@ -445,37 +440,129 @@ fn write_loop(
             );
         }
         gaps_seen = gaps.len();
-        if live.is_none() {
-            if let (Some(h), Some(c)) = (rec.header_capture(), catalog.take()) {
-                live = Some(crossride::places::live::LivePasses::new(
-                    h,
-                    c,
-                    crossride::survey::pass_config(),
-                ));
-            }
-        }
         let w = rec.take_written();
-        let newest = w.blocks.last().map(|b| b.t0_s);
-        status.sentences(&w.nmea);
-        if let Some(t) = newest {
+        if let Some(t) = w.blocks.last().map(|b| b.t0_s) {
+            status.sentences(&w.nmea);
             status.tick(t, rec.stats(), ahead_of.as_ref(), json);
+        } else {
+            status.sentences(&w.nmea);
         }
-        if let Some(lp) = &mut live {
-            lp.push(w.blocks, w.nmea);
-            if let Some(t) = newest {
-                if t >= next_poll {
-                    next_poll = t + POLL_S;
-                    for p in lp.poll() {
-                        tell(&p);
+        feed_passes(&passes, &rec, &mut header_sent, w);
+    }
+    status.end();
+    let w = rec.take_written();
+    feed_passes(&passes, &rec, &mut header_sent, w);
+    // every pass told before the summary
+    end_passes(passes.take());
+    let before = rec.stats().clone();
+    let (w, stats) = rec.finish().map_err(|e| Box::new((e, before)))?;
+    if let Some(mut w) = w {
+        use std::io::Write;
+        if let Err(e) = w.flush() {
+            let e = crossride::capture::CaptureError::Unwritable {
+                file: "the recording".into(),
+                detail: e.to_string(),
+            };
+            return Err(Box::new((e, stats)));
+        }
+    }
+    Ok(stats)
+}
+
+/// What the writer hands the live passes: the capture's header once, then
+/// what was written.
+enum PassFeed {
+    Header(Box<crossride::capture::Capture>),
+    Written(crossride::capture::live::Written),
+}
+
+type PassThread = (
+    std::sync::mpsc::Sender<PassFeed>,
+    std::thread::JoinHandle<()>,
+);
+
+fn feed_passes(
+    passes: &Option<PassThread>,
+    rec: &Recording<std::io::BufWriter<SyncFile>>,
+    header_sent: &mut bool,
+    w: crossride::capture::live::Written,
+) {
+    let Some((tx, _)) = passes else { return };
+    if !*header_sent {
+        let Some(h) = rec.header_capture() else {
+            return;
+        };
+        let _ = tx.send(PassFeed::Header(Box::new(h.clone())));
+        *header_sent = true;
+    }
+    if !w.blocks.is_empty() || !w.nmea.is_empty() {
+        let _ = tx.send(PassFeed::Written(w));
+    }
+}
+
+/// The feed closed; wait for the last passes.
+fn end_passes(passes: Option<PassThread>) {
+    if let Some((tx, h)) = passes {
+        drop(tx);
+        let _ = h.join();
+    }
+}
+
+/// The live passes' thread: [`LivePasses`] polled every [`POLL_S`] of
+/// logger time, each pass told (and counted in the plan) once.
+///
+/// [`LivePasses`]: crossride::places::live::LivePasses
+fn pass_loop(
+    feed: std::sync::mpsc::Receiver<PassFeed>,
+    catalog: crossride::places::Catalog,
+    mut coverage: Option<crossride::places::live::Coverage>,
+    json: bool,
+) {
+    let mut tell = |p: &crossride::places::PassRecord| {
+        pass_event(json, p);
+        if let Some(row) = coverage.as_mut().and_then(|c| c.add(p)) {
+            let text = format!(
+                "  plan: {} {:?} {} km/h: {}/{}",
+                row.place_id, row.direction, row.speed_kmh, row.done, row.wanted
+            );
+            event(
+                json,
+                "plan",
+                &serde_json::to_value(row).unwrap_or_default(),
+                &text,
+            );
+        }
+    };
+    let mut catalog = Some(catalog);
+    let mut live: Option<crossride::places::live::LivePasses> = None;
+    let mut next_poll = f64::NEG_INFINITY;
+    for f in feed {
+        match f {
+            PassFeed::Header(h) => {
+                if let Some(c) = catalog.take() {
+                    live = Some(crossride::places::live::LivePasses::new(
+                        &h,
+                        c,
+                        crossride::survey::pass_config(),
+                    ));
+                }
+            }
+            PassFeed::Written(w) => {
+                let Some(lp) = &mut live else { continue };
+                let newest = w.blocks.last().map(|b| b.t0_s);
+                lp.push(w.blocks, w.nmea);
+                if let Some(t) = newest {
+                    if t >= next_poll {
+                        next_poll = t + POLL_S;
+                        for p in lp.poll() {
+                            tell(&p);
+                        }
                     }
                 }
             }
         }
     }
-    status.end();
     if let Some(lp) = &mut live {
-        let w = rec.take_written();
-        lp.push(w.blocks, w.nmea);
         for p in lp.poll_last() {
             tell(&p);
         }
@@ -503,19 +590,6 @@ fn write_loop(
             &text,
         );
     }
-    let before = rec.stats().clone();
-    let (w, stats) = rec.finish().map_err(|e| Box::new((e, before)))?;
-    if let Some(mut w) = w {
-        use std::io::Write;
-        if let Err(e) = w.flush() {
-            let e = crossride::capture::CaptureError::Unwritable {
-                file: "the recording".into(),
-                detail: e.to_string(),
-            };
-            return Err(Box::new((e, stats)));
-        }
-    }
-    Ok(stats)
 }
 
 /// A recording whose writes failed (the disk filled, or worse): the file
