@@ -138,6 +138,29 @@ fn a_replay_at_20x_records_the_same_capture() {
     let summary = events.iter().find(|e| e["event"] == "summary").unwrap();
     assert_eq!(summary["samples"], a.1.len());
     assert!(summary["gaps"].as_array().unwrap().is_empty(), "{summary}");
+    // /gps/fix: each epoch's fix written as it completed, the same
+    // messages convert writes from the source
+    let fix_payloads = |bytes: &[u8]| -> Vec<Vec<u8>> {
+        mcap::MessageStream::new(bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.topic == "/gps/fix")
+            .map(|m| m.data.into_owned())
+            .collect()
+    };
+    let converted = crossride::capture::write_mcap_bytes(
+        &src,
+        &crossride::capture::mcap_write::McapWriteOptions::default(),
+    )
+    .unwrap();
+    let (want, have) = (
+        fix_payloads(&converted),
+        fix_payloads(&std::fs::read(&out).unwrap()),
+    );
+    assert!(want.len() > 200, "{}", want.len());
+    assert_eq!(want.len(), have.len());
+    assert!(want == have, "the live /gps/fix differ from convert's");
+    assert_eq!(summary["fixes"], want.len(), "{summary}");
     // the passes are the source's, and the live ones told while recording
     let cat = catalog();
     let passes = |c: &str| -> Vec<serde_json::Value> {
@@ -183,13 +206,21 @@ fn a_replay_at_20x_records_the_same_capture() {
         let dt = b["t_s"].as_f64().unwrap() - a["t_s"].as_f64().unwrap();
         assert!(dt > 0.5 && dt < 1.5, "{a} {b}");
         named += usize::from(a["next_place"].is_string());
-        let (Some(da), Some(db), Some(v)) = (
+        // between the two statuses' fixes (at 20x a sentence can come just
+        // after the block that ticks the status: the same fix twice)
+        let (Some(da), Some(db), Some(v), Some(fa), Some(fb)) = (
             a["distance_m"].as_f64(),
             b["distance_m"].as_f64(),
             b["speed_kmh"].as_f64(),
+            a["fix_t_s"].as_f64(),
+            b["fix_t_s"].as_f64(),
         ) else {
             continue;
         };
+        let dt = fb - fa;
+        if dt < 0.5 {
+            continue;
+        }
         if a["next_place"] == b["next_place"] && v > 15.0 && da > 30.0 {
             let driven = da - db;
             let v_mps = v / 3.6;
@@ -556,5 +587,112 @@ fn a_disk_that_fills_stops_the_recording_with_a_valid_file() {
         "disk full at {:.1} s of logger time: {} bytes kept",
         b.0.last().unwrap(),
         bytes.len()
+    );
+}
+
+/// The `/gps/fix` payloads of an MCAP, in order.
+fn fix_messages(bytes: &[u8]) -> Vec<Vec<u8>> {
+    mcap::MessageStream::new(bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/gps/fix")
+        .map(|m| m.data.into_owned())
+        .collect()
+}
+
+#[test]
+fn real_receivers_epochs_give_the_fixes_convert_writes() {
+    // gpsd's logs of real receivers (RMC, GGA, GSA, GSV, GLL, VTG, ZDA and
+    // proprietary sentences in each one's order) through a recording: the
+    // fixes written as each epoch completes must be those convert writes
+    // from the recorded file, where the whole log is decoded at once
+    let src = crossride::capture::read(&fixture()).unwrap();
+    let b = &src.blocks[0];
+    let header = crossride::capture::live::stream::header_line(&src);
+    let mut logs: Vec<std::path::PathBuf> = std::fs::read_dir(common::gpsd_dir())
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "log"))
+        .collect();
+    logs.sort();
+    let mut with_fixes = 0;
+    let (mut total_same, mut total_want, mut total_live) = (0, 0, 0);
+    for log in &logs {
+        let text = String::from_utf8_lossy(&std::fs::read(log).unwrap()).into_owned();
+        let lines = crossride::capture::nmea::parse_log(&text, &log.display().to_string());
+        let mut rec = crossride::capture::live::Recording::new(
+            std::io::Cursor::new(Vec::new()),
+            "live",
+            crossride::capture::McapWriteOptions {
+                chunk_size: u64::MAX,
+                ..Default::default()
+            },
+        );
+        rec.accel_line(header.as_bytes(), 0.0).unwrap();
+        // a block and a sentence every 0.1 s, as long as the fixture lasts
+        for (k, l) in lines.iter().take(2300).enumerate() {
+            let arrival = 0.1 * (k + 1) as f64;
+            let from = 100 * k;
+            rec.accel_line(
+                &crossride::capture::live::stream::block_line(&src, b, from, from + 100),
+                arrival,
+            )
+            .unwrap();
+            rec.gps_line(l.sentence.as_bytes(), arrival).unwrap();
+        }
+        let (w, stats) = rec.finish().unwrap();
+        let bytes = w.unwrap().into_inner();
+        let mut live = fix_messages(&bytes);
+        let back = crossride::capture::read_mcap_bytes(&bytes, "live").unwrap();
+        let converted = crossride::capture::write_mcap_bytes(&back, &Default::default()).unwrap();
+        let mut want = fix_messages(&converted);
+        // the same fixes; an epoch that only a later sentence dates is
+        // written late, so the order is checked on the field day alone
+        live.sort();
+        want.sort();
+        assert_eq!(stats.fixes as usize, live.len(), "{}", log.display());
+        // the fixes both wrote (sorted, so a merge), and those only one did
+        let (mut i, mut j, mut same) = (0, 0, 0);
+        while i < live.len() && j < want.len() {
+            match live[i].cmp(&want[j]) {
+                std::cmp::Ordering::Equal => {
+                    same += 1;
+                    i += 1;
+                    j += 1;
+                }
+                std::cmp::Ordering::Less => i += 1,
+                std::cmp::Ordering::Greater => j += 1,
+            }
+        }
+        let name = log.file_name().unwrap().to_string_lossy().into_owned();
+        if live.len() != same || want.len() != same {
+            eprintln!(
+                "{name}: {same} fixes the same, {} only live, {} only convert's",
+                live.len() - same,
+                want.len() - same
+            );
+        }
+        total_same += same;
+        total_want += want.len();
+        total_live += live.len();
+        with_fixes += usize::from(!want.is_empty());
+    }
+    eprintln!(
+        "{} receivers' logs, {with_fixes} with fixes: {total_same} of convert's {total_want} fixes written live the same, {} more live",
+        logs.len(),
+        total_live - total_same
+    );
+    assert!(with_fixes >= 5, "{with_fixes}");
+    // the live decoder sees 3 s of sentences where convert's sees the
+    // whole log: where a judgement needs more (an epoch repeated with
+    // another fraction of a second, a date only a later RMC gives), the
+    // two may differ, and must stay rare
+    assert!(
+        total_same * 100 >= total_want * 99,
+        "{total_same} of {total_want}"
+    );
+    assert!(
+        (total_live - total_same) * 100 <= total_want,
+        "{total_live} live"
     );
 }

@@ -117,7 +117,8 @@ pub fn run_record(a: RecordArgs) -> CliResult {
     let opts = McapWriteOptions {
         // chunks end every second of data (Recording), not by size
         chunk_size: u64::MAX,
-        gps_fix: false,
+        // each epoch's /gps/fix once the next has begun, as convert writes it
+        gps_fix: true,
         ..McapWriteOptions::default()
     };
     let mut rec = Recording::new(out, &a.out, opts);
@@ -304,6 +305,7 @@ impl StatusLine {
                 "sentences": stats.sentences,
                 "gaps": stats.gaps.len(),
                 "fix": fix.is_some(),
+                "fix_t_s": fix.and_then(|f| f.t_s),
                 "speed_kmh": speed_kmh,
                 "next_place": ahead.map(|a| a.0.id.clone()),
                 "distance_m": ahead.map(|a| a.1),

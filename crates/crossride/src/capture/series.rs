@@ -2,7 +2,7 @@
 //! logger clock ([`Capture::channel_mps2`], [`Capture::times_s`]), the static
 //! level (gravity stays in the series; later stages remove it) and clipping.
 use super::model::{Capture, ChannelName, Defect, DefectKind, Sensor, G_MPS2};
-use super::nmea::{self, DecodeOptions, NmeaReport};
+use super::nmea::{self, NmeaReport};
 
 /// A stretch of both channels: the logger time of its first sample, s,
 /// and the seat's and the floor's m/s² (gravity removed), each `None`
@@ -60,14 +60,7 @@ impl Capture {
     /// Decode the GPS sentences into fixes (the NMEA layer), with the
     /// logger's start time as the reference for week rollover.
     pub fn gps_report(&self) -> NmeaReport {
-        let reference_utc = chrono::DateTime::parse_from_rfc3339(&self.meta.logger_start_utc)
-            .ok()
-            .map(|d| d.with_timezone(&chrono::Utc));
-        let opts = DecodeOptions {
-            reference_utc,
-            ..Default::default()
-        };
-        nmea::decode_with(&self.nmea, &opts)
+        nmea::decode_capture(self)
     }
 
     /// What every reader does last: list clipped runs and damaged sentences

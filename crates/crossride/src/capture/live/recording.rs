@@ -175,6 +175,8 @@ pub struct RecordStats {
     pub unstamped_dropped: u64,
     /// Chunks closed and synced.
     pub chunks: u64,
+    /// `/gps/fix` messages written (valid fixes, when the options ask).
+    pub fixes: u64,
     /// Logger time of the first and last data written, s.
     pub span_s: Option<(f64, f64)>,
     /// Where a stream was away or samples are missing.
@@ -217,7 +219,25 @@ pub struct Recording<W: Write + Seek> {
     /// What was written since [`Recording::take_written`], when kept.
     written: Option<Written>,
     header_cap: Option<Capture>,
+    /// The newest sentences, decoded into `/gps/fix` as epochs complete.
+    fix_window: std::collections::VecDeque<crate::capture::NmeaLine>,
+    /// The epochs (UTC time of day) already decoded into a fix, newest
+    /// last: by time of day, for the tail of an epoch whose first sentence
+    /// left the window decodes with another date.
+    fixes_done: std::collections::VecDeque<chrono::NaiveTime>,
+    /// How the capture's log is decoded (its logger clock as reference).
+    fix_opts: crate::capture::nmea::DecodeOptions,
 }
+
+/// Logger time of sentences kept to decode the newest epochs, s: the one
+/// completing and the one before it (a GGA-only epoch takes its date from
+/// an RMC before it).
+const FIX_WINDOW_S: f64 = 3.0;
+
+/// Logger time after an epoch's first sentence by which all of its
+/// sentences have come, s: a 1 Hz receiver at 4800 baud sends an epoch's
+/// RMC, GGA, GSA and GSV in well under a second.
+const EPOCH_DONE_S: f64 = 2.0;
 
 /// Blocks and sentences as written, for a live view of the recording.
 #[derive(Clone, Debug, Default)]
@@ -247,6 +267,9 @@ impl<W: Write + Seek> Recording<W> {
             stats: RecordStats::default(),
             written: None,
             header_cap: None,
+            fix_window: std::collections::VecDeque::new(),
+            fixes_done: std::collections::VecDeque::new(),
+            fix_opts: crate::capture::nmea::DecodeOptions::default(),
         }
     }
 
@@ -417,7 +440,9 @@ impl<W: Write + Seek> Recording<W> {
             file: self.name.clone(),
             detail: "the output is gone".into(),
         })?;
-        self.writer = Some(StreamWriter::begin(&cap, out, &self.opts, false)?);
+        let fix_channel = self.opts.gps_fix;
+        self.fix_opts = crate::capture::nmea::capture_options(&cap);
+        self.writer = Some(StreamWriter::begin(&cap, out, &self.opts, fix_channel)?);
         self.header_cap = Some(cap);
         self.header = Some(map);
         Ok(())
@@ -462,18 +487,75 @@ impl<W: Write + Seek> Recording<W> {
             if let Some(w) = &mut self.writer {
                 w.nmea(&text, t, &s)?;
             }
+            let line = crate::capture::NmeaLine {
+                t_s: Some(t),
+                t_text: Some(text),
+                sentence: s,
+                line: self.stats.sentences as usize + 1,
+            };
+            if self.opts.gps_fix {
+                self.fix_window.push_back(line.clone());
+                self.write_fixes(false)?;
+            }
             if let Some(k) = &mut self.written {
-                k.nmea.push(crate::capture::NmeaLine {
-                    t_s: Some(t),
-                    t_text: Some(text),
-                    sentence: s,
-                    line: self.stats.sentences as usize + 1,
-                });
+                k.nmea.push(line);
             }
             self.last_gps_s = Some(t);
             self.stats.sentences += 1;
             self.span(t);
             self.maybe_cut(t)?;
+        }
+        Ok(())
+    }
+
+    /// Write the `/gps/fix` of each epoch the newest sentences completed
+    /// (an epoch is complete once a later one has begun; at the end,
+    /// `all`, the last too), decoded as a capture's log is
+    /// ([`capture_options`]), so that the fixes are those `convert` writes.
+    ///
+    /// [`capture_options`]: crate::capture::nmea::capture_options
+    fn write_fixes(&mut self, all: bool) -> CaptureResult<()> {
+        let Some(newest) = self.fix_window.back().and_then(|l| l.t_s) else {
+            return Ok(());
+        };
+        while self
+            .fix_window
+            .front()
+            .is_some_and(|l| l.t_s.is_some_and(|t| t < newest - FIX_WINDOW_S))
+        {
+            self.fix_window.pop_front();
+        }
+        let window = self.fix_window.make_contiguous();
+        let fixes = crate::capture::nmea::decode_with(window, &self.fix_opts).fixes;
+        // complete: a later epoch has begun, by arrival (the decoder's
+        // time order is UTC's, and a receiver that resets goes back in it),
+        // or the epoch began EPOCH_DONE_S ago (what follows it may be no
+        // fix at all: a receiver that lost its position)
+        let latest = fixes
+            .iter()
+            .filter_map(|f| f.t_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        for f in &fixes {
+            if !all
+                && f.t_s
+                    .is_none_or(|t| t >= latest && t > newest - EPOCH_DONE_S)
+            {
+                continue;
+            }
+            // an epoch only a later sentence dates (a cold start's first
+            // GGA, before any RMC) comes out once dated, late
+            let epoch = f.utc.time();
+            if self.fixes_done.contains(&epoch) {
+                continue;
+            }
+            self.fixes_done.push_back(epoch);
+            if self.fixes_done.len() > 256 {
+                self.fixes_done.pop_front();
+            }
+            if let (true, Some(_), Some(w)) = (f.valid, f.t_s, &mut self.writer) {
+                w.fix(f)?;
+                self.stats.fixes += 1;
+            }
         }
         Ok(())
     }
@@ -485,6 +567,9 @@ impl<W: Write + Seek> Recording<W> {
     /// The file cannot be written.
     pub fn finish(mut self) -> CaptureResult<(Option<W>, RecordStats)> {
         self.flush_pending()?;
+        if self.opts.gps_fix {
+            self.write_fixes(true)?;
+        }
         self.stats.unstamped_dropped += self.pending.len() as u64;
         let w = match self.writer.take() {
             Some(w) => Some(w.finish()?),

@@ -269,14 +269,20 @@ pub fn decode_with(lines: &[NmeaLine], opts: &DecodeOptions) -> NmeaReport {
 /// (`logger_start_utc`) as the reference for the week rollover and for
 /// dating a log that has no RMC date.
 pub fn decode_capture(cap: &Capture) -> NmeaReport {
+    decode_with(&cap.nmea, &capture_options(cap))
+}
+
+/// The options a capture's log is decoded with: its logger clock
+/// (`logger_start_utc`) as the reference for the week rollover and for
+/// dating a log that has no RMC date.
+pub fn capture_options(cap: &Capture) -> DecodeOptions {
     let reference_utc = DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
         .ok()
         .map(|t| t.with_timezone(&Utc));
-    let opts = DecodeOptions {
+    DecodeOptions {
         reference_utc,
         ..DecodeOptions::default()
-    };
-    decode_with(&cap.nmea, &opts)
+    }
 }
 
 /// Mean Earth radius, m (IUGG R1), for [`distance_m`].
