@@ -191,6 +191,34 @@ fn every_crossing_gets_its_true_severity() {
 }
 
 #[test]
+fn every_crossings_surface_k_is_within_0_15_of_the_truth() {
+    // the surface's k from its passes' spectra; the a_wz match beside it
+    // is the model's and is allowed a surface's luck (issue #18 and #23
+    // ask ±0.15 of the truth at every crossing)
+    let cal = full();
+    for p in day().truth["places"].as_array().unwrap() {
+        if p["kind"] != "crossing" {
+            continue;
+        }
+        let id = p["id"].as_str().unwrap();
+        let truth = p["k"].as_f64().unwrap();
+        let est = &cal.crossings[id];
+        assert_eq!(
+            est.k_method,
+            crossride::calibrate::surface_k::KMethod::Spectrum,
+            "{id}"
+        );
+        assert!((est.k - truth).abs() <= 0.15, "{id}: {est:?} vs {truth}");
+        assert!(
+            est.ci95[0] <= est.k && est.k <= est.ci95[1],
+            "{id}: {est:?}"
+        );
+        let (k_awz, ci) = est.model_k();
+        assert!(ci[0] <= k_awz && k_awz <= ci[1], "{id}: {est:?}");
+    }
+}
+
+#[test]
 fn perturbed_starting_points_converge_to_the_same_vehicle() {
     let d = day();
     let inp = collect_inputs(

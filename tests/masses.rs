@@ -54,22 +54,26 @@ fn days(seed: u64, car: [f64; 3], frees: &[&[Param]]) -> Vec<Day> {
         .collect()
 }
 
-/// Largest |k − truth| over the crossings, and whether every estimated
-/// severity is the true one.
-fn k_errors(d: &Day) -> (f64, bool) {
+/// Largest |k − truth| over the crossings, the surface's k and the a_wz
+/// match (the model's), and whether every estimated severity is the true
+/// one.
+fn k_errors(d: &Day) -> (f64, f64, bool) {
     let places = d.truth["places"].as_array().unwrap();
-    let (mut worst, mut right) = (0.0f64, true);
+    let (mut worst, mut worst_awz, mut right) = (0.0f64, 0.0f64, true);
     for (id, f) in &d.cal.crossings {
         let t = places.iter().find(|p| p["id"] == id.as_str()).unwrap();
-        let err = f.k - t["k"].as_f64().unwrap();
+        let truth = t["k"].as_f64().unwrap();
+        let err = f.k - truth;
+        let err_awz = f.model_k().0 - truth;
         eprintln!(
-            "  {id}: k {:.3} truth {} ({err:+.3}) {:?}",
-            f.k, t["k"], f.severity
+            "  {id}: k {:.3} truth {truth} ({err:+.3}; a_wz match {err_awz:+.3}) {:?}",
+            f.k, f.severity
         );
         worst = worst.max(err.abs());
+        worst_awz = worst_awz.max(err_awz.abs());
         right &= t["severity_true"].as_str() == Some(f.severity.as_str());
     }
-    (worst, right)
+    (worst, worst_awz, right)
 }
 
 #[test]
@@ -103,18 +107,22 @@ fn the_wheel_mass_is_fitted_as_its_ratio_to_the_quarter_body_and_k_follows() {
                 "{car:?}: M2/M1 {ratio} vs {truth}"
             );
         }
-        let (worst, right) = k_errors(d);
+        let (worst, worst_awz, right) = k_errors(d);
         assert!(right, "{car:?}: a severity wrong");
-        // Issue #23 asks ±0.15 at every crossing; L crossings, where the
-        // grooves make most of a_wz, miss it on Table 2 days too
-        // (docs/calibrate.md: 117 of 128 within 0.15 on 16 days).
-        assert!(worst < 0.3, "{car:?}: worst k error {worst}");
+        // Issue #23 asks ±0.15 at every crossing: the surface's k from
+        // the spectra holds it on these cars (docs/calibrate.md: 0.066–
+        // 0.106 on these three days; 0.171 on a fifth car, 4104, whose
+        // wheel mass comes out 7.9 % high)
+        assert!(worst <= 0.15, "{car:?}: worst k error {worst}");
         if let Some(old) = got.get(1) {
             eprintln!("  with Table 2's masses:");
-            let (worst_old, _) = k_errors(old);
+            let (_, worst_awz_old, _) = k_errors(old);
+            // the model's k follows the car: with Table 2's masses the
+            // a_wz match is off by much more (the surface's k, from the
+            // spectra, much less so: 0.138 against 0.106 on this car)
             assert!(
-                worst < worst_old - 0.1,
-                "{car:?}: worst k error {worst} with M2 fitted, {worst_old} with Table 2's"
+                worst_awz < worst_awz_old - 0.1,
+                "{car:?}: worst a_wz-match error {worst_awz} with M2 fitted, {worst_awz_old} with Table 2's"
             );
         }
     }

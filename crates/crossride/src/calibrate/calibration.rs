@@ -63,7 +63,7 @@ pub fn calibrate(
         ));
     }
     let veh = vehicle_of(&inp, cfg, &mut notes)?;
-    let (crossings, panels) = modelled_passes(&inp, &veh.params, cfg.seed);
+    let (crossings, panels, spectra) = modelled_passes(&inp, &veh.params, cfg.seed);
     let rough = if crossings.is_empty() {
         notes.push("roughness: no usable crossing pass; no k fitted".into());
         RoughStage::default()
@@ -90,6 +90,7 @@ pub fn calibrate(
             &matched,
             &RefitConfig::from(cfg),
             &BTreeMap::new(),
+            (cfg.model == Extension::None).then_some(&spectra),
         )?;
         for s in &rough.unfitted {
             notes.push(format!(

@@ -7,6 +7,7 @@
 //! | [`inputs`] | the usable passes cut into record segments; passes read back from JSON |
 //! | [`vehicle_stage`] | the vehicle fitted to the bump passes, validated, its identifiability |
 //! | [`roughness_stage`] | k per severity and per crossing; the same with a given vehicle |
+//! | [`surface_k`] | a crossing surface's k from its passes' residual spectra |
 //! | [`table_stage`] | Tables 3 and 4 with the calibrated model |
 //! | [`vehicle_fit`], [`roughness`], [`table`], [`extended`] | the fits and simulations the stages run |
 //! | [`montecarlo`] | [`PassConfig`], [`PassPlan`]: Monte Carlo a_wz of a pass, fast and reference paths |
@@ -22,6 +23,7 @@ pub mod paper;
 pub mod record;
 pub mod roughness;
 pub mod roughness_stage;
+pub mod surface_k;
 pub mod table;
 pub mod table_stage;
 pub mod vehicle_fit;

@@ -37,6 +37,7 @@
 //! vehicle and the same fit.
 
 use super::roughness::{CrossingPass, Segment};
+use super::surface_k::{SpectrumBin, SurfaceSpectrum};
 use crate::places::Direction;
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Panel};
@@ -60,6 +61,15 @@ pub const EDGE_MIN_M: f64 = 0.15;
 /// brings from the approach and the slow error of a constant-speed map,
 /// and a step has no more to say there than in any other band.
 const F_LOW_HZ: f64 = 2.0;
+/// Highest frequency the surface's k is fitted to, Hz. Above it the seat's
+/// record is the flangeways' impulses through the wheel and the tyre,
+/// where a centimetre of the position map or a point-contact tyre leaves
+/// more misfit than the surface has power; the Wk band's weight lies
+/// below it. Measured on 16 synthesized days (`k-accuracy --first-seed
+/// 3001 --seeds 16`): every bin to Nyquist put 125 of 128 crossings within
+/// 0.15 of the truth, the largest error 0.38 (a crossing whose 30 km/h
+/// passes came out 0.4–0.7 high); to 20 Hz 127 of 128, the largest 0.155.
+const SURFACE_F_HIGH_HZ: f64 = 20.0;
 /// Slowest pass the panel is fitted from, m/s (25 km/h). A slow pass has
 /// the finest view of a step and so the largest weight, but its window is
 /// also placed worst: on the synthesized days the flangeways put the 10 and
@@ -538,6 +548,18 @@ pub fn fit_panel_reps(
     seed: u64,
     reps: usize,
 ) -> Option<PanelFit> {
+    fit_panel_spectrum(passes, params, k, seed, reps).map(|(f, _)| f)
+}
+
+/// [`fit_panel_reps`], and the residual spectra of the passes it used
+/// with that panel, for the surface's k ([`super::surface_k`]).
+pub fn fit_panel_spectrum(
+    passes: &[(&CrossingPass, &Segment)],
+    params: &QuarterCarParams,
+    k: f64,
+    seed: u64,
+    reps: usize,
+) -> Option<(PanelFit, SurfaceSpectrum)> {
     type Bases = Vec<[[Vec<Complex64>; 2]; 2]>;
     let (first, _) = passes.first()?;
     let c = first.crossing.with_panel(Panel::FLUSH);
@@ -600,10 +622,11 @@ pub fn fit_panel_reps(
         known = Some(fit);
     }
     let (mut fit, prepared, bases) = out?;
+    let spectrum = surface_spectrum(&prepared, &c, &fit, &veh, k, &mut planner);
     if reps == 0 {
         fit.start_ci95_m = [f64::NAN; 2];
         fit.end_ci95_m = [f64::NAN; 2];
-        return Some(fit);
+        return Some((fit, spectrum));
     }
     let h = [fit.start_m, fit.end_m];
     let ci = bootstrap(
@@ -620,7 +643,7 @@ pub fn fit_panel_reps(
     )?;
     fit.start_ci95_m = ci[0];
     fit.end_ci95_m = ci[1];
-    Some(fit)
+    Some((fit, spectrum))
 }
 
 /// Parametric bootstrap of the two levels at the fitted edge: each
@@ -717,6 +740,75 @@ fn bootstrap(
         out[j] = [h[j] - 1.96 * sd, h[j] + 1.96 * sd];
     }
     Some(out)
+}
+
+/// The residual spectra the surface's k is fitted to
+/// ([`super::surface_k`]): per pass the seat record over the window alone
+/// (the road either side is another surface), less the grooves' and the
+/// fitted panel's responses, so that neither the relief nor its cross term
+/// with the surface enters k; its periodogram bins from [`F_LOW_HZ`] with
+/// the surface's part of each bin's mean at `k_ref`.
+///
+/// The seat alone, to [`SURFACE_F_HIGH_HZ`]: on the bundled day (seed
+/// 2024) the seat's bins gave every crossing's k within 0.075 of the
+/// truth, the floor's up to 0.31 high, most from its bins above 15 Hz.
+fn surface_spectrum(
+    prepared: &[Prepared],
+    c: &Crossing,
+    fit: &PanelFit,
+    veh: &Discrete,
+    k_ref: f64,
+    planner: &mut FftPlanner<f64>,
+) -> SurfaceSpectrum {
+    let w = c.window_m();
+    let passes = prepared
+        .iter()
+        .map(|p| {
+            let n = p.resid[0].len();
+            let panel = c.with_panel(fit.facing(p.direction));
+            let road = road_of(n, &p.map, |x| {
+                if (0.0..w).contains(&x) {
+                    panel.panel_height_m(x)
+                } else {
+                    0.0
+                }
+            });
+            let out = veh.run_from_rest(&road);
+            let fs = p.fs_hz;
+            let v = p.map.dx_m * fs;
+            // the samples at which the wheel is inside the window
+            let i0 = p.map.t0 - p.map.delta_m / p.map.dx_m;
+            let a = i0.ceil().max(0.0) as usize;
+            let b = ((i0 + w / p.map.dx_m).floor().max(0.0) as usize).min(n);
+            if b < a + 64 {
+                return Vec::new();
+            }
+            let m = b - a;
+            let taper = tukey(m);
+            let u: f64 = taper.iter().map(|t| t * t).sum();
+            let seat: Vec<f64> = (0..n)
+                .map(|i| p.resid[0][i] - out.seat_acc_mps2[i])
+                .collect();
+            let y = dft(&seat[a..b], &taper, planner);
+            let noise_var = p.inv_s2.recip();
+            let first = ((F_LOW_HZ * m as f64 / fs).ceil() as usize).max(1);
+            let last = ((SURFACE_F_HIGH_HZ * m as f64 / fs) as usize).min(m / 2);
+            (first..last)
+                .map(|j| {
+                    let f_hz = j as f64 * fs / m as f64;
+                    let theta = std::f64::consts::TAU * j as f64 / m as f64;
+                    let q = gd_m3(k_ref, f_hz / v) / v * fs / 2.0;
+                    SpectrumBin {
+                        road_var: q * veh.responses(theta)[0].norm_sqr(),
+                        noise_var,
+                        // the differences' gain divided out, per sample
+                        power: y[j].norm_sqr() / u / diff_gain(theta),
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    SurfaceSpectrum { k_ref, passes }
 }
 
 #[cfg(test)]

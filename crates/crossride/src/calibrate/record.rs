@@ -5,6 +5,7 @@
 
 use super::error::CalibrateError;
 use super::roughness::KFit;
+use super::surface_k::KMethod;
 use super::table::TableCell;
 use super::vehicle_fit::{FitConfig, ParamEstimate};
 use crate::places::Severity;
@@ -269,10 +270,21 @@ pub struct BumpPassFigure {
 /// k of one crossing.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CrossingFit {
-    /// Maximum-likelihood k.
+    /// The surface's roughness k: maximum likelihood ([`KMethod`] says how).
     pub k: f64,
-    /// 95 % bootstrap interval.
+    /// 95 % bootstrap interval over passes.
     pub ci95: [f64; 2],
+    /// How `k` was found (absent in files written before: `awz`).
+    #[serde(default = "awz_method")]
+    pub k_method: KMethod,
+    /// The k at which the model rides this crossing as its passes were
+    /// measured (matched on a_wz): the crossing's model curve and
+    /// advisory use it. Absent in files written before: `k`'s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_awz: Option<f64>,
+    /// 95 % interval of `k_awz`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_awz_ci95: Option<[f64; 2]>,
     /// ISO 8608 class.
     pub iso_class: String,
     /// Estimated severity (nearest fitted class k).
@@ -287,4 +299,18 @@ pub struct CrossingFit {
     /// passes at 25 km/h or faster).
     #[serde(default)]
     pub panel: Option<super::panel_fit::PanelFit>,
+}
+
+fn awz_method() -> KMethod {
+    KMethod::Awz
+}
+
+impl CrossingFit {
+    /// The k the crossing's model is simulated with: the a_wz match.
+    pub fn model_k(&self) -> (f64, [f64; 2]) {
+        match (self.k_awz, self.k_awz_ci95) {
+            (Some(k), Some(ci)) => (k, ci),
+            _ => (self.k, self.ci95),
+        }
+    }
 }

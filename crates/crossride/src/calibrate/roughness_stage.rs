@@ -11,13 +11,15 @@
 use super::extended::is_linear;
 use super::inputs::{collect_inputs, CaptureData, Inputs};
 use super::montecarlo::McError;
-use super::panel_fit::{fit_panel, PanelFit};
+use super::panel_fit::{fit_panel_spectrum, PanelFit, PANEL_BOOTSTRAP};
 pub use super::record::CrossingFit;
 use super::record::{CalibrateConfig, Calibration};
 use super::roughness::{
     fit_k, measured_stat, pass_moments_ext, severity_of_k, CrossingPass, KFit, PassMoments,
 };
+use super::surface_k::{fit_surface_k, KMethod, SurfaceSpectrum};
 use crate::places::{Catalog, Severity};
+use crate::road::iso8608::{gd_n0_from_k, IsoClass};
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use std::collections::BTreeMap;
@@ -28,13 +30,23 @@ pub type Rated = (CrossingPass, Option<Severity>);
 /// The crossing passes of `inp` with each crossing's panel fitted
 /// ([`fit_panels`]) and put into its model, and the matching statistic
 /// measured over the window (the passes whose window the record does not
-/// hold are left out), with the panels by crossing id.
+/// hold are left out), with the panels and the residual spectra by
+/// crossing id.
 pub fn modelled_passes(
     inp: &Inputs,
     params: &QuarterCarParams,
     seed: u64,
-) -> (Vec<Rated>, BTreeMap<String, PanelFit>) {
-    let panels = fit_panels(inp, params, seed);
+) -> (
+    Vec<Rated>,
+    BTreeMap<String, PanelFit>,
+    BTreeMap<String, SurfaceSpectrum>,
+) {
+    let mut panels = BTreeMap::new();
+    let mut spectra = BTreeMap::new();
+    for (id, (p, s)) in fit_panels(inp, params, seed) {
+        panels.insert(id.clone(), p);
+        spectra.insert(id, s);
+    }
     let mut rated = Vec::new();
     for ((c, sev), seg) in inp.crossings.iter().zip(&inp.segments) {
         let idx = |t: f64| ((t - seg.ts_s) * seg.fs_hz).round().max(0.0) as usize;
@@ -48,17 +60,18 @@ pub fn modelled_passes(
             rated.push((c, *sev));
         }
     }
-    (rated, panels)
+    (rated, panels, spectra)
 }
 
 /// The panel of every crossing with passes in `inp`, fitted with the
-/// vehicle `params` ([`fit_panel`]); the weights take the nominal k of the
-/// crossing's rating (6 when unrated), which the fit is not sensitive to.
+/// vehicle `params` ([`fit_panel_spectrum`]), and the residual spectra of
+/// its passes with it; the weights take the nominal k of the crossing's
+/// rating (6 when unrated), which the fit is not sensitive to.
 pub fn fit_panels(
     inp: &Inputs,
     params: &QuarterCarParams,
     seed: u64,
-) -> BTreeMap<String, PanelFit> {
+) -> BTreeMap<String, (PanelFit, SurfaceSpectrum)> {
     use rayon::prelude::*;
     let ids = inp.crossing_ids();
     ids.par_iter()
@@ -72,7 +85,7 @@ pub fn fit_panels(
                 .map(|((c, _), s)| (c, s))
                 .collect();
             let k = nominal_k(inp.crossings.iter().find(|c| c.0.place_id == *id)?.1);
-            let f = fit_panel(&passes, params, k, seed + i as u64)?;
+            let f = fit_panel_spectrum(&passes, params, k, seed + i as u64, PANEL_BOOTSTRAP)?;
             Some((id.to_string(), f))
         })
         .collect()
@@ -141,7 +154,10 @@ pub struct RoughStage {
 /// k per severity class and per crossing from `crossings` (statistics
 /// already corrected), simulated with `params` and `k_model`. A class
 /// without a pass keeps its `prior` k (if any) and is listed in
-/// `unfitted`.
+/// `unfitted`. A crossing's k is its surface's from `spectra` where they
+/// hold a pass ([`fit_surface_k`]; None: an extended model, whose
+/// transfer functions the spectra were not taken with), else the a_wz
+/// match, which each crossing also keeps as its model's k.
 ///
 /// # Errors
 /// [`McError`] when a pass cannot be simulated.
@@ -151,6 +167,7 @@ pub fn roughness_stage(
     k_model: &Extension,
     cfg: &RefitConfig,
     prior: &BTreeMap<Severity, KFit>,
+    spectra: Option<&BTreeMap<String, SurfaceSpectrum>>,
 ) -> Result<RoughStage, McError> {
     use rayon::prelude::*;
     let moments: Vec<PassMoments> = crossings
@@ -192,13 +209,23 @@ pub fn roughness_stage(
             .and_then(|c| c.1);
         let o = obs(&|c| c.0.place_id == *id);
         if let Some(f) = fit_k(&o, cfg.bootstrap, cfg.seed + 1000 + i as u64) {
-            let sev = severity_of_k(f.k, &fitted);
+            let surface = spectra
+                .and_then(|m| m.get(*id))
+                .and_then(|s| fit_surface_k(s, cfg.bootstrap, cfg.seed + 2000 + i as u64));
+            let (k, ci95, k_method) = match &surface {
+                Some(s) => (s.k, s.ci95, KMethod::Spectrum),
+                None => (f.k, f.ci95, KMethod::Awz),
+            };
+            let sev = severity_of_k(k, &fitted);
             out.crossings.insert(
                 id.to_string(),
                 CrossingFit {
-                    k: f.k,
-                    ci95: f.ci95,
-                    iso_class: f.iso_class,
+                    k,
+                    ci95,
+                    k_method,
+                    k_awz: Some(f.k),
+                    k_awz_ci95: Some(f.ci95),
+                    iso_class: IsoClass::of_gd_n0(gd_n0_from_k(k)).letter().to_string(),
                     agrees: rated.map(|c| c == sev),
                     severity: sev,
                     severity_catalog: rated,
@@ -227,9 +254,17 @@ pub fn refit_roughness(
 ) -> Result<Calibration, McError> {
     let params = &cal.vehicle_params;
     let inp = collect_inputs(data, catalog, Some(&params.seat_model()));
-    let (obs, panels) = modelled_passes(&inp, params, cfg.seed);
+    let (obs, panels, spectra) = modelled_passes(&inp, params, cfg.seed);
     let ext = cal.model.clone().unwrap_or(Extension::None);
-    let mut rough = roughness_stage(&obs, params, &k_model(&ext), cfg, &cal.roughness)?;
+    let base = ext == Extension::None;
+    let mut rough = roughness_stage(
+        &obs,
+        params,
+        &k_model(&ext),
+        cfg,
+        &cal.roughness,
+        base.then_some(&spectra),
+    )?;
     for (id, f) in rough.crossings.iter_mut() {
         f.panel = panels.get(id).cloned();
     }
@@ -291,12 +326,14 @@ mod tests {
             &Extension::None,
             &RefitConfig::default(),
             &prior,
+            None,
         )
         .unwrap();
         assert_eq!(r.unfitted, Severity::ALL);
         assert_eq!(r.classes, prior);
         assert!(r.crossings.is_empty());
-        let (rated, panels) = modelled_passes(&Inputs::default(), &QuarterCarParams::default(), 1);
-        assert!(rated.is_empty() && panels.is_empty());
+        let (rated, panels, spectra) =
+            modelled_passes(&Inputs::default(), &QuarterCarParams::default(), 1);
+        assert!(rated.is_empty() && panels.is_empty() && spectra.is_empty());
     }
 }

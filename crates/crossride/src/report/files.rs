@@ -72,6 +72,7 @@ pub fn crossings_csv_header() -> String {
         "k_ci95_lo",
         "k_ci95_hi",
         "k_source",
+        "k_model",
         "passes_used",
         "passes_rejected",
     ]
@@ -109,6 +110,7 @@ fn crossing_row(c: &CrossingReport) -> String {
         opt(c.k_ci95.map(|x| x[0]), 4),
         opt(c.k_ci95.map(|x| x[1]), 4),
         c.k_source.as_str().to_string(),
+        opt(c.k_model, 4),
         c.passes_used.to_string(),
         c.passes_rejected.to_string(),
     ];

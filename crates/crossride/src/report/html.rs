@@ -91,7 +91,7 @@ pub fn crossing_figure(c: &CrossingReport) -> Figure {
             .collect();
         series.push(band);
         series.push(Series::new(
-            &format!("model mean (k {:.2})", c.k.unwrap_or(f64::NAN)),
+            &format!("model mean (k {:.2})", c.k_model.unwrap_or(f64::NAN)),
             Style::Line,
             xs.clone(),
             c.model.iter().map(|m| m.awz_mean_mps2).collect(),
@@ -538,7 +538,21 @@ fn crossing_html(c: &CrossingReport) -> String {
             (Some(k), Some([a, b])) => format!("{k:.3} [{a:.3}, {b:.3}]"),
             _ => "–".into(),
         },
-        esc(c.k_source.as_str()),
+        {
+            let method = c.k_method.map_or(String::new(), |m| {
+                format!(", from its {}", match m {
+                    crate::calibrate::surface_k::KMethod::Spectrum => "spectrum",
+                    crate::calibrate::surface_k::KMethod::Awz => "a_wz",
+                })
+            });
+            let model = match (c.k_model, c.k) {
+                (Some(m), Some(k)) if (m - k).abs() > 5e-4 => {
+                    format!("; the model rides it as measured at k {m:.3}")
+                }
+                _ => String::new(),
+            };
+            esc(&format!("{}{method}{model}", c.k_source.as_str()))
+        },
         c.iso_class.as_deref().unwrap_or("–"),
         c.passes_used,
         c.passes_rejected,

@@ -210,7 +210,9 @@ fn model_point(
     Ok((s.mean, s.sd, ends))
 }
 
-/// The k of a crossing: its own fit, else its rated class's, else none.
+/// The k a crossing's model is simulated with: its own a_wz match (see
+/// [`crate::calibrate::roughness_stage::CrossingFit::model_k`]), else its
+/// rated class's, else none.
 fn k_of(
     id: &str,
     rated: Option<Severity>,
@@ -220,7 +222,8 @@ fn k_of(
         return (None, None, KSource::None);
     };
     if let Some(f) = cal.crossings.get(id) {
-        return (Some(f.k), Some(f.ci95), KSource::Crossing);
+        let (k, ci) = f.model_k();
+        return (Some(k), Some(ci), KSource::Crossing);
     }
     match rated.and_then(|r| cal.roughness.get(&r)) {
         Some(f) => (Some(f.k), Some(f.ci95), KSource::SeverityClass),
@@ -306,8 +309,12 @@ pub fn crossing_report(
         estimated_severity: fit.map(|f| f.severity),
         severity_agrees: fit.and_then(|f| f.agrees),
         rated_severity: rated,
-        k,
-        k_ci95: k_ci,
+        // the surface's k where the crossing has its own; the model's
+        // beside it
+        k: fit.map(|f| f.k).or(k),
+        k_ci95: fit.map(|f| f.ci95).or(k_ci),
+        k_method: fit.map(|f| f.k_method),
+        k_model: k,
         k_source: src,
         iso_class: fit.map(|f| f.iso_class.clone()).or_else(|| {
             k.map(|k| {
@@ -443,6 +450,8 @@ mod tests {
             severity_agrees: None,
             k: None,
             k_ci95: None,
+            k_method: None,
+            k_model: None,
             k_source: KSource::None,
             iso_class: None,
             passes_used: 0,

@@ -197,10 +197,18 @@ pub struct CrossingReport {
     pub estimated_severity: Option<Severity>,
     /// Does the estimate agree with the rating?
     pub severity_agrees: Option<bool>,
-    /// ISO 8608 roughness k of the crossing (the calibration's fit).
+    /// ISO 8608 roughness k of the crossing's surface (the calibration's
+    /// fit), or its rated class's.
     pub k: Option<f64>,
     /// 95 % interval of k.
     pub k_ci95: Option<[f64; 2]>,
+    /// How the crossing's own k was found (null: not its own).
+    pub k_method: Option<crate::calibrate::surface_k::KMethod>,
+    /// The k the model curve and the advisory are simulated with: the one
+    /// at which the model rides this crossing as its passes were measured
+    /// (one surface's a_wz lies about 11 % from the mean of all surfaces
+    /// of its k), or the rated class's.
+    pub k_model: Option<f64>,
     /// Where k comes from.
     pub k_source: KSource,
     /// ISO 8608 class of k.
