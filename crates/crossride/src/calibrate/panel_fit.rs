@@ -548,7 +548,7 @@ pub fn fit_panel_reps(
     seed: u64,
     reps: usize,
 ) -> Option<PanelFit> {
-    fit_panel_spectrum(passes, params, k, seed, reps).map(|(f, _)| f)
+    fit_panel_with(passes, params, k, seed, reps, false).map(|(f, _)| f)
 }
 
 /// [`fit_panel_reps`], and the residual spectra of the passes it used
@@ -559,6 +559,19 @@ pub fn fit_panel_spectrum(
     k: f64,
     seed: u64,
     reps: usize,
+) -> Option<(PanelFit, SurfaceSpectrum)> {
+    fit_panel_with(passes, params, k, seed, reps, true)
+}
+
+/// The panel fit; the spectra only when `spectra` (the diagnosis's
+/// held-out fits need none), else empty.
+fn fit_panel_with(
+    passes: &[(&CrossingPass, &Segment)],
+    params: &QuarterCarParams,
+    k: f64,
+    seed: u64,
+    reps: usize,
+    spectra: bool,
 ) -> Option<(PanelFit, SurfaceSpectrum)> {
     type Bases = Vec<[[Vec<Complex64>; 2]; 2]>;
     let (first, _) = passes.first()?;
@@ -622,7 +635,11 @@ pub fn fit_panel_spectrum(
         known = Some(fit);
     }
     let (mut fit, prepared, bases) = out?;
-    let spectrum = surface_spectrum(&prepared, &c, &fit, &veh, k, &mut planner);
+    let spectrum = if spectra {
+        surface_spectrum(&prepared, &c, &fit, &veh, k, &mut planner)
+    } else {
+        SurfaceSpectrum::default()
+    };
     if reps == 0 {
         fit.start_ci95_m = [f64::NAN; 2];
         fit.end_ci95_m = [f64::NAN; 2];
