@@ -140,22 +140,14 @@ fn a_replay_at_20x_records_the_same_capture() {
     assert!(summary["gaps"].as_array().unwrap().is_empty(), "{summary}");
     // /gps/fix: each epoch's fix written as it completed, the same
     // messages convert writes from the source
-    let fix_payloads = |bytes: &[u8]| -> Vec<Vec<u8>> {
-        mcap::MessageStream::new(bytes)
-            .unwrap()
-            .map(|m| m.unwrap())
-            .filter(|m| m.channel.topic == "/gps/fix")
-            .map(|m| m.data.into_owned())
-            .collect()
-    };
     let converted = crossride::capture::write_mcap_bytes(
         &src,
         &crossride::capture::mcap_write::McapWriteOptions::default(),
     )
     .unwrap();
     let (want, have) = (
-        fix_payloads(&converted),
-        fix_payloads(&std::fs::read(&out).unwrap()),
+        fix_messages(&converted),
+        fix_messages(&std::fs::read(&out).unwrap()),
     );
     assert!(want.len() > 200, "{}", want.len());
     assert_eq!(want.len(), have.len());

@@ -122,6 +122,33 @@ pub fn interpolate_at(x: &[f64], pos: f64) -> f64 {
     }
 }
 
+/// Seeded bootstrap 95 % interval of an estimate over `n` items: `boot`
+/// resamples of `n` indices drawn with replacement from `rng`, `estimate`
+/// of each, the 2.5 and 97.5 percentiles; `[at, at]` with fewer than two
+/// resamples.
+pub fn bootstrap_ci95(
+    n: usize,
+    boot: usize,
+    rng: &mut crate::rng::Stream,
+    at: f64,
+    mut estimate: impl FnMut(&[usize]) -> f64,
+) -> [f64; 2] {
+    let mut ks: Vec<f64> = (0..boot)
+        .map(|_| {
+            let idx: Vec<usize> = (0..n)
+                .map(|_| (rng.uniform() * n as f64) as usize % n)
+                .collect();
+            estimate(&idx)
+        })
+        .collect();
+    ks.sort_by(f64::total_cmp);
+    if ks.len() >= 2 {
+        [percentile_sorted(&ks, 2.5), percentile_sorted(&ks, 97.5)]
+    } else {
+        [at, at]
+    }
+}
+
 /// Percentile `q` (0–100) of sorted data, linear interpolation between order
 /// statistics (numpy `percentile` default).
 pub fn percentile_sorted(s: &[f64], q: f64) -> f64 {

@@ -389,23 +389,10 @@ pub fn fit_k(obs: &[(f64, &PassMoments)], boot: usize, seed: u64) -> Option<KFit
         return None;
     }
     let k = best_k(obs);
-    let mut ks = Vec::with_capacity(boot);
-    let mut s = Stream::new(seed, 0);
-    for _ in 0..boot {
-        let sample: Vec<(f64, &PassMoments)> = (0..obs.len())
-            .map(|_| obs[(s.uniform() * obs.len() as f64) as usize % obs.len()])
-            .collect();
-        ks.push(best_k(&sample));
-    }
-    ks.sort_by(f64::total_cmp);
-    let ci95 = if ks.len() >= 2 {
-        [
-            crate::stats::percentile_sorted(&ks, 2.5),
-            crate::stats::percentile_sorted(&ks, 97.5),
-        ]
-    } else {
-        [k, k]
-    };
+    let ci95 = crate::stats::bootstrap_ci95(obs.len(), boot, &mut Stream::new(seed, 0), k, |idx| {
+        let sample: Vec<(f64, &PassMoments)> = idx.iter().map(|&i| obs[i]).collect();
+        best_k(&sample)
+    });
     let gd = crate::road::iso8608::gd_n0_from_k(k);
     Some(KFit {
         k,

@@ -124,23 +124,10 @@ pub fn fit_surface_k(s: &SurfaceSpectrum, boot: usize, seed: u64) -> Option<Surf
     }
     let k = best_k(&passes, s.k_ref);
     let mut rng = Stream::new(seed ^ 0x7370_6563, 0);
-    let mut ks: Vec<f64> = (0..boot)
-        .map(|_| {
-            let sample: Vec<&[SpectrumBin]> = (0..passes.len())
-                .map(|_| passes[(rng.uniform() * passes.len() as f64) as usize % passes.len()])
-                .collect();
-            best_k(&sample, s.k_ref)
-        })
-        .collect();
-    ks.sort_by(f64::total_cmp);
-    let ci95 = if ks.len() >= 2 {
-        [
-            crate::stats::percentile_sorted(&ks, 2.5),
-            crate::stats::percentile_sorted(&ks, 97.5),
-        ]
-    } else {
-        [k, k]
-    };
+    let ci95 = crate::stats::bootstrap_ci95(passes.len(), boot, &mut rng, k, |idx| {
+        let sample: Vec<&[SpectrumBin]> = idx.iter().map(|&i| passes[i]).collect();
+        best_k(&sample, s.k_ref)
+    });
     Some(SurfaceK {
         k,
         ci95,
