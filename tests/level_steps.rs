@@ -3,9 +3,10 @@
 //! steps beside k from its passes, never seeing the truth file. Only this
 //! test compares.
 //!
-//! The bounds are what the estimator reaches today on these days (issue
-//! #18 asks for ±5 mm and ±0.15 in k, which it does not reach at every
-//! crossing; docs/calibrate.md gives the figures).
+//! The step bounds are what the estimator reaches today on these days
+//! (issue #18 asks for ±5 mm, which it does not reach at every crossing;
+//! docs/calibrate.md gives the figures); k at a stepped crossing is held
+//! to the issue's ±0.15.
 mod common;
 use crossride::calibrate::calibration::calibrate;
 use crossride::calibrate::record::CalibrateConfig;
