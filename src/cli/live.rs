@@ -176,9 +176,7 @@ pub fn run_record(a: RecordArgs) -> CliResult {
             _ = tokio::signal::ctrl_c() => "SIGINT",
             _ = sigterm() => "SIGTERM",
             w = watch_idle => w,
-            _ = writer_done.notified() => {
-                if synced.storage_full() { "disk_full" } else { "write_failed" }
-            }
+            _ = writer_done.notified() => write_stop(&synced),
         };
         event(
             json,
@@ -443,11 +441,9 @@ fn write_loop(
         }
         gaps_seen = gaps.len();
         let w = rec.take_written();
+        status.sentences(&w.nmea);
         if let Some(t) = w.blocks.last().map(|b| b.t0_s) {
-            status.sentences(&w.nmea);
             status.tick(t, rec.stats(), ahead_of.as_ref(), json);
-        } else {
-            status.sentences(&w.nmea);
         }
         feed_passes(&passes, &rec, &mut header_sent, w);
     }
@@ -594,6 +590,16 @@ fn pass_loop(
     }
 }
 
+/// Why a recording whose writer ended stopped: the disk filled, or
+/// another write failed.
+fn write_stop(synced: &crossride::capture::live::SyncState) -> &'static str {
+    if synced.storage_full() {
+        "disk_full"
+    } else {
+        "write_failed"
+    }
+}
+
 /// A recording whose writes failed (the disk filled, or worse): the file
 /// cut back to its last synced chunk and closed as a valid MCAP without a
 /// summary, the summary said from what the file then holds, and a gap from
@@ -607,11 +613,7 @@ fn cut_short(
     json: bool,
 ) -> CliResult {
     let name = path.display().to_string();
-    let why = if synced.storage_full() {
-        "disk_full"
-    } else {
-        "write_failed"
-    };
+    let why = write_stop(synced);
     let len = synced.synced_len();
     let sealed = if len == 0 {
         // not one chunk reached the disk: there is nothing to keep
@@ -821,9 +823,12 @@ async fn connect(url: &str) -> Result<Box<dyn AsyncRead + Unpin + Send>, String>
         return Ok(Box::new(port));
     }
     Err(format!(
-        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT, serial:///dev/PORT?baud=N or -)"
+        "{url}: not a source this recorder reads ({SOURCES})"
     ))
 }
+
+/// The sources `record` reads, for the messages that refuse another.
+const SOURCES: &str = "tcp://HOST:PORT, gpsd://HOST:PORT, serial:///dev/PORT?baud=N or -";
 
 /// Refuse a source URL that could never connect, before anything starts.
 fn check_source(url: &str) -> Result<(), String> {
@@ -842,7 +847,7 @@ fn check_source(url: &str) -> Result<(), String> {
         }
     }
     Err(format!(
-        "{url}: not a source this recorder reads (tcp://HOST:PORT, gpsd://HOST:PORT, serial:///dev/PORT?baud=N or -)"
+        "{url}: not a source this recorder reads ({SOURCES})"
     ))
 }
 

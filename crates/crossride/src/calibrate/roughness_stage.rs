@@ -19,7 +19,7 @@ use super::roughness::{
 };
 use super::surface_k::{fit_surface_k, KMethod, SurfaceSpectrum};
 use crate::places::{Catalog, Severity};
-use crate::road::iso8608::{gd_n0_from_k, IsoClass};
+use crate::road::iso8608::IsoClass;
 use crate::vehicle::extended::Extension;
 use crate::vehicle::QuarterCarParams;
 use std::collections::BTreeMap;
@@ -225,7 +225,7 @@ pub fn roughness_stage(
                     k_method,
                     k_awz: Some(f.k),
                     k_awz_ci95: Some(f.ci95),
-                    iso_class: IsoClass::of_gd_n0(gd_n0_from_k(k)).letter().to_string(),
+                    iso_class: IsoClass::of_k(k).letter().to_string(),
                     agrees: rated.map(|c| c == sev),
                     severity: sev,
                     severity_catalog: rated,
