@@ -13,6 +13,7 @@ use std::process::ExitCode;
 pub mod calibrate;
 pub mod comfort;
 pub mod diagnose;
+pub mod extract;
 pub mod gps;
 pub mod ingest;
 pub mod live;
@@ -147,6 +148,8 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// A field day's survey: passes, calibration, per-crossing severity and advisory, reports.
     Survey(survey::SurveyArgs),
+    /// The survey's map step: each capture's passes and the record they need, as a pass extract.
+    Extract(extract::ExtractArgs),
     /// What the calibrated simulation gets wrong, its cause, the extended model and its gain.
     Diagnose(diagnose::DiagnoseArgs),
     /// Record the logger's and the receiver's live streams into a capture (crash-safe MCAP).
@@ -285,6 +288,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::ReplicatePaper(a) => sim::run_replicate(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Survey(a) => survey::run_survey(a),
+        Command::Extract(a) => extract::run_extract(a),
         Command::Diagnose(a) => diagnose::run_diagnose(a),
         Command::Record(a) => live::run_record(a),
         Command::Replay(a) => live::run_replay(a),

@@ -23,8 +23,17 @@ use std::time::Duration;
 #[derive(Debug, Args)]
 pub struct SurveyArgs {
     /// Captures: `.mcap` files, `NAME.accel.csv` paths or `NAME` stems.
-    #[arg(required = true)]
+    #[arg(
+        required_unless_present = "from_extracts",
+        conflicts_with = "from_extracts"
+    )]
     pub captures: Vec<String>,
+    /// The reduce step alone: survey the pass extracts (`crossride extract`)
+    /// in this folder, every `*.extract.mcap` in file-name order, instead of
+    /// reading captures. The same report as `survey` over the captures in
+    /// that order.
+    #[arg(long, value_name = "DIR")]
+    pub from_extracts: Option<String>,
     /// The GeoJSON catalogue of crossings and bumps.
     #[arg(long)]
     pub catalog: String,
@@ -191,7 +200,32 @@ fn input_files(a: &SurveyArgs) -> Vec<PathBuf> {
         .chain(&a.calibration)
         .chain(&a.model)
         .collect();
-    super::input_files(&a.captures, &extra)
+    let mut files = super::input_files(&a.captures, &extra);
+    if let Some(dir) = &a.from_extracts {
+        files.extend(extract_files(dir).unwrap_or_default());
+    }
+    files
+}
+
+/// The extracts of `--from-extracts DIR`, in file-name order.
+///
+/// # Errors
+/// [`CliError`] (exit 2) when the folder cannot be listed or holds none.
+pub fn extract_files(dir: &str) -> Result<Vec<PathBuf>, CliError> {
+    let suffix = crossride::survey::extract::EXTRACT_SUFFIX;
+    let list = std::fs::read_dir(dir)
+        .map_err(|e| CliError::input(format!("--from-extracts {dir}: {e}")))?;
+    let mut files: Vec<PathBuf> = list
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.to_string_lossy().ends_with(suffix))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(CliError::input(format!(
+            "--from-extracts {dir}: no *{suffix} file in it (write them with `crossride extract`)"
+        )));
+    }
+    Ok(files)
 }
 
 /// Refuse an `--out` the report would damage something in: empty (the
@@ -276,7 +310,14 @@ pub fn survey(a: &SurveyArgs) -> Result<(Survey, Vec<PathBuf>), CliError> {
         on: planned.progress,
         bar: None,
     };
-    let r = crossride::survey::run(&planned.survey, &mut bars).map_err(CliError::bad_input)?;
+    let r = match &a.from_extracts {
+        Some(dir) => {
+            let files = extract_files(dir)?;
+            crossride::survey::run_from_extracts(&planned.survey, &files, &mut bars)
+        }
+        None => crossride::survey::run(&planned.survey, &mut bars),
+    }
+    .map_err(CliError::bad_input)?;
     bars.spinner("writing", "report files");
     let files = write_all(std::path::Path::new(&a.out), &r).map_err(CliError::failed)?;
     bars.finish();

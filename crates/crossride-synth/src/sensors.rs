@@ -138,6 +138,7 @@ pub fn log_blocks(
         if !open || i % BLOCK_LEN == 0 {
             blocks.push(Block {
                 t0_s: i as f64 / 1000.0,
+                first_index: 0,
                 t0_text: format!("{:.3}", i as f64 / 1000.0),
                 seat_v: Vec::with_capacity(BLOCK_LEN),
                 floor_v: Vec::with_capacity(BLOCK_LEN),

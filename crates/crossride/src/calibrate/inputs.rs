@@ -15,10 +15,10 @@ use crate::road::geometry::{Bump, Crossing};
 use serde::Deserialize;
 
 /// Seconds of record filtered before a crossing window (Wk settling).
-const STAT_PRE_S: f64 = 5.0;
+pub const STAT_PRE_S: f64 = 5.0;
 /// Seconds of record kept after a crossing window: the panel fit sees the
 /// response to the exit step decay.
-const STAT_POST_S: f64 = 0.5;
+pub const STAT_POST_S: f64 = 0.5;
 
 /// A capture and the passes found in it.
 #[derive(Clone, Copy, Debug)]

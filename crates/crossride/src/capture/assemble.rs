@@ -407,6 +407,7 @@ impl Assembler {
         floor_v.extend_from_slice(run.floor_v);
         self.blocks.push(Block {
             t0_s: run.t0_s,
+            first_index: 0,
             t0_text: run.t0_text.to_string(),
             seat_v,
             floor_v,

@@ -202,7 +202,7 @@ impl DamageEntry {
 }
 
 /// Totals of a ledger.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default, serde::Deserialize)]
 pub struct DamageTotals {
     /// Samples lost, counted exactly.
     pub samples_lost_exact: u64,

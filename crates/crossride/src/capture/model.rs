@@ -13,7 +13,9 @@ use std::collections::BTreeMap;
 pub const G_MPS2: f64 = 9.80665;
 
 /// Which accelerometer a series comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ChannelName {
     /// The seat-pad accelerometer (ISO 2631-1 seat surface).
@@ -33,7 +35,7 @@ impl ChannelName {
 }
 
 /// Calibration constants of one accelerometer, from the capture's metadata.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sensor {
     /// Calibrated sensitivity, mV/g.
     pub sensitivity_mv_per_g: f64,
@@ -84,7 +86,7 @@ impl Sensor {
 }
 
 /// Capture-wide metadata (the CSV header / the `crossride.capture` record).
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Metadata {
     /// `logger_start_utc` exactly as written (RFC 3339 text).
     pub logger_start_utc: String,
@@ -102,7 +104,7 @@ pub struct Metadata {
 }
 
 /// One NMEA line as the logger recorded it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NmeaLine {
     /// Logger stamp, seconds since logging started (None for a plain log).
     pub t_s: Option<f64>,
@@ -175,13 +177,22 @@ pub enum NumFormat {
 
 /// A contiguous run of samples on the logger clock.
 ///
-/// Sample `i` is at `t0_s + i / rate` (rate from [`Metadata::sample_rate_hz`]).
-/// Its stamp text is `t0_text` for `i = 0`, else that time written with the
-/// decimals of `t0_text` (Shortest when `t0_text` is not plain fixed-point).
+/// Sample `i` is at `t0_s + (first_index + i) / rate` (rate from
+/// [`Metadata::sample_rate_hz`]; `first_index` is 0 in every capture read
+/// or recorded). Its stamp text is `t0_text` for `i = 0`, else that time
+/// written with the decimals of `t0_text` (Shortest when `t0_text` is not
+/// plain fixed-point).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Block {
-    /// Logger time of the first sample, s.
+    /// Logger time of the run's sample 0, s (the block's first sample when
+    /// `first_index` is 0).
     pub t0_s: f64,
+    /// Index in its run of the block's first sample: nonzero only in a
+    /// stretch a pass extract kept ([`crate::survey::extract`]). The extract
+    /// keeps the run's `t0_s` and this index rather than the stretch's own
+    /// start time, so that a segment cut from it is bit for bit the one cut
+    /// from the whole run ([`Capture::segment_each_mps2`]).
+    pub first_index: usize,
     /// The first sample's stamp as written (CSV text or the JSON number), kept
     /// for lossless conversion; empty when unknown (writers then use 3 decimals).
     pub t0_text: String,

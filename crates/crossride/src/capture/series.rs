@@ -39,12 +39,14 @@ impl Capture {
         }
         let fs = self.rate_hz();
         self.blocks.iter().find_map(|b| {
+            // indices in the block's run (see `Block::first_index`)
             let i0 = ((t_a_s - b.t0_s) * fs).floor();
             let i1 = ((t_b_s - b.t0_s) * fs).ceil();
-            if i0 < 0.0 || i1 as usize >= b.len() {
+            let first = b.first_index;
+            if i0 < first as f64 || i1 as usize >= first + b.len() {
                 return None;
             }
-            let r = i0 as usize..i1 as usize;
+            let r = i0 as usize - first..i1 as usize - first;
             let cut = |sensor: &Option<Sensor>, v: &[f64]| {
                 let (sensor, v) = (sensor.as_ref()?, v.get(r.clone())?);
                 Some(v.iter().map(|&x| sensor.to_mps2(x) - G_MPS2).collect())
@@ -120,7 +122,9 @@ impl Capture {
         let rate = self.meta.sample_rate_hz;
         let mut out = Vec::with_capacity(self.samples());
         for b in &self.blocks {
-            out.extend((0..b.len()).map(|i| super::assemble::sample_time(b.t0_s, i, rate)));
+            out.extend(
+                (0..b.len()).map(|i| super::assemble::sample_time(b.t0_s, b.first_index + i, rate)),
+            );
         }
         out
     }
@@ -131,7 +135,8 @@ impl Capture {
         match (self.blocks.first(), self.blocks.last()) {
             (Some(a), Some(b)) => {
                 let rate = self.meta.sample_rate_hz;
-                super::assemble::sample_time(b.t0_s, b.len(), rate) - a.t0_s
+                super::assemble::sample_time(b.t0_s, b.first_index + b.len(), rate)
+                    - super::assemble::sample_time(a.t0_s, a.first_index, rate)
             }
             _ => 0.0,
         }

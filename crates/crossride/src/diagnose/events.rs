@@ -19,9 +19,9 @@ use crate::vehicle::extended::ModelSpec;
 use crate::vehicle::Outputs;
 
 /// Seconds of record before the window start.
-const PRE_S: f64 = 4.0;
+pub const PRE_S: f64 = 4.0;
 /// Seconds of record after the window end.
-const POST_S: f64 = 1.2;
+pub const POST_S: f64 = 1.2;
 /// Longest rear-axle distance whose echo the analysis range must hold, m.
 pub const ECHO_MAX_M: f64 = 4.0;
 /// Largest per-event time refinement of the base model, samples.

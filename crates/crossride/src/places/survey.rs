@@ -40,7 +40,7 @@ pub struct PassConfig {
 }
 
 /// A value with its 95 % confidence interval (null when not estimable).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Estimate {
     /// Value.
     pub value: Option<f64>,
@@ -49,7 +49,7 @@ pub struct Estimate {
 }
 
 /// One pass through one place.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct PassRecord {
     /// Capture source.
     pub capture: String,
@@ -119,7 +119,7 @@ pub struct PassRecord {
 }
 
 /// Per-capture results.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct CaptureSummary {
     /// Capture source.
     pub capture: String,
@@ -195,7 +195,7 @@ impl CaptureSummary {
 /// the GPS speeds around the crossing passes (the driver holds a target
 /// there): for a random walk sampled each second with white noise,
 /// `E[Δv²] = 2r + D` and `E[(Δ²v)²] = 6r + 2D`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SpeedNoise {
     /// Speed diffusion D, m²/s³.
     pub wander_m2ps3: f64,

@@ -11,9 +11,15 @@
 //! | [`crossings`] | per crossing: measured a_wz by speed, the model curve, the advisory, the ranking |
 //! | [`traces`] | bump passes measured against simulated |
 //! | [`completeness`] | rejected passes, places never driven, what is [`Missing`] |
+//! | [`extract`] | the map step: a capture's passes and the stretches of record they need, as a file |
+//!
+//! [`run`] is the map step over every capture and the reduce step in one
+//! process; [`run_from_extracts`] is the reduce step alone, over extracts
+//! the map step wrote anywhere. The two give the same survey.
 
 pub mod completeness;
 pub mod crossings;
+pub mod extract;
 pub mod record;
 pub mod traces;
 
@@ -29,7 +35,7 @@ use crate::calibrate::CalibrateError;
 use crate::capture::Capture;
 use crate::diagnose::{diagnose, DiagnoseConfig};
 use crate::places::{
-    analyze, unreached, CaptureSummary, Catalog, CatalogError, PassConfig, PassRecord, PlaceType,
+    unreached, CaptureSummary, Catalog, CatalogError, PassConfig, PassRecord, PlaceType,
 };
 use crate::vehicle::extended::Extension;
 use std::collections::BTreeMap;
@@ -129,6 +135,9 @@ pub enum SurveyError {
     /// The calibration file could not be read.
     #[error(transparent)]
     Calibration(#[from] CalibrateError),
+    /// A pass extract could not be read, or was made with another catalogue.
+    #[error(transparent)]
+    Extract(#[from] extract::ExtractError),
 }
 
 /// Times the stages and tells the front end.
@@ -171,40 +180,40 @@ fn duration_s(c: &Capture) -> Option<f64> {
 /// A capture read, with its passes and summary.
 type Analysed = (Capture, Vec<PassRecord>, CaptureSummary);
 
-/// Read every capture and find its passes; an unreadable one is an entry
-/// with its error.
-fn read_all(
+/// The map step over every capture, in order (an unreadable one is an
+/// extract with its error).
+fn map_all(
     paths: &[String],
     cfg_read: &crate::capture::ReadOptions,
     catalog: &Catalog,
+    catalog_crc32: u32,
     stages: &mut Stages,
-) -> (Vec<Analysed>, Vec<CaptureEntry>) {
+) -> Vec<extract::PassExtract> {
+    paths
+        .iter()
+        .map(|path| {
+            stages.progress.item(&format!("reading {path}"), false);
+            let x = extract::map(path, cfg_read, catalog, catalog_crc32);
+            stages.progress.item(path, true);
+            x
+        })
+        .collect()
+}
+
+/// The extracts as the reduce uses them: the readable captures' records
+/// with their passes and summaries, and every capture's entry.
+fn unpack(extracts: Vec<extract::PassExtract>) -> (Vec<Analysed>, Vec<CaptureEntry>) {
     let mut caps = Vec::new();
     let mut entries = Vec::new();
-    for path in paths {
-        stages.progress.item(&format!("reading {path}"), false);
-        match crate::capture::read_with(path, cfg_read) {
-            Ok(cap) => {
-                stages.progress.item(&format!("passes in {path}"), false);
-                let (passes, summary) = analyze(&cap, catalog, &pass_config());
-                entries.push(CaptureEntry {
-                    path: path.clone(),
-                    read: true,
-                    error: summary.error.clone(),
-                    duration_s: duration_s(&cap),
-                    summary: Some(summary.clone()),
-                });
-                caps.push((cap, passes, summary));
-            }
-            Err(e) => entries.push(CaptureEntry {
-                path: path.clone(),
-                read: false,
-                error: Some(e.to_string()),
-                duration_s: None,
-                summary: None,
-            }),
+    for x in extracts {
+        if let (Some(record), Some(summary)) = (x.record, x.entry.summary.clone()) {
+            let summary = CaptureSummary {
+                closest_m: x.closest_m,
+                ..summary
+            };
+            caps.push((record, x.passes, summary));
         }
-        stages.progress.item(path, true);
+        entries.push(x.entry);
     }
     (caps, entries)
 }
@@ -278,18 +287,89 @@ fn diagnosis_entry(
 /// [`SurveyError`] when the catalogue or the calibration file cannot be
 /// read: nothing could be surveyed.
 pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, SurveyError> {
-    let catalog = Catalog::read(&cfg.catalog)?;
-    let given = match &cfg.calibration {
-        CalibrationSource::File { path, .. } => Some(Calibration::load(path)?),
-        CalibrationSource::Fit => None,
-    };
+    let (catalog, crc) = read_catalog(&cfg.catalog)?;
+    let given = given_calibration(cfg)?;
     let mut stages = Stages {
         progress,
         current: None,
         timings_s: BTreeMap::new(),
     };
     stages.begin(Stage::ReadAndPasses, Some(cfg.captures.len()), "captures");
-    let (caps, captures) = read_all(&cfg.captures, &cfg.read, &catalog, &mut stages);
+    let extracts = map_all(&cfg.captures, &cfg.read, &catalog, crc, &mut stages);
+    Ok(reduce(cfg, &catalog, given, extracts, stages))
+}
+
+/// The reduce step alone: the survey of the captures whose extracts
+/// (`crossride extract`, [`extract::map`]) are `paths`, in that order;
+/// `cfg.captures` and `cfg.read` are not used. The same survey as [`run`]
+/// over the captures in the same order.
+///
+/// # Errors
+/// [`SurveyError`] when the catalogue or the calibration file cannot be
+/// read, or an extract cannot be read or was made with another catalogue.
+pub fn run_from_extracts(
+    cfg: &SurveyConfig,
+    paths: &[std::path::PathBuf],
+    progress: &mut dyn Progress,
+) -> Result<Survey, SurveyError> {
+    let (catalog, crc) = read_catalog(&cfg.catalog)?;
+    let given = given_calibration(cfg)?;
+    let mut stages = Stages {
+        progress,
+        current: None,
+        timings_s: BTreeMap::new(),
+    };
+    stages.begin(Stage::ReadAndPasses, Some(paths.len()), "extracts");
+    let mut extracts = Vec::with_capacity(paths.len());
+    for p in paths {
+        stages
+            .progress
+            .item(&format!("reading {}", p.display()), false);
+        let x = extract::read(p)?;
+        if x.catalog_crc32 != crc {
+            return Err(extract::ExtractError::Catalog {
+                path: p.display().to_string(),
+                found: x.catalog_crc32,
+                wanted: crc,
+            }
+            .into());
+        }
+        extracts.push(x);
+        stages.progress.item(&p.display().to_string(), true);
+    }
+    Ok(reduce(cfg, &catalog, given, extracts, stages))
+}
+
+/// The catalogue and the CRC-32 of its file (what extracts are checked
+/// against).
+fn read_catalog(path: &str) -> Result<(Catalog, u32), SurveyError> {
+    let text = crate::safe_io::read_text(path).map_err(|e| CatalogError::NotCollection {
+        file: path.into(),
+        detail: format!("cannot read: {e}"),
+    })?;
+    Ok((
+        Catalog::parse(&text, path)?,
+        crc32fast::hash(text.as_bytes()),
+    ))
+}
+
+fn given_calibration(cfg: &SurveyConfig) -> Result<Option<Calibration>, SurveyError> {
+    Ok(match &cfg.calibration {
+        CalibrationSource::File { path, .. } => Some(Calibration::load(path)?),
+        CalibrationSource::Fit => None,
+    })
+}
+
+/// Everything after the map step: calibration, crossing models, bump
+/// traces, diagnosis, completeness.
+fn reduce(
+    cfg: &SurveyConfig,
+    catalog: &Catalog,
+    given: Option<Calibration>,
+    extracts: Vec<extract::PassExtract>,
+    mut stages: Stages,
+) -> Survey {
+    let (caps, captures) = unpack(extracts);
     let data = CaptureData::analysed(&caps);
     let passes: Vec<PassRecord> = caps
         .iter()
@@ -349,5 +429,5 @@ pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, Su
     survey.complete = survey.missing.is_empty();
     stages.end();
     survey.timings_s = stages.timings_s;
-    Ok(survey)
+    survey
 }

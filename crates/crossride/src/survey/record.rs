@@ -21,7 +21,7 @@ pub const ADVISORY_RULE: &str = "the highest speed v in 10-50 km/h such that a_w
 pub const PRIORITY_RULE: &str = "rank 1 is the most urgent: crossings by their 'fairly uncomfortable' advisory speed (advisory_kmh), lowest first (null counts as 0 km/h), then by the 'a little uncomfortable' advisory speed, lowest first, then by the model's a_wz at 30 km/h, highest first; crossings without a model come last, by their highest measured a_wz";
 
 /// One capture as the survey saw it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct CaptureEntry {
     /// The path given.
     pub path: String,

@@ -391,6 +391,7 @@ impl<W: Write + Seek> Recording<W> {
                 }
                 let block = Block {
                     t0_s: m.t0_s,
+                    first_index: 0,
                     t0_text: m.t0_text,
                     seat_v: m.seat_v,
                     floor_v: m.floor_v,

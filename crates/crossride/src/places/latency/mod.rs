@@ -91,7 +91,7 @@ pub struct PlaceGeom {
 }
 
 /// The latency from one kind of evidence alone.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SourceEstimate {
     /// Latency, s.
     pub latency_s: f64,
@@ -105,7 +105,7 @@ pub struct SourceEstimate {
 }
 
 /// The catalogue's error along the road at one place, as the passes see it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct PlaceOffset {
     /// Index of the place in the catalogue.
     pub place: usize,
@@ -117,7 +117,7 @@ pub struct PlaceOffset {
 }
 
 /// The odometer's error model, as the capture shows it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct OdometerFit {
     /// Error growth, m²/s.
     pub growth_m2ps: f64,
@@ -126,7 +126,7 @@ pub struct OdometerFit {
 }
 
 /// The fitted latency model of one capture.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct LatencyModel {
     /// Latency τ, s.
     pub latency_s: f64,

@@ -14,7 +14,7 @@ use super::solve::{solve, Rows, Solution};
 use serde::Serialize;
 
 /// The wander's size and memory, as the capture shows them.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Wander {
     /// Standard deviation of the position error per horizontal axis, m.
     pub sd_m: f64,
