@@ -312,31 +312,43 @@ pub fn run_from_extracts(
     paths: &[std::path::PathBuf],
     progress: &mut dyn Progress,
 ) -> Result<Survey, SurveyError> {
+    let mut extracts = Vec::with_capacity(paths.len());
+    for p in paths {
+        progress.item(&format!("reading {}", p.display()), false);
+        extracts.push((p.display().to_string(), extract::read(p)?));
+    }
+    run_on_extracts(cfg, extracts, progress)
+}
+
+/// [`run_from_extracts`] of extracts already decoded (each with the name
+/// its errors give it: a file, a task): what a cluster's reduce calls on
+/// the extracts its map tasks returned.
+///
+/// # Errors
+/// [`SurveyError`] when the catalogue or the calibration file cannot be
+/// read, or an extract was made with another catalogue.
+pub fn run_on_extracts(
+    cfg: &SurveyConfig,
+    extracts: Vec<(String, extract::PassExtract)>,
+    progress: &mut dyn Progress,
+) -> Result<Survey, SurveyError> {
     let (catalog, crc) = read_catalog(&cfg.catalog)?;
     let given = given_calibration(cfg)?;
+    if let Some((name, x)) = extracts.iter().find(|(_, x)| x.catalog_crc32 != crc) {
+        return Err(extract::ExtractError::Catalog {
+            path: name.clone(),
+            found: x.catalog_crc32,
+            wanted: crc,
+        }
+        .into());
+    }
     let mut stages = Stages {
         progress,
         current: None,
         timings_s: BTreeMap::new(),
     };
-    stages.begin(Stage::ReadAndPasses, Some(paths.len()), "extracts");
-    let mut extracts = Vec::with_capacity(paths.len());
-    for p in paths {
-        stages
-            .progress
-            .item(&format!("reading {}", p.display()), false);
-        let x = extract::read(p)?;
-        if x.catalog_crc32 != crc {
-            return Err(extract::ExtractError::Catalog {
-                path: p.display().to_string(),
-                found: x.catalog_crc32,
-                wanted: crc,
-            }
-            .into());
-        }
-        extracts.push(x);
-        stages.progress.item(&p.display().to_string(), true);
-    }
+    stages.begin(Stage::ReadAndPasses, Some(extracts.len()), "extracts");
+    let extracts = extracts.into_iter().map(|(_, x)| x).collect();
     Ok(reduce(cfg, &catalog, given, extracts, stages))
 }
 
