@@ -2,7 +2,8 @@
 # Build the Python package and run its tests, on a machine with only the
 # Rust toolchain and CPython (3.9 or later) with pip:
 #
-#   1. a venv in target/pyenv (reused when it exists; PYENV_DIR moves it),
+#   1. a venv in target/pyenv (reused when it exists; PYENV_DIR moves it,
+#      CARGO_TARGET_DIR moves it with the builds),
 #   2. maturin, numpy, pandas and pytest installed into it,
 #   3. the crossride binary built (the tests compare with its outputs),
 #   4. the package built by maturin (release, abi3 wheel) and installed,
@@ -14,7 +15,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 python=${PYTHON:-python3}
-venv=${PYENV_DIR:-$root/target/pyenv}
+target=${CARGO_TARGET_DIR:-$root/target}
+venv=${PYENV_DIR:-$target/pyenv}
 
 if [ ! -x "$venv/bin/python" ]; then
     if ! "$python" -m venv "$venv"; then
@@ -41,12 +43,12 @@ cargo build --release --locked --bin crossride
 
 # `maturin build` then pip: the wheel users get, installed as they would
 # install it (maturin develop would need the venv activated)
-rm -rf "$root/target/wheels/crossride-"*.whl
-(cd python && "$venv/bin/maturin" build --release --locked --interpreter "$py" --out "$root/target/wheels")
+rm -rf "$target/wheels/crossride-"*.whl
+(cd python && "$venv/bin/maturin" build --release --locked --interpreter "$py" --out "$target/wheels")
 "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
-    "$root"/target/wheels/crossride-*.whl
+    "$target"/wheels/crossride-*.whl
 
-export CROSSRIDE_BIN="$root/target/release/crossride"
+export CROSSRIDE_BIN="$target/release/crossride"
 status=0
 # from the tests' folder, so that `import crossride` finds the installed
 # package, not python/crossride without its native module

@@ -51,3 +51,16 @@ def test_survey_is_the_clis_report_json(cli, tmp_path):
     assert got == want
     assert got["format"] == "crossride survey report v1"
     assert len(got["passes"]) == 11 and got["crossings"]
+
+
+def test_a_survey_of_nothing_readable_is_partial_not_an_error(cli, tmp_path):
+    missing = str(tmp_path / "nowhere.mcap")
+    out = tmp_path / "report"
+    r = cli.run("survey", missing, "--catalog", DAY4_CATALOG, "--out", out, "--runs", "4", "--quiet")
+    assert r.returncode == 3, r.stderr  # the CLI's partial result
+    want = json.loads((out / "report.json").read_text())
+    with pytest.warns(crossride.CrossrideWarning, match="partial survey"):
+        got = crossride.survey(missing, DAY4_CATALOG, runs=4)
+    assert set(got.pop("timings_s")) == set(want.pop("timings_s"))
+    assert got == want and got["complete"] is False
+    assert got["captures"][0]["read"] is False and "nowhere.mcap" in got["captures"][0]["error"]

@@ -31,8 +31,10 @@ def test_long_calls_release_the_gil():
         worst, last, ticks = max(worst, now - last), now, ticks + 1
         time.sleep(0.001)
     th.join()
-    assert took[0] > 0.3, "the call is too short to tell"
-    assert worst < 0.1, f"this thread stalled {worst:.3f} s during a {took[0]:.2f} s call"
+    # held, the GIL would stall this thread for about the whole call; the
+    # bound leaves room for a busy machine's scheduling
+    assert took[0] > 0.5, "the call is too short to tell"
+    assert worst < took[0] / 4, f"this thread stalled {worst:.3f} s during a {took[0]:.2f} s call"
     assert ticks > 50
 
 
