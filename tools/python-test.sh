@@ -4,7 +4,8 @@
 #
 #   1. a venv in target/pyenv (reused when it exists; PYENV_DIR moves it,
 #      CARGO_TARGET_DIR moves it with the builds),
-#   2. maturin, numpy, pandas and pytest installed into it,
+#   2. maturin, numpy, pandas, pytest and dask[distributed] (the cluster
+#      test) installed into it,
 #   3. the crossride binary built (the tests compare with its outputs),
 #   4. the package built by maturin (release, abi3 wheel) and installed,
 #   5. pytest on python/tests.
@@ -37,9 +38,11 @@ py="$venv/bin/python"
 # lower bounds as in python/pyproject.toml; maturin 1.9.4 is the first to
 # set PYO3_BUILD_EXTENSION_MODULE, which PyO3 0.30 needs
 "$py" -m pip install --quiet --disable-pip-version-check \
-    "maturin>=1.9.4,<2" "numpy>=1.23" "pandas>=1.5" "pytest>=7"
+    "maturin>=1.9.4,<2" "numpy>=1.23" "pandas>=1.5" "pytest>=7" \
+    "dask[distributed]>=2023.1"
 
-cargo build --release --locked --bin crossride
+# the tests compare with the CLI's outputs; the cluster test synthesizes captures
+cargo build --release --locked --bin crossride --bin crossride-synth
 
 # `maturin build` then pip: the wheel users get, installed as they would
 # install it (maturin develop would need the venv activated)

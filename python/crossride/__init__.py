@@ -50,6 +50,8 @@ __all__ = [
     "calibrate",
     "diagnose",
     "survey",
+    "extract",
+    "survey_from_extracts",
     "evaluate",
     "awz",
     "vdv",
@@ -436,6 +438,95 @@ def survey(
             paths, _path(catalog, "catalog"), calibration=cal, runs=runs, seed=seed,
             model=_model(model), gps=None if gps is None else _path(gps, "gps"),
             columns=columns, device_at=device_at, imu_topic=imu_topic, fix_topic=fix_topic,
+        )
+    report = json.loads(text)
+    if not report.get("complete", True):
+        what = ", ".join(f"{m['what']} {m['which']}" for m in report.get("missing", []))
+        _warn([f"partial survey: missing {what}"])
+    return report
+
+
+def extract(
+    capture: PathLike,
+    catalog: PathLike,
+    *,
+    out: Optional[PathLike] = None,
+    gps: Optional[PathLike] = None,
+    columns: Union[None, str, Dict[str, str]] = None,
+    device_at: str = "floor",
+    imu_topic: Optional[str] = None,
+    fix_topic: Optional[str] = None,
+) -> Union[bytes, str]:
+    """The survey's map step on one capture, as ``crossride extract`` runs
+    it: the capture read, its passes found, and the stretches of record the
+    calibration and the diagnosis read kept, as a pass extract (the
+    ``crossride.extract/1`` MCAP file, docs/survey.md). Returns its bytes,
+    or with ``out`` writes them there (atomically, never over an existing
+    file) and returns the path. Captures are independent until the
+    calibration pools their passes, so this runs anywhere (a Dask task);
+    :func:`survey_from_extracts` is the reduce.
+
+    An unreadable capture still gives an extract (the reduce reports it as
+    the survey would) and a :class:`CrossrideWarning`.
+
+    Raises:
+        CatalogError: the catalogue cannot be read.
+        InputError: bad read options, ``out`` exists.
+    """
+    if isinstance(columns, dict):
+        columns = ",".join(f"{k}={v}" for k, v in columns.items())
+    if out is not None and os.path.lexists(out):
+        raise InputError(f"{os.fspath(out)}: exists: refusing to replace it", os.fspath(out))
+    data, error = _crossride.extract(
+        _path(capture, "capture"), _path(catalog, "catalog"),
+        gps=None if gps is None else _path(gps, "gps"), columns=columns,
+        device_at=device_at, imu_topic=imu_topic, fix_topic=fix_topic,
+    )
+    if error is not None:
+        _warn([f"{os.fspath(capture)}: {error}"])
+    if out is None:
+        return data
+    out = os.fspath(out)
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out)), prefix=".extract-")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        # link, not rename: an extract that appeared meanwhile is not replaced
+        os.link(tmp, out)
+    finally:
+        os.unlink(tmp)
+    return out
+
+
+def survey_from_extracts(
+    extracts: Sequence[Union[PathLike, bytes]],
+    catalog: PathLike,
+    *,
+    calibration: Union[None, PathLike, Dict[str, Any]] = None,
+    runs: int = 200,
+    seed: int = 2021,
+    model: Optional[Dict[str, Any]] = None,
+) -> Dict[str, Any]:
+    """The survey's reduce step, as ``crossride survey --from-extracts``
+    runs it: the dict ``report.json`` holds, for the extracts in the order
+    given (paths, or the bytes :func:`extract` returned). The same survey as
+    :func:`survey` over the captures in the same order.
+
+    Raises:
+        InputError: an extract cannot be read (its path or list index and
+            the place in it), or was made with another catalogue.
+        CatalogError: the catalogue cannot be read.
+
+    Warns:
+        CrossrideWarning: the survey is not complete.
+    """
+    items = [x if isinstance(x, bytes) else _path(x, "extracts") for x in extracts]
+    with _CalibrationFile(calibration) as cal:
+        text = _crossride.survey_from_extracts(
+            items, _path(catalog, "catalog"), calibration=cal, runs=runs, seed=seed,
+            model=_model(model),
         )
     report = json.loads(text)
     if not report.get("complete", True):

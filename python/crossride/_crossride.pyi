@@ -77,6 +77,25 @@ def survey(
     imu_topic: Optional[str] = None,
     fix_topic: Optional[str] = None,
 ) -> str: ...
+def extract(
+    capture: str,
+    catalog: str,
+    *,
+    gps: Optional[str] = None,
+    columns: Optional[str] = None,
+    device_at: str = "floor",
+    imu_topic: Optional[str] = None,
+    fix_topic: Optional[str] = None,
+) -> Tuple[bytes, Optional[str]]: ...
+def survey_from_extracts(
+    extracts: List[Union[str, bytes]],
+    catalog: str,
+    *,
+    calibration: Optional[str] = None,
+    runs: int = 200,
+    seed: int = 2021,
+    model: Optional[str] = None,
+) -> str: ...
 def evaluate(
     signal: npt.NDArray[np.float64],
     rate_hz: float,

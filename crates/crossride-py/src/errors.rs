@@ -86,3 +86,24 @@ pub fn calibration(e: &CalibrateError) -> PyErr {
         _ => input(e.to_string()),
     }
 }
+
+/// A pass extract that cannot be read or was made with another catalogue,
+/// as an [`InputError`] naming the extract (a file, or the list index of
+/// bytes) and the place in it.
+pub fn extract(e: &crossride::survey::extract::ExtractError) -> PyErr {
+    use crossride::survey::extract::ExtractError as X;
+    match e {
+        X::Io { path, .. } | X::Catalog { path, .. } => input_at(e.to_string(), path, None),
+        X::Format { path, place, .. } => input_at(e.to_string(), path, Some(place.clone())),
+    }
+}
+
+/// A survey that could not start, as the exception of its cause.
+pub fn survey(e: &crossride::survey::SurveyError) -> PyErr {
+    use crossride::survey::SurveyError as S;
+    match e {
+        S::Catalog(c) => catalog(c),
+        S::Calibration(c) => calibration(c),
+        S::Extract(x) => extract(x),
+    }
+}

@@ -532,6 +532,46 @@ fn diagnose(
     })
 }
 
+/// The survey's configuration as the CLI builds it (src/cli/survey.rs).
+#[allow(clippy::too_many_arguments)]
+fn survey_config(
+    captures: Vec<String>,
+    catalog: String,
+    calibration: Option<String>,
+    runs: usize,
+    seed: u64,
+    model: Option<String>,
+    read: ReadOptions,
+) -> PyResult<SurveyConfig> {
+    if runs < 4 {
+        return Err(errors::input(format!("runs {runs} must be at least 4")));
+    }
+    let ext = model.map(|m| extension(Some(m))).transpose()?;
+    let mut calibrate = CalibrateConfig {
+        seed,
+        ..CalibrateConfig::default()
+    };
+    if let Some(e) = &ext {
+        calibrate.model = e.clone();
+    }
+    let calibration = match calibration {
+        Some(path) => CalibrationSource::File { path, model: ext },
+        None => CalibrationSource::Fit,
+    };
+    Ok(SurveyConfig {
+        captures,
+        catalog,
+        calibration,
+        model: ModelConfig { runs, seed },
+        calibrate,
+        diagnose: DiagnoseConfig {
+            seed,
+            ..DiagnoseConfig::default()
+        },
+        read,
+    })
+}
+
 /// The whole survey (`crossride::survey::run`): `report.json`'s text.
 #[pyfunction]
 #[pyo3(signature = (captures, catalog, *, calibration=None, runs=200, seed=2021, model=None, gps=None, columns=None, device_at="floor", imu_topic=None, fix_topic=None))]
@@ -550,42 +590,106 @@ fn survey(
     imu_topic: Option<String>,
     fix_topic: Option<String>,
 ) -> PyResult<String> {
-    // the CLI's configuration (src/cli/survey.rs)
-    if runs < 4 {
-        return Err(errors::input(format!("runs {runs} must be at least 4")));
-    }
     if captures.is_empty() {
         return Err(errors::input("captures: at least one"));
     }
-    let ext = model.map(|m| extension(Some(m))).transpose()?;
-    let mut calibrate = CalibrateConfig {
-        seed,
-        ..CalibrateConfig::default()
-    };
-    if let Some(e) = &ext {
-        calibrate.model = e.clone();
+    let read = read_options(gps, columns, device_at, imu_topic, fix_topic)?;
+    let cfg = survey_config(captures, catalog, calibration, runs, seed, model, read)?;
+    py.detach(move || {
+        let r = crossride::survey::run(&cfg, &mut NoProgress).map_err(|e| errors::survey(&e))?;
+        Ok(crossride::report::files::report_json(&r))
+    })
+}
+
+/// The survey's map step on one capture (`crossride extract`): the pass
+/// extract's bytes (the `crossride.extract/1` MCAP file), and the
+/// capture's error when it could not be read or searched (its extract
+/// still carries it to the reduce, as the survey would report it).
+#[pyfunction]
+#[pyo3(signature = (capture, catalog, *, gps=None, columns=None, device_at="floor", imu_topic=None, fix_topic=None))]
+#[allow(clippy::too_many_arguments)]
+fn extract<'py>(
+    py: Python<'py>,
+    capture: String,
+    catalog: String,
+    gps: Option<String>,
+    columns: Option<String>,
+    device_at: &str,
+    imu_topic: Option<String>,
+    fix_topic: Option<String>,
+) -> PyResult<(Bound<'py, pyo3::types::PyBytes>, Option<String>)> {
+    use crossride::survey::extract as x;
+    let read = read_options(gps, columns, device_at, imu_topic, fix_topic)?;
+    let (bytes, error) = py.detach(move || {
+        let cat = Catalog::read(&catalog).map_err(|e| errors::catalog(&e))?;
+        let crc = x::catalog_crc32(&catalog)
+            .map_err(|e| errors::input_at(format!("{catalog}: {e}"), &catalog, None))?;
+        let e = x::map(&capture, &read, &cat, crc);
+        let bytes = x::to_mcap_bytes(&e).map_err(|e| errors::internal(e.to_string()))?;
+        Ok::<_, PyErr>((bytes, e.entry.error))
+    })?;
+    Ok((pyo3::types::PyBytes::new(py, &bytes), error))
+}
+
+/// The reduce step (`survey --from-extracts`): `report.json`'s text for
+/// the extracts in order, each a file path or the bytes [`extract`] gave.
+#[pyfunction]
+#[pyo3(signature = (extracts, catalog, *, calibration=None, runs=200, seed=2021, model=None))]
+fn survey_from_extracts(
+    py: Python<'_>,
+    extracts: Vec<Bound<'_, PyAny>>,
+    catalog: String,
+    calibration: Option<String>,
+    runs: usize,
+    seed: u64,
+    model: Option<String>,
+) -> PyResult<String> {
+    use crossride::survey::extract as x;
+    if extracts.is_empty() {
+        return Err(errors::input("extracts: at least one"));
     }
-    let calibration = match calibration {
-        Some(path) => CalibrationSource::File { path, model: ext },
-        None => CalibrationSource::Fit,
-    };
-    let cfg = SurveyConfig {
-        captures,
+    enum Src {
+        File(String),
+        Bytes(String, Vec<u8>),
+    }
+    let mut srcs = Vec::with_capacity(extracts.len());
+    for (i, e) in extracts.iter().enumerate() {
+        if let Ok(b) = e.cast::<pyo3::types::PyBytes>() {
+            srcs.push(Src::Bytes(format!("extracts[{i}]"), b.as_bytes().to_vec()));
+        } else if let Ok(p) = e.extract::<std::path::PathBuf>() {
+            srcs.push(Src::File(p.display().to_string()));
+        } else {
+            return Err(errors::input(format!(
+                "extracts[{i}]: a path or the bytes crossride.extract returned"
+            )));
+        }
+    }
+    let cfg = survey_config(
+        Vec::new(),
         catalog,
         calibration,
-        model: ModelConfig { runs, seed },
-        calibrate,
-        diagnose: DiagnoseConfig {
-            seed,
-            ..DiagnoseConfig::default()
-        },
-        read: read_options(gps, columns, device_at, imu_topic, fix_topic)?,
-    };
+        runs,
+        seed,
+        model,
+        ReadOptions::default(),
+    )?;
     py.detach(move || {
-        let r = crossride::survey::run(&cfg, &mut NoProgress).map_err(|e| match &e {
-            crossride::survey::SurveyError::Catalog(c) => errors::catalog(c),
-            crossride::survey::SurveyError::Calibration(c) => errors::calibration(c),
-        })?;
+        let mut list = Vec::with_capacity(srcs.len());
+        for s in srcs {
+            let (name, e) = match s {
+                Src::File(p) => {
+                    let e = x::read(std::path::Path::new(&p));
+                    (p, e)
+                }
+                Src::Bytes(name, b) => {
+                    let e = x::from_mcap_bytes(&b, &name);
+                    (name, e)
+                }
+            };
+            list.push((name, e.map_err(|e| errors::extract(&e))?));
+        }
+        let r = crossride::survey::run_on_extracts(&cfg, list, &mut NoProgress)
+            .map_err(|e| errors::survey(&e))?;
         Ok(crossride::report::files::report_json(&r))
     })
 }
@@ -688,6 +792,8 @@ fn _crossride(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(diagnose, m)?)?;
     m.add_function(wrap_pyfunction!(survey, m)?)?;
+    m.add_function(wrap_pyfunction!(extract, m)?)?;
+    m.add_function(wrap_pyfunction!(survey_from_extracts, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(weigh, m)?)?;
     m.add_function(wrap_pyfunction!(comfort_class, m)?)?;

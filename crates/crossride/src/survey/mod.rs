@@ -392,7 +392,7 @@ fn reduce(
         None => "vehicle fit on the bump passes, k per crossing",
     };
     stages.begin(Stage::Calibration, None, what);
-    let calibration = calibration_entry(cfg, given, &data, &catalog);
+    let calibration = calibration_entry(cfg, given, &data, catalog);
     let cal = calibration.result.as_ref();
     let n = catalog
         .places
@@ -402,28 +402,26 @@ fn reduce(
     stages.begin(Stage::CrossingModels, Some(n), "crossings");
     let mut crossings = {
         let progress = &mut *stages.progress;
-        crossings::crossing_reports(&catalog, &passes, cal, &cfg.model, &mut |id| {
+        crossings::crossing_reports(catalog, &passes, cal, &cfg.model, &mut |id| {
             progress.item(&format!("model of {id}"), true);
         })
     };
     let priority = crossings::rank(&mut crossings);
     stages.begin(Stage::BumpTraces, None, "bump passes re-simulated");
-    let traces = cal.map_or(Vec::new(), |c| {
-        traces::bump_traces(&data, &catalog, c, 4, 4)
-    });
+    let traces = cal.map_or(Vec::new(), |c| traces::bump_traces(&data, catalog, c, 4, 4));
     stages.begin(Stage::Diagnosis, None, "what the model gets wrong");
-    let diagnosis = diagnosis_entry(&data, &catalog, cal, &cfg.diagnose);
+    let diagnosis = diagnosis_entry(&data, catalog, cal, &cfg.diagnose);
     stages.begin(Stage::Assembly, None, "completeness");
     let (rejected, rejected_by_reason) = completeness::rejected(&passes);
     let summaries: Vec<CaptureSummary> =
         captures.iter().filter_map(|c| c.summary.clone()).collect();
-    let unreached = unreached(&catalog, &passes, &summaries);
+    let unreached = unreached(catalog, &passes, &summaries);
     let mut survey = Survey {
         format: FORMAT.into(),
         catalog: cfg.catalog.clone(),
         complete: false,
         captures,
-        never_driven: completeness::never_driven(&catalog, &passes),
+        never_driven: completeness::never_driven(catalog, &passes),
         unreached,
         passes,
         rejected,
