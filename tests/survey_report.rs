@@ -417,6 +417,8 @@ fn nothing_to_calibrate_still_writes_the_report() {
     for f in [
         "passes.csv",
         "crossings.csv",
+        "passes.parquet",
+        "crossings.parquet",
         "crossings.geojson",
         "report.html",
     ] {

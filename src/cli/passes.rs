@@ -8,7 +8,8 @@ use crossride::places::{analyze, unreached, CaptureSummary, Catalog, PassConfig,
 #[derive(Debug, Args)]
 #[command(
     after_help = "Exit codes: 0 every capture was read whole and searched; 2 unusable \
-input (catalogue, --max-hdop, or no capture could be read); 3 partial result: a capture \
+input (catalogue, --max-hdop, a --parquet path that is an input or whose folder is \
+missing, or no capture could be read); 1 the --parquet file could not be written; 3 partial result: a capture \
 could not be read, or a capture's input was damaged (its damage ledger has an entry that \
 cost samples or sentences or left some suspect: listed per capture, and the passes whose \
 window overlaps one are flagged damaged_input). Places no pass reached are listed with \
@@ -27,6 +28,11 @@ pub struct PassesArgs {
     /// One CSV row per pass on stdout.
     #[arg(long)]
     pub csv: bool,
+    /// Also write the pass table as Parquet to FILE: the CSV's columns,
+    /// typed, and `t_start_utc` (docs/passes.md). Written atomically;
+    /// never over an input.
+    #[arg(long, value_name = "FILE")]
+    pub parquet: Option<String>,
     /// Largest HDOP of a usable fix.
     #[arg(long, default_value_t = 5.0)]
     pub max_hdop: f64,
@@ -51,6 +57,44 @@ fn failed(capture: &str, error: String) -> CaptureSummary {
         error: Some(error),
         ..CaptureSummary::empty(capture)
     }
+}
+
+/// Refuse a `--parquet` path the table must not be written to, before any
+/// capture is read: an input (by inode: a hard link too), a folder, or a
+/// file in a folder that does not exist.
+fn check_parquet(a: &PassesArgs) -> CliResult {
+    let Some(out) = &a.parquet else {
+        return Ok(());
+    };
+    let path = std::path::Path::new(out);
+    let gps = super::read_options().gps;
+    let extra: Vec<&String> = std::iter::once(&a.catalog).chain(&gps).collect();
+    let inputs = super::input_files(&a.captures, &extra);
+    if let Some(i) = inputs
+        .iter()
+        .find(|i| crossride::safe_io::same_file(i, path))
+    {
+        return Err(CliError::input(format!(
+            "--parquet {out} is the input {}: refusing to overwrite an input",
+            i.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(CliError::input(format!(
+            "--parquet {out}: is a folder; give the file to write"
+        )));
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(CliError::input(format!(
+            "--parquet {out}: the folder {} does not exist",
+            parent.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Analyse every capture; a capture that cannot be read is reported and
@@ -179,17 +223,21 @@ fn far_hint(rep: &PassReport) -> Option<String> {
 
 /// `crossride passes`.
 pub fn run_passes(a: PassesArgs) -> CliResult {
+    check_parquet(&a)?;
     let rep = report(&a)?;
+    if let Some(out) = &a.parquet {
+        let bytes = crossride::places::table::passes_parquet(&rep.passes, &rep.captures)
+            .map_err(|e| CliError::failure(format!("{out}: {e}")))?;
+        crossride::safe_io::atomic_write(out, &bytes)
+            .map_err(|e| CliError::failure(format!("{out}: {e}")))?;
+    }
     if a.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&rep).map_err(CliError::failed)?
         );
     } else if a.csv {
-        println!("{}", crossride::places::table::CSV_HEADER);
-        for p in &rep.passes {
-            println!("{}", crossride::places::table::csv_row(p));
-        }
+        print!("{}", crossride::places::table::passes_csv(&rep.passes));
     } else {
         print!("{}", human(&rep));
     }

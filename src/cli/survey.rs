@@ -1,7 +1,7 @@
 //! `survey`: one command over a field day's captures: read, find passes,
 //! calibrate (or load a calibration), model every crossing, diagnose, and
-//! write `report.json`, `passes.csv`, `crossings.csv`, `crossings.geojson`
-//! and `report.html` into `--out`.
+//! write `report.json`, `passes.csv`, `crossings.csv`, `passes.parquet`,
+//! `crossings.parquet`, `crossings.geojson` and `report.html` into `--out`.
 //!
 //! Exit 0 when complete, 3 when partial (a capture unreadable or damaged, a
 //! place never driven, a severity without passes, no calibration, a real

@@ -18,7 +18,8 @@
 //! | [`report`] | a survey turned into JSON, CSV, GeoJSON and HTML files |
 //!
 //! Shared helpers: [`stats`] (medians, RMS, Monte Carlo summaries),
-//! [`figure`] (charts as data, drawn as SVG), [`rng`] (seeded, portable
+//! [`figure`] (charts as data, drawn as SVG), [`columns`] (a table's
+//! columns, from which its CSV and its Parquet file are both written), [`rng`] (seeded, portable
 //! random streams), [`safe_io`] (atomic writes, same-file checks,
 //! regular-file-only bounded reads).
 //!
@@ -28,6 +29,7 @@
 
 pub mod calibrate;
 pub mod capture;
+pub mod columns;
 pub mod comfort;
 pub mod diagnose;
 pub mod figure;

@@ -166,6 +166,13 @@ pub struct CaptureSummary {
     /// into the report's list of places no pass reached.
     #[serde(skip)]
     pub closest_m: Vec<Option<f64>>,
+    /// The capture's `logger_start_utc`, ms since the Unix epoch: logger
+    /// time 0 as UTC on the logger's clock, so that a pass's window has a
+    /// date (the Parquet pass table's `t_start_utc`). None when unreadable,
+    /// or when a foreign source had no UTC time and the start is a
+    /// placeholder. Not serialised: the JSON outputs stay as they were.
+    #[serde(skip)]
+    pub logger_start_utc_ms: Option<i64>,
 }
 
 impl CaptureSummary {
@@ -296,6 +303,7 @@ impl CaptureSummary {
             alignment_channel: None,
             bandwidth_limited_hz: None,
             closest_m: Vec::new(),
+            logger_start_utc_ms: None,
         }
     }
 }
@@ -476,6 +484,17 @@ pub fn track_of(cap: &Capture, gate: &GateConfig) -> Result<Track, crate::track:
     Track::build(&fixes, gate, start)
 }
 
+/// The capture's `logger_start_utc` as ms since the Unix epoch, unless a
+/// foreign source gave no UTC time (its start is then a placeholder date).
+fn logger_start_ms(cap: &Capture) -> Option<i64> {
+    if cap.origin.as_ref().is_some_and(|o| !o.start_utc_known) {
+        return None;
+    }
+    chrono::DateTime::parse_from_rfc3339(&cap.meta.logger_start_utc)
+        .ok()
+        .map(|d| d.timestamp_millis())
+}
+
 /// Analyse one capture against the catalogue.
 pub fn analyze(
     cap: &Capture,
@@ -487,6 +506,7 @@ pub fn analyze(
     // the damage may be why.
     summary.damage = cap.damage.clone();
     summary.damage_totals = totals(&cap.damage);
+    summary.logger_start_utc_ms = logger_start_ms(cap);
     let track = match track_of(cap, &cfg.gate) {
         Ok(t) => t,
         Err(e) => {

@@ -1,6 +1,8 @@
 //! The survey's files: `report.json` ([`Survey`] as JSON, schema
 //! `schemas/report.schema.json`), `passes.csv` (the `passes --csv` columns),
-//! `crossings.csv` (one row per crossing), `crossings.geojson` (RFC 7946
+//! `crossings.csv` (one row per crossing), `passes.parquet` and
+//! `crossings.parquet` (the two CSVs' columns, typed: one table definition
+//! each, [`crate::columns`]), `crossings.geojson` (RFC 7946
 //! FeatureCollection of points, WGS84, lon/lat order, severity, k and
 //! advisory as properties) and `report.html` ([`super::html`]).
 //!
@@ -8,8 +10,7 @@
 //! function returning the text, so tests need no files. Errors are
 //! [`ReportError`], naming the file.
 
-use crate::comfort::classes::label_of;
-use crate::places::table::csv_field;
+use crate::columns::{Table, TableError};
 use crate::survey::{CrossingReport, Survey, MODEL_SPEEDS_KMH};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -28,18 +29,15 @@ pub enum ReportError {
 }
 
 /// The file names [`write_all`] writes, in order.
-pub const FILES: [&str; 5] = [
+pub const FILES: [&str; 7] = [
     "report.json",
     "passes.csv",
     "crossings.csv",
+    "passes.parquet",
+    "crossings.parquet",
     "crossings.geojson",
     "report.html",
 ];
-
-fn opt(x: Option<f64>, digits: usize) -> String {
-    x.filter(|v| v.is_finite())
-        .map_or(String::new(), |v| format!("{v:.digits$}"))
-}
 
 /// `report.json`.
 pub fn report_json(r: &Survey) -> String {
@@ -49,94 +47,128 @@ pub fn report_json(r: &Survey) -> String {
 
 /// `passes.csv`: the columns of `crossride passes --csv`.
 pub fn passes_csv(r: &Survey) -> String {
-    let mut s = String::from(crate::places::table::CSV_HEADER);
-    s.push('\n');
-    for p in &r.passes {
-        s += &crate::places::table::csv_row(p);
-        s.push('\n');
+    crate::places::table::passes_csv(&r.passes)
+}
+
+/// The crossings table's columns, defined once for `crossings.csv` and
+/// `crossings.parquet` ([`crate::columns`]): catalogue fields, k, passes,
+/// the model at each of [`MODEL_SPEEDS_KMH`] and the advisories. A number
+/// that is not finite is an empty cell (a null).
+pub fn crossings_table() -> Table<'static, CrossingReport> {
+    use crate::comfort::classes::{label_of, ComfortClass};
+    use crate::places::Severity;
+    use crate::survey::KSource;
+    let severities: Vec<&'static str> = Severity::ALL.iter().map(|s| s.as_str()).collect();
+    // the labels of label_of: the classes' ISO names and "unknown"
+    let comfort: Vec<&'static str> = ComfortClass::ALL
+        .iter()
+        .map(|&c| label_of(Some(c)))
+        .chain([label_of(None)])
+        .collect();
+    let mut t = Table::new()
+        .text("id", |c: &CrossingReport| c.id.clone())
+        .text("name", |c: &CrossingReport| c.name.clone())
+        .int("tracks", |c: &CrossingReport| i64::from(c.tracks))
+        .float("lon_deg", None, |c: &CrossingReport| Some(c.lon_deg))
+        .float("lat_deg", None, |c: &CrossingReport| Some(c.lat_deg))
+        .category(
+            "rated_severity",
+            severities.clone(),
+            |c: &CrossingReport| c.rated_severity.map(|s| s.as_str()),
+        )
+        .category("estimated_severity", severities, |c: &CrossingReport| {
+            c.estimated_severity.map(|s| s.as_str())
+        })
+        .float("k", Some(4), |c: &CrossingReport| finite(c.k))
+        .float("k_ci95_lo", Some(4), |c: &CrossingReport| {
+            finite(c.k_ci95.map(|x| x[0]))
+        })
+        .float("k_ci95_hi", Some(4), |c: &CrossingReport| {
+            finite(c.k_ci95.map(|x| x[1]))
+        })
+        .category(
+            "k_source",
+            KSource::ALL.iter().map(|s| s.as_str()).collect(),
+            |c: &CrossingReport| Some(c.k_source.as_str()),
+        )
+        .float("k_model", Some(4), |c: &CrossingReport| finite(c.k_model))
+        .int("passes_used", |c: &CrossingReport| c.passes_used as i64)
+        .int("passes_rejected", |c: &CrossingReport| {
+            c.passes_rejected as i64
+        });
+    for v in MODEL_SPEEDS_KMH {
+        t = t
+            .float(
+                format!("awz_{v:.0}_kmh"),
+                Some(4),
+                move |c: &CrossingReport| finite(model_at(c, v).map(|m| m.awz_mean_mps2)),
+            )
+            .float(
+                format!("awz_sd_{v:.0}_kmh"),
+                Some(4),
+                move |c: &CrossingReport| finite(model_at(c, v).map(|m| m.awz_sd_mps2)),
+            )
+            .category(
+                format!("comfort_{v:.0}_kmh"),
+                comfort.clone(),
+                move |c: &CrossingReport| model_at(c, v).map(|m| label_of(m.comfort_class)),
+            );
     }
-    s
+    t.float("advisory_a_little_kmh", Some(1), |c: &CrossingReport| {
+        finite(c.advisory_kmh.a_little_uncomfortable_kmh)
+    })
+    .float("advisory_fairly_kmh", Some(1), |c: &CrossingReport| {
+        finite(c.advisory_kmh.fairly_uncomfortable_kmh)
+    })
+    .float(
+        "advisory_model_a_little_kmh",
+        Some(1),
+        |c: &CrossingReport| finite(c.advisory_model_kmh.a_little_uncomfortable_kmh),
+    )
+    .float(
+        "advisory_model_fairly_kmh",
+        Some(1),
+        |c: &CrossingReport| finite(c.advisory_model_kmh.fairly_uncomfortable_kmh),
+    )
+    .int("priority_rank", |c: &CrossingReport| c.priority_rank as i64)
+}
+
+fn model_at(c: &CrossingReport, speed_kmh: f64) -> Option<&crate::survey::record::ModelPoint> {
+    c.model.iter().find(|m| m.speed_kmh == speed_kmh)
+}
+
+fn finite(x: Option<f64>) -> Option<f64> {
+    x.filter(|v| v.is_finite())
 }
 
 /// Header of `crossings.csv`.
 pub fn crossings_csv_header() -> String {
-    let mut h: Vec<String> = [
-        "id",
-        "name",
-        "tracks",
-        "lon_deg",
-        "lat_deg",
-        "rated_severity",
-        "estimated_severity",
-        "k",
-        "k_ci95_lo",
-        "k_ci95_hi",
-        "k_source",
-        "k_model",
-        "passes_used",
-        "passes_rejected",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for v in MODEL_SPEEDS_KMH {
-        h.push(format!("awz_{v:.0}_kmh"));
-        h.push(format!("awz_sd_{v:.0}_kmh"));
-        h.push(format!("comfort_{v:.0}_kmh"));
-    }
-    h.extend(
-        [
-            "advisory_a_little_kmh",
-            "advisory_fairly_kmh",
-            "advisory_model_a_little_kmh",
-            "advisory_model_fairly_kmh",
-            "priority_rank",
-        ]
-        .map(String::from),
-    );
-    h.join(",")
-}
-
-fn crossing_row(c: &CrossingReport) -> String {
-    let mut f = vec![
-        csv_field(&c.id),
-        csv_field(&c.name),
-        c.tracks.to_string(),
-        format!("{}", c.lon_deg),
-        format!("{}", c.lat_deg),
-        c.rated_severity.map_or("", |s| s.as_str()).to_string(),
-        c.estimated_severity.map_or("", |s| s.as_str()).to_string(),
-        opt(c.k, 4),
-        opt(c.k_ci95.map(|x| x[0]), 4),
-        opt(c.k_ci95.map(|x| x[1]), 4),
-        c.k_source.as_str().to_string(),
-        opt(c.k_model, 4),
-        c.passes_used.to_string(),
-        c.passes_rejected.to_string(),
-    ];
-    for v in MODEL_SPEEDS_KMH {
-        let m = c.model.iter().find(|m| m.speed_kmh == v);
-        f.push(opt(m.map(|m| m.awz_mean_mps2), 4));
-        f.push(opt(m.map(|m| m.awz_sd_mps2), 4));
-        f.push(m.map_or(String::new(), |m| label_of(m.comfort_class).to_string()));
-    }
-    f.push(opt(c.advisory_kmh.a_little_uncomfortable_kmh, 1));
-    f.push(opt(c.advisory_kmh.fairly_uncomfortable_kmh, 1));
-    f.push(opt(c.advisory_model_kmh.a_little_uncomfortable_kmh, 1));
-    f.push(opt(c.advisory_model_kmh.fairly_uncomfortable_kmh, 1));
-    f.push(c.priority_rank.to_string());
-    f.join(",")
+    crossings_table().csv_header()
 }
 
 /// `crossings.csv`.
 pub fn crossings_csv(r: &Survey) -> String {
-    let mut s = crossings_csv_header();
-    s.push('\n');
-    for c in &r.crossings {
-        s += &crossing_row(c);
-        s.push('\n');
-    }
-    s
+    crossings_table().csv(&r.crossings)
+}
+
+/// `crossings.parquet`: the columns of `crossings.csv`, typed.
+///
+/// # Errors
+/// [`TableError`] from the encoder.
+pub fn crossings_parquet(r: &Survey) -> Result<Vec<u8>, TableError> {
+    crossings_table().parquet(&r.crossings)
+}
+
+/// `passes.parquet`: the columns of `passes.csv`, typed, and
+/// `t_start_utc` ([`crate::places::table::passes_table`]).
+///
+/// # Errors
+/// [`TableError`] from the encoder.
+pub fn passes_parquet(r: &Survey) -> Result<Vec<u8>, TableError> {
+    crate::places::table::passes_parquet(
+        &r.passes,
+        r.captures.iter().filter_map(|c| c.summary.as_ref()),
+    )
 }
 
 fn num(x: Option<f64>) -> Value {
@@ -185,9 +217,9 @@ pub fn crossings_geojson(r: &Survey) -> Value {
     json!({"type": "FeatureCollection", "features": features})
 }
 
-fn write(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ReportError> {
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, ReportError> {
     let p = dir.join(name);
-    crate::safe_io::atomic_write(&p, text.as_bytes()).map_err(|e| ReportError::Io {
+    crate::safe_io::atomic_write(&p, bytes).map_err(|e| ReportError::Io {
         path: p.display().to_string(),
         message: e.to_string(),
     })?;
@@ -207,11 +239,23 @@ pub fn write_all(dir: &Path, r: &Survey) -> Result<Vec<PathBuf>, ReportError> {
         message: e.to_string(),
     })?;
     let geo = serde_json::to_string_pretty(&crossings_geojson(r)).unwrap_or_default() + "\n";
+    // Encoded before anything is written: an encoder's refusal leaves the
+    // folder as it was.
+    let parquet = |name: &str, b: Result<Vec<u8>, TableError>| {
+        b.map_err(|e| ReportError::Io {
+            path: dir.join(name).display().to_string(),
+            message: e.to_string(),
+        })
+    };
+    let passes_pq = parquet(FILES[3], passes_parquet(r))?;
+    let crossings_pq = parquet(FILES[4], crossings_parquet(r))?;
     Ok(vec![
-        write(dir, FILES[0], &report_json(r))?,
-        write(dir, FILES[1], &passes_csv(r))?,
-        write(dir, FILES[2], &crossings_csv(r))?,
-        write(dir, FILES[3], &geo)?,
-        write(dir, FILES[4], &super::html::render(r))?,
+        write(dir, FILES[0], report_json(r).as_bytes())?,
+        write(dir, FILES[1], passes_csv(r).as_bytes())?,
+        write(dir, FILES[2], crossings_csv(r).as_bytes())?,
+        write(dir, FILES[3], &passes_pq)?,
+        write(dir, FILES[4], &crossings_pq)?,
+        write(dir, FILES[5], geo.as_bytes())?,
+        write(dir, FILES[6], super::html::render(r).as_bytes())?,
     ])
 }
