@@ -3,7 +3,8 @@
 //! `passes --json`, `passes --csv`, `calibrate --out`, `calibrate --passes`
 //! (the passes JSON read back), `diagnose --json` and every file of
 //! `survey --out` (report.json, report.html, passes.csv, crossings.csv,
-//! crossings.geojson).
+//! crossings.geojson), and the survey's `passes.parquet` and
+//! `crossings.parquet` cell by cell against its golden CSVs.
 //!
 //! One field is normalised: the `timings_s` object of report.json (wall-clock
 //! seconds of each stage), whose numbers are replaced by 0 on both sides
@@ -14,6 +15,8 @@
 //! To rewrite the golden files (only when an output is meant to change):
 //! `CROSSRIDE_BLESS=1 cargo test --test golden_outputs`.
 mod common;
+#[path = "common/parquet_csv.rs"]
+mod parquet_csv;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -168,6 +171,24 @@ fn survey_files() {
         };
         check(&format!("survey/{f}"), &read(&out.join(f)), normalise);
     }
+    // The Parquet files are not golden bytes (the writer's version is in
+    // them): their cells are held to the golden CSVs.
+    let csv = |f: &str| String::from_utf8(read(&golden(&format!("survey/{f}")))).unwrap();
+    let passes = parquet_csv::assert_matches_csv(
+        &out.join("passes.parquet"),
+        &csv("passes.csv"),
+        parquet_csv::passes_types,
+        &["t_start_utc"],
+    );
+    assert!(parquet_csv::timestamps(&passes, 19)
+        .iter()
+        .all(Option::is_some));
+    parquet_csv::assert_matches_csv(
+        &out.join("crossings.parquet"),
+        &csv("crossings.csv"),
+        parquet_csv::crossings_types,
+        &[],
+    );
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -178,7 +199,9 @@ fn survey_files() {
         [
             "crossings.csv",
             "crossings.geojson",
+            "crossings.parquet",
             "passes.csv",
+            "passes.parquet",
             "report.html",
             "report.json"
         ]
