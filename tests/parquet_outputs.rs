@@ -167,3 +167,50 @@ fn parquet_onto_an_input_is_refused_and_the_input_kept() {
     assert!(err.contains("does not exist"), "{err}");
     assert!(!dir.path().join("no").exists());
 }
+
+/// The comparison itself fails where it should: a changed number, a value
+/// where the CSV is empty, a category where text is expected, a column
+/// missing (a file written with the library's table, against a CSV
+/// written by hand).
+#[test]
+fn the_comparison_catches_a_changed_cell_a_null_and_a_type() {
+    use crossride::columns::Table;
+    use parquet_csv::Want;
+    type Row = (&'static str, Option<f64>, Option<f64>);
+    let csv = "name,x,y\nn1,1.25,\nn2,,0.5\n";
+    let want = |c: &str| if c == "name" { Want::Text } else { Want::Float };
+    let dir = tempfile::tempdir().unwrap();
+    let write = |t: Table<'static, Row>, rows: &[Row]| {
+        let p = dir.path().join("t.parquet");
+        std::fs::write(&p, t.parquet(rows).unwrap()).unwrap();
+        p
+    };
+    let table = || {
+        Table::new()
+            .text("name", |r: &Row| r.0.to_string())
+            .float("x", Some(2), |r: &Row| r.1)
+            .float("y", Some(1), |r: &Row| r.2)
+    };
+    let right = [("n1", Some(1.25), None), ("n2", None, Some(0.5))];
+    assert_matches_csv(&write(table(), &right), csv, want, &[]);
+    let fails =
+        |p: PathBuf| std::panic::catch_unwind(|| assert_matches_csv(&p, csv, want, &[])).is_err();
+    // 1.26 against the CSV's 1.25 (two decimals: 0.005 allowed)
+    let changed = [("n1", Some(1.26), None), ("n2", None, Some(0.5))];
+    assert!(fails(write(table(), &changed)));
+    // a number where the CSV cell is empty
+    let filled = [("n1", Some(1.25), Some(0.0)), ("n2", None, Some(0.5))];
+    assert!(fails(write(table(), &filled)));
+    // name as a category instead of text
+    let cat = Table::new()
+        .category("name", vec!["n1", "n2"], |r: &Row| Some(r.0))
+        .float("x", Some(2), |r: &Row| r.1)
+        .float("y", Some(1), |r: &Row| r.2);
+    assert!(fails(write(cat, &right)));
+    // a column left out
+    let short =
+        Table::new()
+            .text("name", |r: &Row| r.0.to_string())
+            .float("x", Some(2), |r: &Row| r.1);
+    assert!(fails(write(short, &right)));
+}
