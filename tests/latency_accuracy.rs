@@ -30,7 +30,11 @@ fn day(i: u64) -> Day {
     let delay = (rng.uniform_in(0.0, 2.0) * 1000.0).round() / 1000.0;
     let sd = (rng.uniform_in(0.3, 1.5) * 100.0).round() / 100.0;
     let tau = rng.uniform_in(10.0, 60.0).round();
-    let order = if i % 2 == 0 { "mixed" } else { "one-speed" };
+    let order = if i.is_multiple_of(2) {
+        "mixed"
+    } else {
+        "one-speed"
+    };
     let dir = tempfile::tempdir().unwrap();
     let (seed, effect, wander) = (
         (900 + i).to_string(),

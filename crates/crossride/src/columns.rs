@@ -22,16 +22,19 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema, TimeUnit};
 use std::sync::Arc;
 
+/// A record's cell of type `T`.
+pub type Cell<'a, R, T> = Box<dyn Fn(&R) -> T + 'a>;
+
 /// How a record gives a column's cell, by the column's type.
 pub enum Get<'a, R> {
     /// Free text.
-    Text(Box<dyn Fn(&R) -> String + 'a>),
+    Text(Cell<'a, R, String>),
     /// One name of the closed set `names`, or none (an empty cell).
     Category {
         /// Every name the column can hold, in the set's order.
         names: Vec<&'static str>,
         /// The record's name.
-        get: Box<dyn Fn(&R) -> Option<&'static str> + 'a>,
+        get: Cell<'a, R, Option<&'static str>>,
     },
     /// A number printed with `digits` decimals (`None`: Rust's shortest
     /// text that reads back to the same f64), or none (an empty cell).
@@ -39,14 +42,14 @@ pub enum Get<'a, R> {
         /// Decimals of the CSV cell.
         digits: Option<usize>,
         /// The record's value.
-        get: Box<dyn Fn(&R) -> Option<f64> + 'a>,
+        get: Cell<'a, R, Option<f64>>,
     },
     /// A count.
-    Int(Box<dyn Fn(&R) -> i64 + 'a>),
+    Int(Cell<'a, R, i64>),
     /// An instant, milliseconds since 1970-01-01T00:00:00Z; only in the
     /// Parquet file (adding a column to the CSV would change a format
     /// that scripts read by position).
-    TimestampMs(Box<dyn Fn(&R) -> Option<i64> + 'a>),
+    TimestampMs(Cell<'a, R, Option<i64>>),
 }
 
 /// One column: its name and its cells.

@@ -113,7 +113,7 @@ pub(crate) fn apply_response(spec: &mut [Complex64], fs_hz: f64, h: impl Fn(f64)
         spec[k] *= hk;
         spec[len - k] *= hk.conj();
     }
-    if len % 2 == 0 {
+    if len.is_multiple_of(2) {
         spec[len / 2] *= h(fs_hz / 2.0).re * scale;
     }
 }
@@ -132,7 +132,7 @@ mod tests {
             assert!(g >= n);
             let mut m = g;
             for p in [2, 3, 5] {
-                while m % p == 0 {
+                while m.is_multiple_of(p) {
                     m /= p;
                 }
             }

@@ -697,7 +697,7 @@ mod tests {
         }
         fn pad(&mut self, size: usize) {
             let a = size.min(self.max_align);
-            while (self.out.len() - 4) % a != 0 {
+            while !(self.out.len() - 4).is_multiple_of(a) {
                 self.out.push(0xAA); // padding is not zero, to catch a reader using it
             }
         }
