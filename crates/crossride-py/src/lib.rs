@@ -266,7 +266,7 @@ fn direction_name(d: Direction) -> &'static str {
     }
 }
 
-/// The columns of `crossride::places::table::CSV_HEADER`, in its order, at
+/// The columns of `crossride::places::table::csv_header()`, in its order, at
 /// full precision (the CSV rounds).
 fn pass_columns(passes: &[PassRecord]) -> PassColumns {
     let f = |get: fn(&PassRecord) -> Option<f64>| -> Vec<f64> {
@@ -801,8 +801,9 @@ fn _crossride(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", VERSION)?;
     m.add(
         "PASS_COLUMNS",
-        crossride::places::table::CSV_HEADER
+        crossride::places::table::csv_header()
             .split(',')
+            .map(str::to_string)
             .collect::<Vec<_>>(),
     )?;
     Ok(())
