@@ -74,9 +74,6 @@ Captures = Union[PathLike, "Capture", Sequence[Union[PathLike, "Capture"]]]
 #: The pass table's columns, in order: ``crossride passes --csv``'s header.
 PASS_COLUMNS: List[str] = list(_crossride.PASS_COLUMNS)
 
-#: Columns of the pass table that hold a closed set of names (pandas
-#: categoricals with every value the library can write).
-_CATEGORICAL = ("kind", "direction", "speed_source", "comfort", "status", "reason")
 
 
 class Capture:
@@ -272,10 +269,13 @@ def passes(captures: Captures, catalog: PathLike, *, max_hdop: float = 5.0) -> p
 
     ``captures`` is a path, a :class:`Capture`, or a list of them (paths are
     read with the default options; read other formats with
-    :func:`read_capture` first). The columns are :data:`PASS_COLUMNS`, at
-    full precision: floats (NaN where the CSV's field is empty), the closed
-    sets (``kind``, ``direction``, ``speed_source``, ``comfort``, ``status``,
-    ``reason``) as pandas categoricals, ``flags`` as the CSV's
+    :func:`read_capture` first). The columns are :data:`PASS_COLUMNS`: the
+    CSV's, at full precision, then ``t_start_utc`` (the window's start in
+    UTC on the logger's clock, as in ``passes.parquet``; NaT when unknown),
+    all from the library's one table definition: floats (NaN where the
+    CSV's field is empty), the closed sets (``kind``, ``direction``,
+    ``speed_source``, ``comfort``, ``status``, ``reason``) as pandas
+    categoricals with every name of their set, ``flags`` as the CSV's
     ``;``-separated names. ``df.attrs["captures"]`` holds each capture's
     summary (GPS latency, damage ledger) and ``df.attrs["unreached"]`` the
     places no pass reached, as in ``crossride passes --json``.
@@ -290,13 +290,13 @@ def passes(captures: Captures, catalog: PathLike, *, max_hdop: float = 5.0) -> p
             whose input was damaged (the CLI's exit code 3).
     """
     cols, report = _pass_run(captures, catalog, max_hdop)
-    cats = _crossride.categories()
     data = {}
-    for name in PASS_COLUMNS:
-        v = cols[name]
-        if name in _CATEGORICAL:
-            v = pd.Categorical(v, categories=cats[name])
-        data[name] = v
+    for name, kind, values, categories in cols:
+        if kind == "category":
+            values = pd.Categorical(values, categories=categories)
+        elif kind == "timestamp_ms":
+            values = pd.to_datetime(pd.array(values, dtype="Int64"), unit="ms", utc=True)
+        data[name] = values
     df = pd.DataFrame(data, columns=PASS_COLUMNS)
     df.attrs["captures"] = report["captures"]
     df.attrs["unreached"] = report["unreached"]

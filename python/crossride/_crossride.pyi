@@ -5,7 +5,7 @@ stubs describe what it calls. Errors are raised as the classes of
 crossride.errors (CaptureError, CatalogError, InputError, CrossrideError).
 """
 
-from typing import Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -43,8 +43,7 @@ def read_capture(
 ) -> NativeCapture: ...
 def passes(
     captures: List[NativeCapture], catalog: str, *, max_hdop: float = 5.0
-) -> Tuple[Dict[str, Union[npt.NDArray[np.float64], List[Optional[str]]]], str, List[str]]: ...
-def categories() -> Dict[str, List[str]]: ...
+) -> Tuple[List[Tuple[str, str, Any, Optional[List[str]]]], str, List[str]]: ...
 def calibrate(
     captures: List[NativeCapture],
     catalog: str,

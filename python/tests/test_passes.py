@@ -46,7 +46,13 @@ def test_columns_and_rounding_are_the_clis_csv(cli):
     text = cli.ok("passes", DAY4, "--catalog", DAY4_CATALOG, "--csv")
     csv = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=[""])
     df = crossride.passes(str(DAY4), str(DAY4_CATALOG))
-    assert list(df.columns) == list(csv.columns) == crossride.PASS_COLUMNS
+    # the CSV's columns, then the Parquet file's timestamp
+    assert list(df.columns) == crossride.PASS_COLUMNS == list(csv.columns) + ["t_start_utc"]
+    assert str(df["t_start_utc"].dtype) == "datetime64[ns, UTC]"
+    # logger start (the CSV's header line, fixtures/fieldday-4min.accel.csv) + t_start_s
+    start = pd.Timestamp(crossride.read_capture(str(DAY4)).metadata["logger_start_utc"])
+    got = (df["t_start_utc"] - start).dt.total_seconds().to_numpy()
+    np.testing.assert_allclose(got, df["t_start_s"].to_numpy(), atol=1e-3)
     assert len(df) == len(csv) == 11  # fixtures/README.md: 11 passes in 4 minutes
     digits = {"t_start_s": 4, "t_end_s": 4, "speed_kmh": 2, "speed_gps_kmh": 2, "awz_seat": 4,
               "aw_floor": 4, "vdv_seat": 4, "mtvv_seat": 4, "crest_seat": 2, "alignment_shift_m": 3}

@@ -241,26 +241,7 @@ pub fn run_passes(a: PassesArgs) -> CliResult {
     } else {
         print!("{}", human(&rep));
     }
-    let bad: Vec<String> = rep
-        .captures
-        .iter()
-        .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e}", c.capture)))
-        .collect();
-    // A ledger entry that cost nothing (a damaged summary replaced by a
-    // scan) is listed but does not make the result partial.
-    let damaged: Vec<String> = rep
-        .captures
-        .iter()
-        .filter(|c| c.damage.iter().any(|e| e.costs()))
-        .map(|c| {
-            format!(
-                "{}: input damaged: {}; {} passes flagged damaged_input",
-                c.capture,
-                c.damage_phrase(),
-                c.passes_damaged_input
-            )
-        })
-        .collect();
+    let (bad, damaged) = rep.problems();
     if !bad.is_empty() && bad.len() == rep.captures.len() {
         Err(CliError::input(bad.join("; ")))
     } else if bad.is_empty() && damaged.is_empty() {

@@ -21,15 +21,12 @@ use crossride::calibrate::vehicle_fit::Param;
 use crossride::capture::{self, foreign, Capture, ChannelName, ReadOptions};
 use crossride::comfort::{self, classes, Method, Weighting};
 use crossride::diagnose::DiagnoseConfig;
-use crossride::places::{
-    analyze, unreached, CaptureSummary, Catalog, Direction, PassFlag, PassRecord, PassReport,
-    PassStatus, PlaceType, RejectReason, SpeedSource,
-};
+use crossride::places::{analyze, unreached, CaptureSummary, Catalog, PassRecord, PassReport};
 use crossride::survey::{CalibrationSource, ModelConfig, NoProgress, SurveyConfig};
 use crossride::vehicle::extended::Extension;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyList;
 use std::sync::Arc;
 
 mod errors;
@@ -41,6 +38,18 @@ struct NativeCapture {
     cap: Arc<Capture>,
 }
 
+/// The accelerometer `name` names (`seat` or `floor`); `what` is the
+/// argument, for the error.
+fn channel_name(name: &str, what: &str) -> PyResult<ChannelName> {
+    match name {
+        "seat" => Ok(ChannelName::Seat),
+        "floor" => Ok(ChannelName::Floor),
+        other => Err(errors::input(format!(
+            "{what} {other:?}: expected \"seat\" or \"floor\""
+        ))),
+    }
+}
+
 /// The read options of the CLI's `--gps`, `--columns`, `--device-at`,
 /// `--imu-topic` and `--fix-topic`, as the CLI builds them.
 fn read_options(
@@ -50,15 +59,7 @@ fn read_options(
     imu_topic: Option<String>,
     fix_topic: Option<String>,
 ) -> PyResult<ReadOptions> {
-    let location = match device_at {
-        "floor" => ChannelName::Floor,
-        "seat" => ChannelName::Seat,
-        other => {
-            return Err(errors::input(format!(
-                "device_at {other:?}: expected \"floor\" or \"seat\""
-            )))
-        }
-    };
+    let location = channel_name(device_at, "device_at")?;
     let columns = match columns {
         Some(m) => Some(
             foreign::columns::parse_column_map(&m)
@@ -153,15 +154,7 @@ impl NativeCapture {
         py: Python<'py>,
         name: &str,
     ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
-        let ch = match name {
-            "seat" => ChannelName::Seat,
-            "floor" => ChannelName::Floor,
-            other => {
-                return Err(errors::input(format!(
-                    "channel {other:?}: expected \"seat\" or \"floor\""
-                )))
-            }
-        };
+        let ch = channel_name(name, "channel")?;
         if self.cap.sensor(ch).is_none() {
             return Ok(None);
         }
@@ -250,59 +243,68 @@ fn read_catalog(path: &str) -> PyResult<Catalog> {
     Catalog::read(path).map_err(|e| errors::catalog(&e))
 }
 
-/// The pass table's columns: floats as f64 with NaN for a missing value,
-/// names as `None` where there is none.
-#[derive(Default)]
-struct PassColumns {
-    floats: Vec<(&'static str, Vec<f64>)>,
-    names: Vec<(&'static str, Vec<Option<String>>)>,
+/// The pass table's columns by name, in order.
+type Columns = Vec<(String, Cells)>;
+
+/// One column of the pass table, its cells computed (the table's getters
+/// are not `Send`, so the cells are taken while the GIL is released and
+/// turned into Python objects after).
+enum Cells {
+    Text(Vec<String>),
+    Category(Vec<&'static str>, Vec<Option<&'static str>>),
+    Float(Vec<f64>),
+    Int(Vec<i64>),
+    TimestampMs(Vec<Option<i64>>),
 }
 
-fn direction_name(d: Direction) -> &'static str {
-    // as `crossride::places::table::csv_row` writes it
-    match d {
-        Direction::Forward => "forward",
-        Direction::Backward => "backward",
-    }
+/// The pass table as the library defines it for the CSV and the Parquet
+/// file (`crossride::places::table::passes_table`), column by column: the
+/// CSV's columns at full precision, and `t_start_utc`.
+fn pass_columns(passes: &[PassRecord], summaries: &[CaptureSummary]) -> Vec<(String, Cells)> {
+    use crossride::columns::Get;
+    let starts = crossride::places::table::logger_starts(summaries);
+    let table = crossride::places::table::passes_table(move |c| starts.get(c).copied());
+    table
+        .columns
+        .iter()
+        .map(|c| {
+            let cells = match &c.get {
+                Get::Text(g) => Cells::Text(passes.iter().map(g).collect()),
+                Get::Category { names, get } => {
+                    Cells::Category(names.clone(), passes.iter().map(get).collect())
+                }
+                // NaN where the CSV's cell is empty, as pandas reads it
+                Get::Float { get, .. } => {
+                    Cells::Float(passes.iter().map(|p| get(p).unwrap_or(f64::NAN)).collect())
+                }
+                Get::Int(g) => Cells::Int(passes.iter().map(g).collect()),
+                Get::TimestampMs(g) => Cells::TimestampMs(passes.iter().map(g).collect()),
+            };
+            (c.name.clone(), cells)
+        })
+        .collect()
 }
 
-/// The columns of `crossride::places::table::csv_header()`, in its order, at
-/// full precision (the CSV rounds).
-fn pass_columns(passes: &[PassRecord]) -> PassColumns {
-    let f = |get: fn(&PassRecord) -> Option<f64>| -> Vec<f64> {
-        passes.iter().map(|p| get(p).unwrap_or(f64::NAN)).collect()
-    };
-    let s = |get: fn(&PassRecord) -> Option<String>| -> Vec<Option<String>> {
-        passes.iter().map(get).collect()
-    };
-    PassColumns {
-        names: vec![
-            ("capture", s(|p| Some(p.capture.clone()))),
-            ("place_id", s(|p| Some(p.place_id.clone()))),
-            ("kind", s(|p| Some(p.kind.as_str().into()))),
-            ("direction", s(|p| Some(direction_name(p.direction).into()))),
-            ("speed_source", s(|p| Some(p.speed_source.as_str().into()))),
-            ("comfort", s(|p| p.comfort.map(|c| c.as_str().into()))),
-            ("status", s(|p| Some(p.status.as_str().into()))),
-            ("reason", s(|p| p.reason.map(|r| r.as_str().into()))),
-            (
-                "flags",
-                s(|p| Some(crossride::places::join_flags(&p.flags, ";"))),
-            ),
-        ],
-        floats: vec![
-            ("t_start_s", f(|p| p.t_start_s)),
-            ("t_end_s", f(|p| p.t_end_s)),
-            ("speed_kmh", f(|p| p.speed_kmh)),
-            ("speed_gps_kmh", f(|p| p.speed_gps_kmh)),
-            ("awz_seat", f(|p| p.awz_seat_mps2)),
-            ("aw_floor", f(|p| p.aw_floor_mps2)),
-            ("vdv_seat", f(|p| p.vdv_seat_m_s175)),
-            ("mtvv_seat", f(|p| p.mtvv_seat_mps2)),
-            ("crest_seat", f(|p| p.crest_seat)),
-            ("alignment_shift_m", f(|p| p.alignment_shift_m)),
-        ],
+/// The columns as `(name, kind, values, categories)` tuples for the Python
+/// layer: kind `text`, `category` (with every name of its set), `float`,
+/// `int` or `timestamp_ms`.
+fn columns_to_py<'py>(py: Python<'py>, cols: Vec<(String, Cells)>) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for (name, cells) in cols {
+        let none: Option<Vec<&str>> = None;
+        match cells {
+            Cells::Text(v) => out.append((name, "text", PyList::new(py, v)?, none))?,
+            Cells::Category(names, v) => {
+                out.append((name, "category", PyList::new(py, v)?, Some(names)))?
+            }
+            Cells::Float(v) => out.append((name, "float", v.into_pyarray(py), none))?,
+            Cells::Int(v) => out.append((name, "int", v.into_pyarray(py), none))?,
+            Cells::TimestampMs(v) => {
+                out.append((name, "timestamp_ms", PyList::new(py, v)?, none))?
+            }
+        }
     }
+    Ok(out)
 }
 
 /// Every pass of `captures` over `catalog`, as `crossride passes` finds
@@ -315,13 +317,13 @@ fn passes<'py>(
     captures: Vec<Py<NativeCapture>>,
     catalog: String,
     max_hdop: f64,
-) -> PyResult<(Bound<'py, PyDict>, String, Vec<String>)> {
+) -> PyResult<(Bound<'py, PyList>, String, Vec<String>)> {
     if max_hdop.is_nan() || max_hdop <= 0.0 {
         return Err(errors::input(format!("max_hdop {max_hdop} must be > 0")));
     }
     let caps = shared(&captures);
     let (cols, json, warnings) =
-        py.detach(move || -> PyResult<(PassColumns, String, Vec<String>)> {
+        py.detach(move || -> PyResult<(Columns, String, Vec<String>)> {
             let catalog = read_catalog(&catalog)?;
             let mut cfg = crossride::survey::pass_config();
             cfg.gate.max_hdop = max_hdop;
@@ -332,63 +334,16 @@ fn passes<'py>(
                 rep.captures.push(summary);
             }
             rep.unreached = unreached(&catalog, &rep.passes, &rep.captures);
-            Ok((pass_columns(&rep.passes), to_json(&rep)?, partial(&rep)))
+            let cols = pass_columns(&rep.passes, &rep.captures);
+            Ok((cols, to_json(&rep)?, partial(&rep)))
         })?;
-    let out = PyDict::new(py);
-    for (name, v) in cols.floats {
-        out.set_item(name, v.into_pyarray(py))?;
-    }
-    for (name, v) in cols.names {
-        out.set_item(name, PyList::new(py, v)?)?;
-    }
-    Ok((out, json, warnings))
+    Ok((columns_to_py(py, cols)?, json, warnings))
 }
 
-/// What makes the CLI's `passes` a partial result (exit 3), in its words:
-/// a capture whose passes could not be searched, or whose damage ledger
-/// has an entry that cost data (one that cost nothing is not a warning).
+/// What makes the CLI's `passes` a partial result (exit 3), in its words.
 fn partial(rep: &PassReport) -> Vec<String> {
-    let errors = rep
-        .captures
-        .iter()
-        .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e}", c.capture)));
-    let damaged = rep
-        .captures
-        .iter()
-        .filter(|c| c.damage.iter().any(|e| e.costs()))
-        .map(|c| {
-            format!(
-                "{}: input damaged: {}; {} passes flagged damaged_input",
-                c.capture,
-                c.damage_phrase(),
-                c.passes_damaged_input
-            )
-        });
-    errors.chain(damaged).collect()
-}
-
-/// The closed sets of the pass table's columns, for pandas categoricals:
-/// every value each can take, from the library's own lists.
-#[pyfunction]
-fn categories(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    fn names<T: Copy>(all: &[T], name: fn(T) -> &'static str) -> Vec<&'static str> {
-        all.iter().map(|v| name(*v)).collect()
-    }
-    let d = PyDict::new(py);
-    d.set_item("kind", names(PlaceType::ALL, PlaceType::as_str))?;
-    d.set_item(
-        "direction",
-        names(&[Direction::Forward, Direction::Backward], direction_name),
-    )?;
-    d.set_item("speed_source", names(SpeedSource::ALL, SpeedSource::as_str))?;
-    d.set_item(
-        "comfort",
-        names(&classes::ComfortClass::ALL, classes::ComfortClass::as_str),
-    )?;
-    d.set_item("status", names(PassStatus::ALL, PassStatus::as_str))?;
-    d.set_item("reason", names(RejectReason::ALL, RejectReason::as_str))?;
-    d.set_item("flags", names(PassFlag::ALL, PassFlag::as_str))?;
-    Ok(d)
+    let (unsearched, damaged) = rep.problems();
+    unsearched.into_iter().chain(damaged).collect()
 }
 
 /// Each capture's passes and summary (the CLI's `read_with_passes`), and
@@ -788,7 +743,6 @@ fn _crossride(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeCapture>()?;
     m.add_function(wrap_pyfunction!(read_capture, m)?)?;
     m.add_function(wrap_pyfunction!(passes, m)?)?;
-    m.add_function(wrap_pyfunction!(categories, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(diagnose, m)?)?;
     m.add_function(wrap_pyfunction!(survey, m)?)?;
@@ -801,9 +755,10 @@ fn _crossride(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", VERSION)?;
     m.add(
         "PASS_COLUMNS",
-        crossride::places::table::csv_header()
-            .split(',')
-            .map(str::to_string)
+        crossride::places::table::passes_table(|_| None)
+            .columns
+            .iter()
+            .map(|c| c.name.clone())
             .collect::<Vec<_>>(),
     )?;
     Ok(())

@@ -320,6 +320,35 @@ pub struct PassReport {
     pub unreached: Vec<Unreached>,
 }
 
+impl PassReport {
+    /// What makes the result partial, in every front end's words: the
+    /// captures whose passes could not be searched (their error), and those
+    /// whose damage ledger has an entry that cost data (a ledger entry that
+    /// cost nothing, a damaged summary replaced by a scan, is listed in the
+    /// ledger but is not a loss).
+    pub fn problems(&self) -> (Vec<String>, Vec<String>) {
+        let unsearched = self
+            .captures
+            .iter()
+            .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e}", c.capture)))
+            .collect();
+        let damaged = self
+            .captures
+            .iter()
+            .filter(|c| c.damage.iter().any(|e| e.costs()))
+            .map(|c| {
+                format!(
+                    "{}: input damaged: {}; {} passes flagged damaged_input",
+                    c.capture,
+                    c.damage_phrase(),
+                    c.passes_damaged_input
+                )
+            })
+            .collect();
+        (unsearched, damaged)
+    }
+}
+
 /// A catalogue place no pass went through.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Unreached {

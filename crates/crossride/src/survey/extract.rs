@@ -536,11 +536,11 @@ mod tests {
         assert!(n > 20, "{n} segments compared");
     }
 
-    #[test]
-    fn an_extract_comes_back_from_its_file_as_it_was() {
+    /// The 4-minute fixture's extract, made here from its parts.
+    fn fixture_extract() -> PassExtract {
         let (cap, cat, crc) = fixture();
         let (passes, summary) = analyze(&cap, &cat, &super::super::pass_config());
-        let x = PassExtract {
+        PassExtract {
             entry: CaptureEntry {
                 path: "fieldday-4min".into(),
                 read: true,
@@ -552,7 +552,12 @@ mod tests {
             passes,
             closest_m: summary.closest_m.clone(),
             catalog_crc32: crc,
-        };
+        }
+    }
+
+    #[test]
+    fn an_extract_comes_back_from_its_file_as_it_was() {
+        let x = fixture_extract();
         let bytes = to_mcap_bytes(&x).unwrap();
         let back = from_mcap_bytes(&bytes, "x.extract.mcap").unwrap();
         // PartialEq on f64 would call NaN unequal to itself: compare the
@@ -568,28 +573,14 @@ mod tests {
 
     #[test]
     fn a_damaged_or_foreign_file_is_refused_with_its_place() {
-        let (cap, cat, crc) = fixture();
-        let (passes, summary) = analyze(&cap, &cat, &super::super::pass_config());
-        let x = PassExtract {
-            entry: CaptureEntry {
-                path: "c".into(),
-                read: true,
-                error: None,
-                duration_s: None,
-                summary: Some(summary),
-            },
-            record: Some(crop(&cap, &passes, &cat)),
-            passes,
-            closest_m: Vec::new(),
-            catalog_crc32: crc,
-        };
-        let bytes = to_mcap_bytes(&x).unwrap();
+        let bytes = to_mcap_bytes(&fixture_extract()).unwrap();
         let cut = &bytes[..bytes.len() / 2];
         let e = from_mcap_bytes(cut, "half.extract.mcap")
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("half.extract.mcap: "), "{e}");
-        let cap_bytes = crate::capture::write_mcap_bytes(&cap, &Default::default()).unwrap();
+        let cap_bytes =
+            crate::capture::write_mcap_bytes(&fixture().0, &Default::default()).unwrap();
         let e = from_mcap_bytes(&cap_bytes, "a-capture.mcap")
             .unwrap_err()
             .to_string();
