@@ -48,7 +48,8 @@ def test_columns_and_rounding_are_the_clis_csv(cli):
     df = crossride.passes(str(DAY4), str(DAY4_CATALOG))
     # the CSV's columns, then the Parquet file's timestamp
     assert list(df.columns) == crossride.PASS_COLUMNS == list(csv.columns) + ["t_start_utc"]
-    assert str(df["t_start_utc"].dtype) == "datetime64[ns, UTC]"
+    # pandas 2 makes it ns, pandas 3 us: either, in UTC
+    assert isinstance(df["t_start_utc"].dtype, pd.DatetimeTZDtype) and str(df["t_start_utc"].dt.tz) == "UTC"
     # logger start (the CSV's header line, fixtures/fieldday-4min.accel.csv) + t_start_s
     start = pd.Timestamp(crossride.read_capture(str(DAY4)).metadata["logger_start_utc"])
     got = (df["t_start_utc"] - start).dt.total_seconds().to_numpy()
