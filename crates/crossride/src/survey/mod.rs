@@ -80,7 +80,8 @@ pub struct SurveyConfig {
 /// [`Survey::timings_s`] under [`Stage::as_str`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Stage {
-    /// Reading every capture and finding its passes.
+    /// Reading every capture and finding its passes (the map step); for
+    /// the reduce alone, reading the extracts.
     ReadAndPasses,
     /// Fitting the calibration, or refitting a given one's k.
     Calibration,
@@ -312,12 +313,17 @@ pub fn run_from_extracts(
     paths: &[std::path::PathBuf],
     progress: &mut dyn Progress,
 ) -> Result<Survey, SurveyError> {
-    let mut extracts = Vec::with_capacity(paths.len());
-    for p in paths {
-        progress.item(&format!("reading {}", p.display()), false);
-        extracts.push((p.display().to_string(), extract::read(p)?));
-    }
-    run_on_extracts(cfg, extracts, progress)
+    on_extracts(cfg, progress, paths.len(), |stages| {
+        let mut extracts = Vec::with_capacity(paths.len());
+        for p in paths {
+            stages
+                .progress
+                .item(&format!("reading {}", p.display()), false);
+            extracts.push((p.display().to_string(), extract::read(p)?));
+            stages.progress.item(&p.display().to_string(), true);
+        }
+        Ok(extracts)
+    })
 }
 
 /// [`run_from_extracts`] of extracts already decoded (each with the name
@@ -332,8 +338,27 @@ pub fn run_on_extracts(
     extracts: Vec<(String, extract::PassExtract)>,
     progress: &mut dyn Progress,
 ) -> Result<Survey, SurveyError> {
+    on_extracts(cfg, progress, extracts.len(), |_| Ok(extracts))
+}
+
+/// The reduce of the extracts `load` gives (timed as the survey's first
+/// stage, as reading the captures is in [`run`]), after checking that
+/// each was made with the survey's catalogue.
+fn on_extracts(
+    cfg: &SurveyConfig,
+    progress: &mut dyn Progress,
+    n: usize,
+    load: impl FnOnce(&mut Stages) -> Result<Vec<(String, extract::PassExtract)>, SurveyError>,
+) -> Result<Survey, SurveyError> {
     let (catalog, crc) = read_catalog(&cfg.catalog)?;
     let given = given_calibration(cfg)?;
+    let mut stages = Stages {
+        progress,
+        current: None,
+        timings_s: BTreeMap::new(),
+    };
+    stages.begin(Stage::ReadAndPasses, Some(n), "extracts");
+    let extracts = load(&mut stages)?;
     if let Some((name, x)) = extracts.iter().find(|(_, x)| x.catalog_crc32 != crc) {
         return Err(extract::ExtractError::Catalog {
             path: name.clone(),
@@ -342,12 +367,6 @@ pub fn run_on_extracts(
         }
         .into());
     }
-    let mut stages = Stages {
-        progress,
-        current: None,
-        timings_s: BTreeMap::new(),
-    };
-    stages.begin(Stage::ReadAndPasses, Some(extracts.len()), "extracts");
     let extracts = extracts.into_iter().map(|(_, x)| x).collect();
     Ok(reduce(cfg, &catalog, given, extracts, stages))
 }
