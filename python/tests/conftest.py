@@ -16,7 +16,21 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = ROOT / "fixtures"
-REALDATA = Path(os.environ.get("CROSSRIDE_REALDATA", ROOT.parent / "shared" / "realdata"))
+
+
+def _shared() -> Path:
+    """The shared folder, found as the Rust tests find it (tests/common):
+    ``$CROSSRIDE_SHARED``, else ``shared/`` beside the checkout, else
+    ``/work/shared``."""
+    env = os.environ.get("CROSSRIDE_SHARED")
+    candidates = [Path(env)] if env else [ROOT.parent / "shared", Path("/work/shared")]
+    for c in candidates:
+        if (c / "samples").is_dir():
+            return c
+    return candidates[0]
+
+
+REALDATA = Path(os.environ.get("CROSSRIDE_REALDATA", _shared() / "realdata"))
 
 DAY = FIXTURES / "fieldday.mcap"
 DAY_CATALOG = FIXTURES / "fieldday.catalog.geojson"
@@ -69,8 +83,10 @@ def cli() -> Cli:
 
 @pytest.fixture(scope="session")
 def realdata() -> Path:
+    # a failure, not a skip: a run without the real files must not pass
+    # for having compared nothing
     if not REALDATA.is_dir():
-        pytest.skip(f"{REALDATA} not present (set CROSSRIDE_REALDATA)")
+        pytest.fail(f"{REALDATA} not present: put shared/ beside the checkout or set CROSSRIDE_SHARED")
     return REALDATA
 
 
