@@ -1,12 +1,13 @@
 //! The survey split in two, timed: `crossride-synth` makes N captures of
 //! one day's route (seed 2024, each starting `--step-s` later into the
 //! drive, so one catalogue serves all), the map step runs on each in turn
-//! on one thread (what one worker does), its extract written; then the
+//! (what one worker does; `RAYON_NUM_THREADS=1` holds it to one core), its
+//! extract written; then the
 //! reduce runs on all the extracts, and once more the one-process survey
 //! when `--whole` is given, to compare.
 //!
 //! ```text
-//! map-reduce [--captures N] [--minutes M] [--step-s S] [--runs R] [--whole] [--dir DIR]
+//! map-reduce [--captures N] [--minutes M] [--step-s S] [--runs R] [--whole | --map-only] [--dir DIR]
 //! ```
 //!
 //! Prints one JSON object: per-capture map seconds, samples and passes;
@@ -100,14 +101,18 @@ fn main() {
         diagnose: Default::default(),
         read: Default::default(),
     };
-    let t0 = Instant::now();
-    let reduced = run_from_extracts(&cfg, &paths, &mut NoProgress).expect("reduce");
-    let reduce_s = t0.elapsed().as_secs_f64();
+    let reduced = (!args.iter().any(|a| a == "--map-only")).then(|| {
+        let t0 = Instant::now();
+        let r = run_from_extracts(&cfg, &paths, &mut NoProgress).expect("reduce");
+        (r, t0.elapsed().as_secs_f64())
+    });
     let whole = args.iter().any(|a| a == "--whole").then(|| {
         let t0 = Instant::now();
         let w = run(&cfg, &mut NoProgress).expect("survey");
-        let same = serde_json::to_value(&w.passes).ok() == serde_json::to_value(&reduced.passes).ok()
-            && serde_json::to_value(&w.crossings).ok() == serde_json::to_value(&reduced.crossings).ok();
+        let same = reduced.as_ref().map(|(r, _)| {
+            serde_json::to_value(&w.passes).ok() == serde_json::to_value(&r.passes).ok()
+                && serde_json::to_value(&w.crossings).ok() == serde_json::to_value(&r.crossings).ok()
+        });
         serde_json::json!({"survey_s": t0.elapsed().as_secs_f64(), "timings_s": w.timings_s, "same_passes_and_crossings": same})
     });
     let out = serde_json::json!({
@@ -122,7 +127,7 @@ fn main() {
             "extract_bytes": x_bytes,
             "per_capture": per,
         },
-        "reduce": {"seconds": reduce_s, "timings_s": reduced.timings_s, "complete": reduced.complete},
+        "reduce": reduced.map(|(r, s)| serde_json::json!({"seconds": s, "timings_s": r.timings_s, "complete": r.complete})),
         "whole": whole,
     });
     println!("{}", serde_json::to_string_pretty(&out).expect("JSON"));
