@@ -2,7 +2,7 @@
 //! extract per capture) and `survey --from-extracts` (the reduce) give the
 //! same report as the one-process `survey`, file for file, over captures of
 //! every kind the survey meets: a CSV pair, an MCAP day, a damaged copy of
-//! it, and a file that is no capture at all.
+//! it, a file that is no capture at all, and a real phone's export.
 
 mod common;
 
@@ -17,9 +17,10 @@ fn without_timings(text: &str) -> serde_json::Value {
     v
 }
 
-/// Four captures in `dir`, named so that their extracts sort in the order
-/// given: the bundled 4-minute CSV pair, the first 6 minutes of its day as MCAP, a
-/// copy of it cut at 70 % (the damage ledger), and a text file.
+/// Five captures in `dir`, named so that their extracts sort in the order
+/// given: the bundled 4-minute CSV pair, the first 6 minutes of its day as
+/// MCAP, a copy of it cut at 70 % (the damage ledger), a text file, and a
+/// real phone's drive.
 fn captures(dir: &Path) -> Vec<String> {
     for ext in ["accel.csv", "gps.nmea"] {
         std::fs::copy(
@@ -46,7 +47,14 @@ fn captures(dir: &Path) -> Vec<String> {
     std::fs::write(dir.join("b.mcap"), &b).unwrap();
     std::fs::write(dir.join("c.mcap"), &b[..b.len() * 7 / 10]).unwrap();
     std::fs::write(dir.join("d.mcap"), b"not a capture\n").unwrap();
-    ["a", "b.mcap", "c.mcap", "d.mcap"]
+    // a real phone's drive (phyphox export, ../shared/realdata): another
+    // reader, another rate, no pass over this catalogue
+    std::os::unix::fs::symlink(
+        common::shared("realdata/phyphox/car-rsq_q3_01"),
+        dir.join("e"),
+    )
+    .unwrap();
+    ["a", "b.mcap", "c.mcap", "d.mcap", "e"]
         .iter()
         .map(|n| dir.join(n).display().to_string())
         .collect()
@@ -88,7 +96,8 @@ fn map_then_reduce_is_the_one_process_survey() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(lines.len(), 4, "{out}");
+    assert_eq!(lines.len(), 5, "{out}");
+    assert_eq!(lines[4]["read"], true, "the phone's export: {out}");
     assert_eq!(lines[3]["read"], false, "{out}");
     // the extract keeps the stretches around the passes, not the day
     let (kept, dur) = (
@@ -120,7 +129,8 @@ fn map_then_reduce_is_the_one_process_survey() {
     // damaged, the text file unreadable, passes from three captures
     let r: serde_json::Value = serde_json::from_str(&read(&whole, "report.json")).unwrap();
     let c = r["captures"].as_array().unwrap();
-    assert_eq!(c.len(), 4);
+    assert_eq!(c.len(), 5);
+    assert_eq!(c[4]["read"], true);
     assert_eq!(c[3]["read"], false);
     assert!(!c[2]["summary"]["damage"].as_array().unwrap().is_empty());
     assert!(r["calibration"]["result"].is_object(), "calibrated");
