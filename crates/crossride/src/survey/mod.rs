@@ -288,16 +288,11 @@ fn diagnosis_entry(
 /// [`SurveyError`] when the catalogue or the calibration file cannot be
 /// read: nothing could be surveyed.
 pub fn run(cfg: &SurveyConfig, progress: &mut dyn Progress) -> Result<Survey, SurveyError> {
-    let (catalog, crc) = read_catalog(&cfg.catalog)?;
-    let given = given_calibration(cfg)?;
-    let mut stages = Stages {
-        progress,
-        current: None,
-        timings_s: BTreeMap::new(),
-    };
-    stages.begin(Stage::ReadAndPasses, Some(cfg.captures.len()), "captures");
-    let extracts = map_all(&cfg.captures, &cfg.read, &catalog, crc, &mut stages);
-    Ok(reduce(cfg, &catalog, given, extracts, stages))
+    let n = cfg.captures.len();
+    on_extracts(cfg, progress, (n, "captures"), |stages, catalog, crc| {
+        let xs = map_all(&cfg.captures, &cfg.read, catalog, crc, stages);
+        Ok(xs.into_iter().map(|x| (x.entry.path.clone(), x)).collect())
+    })
 }
 
 /// The reduce step alone: the survey of the captures whose extracts
@@ -313,7 +308,7 @@ pub fn run_from_extracts(
     paths: &[std::path::PathBuf],
     progress: &mut dyn Progress,
 ) -> Result<Survey, SurveyError> {
-    on_extracts(cfg, progress, paths.len(), |stages| {
+    on_extracts(cfg, progress, (paths.len(), "extracts"), |stages, _, _| {
         let mut extracts = Vec::with_capacity(paths.len());
         for p in paths {
             stages
@@ -338,17 +333,25 @@ pub fn run_on_extracts(
     extracts: Vec<(String, extract::PassExtract)>,
     progress: &mut dyn Progress,
 ) -> Result<Survey, SurveyError> {
-    on_extracts(cfg, progress, extracts.len(), |_| Ok(extracts))
+    on_extracts(cfg, progress, (extracts.len(), "extracts"), |_, _, _| {
+        Ok(extracts)
+    })
 }
 
-/// The reduce of the extracts `load` gives (timed as the survey's first
-/// stage, as reading the captures is in [`run`]), after checking that
-/// each was made with the survey's catalogue.
+/// The survey of the extracts `load` gives (`items` of them, `what` they
+/// are, for the progress): the map step over the captures ([`run`]) or
+/// reading extracts, timed as the survey's first stage and given the
+/// catalogue and the CRC-32 of its file; each extract is checked to be of
+/// that catalogue.
 fn on_extracts(
     cfg: &SurveyConfig,
     progress: &mut dyn Progress,
-    n: usize,
-    load: impl FnOnce(&mut Stages) -> Result<Vec<(String, extract::PassExtract)>, SurveyError>,
+    (items, what): (usize, &str),
+    load: impl FnOnce(
+        &mut Stages,
+        &Catalog,
+        u32,
+    ) -> Result<Vec<(String, extract::PassExtract)>, SurveyError>,
 ) -> Result<Survey, SurveyError> {
     let (catalog, crc) = read_catalog(&cfg.catalog)?;
     let given = given_calibration(cfg)?;
@@ -357,8 +360,8 @@ fn on_extracts(
         current: None,
         timings_s: BTreeMap::new(),
     };
-    stages.begin(Stage::ReadAndPasses, Some(n), "extracts");
-    let extracts = load(&mut stages)?;
+    stages.begin(Stage::ReadAndPasses, Some(items), what);
+    let extracts = load(&mut stages, &catalog, crc)?;
     if let Some((name, x)) = extracts.iter().find(|(_, x)| x.catalog_crc32 != crc) {
         return Err(extract::ExtractError::Catalog {
             path: name.clone(),
