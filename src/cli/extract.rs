@@ -89,9 +89,7 @@ fn targets(a: &ExtractArgs) -> Result<Vec<PathBuf>, CliError> {
 /// `crossride extract`.
 pub fn run_extract(a: ExtractArgs) -> CliResult {
     let targets = targets(&a)?;
-    let catalog = crossride::places::Catalog::read(&a.catalog).map_err(CliError::bad_input)?;
-    let crc = extract::catalog_crc32(&a.catalog)
-        .map_err(|e| CliError::input(format!("{}: {e}", a.catalog)))?;
+    let (catalog, crc) = extract::read_catalog(&a.catalog).map_err(CliError::bad_input)?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::failure(format!("--out {}: {e}", a.out)))?;
     let mut partial = Vec::new();

@@ -576,9 +576,7 @@ fn extract<'py>(
     use crossride::survey::extract as x;
     let read = read_options(gps, columns, device_at, imu_topic, fix_topic)?;
     let (bytes, error) = py.detach(move || {
-        let cat = Catalog::read(&catalog).map_err(|e| errors::catalog(&e))?;
-        let crc = x::catalog_crc32(&catalog)
-            .map_err(|e| errors::input_at(format!("{catalog}: {e}"), &catalog, None))?;
+        let (cat, crc) = x::read_catalog(&catalog).map_err(|e| errors::catalog(&e))?;
         let e = x::map(&capture, &read, &cat, crc);
         let bytes = x::to_mcap_bytes(&e).map_err(|e| errors::internal(e.to_string()))?;
         Ok::<_, PyErr>((bytes, e.entry.error))

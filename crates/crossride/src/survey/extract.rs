@@ -19,7 +19,7 @@ use super::record::CaptureEntry;
 use crate::calibrate::inputs::{STAT_POST_S, STAT_PRE_S};
 use crate::calibrate::vehicle_fit::{SEGMENT_POST_S, SEGMENT_PRE_S};
 use crate::capture::{Block, Capture, Metadata, NmeaLine, ReadOptions, Sensor};
-use crate::places::{analyze, Catalog, PassRecord};
+use crate::places::{analyze, Catalog, CatalogError, PassRecord};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -114,13 +114,21 @@ pub enum ExtractError {
     },
 }
 
-/// CRC-32 of a catalogue file's bytes, which an extract carries so that
-/// the reduce refuses extracts of another catalogue.
+/// The catalogue and the CRC-32 of its file's bytes, from one read: the
+/// CRC is what an extract carries, so that the reduce refuses extracts of
+/// another catalogue.
 ///
 /// # Errors
-/// The file cannot be read.
-pub fn catalog_crc32(path: &str) -> std::io::Result<u32> {
-    Ok(crc32fast::hash(crate::safe_io::read_text(path)?.as_bytes()))
+/// [`CatalogError`] as [`Catalog::read`] gives it.
+pub fn read_catalog(path: &str) -> Result<(Catalog, u32), CatalogError> {
+    let text = crate::safe_io::read_text(path).map_err(|e| CatalogError::NotCollection {
+        file: path.into(),
+        detail: format!("cannot read: {e}"),
+    })?;
+    Ok((
+        Catalog::parse(&text, path)?,
+        crc32fast::hash(text.as_bytes()),
+    ))
 }
 
 /// The span of logger time `[a, b]` a pass's later stages read.
@@ -486,8 +494,8 @@ mod tests {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
         let cat_path = dir.join("fieldday-4min.catalog.geojson");
         let cap = crate::capture::read(dir.join("fieldday-4min").to_str().unwrap()).unwrap();
-        let cat = Catalog::read(cat_path.to_str().unwrap()).unwrap();
-        (cap, cat, catalog_crc32(cat_path.to_str().unwrap()).unwrap())
+        let (cat, crc) = read_catalog(cat_path.to_str().unwrap()).unwrap();
+        (cap, cat, crc)
     }
 
     #[test]

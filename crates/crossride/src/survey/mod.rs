@@ -353,7 +353,7 @@ fn on_extracts(
         u32,
     ) -> Result<Vec<(String, extract::PassExtract)>, SurveyError>,
 ) -> Result<Survey, SurveyError> {
-    let (catalog, crc) = read_catalog(&cfg.catalog)?;
+    let (catalog, crc) = extract::read_catalog(&cfg.catalog)?;
     let given = given_calibration(cfg)?;
     let mut stages = Stages {
         progress,
@@ -372,19 +372,6 @@ fn on_extracts(
     }
     let extracts = extracts.into_iter().map(|(_, x)| x).collect();
     Ok(reduce(cfg, &catalog, given, extracts, stages))
-}
-
-/// The catalogue and the CRC-32 of its file (what extracts are checked
-/// against).
-fn read_catalog(path: &str) -> Result<(Catalog, u32), SurveyError> {
-    let text = crate::safe_io::read_text(path).map_err(|e| CatalogError::NotCollection {
-        file: path.into(),
-        detail: format!("cannot read: {e}"),
-    })?;
-    Ok((
-        Catalog::parse(&text, path)?,
-        crc32fast::hash(text.as_bytes()),
-    ))
 }
 
 fn given_calibration(cfg: &SurveyConfig) -> Result<Option<Calibration>, SurveyError> {

@@ -61,8 +61,7 @@ fn main() {
         captures.push(path.display().to_string());
     }
     let catalog = caps_dir.join("d000.catalog.geojson").display().to_string();
-    let cat = crossride::places::Catalog::read(&catalog).expect("catalogue");
-    let crc = extract::catalog_crc32(&catalog).expect("catalogue bytes");
+    let (cat, crc) = extract::read_catalog(&catalog).expect("catalogue");
     let read = crossride::capture::ReadOptions::default();
     let (mut map_s, mut samples, mut passes, mut cap_bytes, mut x_bytes, mut dur_s) =
         (0.0, 0usize, 0usize, 0u64, 0u64, 0.0);
