@@ -3,9 +3,11 @@
 //! ±25 % of Table 2 (`crossride-synth --masses`). The calibration never
 //! sees the truth file; only this test compares.
 //!
-//! The quarter body is the scale (every mass, spring and damper scaled by
-//! one factor gives the same accelerations), so the wheel mass is judged as
-//! its ratio to the quarter body, and the k that follows against the truth.
+//! Every mass, spring and damper scaled by one factor gives the same
+//! accelerations, so the masses are judged as ratios to the quarter body,
+//! and the k that follows against the truth. The synthesizer's metadata
+//! records the driver and the curb weight (a weighed car) unless told
+//! `--masses-unrecorded`.
 mod common;
 use crossride::calibrate::calibration::{calibrate, Calibration};
 use crossride::calibrate::record::CalibrateConfig;
@@ -76,8 +78,18 @@ fn k_errors(d: &Day) -> (f64, f64, bool) {
     (worst, worst_awz, right)
 }
 
+/// The fitted `name` over M1 against the truth's `key` over its M1.
+fn ratio(d: &Day, name: &str, key: &str) -> (f64, f64) {
+    let v = &d.cal.vehicle;
+    let car = &d.truth["vehicle"];
+    (
+        v[name].value / v["M1"].value,
+        car[key].as_f64().unwrap() / car["m1_kg"].as_f64().unwrap(),
+    )
+}
+
 #[test]
-fn the_wheel_mass_is_fitted_as_its_ratio_to_the_quarter_body_and_k_follows() {
+fn a_weighed_car_gives_its_seat_share_and_what_the_passes_tell_of_its_wheel() {
     use crossride::calibrate::vehicle_fit::DEFAULT_FREE;
     let table2 = &DEFAULT_FREE[..5];
     for (i, car) in CARS.into_iter().enumerate() {
@@ -90,40 +102,114 @@ fn the_wheel_mass_is_fitted_as_its_ratio_to_the_quarter_body_and_k_follows() {
         let got = days(4100 + i as u64, car, &frees);
         let d = &got[0];
         let v = &d.cal.vehicle;
-        let ratio = v["M2"].value / v["M1"].value;
-        let truth = car[2] / car[1];
+        // the capture records the driver and the curb weight: the seat's
+        // share of the car is known, whatever the fit does with the wheel
+        let (mse, mse_truth) = ratio(d, "Mse", "mse_kg");
+        let (m2, m2_truth) = ratio(d, "M2", "m2_kg");
         eprintln!(
-            "car {car:?}: M2/M1 {ratio:.4} (truth {truth:.4}, {:+.1} %), identifiable {:?}",
-            100.0 * (ratio / truth - 1.0),
+            "car {car:?}: Mse/M1 {mse:.4} (truth {mse_truth:.4}), M2/M1 {m2:.4} (truth {m2_truth:.4}, {:+.1} %), free {}, identifiable {:?}",
+            100.0 * (m2 / m2_truth - 1.0),
+            v["M2"].free,
             d.cal.fit.identifiable
         );
-        // fitted, not held at Table 2's: the passes tell it apart
-        assert!(v["M2"].free && !v["M1"].free && !v["Mse"].free, "{car:?}");
-        let ci = v["M2"].ci95.map(|m| m / v["M1"].value);
-        assert!(ci[0] < truth && truth < ci[1], "{car:?}: {ci:?} vs {truth}");
+        assert!(!v["M1"].free && !v["Mse"].free, "{car:?}");
+        // M_se / M1 = share × (1 + M2/M1): off only by the wheel's error
+        // times its share of the quarter car
+        let wheel_share = m2_truth / (1.0 + m2_truth);
+        let tol = 1e-3 + wheel_share * (m2 / m2_truth - 1.0).abs();
+        assert!(
+            (mse / mse_truth - 1.0).abs() < tol,
+            "{car:?}: Mse/M1 {mse} vs {mse_truth}"
+        );
+        let quarter = v["M1"].value + v["M2"].value;
+        let curb = d.truth["vehicle"]["curb_weight_kg_in_metadata"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            (4.0 * quarter / curb - 1.0).abs() < 1e-9,
+            "{car:?}: {quarter} kg"
+        );
+        if v["M2"].free {
+            // fitted: its interval (the road's share in it) holds the truth
+            let ci = v["M2"].ci95.map(|m| m / v["M1"].value);
+            assert!(
+                ci[0] < m2_truth && m2_truth < ci[1],
+                "{car:?}: {ci:?} vs {m2_truth}"
+            );
+        } else {
+            // held at Table 2's ratio, and said so
+            assert!(
+                d.cal
+                    .not_fitted
+                    .iter()
+                    .any(|n| n.contains("M2 not told from its start")),
+                "{car:?}: {:?}",
+                d.cal.not_fitted
+            );
+        }
         if d.cal.fit.identifiable.iter().any(|n| n == "M2") {
             assert!(
-                (ratio / truth - 1.0).abs() < 0.05,
-                "{car:?}: M2/M1 {ratio} vs {truth}"
+                (m2 / m2_truth - 1.0).abs() < 0.05,
+                "{car:?}: M2/M1 {m2} vs {m2_truth}"
             );
         }
         let (worst, worst_awz, right) = k_errors(d);
         assert!(right, "{car:?}: a severity wrong");
         // Issue #23 asks ±0.15 at every crossing: the surface's k from
-        // the spectra holds it on these cars (docs/calibrate.md: 0.066–
-        // 0.106 on these three days; 0.171 on a fifth car, 4104, whose
-        // wheel mass comes out 7.9 % high)
+        // the spectra holds it on these cars (docs/calibrate.md: 0.051–
+        // 0.121 on these three days)
         assert!(worst <= 0.15, "{car:?}: worst k error {worst}");
         if let Some(old) = got.get(1) {
             eprintln!("  with Table 2's masses:");
             let (_, worst_awz_old, _) = k_errors(old);
             // the model's k follows the car: with Table 2's masses the
-            // a_wz match is off by much more (the surface's k, from the
-            // spectra, much less so: 0.138 against 0.106 on this car)
+            // a_wz match is off by much more
             assert!(
                 worst_awz < worst_awz_old - 0.1,
-                "{car:?}: worst a_wz-match error {worst_awz} with M2 fitted, {worst_awz_old} with Table 2's"
+                "{car:?}: worst a_wz-match error {worst_awz} with the car's masses, {worst_awz_old} with Table 2's"
             );
         }
     }
+}
+
+#[test]
+fn without_the_cars_weight_the_scale_is_an_assumption_and_the_wheel_is_not_claimed() {
+    // the car of docs/calibrate.md whose wheel came out 7.9 % off and was
+    // reported identifiable, when the metadata named Table 2's car
+    let car = [100.0, 310.0, 45.0];
+    let masses = format!("{}:{}:{}", car[0], car[1], car[2]);
+    let day = common::synth_day(4104, &["--masses", &masses, "--masses-unrecorded"]);
+    let data = day.data();
+    let cal = calibrate(
+        &data,
+        &day.cat,
+        &config(&crossride::calibrate::vehicle_fit::DEFAULT_FREE),
+    )
+    .unwrap();
+    let d = Day {
+        truth: day.truth.clone(),
+        cal,
+    };
+    assert!(
+        d.cal
+            .not_fitted
+            .iter()
+            .any(|n| n.contains("no curb weight")),
+        "{:?}",
+        d.cal.not_fitted
+    );
+    let (m2, m2_truth) = ratio(&d, "M2", "m2_kg");
+    eprintln!(
+        "M2/M1 {m2:.4} (truth {m2_truth:.4}, {:+.1} %), identifiable {:?}",
+        100.0 * (m2 / m2_truth - 1.0),
+        d.cal.fit.identifiable
+    );
+    if d.cal.fit.identifiable.iter().any(|n| n == "M2") {
+        assert!(
+            (m2 / m2_truth - 1.0).abs() < 0.05,
+            "M2/M1 {m2} vs {m2_truth}"
+        );
+    }
+    let (_, _, right) = k_errors(&d);
+    assert!(right, "a severity wrong");
 }

@@ -144,7 +144,7 @@ class Capture:
     @cached_property
     def metadata(self) -> Dict[str, Any]:
         """Capture-wide metadata (``logger_start_utc``, ``sample_rate_hz``,
-        ``vehicle``, ``driver_mass_kg``, other keys under ``extra``) and the
+        ``vehicle``, ``driver_mass_kg``, ``curb_weight_kg``, other keys under ``extra``) and the
         sensor constants under ``sensors``."""
         return json.loads(self._native.metadata_json())
 
@@ -325,6 +325,7 @@ def calibrate(
     *,
     free: Union[str, Sequence[str]] = "Kse,cse,K1,c1,K2,M2",
     quarter_body_kg: Optional[float] = None,
+    curb_weight_kg: Optional[float] = None,
     runs: int = 40,
     bootstrap: int = 200,
     seed: int = 2021,
@@ -333,7 +334,7 @@ def calibrate(
     """Fit the vehicle to the bump passes and the roughness k to the
     crossing passes: the dict ``crossride calibrate --out`` writes as
     ``calibration.json`` (same options: ``free``, ``quarter_body_kg``,
-    ``runs``, ``bootstrap``, ``seed``; ``model`` a model extension as a dict,
+    ``curb_weight_kg``, ``runs``, ``bootstrap``, ``seed``; ``model`` a model extension as a dict,
     e.g. a diagnosis's ``model``). The GIL is released while it fits.
 
     Raises:
@@ -346,7 +347,7 @@ def calibrate(
         free = ",".join(free)
     text, msgs = _crossride.calibrate(
         _natives(captures), _path(catalog, "catalog"), free=free,
-        quarter_body_kg=quarter_body_kg, runs=runs, bootstrap=bootstrap,
+        quarter_body_kg=quarter_body_kg, curb_weight_kg=curb_weight_kg, runs=runs, bootstrap=bootstrap,
         seed=seed, model=_model(model),
     )
     _warn(msgs)

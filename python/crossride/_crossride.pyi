@@ -50,6 +50,7 @@ def calibrate(
     *,
     free: str = "Kse,cse,K1,c1,K2,M2",
     quarter_body_kg: Optional[float] = None,
+    curb_weight_kg: Optional[float] = None,
     runs: int = 40,
     bootstrap: int = 200,
     seed: int = 2021,

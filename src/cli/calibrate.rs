@@ -6,7 +6,7 @@ use clap::Args;
 use crossride::calibrate::calibration::{
     calibrate, passes_from_json, CalibrateConfig, Calibration, CaptureData,
 };
-use crossride::calibrate::vehicle_fit::Param;
+use crossride::calibrate::record::CalibrateOptions;
 use crossride::places::Catalog;
 
 /// Arguments of `crossride calibrate`.
@@ -27,8 +27,13 @@ pub struct CalibrateArgs {
     pub free: String,
     /// The car's quarter body M1, kg (from its curb weight): the scale the
     /// masses, springs and dampers are reported in [default: Table 2's 274].
-    #[arg(long, value_name = "KG")]
+    #[arg(long, value_name = "KG", conflicts_with = "curb_weight_kg")]
     pub quarter_body_kg: Option<f64>,
+    /// The car's curb weight, kg, over the captures' `curb_weight_kg`: the
+    /// scale is then a quarter of it (body and wheel), and the seat and
+    /// driver keep their share of it.
+    #[arg(long, value_name = "KG")]
+    pub curb_weight_kg: Option<f64>,
     /// Monte Carlo runs per crossing pass.
     #[arg(long, default_value_t = 40)]
     pub runs: usize,
@@ -60,47 +65,20 @@ impl CalibrateArgs {
     /// # Errors
     /// [`CliError`] (exit 2) for an unknown parameter name or zero runs.
     pub fn config(&self) -> Result<CalibrateConfig, CliError> {
-        let mut cfg = CalibrateConfig::default();
-        let mut free = Vec::new();
-        for name in self.free.split(',').filter(|s| !s.trim().is_empty()) {
-            let p = Param::by_name(name).ok_or_else(|| {
-                CliError::input(format!(
-                    "--free: unknown parameter {name:?} (Kse,cse,K1,c1,K2,Mse,M1,M2)"
-                ))
-            })?;
-            if !free.contains(&p) {
-                free.push(p);
-            }
-        }
-        if free.is_empty() {
-            return Err(CliError::input("--free: at least one parameter"));
-        }
-        if free.len() == 8 {
-            return Err(CliError::input(
-                "--free: not all eight: scaling every mass, spring and damper by one factor changes no output, so one (M1, the quarter body) has to stay fixed",
-            ));
-        }
-        if let Some(q) = self.quarter_body_kg {
-            if !(q.is_finite() && (50.0..=2000.0).contains(&q)) {
-                return Err(CliError::input(format!(
-                    "--quarter-body-kg {q}: expected 50–2000 kg"
-                )));
-            }
-            cfg.quarter_body_kg = Some(q);
-        }
-        if self.runs < 4 {
-            return Err(CliError::input(format!(
-                "--runs {} must be at least 4",
-                self.runs
-            )));
-        }
+        let opts = CalibrateOptions {
+            free: self.free.clone(),
+            quarter_body_kg: self.quarter_body_kg,
+            curb_weight_kg: self.curb_weight_kg,
+            runs: self.runs,
+            bootstrap: self.bootstrap,
+            seed: self.seed,
+        };
+        let mut cfg = opts
+            .config(|name| format!("--{}", name.replace('_', "-")))
+            .map_err(CliError::input)?;
         if let Some(spec) = &self.model {
             cfg.model = super::model::parse_model(spec, &cfg.fit.start)?;
         }
-        cfg.fit.free = free;
-        cfg.mc_runs = self.runs;
-        cfg.bootstrap = self.bootstrap;
-        cfg.seed = self.seed;
         Ok(cfg)
     }
 }
@@ -247,6 +225,7 @@ pub fn run_calibrate(a: CalibrateArgs) -> CliResult {
 mod tests {
     use super::*;
     use clap::Parser;
+    use crossride::calibrate::vehicle_fit::Param;
 
     #[derive(Debug, Parser)]
     struct Wrap {
@@ -285,6 +264,11 @@ mod tests {
         assert!(e.message.contains("spring"), "{}", e.message);
         let a = parse(&["d.mcap", "--catalog", "c", "--runs", "2"]);
         assert_eq!(a.config().unwrap_err().code, 2);
+        let a = parse(&["d.mcap", "--catalog", "c", "--curb-weight-kg", "90"]);
+        let e = a.config().unwrap_err();
+        assert!(e.message.contains("--curb-weight-kg 90"), "{}", e.message);
+        let a = parse(&["d.mcap", "--catalog", "c", "--curb-weight-kg", "1420"]);
+        assert_eq!(a.config().unwrap().curb_weight_kg, Some(1420.0));
         assert!(Wrap::try_parse_from(["calibrate", "--catalog", "c"]).is_err());
     }
 }

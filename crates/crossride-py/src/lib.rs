@@ -17,7 +17,7 @@
 //! results into Python objects holds it.
 
 use crossride::calibrate::calibration::{calibrate as lib_calibrate, CalibrateConfig, CaptureData};
-use crossride::calibrate::vehicle_fit::Param;
+use crossride::calibrate::record::CalibrateOptions;
 use crossride::capture::{self, foreign, Capture, ChannelName, ReadOptions};
 use crossride::comfort::{self, classes, Method, Weighting};
 use crossride::diagnose::DiagnoseConfig;
@@ -198,6 +198,7 @@ impl NativeCapture {
             "sample_rate_hz": m.sample_rate_hz,
             "vehicle": m.vehicle,
             "driver_mass_kg": m.driver_mass_kg,
+            "curb_weight_kg": m.curb_weight_kg,
             "extra": m.extra,
             "sensors": {"seat": sensor(ChannelName::Seat), "floor": sensor(ChannelName::Floor)},
         }))
@@ -393,7 +394,7 @@ fn extension(model: Option<String>) -> PyResult<Extension> {
 /// The calibration `crossride calibrate --out` writes, as JSON, and the
 /// warnings for captures whose passes could not be searched.
 #[pyfunction]
-#[pyo3(signature = (captures, catalog, *, free="Kse,cse,K1,c1,K2,M2", quarter_body_kg=None, runs=40, bootstrap=200, seed=2021, model=None))]
+#[pyo3(signature = (captures, catalog, *, free="Kse,cse,K1,c1,K2,M2", quarter_body_kg=None, curb_weight_kg=None, runs=40, bootstrap=200, seed=2021, model=None))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate(
     py: Python<'_>,
@@ -401,48 +402,24 @@ fn calibrate(
     catalog: String,
     free: &str,
     quarter_body_kg: Option<f64>,
+    curb_weight_kg: Option<f64>,
     runs: usize,
     bootstrap: usize,
     seed: u64,
     model: Option<String>,
 ) -> PyResult<(String, Vec<String>)> {
-    // the CLI's checks (src/cli/calibrate.rs), with its messages
-    let mut cfg = CalibrateConfig::default();
-    let mut params = Vec::new();
-    for name in free.split(',').filter(|s| !s.trim().is_empty()) {
-        let p = Param::by_name(name).ok_or_else(|| {
-            errors::input(format!(
-                "free: unknown parameter {name:?} (Kse,cse,K1,c1,K2,Mse,M1,M2)"
-            ))
-        })?;
-        if !params.contains(&p) {
-            params.push(p);
-        }
+    // the CLI's checks, in the library
+    let mut cfg = CalibrateOptions {
+        free: free.to_string(),
+        quarter_body_kg,
+        curb_weight_kg,
+        runs,
+        bootstrap,
+        seed,
     }
-    if params.is_empty() {
-        return Err(errors::input("free: at least one parameter"));
-    }
-    if params.len() == 8 {
-        return Err(errors::input(
-            "free: not all eight: scaling every mass, spring and damper by one factor changes no output, so one (M1, the quarter body) has to stay fixed",
-        ));
-    }
-    if let Some(q) = quarter_body_kg {
-        if !(q.is_finite() && (50.0..=2000.0).contains(&q)) {
-            return Err(errors::input(format!(
-                "quarter_body_kg {q}: expected 50–2000 kg"
-            )));
-        }
-        cfg.quarter_body_kg = Some(q);
-    }
-    if runs < 4 {
-        return Err(errors::input(format!("runs {runs} must be at least 4")));
-    }
+    .config(str::to_string)
+    .map_err(errors::input)?;
     cfg.model = extension(model)?;
-    cfg.fit.free = params;
-    cfg.mc_runs = runs;
-    cfg.bootstrap = bootstrap;
-    cfg.seed = seed;
     let caps = shared(&captures);
     py.detach(move || {
         let catalog = read_catalog(&catalog)?;

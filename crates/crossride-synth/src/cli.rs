@@ -74,10 +74,15 @@ pub struct Args {
     #[arg(long, default_value = "doppler", value_name = "doppler|positions")]
     gps_speed: String,
     /// The car's masses, kg: seat and driver, quarter body, wheel (default
-    /// the paper's Table 2, 110:274:41.1; the capture's metadata still
-    /// names an 80 kg driver, as a survey crew's logger would).
+    /// the paper's Table 2, 110:274:41.1). The capture's metadata records
+    /// what a crew that weighed its car and driver would: the driver (MSE
+    /// less a 30 kg seat) and the curb weight, 4 × (M1 + M2).
     #[arg(long, value_name = "MSE:M1:M2")]
     masses: Option<String>,
+    /// With --masses: the metadata records Table 2's car as before (an
+    /// 80 kg driver, no curb weight), as a crew that did not weigh theirs.
+    #[arg(long, requires = "masses")]
+    masses_unrecorded: bool,
 }
 
 fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::ConfigError> {
@@ -149,6 +154,7 @@ fn to_config(a: &Args) -> Result<(config::Config, config::Format), config::Confi
     cfg.gps_speed = config::GpsSpeed::parse(&a.gps_speed)?;
     if let Some(m) = &a.masses {
         cfg.masses = config::Masses::parse(m)?;
+        cfg.masses_recorded = !a.masses_unrecorded;
     }
     Ok((cfg, config::Format::parse(&a.format)?))
 }

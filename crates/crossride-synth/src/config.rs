@@ -172,6 +172,10 @@ pub struct Config {
     pub gps_speed: GpsSpeed,
     /// The car's masses.
     pub masses: Masses,
+    /// Whether the metadata records them ([`Masses::recorded`]): with
+    /// Table 2's masses it does not matter, the metadata names the paper's
+    /// 80 kg driver either way and no curb weight.
+    pub masses_recorded: bool,
 }
 
 /// The truth car's three masses, kg.
@@ -219,7 +223,28 @@ impl Masses {
             m2_kg,
         })
     }
+
+    /// What the capture's metadata says of the car, `(driver_mass_kg,
+    /// curb_weight_kg)`: Table 2's car (the paper's 80 kg driver on a
+    /// 30 kg seat, no curb weight: the bundled days' metadata) unless
+    /// `recorded` and the masses are not Table 2's. A weighed car records
+    /// its driver (the seat's 30 kg off M_se) and its curb weight, four
+    /// quarter cars of body and wheel.
+    pub fn metadata(&self, recorded: bool) -> (f64, Option<f64>) {
+        if recorded && *self != Masses::TABLE2 {
+            (
+                self.mse_kg - SEAT_FRAME_KG,
+                Some(4.0 * (self.m1_kg + self.m2_kg)),
+            )
+        } else {
+            (80.0, None)
+        }
+    }
 }
+
+/// The seat without its driver, kg (Table 2's 110 less domain.md's 80 kg
+/// driver).
+pub const SEAT_FRAME_KG: f64 = 30.0;
 
 /// Where the receiver's reported speed over ground comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -331,6 +356,7 @@ impl Config {
             drive_order: DriveOrder::Mixed,
             gps_speed: GpsSpeed::Doppler,
             masses: Masses::TABLE2,
+            masses_recorded: true,
         }
     }
 

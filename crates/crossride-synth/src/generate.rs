@@ -115,6 +115,7 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
     );
     let (passes, partial) = traj.passes(&scenario);
     let m = cfg.masses;
+    let (driver_kg, curb_weight_kg) = m.metadata(cfg.masses_recorded);
     let p = CarParams {
         mse_kg: m.mse_kg,
         m1_kg: m.m1_kg,
@@ -149,7 +150,8 @@ pub fn generate(cfg: &Config, record_extra: bool) -> FieldDay {
             logger_start_utc: clock.header_text(),
             sample_rate_hz: 1000.0,
             vehicle: Some("C-segment passenger car".to_string()),
-            driver_mass_kg: Some(80.0),
+            driver_mass_kg: Some(driver_kg),
+            curb_weight_kg,
             ..Metadata::default()
         },
         seat: Some(sensors.seat.to_sensor("seat_surface")),

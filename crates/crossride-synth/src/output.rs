@@ -309,7 +309,8 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "tire_contact": if let Some(l) = fx.tire_envelope_m { format!("moving average over {l} m") } else { "point".to_string() },
             "tire_liftoff": fx.wheel_liftoff,
             "integrator": format!("RK4, {} substeps per 1 ms sample", cfg.substeps),
-            "driver_mass_kg": 80.0,
+            "driver_mass_kg": cfg.masses.metadata(cfg.masses_recorded).0,
+            "curb_weight_kg_in_metadata": cfg.masses.metadata(cfg.masses_recorded).1,
         },
         "sensors": {"seat": sensor_json(&fd.sensors.seat), "floor": sensor_json(&fd.sensors.floor), "sample_rate_hz": 1000.0},
         "clock": {

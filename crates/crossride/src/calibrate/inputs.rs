@@ -78,6 +78,9 @@ pub struct Inputs {
     pub segments: Vec<Segment>,
     /// Driver mass of the captures, kg (the first that gives one).
     pub driver_mass_kg: Option<f64>,
+    /// The car's curb weight from the captures, kg (the first that gives
+    /// one).
+    pub curb_weight_kg: Option<f64>,
     /// Passes not used, with the reason.
     pub skipped: Vec<String>,
     /// Whether some pass's seat is the seat model driven by the measured
@@ -124,6 +127,7 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog, seat: Option<&Sea
         };
         let estimated = d.capture.seat.is_none();
         inp.driver_mass_kg = inp.driver_mass_kg.or(d.capture.meta.driver_mass_kg);
+        inp.curb_weight_kg = inp.curb_weight_kg.or(d.capture.meta.curb_weight_kg);
         for p in d.passes {
             let label = format!("{} {} t={:?}", d.capture.source, p.place_id, p.t_start_s);
             let Some((t0, v)) = usable(p) else {
@@ -152,6 +156,7 @@ pub fn collect_inputs(data: &[CaptureData], catalog: &Catalog, seat: Option<&Sea
                                 fs_hz: fs,
                                 seat_mps2: seat,
                                 floor_mps2: floor,
+                                lane: format!("{} {:?}", p.place_id, p.direction),
                             });
                             inp.seat_from_floor |= estimated;
                         }

@@ -28,6 +28,10 @@ pub struct CalibrateConfig {
     /// The quarter body M1, kg: the fit's scale (None: Table 2's 274; see
     /// `vehicle_fit::DEFAULT_FREE`).
     pub quarter_body_kg: Option<f64>,
+    /// The car's curb weight, kg, over the captures' `curb_weight_kg`: the
+    /// scale is then the quarter car (M1 + M2 = a quarter of it) and M_se
+    /// keeps its share of it. `quarter_body_kg` comes first.
+    pub curb_weight_kg: Option<f64>,
     /// Monte Carlo runs per crossing pass for the roughness fit.
     pub mc_runs: usize,
     /// Bootstrap resamples for the k intervals.
@@ -50,6 +54,7 @@ impl Default for CalibrateConfig {
             fit: FitConfig::default(),
             seat_mass_kg: 30.0,
             quarter_body_kg: None,
+            curb_weight_kg: None,
             mc_runs: 40,
             bootstrap: 200,
             table_runs: 50,
@@ -57,6 +62,105 @@ impl Default for CalibrateConfig {
             seed: 2021,
             model: Extension::None,
         }
+    }
+}
+
+/// A calibration's settings as a front end's user gives them (the CLI's
+/// `calibrate` options, the Python `calibrate` arguments): checked here
+/// once, so every front end refuses the same things with the same words.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrateOptions {
+    /// Free vehicle parameters, comma separated (`Kse,cse,K1,c1,K2,M2`).
+    pub free: String,
+    /// [`CalibrateConfig::quarter_body_kg`].
+    pub quarter_body_kg: Option<f64>,
+    /// [`CalibrateConfig::curb_weight_kg`].
+    pub curb_weight_kg: Option<f64>,
+    /// [`CalibrateConfig::mc_runs`].
+    pub runs: usize,
+    /// [`CalibrateConfig::bootstrap`].
+    pub bootstrap: usize,
+    /// [`CalibrateConfig::seed`].
+    pub seed: u64,
+}
+
+impl CalibrateOptions {
+    /// The configuration asked for (the model left at the base's).
+    /// `spell` writes an option's name as the front end's user knows it
+    /// (`quarter_body_kg` → `--quarter-body-kg`).
+    ///
+    /// # Errors
+    /// A message naming the option: an unknown or empty free set, all
+    /// eight free, a mass or weight out of range, fewer than 4 runs.
+    pub fn config(&self, spell: impl Fn(&str) -> String) -> Result<CalibrateConfig, String> {
+        use super::vehicle_fit::Param;
+        let mut cfg = CalibrateConfig::default();
+        let mut free = Vec::new();
+        for name in self.free.split(',').filter(|s| !s.trim().is_empty()) {
+            let p = Param::by_name(name).ok_or_else(|| {
+                format!(
+                    "{}: unknown parameter {name:?} (Kse,cse,K1,c1,K2,Mse,M1,M2)",
+                    spell("free")
+                )
+            })?;
+            if !free.contains(&p) {
+                free.push(p);
+            }
+        }
+        if free.is_empty() {
+            return Err(format!("{}: at least one parameter", spell("free")));
+        }
+        if free.len() == 8 {
+            return Err(format!(
+                "{}: not all eight: scaling every mass, spring and damper by one factor changes no output, so one (M1, the quarter body) has to stay fixed",
+                spell("free")
+            ));
+        }
+        for (name, value, range, field) in [
+            (
+                "quarter_body_kg",
+                self.quarter_body_kg,
+                50.0..=2000.0,
+                &mut cfg.quarter_body_kg,
+            ),
+            (
+                "curb_weight_kg",
+                self.curb_weight_kg,
+                200.0..=8000.0,
+                &mut cfg.curb_weight_kg,
+            ),
+        ] {
+            if let Some(kg) = value {
+                if !(kg.is_finite() && range.contains(&kg)) {
+                    return Err(format!(
+                        "{} {kg}: expected {}–{} kg",
+                        spell(name),
+                        range.start(),
+                        range.end()
+                    ));
+                }
+                *field = Some(kg);
+            }
+        }
+        if self.quarter_body_kg.is_some() && self.curb_weight_kg.is_some() {
+            return Err(format!(
+                "{} and {}: one scale, not two",
+                spell("quarter_body_kg"),
+                spell("curb_weight_kg")
+            ));
+        }
+        if self.runs < 4 {
+            return Err(format!(
+                "{} {} must be at least 4",
+                spell("runs"),
+                self.runs
+            ));
+        }
+        cfg.fit.free = free;
+        cfg.mc_runs = self.runs;
+        cfg.bootstrap = self.bootstrap;
+        cfg.seed = self.seed;
+        Ok(cfg)
     }
 }
 

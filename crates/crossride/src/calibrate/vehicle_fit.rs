@@ -151,6 +151,9 @@ pub struct BumpPass {
     pub seat_mps2: Vec<f64>,
     /// Floor acceleration, m/s², gravity removed.
     pub floor_mps2: Vec<f64>,
+    /// The lane it drove (the bump and the direction): passes of one lane
+    /// drive over the same road around the bump, at whatever speed.
+    pub lane: String,
 }
 
 /// Seconds of record kept before the window start (Wk settling lead).
@@ -215,6 +218,17 @@ pub struct FitConfig {
     pub max_iter: usize,
     /// The extension of the base model simulated (its parameters fixed).
     pub extension: Extension,
+    /// When set and M_se is not free: M_se held at this share of the
+    /// quarter car's mass M1 + M2, not at the start's kg. A capture that
+    /// gives the driver's mass and the car's curb weight gives M_se and
+    /// M1 + M2 in kg, so their ratio, which the accelerations do depend
+    /// on, is known whatever the fitted wheel mass (issue #23).
+    pub seat_share: Option<f64>,
+    /// Road realisations per lane for the road's share of the covariance
+    /// ([`road_covariance`]); 0 leaves it out.
+    pub road_draws: usize,
+    /// Seed of those realisations.
+    pub road_seed: u64,
 }
 
 impl Default for FitConfig {
@@ -225,6 +239,9 @@ impl Default for FitConfig {
             max_shift_s: 0.15,
             max_iter: 60,
             extension: Extension::None,
+            seat_share: None,
+            road_draws: ROAD_DRAWS,
+            road_seed: 2021,
         }
     }
 }
@@ -330,14 +347,103 @@ impl Runner {
 
 /// Seat and floor simulated over a pass's segment.
 fn simulate_pass(d: &Runner, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f64>) {
-    let road = pass.road(shift_s);
+    run_road(d, pass, &pass.road(shift_s))
+}
+
+/// Seat and floor driven by `road` (a height per sample of the pass).
+fn run_road(d: &Runner, pass: &BumpPass, road: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let out = match &d.model {
-        None => d.d.run(&road),
+        None => d.d.run(road),
         Some(m) => m
-            .simulate(&road, 1.0 / pass.fs_hz, pass.speed_mps)
-            .unwrap_or_else(|_| d.d.run(&road)),
+            .simulate(road, 1.0 / pass.fs_hz, pass.speed_mps)
+            .unwrap_or_else(|_| d.d.run(road)),
     };
     (out.seat_acc_mps2, out.floor_acc_mps2)
+}
+
+/// Roughness of the road around a bump, ISO 8608 k: class A, as the
+/// paper's calibration sections ([`crate::road::geometry::Section::bump`]).
+const BUMP_ROAD_K: f64 = 3.0;
+
+/// Road realisations per lane in [`FitConfig::default`].
+pub const ROAD_DRAWS: usize = 48;
+
+/// The covariance the road around the bumps adds to the fitted
+/// parameters (log-parameters and shifts), by `draws` class-A roads per
+/// lane. Passes over one lane drive over one road, the same at every
+/// speed, so its response does not average out over the passes as the
+/// residual noise of the fit's own covariance does: on a day whose bumps
+/// lie in rough road the wheel mass came out 6.5 % off with a ±4.8 %
+/// interval, and 0.2 % off on the same day with the road made smooth.
+/// Linearised: a response `d` to a road moves the optimum by `A⁻¹Jᵀd`
+/// (`A = JᵀJ`); the covariance is its mean square over the draws.
+fn road_covariance(
+    prob: &Problem,
+    x: &[f64],
+    j: &DMatrix<f64>,
+    a_inv: &DMatrix<f64>,
+    draws: usize,
+    seed: u64,
+) -> Option<DMatrix<f64>> {
+    use crate::rng::Stream;
+    use crate::road::profile::{random_profile, ProfileSpec};
+    let nf = prob.free.len();
+    let d = prob.discrete(&x[..nf])?;
+    let passes = prob.passes;
+    let mut lanes: Vec<&str> = passes.iter().map(|p| p.lane.as_str()).collect();
+    lanes.sort_unstable();
+    lanes.dedup();
+    // the stretch of road any pass sees, from its window start, m
+    let reach = |p: &BumpPass, i: usize, s: usize| {
+        p.speed_mps * (p.t0_s + s as f64 / p.fs_hz - p.t_start_s - x[nf + i])
+    };
+    let (lo, hi) = passes
+        .iter()
+        .enumerate()
+        .fold((0.0f64, 0.0f64), |(lo, hi), (i, p)| {
+            let n = p.seat_mps2.len().saturating_sub(1);
+            (lo.min(reach(p, i, 0)), hi.max(reach(p, i, n)))
+        });
+    let dx_m = 0.02;
+    let spec = ProfileSpec::new(BUMP_ROAD_K, hi - lo + 2.0 * dx_m, dx_m).ok()?;
+    let jt = j.transpose();
+    let mut sum = DMatrix::zeros(x.len(), x.len());
+    for draw in 0..draws {
+        let roads: Vec<Vec<f64>> = (0..lanes.len())
+            .map(|l| {
+                let stream = &mut Stream::new(seed, (draw * lanes.len() + l) as u64);
+                random_profile(&spec, stream).heights_m
+            })
+            .collect();
+        let mut response = Vec::with_capacity(j.nrows());
+        for (i, p) in passes.iter().enumerate() {
+            let h = &roads[lanes.binary_search(&p.lane.as_str()).ok()?];
+            let mut road: Vec<f64> = (0..p.seat_mps2.len())
+                .map(|s| {
+                    let u = (reach(p, i, s) - lo) / dx_m;
+                    let k = (u.floor().max(0.0) as usize).min(h.len() - 2);
+                    let w = (u - k as f64).clamp(0.0, 1.0);
+                    (1.0 - w) * h[k] + w * h[k + 1]
+                })
+                .collect();
+            // the car at rest on the road where the segment starts
+            let z0 = road[0];
+            road.iter_mut().for_each(|z| *z -= z0);
+            let (seat, floor) = run_road(&d, p, &road);
+            let r = p.fit_range();
+            for sig in [&seat, &floor] {
+                let mut v: Vec<f64> = r.clone().map(|k| sig[k]).collect();
+                demean(&mut v);
+                response.extend(v);
+            }
+        }
+        if response.len() != j.nrows() {
+            return None;
+        }
+        let moved = a_inv * (&jt * DVector::from_vec(response));
+        sum += &moved * moved.transpose();
+    }
+    Some(sum / draws.max(1) as f64)
 }
 
 /// Residuals (measured − simulated, both demeaned over the fit range), seat
@@ -358,6 +464,7 @@ struct Problem<'a> {
     base: QuarterCarParams,
     fs_hz: f64,
     ext: &'a Extension,
+    seat_share: Option<f64>,
 }
 
 impl Problem<'_> {
@@ -365,6 +472,9 @@ impl Problem<'_> {
         let mut p = self.base.clone();
         for (k, v) in self.free.iter().zip(theta) {
             k.set(&mut p, v.exp());
+        }
+        if let Some(share) = self.seat_share.filter(|_| !self.free.contains(&Param::Mse)) {
+            p.m_se_kg = share * (p.m1_kg + p.m2_kg);
         }
         p
     }
@@ -540,6 +650,7 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         base: cfg.start.clone(),
         fs_hz: fs,
         ext: &cfg.extension,
+        seat_share: cfg.seat_share,
     };
     let nf = cfg.free.len();
     let theta0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
@@ -564,6 +675,27 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(np, np, f64::NAN))
         * (s2 * tau);
+    let road = (cfg.road_draws > 0)
+        .then(|| {
+            let a_inv = jtj.clone().try_inverse()?;
+            road_covariance(&prob, &x, &j, &a_inv, cfg.road_draws, cfg.road_seed)
+        })
+        .flatten();
+    if std::env::var_os("CR_DEBUG").is_some() {
+        for (i, p) in cfg.free.iter().enumerate() {
+            eprintln!(
+                "CR {}: model ±{:.2} %, road ±{:.2} %",
+                p.name(),
+                196.0 * cov[(i, i)].sqrt(),
+                road.as_ref()
+                    .map_or(f64::NAN, |c| 196.0 * c[(i, i)].max(0.0).sqrt())
+            );
+        }
+    }
+    let cov = match road {
+        Some(rc) => cov + rc,
+        None => cov,
+    };
     let mut fit = summarise(&prob, &x, &cov, nf, iterations, converged, s2.sqrt(), tau);
     fit.ssr = ssr(&r);
     Ok(fit)
@@ -825,6 +957,7 @@ mod tests {
             fs_hz: 1000.0,
             seat_mps2: Vec::new(),
             floor_mps2: Vec::new(),
+            lane: "B1 forward".into(),
         };
         let n = ((SEGMENT_PRE_S + p.window_s() + SEGMENT_POST_S) * 1000.0) as usize;
         p.seat_mps2 = vec![0.0; n];
@@ -856,6 +989,60 @@ mod tests {
         let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
         assert_eq!(prof.len(), 1);
         assert!(prof[0].1 > 100.0, "{prof:?}");
+    }
+
+    #[test]
+    fn a_seat_held_at_its_share_of_the_quarter_car_gives_the_car_back_at_any_scale() {
+        // a car whose masses are not Table 2's: seat and driver 100 kg,
+        // quarter body 310, wheel 45 (the springs and dampers Table 2's)
+        let truth = QuarterCarParams {
+            m_se_kg: 100.0,
+            m1_kg: 310.0,
+            m2_kg: 45.0,
+            ..QuarterCarParams::default()
+        };
+        let passes: Vec<BumpPass> = [20.0, 35.0, 50.0]
+            .iter()
+            .map(|v| synthetic(&truth, *v, 0.0))
+            .collect();
+        // what the accelerations depend on: every parameter over M1
+        let ratios = |p: &QuarterCarParams| {
+            ALL_PARAMS
+                .iter()
+                .map(|q| q.get(p) / p.m1_kg)
+                .collect::<Vec<f64>>()
+        };
+        let worst = |p: &QuarterCarParams| {
+            ratios(p)
+                .iter()
+                .zip(ratios(&truth))
+                .map(|(a, b)| (a / b - 1.0).abs())
+                .fold(0.0, f64::max)
+        };
+        // the start on Table 2's scale (M1 274 kg); the capture knows the
+        // seat (100 kg) and the quarter car (355 kg), so their ratio
+        let start = QuarterCarParams {
+            m_se_kg: 100.0,
+            ..QuarterCarParams::default()
+        };
+        let tied = FitConfig {
+            start: start.clone(),
+            seat_share: Some(100.0 / 355.0),
+            ..FitConfig::default()
+        };
+        let fit = fit_vehicle(&passes, &tied).unwrap();
+        assert!(worst(&fit.params) < 1e-3, "{:?}", fit.params);
+        let share = fit.params.m_se_kg / (fit.params.m1_kg + fit.params.m2_kg);
+        assert!((share * 355.0 / 100.0 - 1.0).abs() < 1e-9, "{share}");
+        // M_se held at 100 kg on Table 2's scale is a seat 29 % too heavy
+        // for its body: the springs and dampers take it up and the car is
+        // wrong
+        let held = FitConfig {
+            start,
+            ..FitConfig::default()
+        };
+        let fit = fit_vehicle(&passes, &held).unwrap();
+        assert!(worst(&fit.params) > 0.02, "{:?}", fit.params);
     }
 
     #[test]

@@ -126,6 +126,16 @@ struct Fitted {
     held: Vec<BumpPass>,
 }
 
+/// `vf` in units `f` times its own (every mass, spring and damper, their
+/// intervals with them): the same fit.
+fn rescale(vf: &mut super::vehicle_fit::VehicleFit, f: f64) {
+    vf.params = scaled(&vf.params, f);
+    for (_, e) in &mut vf.estimates {
+        e.value *= f;
+        e.ci95 = e.ci95.map(|c| c * f);
+    }
+}
+
 /// The fit of [`vehicle_stage`] on non-empty `bumps`.
 fn fit_stage(
     bumps: &[BumpPass],
@@ -183,6 +193,13 @@ fn fit_stage(
         fc.free
             .retain(|p| !held_masses.iter().any(|n| n.name == p.name()));
         vf = fit_vehicle(&fit_passes, &fc)?;
+    }
+    if fc.seat_share.is_some() {
+        // back to the curb weight's kg: the fitted wheel moved M1 + M2
+        // off the start's quarter car, and the scale changes no output
+        let quarter = |p: &QuarterCarParams| p.m1_kg + p.m2_kg;
+        let f = quarter(start) / quarter(&vf.params);
+        rescale(&mut vf, f);
     }
     Ok(Fitted {
         vf,
@@ -345,8 +362,8 @@ pub(super) fn vehicle_of(
     cfg: &CalibrateConfig,
     notes: &mut Vec<String>,
 ) -> Result<VehicleStage, CalibrateError> {
-    let start = start_of(inp.driver_mass_kg, cfg, notes);
-    let cfg = &seat_held(inp, cfg, notes);
+    let (start, cfg) = start_of(inp.driver_mass_kg, inp.curb_weight_kg, cfg, notes);
+    let cfg = &seat_held(inp, &cfg, notes);
     vehicle_stage(&inp.bumps, &start, cfg, notes)
 }
 
@@ -379,30 +396,57 @@ fn seat_held(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> Ca
 /// seat that estimates a seat-less capture's seat.
 pub(super) fn start_for(data: &[CaptureData], cfg: &CalibrateConfig) -> QuarterCarParams {
     let driver = data.iter().find_map(|d| d.capture.meta.driver_mass_kg);
-    start_of(driver, cfg, &mut Vec::new())
+    let curb = data.iter().find_map(|d| d.capture.meta.curb_weight_kg);
+    start_of(driver, curb, cfg, &mut Vec::new()).0
 }
 
-/// The fit's start: `cfg`'s, at the given quarter body's scale, with the
-/// captures' driver mass on the seat.
+/// `start` with its masses, springs and dampers scaled by `f` (the seat
+/// too): the same accelerations in other units.
+fn scaled(start: &QuarterCarParams, f: f64) -> QuarterCarParams {
+    let mut p = start.clone();
+    p.m_se_kg *= f;
+    p.m1_kg *= f;
+    p.m2_kg *= f;
+    p.k_se_n_per_m *= f;
+    p.c_se_ns_per_m *= f;
+    p.k1_n_per_m *= f;
+    p.c1_ns_per_m *= f;
+    p.k2_n_per_m *= f;
+    p
+}
+
+fn positive(x: &f64) -> bool {
+    x.is_finite() && *x > 0.0
+}
+
+/// The fit's start, and `cfg` with the seat's share of the quarter car set
+/// where the car's weight gives it: `cfg`'s start at the scale of the
+/// given quarter body, or else of a quarter of the car's curb weight (the
+/// option's, or the captures'), or else Table 2's, with the captures'
+/// driver mass on the seat. The scale changes no output, only the units
+/// the fit reports in; the seat's mass against the car's does, which is
+/// why a curb weight ties M_se to M1 + M2 ([`FitConfig::seat_share`]).
 fn start_of(
     driver_mass_kg: Option<f64>,
+    curb_weight_kg: Option<f64>,
     cfg: &CalibrateConfig,
     notes: &mut Vec<String>,
-) -> QuarterCarParams {
-    let mut start = cfg.fit.start.clone();
-    // The scale: a given quarter body scales the whole start (its masses,
-    // springs and dampers), which changes no output, only the units the
-    // fit reports in.
-    if let Some(q) = cfg.quarter_body_kg.filter(|q| q.is_finite() && *q > 0.0) {
-        let f = q / start.m1_kg;
-        start.m1_kg = q;
-        start.m2_kg *= f;
-        start.k_se_n_per_m *= f;
-        start.c_se_ns_per_m *= f;
-        start.k1_n_per_m *= f;
-        start.c1_ns_per_m *= f;
-        start.k2_n_per_m *= f;
-    }
+) -> (QuarterCarParams, CalibrateConfig) {
+    let mut cfg = cfg.clone();
+    let table = cfg.fit.start.clone();
+    let curb = cfg
+        .curb_weight_kg
+        .filter(positive)
+        .or(curb_weight_kg.filter(positive));
+    let mut start = if let Some(q) = cfg.quarter_body_kg.filter(positive) {
+        scaled(&table, q / table.m1_kg)
+    } else if let Some(c) = curb {
+        // a quarter of the curb weight is the quarter car, body and wheel
+        scaled(&table, 0.25 * c / (table.m1_kg + table.m2_kg))
+    } else {
+        table.clone()
+    };
+    start.m_se_kg = table.m_se_kg;
     match driver_mass_kg {
         Some(m) if m.is_finite() && m > 0.0 => start.m_se_kg = cfg.seat_mass_kg + m,
         _ => notes.push(format!(
@@ -410,7 +454,27 @@ fn start_of(
             start.m_se_kg
         )),
     }
-    start
+    match curb {
+        Some(c) if cfg.quarter_body_kg.filter(positive).is_none() => {
+            cfg.fit.seat_share = Some(start.m_se_kg / (0.25 * c));
+            notes.push(format!(
+                "vehicle: the scale is the curb weight, {c} kg: body and wheel M1 + M2 = {:.1} kg, M_se {:.1} kg held at its share of them",
+                0.25 * c,
+                start.m_se_kg
+            ));
+        }
+        Some(_) => notes.push(
+            "vehicle: the scale is the given quarter body, not the curb weight; M_se held in kg"
+                .into(),
+        ),
+        None if cfg.quarter_body_kg.filter(positive).is_none() => notes.push(format!(
+            "vehicle: no curb weight (the capture's curb_weight_kg, --curb-weight-kg) or quarter body (--quarter-body-kg): the scale is Table 2's quarter body, {} kg, and M_se's share of it ({:.3}) an assumption the fitted masses lean on",
+            table.m1_kg,
+            start.m_se_kg / table.m1_kg
+        )),
+        None => {}
+    }
+    (start, cfg)
 }
 
 /// Only the vehicle [`super::calibration::calibrate`] would fit (with `cfg.model` in the
@@ -423,13 +487,15 @@ pub fn fit_vehicle_only(
     catalog: &Catalog,
     cfg: &CalibrateConfig,
 ) -> Result<QuarterCarParams, CalibrateError> {
-    let start = start_for(data, cfg);
-    let inp = collect_inputs(data, catalog, Some(&start.seat_model()));
     let notes = &mut Vec::new();
+    let driver = data.iter().find_map(|d| d.capture.meta.driver_mass_kg);
+    let curb = data.iter().find_map(|d| d.capture.meta.curb_weight_kg);
+    let (start, cfg) = start_of(driver, curb, cfg, notes);
+    let inp = collect_inputs(data, catalog, Some(&start.seat_model()));
     if inp.bumps.is_empty() {
         return Ok(start);
     }
-    let cfg = &seat_held(&inp, cfg, notes);
+    let cfg = &seat_held(&inp, &cfg, notes);
     Ok(fit_stage(&inp.bumps, &start, cfg, notes)?.vf.params)
 }
 

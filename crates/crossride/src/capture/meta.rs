@@ -17,12 +17,13 @@ pub const SENSOR_KEYS: [&str; 5] = [
 ];
 
 /// Capture-wide keys with a field of their own in [`Metadata`].
-pub const META_KEYS: [&str; 5] = [
+pub const META_KEYS: [&str; 6] = [
     "format_version",
     "logger_start_utc",
     "sample_rate_hz",
     "vehicle",
     "driver_mass_kg",
+    "curb_weight_kg",
 ];
 
 fn number(file: &str, key: &str, text: &str) -> Result<f64, CaptureError> {
@@ -90,9 +91,14 @@ pub fn from_map(
         });
     }
     meta.vehicle = map.get("vehicle").cloned();
-    if let Some(t) = map.get("driver_mass_kg") {
-        meta.driver_mass_kg = Some(number(file, "driver_mass_kg", t)?);
-        meta.raw.insert("driver_mass_kg".into(), t.clone());
+    for (key, field) in [
+        ("driver_mass_kg", &mut meta.driver_mass_kg),
+        ("curb_weight_kg", &mut meta.curb_weight_kg),
+    ] {
+        if let Some(t) = map.get(key) {
+            *field = Some(number(file, key, t)?);
+            meta.raw.insert(key.into(), t.clone());
+        }
     }
     if let Some(v) = map.get("format_version") {
         if !FORMAT_VERSIONS.contains(&v.trim()) {
@@ -214,11 +220,13 @@ pub fn meta_pairs(m: &Metadata) -> Vec<(String, String)> {
     if let Some(v) = &m.vehicle {
         out.push(("vehicle".into(), v.clone()));
     }
-    if let Some(kg) = m.driver_mass_kg {
-        out.push((
-            "driver_mass_kg".into(),
-            num_text(m.raw.get("driver_mass_kg"), kg),
-        ));
+    for (key, kg) in [
+        ("driver_mass_kg", m.driver_mass_kg),
+        ("curb_weight_kg", m.curb_weight_kg),
+    ] {
+        if let Some(kg) = kg {
+            out.push((key.into(), num_text(m.raw.get(key), kg)));
+        }
     }
     for (k, v) in &m.extra {
         out.push((k.clone(), v.clone()));

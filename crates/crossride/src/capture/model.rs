@@ -96,10 +96,15 @@ pub struct Metadata {
     pub vehicle: Option<String>,
     /// Driver mass, kg, if given.
     pub driver_mass_kg: Option<f64>,
+    /// The car's curb weight, kg, if given (not in the format's list of
+    /// keys, which keeps unknown keys: the calibration takes its mass scale
+    /// from it, issue #23).
+    #[serde(default)]
+    pub curb_weight_kg: Option<f64>,
     /// Every other key, kept as written (unknown keys are kept, not refused).
     pub extra: BTreeMap<String, String>,
     /// Text of the known numeric keys as written (`sample_rate_hz`,
-    /// `driver_mass_kg`), so a writer can reproduce them to the character.
+    /// `driver_mass_kg`, `curb_weight_kg`), so a writer can reproduce them to the character.
     pub raw: BTreeMap<String, String>,
 }
 

@@ -165,6 +165,8 @@ fn masses_held(
     out.fit
         .free
         .retain(|p| !matches!(p, Param::M2 | Param::M1 | Param::Mse));
+    // the refit's vehicle is all the diagnosis reads, not its intervals
+    out.fit.road_draws = 0;
     out
 }
 

@@ -5,12 +5,14 @@
 //! day's truth file (read only here, never by the library).
 //!
 //! ```text
-//! k-accuracy [--first-seed S] [--seeds N] [--minutes M] [--masses MSE:M1:M2]
+//! k-accuracy [--first-seed S] [--seeds N] [--minutes M] [--masses MSE:M1:M2 [--masses-unrecorded]]
 //! ```
 //!
 //! Prints one CSV row per crossing, then a summary per method: mean and
 //! median error, how many within ±0.15, the largest, how many intervals
-//! hold the truth and how many severities are right.
+//! hold the truth and how many severities are right. On stderr, per day,
+//! the fitted mass ratios against the truth's (the scale is the quarter
+//! body, so a mass is judged as its ratio to it).
 use crossride::calibrate::calibration::{calibrate, CaptureData};
 use crossride::calibrate::record::CalibrateConfig;
 use crossride::places::{analyze, Catalog, PassConfig};
@@ -25,13 +27,22 @@ fn arg(args: &[String], name: &str) -> Option<String> {
 /// method, a_wz match, estimated severity.
 type Row = (u64, String, String, f64, f64, [f64; 2], String, f64, String);
 
-fn day(seed: u64, minutes: f64, masses: Option<&str>, dir: &std::path::Path) -> Vec<Row> {
+fn day(
+    seed: u64,
+    minutes: f64,
+    masses: Option<&str>,
+    unrecorded: bool,
+    dir: &std::path::Path,
+) -> Vec<Row> {
     let (seed_s, minutes_s) = (seed.to_string(), minutes.to_string());
     let mut synth = vec!["--seed", &seed_s, "--minutes", &minutes_s];
     synth.extend(["--format", "mcap", "--name", "d", "--out"]);
     synth.push(dir.to_str().expect("a UTF-8 temporary folder"));
     if let Some(m) = masses {
         synth.extend(["--masses", m]);
+        if unrecorded {
+            synth.push("--masses-unrecorded");
+        }
     }
     crossride_synth::cli::run(synth).expect("crossride-synth");
     let cap = crossride::capture::read(&dir.join("d.mcap").display().to_string()).expect("read");
@@ -45,6 +56,26 @@ fn day(seed: u64, minutes: f64, masses: Option<&str>, dir: &std::path::Path) -> 
     let cal = calibrate(&data, &cat, &CalibrateConfig::default()).expect("calibrate");
     let text = std::fs::read_to_string(dir.join("d.truth.json")).expect("truth");
     let truth: serde_json::Value = serde_json::from_str(&text).expect("truth JSON");
+    let car = &truth["vehicle"];
+    let fitted = |n: &str| cal.vehicle[n].value / cal.vehicle["M1"].value;
+    let true_of =
+        |n: &str| car[n].as_f64().unwrap_or(f64::NAN) / car["m1_kg"].as_f64().unwrap_or(f64::NAN);
+    for (name, key) in [("M2", "m2_kg"), ("Mse", "mse_kg")] {
+        let (f, t) = (fitted(name), true_of(key));
+        let said = if cal.fit.identifiable.iter().any(|n| n == name) {
+            "identifiable"
+        } else if cal.vehicle[name].free {
+            "fitted, not identifiable"
+        } else {
+            "held"
+        };
+        let ci = cal.vehicle[name].ci95;
+        eprintln!(
+            "seed {seed}: {name}/M1 {f:.4} (truth {t:.4}, {:+.1} %; interval ±{:.1} %), {said}",
+            100.0 * (f / t - 1.0),
+            50.0 * (ci[1] / ci[0]).ln()
+        );
+    }
     let mut rows = Vec::new();
     for p in truth["places"].as_array().into_iter().flatten() {
         if p["kind"] != "crossing" {
@@ -94,13 +125,14 @@ fn main() {
     let seeds: u64 = arg(&args, "--seeds").map_or(16, |s| s.parse().expect("--seeds"));
     let minutes: f64 = arg(&args, "--minutes").map_or(35.0, |s| s.parse().expect("--minutes"));
     let masses = arg(&args, "--masses");
+    let unrecorded = args.iter().any(|a| a == "--masses-unrecorded");
     let tmp = std::env::temp_dir().join(format!("k-accuracy-{}", std::process::id()));
     println!("seed,id,severity,k_true,k,ci_lo,ci_hi,k_method,k_awz,severity_estimated");
     let mut all = Vec::new();
     for seed in first..first + seeds {
         let dir = tmp.join(seed.to_string());
         std::fs::create_dir_all(&dir).expect("temporary folder");
-        let rows = day(seed, minutes, masses.as_deref(), &dir);
+        let rows = day(seed, minutes, masses.as_deref(), unrecorded, &dir);
         let _ = std::fs::remove_dir_all(&dir);
         for r in &rows {
             println!(
