@@ -86,13 +86,24 @@ fn identifiable_vehicle_parameters_within_5_percent_of_the_truth() {
     let cal = full();
     let t = &day().truth;
     let f = &cal.fit;
+    // A mass the passes cannot tell from its start (Table 2's, here the
+    // truth) is held there, and said so.
+    let held: Vec<_> = DEFAULT_FREE
+        .into_iter()
+        .filter(|p| !cal.vehicle[p.name()].free)
+        .collect();
+    for p in &held {
+        assert!(p.is_mass(), "{} held", p.name());
+        let note = format!("{} not told from its start", p.name());
+        assert!(cal.not_fitted.iter().any(|n| n.contains(&note)), "{:?}", cal.not_fitted);
+    }
     // Every free parameter is either identifiable or listed with its numbers.
     assert_eq!(
         f.identifiable.len() + f.not_identifiable.len(),
-        DEFAULT_FREE.len(),
+        DEFAULT_FREE.len() - held.len(),
         "{f:?}"
     );
-    for p in DEFAULT_FREE {
+    for p in DEFAULT_FREE.into_iter().filter(|p| !held.contains(p)) {
         let e = &cal.vehicle[p.name()];
         assert!(e.free);
         let truth = truth_param(t, p);

@@ -282,7 +282,7 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
     let n = fd.capture.samples();
     let last_pose = antenna_pose(&fd.traj, (fd.traj.x_m.len() - 1) as f64 / 1000.0);
     let (passes, partial) = logged_passes(fd);
-    json!({
+    let mut v = json!({
         "format": "crossride-synth truth v1",
         "name": name,
         "seed": cfg.seed,
@@ -310,7 +310,6 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
             "tire_liftoff": fx.wheel_liftoff,
             "integrator": format!("RK4, {} substeps per 1 ms sample", cfg.substeps),
             "driver_mass_kg": cfg.masses.metadata(cfg.masses_recorded).0,
-            "curb_weight_kg_in_metadata": cfg.masses.metadata(cfg.masses_recorded).1,
         },
         "sensors": {"seat": sensor_json(&fd.sensors.seat), "floor": sensor_json(&fd.sensors.floor), "sample_rate_hz": 1000.0},
         "clock": {
@@ -364,7 +363,12 @@ pub fn truth(fd: &FieldDay, name: &str, files: &[String], cut: Option<&PowerCut>
                 "note": "the MCAP file only; the CSV pair is written whole",
             })),
         },
-    })
+    });
+    // only where the metadata has it, so Table 2's days keep their truth
+    if let Some(kg) = cfg.masses.metadata(cfg.masses_recorded).1 {
+        v["vehicle"]["curb_weight_kg_in_metadata"] = json!(kg);
+    }
+    v
 }
 
 /// Pretty JSON text with a final newline.

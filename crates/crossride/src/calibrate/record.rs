@@ -347,7 +347,8 @@ pub struct NotIdentifiable {
     pub reason: String,
     /// Profile likelihood: `[factor, Δχ²]` with the parameter fixed at
     /// factor × its estimate and the others refitted (Δχ² < 3.84: inside
-    /// the 95 % profile interval).
+    /// the 95 % profile interval); the residuals' Δχ² scaled to the
+    /// parameter's whole variance, the road's share around the bumps in it.
     #[serde(default)]
     pub profile: Vec<[f64; 2]>,
 }

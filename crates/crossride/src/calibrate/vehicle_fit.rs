@@ -284,6 +284,11 @@ pub struct VehicleFit {
     /// Sum of squared residuals at the optimum, (m/s²)².
     #[serde(default)]
     pub ssr: f64,
+    /// Per free parameter (in `free_names`' order): the residual noise's
+    /// share of its variance, the rest being the road's around the bumps
+    /// (1 without it). A profile's Δχ² sees only the noise.
+    #[serde(default)]
+    pub noise_share: Vec<f64>,
 }
 
 /// a_wz measured and predicted and residual energies of a set of passes.
@@ -692,12 +697,19 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
             );
         }
     }
+    let noise_share: Vec<f64> = (0..nf)
+        .map(|i| {
+            let road_var = road.as_ref().map_or(0.0, |rc| rc[(i, i)].max(0.0));
+            cov[(i, i)] / (cov[(i, i)] + road_var)
+        })
+        .collect();
     let cov = match road {
         Some(rc) => cov + rc,
         None => cov,
     };
     let mut fit = summarise(&prob, &x, &cov, nf, iterations, converged, s2.sqrt(), tau);
     fit.ssr = ssr(&r);
+    fit.noise_share = noise_share;
     Ok(fit)
 }
 
@@ -706,6 +718,8 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
 /// shifts) refitted; returns `(factor, Δχ²)` with `Δχ² = ΔSSR / (s²·τ)`
 /// (s² and τ of `fit`, as its covariance uses them). Δχ² < 3.84 lies
 /// inside a 95 % profile interval. Factors whose refit fails are left out.
+/// It is the residual noise's alone: beside the road's share of the
+/// covariance, scale it by [`VehicleFit::noise_share`].
 pub fn profile(
     passes: &[BumpPass],
     cfg: &FitConfig,
@@ -793,6 +807,7 @@ fn summarise(
         residual_sd_mps2: sd_mps2,
         autocorr_samples: tau_samples,
         ssr: 0.0,
+        noise_share: Vec::new(),
     }
 }
 

@@ -253,9 +253,18 @@ fn vehicle_stage(
     let profile_passes = fit_passes.len() <= PROFILE_MAX_PASSES;
     for n in &mut figures.not_identifiable {
         if let Some(p) = super::vehicle_fit::Param::by_name(&n.name).filter(|_| profile_passes) {
+            // the SSR sees the residual noise only, not the road around the
+            // bumps: Δχ² on the whole variance
+            let share = vf
+                .free_names
+                .iter()
+                .position(|f| *f == n.name)
+                .and_then(|i| vf.noise_share.get(i))
+                .copied()
+                .unwrap_or(1.0);
             n.profile = super::vehicle_fit::profile(&fit_passes, &fc, &vf, p, &PROFILE_FACTORS)
                 .into_iter()
-                .map(|(f, c)| [f, c])
+                .map(|(f, c)| [f, c * share])
                 .collect();
         }
         let prof: Vec<String> = n
