@@ -95,7 +95,11 @@ fn identifiable_vehicle_parameters_within_5_percent_of_the_truth() {
     for p in &held {
         assert!(p.is_mass(), "{} held", p.name());
         let note = format!("{} not told from its start", p.name());
-        assert!(cal.not_fitted.iter().any(|n| n.contains(&note)), "{:?}", cal.not_fitted);
+        assert!(
+            cal.not_fitted.iter().any(|n| n.contains(&note)),
+            "{:?}",
+            cal.not_fitted
+        );
     }
     // Every free parameter is either identifiable or listed with its numbers.
     assert_eq!(

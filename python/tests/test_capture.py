@@ -42,6 +42,7 @@ def test_mps2_is_the_documented_conversion_of_the_stored_volts(truth4):
     np.testing.assert_allclose(cap.t_s[:5000], volts[:, 0], atol=1e-9)
     assert cap.metadata["sensors"]["seat"]["sensitivity_mv_per_g"] == truth4["sensors"]["seat"]["sensitivity_mv_per_g"]
     assert cap.metadata["driver_mass_kg"] == 80.0
+    assert cap.metadata["curb_weight_kg"] is None  # the bundled car was not weighed
     assert cap.metadata["logger_start_utc"] == truth4["clock"]["logger_start_utc_header"]
 
 

@@ -104,6 +104,8 @@ def test_missing_catalogue(tmp_path):
         lambda: crossride.passes([], str(DAY4_CATALOG)),
         lambda: crossride.calibrate(str(DAY4), str(DAY4_CATALOG), runs=2),
         lambda: crossride.calibrate(str(DAY4), str(DAY4_CATALOG), free="K1,spring"),
+        lambda: crossride.calibrate(str(DAY4), str(DAY4_CATALOG), curb_weight_kg=90.0),
+        lambda: crossride.calibrate(str(DAY4), str(DAY4_CATALOG), quarter_body_kg=300.0, curb_weight_kg=1400.0),
         lambda: crossride.calibrate(str(DAY4), str(DAY4_CATALOG), model={"extension": "warp_drive"}),
         lambda: crossride.survey(str(DAY4), str(DAY4_CATALOG), runs=3),
         lambda: crossride.diagnose(str(DAY4), str(DAY4_CATALOG), calibration=str(DAY4_CATALOG)),

@@ -229,6 +229,9 @@ pub struct FitConfig {
     pub road_draws: usize,
     /// Seed of those realisations.
     pub road_seed: u64,
+    /// Per pass, the shift to start from (a refit's, from the fit before
+    /// it); empty: each pass's grid search.
+    pub start_shifts_s: Vec<f64>,
 }
 
 impl Default for FitConfig {
@@ -242,6 +245,7 @@ impl Default for FitConfig {
             seat_share: None,
             road_draws: ROAD_DRAWS,
             road_seed: 2021,
+            start_shifts_s: Vec::new(),
         }
     }
 }
@@ -545,17 +549,43 @@ fn ssr(r: &[f64]) -> f64 {
     r.iter().map(|v| v * v).sum()
 }
 
-/// Best shift of one pass on a 2 ms grid within ±`max_s` with vehicle `d`.
+/// Grid step of the shift search, s.
+const SHIFT_STEP_S: f64 = 0.002;
+/// The coarse search's step, in grid steps: 10 ms, against the 90 ms
+/// period of the wheel hop (the shortest in a bump's response), so the
+/// coarse best lies in the valley of the fine one.
+const SHIFT_COARSE: i64 = 5;
+
+/// Best shift of one pass on the 2 ms grid within ±`max_s` with vehicle
+/// `d`: the 10 ms points first, then the 2 ms points about the best of
+/// them. 41 simulations of the pass where [`grid_shift_full`], the
+/// reference it is tested against, takes 151.
 fn grid_shift(d: &Runner, pass: &BumpPass, max_s: f64) -> f64 {
-    let steps = (max_s / 0.002).ceil() as i64;
-    let mut best = (f64::INFINITY, 0.0);
-    for k in -steps..=steps {
-        let s = k as f64 * 0.002;
+    let steps = (max_s / SHIFT_STEP_S).ceil() as i64;
+    let coarse = (-steps..=steps)
+        .filter(|k| k % SHIFT_COARSE == 0 || k.abs() == steps)
+        .collect::<Vec<i64>>();
+    let k0 = best_shift(d, pass, coarse);
+    let fine = (k0 - SHIFT_COARSE + 1).max(-steps)..=(k0 + SHIFT_COARSE - 1).min(steps);
+    best_shift(d, pass, fine) as f64 * SHIFT_STEP_S
+}
+
+/// [`grid_shift`] over every point of the grid.
+#[cfg(test)]
+fn grid_shift_full(d: &Runner, pass: &BumpPass, max_s: f64) -> f64 {
+    let steps = (max_s / SHIFT_STEP_S).ceil() as i64;
+    best_shift(d, pass, -steps..=steps) as f64 * SHIFT_STEP_S
+}
+
+/// The grid index of the least SSR among `ks` (the first of equals).
+fn best_shift(d: &Runner, pass: &BumpPass, ks: impl IntoIterator<Item = i64>) -> i64 {
+    let mut best = (f64::INFINITY, 0);
+    for k in ks {
         let mut r = Vec::new();
-        pass_residuals(d, pass, s, &mut r);
+        pass_residuals(d, pass, k as f64 * SHIFT_STEP_S, &mut r);
         let e = ssr(&r);
         if e < best.0 {
-            best = (e, s);
+            best = (e, k);
         }
     }
     best.1
@@ -661,7 +691,11 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
     let theta0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
     let d0 = prob.discrete(&theta0).ok_or(FitError::BadStart)?;
     let mut x0 = theta0.clone();
-    x0.extend(passes.iter().map(|p| grid_shift(&d0, p, cfg.max_shift_s)));
+    if cfg.start_shifts_s.len() == passes.len() {
+        x0.extend(&cfg.start_shifts_s);
+    } else {
+        x0.extend(passes.iter().map(|p| grid_shift(&d0, p, cfg.max_shift_s)));
+    }
     let (x, j, r, iterations, converged) =
         levenberg_marquardt(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
     let n = r.len();
@@ -738,6 +772,9 @@ pub fn profile(
             let mut c = cfg.clone();
             c.free.retain(|p| *p != param);
             c.start = fit.params.clone();
+            // a refit from the fit's own shifts; its SSR is all it gives
+            c.start_shifts_s = fit.shifts_s.clone();
+            c.road_draws = 0;
             param.set(&mut c.start, f * param.get(&fit.params));
             let r = fit_vehicle(passes, &c).ok()?;
             (scale > 0.0).then(|| (f, (r.ssr - fit.ssr) / scale))
@@ -1004,6 +1041,32 @@ mod tests {
         let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
         assert_eq!(prof.len(), 1);
         assert!(prof[0].1 > 100.0, "{prof:?}");
+    }
+
+    #[test]
+    fn the_coarse_to_fine_shift_search_finds_the_full_grids_shift() {
+        let truth = QuarterCarParams::default();
+        // the search's vehicle a little off the truth, as a fit's start is
+        let mut start = truth.clone();
+        start.k1_n_per_m *= 1.3;
+        start.c_se_ns_per_m *= 0.7;
+        let d = Runner::new(&start, &Extension::None, 1000.0).unwrap();
+        let mut n = 0;
+        for (i, v) in [10.0, 20.0, 30.0, 50.0].into_iter().enumerate() {
+            for j in 0..12 {
+                let shift = -0.14 + 0.0243 * j as f64 + 0.001 * i as f64;
+                let mut p = synthetic(&truth, v, shift);
+                // sensor noise, seeded
+                let mut rng = crate::rng::Stream::new(7, (i * 12 + j) as u64);
+                for x in p.seat_mps2.iter_mut().chain(p.floor_mps2.iter_mut()) {
+                    *x += 0.03 * rng.normal();
+                }
+                let fast = grid_shift(&d, &p, 0.15);
+                assert_eq!(fast, grid_shift_full(&d, &p, 0.15), "{v} km/h, {shift} s");
+                n += 1;
+            }
+        }
+        assert_eq!(n, 48);
     }
 
     #[test]

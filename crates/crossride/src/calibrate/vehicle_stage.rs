@@ -192,7 +192,13 @@ fn fit_stage(
         }
         fc.free
             .retain(|p| !held_masses.iter().any(|n| n.name == p.name()));
-        vf = fit_vehicle(&fit_passes, &fc)?;
+        // from the first fit's springs, dampers and shifts
+        let mut warm = fc.clone();
+        for p in &warm.free {
+            p.set(&mut warm.start, p.get(&vf.params));
+        }
+        warm.start_shifts_s = vf.shifts_s.clone();
+        vf = fit_vehicle(&fit_passes, &warm)?;
     }
     if fc.seat_share.is_some() {
         // back to the curb weight's kg: the fitted wheel moved M1 + M2

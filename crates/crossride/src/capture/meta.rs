@@ -290,4 +290,27 @@ mod tests {
         let e = from_map("f", &m).unwrap_err().to_string();
         assert!(e.contains("floor.sensitivity_mv_per_g"), "{e}");
     }
+
+    #[test]
+    fn the_cars_weights_are_read_and_written_back_as_written() {
+        let m = map(&[
+            ("logger_start_utc", "2021-06-14T09:30:00Z"),
+            ("sample_rate_hz", "1000"),
+            ("driver_mass_kg", "70"),
+            ("curb_weight_kg", "1420.0"),
+        ]);
+        let (meta, _, _) = from_map("f", &m).unwrap();
+        assert_eq!(meta.curb_weight_kg, Some(1420.0));
+        assert!(meta.extra.is_empty(), "{:?}", meta.extra);
+        let pairs = meta_pairs(&meta);
+        assert!(pairs.contains(&("curb_weight_kg".into(), "1420.0".into())));
+        assert!(pairs.contains(&("driver_mass_kg".into(), "70".into())));
+        let mut bad = m.clone();
+        bad.insert("curb_weight_kg".into(), "heavy".into());
+        let e = from_map("day.mcap", &bad).unwrap_err().to_string();
+        assert!(
+            e.contains("curb_weight_kg") && e.contains("day.mcap"),
+            "{e}"
+        );
+    }
 }
