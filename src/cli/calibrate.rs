@@ -138,7 +138,13 @@ fn opt(x: Option<f64>) -> String {
 fn print_human(c: &Calibration, out: &str) {
     println!("vehicle (95 % interval):");
     for (name, e) in &c.vehicle {
-        let tag = if e.free { "" } else { " (fixed)" };
+        let tag = if e.free {
+            ""
+        } else if c.fit.held.contains(name) {
+            " (held: the passes do not tell it from its start)"
+        } else {
+            " (fixed)"
+        };
         println!(
             "  {name:<4} {:>12.1}  [{:.1}, {:.1}]{tag}",
             e.value, e.ci95[0], e.ci95[1]

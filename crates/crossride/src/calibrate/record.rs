@@ -314,6 +314,11 @@ pub struct FitFigures {
     /// Free parameters they do not pin down, with the numbers.
     #[serde(default)]
     pub not_identifiable: Vec<NotIdentifiable>,
+    /// Masses set free that the passes could not tell from their start
+    /// (Table 2's ratio to the quarter body, or the capture's driver), so
+    /// held there and the rest refitted.
+    #[serde(default)]
+    pub held: Vec<String>,
     /// LM iterations.
     pub iterations: usize,
     /// Did LM converge?

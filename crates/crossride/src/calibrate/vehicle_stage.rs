@@ -121,6 +121,7 @@ fn fixed_estimates(p: &QuarterCarParams) -> BTreeMap<String, ParamEstimate> {
 /// validation are left to the stage).
 struct Fitted {
     vf: super::vehicle_fit::VehicleFit,
+    held_masses: Vec<String>,
     fc: super::vehicle_fit::FitConfig,
     fit_passes: Vec<BumpPass>,
     held: Vec<BumpPass>,
@@ -209,6 +210,7 @@ fn fit_stage(
     }
     Ok(Fitted {
         vf,
+        held_masses: held_masses.iter().map(|n| n.name.clone()).collect(),
         fc,
         fit_passes,
         held,
@@ -235,6 +237,7 @@ fn vehicle_stage(
     }
     let Fitted {
         vf,
+        held_masses,
         fc,
         fit_passes,
         held,
@@ -253,6 +256,7 @@ fn vehicle_stage(
     let vfit = validate_ext(&vf.params, &fc.extension, &fit_passes, &vf.shifts_s, &rf);
     let vheld = validate_ext(&vf.params, &fc.extension, &held, &held_shifts, &rh);
     let mut figures = figures_of(&vf, &fit_passes, &held, &vfit, &vheld, &held_shifts);
+    figures.held = held_masses;
     // Each profile point is a whole refit; with many passes the linearised
     // interval is the asymptotic one and the refits would dominate the run
     // (a 4-hour day: 72 fitted passes, minutes per refit).
@@ -364,6 +368,7 @@ fn figures_of(
         unseparable: vf.unseparable.clone(),
         identifiable,
         not_identifiable,
+        held: Vec::new(),
         iterations: vf.iterations,
         converged: vf.converged,
         bump_passes,

@@ -626,7 +626,13 @@ fn calibration_html(r: &Survey) -> String {
             e.value,
             e.ci95[0],
             e.ci95[1],
-            if e.free { "yes" } else { "fixed" }
+            if e.free {
+                "yes"
+            } else if cal.fit.held.contains(name) {
+                "held at its start (the passes do not tell it from it)"
+            } else {
+                "fixed"
+            }
         );
     }
     s += "</table><table><tr><th>class</th><th>k</th><th>95 %</th><th>passes</th></tr>";
