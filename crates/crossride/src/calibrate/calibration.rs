@@ -125,7 +125,7 @@ pub fn calibrate(
         geometry: GeometryNotes {
             groove_width_m: geom.groove_width_m,
             groove_depth_m: geom.groove_depth_m,
-            bump_road_k: 3.0,
+            bump_road_k: crate::road::geometry::BUMP_ROAD_K,
             bump_road_share: veh.road_share,
             table_grooves_m: table.grooves_m,
             approach: "the window is one periodic Eq. 6 profile of the window's length (Δn = 1/window) plus the catalogue's grooves plus the crossing's panel: its level against the road at each edge and where its edges are (not in the catalogue) are fitted per crossing from the passes at 25 km/h and faster in both directions, and go into the model; k (the roughness alone) is matched on a_wz with an extra 2 Hz high-pass on both sides, which removes the body and seat free response brought into the window".into(),

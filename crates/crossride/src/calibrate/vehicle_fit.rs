@@ -370,10 +370,6 @@ fn run_road(d: &Runner, pass: &BumpPass, road: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (out.seat_acc_mps2, out.floor_acc_mps2)
 }
 
-/// Roughness of the road around a bump, ISO 8608 k: class A, as the
-/// paper's calibration sections ([`crate::road::geometry::Section::bump`]).
-const BUMP_ROAD_K: f64 = 3.0;
-
 /// Road realisations per lane in [`FitConfig::default`].
 pub const ROAD_DRAWS: usize = 48;
 
@@ -395,6 +391,7 @@ fn road_covariance(
     seed: u64,
 ) -> Option<DMatrix<f64>> {
     use crate::rng::Stream;
+    use crate::road::geometry::BUMP_ROAD_K;
     use crate::road::profile::{random_profile, ProfileSpec};
     let nf = prob.free.len();
     let d = prob.discrete(&x[..nf])?;
@@ -441,9 +438,7 @@ fn road_covariance(
             let (seat, floor) = run_road(&d, p, &road);
             let r = p.fit_range();
             for sig in [&seat, &floor] {
-                let mut v: Vec<f64> = r.clone().map(|k| sig[k]).collect();
-                demean(&mut v);
-                response.extend(v);
+                push_demeaned(&mut response, r.clone().map(|k| sig[k]));
             }
         }
         if response.len() != j.nrows() {
@@ -461,10 +456,15 @@ fn pass_residuals(d: &Runner, pass: &BumpPass, shift_s: f64, out: &mut Vec<f64>)
     let r = pass.fit_range();
     let (s, f) = simulate_pass(d, pass, shift_s);
     for (meas, sim) in [(&pass.seat_mps2, &s), (&pass.floor_mps2, &f)] {
-        let mut x: Vec<f64> = r.clone().map(|i| meas[i] - sim[i]).collect();
-        demean(&mut x);
-        out.extend(x);
+        push_demeaned(out, r.clone().map(|i| meas[i] - sim[i]));
     }
+}
+
+/// `values` appended to `out` less their mean: the residuals' high-pass.
+fn push_demeaned(out: &mut Vec<f64>, values: impl Iterator<Item = f64>) {
+    let mut x: Vec<f64> = values.collect();
+    demean(&mut x);
+    out.extend(x);
 }
 
 struct Problem<'a> {

@@ -15,7 +15,7 @@ use super::vehicle_fit::{
     ALL_PARAMS,
 };
 use crate::places::Catalog;
-use crate::road::geometry::Section;
+use crate::road::geometry::{Section, BUMP_ROAD_K};
 use crate::stats::{finite, groups_by_gap};
 use crate::vehicle::QuarterCarParams;
 use std::collections::BTreeMap;
@@ -249,7 +249,7 @@ fn vehicle_stage(
     let rough = |ps: &[BumpPass]| -> Vec<f64> {
         ps.iter()
             .enumerate()
-            .map(|(i, p)| bump_road_ms(p, &vf.params, 3.0, cfg.seed + i as u64))
+            .map(|(i, p)| bump_road_ms(p, &vf.params, BUMP_ROAD_K, cfg.seed + i as u64))
             .collect()
     };
     let (rf, rh) = (rough(&fit_passes), rough(&held));
@@ -415,9 +415,19 @@ fn seat_held(inp: &Inputs, cfg: &CalibrateConfig, notes: &mut Vec<String>) -> Ca
 /// The fit's start for `data` (its first driver mass), without notes: the
 /// seat that estimates a seat-less capture's seat.
 pub(super) fn start_for(data: &[CaptureData], cfg: &CalibrateConfig) -> QuarterCarParams {
+    start_from(data, cfg, &mut Vec::new()).0
+}
+
+/// [`start_of`] with the first driver mass and curb weight of `data`'s
+/// captures, as [`super::inputs::collect_inputs`] takes them.
+fn start_from(
+    data: &[CaptureData],
+    cfg: &CalibrateConfig,
+    notes: &mut Vec<String>,
+) -> (QuarterCarParams, CalibrateConfig) {
     let driver = data.iter().find_map(|d| d.capture.meta.driver_mass_kg);
     let curb = data.iter().find_map(|d| d.capture.meta.curb_weight_kg);
-    start_of(driver, curb, cfg, &mut Vec::new()).0
+    start_of(driver, curb, cfg, notes)
 }
 
 /// `start` with its masses, springs and dampers scaled by `f` (the seat
@@ -458,7 +468,8 @@ fn start_of(
         .curb_weight_kg
         .filter(positive)
         .or(curb_weight_kg.filter(positive));
-    let mut start = if let Some(q) = cfg.quarter_body_kg.filter(positive) {
+    let quarter = cfg.quarter_body_kg.filter(positive);
+    let mut start = if let Some(q) = quarter {
         scaled(&table, q / table.m1_kg)
     } else if let Some(c) = curb {
         // a quarter of the curb weight is the quarter car, body and wheel
@@ -475,7 +486,7 @@ fn start_of(
         )),
     }
     match curb {
-        Some(c) if cfg.quarter_body_kg.filter(positive).is_none() => {
+        Some(c) if quarter.is_none() => {
             cfg.fit.seat_share = Some(start.m_se_kg / (0.25 * c));
             notes.push(format!(
                 "vehicle: the scale is the curb weight, {c} kg: body and wheel M1 + M2 = {:.1} kg, M_se {:.1} kg held at its share of them",
@@ -487,7 +498,7 @@ fn start_of(
             "vehicle: the scale is the given quarter body, not the curb weight; M_se held in kg"
                 .into(),
         ),
-        None if cfg.quarter_body_kg.filter(positive).is_none() => notes.push(format!(
+        None if quarter.is_none() => notes.push(format!(
             "vehicle: no curb weight (the capture's curb_weight_kg, --curb-weight-kg) or quarter body (--quarter-body-kg): the scale is Table 2's quarter body, {} kg, and M_se's share of it ({:.3}) an assumption the fitted masses lean on",
             table.m1_kg,
             start.m_se_kg / table.m1_kg
@@ -508,9 +519,7 @@ pub fn fit_vehicle_only(
     cfg: &CalibrateConfig,
 ) -> Result<QuarterCarParams, CalibrateError> {
     let notes = &mut Vec::new();
-    let driver = data.iter().find_map(|d| d.capture.meta.driver_mass_kg);
-    let curb = data.iter().find_map(|d| d.capture.meta.curb_weight_kg);
-    let (start, cfg) = start_of(driver, curb, cfg, notes);
+    let (start, cfg) = start_from(data, cfg, notes);
     let inp = collect_inputs(data, catalog, Some(&start.seat_model()));
     if inp.bumps.is_empty() {
         return Ok(start);

@@ -27,6 +27,10 @@ use crate::rng::Stream;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
+/// Roughness of the road around a calibration bump, ISO 8608 k: class A,
+/// as the paper's calibration sections.
+pub const BUMP_ROAD_K: f64 = 3.0;
+
 /// A level crossing of one or two tracks, in the catalogue's terms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Crossing {
@@ -351,10 +355,10 @@ impl Section {
         }
     }
 
-    /// A bump on class A road (k = 3), as the paper's calibration sections.
+    /// A bump on class A road ([`BUMP_ROAD_K`]), as the paper's calibration sections.
     pub fn bump(b: Bump, lead_m: f64) -> Section {
         Section {
-            k: 3.0,
+            k: BUMP_ROAD_K,
             lead_m,
             window_m: b.window_m(),
             relief: Relief::Bump(b),
