@@ -34,6 +34,7 @@ pub mod comfort;
 pub mod diagnose;
 pub mod figure;
 pub mod places;
+pub mod plans;
 pub mod report;
 pub mod rng;
 pub mod road;

@@ -35,7 +35,7 @@ use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams, VehicleError};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
-use rustfft::{Fft, FftPlanner};
+use rustfft::Fft;
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -202,7 +202,7 @@ impl PassPlan {
         } else {
             vec![0.0; window.len()]
         };
-        let fft = FftPlanner::<f64>::new().plan_fft_inverse(n);
+        let fft = crate::plans::inverse(n);
         let relief_power =
             relief_aw.iter().map(|d| d * d).sum::<f64>() / relief_aw.len().max(1) as f64;
         Ok(PassPlan {
@@ -435,7 +435,7 @@ impl ReferencePlan {
             relief: cfg.section.relief_heights(dx)?,
             veh: Discrete::new(&cfg.params, 1.0 / cfg.fs_hz)?,
             sos: wk_sos(cfg.fs_hz)?,
-            fft: FftPlanner::<f64>::new().plan_fft_inverse(spec.samples),
+            fft: crate::plans::inverse(spec.samples),
             spec,
         })
     }

@@ -44,7 +44,6 @@ use crate::road::geometry::{Crossing, Panel};
 use crate::road::profile::{random_profile, ProfileSpec};
 use crate::vehicle::{Discrete, QuarterCarParams};
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 
 /// Seconds analysed before the window start (the car meets no step before).
@@ -168,7 +167,7 @@ fn diff_gain(theta: f64) -> f64 {
     (2.0 * (theta / 2.0).sin()).powi(2 * DIFF_ORDER)
 }
 
-fn dft(x: &[f64], taper: &[f64], planner: &mut FftPlanner<f64>) -> Vec<Complex64> {
+fn dft(x: &[f64], taper: &[f64]) -> Vec<Complex64> {
     let mut d = x.to_vec();
     for _ in 0..DIFF_ORDER {
         for i in (1..d.len()).rev() {
@@ -181,7 +180,7 @@ fn dft(x: &[f64], taper: &[f64], planner: &mut FftPlanner<f64>) -> Vec<Complex64
         .zip(taper)
         .map(|(v, w)| Complex64::new(v * w, 0.0))
         .collect();
-    planner.plan_fft_forward(b.len()).process(&mut b);
+    crate::plans::forward(b.len()).process(&mut b);
     b
 }
 
@@ -190,9 +189,8 @@ fn spectra(
     channels: [&[f64]; 2],
     span: &std::ops::Range<usize>,
     taper: &[f64],
-    planner: &mut FftPlanner<f64>,
 ) -> [Vec<Complex64>; 2] {
-    channels.map(|x| dft(&x[span.clone()], taper, planner))
+    channels.map(|x| dft(&x[span.clone()], taper))
 }
 
 /// `h` at fractional index `u`, linear between samples (0 outside).
@@ -255,7 +253,6 @@ impl Prepared {
         veh: &Discrete,
         k: f64,
         known: Panel,
-        planner: &mut FftPlanner<f64>,
     ) -> Option<Prepared> {
         let fs = seg.fs_hz;
         let n = seg.seat_mps2.len().min(seg.floor_mps2.len());
@@ -300,12 +297,10 @@ impl Prepared {
             ]
         };
         let span = a..b;
-        let spectra_of = |r: &[Vec<f64>; 2], planner: &mut FftPlanner<f64>| {
-            spectra([&r[0], &r[1]], &span, &taper, planner)
-        };
+        let spectra_of = |r: &[Vec<f64>; 2]| spectra([&r[0], &r[1]], &span, &taper);
         let g0 = grooves_at(&map);
         let r0 = resid_of(&g0);
-        let y0 = spectra_of(&r0, planner);
+        let y0 = spectra_of(&r0);
         // sensor noise from the bins above 0.3 fs, where the car's response
         // to any road is far below it (a median: robust to a few lines),
         // the differences' gain divided out bin by bin
@@ -362,7 +357,7 @@ impl Prepared {
             let d0 = j as f64 * OFFSET_STEP_M;
             let m1 = PositionMap { delta_m: d0, ..map };
             let e = {
-                let y = spectra_of(&resid_of(&grooves_at(&m1)), planner);
+                let y = spectra_of(&resid_of(&grooves_at(&m1)));
                 p.inner(&y, &y)
             };
             if e < best.0 {
@@ -370,15 +365,15 @@ impl Prepared {
             }
         }
         // move the pass to offset `d`: its grooves' response, returned
-        let set_offset = |p: &mut Prepared, d: f64, planner: &mut FftPlanner<f64>| {
+        let set_offset = |p: &mut Prepared, d: f64| {
             p.map.delta_m = d;
             let g = grooves_at(&p.map);
             p.resid = resid_of(&g);
-            p.y = spectra_of(&p.resid, planner);
+            p.y = spectra_of(&p.resid);
             g
         };
         if best.1 != 0.0 {
-            g = set_offset(&mut p, best.1, planner);
+            g = set_offset(&mut p, best.1);
         }
         for _ in 0..MAP_ROUNDS {
             // a wheel δ further along meets each feature δ/dx samples
@@ -392,7 +387,7 @@ impl Prepared {
                     })
                     .collect()
             };
-            let cols = spectra_of(&[col(&g.seat_acc_mps2), col(&g.floor_acc_mps2)], planner);
+            let cols = spectra_of(&[col(&g.seat_acc_mps2), col(&g.floor_acc_mps2)]);
             // the prior holds the offset near the grid's answer
             let prior = MAP_PRIOR_SD_M.powi(-2);
             let info = p.inner(&cols, &cols) + prior;
@@ -413,7 +408,7 @@ impl Prepared {
             if d.abs() > MAX_SHIFT_M {
                 break;
             }
-            g = set_offset(&mut p, d, planner);
+            g = set_offset(&mut p, d);
             if step.abs() < 1e-4 {
                 break;
             }
@@ -421,7 +416,7 @@ impl Prepared {
         // what the panel is fitted to: the record less the grooves alone
         if !known.is_flush() {
             p.resid = resid_of(&relief_at(&p.map, &c));
-            p.y = spectra_of(&p.resid, planner);
+            p.y = spectra_of(&p.resid);
         }
         Some(p)
     }
@@ -430,13 +425,7 @@ impl Prepared {
 impl Prepared {
     /// DFTs of the responses to the entry and exit level bases of a panel
     /// with edges `edge_m` outside the outer rails.
-    fn basis(
-        &self,
-        c: &Crossing,
-        edge_m: f64,
-        veh: &Discrete,
-        planner: &mut FftPlanner<f64>,
-    ) -> [[Vec<Complex64>; 2]; 2] {
+    fn basis(&self, c: &Crossing, edge_m: f64, veh: &Discrete) -> [[Vec<Complex64>; 2]; 2] {
         let n = self.resid[0].len();
         let mut out: [[Vec<Complex64>; 2]; 2] = Default::default();
         for (j, panel) in [(1.0, 0.0), (0.0, 1.0)].iter().enumerate() {
@@ -451,7 +440,6 @@ impl Prepared {
                 [&r.seat_acc_mps2, &r.floor_acc_mps2],
                 &self.span,
                 &self.taper,
-                planner,
             );
         }
         out
@@ -578,7 +566,6 @@ fn fit_panel_with(
     let c = first.crossing.with_panel(Panel::FLUSH);
     let fs = passes[0].1.fs_hz;
     let veh = Discrete::new(params, 1.0 / fs).ok()?;
-    let mut planner = FftPlanner::new();
     let nearest = (EDGE_MIN_M / EDGE_STEP_M).round() as usize;
     let all_edges: Vec<f64> = (nearest..=((c.approach_m / EDGE_STEP_M).floor() as usize))
         .map(|i| i as f64 * EDGE_STEP_M)
@@ -594,7 +581,7 @@ fn fit_panel_with(
                 let panel = known
                     .as_ref()
                     .map_or(Panel::FLUSH, |f| f.facing(p.direction));
-                Prepared::new(p, s, &veh, k, panel, &mut planner)
+                Prepared::new(p, s, &veh, k, panel)
             })
             .collect();
         if prepared.is_empty() {
@@ -611,10 +598,7 @@ fn fit_panel_with(
         let y_meas: Vec<&[Vec<Complex64>; 2]> = prepared.iter().map(|p| &p.y).collect();
         let mut best: Option<(f64, [f64; 2], f64, Bases)> = None;
         for &e in &edges {
-            let bases: Vec<_> = prepared
-                .iter()
-                .map(|p| p.basis(&c, e, &veh, &mut planner))
-                .collect();
+            let bases: Vec<_> = prepared.iter().map(|p| p.basis(&c, e, &veh)).collect();
             if let Some((h, gain)) = fit_at(&prepared, &bases, &y_meas) {
                 if best.as_ref().is_none_or(|b| gain > b.2) {
                     best = Some((e, h, gain, bases));
@@ -636,7 +620,7 @@ fn fit_panel_with(
     }
     let (mut fit, prepared, bases) = out?;
     let spectrum = if spectra {
-        surface_spectrum(&prepared, &c, &fit, &veh, k, &mut planner)
+        surface_spectrum(&prepared, &c, &fit, &veh, k)
     } else {
         SurfaceSpectrum::default()
     };
@@ -646,18 +630,7 @@ fn fit_panel_with(
         return Some((fit, spectrum));
     }
     let h = [fit.start_m, fit.end_m];
-    let ci = bootstrap(
-        &prepared,
-        &bases,
-        &c,
-        fit.edge_m,
-        h,
-        params,
-        k,
-        seed,
-        reps,
-        &mut planner,
-    )?;
+    let ci = bootstrap(&prepared, &bases, &c, fit.edge_m, h, params, k, seed, reps)?;
     fit.start_ci95_m = ci[0];
     fit.end_ci95_m = ci[1];
     Some((fit, spectrum))
@@ -680,7 +653,6 @@ fn bootstrap(
     k: f64,
     seed: u64,
     reps: usize,
-    planner: &mut FftPlanner<f64>,
 ) -> Option<[[f64; 2]; 2]> {
     let veh = Discrete::new(params, 1.0 / prepared[0].fs_hz).ok()?;
     let fit = PanelFit {
@@ -741,7 +713,7 @@ fn bootstrap(
                     .iter()
                     .map(|v| v + sd * noise.normal())
                     .collect();
-                spectra([&seat, &floor], &p.span, &p.taper, planner)
+                spectra([&seat, &floor], &p.span, &p.taper)
             })
             .collect();
         let ys: Vec<&[Vec<Complex64>; 2]> = ys.iter().collect();
@@ -775,7 +747,6 @@ fn surface_spectrum(
     fit: &PanelFit,
     veh: &Discrete,
     k_ref: f64,
-    planner: &mut FftPlanner<f64>,
 ) -> SurfaceSpectrum {
     let w = c.window_m();
     let passes = prepared
@@ -806,7 +777,7 @@ fn surface_spectrum(
             let seat: Vec<f64> = (0..n)
                 .map(|i| p.resid[0][i] - out.seat_acc_mps2[i])
                 .collect();
-            let y = dft(&seat[a..b], &taper, planner);
+            let y = dft(&seat[a..b], &taper);
             let noise_var = p.inv_s2.recip();
             let first = ((F_LOW_HZ * m as f64 / fs).ceil() as usize).max(1);
             let last = ((SURFACE_F_HIGH_HZ * m as f64 / fs) as usize).min(m / 2);

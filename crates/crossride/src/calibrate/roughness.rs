@@ -43,7 +43,6 @@ use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
 use crate::vehicle::QuarterCarParams;
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::{Deserialize, Serialize};
 
 /// The reference k of the moment runs.
@@ -281,9 +280,8 @@ pub fn window_moments(
         };
         *gm = e * veh.seat_response(theta) * wk.response(f) * h * h;
     }
-    let mut planner = FftPlanner::<f64>::new();
-    let fwd = planner.plan_fft_forward(n);
-    let inv = planner.plan_fft_inverse(n);
+    let fwd = crate::plans::forward(n);
+    let inv = crate::plans::inverse(n);
     // Two real records per complex FFT (the chain is real: its transfer
     // function is Hermitian), window samples of the responses back.
     let respond = |a: &[f64], b: &[f64]| -> (Vec<f64>, Vec<f64>) {

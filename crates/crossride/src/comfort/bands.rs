@@ -33,7 +33,6 @@
 use super::fft::{good_size, response_fn};
 use super::weighting::{band_centre_hz, Weighting, WK_TABLE, WK_TABLE_FIRST_BAND};
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::Serialize;
 use std::ops::Range;
 
@@ -113,9 +112,8 @@ pub fn band_levels(x: &[f64], fs_hz: f64, bands: &[Band], window: Range<usize>) 
     let x0 = x.first().copied().unwrap_or(0.0);
     let mut spec: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v - x0, 0.0)).collect();
     spec.resize(len, Complex64::new(0.0, 0.0));
-    let mut planner = FftPlanner::<f64>::new();
-    planner.plan_fft_forward(len).process(&mut spec);
-    let inverse = planner.plan_fft_inverse(len);
+    crate::plans::forward(len).process(&mut spec);
+    let inverse = crate::plans::inverse(len);
     let mut levels = Vec::with_capacity(bands.len());
     // Two bands per inverse transform: band i in the real part, band j in the
     // imaginary part (both filters are real).

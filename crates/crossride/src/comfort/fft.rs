@@ -14,7 +14,6 @@
 //! mean is not subtracted: that would put a step of `x[0] − mean` at the start.
 use super::weighting::{AnalogBiquad, Weighting};
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 
 /// Zero padding used for `w` at `fs_hz`, samples.
 pub fn padding_samples(w: &Weighting, fs_hz: f64) -> usize {
@@ -94,10 +93,9 @@ pub(crate) fn filter_spectrum(
 ) -> Vec<Complex64> {
     let len = good_size(n + padding_samples(w, fs_hz));
     buf.resize(len, Complex64::new(0.0, 0.0));
-    let mut planner = FftPlanner::<f64>::new();
-    planner.plan_fft_forward(len).process(&mut buf);
+    crate::plans::forward(len).process(&mut buf);
     apply_response(&mut buf, fs_hz, h);
-    planner.plan_fft_inverse(len).process(&mut buf);
+    crate::plans::inverse(len).process(&mut buf);
     buf.truncate(n);
     buf
 }

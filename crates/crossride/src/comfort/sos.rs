@@ -88,11 +88,42 @@ impl Sos {
     }
 
     /// Design with a chosen method.
+    ///
+    /// A tuned design is searched for (a few thousand evaluations of the
+    /// response), and the calibration and the diagnosis ask for the same
+    /// one for every simulated pass: it is designed once per weighting and
+    /// rate in the process and kept.
     pub fn try_design_with(w: &Weighting, fs_hz: f64, how: Design) -> Result<Sos, BadRate> {
         let min_hz = 2.0 * w.f1_hz;
         if !fs_hz.is_finite() || fs_hz <= min_hz {
             return Err(BadRate { fs_hz, min_hz });
         }
+        if how != Design::Tuned {
+            return Ok(Self::design_uncached(w, fs_hz, how));
+        }
+        type Kept = Vec<(Weighting, u64, Sos)>;
+        static TUNED: std::sync::OnceLock<std::sync::Mutex<Kept>> = std::sync::OnceLock::new();
+        let kept = TUNED.get_or_init(Default::default);
+        let found = |k: &Kept| {
+            k.iter()
+                .find(|(kw, kf, _)| kw == w && *kf == fs_hz.to_bits())
+                .map(|(_, _, s)| s.clone())
+        };
+        // a poisoned lock only means another thread panicked mid-push;
+        // the list it holds is whole
+        if let Some(s) = found(&kept.lock().unwrap_or_else(|e| e.into_inner())) {
+            return Ok(s);
+        }
+        let s = Self::design_uncached(w, fs_hz, how);
+        let mut k = kept.lock().unwrap_or_else(|e| e.into_inner());
+        if found(&k).is_none() {
+            k.push((w.clone(), fs_hz.to_bits(), s.clone()));
+        }
+        Ok(s)
+    }
+
+    /// The design itself, for a usable rate.
+    fn design_uncached(w: &Weighting, fs_hz: f64, how: Design) -> Sos {
         // Below twice the band limit the sampling itself limits the band:
         // a low-pass at or above Nyquist cannot be realised (its prewarp
         // is past π, and plain bilinear would squeeze its corner to 0.4·fs
@@ -117,7 +148,7 @@ impl Sos {
         if how == Design::Tuned {
             tune_prewarps(w, fs_hz, &mut sections);
         }
-        Ok(Sos { sections, fs_hz })
+        Sos { sections, fs_hz }
     }
 
     /// Analog sections (a filter that is not a weighting: a seat's
@@ -411,6 +442,25 @@ fn log_grid(lo_hz: f64, hi_hz: f64, n: usize) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_kept_design_is_the_design() {
+        // the kept designs against designing anew, for every weighting at
+        // the rates the captures use, asked twice from two threads
+        for w in Weighting::all() {
+            for fs in [100.0, 1000.0, 999.5] {
+                let fresh = Sos::design_uncached(&w, fs, Design::Tuned);
+                let got: Vec<Sos> = std::thread::scope(|s| {
+                    let h: Vec<_> = (0..2)
+                        .map(|_| s.spawn(|| Sos::try_design(&w, fs).unwrap()))
+                        .collect();
+                    h.into_iter().map(|h| h.join().unwrap()).collect()
+                });
+                assert!(got.iter().all(|g| *g == fresh), "{} at {fs} Hz", w.name);
+                assert_eq!(Sos::try_design(&w, fs).unwrap(), fresh);
+            }
+        }
+    }
 
     #[test]
     fn below_twice_the_band_limit_the_design_follows_wk_up_to_nyquist() {

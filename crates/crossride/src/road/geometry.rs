@@ -166,19 +166,28 @@ impl Crossing {
 
     /// Rail positions from the window start, m.
     pub fn rails_m(&self) -> Vec<f64> {
+        let (r, n) = self.rails();
+        r[..n].to_vec()
+    }
+
+    /// [`Crossing::rails_m`] without an allocation: the positions and how
+    /// many (2 or 4). The heights are evaluated at every sample of every
+    /// simulated pass, where a `Vec` per call was a tenth of a survey.
+    fn rails(&self) -> ([f64; 4], usize) {
         let r1 = self.approach_m;
         let r2 = r1 + self.gauge_m;
         if self.tracks == 1 {
-            return vec![r1, r2];
+            return ([r1, r2, r2, r2], 2);
         }
         let r3 = r2 + self.between_tracks_m;
-        vec![r1, r2, r3, r3 + self.gauge_m]
+        ([r1, r2, r3, r3 + self.gauge_m], 4)
     }
 
     /// The evaluated length: approach + rails + departure (13 m double, 8.5 m
     /// single in the paper).
     pub fn window_m(&self) -> f64 {
-        self.rails_m().last().copied().unwrap_or(0.0) + self.approach_m
+        let (r, n) = self.rails();
+        r[n - 1] + self.approach_m
     }
 
     /// Flangeway spans [start, end) from the window start, m: on the inner side
@@ -193,14 +202,19 @@ impl Crossing {
 
     /// The panel's edges from the window start, m.
     pub fn panel_edges_m(&self) -> (f64, f64) {
-        let r = self.rails_m();
-        (r[0] - self.panel.edge_m, r[r.len() - 1] + self.panel.edge_m)
+        let (r, n) = self.rails();
+        (r[0] - self.panel.edge_m, r[n - 1] + self.panel.edge_m)
     }
 
     /// Height the crossing adds at `x_m` from the window start: −depth in
     /// a groove, plus the panel's level on the panel (0 on a flush one).
     pub fn height_m(&self, x_m: f64) -> f64 {
-        let inside = self.grooves_m().iter().any(|&(a, b)| x_m >= a && x_m < b);
+        let (r, n) = self.rails();
+        let w = self.groove_width_m;
+        // each track's flangeways lie inside its two rails (`grooves_m`)
+        let inside = r[..n]
+            .chunks(2)
+            .any(|t| (x_m >= t[0] && x_m < t[0] + w) || (x_m >= t[1] - w && x_m < t[1]));
         let groove = if inside { -self.groove_depth_m } else { 0.0 };
         groove + self.panel_height_m(x_m)
     }
@@ -453,6 +467,40 @@ mod tests {
         assert_eq!(c.height_m(3.55), -0.02);
         assert_eq!(c.height_m(3.45), 0.0);
         assert_eq!(c.height_m(6.0), 0.0);
+    }
+
+    #[test]
+    fn heights_agree_with_the_listed_grooves_and_panel() {
+        // the allocation-free height against the listed flangeways, on
+        // both track counts with a stepped panel, every 1 mm of the window
+        for tracks in [1, 2] {
+            let mut c = Crossing::paper(tracks);
+            c.groove_depth_m = 0.025;
+            c.panel = Panel {
+                edge_m: 0.4,
+                entry_m: 0.02,
+                exit_m: -0.01,
+            };
+            let g = c.grooves_m();
+            assert_eq!(g.len(), 2 * tracks as usize);
+            let (a, b) = c.panel_edges_m();
+            let r = c.rails_m();
+            assert_eq!((a, b), (r[0] - 0.4, r[r.len() - 1] + 0.4));
+            for i in -100..=(c.window_m() * 1000.0) as i64 + 100 {
+                let x = i as f64 * 1e-3;
+                let groove = if g.iter().any(|&(a, b)| x >= a && x < b) {
+                    -0.025
+                } else {
+                    0.0
+                };
+                let panel = if (a..b).contains(&x) {
+                    0.02 + (x - a) / (b - a) * (-0.01 - 0.02)
+                } else {
+                    0.0
+                };
+                assert_eq!(c.height_m(x), groove + panel, "{tracks} tracks, x {x}");
+            }
+        }
     }
 
     #[test]

@@ -31,7 +31,6 @@ use super::iso8608::N0_CPM;
 use super::RoadError;
 use crate::rng::Stream;
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 
 /// Heights of a road sampled every `dx_m` from x = 0.
 #[derive(Clone, Debug, PartialEq)]
@@ -177,9 +176,7 @@ pub fn eq6_profile(spec: &ProfileSpec, phases: &[(f64, f64)]) -> RoadProfile {
 pub fn fft_profile(spec: &ProfileSpec, phases: &[(f64, f64)]) -> RoadProfile {
     let n = spec.samples;
     let mut buf = hermitian_spectrum(spec, phases);
-    FftPlanner::<f64>::new()
-        .plan_fft_inverse(n)
-        .process(&mut buf);
+    crate::plans::inverse(n).process(&mut buf);
     RoadProfile {
         dx_m: spec.dx_m,
         heights_m: buf.iter().map(|c| c.re).collect(),

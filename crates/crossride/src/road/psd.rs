@@ -12,7 +12,6 @@ use super::iso8608::{k_from_gd_n0, IsoClass, N0_CPM};
 use super::profile::RoadProfile;
 use super::RoadError;
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
 use serde::Serialize;
 
 /// A one-sided displacement PSD.
@@ -59,7 +58,7 @@ pub fn welch(heights_m: &[f64], dx_m: f64, nperseg: usize) -> Result<Psd, RoadEr
         .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / nperseg as f64).cos())
         .collect();
     let wss: f64 = win.iter().map(|w| w * w).sum();
-    let fft = FftPlanner::<f64>::new().plan_fft_forward(nperseg);
+    let fft = crate::plans::forward(nperseg);
     let step = nperseg / 2;
     let nbins = nperseg / 2 + 1;
     let mut acc = vec![0.0; nbins];
