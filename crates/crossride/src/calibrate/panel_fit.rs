@@ -240,6 +240,9 @@ const OFFSET_STEP_M: f64 = 0.01;
 /// Rounds of position maps and panel fit, each map fitted with the panel
 /// the round before found.
 const PANEL_ROUNDS: usize = 2;
+// the first round is [`PanelPasses::first_round`], the last the one whose
+// passes the bootstrap and the spectra take
+const _: () = assert!(PANEL_ROUNDS >= 2);
 /// Gauss–Newton rounds of the position map.
 const MAP_ROUNDS: usize = 4;
 
@@ -473,10 +476,7 @@ fn normal_equations(
     let mut b = [0.0; 2];
     for (i, (p, s)) in prepared.iter().zip(bases).enumerate() {
         // column of the along-bearing start and end level for this pass
-        let col = match p.direction {
-            Direction::Forward => [0, 1],
-            Direction::Backward => [1, 0],
-        };
+        let col = columns(p.direction);
         let y = ys[i];
         for u in 0..2 {
             b[col[u]] += p.inner(&s[u], y);
@@ -536,7 +536,7 @@ pub fn fit_panel_reps(
     seed: u64,
     reps: usize,
 ) -> Option<PanelFit> {
-    fit_panel_with(passes, params, k, seed, reps, false).map(|(f, _)| f)
+    PanelPasses::new(passes, params, k)?.fit(&vec![true; passes.len()], seed, reps)
 }
 
 /// [`fit_panel_reps`], and the residual spectra of the passes it used
@@ -548,92 +548,228 @@ pub fn fit_panel_spectrum(
     seed: u64,
     reps: usize,
 ) -> Option<(PanelFit, SurfaceSpectrum)> {
-    fit_panel_with(passes, params, k, seed, reps, true)
+    PanelPasses::new(passes, params, k)?.fit_with(&vec![true; passes.len()], seed, reps, true)
 }
 
-/// The panel fit; the spectra only when `spectra` (the diagnosis's
-/// held-out fits need none), else empty.
-fn fit_panel_with(
-    passes: &[(&CrossingPass, &Segment)],
-    params: &QuarterCarParams,
+/// One pass's terms of the first round's normal equations at one edge, in
+/// the pass's own order (the edge it meets first, then the other): the
+/// bases against the record, `b[u]`, and against each other, `a[u][w]`.
+#[derive(Clone, Copy, Debug)]
+struct Terms {
+    b: [f64; 2],
+    a: [[f64; 2]; 2],
+}
+
+/// A crossing's passes with the first round of the panel fit done: each
+/// pass prepared with a flush panel and its terms at every edge tried.
+/// They depend on the pass alone, not on the others fitted with it, so
+/// fits on subsets of the passes ([`PanelPasses::fit`]: the diagnosis's
+/// held-out speeds and single lanes) share them, and each subset fits the
+/// edge and levels of its first round from sums of them, as the whole fit
+/// does from all.
+pub struct PanelPasses<'a> {
+    passes: Vec<(&'a CrossingPass, &'a Segment)>,
+    params: QuarterCarParams,
     k: f64,
-    seed: u64,
-    reps: usize,
-    spectra: bool,
-) -> Option<(PanelFit, SurfaceSpectrum)> {
-    type Bases = Vec<[[Vec<Complex64>; 2]; 2]>;
-    let (first, _) = passes.first()?;
-    let c = first.crossing.with_panel(Panel::FLUSH);
-    let fs = passes[0].1.fs_hz;
-    let veh = Discrete::new(params, 1.0 / fs).ok()?;
-    let nearest = (EDGE_MIN_M / EDGE_STEP_M).round() as usize;
-    let all_edges: Vec<f64> = (nearest..=((c.approach_m / EDGE_STEP_M).floor() as usize))
-        .map(|i| i as f64 * EDGE_STEP_M)
-        .collect();
-    // in rounds: each fits the position maps with the panel the round
-    // before found and searches the edges near its edge
-    let mut known: Option<PanelFit> = None;
-    let mut out = None;
-    for _round in 0..PANEL_ROUNDS {
-        let prepared: Vec<Prepared> = passes
+    veh: Discrete,
+    /// The crossing, flush.
+    c: Crossing,
+    edges: Vec<f64>,
+    /// Per pass: its terms at each edge (None: a pass the fit cannot use).
+    terms: Vec<Option<Vec<Terms>>>,
+}
+
+impl<'a> PanelPasses<'a> {
+    /// Prepare `passes` (one crossing's) with the vehicle `params` and the
+    /// roughness `k`. None without passes or with a vehicle the sample
+    /// rate cannot discretise.
+    pub fn new(
+        passes: &[(&'a CrossingPass, &'a Segment)],
+        params: &QuarterCarParams,
+        k: f64,
+    ) -> Option<PanelPasses<'a>> {
+        let (first, seg) = passes.first()?;
+        let c = first.crossing.with_panel(Panel::FLUSH);
+        let veh = Discrete::new(params, 1.0 / seg.fs_hz).ok()?;
+        let nearest = (EDGE_MIN_M / EDGE_STEP_M).round() as usize;
+        let edges: Vec<f64> = (nearest..=((c.approach_m / EDGE_STEP_M).floor() as usize))
+            .map(|i| i as f64 * EDGE_STEP_M)
+            .collect();
+        let terms = passes
             .iter()
-            .filter_map(|(p, s)| {
-                let panel = known
-                    .as_ref()
-                    .map_or(Panel::FLUSH, |f| f.facing(p.direction));
-                Prepared::new(p, s, &veh, k, panel)
+            .map(|(p, s)| {
+                let prepared = Prepared::new(p, s, &veh, k, Panel::FLUSH)?;
+                Some(
+                    edges
+                        .iter()
+                        .map(|&e| {
+                            let basis = prepared.basis(&c, e, &veh);
+                            Terms {
+                                b: [0, 1].map(|u| prepared.inner(&basis[u], &prepared.y)),
+                                a: [0, 1]
+                                    .map(|u| [0, 1].map(|w| prepared.inner(&basis[u], &basis[w]))),
+                            }
+                        })
+                        .collect(),
+                )
             })
             .collect();
-        if prepared.is_empty() {
+        Some(PanelPasses {
+            passes: passes.to_vec(),
+            params: params.clone(),
+            k,
+            veh,
+            c,
+            edges,
+            terms,
+        })
+    }
+
+    /// The panel fitted on the passes `used` marks (in the order given to
+    /// [`PanelPasses::new`]), with `reps` bootstrap resamples (none: NaN
+    /// bounds). None when none of them can be used.
+    pub fn fit(&self, used: &[bool], seed: u64, reps: usize) -> Option<PanelFit> {
+        self.fit_with(used, seed, reps, false).map(|(f, _)| f)
+    }
+
+    /// The first round on the passes `used`: the edge whose summed normal
+    /// equations explain most, and its levels. The sums run over the
+    /// passes in order, as [`normal_equations`] sums them.
+    fn first_round(&self, used: &[bool]) -> Option<PanelFit> {
+        let chosen: Vec<(&CrossingPass, &Vec<Terms>)> = self
+            .passes
+            .iter()
+            .zip(&self.terms)
+            .zip(used)
+            .filter_map(|(((p, _), t), u)| Some((*p, t.as_ref().filter(|_| *u)?)))
+            .collect();
+        if chosen.is_empty() {
             return None;
         }
-        let edges: Vec<f64> = match &known {
-            Some(f) => all_edges
-                .iter()
-                .copied()
-                .filter(|e| (e - f.edge_m).abs() <= 0.3 + 1e-9)
-                .collect(),
-            None => all_edges.clone(),
-        };
-        let y_meas: Vec<&[Vec<Complex64>; 2]> = prepared.iter().map(|p| &p.y).collect();
-        let mut best: Option<(f64, [f64; 2], f64, Bases)> = None;
-        for &e in &edges {
-            let bases: Vec<_> = prepared.iter().map(|p| p.basis(&c, e, &veh)).collect();
-            if let Some((h, gain)) = fit_at(&prepared, &bases, &y_meas) {
+        let mut best: Option<(f64, [f64; 2], f64)> = None;
+        for (j, &e) in self.edges.iter().enumerate() {
+            let mut a = [[0.0; 2]; 2];
+            let mut b = [0.0; 2];
+            for (p, t) in &chosen {
+                let col = columns(p.direction);
+                let t = &t[j];
+                for u in 0..2 {
+                    b[col[u]] += t.b[u];
+                    for w in 0..2 {
+                        a[col[u]][col[w]] += t.a[u][w];
+                    }
+                }
+            }
+            if let Some(h) = solve2(a, b) {
+                let gain = h[0] * b[0] + h[1] * b[1];
                 if best.as_ref().is_none_or(|b| gain > b.2) {
-                    best = Some((e, h, gain, bases));
+                    best = Some((e, h, gain));
                 }
             }
         }
-        let (edge_m, h, _, bases) = best?;
-        let count = |d: Direction| prepared.iter().filter(|p| p.direction == d).count();
-        let fit = PanelFit {
+        let (edge_m, h, _) = best?;
+        let count = |d: Direction| chosen.iter().filter(|(p, _)| p.direction == d).count();
+        Some(PanelFit {
             edge_m,
             start_m: h[0],
             start_ci95_m: [h[0]; 2],
             end_m: h[1],
             end_ci95_m: [h[1]; 2],
             passes: [count(Direction::Forward), count(Direction::Backward)],
+        })
+    }
+
+    /// The fit on the passes `used`; the spectra only when `spectra` (the
+    /// diagnosis's fits need none), else empty. The rounds after the first
+    /// fit each pass's position map with the panel the round before found
+    /// and search the edges near its edge.
+    fn fit_with(
+        &self,
+        used: &[bool],
+        seed: u64,
+        reps: usize,
+        spectra: bool,
+    ) -> Option<(PanelFit, SurfaceSpectrum)> {
+        type Bases = Vec<[[Vec<Complex64>; 2]; 2]>;
+        let (c, veh, k) = (&self.c, &self.veh, self.k);
+        let mut known = self.first_round(used)?;
+        let mut out = None;
+        for _round in 1..PANEL_ROUNDS {
+            let prepared: Vec<Prepared> = self
+                .passes
+                .iter()
+                .zip(used)
+                .filter(|(_, u)| **u)
+                .filter_map(|((p, s), _)| Prepared::new(p, s, veh, k, known.facing(p.direction)))
+                .collect();
+            if prepared.is_empty() {
+                return None;
+            }
+            let edges: Vec<f64> = self
+                .edges
+                .iter()
+                .copied()
+                .filter(|e| (e - known.edge_m).abs() <= 0.3 + 1e-9)
+                .collect();
+            let y_meas: Vec<&[Vec<Complex64>; 2]> = prepared.iter().map(|p| &p.y).collect();
+            let mut best: Option<(f64, [f64; 2], f64, Bases)> = None;
+            for &e in &edges {
+                let bases: Vec<_> = prepared.iter().map(|p| p.basis(c, e, veh)).collect();
+                if let Some((h, gain)) = fit_at(&prepared, &bases, &y_meas) {
+                    if best.as_ref().is_none_or(|b| gain > b.2) {
+                        best = Some((e, h, gain, bases));
+                    }
+                }
+            }
+            let (edge_m, h, _, bases) = best?;
+            let count = |d: Direction| prepared.iter().filter(|p| p.direction == d).count();
+            let fit = PanelFit {
+                edge_m,
+                start_m: h[0],
+                start_ci95_m: [h[0]; 2],
+                end_m: h[1],
+                end_ci95_m: [h[1]; 2],
+                passes: [count(Direction::Forward), count(Direction::Backward)],
+            };
+            out = Some((fit.clone(), prepared, bases));
+            known = fit;
+        }
+        let (mut fit, prepared, bases) = out?;
+        let spectrum = if spectra {
+            surface_spectrum(&prepared, c, &fit, veh, k)
+        } else {
+            SurfaceSpectrum::default()
         };
-        out = Some((fit.clone(), prepared, bases));
-        known = Some(fit);
+        if reps == 0 {
+            fit.start_ci95_m = [f64::NAN; 2];
+            fit.end_ci95_m = [f64::NAN; 2];
+            return Some((fit, spectrum));
+        }
+        let h = [fit.start_m, fit.end_m];
+        let ci = bootstrap(
+            &prepared,
+            &bases,
+            c,
+            fit.edge_m,
+            h,
+            &self.params,
+            k,
+            seed,
+            reps,
+        )?;
+        fit.start_ci95_m = ci[0];
+        fit.end_ci95_m = ci[1];
+        Some((fit, spectrum))
     }
-    let (mut fit, prepared, bases) = out?;
-    let spectrum = if spectra {
-        surface_spectrum(&prepared, &c, &fit, &veh, k)
-    } else {
-        SurfaceSpectrum::default()
-    };
-    if reps == 0 {
-        fit.start_ci95_m = [f64::NAN; 2];
-        fit.end_ci95_m = [f64::NAN; 2];
-        return Some((fit, spectrum));
+}
+
+/// The along-bearing level each of a pass's two bases (the edge it meets
+/// first, then the other) is the column of.
+fn columns(direction: Direction) -> [usize; 2] {
+    match direction {
+        Direction::Forward => [0, 1],
+        Direction::Backward => [1, 0],
     }
-    let h = [fit.start_m, fit.end_m];
-    let ci = bootstrap(&prepared, &bases, &c, fit.edge_m, h, params, k, seed, reps)?;
-    fit.start_ci95_m = ci[0];
-    fit.end_ci95_m = ci[1];
-    Some((fit, spectrum))
 }
 
 /// Parametric bootstrap of the two levels at the fitted edge: each

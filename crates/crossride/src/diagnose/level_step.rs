@@ -22,7 +22,7 @@ use super::events::{Event, Score, Sim};
 use super::{Parameter, PlaceStep};
 use crate::calibrate::calibration::CaptureData;
 use crate::calibrate::inputs::collect_inputs;
-use crate::calibrate::panel_fit::{fit_panel, fit_panel_reps, PanelFit};
+use crate::calibrate::panel_fit::{PanelFit, PanelPasses, PANEL_BOOTSTRAP};
 use crate::calibrate::roughness_stage::nominal_k;
 use crate::places::{Catalog, Direction, PlaceKind};
 use crate::road::geometry::{Crossing, Panel};
@@ -121,25 +121,52 @@ impl LevelStepCause {
             .flat_map(|k| Subset::ALL.map(|s| (k, s)))
             .filter(|(k, s)| *s != Subset::All || !known.contains_key(ids[*k]))
             .collect();
-        let fits: Vec<Option<PanelFit>> = jobs
-            .par_iter()
-            .map(|&(k, subset)| {
-                let passes: Vec<_> = inp
+        // per crossing, the first round of its passes once, for all its
+        // subsets (`PanelPasses`)
+        let per_crossing: Vec<Vec<Option<PanelFit>>> = (0..ids.len())
+            .into_par_iter()
+            .map(|k| {
+                let mine: Vec<_> = inp
                     .crossings
                     .iter()
                     .zip(&inp.segments)
                     .zip(&parity)
-                    .filter(|(((c, _), _), p)| c.place_id == ids[k] && subset.holds(c, **p))
-                    .map(|(((c, _), s), _)| (c, s))
+                    .filter(|(((c, _), _), _)| c.place_id == ids[k])
                     .collect();
-                let rating = inp.crossings.iter().find(|c| c.0.place_id == ids[k])?.1;
+                let wanted: Vec<Subset> = jobs.iter().filter(|j| j.0 == k).map(|j| j.1).collect();
+                let Some(rating) = mine.first().map(|(((_, r), _), _)| *r) else {
+                    return vec![None; wanted.len()];
+                };
+                let passes: Vec<_> = mine.iter().map(|(((c, _), s), _)| (c, *s)).collect();
                 let (k_nominal, s) = (nominal_k(rating), seed + k as u64);
-                match subset {
-                    Subset::All => fit_panel(&passes, vehicle, k_nominal, s),
-                    _ => fit_panel_reps(&passes, vehicle, k_nominal, s, 0),
-                }
+                let Some(pool) = PanelPasses::new(&passes, vehicle, k_nominal) else {
+                    return vec![None; wanted.len()];
+                };
+                wanted
+                    .iter()
+                    .map(|subset| {
+                        let used: Vec<bool> = mine
+                            .iter()
+                            .map(|(((c, _), _), p)| subset.holds(c, **p))
+                            .collect();
+                        let reps = match subset {
+                            Subset::All => PANEL_BOOTSTRAP,
+                            _ => 0,
+                        };
+                        pool.fit(&used, s, reps)
+                    })
+                    .collect()
             })
             .collect();
+        let fits: Vec<Option<PanelFit>> = {
+            let mut next = vec![0; ids.len()];
+            jobs.iter()
+                .map(|&(k, _)| {
+                    next[k] += 1;
+                    per_crossing[k][next[k] - 1].clone()
+                })
+                .collect()
+        };
         let fit_of = |id: &str, subset: Subset| {
             if subset == Subset::All {
                 if let Some(f) = known.get(id) {
