@@ -228,7 +228,21 @@ impl Cause for WheelbaseCause {
         let base = ctx.base.sims[i].as_ref()?;
         let sh = ctx.base.shifts[i];
         let mut out = Vec::with_capacity(cols.len());
-        let mut cache: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+        // per wheelbase: the rear axle's seat and floor, and on a crossing
+        // its high-passed floor; the column's high-passed floor is then the
+        // same sum of the front's and the rear's (the filter is linear and
+        // starts from rest), one filter per wheelbase, not per column
+        let mut cache: Option<(f64, Vec<f64>, Vec<f64>, Option<Vec<f64>>)> = None;
+        let front_hp = (!e.is_bump)
+            .then(|| e.relief_highpassed(&base.floor_mps2))
+            .flatten();
+        let mut s = Sim {
+            seat_mps2: base.seat_mps2.clone(),
+            floor_mps2: base.floor_mps2.clone(),
+            tire_force_n: Vec::new(),
+            susp_defl_m: Vec::new(),
+        };
+        let mut column_hp = front_hp.clone().unwrap_or_default();
         for c in cols {
             let Extension::Wheelbase {
                 wheelbase_m,
@@ -240,32 +254,38 @@ impl Cause for WheelbaseCause {
             };
             if cache.as_ref().is_none_or(|k| k.0 != wheelbase_m) {
                 let lag = wheelbase_m / e.speed_mps * e.fs_hz;
+                let rear_floor = shifted(&base.floor_mps2, lag);
+                let rear_hp = front_hp
+                    .as_ref()
+                    .and_then(|_| e.relief_highpassed(&rear_floor));
                 cache = Some((
                     wheelbase_m,
                     shifted(&base.seat_mps2, lag),
-                    shifted(&base.floor_mps2, lag),
+                    rear_floor,
+                    rear_hp,
                 ));
             }
-            let (_, rs, rf) = cache.as_ref()?;
-            let mut s = Sim {
-                seat_mps2: base.seat_mps2.clone(),
-                floor_mps2: base.floor_mps2.clone(),
-                tire_force_n: Vec::new(),
-                susp_defl_m: Vec::new(),
+            let (_, rs, rf, rear_hp) = cache.as_ref()?;
+            let mix = |out: &mut [f64], front: &[f64], rear: &[f64]| {
+                for ((o, a), b) in out.iter_mut().zip(front).zip(rear) {
+                    *o = (1.0 - rear_share) * a + rear_share * b;
+                }
             };
-            for (a, b) in s.seat_mps2.iter_mut().zip(rs) {
-                *a = (1.0 - rear_share) * *a + rear_share * b;
-            }
-            for (a, b) in s.floor_mps2.iter_mut().zip(rf) {
-                *a = (1.0 - rear_share) * *a + rear_share * b;
-            }
+            mix(&mut s.seat_mps2, &base.seat_mps2, rs);
+            mix(&mut s.floor_mps2, &base.floor_mps2, rf);
             if e.is_bump {
                 // Demeaning does not commute with the delay: redo it.
                 e.preprocess(&mut s.seat_mps2);
                 e.preprocess(&mut s.floor_mps2);
             }
             let b = e.best_shift(&s, sh, 2);
-            out.push(wheelbase_score(e, &s, b));
+            match (&front_hp, rear_hp) {
+                (Some(f), Some(r)) => {
+                    mix(&mut column_hp, f, r);
+                    out.push(Score::nan(e.hp_score_of(&column_hp, b)));
+                }
+                _ => out.push(wheelbase_score(e, &s, b)),
+            }
         }
         Some(out)
     }

@@ -427,10 +427,30 @@ impl Event {
     /// features (grooves, the bump) to [`RELIEF_AFTER_S`] behind them. NaN
     /// without the filter.
     fn hp_residual(&self, sim: &Sim, shift: i64, near_relief: bool) -> f64 {
-        let Some((hp, measured, energy)) = &self.relief_hp else {
+        match self.relief_highpassed(&sim.floor_mps2) {
+            Some(f) => self.hp_residual_of(&f, shift, near_relief),
+            None => f64::NAN,
+        }
+    }
+
+    /// A simulated floor through the filter [`Event::hp_score`] scores
+    /// with, from rest (linear: a sum of simulations filters as the sum of
+    /// their filtered floors); None without the filter.
+    pub fn relief_highpassed(&self, floor_mps2: &[f64]) -> Option<Vec<f64>> {
+        Some(self.relief_hp.as_ref()?.0.sosfilt(floor_mps2))
+    }
+
+    /// [`Event::hp_score`] of a simulated floor already through
+    /// [`Event::relief_highpassed`].
+    pub fn hp_score_of(&self, floor_hp_mps2: &[f64], shift: i64) -> f64 {
+        self.hp_residual_of(floor_hp_mps2, shift, false)
+    }
+
+    /// [`Event::hp_residual`] of the high-passed simulated floor.
+    fn hp_residual_of(&self, simulated: &[f64], shift: i64, near_relief: bool) -> f64 {
+        let Some((_, measured, energy)) = &self.relief_hp else {
             return f64::NAN;
         };
-        let simulated = hp.sosfilt(&sim.floor_mps2);
         let (before, after) = (
             (RELIEF_BEFORE_S * self.fs_hz).round() as i64,
             (RELIEF_AFTER_S * self.fs_hz).round() as i64,
