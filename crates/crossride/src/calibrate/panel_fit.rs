@@ -167,7 +167,8 @@ fn diff_gain(theta: f64) -> f64 {
     (2.0 * (theta / 2.0).sin()).powi(2 * DIFF_ORDER)
 }
 
-fn dft(x: &[f64], taper: &[f64]) -> Vec<Complex64> {
+/// `x` differenced [`DIFF_ORDER`] times (the first samples set to 0).
+fn differenced(x: &[f64]) -> Vec<f64> {
     let mut d = x.to_vec();
     for _ in 0..DIFF_ORDER {
         for i in (1..d.len()).rev() {
@@ -175,7 +176,12 @@ fn dft(x: &[f64], taper: &[f64]) -> Vec<Complex64> {
         }
         d[0] = 0.0;
     }
-    let mut b: Vec<Complex64> = d
+    d
+}
+
+/// DFT of `x` differenced and tapered.
+fn dft(x: &[f64], taper: &[f64]) -> Vec<Complex64> {
+    let mut b: Vec<Complex64> = differenced(x)
         .iter()
         .zip(taper)
         .map(|(v, w)| Complex64::new(v * w, 0.0))
@@ -184,13 +190,37 @@ fn dft(x: &[f64], taper: &[f64]) -> Vec<Complex64> {
     b
 }
 
-/// [`dft`] of both channels (seat, floor) over `span`.
+/// [`dft`] of both channels (seat, floor) over `span`, by one transform:
+/// the seat as the real part, the floor as the imaginary, each one's bins
+/// taken apart again by the symmetry of a real signal's transform (the
+/// same to rounding as two, tested against [`dft`]; the panel fit's
+/// transforms were a tenth of a survey).
 fn spectra(
     channels: [&[f64]; 2],
     span: &std::ops::Range<usize>,
     taper: &[f64],
 ) -> [Vec<Complex64>; 2] {
-    channels.map(|x| dft(&x[span.clone()], taper))
+    let [a, b] = channels.map(|x| differenced(&x[span.clone()]));
+    let mut z: Vec<Complex64> = a
+        .iter()
+        .zip(&b)
+        .zip(taper)
+        .map(|((u, v), w)| Complex64::new(u * w, v * w))
+        .collect();
+    let m = z.len();
+    crate::plans::forward(m).process(&mut z);
+    let mut out = [
+        vec![Complex64::new(0.0, 0.0); m],
+        vec![Complex64::new(0.0, 0.0); m],
+    ];
+    for k in 0..m {
+        let (p, q) = (z[k], z[(m - k) % m].conj());
+        out[0][k] = 0.5 * (p + q);
+        // (p − q) / 2j
+        let d = p - q;
+        out[1][k] = Complex64::new(0.5 * d.im, -0.5 * d.re);
+    }
+    out
 }
 
 /// `h` at fractional index `u`, linear between samples (0 outside).
@@ -938,6 +968,31 @@ fn surface_spectrum(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn both_channels_in_one_transform_are_each_ones_own() {
+        for m in [65usize, 1000, 2311] {
+            let x: Vec<f64> = (0..m + 40)
+                .map(|i| (i as f64 * 0.013).sin() * 3.0)
+                .collect();
+            let y: Vec<f64> = (0..m + 40)
+                .map(|i| (i as f64 * 0.31).cos() + 1e-3 * i as f64)
+                .collect();
+            let span = 20..20 + m;
+            let taper = tukey(m);
+            let both = spectra([&x, &y], &span, &taper);
+            for (c, one) in [&x, &y].iter().enumerate() {
+                let alone = dft(&one[span.clone()], &taper);
+                let scale = alone.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                for (k, (u, v)) in both[c].iter().zip(&alone).enumerate() {
+                    assert!(
+                        (u - v).norm() < 1e-12 * scale,
+                        "m {m} channel {c} bin {k}: {u} vs {v}"
+                    );
+                }
+            }
+        }
+    }
 
     /// Passes simulated with the library's own vehicle over one surface per
     /// direction of roughness `k`, a crossing with grooves and `truth` (along

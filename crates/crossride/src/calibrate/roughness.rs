@@ -328,25 +328,37 @@ pub fn window_moments(
 
 /// Summed normal log likelihood of the measured a_wz at `k`.
 pub fn log_likelihood(obs: &[(f64, &PassMoments)], k: f64) -> f64 {
-    obs.iter()
-        .map(|(a, m)| {
-            let (mu, sd) = m.mean_sd(k);
-            let sd = sd.max(1e-3 * mu).max(1e-9);
-            -sd.ln() - 0.5 * ((a - mu) / sd).powi(2)
-        })
-        .sum()
+    obs.iter().map(|(a, m)| ll_term(*a, m, k)).sum()
+}
+
+/// One pass's term of [`log_likelihood`].
+fn ll_term(a: f64, m: &PassMoments, k: f64) -> f64 {
+    let (mu, sd) = m.mean_sd(k);
+    let sd = sd.max(1e-3 * mu).max(1e-9);
+    -sd.ln() - 0.5 * ((a - mu) / sd).powi(2)
 }
 
 /// Lowest and highest k searched.
 pub const K_RANGE: (f64, f64) = (0.0, 12.0);
 
-/// Maximum-likelihood k of `obs`: a 0.1 grid, then golden section.
-pub fn best_k(obs: &[(f64, &PassMoments)]) -> f64 {
+/// Points of [`best_k`]'s grid (0.1 apart over [`K_RANGE`]).
+fn grid_points() -> impl Iterator<Item = f64> {
     let (lo, hi) = K_RANGE;
     let steps = ((hi - lo) / 0.1).round() as usize;
-    let grid = |i: usize| lo + i as f64 * 0.1;
-    let best = (0..=steps)
-        .map(|i| (grid(i), log_likelihood(obs, grid(i))))
+    (0..=steps).map(move |i| lo + i as f64 * 0.1)
+}
+
+/// Maximum-likelihood k of `obs`: a 0.1 grid, then golden section.
+pub fn best_k(obs: &[(f64, &PassMoments)]) -> f64 {
+    let grid: Vec<f64> = grid_points().map(|k| log_likelihood(obs, k)).collect();
+    refine_k(obs, &grid)
+}
+
+/// [`best_k`] given the log likelihood at each grid point.
+fn refine_k(obs: &[(f64, &PassMoments)], grid_ll: &[f64]) -> f64 {
+    let (lo, hi) = K_RANGE;
+    let best = grid_points()
+        .zip(grid_ll.iter().copied())
         .fold(
             (lo, f64::NEG_INFINITY),
             |a, b| if b.1 > a.1 { b } else { a },
@@ -362,6 +374,18 @@ pub fn best_k(obs: &[(f64, &PassMoments)]) -> f64 {
         }
     }
     0.5 * (a + b)
+}
+
+/// [`best_k`] of the resample `idx` of `obs`, with each pass's term at
+/// every grid point given (`terms[pass][point]`): a resample's grid sums
+/// them in its own order, as [`log_likelihood`] would, and only the golden
+/// section evaluates anew.
+fn best_k_resample(obs: &[(f64, &PassMoments)], terms: &[Vec<f64>], idx: &[usize]) -> f64 {
+    let sample: Vec<(f64, &PassMoments)> = idx.iter().map(|&i| obs[i]).collect();
+    let grid: Vec<f64> = (0..terms.first().map_or(0, Vec::len))
+        .map(|g| idx.iter().map(|&i| terms[i][g]).sum())
+        .collect();
+    refine_k(&sample, &grid)
 }
 
 /// A fitted k.
@@ -387,9 +411,14 @@ pub fn fit_k(obs: &[(f64, &PassMoments)], boot: usize, seed: u64) -> Option<KFit
         return None;
     }
     let k = best_k(obs);
+    // every resample's grid is the same 121 points: each pass's terms there
+    // once, not once per resample
+    let terms: Vec<Vec<f64>> = obs
+        .iter()
+        .map(|(a, m)| grid_points().map(|k| ll_term(*a, m, k)).collect())
+        .collect();
     let ci95 = crate::stats::bootstrap_ci95(obs.len(), boot, &mut Stream::new(seed, 0), k, |idx| {
-        let sample: Vec<(f64, &PassMoments)> = idx.iter().map(|&i| obs[i]).collect();
-        best_k(&sample)
+        best_k_resample(obs, &terms, idx)
     });
     let gd = crate::road::iso8608::gd_n0_from_k(k);
     Some(KFit {
@@ -420,6 +449,43 @@ pub fn severity_of_k(k: f64, classes: &[(Severity, f64)]) -> Severity {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_resample_from_the_kept_grid_terms_is_its_own_best_k() {
+        // passes of made-up moments around k 5–7; each resample's k from
+        // the kept terms against best_k on the resample itself, to the bit
+        let mut rng = Stream::new(11, 0);
+        let moments: Vec<PassMoments> = (0..9)
+            .map(|p| PassMoments {
+                runs: (0..12)
+                    .map(|_| {
+                        let rr = 1e-4 * (1.0 + rng.uniform());
+                        [rr, 1e-5 * (rng.uniform() - 0.5), 1e-6 * (1 + p) as f64]
+                    })
+                    .collect(),
+            })
+            .collect();
+        let obs: Vec<(f64, &PassMoments)> = moments
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (0.4 + 0.1 * i as f64, m))
+            .collect();
+        let terms: Vec<Vec<f64>> = obs
+            .iter()
+            .map(|(a, m)| grid_points().map(|k| ll_term(*a, m, k)).collect())
+            .collect();
+        for _ in 0..20 {
+            let idx: Vec<usize> = (0..obs.len())
+                .map(|_| (rng.uniform() * obs.len() as f64) as usize % obs.len())
+                .collect();
+            let sample: Vec<(f64, &PassMoments)> = idx.iter().map(|&i| obs[i]).collect();
+            assert_eq!(
+                best_k_resample(&obs, &terms, &idx),
+                best_k(&sample),
+                "{idx:?}"
+            );
+        }
+    }
     use crate::road::profile::ProfileSpec;
 
     #[test]
