@@ -232,7 +232,7 @@ impl Cause for WheelbaseCause {
         // its high-passed floor; the column's high-passed floor is then the
         // same sum of the front's and the rear's (the filter is linear and
         // starts from rest), one filter per wheelbase, not per column
-        let mut cache: Option<(f64, Vec<f64>, Vec<f64>, Option<Vec<f64>>)> = None;
+        let mut cache: Option<RearAxle> = None;
         let front_hp = (!e.is_bump)
             .then(|| e.relief_highpassed(&base.floor_mps2))
             .flatten();
@@ -290,6 +290,10 @@ impl Cause for WheelbaseCause {
         Some(out)
     }
 }
+
+/// One wheelbase's rear axle on an event: the wheelbase, its seat and
+/// floor, and its high-passed floor (None on a bump).
+type RearAxle = (f64, Vec<f64>, Vec<f64>, Option<Vec<f64>>);
 
 /// A wheelbase column's score: on a bump the seat and floor residual, on a
 /// crossing the floor residual above 20 Hz ([`Event::hp_score`]), where the
