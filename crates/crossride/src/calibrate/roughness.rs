@@ -37,7 +37,7 @@ use crate::places::{Direction, Severity};
 use crate::rng::Stream;
 use crate::road::geometry::{Crossing, Section};
 use crate::road::iso8608::IsoClass;
-use crate::road::profile::random_profile;
+use crate::road::profile::random_profile_pair;
 use crate::vehicle::ext_response::input_response;
 use crate::vehicle::extended::Extension;
 use crate::vehicle::Discrete;
@@ -309,15 +309,20 @@ pub fn window_moments(
         .collect();
     let (d, _) = respond(&relief, &vec![0.0; n_w]);
     let mean = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>() / n_w as f64;
-    let surface = |r: u64| -> Vec<f64> {
-        let h = random_profile(&spec, &mut Stream::new(seed, r)).heights_m;
+    // each run's surface from the level of its first sample
+    let from_start = |h: Vec<f64>| -> Vec<f64> {
         let h0 = h[0];
         h.into_iter().map(|v| v - h0).collect()
     };
     let dd = mean(&d, &d);
     let mut out = Vec::with_capacity(runs);
     for pair in 0..runs.div_ceil(2) as u64 {
-        let (a, b) = (surface(2 * pair), surface(2 * pair + 1));
+        let (a, b) = random_profile_pair(
+            &spec,
+            &mut Stream::new(seed, 2 * pair),
+            &mut Stream::new(seed, 2 * pair + 1),
+        );
+        let (a, b) = (from_start(a.heights_m), from_start(b.heights_m));
         let (ra, rb) = respond(&a, &b);
         for r in [ra, rb].iter().take(runs - 2 * pair as usize) {
             out.push([mean(r, r), mean(r, &d), dd]);

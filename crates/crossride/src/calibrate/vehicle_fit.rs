@@ -533,10 +533,20 @@ impl Problem<'_> {
             }
         }
         let d = self.discrete(&x[..nf])?;
-        for (i, p) in self.passes.iter().enumerate() {
-            let h = 1e-5;
-            let mut rp = Vec::new();
-            pass_residuals(&d, p, x[nf + i] + h, &mut rp);
+        // each pass's shift column in parallel, as the residuals are
+        use rayon::prelude::*;
+        let h = 1e-5;
+        let shifted: Vec<Vec<f64>> = self
+            .passes
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut rp = Vec::new();
+                pass_residuals(&d, p, x[nf + i] + h, &mut rp);
+                rp
+            })
+            .collect();
+        for (i, rp) in shifted.iter().enumerate() {
             for (k, v) in rp.iter().enumerate() {
                 j[(starts[i] + k, nf + i)] = (v - r0[starts[i] + k]) / h;
             }

@@ -209,9 +209,53 @@ pub fn random_profile(spec: &ProfileSpec, stream: &mut Stream) -> RoadProfile {
     fft_profile(spec, &phases)
 }
 
+/// Two fresh random profiles of `spec`, from `a` and from `b`, by one
+/// inverse transform: the second's spectrum times j added to the first's
+/// (each is Hermitian, so their profiles come back as the real and the
+/// imaginary part). The same to rounding as [`random_profile`] of each.
+pub fn random_profile_pair(
+    spec: &ProfileSpec,
+    a: &mut Stream,
+    b: &mut Stream,
+) -> (RoadProfile, RoadProfile) {
+    let n = spec.samples;
+    let sa = hermitian_spectrum(spec, &random_phases(a, spec.harmonics()));
+    let sb = hermitian_spectrum(spec, &random_phases(b, spec.harmonics()));
+    let mut buf: Vec<Complex64> = sa
+        .iter()
+        .zip(&sb)
+        .map(|(x, y)| x + Complex64::new(-y.im, y.re))
+        .collect();
+    crate::plans::inverse(n).process(&mut buf);
+    let profile = |h: Vec<f64>| RoadProfile {
+        dx_m: spec.dx_m,
+        heights_m: h,
+    };
+    (
+        profile(buf.iter().map(|c| c.re).collect()),
+        profile(buf.iter().map(|c| c.im).collect()),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pair_in_one_transform_is_each_alone() {
+        for n in [64usize, 65, 2311] {
+            let spec = ProfileSpec::new(6.0, n as f64 * 0.01, 0.01).unwrap();
+            let (a, b) = random_profile_pair(&spec, &mut Stream::new(4, 1), &mut Stream::new(4, 2));
+            for (pair, r) in [(a, 1), (b, 2)] {
+                let alone = random_profile(&spec, &mut Stream::new(4, r));
+                let scale = alone.heights_m.iter().map(|h| h.abs()).fold(0.0, f64::max);
+                assert_eq!(pair.heights_m.len(), alone.heights_m.len());
+                for (x, y) in pair.heights_m.iter().zip(&alone.heights_m) {
+                    assert!((x - y).abs() < 1e-12 * scale, "n {n}: {x} vs {y}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn fft_equals_the_cosine_sum_sample_for_sample() {
