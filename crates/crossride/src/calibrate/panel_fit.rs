@@ -316,17 +316,15 @@ impl Prepared {
                     0.0
                 }
             });
-            veh.run_from_rest(&road)
+            veh.run_from_rest_accelerations(&road)
         };
         let grooves_at = |map: &PositionMap| relief_at(map, &with_known);
-        let resid_of = |g: &crate::vehicle::Outputs| {
+        let resid_of = |g: &[Vec<f64>; 2]| {
             [
                 (0..n)
-                    .map(|i| seg.seat_mps2[i] - g.seat_acc_mps2[i])
+                    .map(|i| seg.seat_mps2[i] - g[0][i])
                     .collect::<Vec<_>>(),
-                (0..n)
-                    .map(|i| seg.floor_mps2[i] - g.floor_acc_mps2[i])
-                    .collect(),
+                (0..n).map(|i| seg.floor_mps2[i] - g[1][i]).collect(),
             ]
         };
         let span = a..b;
@@ -420,7 +418,7 @@ impl Prepared {
                     })
                     .collect()
             };
-            let cols = spectra_of(&[col(&g.seat_acc_mps2), col(&g.floor_acc_mps2)]);
+            let cols = spectra_of(&[col(&g[0]), col(&g[1])]);
             // the prior holds the offset near the grid's answer
             let prior = MAP_PRIOR_SD_M.powi(-2);
             let info = p.inner(&cols, &cols) + prior;
@@ -468,12 +466,8 @@ impl Prepared {
                 exit_m: panel.1,
             });
             let road = road_of(n, &self.map, |x| p.panel_height_m(x));
-            let r = veh.run_from_rest(&road);
-            out[j] = spectra(
-                [&r.seat_acc_mps2, &r.floor_acc_mps2],
-                &self.span,
-                &self.taper,
-            );
+            let r = veh.run_from_rest_accelerations(&road);
+            out[j] = spectra([&r[0], &r[1]], &self.span, &self.taper);
         }
         out
     }
@@ -866,19 +860,11 @@ fn bootstrap(
                         base + relief
                     })
                     .collect();
-                let out = veh.run(&road);
+                let [seat, floor] = veh.run_accelerations(&road);
                 let sd = p.inv_s2.recip().sqrt();
                 let mut noise = Stream::new(seed ^ 0x6e6f697365, r * 1000 + n as u64);
-                let seat: Vec<f64> = out
-                    .seat_acc_mps2
-                    .iter()
-                    .map(|v| v + sd * noise.normal())
-                    .collect();
-                let floor: Vec<f64> = out
-                    .floor_acc_mps2
-                    .iter()
-                    .map(|v| v + sd * noise.normal())
-                    .collect();
+                let seat: Vec<f64> = seat.iter().map(|v| v + sd * noise.normal()).collect();
+                let floor: Vec<f64> = floor.iter().map(|v| v + sd * noise.normal()).collect();
                 spectra([&seat, &floor], &p.span, &p.taper)
             })
             .collect();
@@ -927,7 +913,7 @@ fn surface_spectrum(
                     0.0
                 }
             });
-            let out = veh.run_from_rest(&road);
+            let [out_seat, _] = veh.run_from_rest_accelerations(&road);
             let fs = p.fs_hz;
             let v = p.map.dx_m * fs;
             // the samples at which the wheel is inside the window
@@ -940,9 +926,7 @@ fn surface_spectrum(
             let m = b - a;
             let taper = tukey(m);
             let u: f64 = taper.iter().map(|t| t * t).sum();
-            let seat: Vec<f64> = (0..n)
-                .map(|i| p.resid[0][i] - out.seat_acc_mps2[i])
-                .collect();
+            let seat: Vec<f64> = (0..n).map(|i| p.resid[0][i] - out_seat[i]).collect();
             let y = dft(&seat[a..b], &taper);
             let noise_var = p.inv_s2.recip();
             let first = ((F_LOW_HZ * m as f64 / fs).ceil() as usize).max(1);

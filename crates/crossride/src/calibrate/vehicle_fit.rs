@@ -362,12 +362,14 @@ fn simulate_pass(d: &Runner, pass: &BumpPass, shift_s: f64) -> (Vec<f64>, Vec<f6
 /// Seat and floor driven by `road` (a height per sample of the pass).
 fn run_road(d: &Runner, pass: &BumpPass, road: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let out = match &d.model {
-        None => d.d.run(road),
-        Some(m) => m
-            .simulate(road, 1.0 / pass.fs_hz, pass.speed_mps)
-            .unwrap_or_else(|_| d.d.run(road)),
+        None => d.d.run_accelerations(road),
+        Some(m) => match m.simulate(road, 1.0 / pass.fs_hz, pass.speed_mps) {
+            Ok(o) => [o.seat_acc_mps2, o.floor_acc_mps2],
+            Err(_) => d.d.run_accelerations(road),
+        },
     };
-    (out.seat_acc_mps2, out.floor_acc_mps2)
+    let [seat, floor] = out;
+    (seat, floor)
 }
 
 /// Road realisations per lane in [`FitConfig::default`].

@@ -178,6 +178,41 @@ impl Discrete {
             .after_rest(start, &self.run(&[0.0]))
     }
 
+    /// Seat and floor acceleration of [`Discrete::run`] alone, the same
+    /// values: the fits need no other output, and pushing all five per
+    /// sample was a twentieth of a survey.
+    pub fn run_accelerations(&self, road_m: &[f64]) -> [Vec<f64>; 2] {
+        let mut seat = Vec::with_capacity(road_m.len());
+        let mut floor = Vec::with_capacity(road_m.len());
+        let Some(&u0) = road_m.first() else {
+            return [seat, floor];
+        };
+        let mut x = Self::settled_state(u0);
+        seat.push(self.c_seat.dot(&x));
+        floor.push(self.c_floor.dot(&x));
+        for w in road_m.windows(2) {
+            x = self.phi * x + self.gamma0 * w[0] + self.gamma1 * w[1];
+            seat.push(self.c_seat.dot(&x));
+            floor.push(self.c_floor.dot(&x));
+        }
+        [seat, floor]
+    }
+
+    /// Seat and floor acceleration of [`Discrete::run_from_rest`] alone.
+    pub fn run_from_rest_accelerations(&self, road_m: &[f64]) -> [Vec<f64>; 2] {
+        let start = level_lead(road_m);
+        if start == 0 {
+            return self.run_accelerations(road_m);
+        }
+        let rest = self.run_accelerations(&[0.0]);
+        let tail = self.run_accelerations(&road_m[start..]);
+        [0, 1].map(|c| {
+            let mut v = vec![rest[c][0]; start];
+            v.extend_from_slice(&tail[c]);
+            v
+        })
+    }
+
     /// Seat acceleration only, into `out` (no allocation beyond `out`).
     pub fn run_seat(&self, road_m: &[f64], out: &mut Vec<f64>) {
         out.clear();
@@ -259,6 +294,25 @@ pub(crate) fn check_road(road_m: &[f64]) -> Result<(), VehicleError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_accelerations_alone_are_the_whole_runs() {
+        let d = Discrete::new(&QuarterCarParams::paper(), 1e-3).unwrap();
+        let mut road = vec![0.0; 300];
+        road.extend((0..700).map(|i| 0.02 * (i as f64 * 0.05).sin()));
+        for r in [&road[..], &road[280..], &road[..1], &[][..]] {
+            let whole = d.run(r);
+            assert_eq!(
+                d.run_accelerations(r),
+                [whole.seat_acc_mps2, whole.floor_acc_mps2]
+            );
+            let rest = d.run_from_rest(r);
+            assert_eq!(
+                d.run_from_rest_accelerations(r),
+                [rest.seat_acc_mps2, rest.floor_acc_mps2]
+            );
+        }
+    }
 
     #[test]
     fn flat_road_gives_exactly_zero_response() {
