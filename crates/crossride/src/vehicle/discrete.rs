@@ -297,7 +297,7 @@ mod tests {
 
     #[test]
     fn the_accelerations_alone_are_the_whole_runs() {
-        let d = Discrete::new(&QuarterCarParams::paper(), 1e-3).unwrap();
+        let d = Discrete::new(&QuarterCarParams::default(), 1e-3).unwrap();
         let mut road = vec![0.0; 300];
         road.extend((0..700).map(|i| 0.02 * (i as f64 * 0.05).sin()));
         for r in [&road[..], &road[280..], &road[..1], &[][..]] {
