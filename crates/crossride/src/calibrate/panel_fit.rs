@@ -97,6 +97,20 @@ pub struct PanelFit {
 }
 
 impl PanelFit {
+    /// Levels `h` (along the bearing: first met, other) at edge `edge_m`
+    /// from `passes` (along, against), each interval the point itself
+    /// until a bootstrap gives it one.
+    fn point(edge_m: f64, h: [f64; 2], passes: [usize; 2]) -> PanelFit {
+        PanelFit {
+            edge_m,
+            start_m: h[0],
+            start_ci95_m: [h[0]; 2],
+            end_m: h[1],
+            end_ci95_m: [h[1]; 2],
+            passes,
+        }
+    }
+
     /// The panel as a car going `dir` meets it.
     pub fn facing(&self, dir: Direction) -> Panel {
         let along = Panel {
@@ -693,14 +707,11 @@ impl<'a> PanelPasses<'a> {
         }
         let (edge_m, h, _) = best?;
         let count = |d: Direction| chosen.iter().filter(|(p, _)| p.direction == d).count();
-        Some(PanelFit {
+        Some(PanelFit::point(
             edge_m,
-            start_m: h[0],
-            start_ci95_m: [h[0]; 2],
-            end_m: h[1],
-            end_ci95_m: [h[1]; 2],
-            passes: [count(Direction::Forward), count(Direction::Backward)],
-        })
+            h,
+            [count(Direction::Forward), count(Direction::Backward)],
+        ))
     }
 
     /// The fit on the passes `used`; the spectra only when `spectra` (the
@@ -747,14 +758,11 @@ impl<'a> PanelPasses<'a> {
             }
             let (edge_m, h, _, bases) = best?;
             let count = |d: Direction| prepared.iter().filter(|p| p.direction == d).count();
-            let fit = PanelFit {
+            let fit = PanelFit::point(
                 edge_m,
-                start_m: h[0],
-                start_ci95_m: [h[0]; 2],
-                end_m: h[1],
-                end_ci95_m: [h[1]; 2],
-                passes: [count(Direction::Forward), count(Direction::Backward)],
-            };
+                h,
+                [count(Direction::Forward), count(Direction::Backward)],
+            );
             out = Some((fit.clone(), prepared, bases));
             known = fit;
         }
@@ -815,14 +823,7 @@ fn bootstrap(
     reps: usize,
 ) -> Option<[[f64; 2]; 2]> {
     let veh = Discrete::new(params, 1.0 / prepared[0].fs_hz).ok()?;
-    let fit = PanelFit {
-        edge_m,
-        start_m: h[0],
-        start_ci95_m: [h[0]; 2],
-        end_m: h[1],
-        end_ci95_m: [h[1]; 2],
-        passes: [0, 0],
-    };
+    let fit = PanelFit::point(edge_m, h, [0, 0]);
     // each direction's surface is laid from the earliest record start
     // before the window, so that its passes meet it at the same places
     let dx_m = 0.005;
