@@ -98,9 +98,17 @@ pub struct PanelFit {
 
 impl PanelFit {
     /// Levels `h` (along the bearing: first met, other) at edge `edge_m`
-    /// from `passes` (along, against), each interval the point itself
-    /// until a bootstrap gives it one.
-    fn point(edge_m: f64, h: [f64; 2], passes: [usize; 2]) -> PanelFit {
+    /// from passes of the `directions` given, each interval the point
+    /// itself until a bootstrap gives it one.
+    fn point(
+        edge_m: f64,
+        h: [f64; 2],
+        directions: impl IntoIterator<Item = Direction>,
+    ) -> PanelFit {
+        let mut passes = [0, 0];
+        for d in directions {
+            passes[usize::from(d == Direction::Backward)] += 1;
+        }
         PanelFit {
             edge_m,
             start_m: h[0],
@@ -504,26 +512,52 @@ impl Prepared {
     }
 }
 
-/// Normal equations of the two along-bearing levels at one edge.
-fn normal_equations(
-    prepared: &[Prepared],
-    bases: &[[[Vec<Complex64>; 2]; 2]],
-    ys: &[&[Vec<Complex64>; 2]],
+/// One pass's terms of the normal equations at one edge, in the pass's
+/// own order (the edge it meets first, then the other): the bases against
+/// the record, `b[u]`, and against each other, `a[u][w]`.
+#[derive(Clone, Copy, Debug)]
+struct Terms {
+    b: [f64; 2],
+    a: [[f64; 2]; 2],
+}
+
+impl Terms {
+    /// Pass `p`'s terms, its bases `s` against its record's spectra `y`.
+    fn of(p: &Prepared, s: &[[Vec<Complex64>; 2]; 2], y: &[Vec<Complex64>; 2]) -> Terms {
+        Terms {
+            b: [0, 1].map(|u| p.inner(&s[u], y)),
+            a: [0, 1].map(|u| [0, 1].map(|w| p.inner(&s[u], &s[w]))),
+        }
+    }
+}
+
+/// Normal equations of the two along-bearing levels at one edge: the
+/// passes' terms, each with its pass's direction, summed in order.
+fn normal_equations<'t>(
+    terms: impl IntoIterator<Item = (Direction, &'t Terms)>,
 ) -> ([[f64; 2]; 2], [f64; 2]) {
     let mut a = [[0.0; 2]; 2];
     let mut b = [0.0; 2];
-    for (i, (p, s)) in prepared.iter().zip(bases).enumerate() {
+    for (direction, t) in terms {
         // column of the along-bearing start and end level for this pass
-        let col = columns(p.direction);
-        let y = ys[i];
+        let col = columns(direction);
         for u in 0..2 {
-            b[col[u]] += p.inner(&s[u], y);
+            b[col[u]] += t.b[u];
             for w in 0..2 {
-                a[col[u]][col[w]] += p.inner(&s[u], &s[w]);
+                a[col[u]][col[w]] += t.a[u][w];
             }
         }
     }
     (a, b)
+}
+
+/// The levels the normal equations give and the drop in weighted sum of
+/// squares they make.
+fn solve_levels((a, b): ([[f64; 2]; 2], [f64; 2])) -> Option<([f64; 2], f64)> {
+    // a direction without passes leaves its level to the other's: the
+    // matrix is still regular (each pass sees both edges)
+    let h = solve2(a, b)?;
+    Some((h, h[0] * b[0] + h[1] * b[1]))
 }
 
 fn solve2(a: [[f64; 2]; 2], b: [f64; 2]) -> Option<[f64; 2]> {
@@ -543,11 +577,15 @@ fn fit_at(
     bases: &[[[Vec<Complex64>; 2]; 2]],
     ys: &[&[Vec<Complex64>; 2]],
 ) -> Option<([f64; 2], f64)> {
-    let (a, b) = normal_equations(prepared, bases, ys);
-    // a direction without passes leaves its level to the other's: the
-    // matrix is still regular (each pass sees both edges)
-    let h = solve2(a, b)?;
-    Some((h, h[0] * b[0] + h[1] * b[1]))
+    let terms: Vec<Terms> = prepared
+        .iter()
+        .zip(bases)
+        .zip(ys)
+        .map(|((p, s), y)| Terms::of(p, s, y))
+        .collect();
+    solve_levels(normal_equations(
+        prepared.iter().map(|p| p.direction).zip(&terms),
+    ))
 }
 
 /// Fit the panel of one crossing from its passes (`passes` with their
@@ -587,15 +625,6 @@ pub fn fit_panel_spectrum(
     reps: usize,
 ) -> Option<(PanelFit, SurfaceSpectrum)> {
     PanelPasses::new(passes, params, k)?.fit_with(&vec![true; passes.len()], seed, reps, true)
-}
-
-/// One pass's terms of the first round's normal equations at one edge, in
-/// the pass's own order (the edge it meets first, then the other): the
-/// bases against the record, `b[u]`, and against each other, `a[u][w]`.
-#[derive(Clone, Copy, Debug)]
-struct Terms {
-    b: [f64; 2],
-    a: [[f64; 2]; 2],
 }
 
 /// A crossing's passes with the first round of the panel fit done: each
@@ -640,14 +669,7 @@ impl<'a> PanelPasses<'a> {
                 Some(
                     edges
                         .iter()
-                        .map(|&e| {
-                            let basis = prepared.basis(&c, e, &veh);
-                            Terms {
-                                b: [0, 1].map(|u| prepared.inner(&basis[u], &prepared.y)),
-                                a: [0, 1]
-                                    .map(|u| [0, 1].map(|w| prepared.inner(&basis[u], &basis[w]))),
-                            }
-                        })
+                        .map(|&e| Terms::of(&prepared, &prepared.basis(&c, e, &veh), &prepared.y))
                         .collect(),
                 )
             })
@@ -671,8 +693,8 @@ impl<'a> PanelPasses<'a> {
     }
 
     /// The first round on the passes `used`: the edge whose summed normal
-    /// equations explain most, and its levels. The sums run over the
-    /// passes in order, as [`normal_equations`] sums them.
+    /// equations explain most, and its levels, from the kept terms (the
+    /// sums in pass order, as [`fit_at`]'s).
     fn first_round(&self, used: &[bool]) -> Option<PanelFit> {
         let chosen: Vec<(&CrossingPass, &Vec<Terms>)> = self
             .passes
@@ -686,31 +708,18 @@ impl<'a> PanelPasses<'a> {
         }
         let mut best: Option<(f64, [f64; 2], f64)> = None;
         for (j, &e) in self.edges.iter().enumerate() {
-            let mut a = [[0.0; 2]; 2];
-            let mut b = [0.0; 2];
-            for (p, t) in &chosen {
-                let col = columns(p.direction);
-                let t = &t[j];
-                for u in 0..2 {
-                    b[col[u]] += t.b[u];
-                    for w in 0..2 {
-                        a[col[u]][col[w]] += t.a[u][w];
-                    }
-                }
-            }
-            if let Some(h) = solve2(a, b) {
-                let gain = h[0] * b[0] + h[1] * b[1];
+            let eqs = normal_equations(chosen.iter().map(|(p, t)| (p.direction, &t[j])));
+            if let Some((h, gain)) = solve_levels(eqs) {
                 if best.as_ref().is_none_or(|b| gain > b.2) {
                     best = Some((e, h, gain));
                 }
             }
         }
         let (edge_m, h, _) = best?;
-        let count = |d: Direction| chosen.iter().filter(|(p, _)| p.direction == d).count();
         Some(PanelFit::point(
             edge_m,
             h,
-            [count(Direction::Forward), count(Direction::Backward)],
+            chosen.iter().map(|(p, _)| p.direction),
         ))
     }
 
@@ -757,12 +766,7 @@ impl<'a> PanelPasses<'a> {
                 }
             }
             let (edge_m, h, _, bases) = best?;
-            let count = |d: Direction| prepared.iter().filter(|p| p.direction == d).count();
-            let fit = PanelFit::point(
-                edge_m,
-                h,
-                [count(Direction::Forward), count(Direction::Backward)],
-            );
+            let fit = PanelFit::point(edge_m, h, prepared.iter().map(|p| p.direction));
             out = Some((fit.clone(), prepared, bases));
             known = fit;
         }
@@ -823,7 +827,7 @@ fn bootstrap(
     reps: usize,
 ) -> Option<[[f64; 2]; 2]> {
     let veh = Discrete::new(params, 1.0 / prepared[0].fs_hz).ok()?;
-    let fit = PanelFit::point(edge_m, h, [0, 0]);
+    let fit = PanelFit::point(edge_m, h, []);
     // each direction's surface is laid from the earliest record start
     // before the window, so that its passes meet it at the same places
     let dx_m = 0.005;

@@ -494,24 +494,27 @@ impl Problem<'_> {
         Runner::new(&self.params_of(theta), self.ext, self.fs_hz)
     }
 
-    /// Residuals of every pass, and where each pass's block starts.
-    fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
-        let nf = self.free.len();
-        let d = self.discrete(&x[..nf])?;
-        // Passes in parallel (the extended models' RK4 route is slow);
-        // concatenated in pass order, so the result does not depend on the
-        // thread count.
+    /// Each pass's residuals with the car `d` at the shift `shift_s(i)`,
+    /// in parallel (the extended models' RK4 route is slow), in pass
+    /// order, so the result does not depend on the thread count.
+    fn pass_blocks(&self, d: &Runner, shift_s: impl Fn(usize) -> f64 + Sync) -> Vec<Vec<f64>> {
         use rayon::prelude::*;
-        let per: Vec<Vec<f64>> = self
-            .passes
+        self.passes
             .par_iter()
             .enumerate()
             .map(|(i, p)| {
                 let mut r = Vec::new();
-                pass_residuals(&d, p, x[nf + i], &mut r);
+                pass_residuals(d, p, shift_s(i), &mut r);
                 r
             })
-            .collect();
+            .collect()
+    }
+
+    /// Residuals of every pass, and where each pass's block starts.
+    fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
+        let nf = self.free.len();
+        let d = self.discrete(&x[..nf])?;
+        let per = self.pass_blocks(&d, |i| x[nf + i]);
         let mut out = Vec::with_capacity(per.iter().map(Vec::len).sum());
         let mut starts = Vec::with_capacity(self.passes.len());
         for r in per {
@@ -535,19 +538,8 @@ impl Problem<'_> {
             }
         }
         let d = self.discrete(&x[..nf])?;
-        // each pass's shift column in parallel, as the residuals are
-        use rayon::prelude::*;
         let h = 1e-5;
-        let shifted: Vec<Vec<f64>> = self
-            .passes
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mut rp = Vec::new();
-                pass_residuals(&d, p, x[nf + i] + h, &mut rp);
-                rp
-            })
-            .collect();
+        let shifted = self.pass_blocks(&d, |i| x[nf + i] + h);
         for (i, rp) in shifted.iter().enumerate() {
             for (k, v) in rp.iter().enumerate() {
                 j[(starts[i] + k, nf + i)] = (v - r0[starts[i] + k]) / h;

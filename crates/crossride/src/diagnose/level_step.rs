@@ -158,15 +158,8 @@ impl LevelStepCause {
                     .collect()
             })
             .collect();
-        let fits: Vec<Option<PanelFit>> = {
-            let mut next = vec![0; ids.len()];
-            jobs.iter()
-                .map(|&(k, _)| {
-                    next[k] += 1;
-                    per_crossing[k][next[k] - 1].clone()
-                })
-                .collect()
-        };
+        // the jobs run crossing by crossing, in order: one fit per job
+        let fits: Vec<Option<PanelFit>> = per_crossing.into_iter().flatten().collect();
         let fit_of = |id: &str, subset: Subset| {
             if subset == Subset::All {
                 if let Some(f) = known.get(id) {
