@@ -13,6 +13,7 @@
 //! | [`montecarlo`] | [`PassConfig`], [`PassPlan`]: Monte Carlo a_wz of a pass, fast and reference paths |
 //! | [`paper`] | the paper's Tables 3 and 4, our grid beside them, the best-fitting k |
 
+mod arrow_lm;
 pub mod calibration;
 mod error;
 pub mod extended;

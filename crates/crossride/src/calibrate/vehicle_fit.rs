@@ -18,12 +18,16 @@
 //! autocorrelation time (1000 Hz samples of a smooth signal are not
 //! independent), read in log space, so intervals are `exp(θ ± 1.96σ)`.
 
+use super::arrow_lm::{self, ArrowJacobian, Minimum, Settings};
 use crate::comfort::{Sos, Weighting};
 use crate::road::geometry::Bump;
 use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams};
+#[cfg(test)]
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{DMatrix, DVector, Dyn, VecStorage, U1};
+use nalgebra::DMatrix;
+#[cfg(test)]
+use nalgebra::{DVector, Dyn, VecStorage, U1};
 use serde::{Deserialize, Serialize};
 
 /// A parameter of the quarter car that the fit may set free.
@@ -387,7 +391,7 @@ pub const ROAD_DRAWS: usize = 48;
 fn road_covariance(
     prob: &Problem,
     x: &[f64],
-    j: &DMatrix<f64>,
+    j: &ArrowJacobian,
     a_inv: &DMatrix<f64>,
     draws: usize,
     seed: u64,
@@ -414,16 +418,15 @@ fn road_covariance(
         });
     let dx_m = 0.02;
     let spec = ProfileSpec::new(BUMP_ROAD_K, hi - lo + 2.0 * dx_m, dx_m).ok()?;
-    let jt = j.transpose();
-    let mut sum = DMatrix::zeros(x.len(), x.len());
-    for draw in 0..draws {
+    // each draw apart, in parallel, summed in draw order below
+    let draw_moved = |draw: usize| -> Option<DMatrix<f64>> {
         let roads: Vec<Vec<f64>> = (0..lanes.len())
             .map(|l| {
                 let stream = &mut Stream::new(seed, (draw * lanes.len() + l) as u64);
                 random_profile(&spec, stream).heights_m
             })
             .collect();
-        let mut response = Vec::with_capacity(j.nrows());
+        let mut response = Vec::with_capacity(passes.len());
         for (i, p) in passes.iter().enumerate() {
             let h = &roads[lanes.binary_search(&p.lane.as_str()).ok()?];
             let mut road: Vec<f64> = (0..p.seat_mps2.len())
@@ -439,15 +442,26 @@ fn road_covariance(
             road.iter_mut().for_each(|z| *z -= z0);
             let (seat, floor) = run_road(&d, p, &road);
             let r = p.fit_range();
+            let mut block = Vec::with_capacity(2 * r.len());
             for sig in [&seat, &floor] {
-                push_demeaned(&mut response, r.clone().map(|k| sig[k]));
+                push_demeaned(&mut block, r.clone().map(|k| sig[k]));
             }
+            if block.len() != j.own[i].len() {
+                return None;
+            }
+            response.push(block);
         }
-        if response.len() != j.nrows() {
-            return None;
-        }
-        let moved = a_inv * (&jt * DVector::from_vec(response));
-        sum += &moved * moved.transpose();
+        let moved = a_inv * j.jt_mul(&response);
+        Some(&moved * moved.transpose())
+    };
+    use rayon::prelude::*;
+    let each: Vec<DMatrix<f64>> = (0..draws)
+        .into_par_iter()
+        .map(draw_moved)
+        .collect::<Option<_>>()?;
+    let mut sum = DMatrix::zeros(x.len(), x.len());
+    for m in &each {
+        sum += m;
     }
     Some(sum / draws.max(1) as f64)
 }
@@ -510,42 +524,38 @@ impl Problem<'_> {
             .collect()
     }
 
-    /// Residuals of every pass, and where each pass's block starts.
-    fn residuals(&self, x: &[f64]) -> Option<(Vec<f64>, Vec<usize>)> {
+    /// Residuals of every pass, one block per pass.
+    fn residuals(&self, x: &[f64]) -> Option<Vec<Vec<f64>>> {
         let nf = self.free.len();
         let d = self.discrete(&x[..nf])?;
-        let per = self.pass_blocks(&d, |i| x[nf + i]);
-        let mut out = Vec::with_capacity(per.iter().map(Vec::len).sum());
-        let mut starts = Vec::with_capacity(self.passes.len());
-        for r in per {
-            starts.push(out.len());
-            out.extend(r);
-        }
-        Some((out, starts))
+        Some(self.pass_blocks(&d, |i| x[nf + i]))
     }
 
-    /// Forward-difference Jacobian; a shift only moves its own pass.
-    fn jacobian(&self, x: &[f64], r0: &[f64], starts: &[usize]) -> Option<DMatrix<f64>> {
+    /// Forward-difference Jacobian at `x` where the residuals are `r0`; a
+    /// shift only moves its own pass.
+    fn jacobian(&self, x: &[f64], r0: &[Vec<f64>]) -> Option<ArrowJacobian> {
         let nf = self.free.len();
-        let mut j = DMatrix::zeros(r0.len(), x.len());
+        let h = 1e-5;
+        let difference = |moved: &[f64], base: &[f64]| -> Vec<f64> {
+            moved.iter().zip(base).map(|(a, b)| (a - b) / h).collect()
+        };
+        let mut shared: Vec<Vec<Vec<f64>>> = r0.iter().map(|_| Vec::with_capacity(nf)).collect();
         for c in 0..nf {
             let mut xp = x.to_vec();
-            let h = 1e-5;
             xp[c] += h;
-            let (rp, _) = self.residuals(&xp)?;
-            for (row, (a, b)) in rp.iter().zip(r0).enumerate() {
-                j[(row, c)] = (a - b) / h;
+            let rp = self.residuals(&xp)?;
+            for ((cols, moved), base) in shared.iter_mut().zip(&rp).zip(r0) {
+                cols.push(difference(moved, base));
             }
         }
         let d = self.discrete(&x[..nf])?;
-        let h = 1e-5;
         let shifted = self.pass_blocks(&d, |i| x[nf + i] + h);
-        for (i, rp) in shifted.iter().enumerate() {
-            for (k, v) in rp.iter().enumerate() {
-                j[(starts[i] + k, nf + i)] = (v - r0[starts[i] + k]) / h;
-            }
-        }
-        Some(j)
+        let own = shifted
+            .iter()
+            .zip(r0)
+            .map(|(moved, base)| difference(moved, base))
+            .collect();
+        Some(ArrowJacobian { shared, own })
     }
 }
 
@@ -595,15 +605,35 @@ fn best_shift(d: &Runner, pass: &BumpPass, ks: impl IntoIterator<Item = i64>) ->
     best.1
 }
 
-/// (x, J, r, evaluations, converged) of an LM run.
+/// Levenberg–Marquardt on `prob` from `x0` ([`arrow_lm`]: the shifts'
+/// columns solved pass by pass), at most `max_iter` × (parameters + 1)
+/// residual evaluations, as MINPACK counts its patience.
+fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<Minimum> {
+    let settings = Settings {
+        max_evaluations: max_iter.max(1) * (x0.len() + 1),
+        ftol: 1e-12,
+        xtol: 1e-10,
+    };
+    arrow_lm::minimize(
+        x0,
+        &settings,
+        |x| prob.residuals(x),
+        |x, r| prob.jacobian(x, r),
+    )
+}
+
+/// (x, J, r, evaluations, converged) of the reference LM run.
+#[cfg(test)]
 type LmResult = (Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool);
 
 /// The problem as the `levenberg-marquardt` crate sees it.
+#[cfg(test)]
 struct Target<'a> {
     prob: &'a Problem<'a>,
     x: DVector<f64>,
 }
 
+#[cfg(test)]
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Target<'_> {
     type ResidualStorage = VecStorage<f64, Dyn, U1>;
     type JacobianStorage = VecStorage<f64, Dyn, Dyn>;
@@ -618,19 +648,21 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Target<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
-        let (r, _) = self.prob.residuals(self.x.as_slice())?;
-        Some(DVector::from_vec(r))
+        let r = self.prob.residuals(self.x.as_slice())?;
+        Some(DVector::from_vec(r.concat()))
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let (r, starts) = self.prob.residuals(self.x.as_slice())?;
-        self.prob.jacobian(self.x.as_slice(), &r, &starts)
+        let r = self.prob.residuals(self.x.as_slice())?;
+        Some(self.prob.jacobian(self.x.as_slice(), &r)?.to_dense())
     }
 }
 
-/// Levenberg–Marquardt (the `levenberg-marquardt` crate, MINPACK's
-/// algorithm with diagonal scaling) on `prob` from `x0`.
-fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
+/// The reference the fit is tested against: the `levenberg-marquardt`
+/// crate (MINPACK's algorithm, dense QR of the whole Jacobian) on `prob`
+/// from `x0`.
+#[cfg(test)]
+fn levenberg_marquardt_dense(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
     let target = Target {
         prob,
         x: DVector::from_vec(x0),
@@ -641,8 +673,9 @@ fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<
         .with_xtol(1e-10);
     let (done, report) = lm.minimize(target);
     let x: Vec<f64> = done.x.iter().copied().collect();
-    let (r, starts) = prob.residuals(&x)?;
-    let j = prob.jacobian(&x, &r, &starts)?;
+    let r = prob.residuals(&x)?;
+    let j = prob.jacobian(&x, &r)?.to_dense();
+    let r = r.concat();
     let ok = report.termination.was_successful();
     Some((x, j, r, report.number_of_evaluations, ok))
 }
@@ -698,10 +731,21 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
     if cfg.start_shifts_s.len() == passes.len() {
         x0.extend(&cfg.start_shifts_s);
     } else {
-        x0.extend(passes.iter().map(|p| grid_shift(&d0, p, cfg.max_shift_s)));
+        use rayon::prelude::*;
+        let start: Vec<f64> = passes
+            .par_iter()
+            .map(|p| grid_shift(&d0, p, cfg.max_shift_s))
+            .collect();
+        x0.extend(start);
     }
-    let (x, j, r, iterations, converged) =
-        levenberg_marquardt(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
+    let Minimum {
+        x,
+        residuals,
+        jacobian: j,
+        evaluations: iterations,
+        converged,
+    } = levenberg_marquardt(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
+    let r = residuals.concat();
     let n = r.len();
     let np = x.len();
     if n <= np + 1 {
@@ -712,7 +756,7 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
     }
     let s2 = ssr(&r) / (n - np) as f64;
     let tau = autocorr_time(&r);
-    let jtj = j.transpose() * &j;
+    let jtj = j.jtj();
     let cov = jtj
         .clone()
         .try_inverse()
@@ -1045,6 +1089,58 @@ mod tests {
         let prof = profile(&passes, &cfg, &fit, Param::K1, &[1.1]);
         assert_eq!(prof.len(), 1);
         assert!(prof[0].1 > 100.0, "{prof:?}");
+    }
+
+    #[test]
+    fn the_blockwise_optimiser_finds_the_dense_reference_optimum() {
+        // noisy passes from a car off the start, fitted both ways from
+        // the same start: the arrow LM and the crate's dense MINPACK LM
+        let mut truth = QuarterCarParams::default();
+        truth.k1_n_per_m *= 1.15;
+        truth.c1_ns_per_m *= 0.85;
+        truth.k_se_n_per_m *= 1.1;
+        let passes: Vec<BumpPass> = [15.0, 25.0, 35.0, 45.0, 55.0]
+            .iter()
+            .zip([0.012, -0.03, 0.004, 0.02, -0.008])
+            .enumerate()
+            .map(|(i, (v, s))| {
+                let mut p = synthetic(&truth, *v, s);
+                let mut rng = crate::rng::Stream::new(11, i as u64);
+                for x in p.seat_mps2.iter_mut().chain(p.floor_mps2.iter_mut()) {
+                    *x += 0.05 * rng.normal();
+                }
+                p
+            })
+            .collect();
+        let cfg = FitConfig::default();
+        let prob = Problem {
+            passes: &passes,
+            free: &cfg.free,
+            base: cfg.start.clone(),
+            fs_hz: 1000.0,
+            ext: &cfg.extension,
+            seat_share: cfg.seat_share,
+        };
+        let mut x0: Vec<f64> = cfg.free.iter().map(|p| p.get(&cfg.start).ln()).collect();
+        x0.extend([0.0; 5]);
+        let fast = levenberg_marquardt(&prob, x0.clone(), cfg.max_iter).unwrap();
+        let (x_ref, j_ref, r_ref, _, ok_ref) =
+            levenberg_marquardt_dense(&prob, x0, cfg.max_iter).unwrap();
+        assert!(fast.converged && ok_ref);
+        let (ssr_fast, ssr_ref) = (ssr(&fast.residuals.concat()), ssr(&r_ref));
+        assert!(
+            (ssr_fast / ssr_ref - 1.0).abs() < 1e-9,
+            "{ssr_fast} vs {ssr_ref}"
+        );
+        for (k, (a, b)) in fast.x.iter().zip(&x_ref).enumerate() {
+            // log-parameters and shifts (s): well inside the fit's intervals
+            assert!((a - b).abs() < 1e-5, "{k}: {a} vs {b}");
+        }
+        let (jtj_fast, jtj_ref) = (fast.jacobian.jtj(), j_ref.transpose() * &j_ref);
+        assert!(
+            (jtj_fast - &jtj_ref).abs().max() < 1e-6 * jtj_ref.abs().max(),
+            "JᵀJ differs"
+        );
     }
 
     #[test]
