@@ -43,7 +43,6 @@ impl ArrowJacobian {
     }
 
     /// The number of residuals.
-    #[cfg(test)]
     pub fn rows(&self) -> usize {
         self.own.iter().map(Vec::len).sum()
     }
@@ -85,7 +84,6 @@ impl ArrowJacobian {
     }
 
     /// The dense Jacobian, blocks stacked in order.
-    #[cfg(test)]
     pub fn to_dense(&self) -> DMatrix<f64> {
         let nf = self.n_shared();
         let mut j = DMatrix::zeros(self.rows(), self.n_params());
@@ -202,6 +200,12 @@ pub struct Settings {
     /// Converged when the scaled step is at most this relative to the
     /// scaled parameters.
     pub xtol: f64,
+    /// Largest change of any one parameter in a step. A longer step is
+    /// refused and the damping raised, as MINPACK's trust region bounds
+    /// its steps: where the data hardly tell a direction, the undamped
+    /// step along it is huge, and the model may not even be defined there
+    /// (a car with a spring of 1e300 N/m).
+    pub max_step: f64,
 }
 
 /// What [`minimize`] found.
@@ -266,6 +270,19 @@ where
         };
         let norm = |v: &[f64]| v.iter().zip(&d).map(|(a, s)| s * a * a).sum::<f64>().sqrt();
         let small = norm(&step) <= settings.xtol * norm(&x);
+        if step
+            .iter()
+            .any(|v| v.abs() > settings.max_step || v.is_nan())
+        {
+            // counted as an evaluation, so that the loop ends
+            evaluations += 1;
+            mu *= nu;
+            nu *= 2.0;
+            if !mu.is_finite() {
+                break;
+            }
+            continue;
+        }
         // L(0) − L(δ) of the linear model, with (JᵀJ + μD)δ = −g
         let predicted: f64 = 0.5
             * step
@@ -418,6 +435,7 @@ mod tests {
             max_evaluations: 200,
             ftol: 1e-14,
             xtol: 1e-12,
+            max_step: 10.0,
         };
         let m = minimize(
             vec![1.0, 0.2, 0.0, 0.0, 0.0, 0.0],

@@ -23,11 +23,8 @@ use crate::comfort::{Sos, Weighting};
 use crate::road::geometry::Bump;
 use crate::vehicle::extended::{Extension, ModelSpec};
 use crate::vehicle::{Discrete, QuarterCarParams};
-#[cfg(test)]
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::DMatrix;
-#[cfg(test)]
-use nalgebra::{DVector, Dyn, VecStorage, U1};
+use nalgebra::{DMatrix, DVector, Dyn, VecStorage, U1};
 use serde::{Deserialize, Serialize};
 
 /// A parameter of the quarter car that the fit may set free.
@@ -391,7 +388,7 @@ pub const ROAD_DRAWS: usize = 48;
 fn road_covariance(
     prob: &Problem,
     x: &[f64],
-    j: &ArrowJacobian,
+    j: &FitJacobian,
     a_inv: &DMatrix<f64>,
     draws: usize,
     seed: u64,
@@ -446,12 +443,9 @@ fn road_covariance(
             for sig in [&seat, &floor] {
                 push_demeaned(&mut block, r.clone().map(|k| sig[k]));
             }
-            if block.len() != j.own[i].len() {
-                return None;
-            }
             response.push(block);
         }
-        let moved = a_inv * j.jt_mul(&response);
+        let moved = a_inv * j.jt_mul(&response)?;
         Some(&moved * moved.transpose())
     };
     use rayon::prelude::*;
@@ -605,6 +599,87 @@ fn best_shift(d: &Runner, pass: &BumpPass, ks: impl IntoIterator<Item = i64>) ->
     best.1
 }
 
+/// The most fitted passes the dense solver takes; more go to the
+/// blockwise one. A dense QR of the Jacobian costs rows × (6 + passes)²,
+/// so it grows with the cube of the drive: a 4-hour day's 72 passes made
+/// it two thirds of the survey's time, where at the 12 of the bundled
+/// 35-minute day it is a small share. Up to the bound the fits are the
+/// ones every test and the diagnosis matrix were measured on, bit for bit.
+/// The two agree on a fit the passes determine (tested); on one they do
+/// not (a day whose bumps the model cannot follow, a spring run off
+/// towards zero), two optimisers stop at different places.
+pub const DENSE_MAX_PASSES: usize = 24;
+
+/// The Jacobian at the optimum, as the solver that found it holds it.
+enum FitJacobian {
+    Dense(DMatrix<f64>),
+    Blocks(ArrowJacobian),
+}
+
+impl FitJacobian {
+    fn jtj(&self) -> DMatrix<f64> {
+        match self {
+            FitJacobian::Dense(j) => j.transpose() * j,
+            FitJacobian::Blocks(b) => b.jtj(),
+        }
+    }
+
+    /// Jᵀd for `d` in per-pass blocks; `None` when its rows are not the
+    /// Jacobian's.
+    fn jt_mul(&self, d: &[Vec<f64>]) -> Option<DVector<f64>> {
+        match self {
+            FitJacobian::Dense(j) => {
+                let flat = d.concat();
+                (flat.len() == j.nrows()).then(|| j.transpose() * DVector::from_vec(flat))
+            }
+            FitJacobian::Blocks(b) => {
+                let fits =
+                    d.len() == b.own.len() && d.iter().zip(&b.own).all(|(a, o)| a.len() == o.len());
+                fits.then(|| b.jt_mul(d))
+            }
+        }
+    }
+}
+
+/// What the least squares found: parameters, residuals (flat, pass by
+/// pass), Jacobian, residual evaluations, whether it converged.
+struct Solved {
+    x: Vec<f64>,
+    r: Vec<f64>,
+    j: FitJacobian,
+    evaluations: usize,
+    converged: bool,
+}
+
+/// The least squares of `prob` from `x0`: dense up to
+/// [`DENSE_MAX_PASSES`] passes, blockwise above.
+fn solve(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<Solved> {
+    if prob.passes.len() <= DENSE_MAX_PASSES {
+        let (x, j, r, evaluations, converged) = levenberg_marquardt_dense(prob, x0, max_iter)?;
+        return Some(Solved {
+            x,
+            r,
+            j: FitJacobian::Dense(j),
+            evaluations,
+            converged,
+        });
+    }
+    let Minimum {
+        x,
+        residuals,
+        jacobian,
+        evaluations,
+        converged,
+    } = levenberg_marquardt(prob, x0, max_iter)?;
+    Some(Solved {
+        x,
+        r: residuals.concat(),
+        j: FitJacobian::Blocks(jacobian),
+        evaluations,
+        converged,
+    })
+}
+
 /// Levenberg–Marquardt on `prob` from `x0` ([`arrow_lm`]: the shifts'
 /// columns solved pass by pass), at most `max_iter` × (parameters + 1)
 /// residual evaluations, as MINPACK counts its patience.
@@ -613,6 +688,8 @@ fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<
         max_evaluations: max_iter.max(1) * (x0.len() + 1),
         ftol: 1e-12,
         xtol: 1e-10,
+        // a factor e on a parameter, 1 s on a shift (±0.15 s searched)
+        max_step: 1.0,
     };
     arrow_lm::minimize(
         x0,
@@ -622,18 +699,15 @@ fn levenberg_marquardt(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<
     )
 }
 
-/// (x, J, r, evaluations, converged) of the reference LM run.
-#[cfg(test)]
+/// (x, J, r, evaluations, converged) of the dense LM run.
 type LmResult = (Vec<f64>, DMatrix<f64>, Vec<f64>, usize, bool);
 
 /// The problem as the `levenberg-marquardt` crate sees it.
-#[cfg(test)]
 struct Target<'a> {
     prob: &'a Problem<'a>,
     x: DVector<f64>,
 }
 
-#[cfg(test)]
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Target<'_> {
     type ResidualStorage = VecStorage<f64, Dyn, U1>;
     type JacobianStorage = VecStorage<f64, Dyn, Dyn>;
@@ -658,10 +732,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Target<'_> {
     }
 }
 
-/// The reference the fit is tested against: the `levenberg-marquardt`
-/// crate (MINPACK's algorithm, dense QR of the whole Jacobian) on `prob`
-/// from `x0`.
-#[cfg(test)]
+/// The `levenberg-marquardt` crate (MINPACK's algorithm with diagonal
+/// scaling, a dense QR of the whole Jacobian) on `prob` from `x0`; the
+/// reference the blockwise solver is tested against.
 fn levenberg_marquardt_dense(prob: &Problem, x0: Vec<f64>, max_iter: usize) -> Option<LmResult> {
     let target = Target {
         prob,
@@ -738,14 +811,13 @@ pub fn fit_vehicle(passes: &[BumpPass], cfg: &FitConfig) -> Result<VehicleFit, F
             .collect();
         x0.extend(start);
     }
-    let Minimum {
+    let Solved {
         x,
-        residuals,
-        jacobian: j,
+        r,
+        j,
         evaluations: iterations,
         converged,
-    } = levenberg_marquardt(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
-    let r = residuals.concat();
+    } = solve(&prob, x0, cfg.max_iter).ok_or(FitError::BadStart)?;
     let n = r.len();
     let np = x.len();
     if n <= np + 1 {
