@@ -403,6 +403,8 @@ impl Assembler {
         self.reserve = 0;
         let mut seat_v = Vec::with_capacity(cap);
         let mut floor_v = Vec::with_capacity(cap);
+        super::series::advise_huge_pages(&mut seat_v);
+        super::series::advise_huge_pages(&mut floor_v);
         seat_v.extend_from_slice(run.seat_v);
         floor_v.extend_from_slice(run.floor_v);
         self.blocks.push(Block {

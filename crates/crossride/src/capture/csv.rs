@@ -10,7 +10,10 @@ use super::damage::{quote, quote_bytes, DamageCause, DamageEntry, Loss};
 use super::error::{CaptureError, CaptureResult};
 use super::meta;
 use super::model::{Block, Capture, NmeaLine, NumFormat};
-use super::numfmt::{parse_number, scan_number, write_num, Parsed, POW10};
+use super::numfmt::{
+    fast_paths, fixed_digits, fixed_digits_bytewise, parse_number, scan_number, write_num,
+    FieldPlan, Parsed, Shape, POW10,
+};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -70,6 +73,8 @@ struct DataState {
     cols: Columns,
     asm: Assembler,
     step_ticks: [Option<i64>; 19],
+    /// Batches parsed and not merged yet (merged during the next parse).
+    pending: Vec<Batch>,
 }
 
 /// Incremental reader of `NAME.accel.csv`: [`feed`](Self::feed) it bytes in
@@ -144,8 +149,11 @@ impl AccelCsvParser {
         self.check_carry()
     }
 
-    fn check_carry(&self) -> CaptureResult<()> {
+    fn check_carry(&mut self) -> CaptureResult<()> {
         if self.carry.len() > MAX_LINE {
+            // the lines before it first: their error (if any) comes first,
+            // and the line number counts them
+            self.flush()?;
             return Err(CaptureError::malformed(
                 &self.file,
                 self.line + 1,
@@ -209,10 +217,14 @@ impl AccelCsvParser {
             cols,
             asm,
             step_ticks,
+            pending: Vec::new(),
         }));
         Ok(())
     }
 
+    /// Parse whole data lines: on rayon, in slices, while the slices of
+    /// the text before are merged into the assembler (in file order, as
+    /// before: only the merge waits one step, so it overlaps the parse).
     fn data(&mut self, text: &[u8]) -> CaptureResult<()> {
         let State::Data(ds) = &mut self.state else {
             return Ok(());
@@ -226,69 +238,36 @@ impl AccelCsvParser {
             .into_iter()
             .map(|p| (p, ds.pool.pop().unwrap_or_default()))
             .collect();
-        let batches: Vec<Batch> = jobs
-            .into_par_iter()
-            .map(|(p, bufs)| parse_rows(p, cols, &steps, bufs))
-            .collect();
-        for b in batches {
-            if !ds.rate_checked && b.runs.len() + b.seat.len() > 0 {
-                ds.rate_checked = true;
-                let rate = self.meta.as_ref().map_or(f64::NAN, |m| m.sample_rate_hz);
-                if let Some(step_s) = contradicting_step(&b.runs, rate) {
-                    return Err(CaptureError::Metadata {
-                        file: self.file.clone(),
-                        detail: format!(
-                            "sample_rate_hz={rate} is contradicted by the stamps, which step by {step_s} s ({:.6} Hz)",
-                            1.0 / step_s
-                        ),
-                    });
-                }
-            }
-            let base = self.line;
-            let (mut runs, mut bad) = (b.runs.iter().peekable(), b.bad.iter().peekable());
-            loop {
-                let run_first = match (runs.peek(), bad.peek()) {
-                    (Some(r), Some(x)) => r.line < x.0,
-                    (Some(_), None) => true,
-                    (None, Some(_)) => false,
-                    (None, None) => break,
-                };
-                if run_first {
-                    let r = runs.next().expect("peeked");
-                    let run = Run {
-                        t0_s: r.t0_s,
-                        t0_text: &r.t0_text,
-                        t0_ticks: r.t0_ticks,
-                        seat_v: &b.seat[r.start..r.start + r.len],
-                        floor_v: &b.floor[r.start..r.start + r.len],
-                        seat_fmt: r.seat_fmt.unwrap_or_default(),
-                        floor_fmt: r.floor_fmt.unwrap_or_default(),
-                    };
-                    let first = (base + r.line) as u64;
-                    let last = first + r.len as u64 - 1;
-                    ds.asm.push(&run, &|| Place {
-                        position: format!("line {first}"),
-                        lines: Some([first, last]),
-                        bytes: None,
-                    });
-                } else {
-                    let (l, cause, detail) = bad.next().expect("peeked");
-                    let line = (base + l) as u64;
-                    let mut e = DamageEntry::new(*cause, &self.file, detail.clone());
-                    e.lines = Some([line, line]);
-                    ds.asm.damage(e, true, Some(1));
-                }
-            }
-            self.line += b.lines;
-            ds.pool.push((b.seat, b.floor));
-        }
-        Ok(())
+        let pending = std::mem::take(&mut ds.pending);
+        let meta = &self.meta;
+        let (file, line) = (&self.file, &mut self.line);
+        let (batches, merged) = rayon::join(
+            || {
+                jobs.into_par_iter()
+                    .map(|(p, bufs)| parse_rows(p, cols, &steps, bufs))
+                    .collect::<Vec<Batch>>()
+            },
+            || merge_batches(ds, pending, meta.as_ref(), file, line),
+        );
+        ds.pending = batches;
+        merged
+    }
+
+    /// Merge the batches still waiting (before an error that names a line,
+    /// and at the end).
+    fn flush(&mut self) -> CaptureResult<()> {
+        let State::Data(ds) = &mut self.state else {
+            return Ok(());
+        };
+        let pending = std::mem::take(&mut ds.pending);
+        merge_batches(ds, pending, self.meta.as_ref(), &self.file, &mut self.line)
     }
 
     /// End of input: the capture's parts. A last line without its line end
     /// is where the file was cut: it is never read as a value (the cut may
     /// have shortened its last number), and costs its row.
     pub fn finish(mut self) -> CaptureResult<AccelCsv> {
+        self.flush()?;
         let cut = std::mem::take(&mut self.carry);
         let cut = (!cut.iter().all(u8::is_ascii_whitespace)).then_some(cut);
         if let (Some(last), State::Header(_)) = (&cut, &self.state) {
@@ -339,6 +318,70 @@ impl AccelCsvParser {
             }
         }
     }
+}
+
+/// Merge parsed batches into the assembler in file order; `line` is the
+/// last line merged before them and moves past them.
+fn merge_batches(
+    ds: &mut DataState,
+    batches: Vec<Batch>,
+    meta: Option<&super::model::Metadata>,
+    file: &str,
+    line: &mut usize,
+) -> CaptureResult<()> {
+    for b in batches {
+        if !ds.rate_checked && b.runs.len() + b.seat.len() > 0 {
+            ds.rate_checked = true;
+            let rate = meta.map_or(f64::NAN, |m| m.sample_rate_hz);
+            if let Some(step_s) = contradicting_step(&b.runs, rate) {
+                return Err(CaptureError::Metadata {
+                    file: file.to_string(),
+                    detail: format!(
+                        "sample_rate_hz={rate} is contradicted by the stamps, which step by {step_s} s ({:.6} Hz)",
+                        1.0 / step_s
+                    ),
+                });
+            }
+        }
+        let base = *line;
+        let (mut runs, mut bad) = (b.runs.iter().peekable(), b.bad.iter().peekable());
+        loop {
+            let run_first = match (runs.peek(), bad.peek()) {
+                (Some(r), Some(x)) => r.line < x.0,
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            if run_first {
+                let r = runs.next().expect("peeked");
+                let run = Run {
+                    t0_s: r.t0_s,
+                    t0_text: &r.t0_text,
+                    t0_ticks: r.t0_ticks,
+                    seat_v: &b.seat[r.start..r.start + r.len],
+                    floor_v: &b.floor[r.start..r.start + r.len],
+                    seat_fmt: r.seat_fmt.unwrap_or_default(),
+                    floor_fmt: r.floor_fmt.unwrap_or_default(),
+                };
+                let first = (base + r.line) as u64;
+                let last = first + r.len as u64 - 1;
+                ds.asm.push(&run, &|| Place {
+                    position: format!("line {first}"),
+                    lines: Some([first, last]),
+                    bytes: None,
+                });
+            } else {
+                let (l, cause, detail) = bad.next().expect("peeked");
+                let line = (base + l) as u64;
+                let mut e = DamageEntry::new(*cause, file, detail.clone());
+                e.lines = Some([line, line]);
+                ds.asm.damage(e, true, Some(1));
+            }
+        }
+        *line += b.lines;
+        ds.pool.push((b.seat, b.floor));
+    }
+    Ok(())
 }
 
 /// The stamps' own step, when the first rows of a file step by something
@@ -530,36 +573,20 @@ fn fast_line(s: &[u8], b: &mut Batch, steps: &[Option<i64>; 19]) -> Option<usize
 /// leading zero), as its signed digits and its length. None for any other
 /// shape, which the general path then judges.
 #[inline(always)]
-fn fixed_field(s: &[u8], d: usize) -> Option<(Fixed, usize)> {
-    let neg = s.first() == Some(&b'-');
-    let mut i = usize::from(neg);
-    let int_start = i;
-    let mut mant: i64 = 0;
-    while let Some(c) = s.get(i).filter(|c| c.is_ascii_digit()) {
-        mant = mant * 10 + i64::from(c - b'0');
-        i += 1;
-        if i - int_start > 15 {
-            return None;
-        }
-    }
-    let int_len = i - int_start;
-    if int_len == 0 || int_len + d > 15 || (int_len > 1 && s[int_start] == b'0') {
-        return None;
-    }
-    if d > 0 {
-        if s.get(i) != Some(&b'.') {
-            return None;
-        }
-        let frac = s.get(i + 1..i + 1 + d)?;
-        for &c in frac {
-            if !c.is_ascii_digit() {
-                return None;
-            }
-            mant = mant * 10 + i64::from(c - b'0');
-        }
-        i += 1 + d;
-    }
-    Some((Fixed { mag: mant, neg }, i))
+fn fixed_field(s: &[u8], d: usize, fast: bool) -> Option<(Fixed, usize)> {
+    let (mag, neg, len) = if fast {
+        fixed_digits(s, d)?
+    } else {
+        fixed_digits_bytewise(s, d)?
+    };
+    // at most 15 digits: the magnitude is below 10^15
+    Some((
+        Fixed {
+            mag: mag as i64,
+            neg,
+        },
+        len,
+    ))
 }
 
 /// Digits of a fixed-point field and its sign (kept apart so `-0.000` stays
@@ -597,6 +624,11 @@ impl Fixed {
 /// on: stamps compare as integer ticks and each voltage is its digits
 /// divided by an exact power of ten, the same correctly rounded value
 /// [`scan_number`] gives. Returns where the first other row starts.
+///
+/// Each row is first read as the last row's shape (the fields' signs and
+/// integer digits, the line end), with [`FieldPlan::read`]: three 8-byte loads
+/// and no loop over the digits. A row of another shape, or near the end of
+/// the text, is read by [`fixed_field`] (and gives the shape for the next).
 fn fast_run(text: &[u8], mut pos: usize, b: &mut Batch) -> usize {
     let Some(r) = b.runs.last_mut() else {
         return pos;
@@ -611,28 +643,64 @@ fn fast_run(text: &[u8], mut pos: usize, b: &mut Batch) -> usize {
         return pos;
     }
     let (s_div, f_div) = (POW10[sd], POW10[fd]);
+    let fast = fast_paths();
+    let step = r.step;
     let mut rows = 0;
-    while let Some(s) = text.get(pos..).filter(|s| !s.is_empty()) {
-        let Some((t, a)) = fixed_field(s, td) else {
+    // the last row's shapes and line end (1: `\n`, 2: `\r\n`)
+    let mut plans: Option<([FieldPlan; 3], usize)> = None;
+    loop {
+        if let (Some(([tp, sp, fp], eol)), Some(s)) = (plans, text.get(pos..pos + 64)) {
+            let a = tp.shape.len();
+            let c = a + 1 + sp.shape.len();
+            let e = c + 1 + fp.shape.len();
+            let end = if eol == 2 { b'\r' } else { b'\n' };
+            let t = tp.read(s, b',');
+            let sv = sp.read(&s[a + 1..], b',');
+            let fv = fp.read(&s[c + 1..], end);
+            let after = next.checked_add(step);
+            if let (Some(t), Some(sv), Some(fv), Some(after)) = (t, sv, fv, after) {
+                let ticks = if tp.shape.neg { -(t as i64) } else { t as i64 };
+                if ticks == next && (eol == 1 || s[e + 1] == b'\n') {
+                    let sv = Fixed {
+                        mag: sv as i64,
+                        neg: sp.shape.neg,
+                    };
+                    let fv = Fixed {
+                        mag: fv as i64,
+                        neg: fp.shape.neg,
+                    };
+                    b.seat.push(sv.value(s_div));
+                    b.floor.push(fv.value(f_div));
+                    next = after;
+                    rows += 1;
+                    pos += e + eol;
+                    continue;
+                }
+            }
+        }
+        let Some(s) = text.get(pos..).filter(|s| !s.is_empty()) else {
+            break;
+        };
+        let Some((t, a)) = fixed_field(s, td, fast) else {
             break;
         };
         if t.ticks() != next || s.get(a) != Some(&b',') {
             break;
         }
-        let Some((sv, l1)) = fixed_field(&s[a + 1..], sd) else {
+        let Some((sv, l1)) = fixed_field(&s[a + 1..], sd, fast) else {
             break;
         };
         let c = a + 1 + l1;
         if s.get(c) != Some(&b',') {
             break;
         }
-        let Some((fv, l2)) = fixed_field(&s[c + 1..], fd) else {
+        let Some((fv, l2)) = fixed_field(&s[c + 1..], fd, fast) else {
             break;
         };
         let Some(e) = line_end(s, c + 1 + l2) else {
             break;
         };
-        let Some(after) = next.checked_add(r.step) else {
+        let Some(after) = next.checked_add(step) else {
             break;
         };
         b.seat.push(sv.value(s_div));
@@ -640,6 +708,16 @@ fn fast_run(text: &[u8], mut pos: usize, b: &mut Batch) -> usize {
         next = after;
         rows += 1;
         pos += e;
+        let eol = e - (c + 1 + l2);
+        let plan = |neg, len, d| Shape::of(neg, len, d).and_then(FieldPlan::of);
+        plans = match (
+            plan(t.neg, a, td),
+            plan(sv.neg, l1, sd),
+            plan(fv.neg, l2, fd),
+        ) {
+            (Some(x), Some(y), Some(z)) if fast && (eol == 1 || eol == 2) => Some(([x, y, z], eol)),
+            _ => None,
+        };
     }
     r.len += rows;
     r.next_ticks = Some(next);
@@ -829,34 +907,66 @@ pub(crate) fn assemble_capture(a: AccelCsv, nmea: Vec<NmeaLine>, name: &str) -> 
 /// file may be missing). Streams the accel file in pieces so memory stays
 /// near the decoded samples.
 pub fn read_csv_files(stem: &str) -> CaptureResult<Capture> {
-    use std::io::Read;
     let accel_path = format!("{stem}.accel.csv");
-    let mut f =
-        crate::safe_io::open_regular(&accel_path).map_err(|e| CaptureError::io(&accel_path, e))?;
-    let mut p = AccelCsvParser::new(&accel_path);
-    if let Ok(m) = f.metadata() {
-        p.expect_bytes(m.len() as usize);
-    }
-    // Pieces of 4 MiB: each is one parallel step (a barrier), so not too
-    // many; the batch buffers are reused from piece to piece.
-    let mut buf = vec![0u8; 4 << 20];
-    loop {
-        let n = f
-            .read(&mut buf)
-            .map_err(|e| CaptureError::io(&accel_path, e))?;
-        if n == 0 {
-            break;
-        }
-        p.feed(&buf[..n])?;
-    }
-    let a = p.finish()?;
     let nmea_path = format!("{stem}.gps.nmea");
-    let nmea = match crate::safe_io::read_regular(&nmea_path, u64::MAX) {
-        Ok(bytes) => parse_nmea_text(&bytes),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-        Err(e) => return Err(CaptureError::io(&nmea_path, e)),
-    };
-    Ok(assemble_capture(a, nmea, stem))
+    // The NMEA file is read and split into lines beside the accel file
+    // (another core); errors are reported in the same order as before:
+    // the accel file's first.
+    let (a, nmea) = rayon::join(
+        || read_accel_file(&accel_path),
+        || match crate::safe_io::read_regular(&nmea_path, u64::MAX) {
+            Ok(bytes) => Ok(parse_nmea_text(&bytes)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
+            Err(e) => Err(CaptureError::io(&nmea_path, e)),
+        },
+    );
+    let a = a?;
+    Ok(assemble_capture(a, nmea?, stem))
+}
+
+/// Stream `NAME.accel.csv` through the parser: the file is mapped and fed
+/// in pieces of 4 MiB (each one parallel step), each stretch given back to
+/// the OS once parsed, so that memory stays near the decoded samples and no
+/// byte is copied into a read buffer first.
+fn read_accel_file(accel_path: &str) -> CaptureResult<AccelCsv> {
+    let io = |e| CaptureError::io(accel_path, e);
+    let f = crate::safe_io::open_regular(accel_path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len() as usize;
+    let mut p = AccelCsvParser::new(accel_path);
+    p.expect_bytes(len);
+    if len == 0 {
+        return p.finish();
+    }
+    // SAFETY: the map is read-only and private; a file truncated by another
+    // process while it is read would fault (SIGBUS), as with the MCAP
+    // reader's map: the loggers this reads append, and never truncate.
+    let map = unsafe { memmap2::Mmap::map(&f) }.map_err(io)?;
+    const PIECE: usize = 4 << 20;
+    let page = 1usize << 16;
+    let mut released = 0usize;
+    let mut at = 0usize;
+    while at < map.len() {
+        let end = (at + PIECE).min(map.len());
+        p.feed(&map[at..end])?;
+        at = end;
+        // what is fed is parsed or copied into the parser's carry: the
+        // pages behind it are not read again
+        let to = at / page * page;
+        if to > released {
+            // SAFETY: DontNeed on a private read-only file mapping only drops
+            // pages; touching them again reads them from the file.
+            #[cfg(unix)]
+            let _ = unsafe {
+                map.unchecked_advise_range(
+                    memmap2::UncheckedAdvice::DontNeed,
+                    released,
+                    to - released,
+                )
+            };
+            released = to;
+        }
+    }
+    p.finish()
 }
 
 /// The header of the accel CSV.
@@ -1192,6 +1302,47 @@ mod tests {
             proptest::prop_assert_eq!(seat, want_s);
             proptest::prop_assert_eq!(floor, want_f);
         }
+    }
+
+    /// Rows whose shapes change (stamps growing a digit, voltages turning
+    /// negative or growing an integer digit, `\r\n` and `\n` line ends,
+    /// a leading zero, damage): the shape-guessing row loop reads what the
+    /// general path reads (the columns reordered) and what `str::parse`
+    /// gives, bit for bit.
+    #[test]
+    fn shape_changes_read_like_the_general_path() {
+        let mut documented = String::new();
+        let mut reordered = HEAD.replace("t_s,seat_v,floor_v\n", "seat_v,t_s,floor_v\n");
+        let mut want = Vec::new();
+        for i in 0..12_000u64 {
+            let t = format!("{}.{:03}", i / 1000, i % 1000);
+            let sv = match i % 997 {
+                0..=5 => format!("-{}.{:05}", i % 3, i % 100_000),
+                6 => format!("1{}.{:05}", i % 10, i % 100_000),
+                7 => format!("0{}.{:05}", i % 10, i % 100_000),
+                8 => "3.0147x".to_string(),
+                _ => format!("{}.{:05}", 2 + i % 2, (i * 7919) % 100_000),
+            };
+            let fv = format!("{}.{:05}", 2 + i % 3, (i * 104_729) % 100_000);
+            let eol = if (i / 500) % 2 == 0 { "\n" } else { "\r\n" };
+            documented.push_str(&format!("{t},{sv},{fv}{eol}"));
+            reordered.push_str(&format!("{sv},{t},{fv}{eol}"));
+            if let (Ok(a), Ok(b)) = (sv.parse::<f64>(), fv.parse::<f64>()) {
+                want.push((a.to_bits(), b.to_bits()));
+            }
+        }
+        let fast = read(&documented).unwrap();
+        let general = read_csv_text(reordered.as_bytes(), None, "x").unwrap();
+        assert_eq!(fast.blocks, general.blocks);
+        assert_eq!(fast.damage, general.damage);
+        let got: Vec<(u64, u64)> = fast
+            .blocks
+            .iter()
+            .flat_map(|b| b.seat_v.iter().zip(&b.floor_v))
+            .map(|(a, b)| (a.to_bits(), b.to_bits()))
+            .collect();
+        assert_eq!(got, want);
+        assert_eq!(fast.damage.len(), 13, "{:?}", fast.damage);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! (`crossride.NmeaSentence`): a fast reader for the block layout loggers
 //! write, checked against (and falling back to) serde_json, and the writers.
 use super::model::NumFormat;
-use super::numfmt::{parse_number, write_num, Parsed};
+use super::numfmt::{fixed_digits, parse_number, write_num, FieldPlan, Parsed, Shape, POW10};
 use serde::Deserialize;
 
 /// Most samples a block may hold (the format allows 1 to 10000).
@@ -32,6 +32,8 @@ pub struct AccelMsg {
 struct P<'a> {
     s: &'a [u8],
     i: usize,
+    /// Arrays take the tight loop for fixed-point elements.
+    fast: bool,
 }
 
 impl<'a> P<'a> {
@@ -78,6 +80,11 @@ impl<'a> P<'a> {
             return Some(NumFormat::Shortest);
         }
         loop {
+            if let (Some(NumFormat::Fixed(d)), true) = (fmt, self.fast) {
+                if self.fixed_elements(out, start, usize::from(d))? {
+                    return fmt;
+                }
+            }
             self.ws();
             let (p, used) = super::numfmt::scan_number(&self.s[self.i..], true)?;
             self.i += used;
@@ -98,6 +105,60 @@ impl<'a> P<'a> {
                 }
                 _ => return None,
             }
+        }
+    }
+}
+
+impl P<'_> {
+    /// Elements that continue an array in the fixed shape of `d` decimals,
+    /// each followed directly by `,` or `]` (as writers write them): pushed
+    /// with the value [`super::numfmt::scan_number`] gives them, in a tight
+    /// loop. Some(true) past the `]`; Some(false) before an element of any
+    /// other shape (or spacing), which the general loop then reads; None
+    /// when the array holds more than [`MAX_BLOCK`] numbers.
+    #[inline(always)]
+    fn fixed_elements(&mut self, out: &mut Vec<f64>, start: usize, d: usize) -> Option<bool> {
+        if d > 15 {
+            return Some(false);
+        }
+        let div = POW10[d];
+        // the last element's shape: the next is read as it first
+        let mut plan: Option<FieldPlan> = None;
+        loop {
+            let s = &self.s[self.i..];
+            if let (Some(p), true) = (plan, s.len() >= 16) {
+                let len = p.shape.len();
+                if let (Some(mag), c @ (b',' | b']')) = (p.digits(s), s[len]) {
+                    let v = mag as f64 / div;
+                    out.push(if p.shape.neg { -v } else { v });
+                    if out.len() - start > MAX_BLOCK {
+                        return None;
+                    }
+                    self.i += len + 1;
+                    if c == b']' {
+                        return Some(true);
+                    }
+                    continue;
+                }
+            }
+            let Some((mag, neg, len)) = fixed_digits(s, d) else {
+                return Some(false);
+            };
+            let end = match s.get(len) {
+                Some(b']') => true,
+                Some(b',') => false,
+                _ => return Some(false),
+            };
+            let v = mag as f64 / div;
+            out.push(if neg { -v } else { v });
+            if out.len() - start > MAX_BLOCK {
+                return None;
+            }
+            self.i += len + 1;
+            if end {
+                return Some(true);
+            }
+            plan = Shape::of(neg, len, d).and_then(FieldPlan::of);
         }
     }
 }
@@ -124,7 +185,11 @@ pub struct AccelHead {
 }
 
 fn fast_accel(data: &[u8], seat: &mut Vec<f64>, floor: &mut Vec<f64>) -> Option<AccelHead> {
-    let mut p = P { s: data, i: 0 };
+    let mut p = P {
+        s: data,
+        i: 0,
+        fast: super::numfmt::fast_paths(),
+    };
     p.eat(b'{')?;
     let start = seat.len();
     let mut t0: Option<(Parsed, String)> = None;
@@ -261,7 +326,11 @@ pub fn parse_nmea(data: &[u8]) -> Result<(f64, String, String), String> {
 
 fn stamp_text_of(data: &[u8]) -> Option<(Parsed, String)> {
     let k = memchr::memmem::find(data, b"\"t_s\"")?;
-    let mut p = P { s: data, i: k + 5 };
+    let mut p = P {
+        s: data,
+        i: k + 5,
+        fast: false,
+    };
     p.eat(b':')?;
     let (n, t) = p.number()?;
     Some((n, String::from_utf8_lossy(t).into_owned()))
@@ -379,6 +448,42 @@ mod tests {
             let slow: AccelSerde = serde_json::from_str(&json).unwrap();
             prop_assert_eq!(fast.seat_v, slow.seat_v);
             prop_assert_eq!(fast.floor_v, slow.floor_v);
+        }
+
+        /// The tight loop over fixed-point elements against the general
+        /// loop alone: the same values (bits), format, end and refusals, on
+        /// arrays of mostly one shape with other shapes, spacing and damage.
+        #[test]
+        fn fixed_elements_agree_with_the_general_loop(
+            xs in proptest::collection::vec((-1e4f64..1e4, 0u8..12), 0..40),
+            d in 0u8..9, tail in "[\\],x ]{0,2}",
+        ) {
+            let mut text = String::from("[");
+            for (i, (x, k)) in xs.iter().enumerate() {
+                if i > 0 {
+                    text.push_str(if *k == 1 { ", " } else { "," });
+                }
+                match k {
+                    2 => text.push_str(&format!("{:.*}", usize::from(d) + 1, x)),
+                    3 => text.push_str(&format!("{x:e}")),
+                    4 => text.push_str(&format!("0{:.*}", usize::from(d), x.abs())),
+                    5 => text.push_str(&format!("-{:.*}", usize::from(d), x.abs())),
+                    6 => text.push_str(&format!("{:.*} ", usize::from(d), x)),
+                    _ => text.push_str(&format!("{:.*}", usize::from(d), x)),
+                }
+            }
+            text.push_str(&tail);
+            let run = |fast: bool| {
+                let mut p = P { s: text.as_bytes(), i: 0, fast };
+                let mut out = Vec::new();
+                let f = p.array(&mut out);
+                (f, p.i, out.iter().map(|v| v.to_bits()).collect::<Vec<u64>>())
+            };
+            let (fast, slow) = (run(true), run(false));
+            prop_assert_eq!(fast.0, slow.0, "{}", text);
+            if fast.0.is_some() {
+                prop_assert_eq!(fast, slow, "{}", text);
+            }
         }
 
         #[test]

@@ -313,7 +313,52 @@ fn inner_records(out: &mut ChunkOut, reg: &mut Registry, data: &[u8], base: Opti
 
 /// Decompress a chunk's records, as far as they decompress: the bytes, and
 /// the decoder's error if it stopped early.
+///
+/// A zstd chunk is first decoded in one call into a buffer of its
+/// `uncompressed_size`, with a decoder context kept per thread: no stream
+/// buffers, no copy through `read`. Only when that fails (damage, or more
+/// bytes than the header says) does [`decompress_stream`] run, which gives
+/// what decodes before the damage; a chunk that decodes whole gives the
+/// same bytes either way (tested: `bulk_zstd_equals_the_stream`).
 fn decompress(h: &raw::ChunkHeader, data: &[u8]) -> (Vec<u8>, Option<String>) {
+    if h.compression == "zstd" && super::numfmt::fast_paths() {
+        let limit = (h.uncompressed_size as usize).min(MAX_CHUNK);
+        if let Some(out) = zstd_bulk(data, limit) {
+            return (out, None);
+        }
+    }
+    decompress_stream(h, data)
+}
+
+thread_local! {
+    /// One zstd decoder context per thread, reused from chunk to chunk.
+    static ZSTD_DCTX: std::cell::RefCell<Option<zstd::bulk::Decompressor<'static>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// `data` decoded whole in one call, when it decodes to at most `limit`
+/// bytes; None on any failure (the stream decoder then says what it is).
+/// Empty input or output is left to the stream decoder too: the one-call
+/// decoder reads no bytes as no frames, where the stream decoder reports
+/// an incomplete frame (a chunk cut before its data).
+fn zstd_bulk(data: &[u8], limit: usize) -> Option<Vec<u8>> {
+    if data.is_empty() {
+        return None;
+    }
+    ZSTD_DCTX
+        .with(|cell| {
+            let mut slot = cell.borrow_mut();
+            if slot.is_none() {
+                *slot = zstd::bulk::Decompressor::new().ok();
+            }
+            slot.as_mut()?.decompress(data, limit).ok()
+        })
+        .filter(|out| !out.is_empty())
+}
+
+/// [`decompress`] by the stream decoders: everything before the damage of a
+/// damaged chunk, and the reference the one-call zstd path is tested against.
+fn decompress_stream(h: &raw::ChunkHeader, data: &[u8]) -> (Vec<u8>, Option<String>) {
     use std::io::Read;
     let limit = (h.uncompressed_size as usize).min(MAX_CHUNK);
     let mut out = Vec::with_capacity(limit.min(64 << 20));
@@ -343,6 +388,17 @@ fn decompress(h: &raw::ChunkHeader, data: &[u8]) -> (Vec<u8>, Option<String>) {
     (out, err)
 }
 
+/// Room for the samples `records_len` bytes of records hold in the
+/// logger's layout (a sample is about 16 bytes of `/accel` JSON: two
+/// numbers of 7 characters and their commas), so that the chunk's sample
+/// buffers are not grown and copied message by message (shorter numbers
+/// only grow them as before).
+fn reserve_samples(out: &mut ChunkOut, records_len: usize) {
+    let n = records_len / 16;
+    out.samples.0.reserve(n);
+    out.samples.1.reserve(n);
+}
+
 fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
     let end = rec.offset + 9 + rec.body.len() as u64;
     let mut out = ChunkOut::new(rec.offset, end);
@@ -361,10 +417,12 @@ fn decode_chunk(rec: RecordRef, known: &Registry) -> ChunkOut {
         if rec.complete && h.uncompressed_crc != 0 {
             out.crc_bad = crc32fast::hash(data) != h.uncompressed_crc;
         }
+        reserve_samples(&mut out, data.len());
         inner_records(&mut out, &mut reg, data, Some(base));
         return out;
     }
     let (bytes, err) = decompress(&h, data);
+    reserve_samples(&mut out, bytes.len());
     if err.is_none() && h.uncompressed_crc != 0 {
         out.crc_bad = crc32fast::hash(&bytes) != h.uncompressed_crc;
     }
@@ -720,6 +778,9 @@ struct ReadState {
     start_ns: Option<i128>,
     expected: bool,
     records_bytes: u64,
+    /// `sample_rate_hz` as read from the metadata, once (every block is
+    /// held against it).
+    rate_hz: Option<f64>,
 }
 
 impl ReadState {
@@ -734,6 +795,7 @@ impl ReadState {
             start_ns: None,
             expected: false,
             records_bytes: 0,
+            rate_hz: None,
         }
     }
 
@@ -759,12 +821,21 @@ impl ReadState {
         self.damage.push(e);
     }
 
-    fn rate(&self) -> f64 {
-        self.meta_map
+    fn rate(&mut self) -> f64 {
+        if let Some(r) = self.rate_hz {
+            return r;
+        }
+        let r = self
+            .meta_map
             .as_ref()
             .and_then(|m| m.get("sample_rate_hz"))
             .and_then(|t| t.trim().parse().ok())
-            .unwrap_or(f64::NAN)
+            .unwrap_or(f64::NAN);
+        // the metadata is known before the first chunk is merged
+        if self.meta_map.is_some() {
+            self.rate_hz = Some(r);
+        }
+        r
     }
 
     fn take(&mut self, out: ChunkOut, reg: &mut Registry) {
@@ -1179,6 +1250,89 @@ mod tests {
             read_mcap_bytes(b"hello", "x"),
             Err(CaptureError::BadMcap { .. })
         ));
+    }
+
+    /// The zstd chunks of an MCAP file: header and compressed bytes.
+    fn zstd_chunks(bytes: &[u8]) -> Vec<(raw::ChunkHeader, Vec<u8>)> {
+        if bytes.len() < 8 {
+            return Vec::new();
+        }
+        let framed = raw::frame_resync(&bytes[8..], 8, &raw::plausible);
+        framed
+            .records
+            .iter()
+            .filter(|r| r.opcode == op::CHUNK)
+            .filter_map(|r| {
+                let h = raw::chunk_header(r.body)?;
+                let n = (h.compressed_size as usize).min(r.body.len() - h.header_len);
+                let data = r.body[h.header_len..h.header_len + n].to_vec();
+                (h.compression == "zstd").then_some((h, data))
+            })
+            .collect()
+    }
+
+    /// The one-call zstd decoding against the stream decoder it stands in
+    /// front of: on every zstd chunk of the shared folder's MCAP files and
+    /// of damaged copies of them, whenever it decodes a chunk it gives the
+    /// stream decoder's bytes, and the stream decoder then finds no damage.
+    #[test]
+    fn bulk_zstd_equals_the_stream() {
+        let shared = std::env::var("CROSSRIDE_SHARED").map_or_else(
+            |_| std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
+            std::path::PathBuf::from,
+        );
+        let shared = if shared.join("samples").is_dir() {
+            shared
+        } else {
+            std::path::PathBuf::from("/work/shared")
+        };
+        let mut files = vec![shared.join("samples/sample-30kmh.mcap")];
+        for dir in ["realdata/mcap", "realdata/ros2"] {
+            if let Ok(rd) = std::fs::read_dir(shared.join(dir)) {
+                files.extend(rd.filter_map(|e| e.ok().map(|e| e.path())));
+            }
+        }
+        let mut chunks = 0;
+        let mut damaged_decoded = 0;
+        for f in files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "mcap"))
+        {
+            let bytes = std::fs::read(f).unwrap();
+            for (k, (h, data)) in zstd_chunks(&bytes).into_iter().enumerate() {
+                let limit = (h.uncompressed_size as usize).min(MAX_CHUNK);
+                let bulk = zstd_bulk(&data, limit).expect("a whole chunk decodes in one call");
+                assert_eq!(
+                    (bulk, None),
+                    decompress_stream(&h, &data),
+                    "{f:?} chunk {k}"
+                );
+                chunks += 1;
+                // damaged copies: flipped bytes, a cut, a size too small
+                for (j, at) in [0, 3, data.len() / 2, data.len() - 1]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let mut d = data.clone();
+                    d[at] ^= 0x41 << (j % 2);
+                    let cut = &data[..at];
+                    for (bad, lim) in [(&d[..], limit), (cut, limit), (&data[..], limit / 2)] {
+                        let mut hh = h.clone();
+                        hh.uncompressed_size = lim as u64;
+                        if let Some(b) = zstd_bulk(bad, lim) {
+                            damaged_decoded += 1;
+                            assert_eq!((b, None), decompress_stream(&hh, bad), "{f:?} chunk {k}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(chunks >= 3, "only {chunks} zstd chunks found");
+        // a flip in a literal may still decode; most damage must not
+        assert!(
+            damaged_decoded < chunks * 12,
+            "{damaged_decoded} damaged chunks decoded"
+        );
     }
 
     #[test]

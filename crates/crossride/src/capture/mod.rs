@@ -42,6 +42,7 @@ pub use info::{damage_warnings, info, Info};
 pub use mcap_read::{read_mcap_bytes, read_mcap_file};
 pub use mcap_write::{write_mcap, write_mcap_bytes, McapCompression, McapWriteOptions};
 pub use model::*;
+pub use numfmt::use_reference_paths;
 
 use std::path::Path;
 

@@ -68,14 +68,19 @@ impl Capture {
     /// What every reader does last: list clipped runs and damaged sentences
     /// and GPS gaps as defects.
     pub fn finish_read(&mut self) {
-        self.mark_clipping();
+        // The clipping scan and the NMEA decoding read different parts of
+        // the capture: side by side on two cores, merged in the order the
+        // one-after-the-other version gave.
+        let (found, report) = rayon::join(|| self.clipping_defects(), || self.gps_report());
+        self.defects
+            .retain(|d| !matches!(d.kind, DefectKind::Clipped { .. }));
+        self.defects.extend(found);
         self.defects.retain(|d| {
             !matches!(
                 d.kind,
                 DefectKind::BadSentence { .. } | DefectKind::GpsGap { .. }
             )
         });
-        let report = self.gps_report();
         let file = if self.format == "csv" {
             format!("{}.gps.nmea", self.source)
         } else {
@@ -107,14 +112,30 @@ impl Capture {
     /// A channel in m/s² (gravity included), all blocks joined; empty when
     /// the capture has no constants for that sensor.
     pub fn channel_mps2(&self, ch: ChannelName) -> Vec<f64> {
+        use rayon::prelude::*;
         let Some(s) = self.sensor(ch) else {
             return Vec::new();
         };
-        let mut v = self.channel_v(ch);
-        for x in &mut v {
-            *x = s.to_mps2(*x);
+        // One pass into the output, on both cores: the volts are not
+        // copied first, and the output's fresh pages are faulted in by the
+        // threads that write them (the same `to_mps2` for every sample).
+        // `Sensor::to_mps2` with its constant divisor taken once (the loop
+        // did not hoist it): the same operations, so the same bits.
+        let (zero_v, v_per_g) = (s.zero_g_v, s.sensitivity_mv_per_g / 1000.0);
+        let mut out = Vec::with_capacity(self.samples());
+        advise_huge_pages(&mut out);
+        for b in &self.blocks {
+            let v = match ch {
+                ChannelName::Seat => &b.seat_v,
+                ChannelName::Floor => &b.floor_v,
+            };
+            out.par_extend(
+                v.par_iter()
+                    .with_min_len(1 << 16)
+                    .map(|&x| (x - zero_v) / v_per_g * G_MPS2),
+            );
         }
-        v
+        out
     }
 
     /// Logger time of every sample, s (same order as [`Self::channel_mps2`]).
@@ -180,6 +201,12 @@ impl Capture {
     pub fn mark_clipping(&mut self) {
         self.defects
             .retain(|d| !matches!(d.kind, DefectKind::Clipped { .. }));
+        let found = self.clipping_defects();
+        self.defects.extend(found);
+    }
+
+    /// The [`DefectKind::Clipped`] defects [`Self::mark_clipping`] adds.
+    fn clipping_defects(&self) -> Vec<Defect> {
         let rate = self.meta.sample_rate_hz;
         let mut found = Vec::new();
         for ch in [ChannelName::Seat, ChannelName::Floor] {
@@ -215,8 +242,38 @@ impl Capture {
                 }
             }
         }
-        self.defects.extend(found);
+        found
     }
+}
+
+/// Ask the kernel to back a large vector's (still untouched) buffer with
+/// transparent huge pages: a channel of an hour is some 29 MB, which in 4 KiB
+/// pages is 7000 page faults, each zeroed and charged on its own, the
+/// largest cost of filling it. Advice only: the contents are the same, and
+/// where huge pages are off or scarce nothing changes.
+pub(crate) fn advise_huge_pages<T>(v: &mut Vec<T>) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let bytes = v.capacity() * std::mem::size_of::<T>();
+        if bytes < (8 << 20) {
+            return;
+        }
+        let start = v.as_mut_ptr() as usize;
+        let (from, to) = (
+            (start + PAGE - 1) & !(PAGE - 1),
+            (start + bytes) & !(PAGE - 1),
+        );
+        if to > from {
+            // SAFETY: the range lies inside the vector's own allocation;
+            // MADV_HUGEPAGE changes how it is backed, never what it holds.
+            unsafe {
+                libc::madvise(from as *mut libc::c_void, to - from, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 #[cfg(test)]
@@ -248,6 +305,29 @@ mod tests {
         assert!((c.duration_s() - 0.003).abs() < 1e-12);
         assert_eq!(c.static_level_mps2(ChannelName::Seat), Some(0.0));
         assert_eq!(c.static_level_mps2(ChannelName::Floor), Some(9.80665));
+    }
+
+    /// The one-pass, parallel conversion against converting the joined
+    /// volts one by one, bit for bit, over several blocks long enough to
+    /// be split between threads.
+    #[test]
+    fn parallel_mps2_equals_one_by_one() {
+        let mut c = cap((0..200_000)
+            .map(|i| 2.0 + (i % 1013) as f64 * 1e-3)
+            .collect());
+        c.blocks
+            .push(Block::new(300.0, vec![2.75, -0.0, 5.0], vec![2.5; 3]));
+        c.blocks.push(Block::new(400.0, Vec::new(), Vec::new()));
+        for ch in [ChannelName::Seat, ChannelName::Floor] {
+            let s = c.sensor(ch).unwrap();
+            let want: Vec<u64> = c
+                .channel_v(ch)
+                .iter()
+                .map(|v| s.to_mps2(*v).to_bits())
+                .collect();
+            let got: Vec<u64> = c.channel_mps2(ch).iter().map(|v| v.to_bits()).collect();
+            assert_eq!(got, want);
+        }
     }
 
     #[test]

@@ -72,12 +72,38 @@ fn drop_line(rep: &mut NmeaReport, l: &NmeaLine, reason: DropReason) {
     });
 }
 
+/// A line's frames, each with its decoding.
+type Decoded<'a> = Result<Vec<(sentence::Frame<'a>, Parsed)>, DropReason>;
+
+/// What [`sentence::parse`] gives a frame.
+type Parsed = Result<Option<(Sentence, Decoder)>, DropReason>;
+
 /// Frame and parse every line; consecutive sentences with the same time of
 /// day form one epoch, a VTG joins the epoch before it.
+///
+/// Framing and decoding a line needs no other line, so it is done on all
+/// cores first (most of the time of a long log, the `nmea` crate's parse);
+/// counting and placing into epochs then goes in line order, as before.
 fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
+    use rayon::prelude::*;
+    let decoded: Vec<Decoded<'_>> = lines
+        .par_iter()
+        .with_min_len(512)
+        .map(|l| {
+            sentence::frame(&l.sentence).map(|frames| {
+                frames
+                    .into_iter()
+                    .map(|f| {
+                        let p = sentence::parse(&f);
+                        (f, p)
+                    })
+                    .collect()
+            })
+        })
+        .collect();
     let mut epochs: Vec<Epoch> = Vec::new();
-    for (idx, l) in lines.iter().enumerate() {
-        let frames = match sentence::frame(&l.sentence) {
+    for (idx, (l, d)) in lines.iter().zip(decoded).enumerate() {
+        let frames = match d {
             Ok(f) => f,
             Err(r) => {
                 drop_line(rep, l, r);
@@ -87,8 +113,8 @@ fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
         // A line with several sentences (glued by the logger) is dropped
         // only when none of them is used, with the first one's reason.
         let outcomes: Vec<Result<(), DropReason>> = frames
-            .iter()
-            .map(|f| use_frame(f, idx, &mut epochs, rep))
+            .into_iter()
+            .map(|(f, p)| use_frame(&f, p, idx, &mut epochs, rep))
             .collect();
         if !outcomes.iter().any(Result::is_ok) {
             if let Some(Err(r)) = outcomes.first() {
@@ -99,9 +125,10 @@ fn group(lines: &[NmeaLine], rep: &mut NmeaReport) -> Vec<Epoch> {
     epochs
 }
 
-/// Count one framed sentence and place it into an epoch.
+/// Count one framed sentence (decoded as `parsed`) and place it into an epoch.
 fn use_frame(
     f: &sentence::Frame<'_>,
+    parsed: Parsed,
     idx: usize,
     epochs: &mut Vec<Epoch>,
     rep: &mut NmeaReport,
@@ -112,7 +139,7 @@ fn use_frame(
     if f.salvaged {
         note(rep, "salvaged");
     }
-    let (s, how) = sentence::parse(f)?.ok_or(DropReason::Unsupported)?;
+    let (s, how) = parsed?.ok_or(DropReason::Unsupported)?;
     if how == Decoder::Hand {
         note(rep, "hand_parsed");
     }
