@@ -942,8 +942,7 @@ fn read_accel_file(accel_path: &str) -> CaptureResult<AccelCsv> {
     // reader's map: the loggers this reads append, and never truncate.
     let map = unsafe { memmap2::Mmap::map(&f) }.map_err(io)?;
     const PIECE: usize = 4 << 20;
-    let page = 1usize << 16;
-    let mut released = 0usize;
+    let mut released = super::mapped::Released::new();
     let mut at = 0usize;
     while at < map.len() {
         let end = (at + PIECE).min(map.len());
@@ -951,20 +950,7 @@ fn read_accel_file(accel_path: &str) -> CaptureResult<AccelCsv> {
         at = end;
         // what is fed is parsed or copied into the parser's carry: the
         // pages behind it are not read again
-        let to = at / page * page;
-        if to > released {
-            // SAFETY: DontNeed on a private read-only file mapping only drops
-            // pages; touching them again reads them from the file.
-            #[cfg(unix)]
-            let _ = unsafe {
-                map.unchecked_advise_range(
-                    memmap2::UncheckedAdvice::DontNeed,
-                    released,
-                    to - released,
-                )
-            };
-            released = to;
-        }
+        released.upto(&map, at);
     }
     p.finish()
 }

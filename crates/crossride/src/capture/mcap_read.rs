@@ -461,24 +461,8 @@ pub fn read_mcap_file(path: &str) -> CaptureResult<Capture> {
     // process while it is read would fault (SIGBUS), as with any mapped
     // reader: the loggers this reads append, and never truncate.
     let map = unsafe { memmap2::Mmap::map(&f) }.map_err(|e| CaptureError::io(path, e))?;
-    let page = 1usize << 16;
-    let mut released = 0usize;
-    let mut release = |to: u64| {
-        let to = (to as usize).min(map.len()) / page * page;
-        if to > released {
-            // SAFETY: DontNeed on a private read-only file mapping only drops
-            // pages; touching them again reads them from the file.
-            #[cfg(unix)]
-            let _ = unsafe {
-                map.unchecked_advise_range(
-                    memmap2::UncheckedAdvice::DontNeed,
-                    released,
-                    to - released,
-                )
-            };
-            released = to;
-        }
-    };
+    let mut released = super::mapped::Released::new();
+    let mut release = |to: u64| released.upto(&map, to as usize);
     read_mcap_with(&map, path, &mut release)
 }
 

@@ -26,6 +26,7 @@ pub mod foreign;
 pub mod info;
 pub mod json;
 pub mod live;
+mod mapped;
 pub mod mcap_raw;
 pub mod mcap_read;
 pub mod mcap_write;
