@@ -47,25 +47,46 @@ impl ArrowJacobian {
         self.own.iter().map(Vec::len).sum()
     }
 
-    /// JᵀJ, from the blocks: the dense product's zeros never multiplied.
-    pub fn jtj(&self) -> DMatrix<f64> {
+    /// JᵀJ by blocks: the shared columns' square (summed over the blocks),
+    /// each block's shared columns against its own, each own column's
+    /// square. The dense product's zeros are never multiplied.
+    fn products(&self) -> (DMatrix<f64>, Vec<DVector<f64>>, Vec<f64>) {
         let nf = self.n_shared();
-        let np = self.n_params();
-        let mut a = DMatrix::zeros(np, np);
-        for (i, (cols, own)) in self.shared.iter().zip(&self.own).enumerate() {
+        let mut ff = DMatrix::zeros(nf, nf);
+        for cols in &self.shared {
             for p in 0..nf {
                 for q in 0..=p {
-                    a[(p, q)] += dot(&cols[p], &cols[q]);
+                    ff[(p, q)] += dot(&cols[p], &cols[q]);
                 }
-                a[(p, nf + i)] = dot(&cols[p], own);
-                a[(nf + i, p)] = a[(p, nf + i)];
             }
-            a[(nf + i, nf + i)] = dot(own, own);
         }
         for p in 0..nf {
             for q in 0..p {
-                a[(q, p)] = a[(p, q)];
+                ff[(q, p)] = ff[(p, q)];
             }
+        }
+        let fo = self
+            .shared
+            .iter()
+            .zip(&self.own)
+            .map(|(cols, own)| DVector::from_iterator(nf, cols.iter().map(|c| dot(c, own))))
+            .collect();
+        let oo = self.own.iter().map(|o| dot(o, o)).collect();
+        (ff, fo, oo)
+    }
+
+    /// JᵀJ, dense, assembled from [`ArrowJacobian::products`].
+    pub fn jtj(&self) -> DMatrix<f64> {
+        let nf = self.n_shared();
+        let (ff, fo, oo) = self.products();
+        let mut a = DMatrix::zeros(self.n_params(), self.n_params());
+        a.view_mut((0, 0), (nf, nf)).copy_from(&ff);
+        for (i, (h, o)) in fo.iter().zip(&oo).enumerate() {
+            for p in 0..nf {
+                a[(p, nf + i)] = h[p];
+                a[(nf + i, p)] = h[p];
+            }
+            a[(nf + i, nf + i)] = *o;
         }
         a
     }
@@ -115,27 +136,8 @@ struct Normal {
 
 impl Normal {
     fn of(j: &ArrowJacobian, r: &[Vec<f64>]) -> Normal {
-        let nf = j.n_shared();
-        let mut ff = DMatrix::zeros(nf, nf);
-        let mut fo = Vec::with_capacity(j.own.len());
-        let mut oo = Vec::with_capacity(j.own.len());
-        let mut g = vec![0.0; j.n_params()];
-        for (i, ((cols, own), ri)) in j.shared.iter().zip(&j.own).zip(r).enumerate() {
-            for p in 0..nf {
-                for q in 0..=p {
-                    ff[(p, q)] += dot(&cols[p], &cols[q]);
-                }
-                g[p] += dot(&cols[p], ri);
-            }
-            fo.push(DVector::from_iterator(nf, cols.iter().map(|c| dot(c, own))));
-            oo.push(dot(own, own));
-            g[nf + i] = dot(own, ri);
-        }
-        for p in 0..nf {
-            for q in 0..p {
-                ff[(q, p)] = ff[(p, q)];
-            }
-        }
+        let (ff, fo, oo) = j.products();
+        let g = j.jt_mul(r).as_slice().to_vec();
         Normal { ff, fo, oo, g }
     }
 
